@@ -1,0 +1,28 @@
+# The two commands of the README: `make demo` and `make test`. Both create .venv when needed.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test install urdf clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e ".[test,peers]"
+	$(PY) -c "import pinocchio, placo, qpsolvers, proxsuite, mujoco, meshcat, numpy; import calfarm_kin.urdf as u; u.example_robot_data_share()"
+	touch $(STAMP)
+
+install: $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/calfarm info
+
+test: $(STAMP)
+	$(PY) -m pytest -q
+
+urdf: $(STAMP)
+	$(VENV)/bin/calfarm urdf
+
+clean:
+	rm -rf $(VENV) .pytest_cache build *.egg-info

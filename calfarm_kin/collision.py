@@ -1,0 +1,96 @@
+"""Collision checking of the new arm parts against the robot and the floor (Pinocchio + coal).
+
+The pairs checked are every arm geometry against every geometry of the robot that is not part of
+the same rigid chain it rides on (its own calf and arm links), plus the floor plane z = 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+try:  # coal is the new name of hpp-fcl; Pinocchio 3 ships it
+    import coal
+except ImportError:  # pragma: no cover
+    import hppfcl as coal
+
+from .design import SIDES, side_prefix
+from .model import Robot
+from .urdf import ARM_LINK_SUFFIXES
+
+__all__ = ["FLOOR_NAME", "CollisionChecker", "arm_geometry_names"]
+
+FLOOR_NAME = "floor"
+
+
+def _is_arm_geometry(name: str, prefix: str) -> bool:
+    return any(name.startswith(f"{prefix}_{s}") for s in ARM_LINK_SUFFIXES)
+
+
+def arm_geometry_names(robot: Robot, side: str) -> list[str]:
+    """Collision geometries of one arm's new parts."""
+    p = side_prefix(side)
+    return [g.name for g in robot.collision_model.geometryObjects if _is_arm_geometry(g.name, p)]
+
+
+@dataclass
+class CollisionChecker:
+    """Checks the arm parts for contact with the robot and the floor at a configuration."""
+
+    robot: Robot
+    sides: tuple[str, ...] = SIDES
+    geometry_model: pin.GeometryModel = field(init=False)
+    geometry_data: pin.GeometryData = field(init=False)
+    pair_names: list[tuple[str, str]] = field(init=False)
+
+    def __post_init__(self) -> None:
+        gm = self.robot.collision_model.copy()
+        floor = pin.GeometryObject(FLOOR_NAME, 0, 0, pin.SE3.Identity(),
+                                   coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0))
+        floor_id = gm.addGeometryObject(floor)
+        names = [g.name for g in gm.geometryObjects]
+        pairs = []
+        for side in self.sides:
+            p = side_prefix(side)
+            own_chain = (f"{p}_calf",) + tuple(f"{p}_{s}" for s in ARM_LINK_SUFFIXES)
+            for i, a in enumerate(names):
+                if not _is_arm_geometry(a, p):
+                    continue
+                pairs.append((i, floor_id))
+                for j, b in enumerate(names):
+                    if j == floor_id or b.startswith(own_chain):
+                        continue
+                    # count a pair with the other arm once only
+                    other_arm = any(_is_arm_geometry(b, side_prefix(s)) for s in SIDES)
+                    if other_arm and j < i:
+                        continue
+                    pairs.append((i, j))
+        for i, j in pairs:
+            gm.addCollisionPair(pin.CollisionPair(i, j))
+        self.geometry_model = gm
+        self.geometry_data = pin.GeometryData(gm)
+        self.pair_names = [(names[i], names[j]) for i, j in pairs]
+
+    def colliding_pairs(self, q) -> list[tuple[str, str]]:
+        """Names of every checked pair that is in contact at q (empty when clear)."""
+        q = self.robot.check_q(q)
+        pin.computeCollisions(self.robot.model, self.robot.data, self.geometry_model,
+                              self.geometry_data, q, False)
+        return [self.pair_names[k] for k, res in enumerate(self.geometry_data.collisionResults)
+                if res.isCollision()]
+
+    def in_collision(self, q) -> bool:
+        q = self.robot.check_q(q)
+        return bool(pin.computeCollisions(self.robot.model, self.robot.data, self.geometry_model,
+                                          self.geometry_data, q, True))
+
+    def min_distance_m(self, q) -> tuple[float, tuple[str, str]]:
+        """Smallest separation over the checked pairs at q, and which pair it is."""
+        q = self.robot.check_q(q)
+        pin.computeDistances(self.robot.model, self.robot.data, self.geometry_model,
+                             self.geometry_data, q)
+        d = np.array([r.min_distance for r in self.geometry_data.distanceResults])
+        k = int(np.argmin(d))
+        return float(d[k]), self.pair_names[k]

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import math
+import sys
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -66,8 +67,12 @@ def stock_go2_urdf_path() -> Path:
 
 
 def shipped_urdf_path() -> Path:
-    """`models/urdf/go2_calfarm.urdf` beside the package (source checkout or editable install)."""
-    return Path(__file__).resolve().parent.parent / "models" / "urdf" / "go2_calfarm.urdf"
+    """`models/urdf/go2_calfarm.urdf` of the checkout, or the copy a wheel install puts in share/."""
+    checkout = Path(__file__).resolve().parent.parent / "models" / "urdf" / "go2_calfarm.urdf"
+    if checkout.is_file():
+        return checkout
+    installed = Path(sys.prefix) / "share" / "calfarm-kin" / "urdf" / "go2_calfarm.urdf"
+    return installed if installed.is_file() else checkout
 
 
 # ---------------------------------------------------------------------------------------------

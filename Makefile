@@ -17,6 +17,7 @@ install: $(STAMP)
 
 demo: $(STAMP)
 	$(VENV)/bin/calfarm info
+	$(VENV)/bin/calfarm workspace --out out/workspace
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -51,7 +51,43 @@ def _cmd_urdf(args) -> int:
     return 0
 
 
-_COMMANDS = [_add_info, _add_urdf]
+DEFAULT_WORKSPACE_SAMPLES = 1_000_000
+
+
+def _add_workspace(sub) -> None:
+    p = sub.add_parser("workspace", help="reachable workspace of both pinch points: JSON + figures")
+    p.add_argument("--out", required=True, help="folder for workspace.json and the two figures")
+    p.add_argument("--samples", type=int, default=DEFAULT_WORKSPACE_SAMPLES,
+                   help=f"joint samples per arm (default {DEFAULT_WORKSPACE_SAMPLES:,})")
+    p.add_argument("--method", choices=["random", "grid"], default="random",
+                   help="uniform random samples or a regular grid over the joint limits")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random sampler (left; right +1)")
+    p.add_argument("--collision-free", action="store_true",
+                   help="also check every sample for arm contact with the robot and the floor "
+                        "(coal, ~0.1 ms per sample) and report the collision-free set")
+    p.add_argument("--voxel", type=float, default=None,
+                   help="voxel size for the left-right overlap [m] (default 0.01)")
+    p.set_defaults(func=_cmd_workspace)
+
+
+def _cmd_workspace(args) -> int:
+    from . import workspace as ws
+    from .model import load_robot
+
+    if args.samples <= 0:
+        raise ValueError(f"--samples must be a positive integer, got {args.samples}")
+    robot = load_robot(visual=False)
+    voxel = ws.VOXEL_SIZE_M if args.voxel is None else args.voxel
+    report = ws.analyse(robot, args.samples, args.method, args.seed,
+                        collision_free=args.collision_free, voxel_size_m=voxel, progress=True)
+    paths = ws.write_report(report, robot, args.out)
+    for name in ("json", "side", "front"):
+        print(f"wrote {paths[name]}")
+    print(ws.format_headline(report))
+    return 0
+
+
+_COMMANDS = [_add_info, _add_urdf, _add_workspace]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -173,6 +173,19 @@ class ArmChain:
         feats = self._features(a, np.empty((10, a.shape[0])))
         return np.einsum("fkv,fn->nvk", coef, feats)
 
+    def lowest_z(self, arm_q, local_points, chunk: int = CHUNK) -> np.ndarray:
+        """(N,) lowest world z [m] over V points (V, 3) fixed in the yaw joint's child frame."""
+        a = self._check(arm_q)
+        n = a.shape[0]
+        coef_z = np.ascontiguousarray(self.coefficients(local_points)[:, 2, :])   # (10, V)
+        out = np.empty(n)
+        m = max(1, min(n, chunk))
+        f, qt, tmp = np.empty((10, m)), np.empty((3, m)), np.empty(m)
+        for s in range(0, n, m):
+            e = min(n, s + m)
+            out[s:e] = (self._features(a[s:e], f, qt, tmp).T @ coef_z).min(axis=1)
+        return out
+
     def fk_jacobian(self, arm_q) -> tuple[np.ndarray, np.ndarray]:
         """World pinch points (N, 3) and their 3x3 position Jacobians (N, 3, 3) w.r.t. (q1,q2,q3)."""
         a = self._check(arm_q)

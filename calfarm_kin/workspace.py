@@ -152,13 +152,22 @@ class SideMetrics:
     highest_point_arm_q: list[float] | None
 
 
-def _hull_volume_m3(points: np.ndarray) -> float | None:
+def _hull_volume_m3(points: np.ndarray, chunk: int = 1 << 18) -> float | None:
+    """Convex-hull volume [m^3], built chunk by chunk (the hull of a union is the hull of the
+    previous hull's vertices and the next chunk), so memory stays bounded for large N."""
     from scipy.spatial import ConvexHull, QhullError
 
     if points.shape[0] < 4:
         return None
     try:
-        return float(ConvexHull(points).volume)
+        keep = points[:0]
+        for s in range(0, points.shape[0], chunk):
+            cand = np.vstack([keep, points[s:s + chunk]])
+            if cand.shape[0] >= 4:
+                keep = cand[ConvexHull(cand).vertices]
+            else:
+                keep = cand
+        return float(ConvexHull(keep).volume)
     except QhullError:  # all points coplanar
         return None
 
@@ -199,8 +208,26 @@ class OverlapMetrics:
     crosses_centreline: bool          # overlapping voxels on both sides of y = 0
 
 
-def _voxel_keys(points: np.ndarray, voxel: float) -> np.ndarray:
-    return np.unique(np.floor(points / voxel).astype(np.int64), axis=0)
+_KEY_BITS = 21                        # per axis: +-2^20 voxels (+-10 km at 1 cm)
+_KEY_OFFSET = 1 << (_KEY_BITS - 1)
+
+
+def _voxel_keys(points: np.ndarray, voxel: float, chunk: int = 1 << 20) -> np.ndarray:
+    """Sorted unique int64 codes of the voxels holding the points (3 x 21-bit indices)."""
+    keys = []
+    for s in range(0, points.shape[0], chunk):
+        idx = np.floor(points[s:s + chunk] / voxel).astype(np.int64) + _KEY_OFFSET
+        if idx.size and (idx.min() < 0 or idx.max() >= 1 << _KEY_BITS):
+            raise ValueError(f"points too far from the origin for {voxel} m voxels")
+        keys.append(np.unique((idx[:, 0] << (2 * _KEY_BITS)) | (idx[:, 1] << _KEY_BITS)
+                              | idx[:, 2]))
+    return np.unique(np.concatenate(keys)) if keys else np.empty(0, dtype=np.int64)
+
+
+def _decode(keys: np.ndarray) -> np.ndarray:
+    mask = (1 << _KEY_BITS) - 1
+    return np.stack([(keys >> (2 * _KEY_BITS)) & mask, (keys >> _KEY_BITS) & mask,
+                     keys & mask], axis=1) - _KEY_OFFSET
 
 
 def voxel_overlap(left: np.ndarray, right: np.ndarray,
@@ -209,7 +236,7 @@ def voxel_overlap(left: np.ndarray, right: np.ndarray,
     if not np.isfinite(voxel_size_m) or voxel_size_m <= 0:
         raise ValueError(f"voxel size must be a positive length in metres, got {voxel_size_m!r}")
     kl, kr = _voxel_keys(left, voxel_size_m), _voxel_keys(right, voxel_size_m)
-    both = np.array(sorted(set(map(tuple, kl)) & set(map(tuple, kr))), dtype=np.int64)
+    both = _decode(np.intersect1d(kl, kr, assume_unique=True))
     n = len(both)
     if n == 0:
         return OverlapMetrics(voxel_size_m, len(kl), len(kr), 0, 0.0, None, None, None, None,

@@ -142,6 +142,7 @@ def test_hull_volume_extents_and_trunk_comparison_by_hand():
     base = np.array([0.05, 0.1, 0.18])
     m = ws.side_metrics("left", arm_q, pts, base)
     assert np.isclose(m.convex_hull_volume_m3, 0.2 * 0.2 * 0.3)
+    assert np.isclose(ws._hull_volume_m3(pts[::-1], chunk=37), 0.2 * 0.2 * 0.3)
     assert (m.pinch_height_min_m, m.pinch_height_max_m) == (0.01, 0.31)
     assert m.lowest_point_arm_q == arm_q[np.argmin(pts[:, 2])].tolist()
     t = ws.trunk_mount_comparison("left", pts, base)

@@ -61,7 +61,8 @@ def _add_workspace(sub) -> None:
                    help=f"joint samples per arm (default {DEFAULT_WORKSPACE_SAMPLES:,})")
     p.add_argument("--method", choices=["random", "grid"], default="random",
                    help="uniform random samples or a regular grid over the joint limits")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random sampler (left; right +1)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the random sampler (left arm; right arm seed + 1)")
     p.add_argument("--collision-free", action="store_true",
                    help="also check every sample for arm contact with the robot and the floor "
                         "(coal, ~0.1 ms per sample) and report the collision-free set")

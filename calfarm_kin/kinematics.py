@@ -2,7 +2,8 @@
 
 The chain (world placement of the slider, joint axes, fixed offsets, pinch point) is read out of
 the Pinocchio model at a given configuration, so there is no second hand-typed copy of the
-geometry; `ArmChain.fk` then evaluates N samples as one small matrix product over trigonometric features.
+geometry; `ArmChain.fk` then evaluates N samples as one small matrix product over trigonometric
+features.
 """
 
 from __future__ import annotations

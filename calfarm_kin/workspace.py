@@ -17,13 +17,13 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .design import SIDES
+from .design import SIDES, side_prefix
 from .kinematics import ArmChain, arm_chain
 from .model import Robot, check_side
 
 __all__ = [
     "SCHEMA", "VOXEL_SIZE_M", "TRUNK_MOUNT_HEIGHT_M", "METHODS",
-    "SideMetrics", "OverlapMetrics", "TrunkMountComparison", "SetMetrics", "SideSample",
+    "OwnCalfChecker", "SideMetrics", "OverlapMetrics", "TrunkMountComparison", "SetMetrics", "SideSample",
     "WorkspaceReport", "pinch_points", "sample_arm_q", "sample", "side_metrics", "voxel_overlap",
     "trunk_mount_comparison", "set_metrics", "analyse", "distal_floor_contact",
     "geometry_vertices", "stance_outline", "plot_views", "write_report", "format_headline",
@@ -347,15 +347,52 @@ class SideSample:
         return self.raw if which == "raw" else self.filtered
 
 
+@dataclass
+class OwnCalfChecker:
+    """The arm parts the pitch joint carries (yaw servo, gripper, fingers) against the arm's own
+    calf, with coal.
+
+    `CollisionChecker` leaves the own calf out entirely (the rail housing is bolted to it), but
+    the yaw joint can swing the gripper tube through it, so the workspace checks these pairs too.
+    """
+
+    robot: Robot
+    side: str
+    geometry_model: pin.GeometryModel = field(init=False)
+    geometry_data: pin.GeometryData = field(init=False)
+    pair_names: list[tuple[str, str]] = field(init=False)
+
+    def __post_init__(self) -> None:
+        r, p = self.robot, side_prefix(self.side)
+        gm = r.collision_model.copy()
+        names = [g.name for g in gm.geometryObjects]
+        carried = set(r.model.subtrees[r.joint_id(r.arm_joint_names(self.side)[1])])
+        movers = [i for i, g in enumerate(gm.geometryObjects) if g.parentJoint in carried]
+        calf = [i for i, n in enumerate(names) if n.startswith(f"{p}_calf")]
+        if not movers or not calf:
+            raise ValueError(f"no {p} arm or calf collision geometry in {r.urdf_path}")
+        for i in movers:
+            for j in calf:
+                gm.addCollisionPair(pin.CollisionPair(i, j))
+        self.geometry_model = gm
+        self.geometry_data = pin.GeometryData(gm)
+        self.pair_names = [(names[i], names[j]) for i in movers for j in calf]
+
+    def in_collision(self, q) -> bool:
+        return bool(pin.computeCollisions(self.robot.model, self.robot.data, self.geometry_model,
+                                          self.geometry_data, self.robot.check_q(q), True))
+
+
 def _collision_free_mask(robot: Robot, side: str, q: np.ndarray, chain: ArmChain,
                          arm_q: np.ndarray, points: np.ndarray, progress: bool) -> np.ndarray:
     """Samples whose pinch point is above the floor and whose arm parts touch neither the robot
-    nor the floor (coal); certain floor contacts are found vectorised and skip coal."""
+    (own calf included) nor the floor (coal); certain floor contacts are found vectorised and
+    skip coal."""
     from .collision import CollisionChecker
 
     free = points[:, 2] >= 0.0
     free &= ~distal_floor_contact(chain, _distal_local_points(robot, side, q), arm_q)
-    checker = CollisionChecker(robot, sides=(side,))
+    checkers = (CollisionChecker(robot, sides=(side,)), OwnCalfChecker(robot, side))
     todo = np.flatnonzero(free)
     qq = q.copy()
     idx = robot.arm_q_indices(side)
@@ -366,7 +403,7 @@ def _collision_free_mask(robot: Robot, side: str, q: np.ndarray, chain: ArmChain
         bar = tqdm(total=len(todo), desc=f"collisions {side}", unit="sample", leave=False)
     for k, i in enumerate(todo):
         qq[idx] = arm_q[i]
-        if checker.in_collision(qq):
+        if any(c.in_collision(qq) for c in checkers):
             free[i] = False
         if bar is not None and k % 1000 == 999:
             bar.update(1000)
@@ -514,7 +551,8 @@ def plot_views(report: WorkspaceReport, robot: Robot, out_dir, which: str | None
             pts = report.samples[s].points_of(which)
             if pts.shape[0] > max_points:
                 pts = pts[rng.choice(pts.shape[0], max_points, replace=False)]
-            ax.scatter(pts[:, c0], pts[:, 2], s=0.3, c=_COLOURS[s], alpha=0.08, linewidths=0,
+            alpha = float(np.clip(8000 / max(pts.shape[0], 1), 0.06, 0.6))   # dense but not solid
+            ax.scatter(pts[:, c0], pts[:, 2], s=0.4, c=_COLOURS[s], alpha=alpha, linewidths=0,
                        rasterized=True, zorder=2)
             base = report.samples[s].arm_base_m
             ax.plot(base[c0], base[2], marker="x", color="k", ms=7, zorder=4)
@@ -559,6 +597,11 @@ def write_report(report: WorkspaceReport, robot: Robot, out_dir) -> dict[str, Pa
     return paths
 
 
+def _litres(sm: SideMetrics) -> str:
+    v = sm.convex_hull_volume_m3
+    return "n/a" if v is None else f"{v * 1e3:.2f} L"
+
+
 def format_headline(report: WorkspaceReport) -> str:
     """The numbers the paper quotes, per set and side, as a few lines of text."""
     lines = []
@@ -574,10 +617,12 @@ def format_headline(report: WorkspaceReport) -> str:
             lines.append(
                 f"  {sm.side:5s} n={sm.n_samples:,}  pinch z {sm.pinch_height_min_m:.4f}.."
                 f"{sm.pinch_height_max_m:.4f} m  arm base z {sm.arm_base_height_m:.4f} m  "
-                f"y {sm.y_min_m:+.3f}..{sm.y_max_m:+.3f} m  hull {sm.convex_hull_volume_m3 * 1e3:.2f} L")
+                f"y {sm.y_min_m:+.3f}..{sm.y_max_m:+.3f} m  hull {_litres(sm)}")
         o = m.overlap
-        lines.append(f"  overlap {o.overlap_volume_m3 * 1e6:.0f} cm^3 ({o.overlap_voxels} voxels of "
-                     f"{o.voxel_size_m * 100:g} cm), y {o.overlap_y_min_m}..{o.overlap_y_max_m} m, "
+        span = (f"y {o.overlap_y_min_m:+.2f}..{o.overlap_y_max_m:+.2f} m"
+                if o.overlap_voxels else "empty")
+        lines.append(f"  overlap {o.overlap_volume_m3 * 1e6:.0f} cm^3 ({o.overlap_voxels} voxels "
+                     f"of {o.voxel_size_m * 100:g} cm), {span}, "
                      f"crosses y = 0: {o.crosses_centreline}")
         t = m.trunk_mount["left"]
         if t is not None:

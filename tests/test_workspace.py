@@ -158,17 +158,55 @@ def test_hull_volume_extents_and_trunk_comparison_by_hand():
     assert ws.trunk_mount_comparison("left", pts[:0], base) is None
 
 
+def _own_calf_pairs(robot, side):
+    """coal objects of the gripper/finger/yaw-servo boxes and the own calf, built by hand."""
+    p = robot.arm_joint_names(side)[0][:2]
+    parts = [f"{p}_arm_pitch_link", f"{p}_gripper_base", f"{p}_finger_a", f"{p}_finger_b"]
+    gos = robot.collision_model.geometryObjects
+    movers = [g for g in gos if g.name.rsplit("_", 1)[0] in parts]
+    calf = [g for g in gos if g.name.startswith(f"{p}_calf")]
+    assert len(movers) == 5 and len(calf) == 2
+    return [(a, b) for a in movers for b in calf]
+
+
+def _any_contact(robot, q, pairs):
+    import coal
+
+    pin.forwardKinematics(robot.model, robot.data, q)
+    for a, b in pairs:
+        ma = robot.data.oMi[a.parentJoint] * a.placement
+        mb = robot.data.oMi[b.parentJoint] * b.placement
+        res = coal.CollisionResult()
+        coal.collide(a.geometry, coal.Transform3s(ma.rotation, ma.translation), b.geometry,
+                     coal.Transform3s(mb.rotation, mb.translation), coal.CollisionRequest(), res)
+        if res.isCollision():
+            return True
+    return False
+
+
+def test_own_calf_checker_clear_in_stance(robot, q_stand):
+    for side in ("left", "right"):
+        c = ws.OwnCalfChecker(robot, side)
+        assert len(c.pair_names) == 10 and not c.in_collision(q_stand)
+
+
 @pytest.mark.parametrize("side", ["left", "right"])
 def test_collision_free_mask_equals_plain_coal_check(robot, q_stand, side):
-    """The vectorised floor shortcut changes nothing: same mask as coal on every sample."""
+    """The vectorised floor shortcut changes nothing: same mask as coal on every sample, with
+    the own-calf pairs checked by hand with coal.collide."""
     s = ws.sample(robot, side, 400, seed=21, collision_free=True)
     checker = CollisionChecker(robot, sides=(side,))
+    own = _own_calf_pairs(robot, side)
     q = q_stand.copy()
     expected = np.empty(400, dtype=bool)
+    own_hits = 0
     for k, a in enumerate(s.arm_q):
         q[robot.arm_q_indices(side)] = a
-        expected[k] = s.points[k, 2] >= 0 and not checker.in_collision(q)
+        hit_own = _any_contact(robot, q, own)
+        own_hits += hit_own
+        expected[k] = s.points[k, 2] >= 0 and not checker.in_collision(q) and not hit_own
     assert np.array_equal(s.collision_free, expected)
+    assert own_hits > 0      # the gripper does swing into its own calf
     assert 0 < expected.sum() < 400
     assert s.filtered.n_samples == expected.sum()
     assert s.filtered.pinch_height_min_m >= s.raw.pinch_height_min_m

@@ -83,10 +83,11 @@ def main() -> None:
     big = args.big
     arm_q = np.random.default_rng(1).uniform(chain.lower, chain.upper, (big, 3))
     io_mb = 2 * arm_q.nbytes / 1e6
-    tracemalloc.start()
     t = time.perf_counter()
-    res = chain.fk(arm_q)
+    chain.fk(arm_q)
     t_big = time.perf_counter() - t
+    tracemalloc.start()                      # a second run, traced, for the allocations
+    res = chain.fk(arm_q)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     working_mb = (peak - res.nbytes) / 1e6

@@ -1,7 +1,9 @@
 """Collision checking of the new arm parts against the robot and the floor (Pinocchio + coal).
 
-The pairs checked are every arm geometry against every geometry of the robot that is not part of
-the same rigid chain it rides on (its own calf and arm links), plus the floor plane z = 0.
+The pairs checked are every arm geometry against the floor plane z = 0 and every geometry of the
+robot, except contacts built into the design: the rail housing and carriage with their own calf,
+and the parts of one arm with each other (the carriage runs along the housing, the servos sit on
+it). The parts the pitch joint swings are checked against their own calf.
 """
 
 from __future__ import annotations
@@ -46,32 +48,34 @@ class CollisionChecker:
     pair_names: list[tuple[str, str]] = field(init=False)
 
     def __post_init__(self) -> None:
-        gm = self.robot.collision_model.copy()
+        r = self.robot
+        gm = r.collision_model.copy()
         floor = pin.GeometryObject(FLOOR_NAME, 0, 0, pin.SE3.Identity(),
                                    coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0))
         floor_id = gm.addGeometryObject(floor)
         names = [g.name for g in gm.geometryObjects]
-        pairs = []
+        pairs: set[tuple[int, int]] = set()
         for side in self.sides:
             p = side_prefix(side)
-            own_chain = (f"{p}_calf",) + tuple(f"{p}_{s}" for s in ARM_LINK_SUFFIXES)
+            # parts the pitch joint carries swing freely; the housing and carriage ride on the calf
+            carried = set(r.model.subtrees[r.joint_id(r.arm_joint_names(side)[1])])
             for i, a in enumerate(names):
                 if not _is_arm_geometry(a, p):
                     continue
-                pairs.append((i, floor_id))
+                pairs.add((i, floor_id))
+                swings = gm.geometryObjects[i].parentJoint in carried
                 for j, b in enumerate(names):
-                    if j == floor_id or b.startswith(own_chain):
+                    if j in (i, floor_id):
                         continue
-                    # count a pair with the other arm once only
-                    other_arm = any(_is_arm_geometry(b, side_prefix(s)) for s in SIDES)
-                    if other_arm and j < i:
+                    if _is_arm_geometry(b, p) or (b.startswith(f"{p}_calf") and not swings):
                         continue
-                    pairs.append((i, j))
-        for i, j in pairs:
+                    pairs.add((min(i, j), max(i, j)))
+        ordered = sorted(pairs)
+        for i, j in ordered:
             gm.addCollisionPair(pin.CollisionPair(i, j))
         self.geometry_model = gm
         self.geometry_data = pin.GeometryData(gm)
-        self.pair_names = [(names[i], names[j]) for i, j in pairs]
+        self.pair_names = [(names[i], names[j]) for i, j in ordered]
 
     def colliding_pairs(self, q) -> list[tuple[str, str]]:
         """Names of every checked pair that is in contact at q (empty when clear)."""

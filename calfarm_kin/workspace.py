@@ -23,7 +23,7 @@ from .model import Robot, check_side
 
 __all__ = [
     "SCHEMA", "VOXEL_SIZE_M", "TRUNK_MOUNT_HEIGHT_M", "METHODS",
-    "OwnCalfChecker", "SideMetrics", "OverlapMetrics", "TrunkMountComparison", "SetMetrics", "SideSample",
+    "SideMetrics", "OverlapMetrics", "TrunkMountComparison", "SetMetrics", "SideSample",
     "WorkspaceReport", "pinch_points", "sample_arm_q", "sample", "side_metrics", "voxel_overlap",
     "trunk_mount_comparison", "set_metrics", "analyse", "distal_floor_contact",
     "geometry_vertices", "stance_outline", "plot_views", "write_report", "format_headline",
@@ -347,42 +347,6 @@ class SideSample:
         return self.raw if which == "raw" else self.filtered
 
 
-@dataclass
-class OwnCalfChecker:
-    """The arm parts the pitch joint carries (yaw servo, gripper, fingers) against the arm's own
-    calf, with coal.
-
-    `CollisionChecker` leaves the own calf out entirely (the rail housing is bolted to it), but
-    the yaw joint can swing the gripper tube through it, so the workspace checks these pairs too.
-    """
-
-    robot: Robot
-    side: str
-    geometry_model: pin.GeometryModel = field(init=False)
-    geometry_data: pin.GeometryData = field(init=False)
-    pair_names: list[tuple[str, str]] = field(init=False)
-
-    def __post_init__(self) -> None:
-        r, p = self.robot, side_prefix(self.side)
-        gm = r.collision_model.copy()
-        names = [g.name for g in gm.geometryObjects]
-        carried = set(r.model.subtrees[r.joint_id(r.arm_joint_names(self.side)[1])])
-        movers = [i for i, g in enumerate(gm.geometryObjects) if g.parentJoint in carried]
-        calf = [i for i, n in enumerate(names) if n.startswith(f"{p}_calf")]
-        if not movers or not calf:
-            raise ValueError(f"no {p} arm or calf collision geometry in {r.urdf_path}")
-        for i in movers:
-            for j in calf:
-                gm.addCollisionPair(pin.CollisionPair(i, j))
-        self.geometry_model = gm
-        self.geometry_data = pin.GeometryData(gm)
-        self.pair_names = [(names[i], names[j]) for i in movers for j in calf]
-
-    def in_collision(self, q) -> bool:
-        return bool(pin.computeCollisions(self.robot.model, self.robot.data, self.geometry_model,
-                                          self.geometry_data, self.robot.check_q(q), True))
-
-
 def _collision_free_mask(robot: Robot, side: str, q: np.ndarray, chain: ArmChain,
                          arm_q: np.ndarray, points: np.ndarray, progress: bool) -> np.ndarray:
     """Samples whose pinch point is above the floor and whose arm parts touch neither the robot
@@ -392,7 +356,7 @@ def _collision_free_mask(robot: Robot, side: str, q: np.ndarray, chain: ArmChain
 
     free = points[:, 2] >= 0.0
     free &= ~distal_floor_contact(chain, _distal_local_points(robot, side, q), arm_q)
-    checkers = (CollisionChecker(robot, sides=(side,)), OwnCalfChecker(robot, side))
+    checker = CollisionChecker(robot, sides=(side,))
     todo = np.flatnonzero(free)
     qq = q.copy()
     idx = robot.arm_q_indices(side)
@@ -403,7 +367,7 @@ def _collision_free_mask(robot: Robot, side: str, q: np.ndarray, chain: ArmChain
         bar = tqdm(total=len(todo), desc=f"collisions {side}", unit="sample", leave=False)
     for k, i in enumerate(todo):
         qq[idx] = arm_q[i]
-        if any(c.in_collision(qq) for c in checkers):
+        if checker.in_collision(qq):
             free[i] = False
         if bar is not None and k % 1000 == 999:
             bar.update(1000)

@@ -184,10 +184,12 @@ def _any_contact(robot, q, pairs):
     return False
 
 
-def test_own_calf_checker_clear_in_stance(robot, q_stand):
+def test_checker_holds_the_gripper_against_its_own_calf(robot, q_stand):
     for side in ("left", "right"):
-        c = ws.OwnCalfChecker(robot, side)
-        assert len(c.pair_names) == 10 and not c.in_collision(q_stand)
+        c = CollisionChecker(robot, sides=(side,))
+        p = robot.arm_joint_names(side)[0][:2]
+        own = [pn for pn in c.pair_names if any(n.startswith(f"{p}_calf") for n in pn)]
+        assert len(own) == 10 and not c.in_collision(q_stand)
 
 
 @pytest.mark.parametrize("side", ["left", "right"])
@@ -204,7 +206,8 @@ def test_collision_free_mask_equals_plain_coal_check(robot, q_stand, side):
         q[robot.arm_q_indices(side)] = a
         hit_own = _any_contact(robot, q, own)
         own_hits += hit_own
-        expected[k] = s.points[k, 2] >= 0 and not checker.in_collision(q) and not hit_own
+        expected[k] = s.points[k, 2] >= 0 and not checker.in_collision(q)
+        assert not hit_own or checker.in_collision(q)
     assert np.array_equal(s.collision_free, expected)
     assert own_hits > 0      # the gripper does swing into its own calf
     assert 0 < expected.sum() < 400

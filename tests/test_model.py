@@ -232,3 +232,9 @@ def test_every_design_number_has_unit_and_source():
         assert p.unit and len(p.source) > 10, p.name
     with pytest.raises(KeyError, match="known"):
         ck.param("no_such_thing")
+
+
+def test_one_sided_checker_keeps_pairs_with_the_other_arm(robot):
+    right = CollisionChecker(robot, sides=("right",))
+    assert any(a.startswith("FL_gripper") or b.startswith("FL_gripper") for a, b in right.pair_names)
+    assert len(set(right.pair_names)) == len(right.pair_names)

@@ -51,7 +51,103 @@ def _cmd_urdf(args) -> int:
     return 0
 
 
-_COMMANDS = [_add_info, _add_urdf]
+def _add_view(sub) -> None:
+    p = sub.add_parser("view", help="show the robot in Meshcat; serves on 127.0.0.1 until Ctrl-C",
+                       description="Start a Meshcat server (127.0.0.1 only unless --host), show "
+                                   "the robot with its pinch points and support polygon, print "
+                                   "the URL and keep serving until interrupted.")
+    p.add_argument("--q", metavar="FILE", help="configuration to show (.npy, .json or text; "
+                                               "Pinocchio order, nq = 27); default: standing")
+    p.add_argument("--workspace", action="store_true",
+                   help="overlay both arms' workspace point clouds (left blue, right red)")
+    p.add_argument("--samples", type=int, default=1500,
+                   help="workspace samples per arm (default 1500)")
+    p.add_argument("--target", nargs=3, type=float, metavar=("X", "Y", "Z"),
+                   help="IK target [m, world]: shown, and the arm moved to it by track-mode IK")
+    p.add_argument("--side", choices=["left", "right"],
+                   help="arm for --target (default: the one whose base is nearer)")
+    p.add_argument("--replay", metavar="LOG",
+                   help="trajectory log (.json or .npz with t_s and q) to play in the animation "
+                        "player")
+    p.add_argument("--fps", type=float, default=30.0, help="animation frame rate (default 30)")
+    p.add_argument("--html", metavar="FILE",
+                   help="also write a self-contained HTML snapshot of the scene to FILE")
+    p.add_argument("--port", type=int, default=None, help="web port (default: a free one)")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address the web page listens on (default 127.0.0.1; e.g. 0.0.0.0 "
+                        "opts in to every interface)")
+    p.set_defaults(func=_cmd_view)
+
+
+def _cmd_view(args) -> int:
+    import signal
+    import time
+
+    import numpy as np
+
+    from .model import load_robot
+    from .viz import (Viewer, ViewerServerError, load_configuration, load_trajectory,
+                      sample_workspace_points, track_target)
+
+    robot = load_robot()
+    q = load_configuration(args.q, robot) if args.q else robot.standing_configuration()
+    traj = load_trajectory(args.replay, robot) if args.replay else None
+    if args.side and not args.target:
+        raise ValueError("--side only applies together with --target X Y Z")
+    try:
+        viewer = Viewer(robot, host=args.host, port=args.port, q=q)
+    except ViewerServerError as exc:
+        print(f"calfarm view: error: {exc}", file=sys.stderr)
+        return 2
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    try:
+        viewer.show_pinch_points()
+        viewer.show_support_polygon()
+        if args.workspace:
+            try:  # the workspace module, where it exists, owns how the clouds are sampled
+                from .workspace import sample_workspace
+            except ImportError:  # FALLBACK until calfarm_kin.workspace lands: FK sampling here
+                sample_workspace = None
+            if sample_workspace is not None:
+                clouds = {}
+                for s in ("left", "right"):
+                    res = sample_workspace(robot, s, n=args.samples)
+                    clouds[s] = np.asarray(getattr(res, "points", res))
+            else:
+                clouds = {s: sample_workspace_points(robot, q, s, n=args.samples)
+                          for s in ("left", "right")}
+            viewer.add_workspace(clouds)
+            print("workspace: " + ", ".join(f"{s} {len(c)} points" for s, c in clouds.items()))
+        if args.target:
+            target = np.array(args.target)
+            side = args.side or min(("left", "right"), key=lambda s: np.linalg.norm(
+                robot.arm_base_point(q, s) - target))
+            viewer.add_target("goal", target)
+            for _ in range(60):
+                q = track_target(robot, q, target, side)
+            viewer.display(q)
+            err_mm = 1e3 * np.linalg.norm(robot.pinch_point(q, side) - target)
+            verdict = "reached" if err_mm < 1.0 else "best effort, not reachable"
+            print(f"target: {side} pinch point {err_mm:.2f} mm from it ({verdict})")
+        if traj is not None:
+            frames = viewer.animate(traj, fps=args.fps)
+            print(f"replay: {len(traj.times_s)} samples, {traj.duration_s:.2f} s, "
+                  f"{frames} frames at {args.fps:g} fps")
+        if args.html:
+            print(f"snapshot: {viewer.export_html(args.html)}")
+        print(f"serving {viewer.url}  (Ctrl-C to stop)", flush=True)
+        while viewer.alive():
+            time.sleep(0.25)
+        print("calfarm view: error: the Meshcat server stopped unexpectedly", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("stopped", flush=True)
+        return 0
+    finally:
+        viewer.close()
+
+
+_COMMANDS = [_add_info, _add_urdf, _add_view]
 
 
 def build_parser() -> argparse.ArgumentParser:

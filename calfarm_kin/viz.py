@@ -1,0 +1,777 @@
+"""Meshcat visualisation of the robot: a viewer that persists, overlays, animation, HTML export.
+
+The toolkit starts its own Meshcat server in a child process whose web and ZeroMQ sockets are
+bound to 127.0.0.1 (meshcat's own `meshcat-server` listens on every interface); `host=` opts the
+web page in to other interfaces, the ZeroMQ command socket always stays on 127.0.0.1. Overlays
+take plain numpy inputs (points (N, 3), positions (3,), poses as SE3 or 4x4, polygon vertices), so
+they need nothing from the workspace, IK or simulation modules.
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import io
+import json
+import os
+import selectors
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import meshcat
+import meshcat.geometry as mg
+import numpy as np
+import pinocchio as pin
+from meshcat.animation import Animation
+from pinocchio.visualize import MeshcatVisualizer
+from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTransform
+
+from .design import SIDES
+from .model import Robot, check_side, load_robot
+
+__all__ = [
+    "DEFAULT_HOST",
+    "MeshcatServer",
+    "ViewerServerError",
+    "start_server",
+    "Trajectory",
+    "save_trajectory",
+    "load_trajectory",
+    "load_configuration",
+    "Viewer",
+    "get_viewer",
+    "side_colour",
+    "support_polygon_xy",
+    "sample_workspace_points",
+    "track_target",
+]
+
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_WEB_PORT = 7000
+ROBOT_NODE = "robot"
+OVERLAY_NODE = "overlays"
+TRAJECTORY_FORMAT = "calfarm-trajectory"
+_STARTUP_TIMEOUT_S = 30.0
+
+
+class ViewerServerError(RuntimeError):
+    """The Meshcat server could not start (port taken, bad host, child died)."""
+
+
+# -- the server ------------------------------------------------------------------------------
+
+
+def _serve_main(argv: list[str]) -> int:
+    """Child-process entry: run a Meshcat bridge on `--host`/`--port`, ZeroMQ on 127.0.0.1.
+
+    Prints one JSON line (the URLs, or {"error": ...}) on stdout, then serves until killed or
+    until the parent process is gone.
+    """
+    import argparse
+    import errno
+
+    import tornado.httpserver
+    import tornado.ioloop
+    import tornado.netutil
+    import zmq
+    from meshcat.servers.zmqserver import ZMQWebSocketBridge
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--host", default=DEFAULT_HOST)
+    ap.add_argument("--port", type=int, default=0)
+    ap.add_argument("--parent-pid", type=int, default=0)
+    args = ap.parse_args(argv)
+
+    class _Bridge(ZMQWebSocketBridge):
+        """meshcat's bridge with its web app bound to one address (theirs binds to all)."""
+
+        def make_app(self):
+            app = super().make_app()
+
+            def listen(port, **kwargs):
+                sockets = tornado.netutil.bind_sockets(port, address=args.host)
+                server = tornado.httpserver.HTTPServer(app, **kwargs)
+                server.add_sockets(sockets)
+                self.bound_web_port = sockets[0].getsockname()[1]
+                return server
+
+            app.listen = listen
+            return app
+
+        def setup_zmq(self, url):
+            zmq_socket, zmq_stream, _ = super().setup_zmq(url)
+            return zmq_socket, zmq_stream, zmq_socket.getsockopt_string(zmq.LAST_ENDPOINT)
+
+    def report(obj) -> None:
+        sys.stdout.write(json.dumps(obj) + "\n")
+        sys.stdout.flush()
+
+    try:
+        bridge = _Bridge(zmq_url=f"tcp://{DEFAULT_HOST}:*", host=args.host, port=args.port)
+    except OSError as exc:
+        if exc.errno == errno.EADDRINUSE:
+            msg = (f"port {args.port} on {args.host} is already in use; choose another with "
+                   f"--port (or leave it out to take a free one)")
+        elif exc.errno == errno.EADDRNOTAVAIL:
+            msg = f"cannot listen on host {args.host!r}: no such local address"
+        else:
+            msg = f"cannot listen on {args.host}:{args.port}: {exc}"
+        report({"error": msg})
+        return 1
+    except Exception as exc:  # zmq or tornado failing in an unexpected way
+        report({"error": f"meshcat server failed to start: {type(exc).__name__}: {exc}"})
+        return 1
+    port = bridge.bound_web_port
+    bridge.fileserver_port = port
+    url_host = f"[{args.host}]" if ":" in args.host else args.host
+    bridge.web_url = f"http://{url_host}:{port}/static/"
+    report({"zmq_url": bridge.zmq_url, "web_url": bridge.web_url, "port": port,
+            "pid": os.getpid()})
+    # stdout is a pipe nobody reads any more; meshcat prints on every websocket event
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+
+    if args.parent_pid:
+        def exit_if_orphaned():
+            if not _pid_alive(args.parent_pid):
+                tornado.ioloop.IOLoop.current().stop()
+        tornado.ioloop.PeriodicCallback(exit_if_orphaned, 1000).start()
+    try:
+        bridge.run()
+    except KeyboardInterrupt:
+        pass
+    return 0
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+@dataclass
+class MeshcatServer:
+    """A Meshcat server child process started by this toolkit."""
+
+    process: subprocess.Popen
+    host: str
+    port: int
+    web_url: str
+    zmq_url: str
+    log_path: Path | None = None
+
+    @property
+    def pid(self) -> int:
+        return self.process.pid
+
+    def running(self) -> bool:
+        return self.process.poll() is None
+
+    def listening_addresses(self) -> list[tuple[str, int]]:
+        """(ip, port) of every socket the server process listens on, read from the OS."""
+        import psutil
+
+        proc = psutil.Process(self.process.pid)
+        conns = proc.net_connections(kind="inet")
+        return sorted({(c.laddr.ip, c.laddr.port) for c in conns
+                       if c.status == psutil.CONN_LISTEN})
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """Terminate the server and wait for it; idempotent."""
+        if self.process.poll() is None:
+            self.process.terminate()
+            try:
+                self.process.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(timeout=timeout_s)
+        if self.process.stdout is not None:
+            self.process.stdout.close()
+        if self.log_path is not None and self.log_path.exists():
+            self.log_path.unlink()
+
+
+def start_server(host: str = DEFAULT_HOST, port: int | None = None,
+                 timeout_s: float = _STARTUP_TIMEOUT_S) -> MeshcatServer:
+    """Start a Meshcat server whose web page listens on `host` only (ZeroMQ on 127.0.0.1).
+
+    `port=None` takes a free port; a taken port raises ViewerServerError saying so.
+    """
+    if port is not None and not (0 < int(port) < 65536):
+        raise ValueError(f"port must be within 1..65535, got {port!r}")
+    package_parent = str(Path(__file__).resolve().parents[1])
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (package_parent, env.get("PYTHONPATH")) if p)
+    cmd = [sys.executable, "-u", "-c",
+           "import sys; from calfarm_kin.viz import _serve_main; "
+           "sys.exit(_serve_main(sys.argv[1:]))",
+           "--host", host, "--port", str(0 if port is None else int(port)),
+           "--parent-pid", str(os.getpid())]
+    # the child's stderr (meshcat's per-connection chatter, tracebacks) goes to a log file
+    log = tempfile.NamedTemporaryFile(prefix="calfarm-meshcat-", suffix=".log", delete=False)
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, env=env,
+                            start_new_session=True)
+    log.close()
+    line = _read_line(proc, timeout_s)
+    try:
+        info = json.loads(line) if line else {}
+    except json.JSONDecodeError:
+        info = {}
+    if "web_url" not in info:
+        proc.kill()
+        proc.communicate(timeout=5)
+        err = Path(log.name).read_text(errors="replace").strip().splitlines()
+        os.unlink(log.name)
+        why = info.get("error") or (err[-1] if err else
+                                    f"no answer within {timeout_s:g} s")
+        raise ViewerServerError(f"Meshcat server could not start: {why}")
+    server = MeshcatServer(process=proc, host=host, port=int(info["port"]),
+                           web_url=info["web_url"], zmq_url=info["zmq_url"],
+                           log_path=Path(log.name))
+    atexit.register(server.stop)
+    return server
+
+
+def _read_line(proc: subprocess.Popen, timeout_s: float) -> str:
+    """First stdout line of the child, or '' if it exits or stays silent for timeout_s."""
+    sel = selectors.DefaultSelector()
+    sel.register(proc.stdout, selectors.EVENT_READ)
+    deadline = time.monotonic() + timeout_s
+    try:
+        while time.monotonic() < deadline:
+            if sel.select(timeout=0.1):
+                return proc.stdout.readline().decode(errors="replace").strip()
+            if proc.poll() is not None:
+                return ""
+    finally:
+        sel.close()
+    return ""
+
+
+# -- trajectory logs -------------------------------------------------------------------------
+
+
+@dataclass
+class Trajectory:
+    """Time-stamped configurations: times_s (T,) strictly increasing, q (T, nq) Pinocchio order."""
+
+    times_s: np.ndarray
+    q: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.times_s = np.asarray(self.times_s, dtype=float).reshape(-1)
+        self.q = np.atleast_2d(np.asarray(self.q, dtype=float))
+        if self.q.shape[0] != self.times_s.shape[0]:
+            raise ValueError(f"trajectory needs one q per time stamp: {self.times_s.shape[0]} "
+                             f"times, {self.q.shape[0]} configurations")
+        if self.times_s.size == 0:
+            raise ValueError("trajectory is empty (no time stamps)")
+        if not (np.all(np.isfinite(self.times_s)) and np.all(np.isfinite(self.q))):
+            raise ValueError("trajectory times and q must be finite (found NaN or inf)")
+        if np.any(np.diff(self.times_s) <= 0):
+            raise ValueError("trajectory times must be strictly increasing")
+
+    @property
+    def duration_s(self) -> float:
+        return float(self.times_s[-1] - self.times_s[0])
+
+    def check(self, robot: Robot) -> "Trajectory":
+        if self.q.shape[1] != robot.model.nq:
+            raise ValueError(f"trajectory q has {self.q.shape[1]} columns, the robot has "
+                             f"nq = {robot.model.nq} (Pinocchio order)")
+        return self
+
+
+def save_trajectory(path: str | Path, times_s, q, joint_names: list[str] | None = None) -> Path:
+    """Write a trajectory log: `.json` ({"format", "version", "t_s", "q"}) or `.npz` (t_s, q)."""
+    traj = Trajectory(times_s, q)
+    path = Path(path)
+    if path.suffix == ".json":
+        doc = {"format": TRAJECTORY_FORMAT, "version": 1, "q_order": "pinocchio",
+               "t_s": traj.times_s.tolist(), "q": traj.q.tolist()}
+        if joint_names is not None:
+            doc["joint_names"] = list(joint_names)
+        path.write_text(json.dumps(doc))
+    elif path.suffix == ".npz":
+        np.savez(path, t_s=traj.times_s, q=traj.q)
+    else:
+        raise ValueError(f"trajectory log must end in .json or .npz, got {path.name!r}")
+    return path
+
+
+def load_trajectory(path: str | Path, robot: Robot | None = None) -> Trajectory:
+    """Read a `.json` or `.npz` trajectory log (see `save_trajectory`); checks nq if given a robot."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"trajectory log not found: {path}")
+    if path.suffix == ".npz":
+        with np.load(path) as data:
+            missing = {"t_s", "q"} - set(data.files)
+            if missing:
+                raise ValueError(f"{path.name} lacks array(s) {sorted(missing)}; a trajectory "
+                                 f".npz holds t_s (T,) and q (T, nq)")
+            traj = Trajectory(data["t_s"], data["q"])
+    elif path.suffix == ".json":
+        try:
+            doc = json.loads(path.read_text())
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path.name} is not valid JSON: {exc}") from None
+        if not isinstance(doc, dict) or "t_s" not in doc or "q" not in doc:
+            raise ValueError(f"{path.name} must be a JSON object with keys 't_s' and 'q'")
+        if doc.get("format", TRAJECTORY_FORMAT) != TRAJECTORY_FORMAT:
+            raise ValueError(f"{path.name} has format {doc['format']!r}, expected "
+                             f"{TRAJECTORY_FORMAT!r}")
+        traj = Trajectory(doc["t_s"], doc["q"])
+    else:
+        raise ValueError(f"trajectory log must end in .json or .npz, got {path.name!r}")
+    return traj.check(robot) if robot is not None else traj
+
+
+def load_configuration(path: str | Path, robot: Robot) -> np.ndarray:
+    """q from a file: `.npy`, `.json` (a list, or {"q": [...]}) or whitespace-separated text."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"configuration file not found: {path}")
+    if path.suffix == ".npy":
+        q = np.load(path)
+    elif path.suffix == ".json":
+        try:
+            doc = json.loads(path.read_text())
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{path.name} is not valid JSON: {exc}") from None
+        q = doc["q"] if isinstance(doc, dict) and "q" in doc else doc
+    else:
+        try:
+            q = np.loadtxt(path, dtype=float).reshape(-1)
+        except ValueError as exc:
+            raise ValueError(f"{path.name} is not whitespace-separated numbers: {exc}") from None
+    try:
+        q = np.asarray(q, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{path.name} does not hold a list of numbers") from None
+    return robot.check_q(q)
+
+
+# -- robot-derived overlay inputs (plain numpy out) ------------------------------------------
+
+
+def side_colour(robot: Robot, side: str) -> tuple[float, float, float]:
+    """RGB of one arm's tube in the URDF (left blue, right red), used for its overlays too."""
+    prefix = "FL" if check_side(side) == "left" else "FR"
+    name = f"{prefix}_gripper_base_0"
+    vm = robot.visual_model
+    if vm is None or not vm.existGeometryName(name):
+        return (0.12, 0.35, 0.90) if side == "left" else (0.88, 0.15, 0.15)
+    return tuple(float(c) for c in vm.geometryObjects[vm.getGeometryId(name)].meshColor[:3])
+
+
+def support_polygon_xy(robot: Robot, q, contact_tol_m: float = 0.005) -> np.ndarray:
+    """(K, 2) counter-clockwise convex hull of the feet within contact_tol_m of the lowest one."""
+    from scipy.spatial import ConvexHull
+
+    q = robot.check_q(q)
+    pin.forwardKinematics(robot.model, robot.data, q)
+    pin.updateFramePlacements(robot.model, robot.data)
+    feet = np.array([robot.data.oMf[robot.frame_id(f"{leg}_foot")].translation
+                     for leg in ("FL", "FR", "RR", "RL")])
+    down = feet[feet[:, 2] <= feet[:, 2].min() + contact_tol_m][:, :2]
+    if len(down) < 3:
+        return down
+    hull = ConvexHull(down)
+    return down[hull.vertices]
+
+
+def sample_workspace_points(robot: Robot, q, side: str, n: int = 2000, seed: int = 0,
+                            collision_free: bool = True) -> np.ndarray:
+    """(M, 3) pinch points of random arm configurations within limits (legs held at q).
+
+    Used when `calfarm_kin.workspace` is not available; uniform in joint space, so denser where
+    the map from joints to points is compressive. Colliding samples are dropped when asked.
+    """
+    q = robot.check_q(q).copy()
+    if n < 1:
+        raise ValueError(f"n must be at least 1, got {n}")
+    rng = np.random.default_rng(seed)
+    lo, hi = robot.arm_limits(side)
+    idx = robot.arm_q_indices(side)
+    fid = robot.frame_id(robot.pinch_frame_name(side))
+    checker = None
+    if collision_free:
+        from .collision import CollisionChecker
+        checker = CollisionChecker(robot, sides=(side,))
+    pts = []
+    for arm_q in rng.uniform(lo, hi, size=(n, 3)):
+        q[idx] = arm_q
+        if checker is not None and checker.in_collision(q):
+            continue
+        pin.forwardKinematics(robot.model, robot.data, q)
+        pts.append(pin.updateFramePlacement(robot.model, robot.data, fid).translation.copy())
+    return np.array(pts).reshape(-1, 3)
+
+
+def track_target(robot: Robot, q, target, side: str, steps: int = 5,
+                 damping: float = 1e-2) -> np.ndarray:
+    """q with one arm moved toward `target` by damped least squares on the pinch position.
+
+    Prefers `calfarm_kin.ik.solve_dls(..., mode="track")` when that module exists.
+    """
+    target = np.asarray(target, dtype=float).reshape(3)
+    try:
+        from .ik import solve_dls
+    except ImportError:
+        solve_dls = None
+    if solve_dls is not None:
+        result = solve_dls(robot, target, side, q=q, mode="track")
+        return np.asarray(getattr(result, "q", result), dtype=float)
+    # --- FALLBACK until calfarm_kin.ik lands: a few clipped DLS steps (remove with it) ---
+    q = robot.check_q(q).copy()
+    idx_q, idx_v = robot.arm_q_indices(side), robot.arm_v_indices(side)
+    lo, hi = robot.arm_limits(side)
+    fid = robot.frame_id(robot.pinch_frame_name(side))
+    for _ in range(steps):
+        pin.computeJointJacobians(robot.model, robot.data, q)
+        pin.updateFramePlacements(robot.model, robot.data)
+        err = target - robot.data.oMf[fid].translation
+        J = pin.getFrameJacobian(robot.model, robot.data, fid,
+                                 pin.LOCAL_WORLD_ALIGNED)[:3, idx_v]
+        free = np.ones(3, dtype=bool)
+        for _ in range(3):  # joints a step would push past a limit are held there, the rest re-solved
+            dq = np.zeros(3)
+            Jf = J[:, free]
+            dq[free] = Jf.T @ np.linalg.solve(Jf @ Jf.T + damping ** 2 * np.eye(3), err)
+            hit = free & ((q[idx_q] + dq < lo) | (q[idx_q] + dq > hi))
+            if not hit.any():
+                break
+            free &= ~hit
+        q[idx_q] = np.clip(q[idx_q] + dq, lo, hi)
+    return q
+    # --- end FALLBACK ---
+
+
+# -- the viewer ------------------------------------------------------------------------------
+
+
+def _rgb_int(rgb) -> int:
+    r, g, b = (int(round(255 * float(np.clip(c, 0.0, 1.0)))) for c in rgb[:3])
+    return (r << 16) | (g << 8) | b
+
+
+def _as_matrix(pose) -> np.ndarray:
+    if isinstance(pose, pin.SE3):
+        return pose.homogeneous
+    m = np.asarray(pose, dtype=float)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise ValueError(f"a pose must be a pinocchio.SE3 or a finite 4x4 matrix, got shape "
+                         f"{m.shape}")
+    return m
+
+
+def _as_points(points, what: str) -> np.ndarray:
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"{what} must be an array of shape (N, 3) in metres, got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ValueError(f"{what} must be finite (found NaN or inf)")
+    return p
+
+
+def _check_name(name: str) -> str:
+    if not isinstance(name, str) or not name.strip("/") or any(not part for part in
+                                                              name.strip("/").split("/")):
+        raise ValueError(f"overlay name must be a non-empty path like 'workspace/left', "
+                         f"got {name!r}")
+    return name.strip("/")
+
+
+class Viewer:
+    """The robot in Meshcat at any q, with named overlays, animation and HTML export.
+
+    With no `zmq_url`, starts a server bound to `host` (127.0.0.1 by default) and owns it;
+    with a `zmq_url`, attaches to a running server. `viewer.url` is the page to open.
+    """
+
+    def __init__(self, robot: Robot | None = None, *, zmq_url: str | None = None,
+                 host: str = DEFAULT_HOST, port: int | None = None, q=None):
+        self.robot = robot if robot is not None else load_robot()
+        if self.robot.visual_model is None:
+            raise ValueError("the robot was loaded without visuals; use load_robot(visual=True)")
+        self.server: MeshcatServer | None = None
+        if zmq_url is None:
+            self.server = start_server(host=host, port=port)
+            zmq_url = self.server.zmq_url
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL itself
+            self.vis = meshcat.Visualizer(zmq_url=zmq_url)
+        self.url: str = self.server.web_url if self.server else self.vis.url()
+        self._pviz = MeshcatVisualizer(self.robot.model, None, _own_mesh_materials(
+            self.robot.visual_model))
+        self._pviz.initViewer(viewer=self.vis)
+        self._pviz.loadViewerModel(rootNodeName=ROBOT_NODE)
+        self._overlays: dict[str, bool] = {}
+        self._markers: set[str] = set()
+        self._set_camera()
+        self.q = self.robot.standing_configuration() if q is None else self.robot.check_q(q)
+        self.display(self.q)
+
+    # -- lifecycle -------------------------------------------------------------------------
+
+    def __enter__(self) -> "Viewer":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Stop the server this viewer started (an attached server is left running)."""
+        if self.server is not None:
+            self.server.stop()
+
+    def alive(self) -> bool:
+        return self.server is None or self.server.running()
+
+    def __repr__(self) -> str:
+        return f"<calfarm Viewer at {self.url}>"
+
+    def jupyter_cell(self, height: int = 480):
+        """An IPython HTML iframe of the live page (last expression of a notebook cell)."""
+        return self.vis.jupyter_cell(height=height)
+
+    # -- the robot -------------------------------------------------------------------------
+
+    def display(self, q) -> None:
+        """Place the robot at q (Pinocchio order) and move the pinch-point markers with it."""
+        self.q = self.robot.check_q(q).copy()
+        self._pviz.display(self.q)
+        for side in SIDES:
+            name = f"pinch/{side}"
+            if name in self._markers:
+                self._place(name, self.robot.pinch_point(self.q, side))
+
+    def set_robot_visible(self, visible: bool) -> None:
+        self.vis[ROBOT_NODE].set_property("visible", bool(visible))
+
+    def _set_camera(self) -> None:
+        # meshcat's camera sits in a y-up frame under /Cameras/default/rotated: (x, z, -y)
+        eye_m = np.array([0.80, -0.62, 0.50])
+        self.vis["/Cameras/default/rotated/<object>"].set_property(
+            "position", [eye_m[0], eye_m[2], -eye_m[1]])
+
+    # -- overlays --------------------------------------------------------------------------
+
+    @property
+    def overlays(self) -> list[str]:
+        """Names of the overlays in the scene, in the order they were added."""
+        return list(self._overlays)
+
+    def _node(self, name: str):
+        return self.vis[OVERLAY_NODE][_check_name(name)]
+
+    def _register(self, name: str) -> str:
+        name = _check_name(name)
+        self._overlays[name] = True
+        return name
+
+    def _place(self, name: str, position) -> None:
+        t = np.eye(4)
+        t[:3, 3] = position
+        self._node(name).set_transform(t)
+
+    def add_point_cloud(self, name: str, points, colour=(0.5, 0.5, 0.5),
+                        size_m: float = 0.006) -> str:
+        """Points (N, 3) [m] drawn as dots of one colour."""
+        pts = _as_points(points, "points")
+        name = self._register(name)
+        rgb = np.tile(np.asarray(colour, dtype=np.float32)[:3], (len(pts), 1))
+        self._node(name).set_object(mg.PointCloud(pts.T.astype(np.float32), rgb.T, size=size_m))
+        return name
+
+    def add_workspace(self, points_by_side: dict, size_m: float = 0.006) -> list[str]:
+        """Workspace clouds {side: (N, 3)} as 'workspace/left' (blue), 'workspace/right' (red)."""
+        names = []
+        for side, pts in points_by_side.items():
+            names.append(self.add_point_cloud(f"workspace/{check_side(side)}", pts,
+                                              side_colour(self.robot, side), size_m))
+        return names
+
+    def add_sphere(self, name: str, position, radius_m: float = 0.012,
+                   colour=(1.0, 0.8, 0.0), opacity: float = 1.0) -> str:
+        p = _as_points(np.reshape(position, (1, 3)), "position")[0]
+        name = self._register(name)
+        mat = mg.MeshPhongMaterial(color=_rgb_int(colour), opacity=opacity,
+                                   transparent=opacity < 1.0)
+        self._node(name).set_object(mg.Sphere(radius_m), mat)
+        self._place(name, p)
+        return name
+
+    def add_target(self, name: str, position, colour=(1.0, 0.8, 0.0),
+                   radius_m: float = 0.015) -> str:
+        """An IK target as a translucent sphere, named 'targets/<name>'."""
+        return self.add_sphere(f"targets/{name}", position, radius_m, colour, opacity=0.6)
+
+    def move_target(self, name: str, position) -> None:
+        self._place(f"targets/{name}", _as_points(np.reshape(position, (1, 3)), "position")[0])
+
+    def show_pinch_points(self, radius_m: float = 0.008) -> list[str]:
+        """Markers 'pinch/left', 'pinch/right' that follow the pinch points on every display()."""
+        names = []
+        for side in SIDES:
+            name = self.add_sphere(f"pinch/{side}", self.robot.pinch_point(self.q, side),
+                                   radius_m, side_colour(self.robot, side))
+            self._markers.add(name)
+            names.append(name)
+        return names
+
+    def add_frame(self, name: str, pose, axis_length_m: float = 0.08) -> str:
+        """Axes of a pose (SE3 or 4x4): x red, y green, z blue."""
+        m = _as_matrix(pose)
+        name = self._register(name)
+        self._node(name).set_object(mg.triad(axis_length_m))
+        self._node(name).set_transform(m)
+        return name
+
+    def add_polygon(self, name: str, vertices, z_m: float = 0.001,
+                    colour=(0.1, 0.75, 0.3)) -> str:
+        """A closed outline through vertices (K, 2) at height z_m, or (K, 3) as given."""
+        v = np.asarray(vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] not in (2, 3) or len(v) < 2:
+            raise ValueError(f"polygon vertices must be (K, 2) or (K, 3) with K >= 2, got "
+                             f"{v.shape}")
+        if v.shape[1] == 2:
+            v = np.column_stack([v, np.full(len(v), z_m)])
+        v = _as_points(v, "polygon vertices")
+        name = self._register(name)
+        closed = np.vstack([v, v[:1]]).T.astype(np.float32)
+        self._node(name).set_object(mg.Line(mg.PointsGeometry(closed),
+                                            mg.LineBasicMaterial(color=_rgb_int(colour),
+                                                                 linewidth=3)))
+        return name
+
+    def show_support_polygon(self, q=None) -> str:
+        """The feet's support polygon at q (default: the displayed q) as 'support_polygon'."""
+        q = self.q if q is None else q
+        return self.add_polygon("support_polygon", support_polygon_xy(self.robot, q))
+
+    def set_visible(self, name: str, visible: bool) -> None:
+        """Show or hide an overlay (or a group of them, e.g. 'workspace')."""
+        name = _check_name(name)
+        if not any(n == name or n.startswith(name + "/") for n in self._overlays):
+            raise ValueError(f"no overlay named {name!r}; overlays: {self.overlays}")
+        self._node(name).set_property("visible", bool(visible))
+        for n in self._overlays:
+            if n == name or n.startswith(name + "/"):
+                self._overlays[n] = bool(visible)
+
+    def is_visible(self, name: str) -> bool:
+        return self._overlays[_check_name(name)]
+
+    def remove(self, name: str) -> None:
+        """Delete an overlay (or a group) from the scene."""
+        name = _check_name(name)
+        gone = [n for n in self._overlays if n == name or n.startswith(name + "/")]
+        if not gone:
+            raise ValueError(f"no overlay named {name!r}; overlays: {self.overlays}")
+        self._node(name).delete()
+        for n in gone:
+            del self._overlays[n]
+            self._markers.discard(n)
+
+    def clear_overlays(self) -> None:
+        self.vis[OVERLAY_NODE].delete()
+        self._overlays.clear()
+        self._markers.clear()
+
+    # -- motion ----------------------------------------------------------------------------
+
+    def animate(self, trajectory: Trajectory, fps: float = 30.0, play: bool = True,
+                repetitions: int = 1) -> int:
+        """Load a trajectory into Meshcat's animation player, resampled at fps; returns frames.
+
+        Configurations between samples are interpolated on the configuration manifold, so
+        irregular time stamps (a MuJoCo log, IK tracking) play at their real speed.
+        """
+        traj = trajectory.check(self.robot)
+        if not fps > 0:
+            raise ValueError(f"fps must be positive, got {fps!r}")
+        n_frames = int(np.floor(traj.duration_s * fps + 1e-9)) + 1
+        times = traj.times_s[0] + np.arange(n_frames) / fps
+        model, vm = self.robot.model, self._pviz.visual_model
+        data, gdata = model.createData(), pin.GeometryData(vm)
+        anim = Animation(default_framerate=fps)
+        pinch_fids = {s: self.robot.frame_id(self.robot.pinch_frame_name(s)) for s in SIDES
+                      if f"pinch/{s}" in self._markers}
+        for frame, t in enumerate(times):
+            q = _interpolate(model, traj, t)
+            pin.forwardKinematics(model, data, q)
+            pin.updateGeometryPlacements(model, data, vm, gdata)
+            with anim.at_frame(self.vis, frame) as f:
+                for i, go in enumerate(vm.geometryObjects):
+                    node = self._pviz.getViewerNodeName(go, pin.GeometryType.VISUAL)
+                    f[node].set_transform(applyScalingOnHomegeneousTransform(
+                        gdata.oMg[i].homogeneous, go.meshScale))
+                for side, fid in pinch_fids.items():
+                    m = np.eye(4)
+                    m[:3, 3] = pin.updateFramePlacement(model, data, fid).translation
+                    f[OVERLAY_NODE][f"pinch/{side}"].set_transform(m)
+        self.vis.set_animation(anim, play=play, repetitions=repetitions)
+        return n_frames
+
+    # -- sharing ---------------------------------------------------------------------------
+
+    def static_html(self) -> str:
+        """The whole scene (meshes, overlays, animation, viewer script) as one HTML page."""
+        return self.vis.static_html()
+
+    def export_html(self, path: str | Path) -> Path:
+        """Write a self-contained HTML snapshot that opens in a browser without any server."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(self.static_html(), encoding="utf-8")
+        return path
+
+
+def _own_mesh_materials(visual_model: pin.GeometryModel) -> pin.GeometryModel:
+    """Copy of the visuals where Go2's .dae meshes keep their own materials.
+
+    The stock URDF gives every .dae a placeholder white material, which Pinocchio would paint
+    over the meshes' dark plastics and metals.
+    """
+    vm = visual_model.copy()
+    for go in vm.geometryObjects:
+        if go.meshPath.lower().endswith(".dae") and np.allclose(go.meshColor, 1.0):
+            go.overrideMaterial = False
+    return vm
+
+
+def _interpolate(model: pin.Model, traj: Trajectory, t: float) -> np.ndarray:
+    ts = traj.times_s
+    if t <= ts[0]:
+        return traj.q[0]
+    if t >= ts[-1]:
+        return traj.q[-1]
+    i = int(np.searchsorted(ts, t, side="right")) - 1
+    alpha = (t - ts[i]) / (ts[i + 1] - ts[i])
+    return pin.interpolate(model, traj.q[i], traj.q[i + 1], alpha)
+
+
+_SESSION_VIEWER: Viewer | None = None
+
+
+def get_viewer(robot: Robot | None = None, **kwargs) -> Viewer:
+    """The session's Viewer: created on first call, reused while its server lives.
+
+    In IPython or Jupyter this keeps one server and one browser tab across cells.
+    """
+    global _SESSION_VIEWER
+    if _SESSION_VIEWER is None or not _SESSION_VIEWER.alive() or (
+            robot is not None and robot is not _SESSION_VIEWER.robot):
+        if _SESSION_VIEWER is not None:
+            _SESSION_VIEWER.close()
+        _SESSION_VIEWER = Viewer(robot, **kwargs)
+    return _SESSION_VIEWER

@@ -443,3 +443,30 @@ def test_view_command_port_taken(view_process):
     assert proc.returncode == 2
     assert f"port {port} on 127.0.0.1 is already in use" in err
     assert "serving" not in out
+
+
+def test_server_exits_when_its_parent_is_killed(view_process):
+    proc = view_process()
+    for line in proc.stdout:
+        if "serving" in line:
+            break
+    (srv,) = psutil.Process(proc.pid).children()
+    proc.kill()  # no chance to clean up: the server's own watchdog must notice
+    proc.wait(timeout=10)
+    gone, alive = psutil.wait_procs([srv], timeout=10)
+    assert srv in gone and not alive
+
+
+def test_example_follows_a_moving_target(tmp_path):
+    log = tmp_path / "track.json"
+    res = subprocess.run([sys.executable, str(ROOT / "examples" / "track_target.py"),
+                          "--seconds", "1.5", "--save", str(log)],
+                         capture_output=True, text=True, timeout=120,
+                         env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert res.returncode == 0, res.stderr
+    out = res.stdout
+    assert "open http://127.0.0.1:" in out and "Hz kept" in out
+    median_mm = float(out.split("tracking error: median ")[1].split(" mm")[0])
+    assert median_mm < 1.0, out
+    traj = load_trajectory(log)
+    assert traj.q.shape == (45, 27) and np.isclose(traj.times_s[-1], 44 / 30)

@@ -105,14 +105,12 @@ def _cmd_view(args) -> int:
         viewer.show_support_polygon()
         if args.workspace:
             try:  # the workspace module, where it exists, owns how the clouds are sampled
-                from .workspace import sample_workspace
+                from .workspace import sample
             except ImportError:  # FALLBACK until calfarm_kin.workspace lands: FK sampling here
-                sample_workspace = None
-            if sample_workspace is not None:
-                clouds = {}
-                for s in ("left", "right"):
-                    res = sample_workspace(robot, s, n=args.samples)
-                    clouds[s] = np.asarray(getattr(res, "points", res))
+                sample = None
+            if sample is not None:
+                clouds = {s: sample(robot, s, args.samples, q=q, collision_free=True)
+                          .points_of("collision_free") for s in ("left", "right")}
             else:
                 clouds = {s: sample_workspace_points(robot, q, s, n=args.samples)
                           for s in ("left", "right")}

@@ -26,6 +26,7 @@ import meshcat
 import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
+import zmq
 from meshcat.animation import Animation
 from pinocchio.visualize import MeshcatVisualizer
 from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTransform
@@ -56,6 +57,7 @@ ROBOT_NODE = "robot"
 OVERLAY_NODE = "overlays"
 TRAJECTORY_FORMAT = "calfarm-trajectory"
 _STARTUP_TIMEOUT_S = 30.0
+_REPLY_TIMEOUT_S = 30.0
 
 
 class ViewerServerError(RuntimeError):
@@ -393,7 +395,7 @@ def sample_workspace_points(robot: Robot, q, side: str, n: int = 2000, seed: int
                             collision_free: bool = True) -> np.ndarray:
     """(M, 3) pinch points of random arm configurations within limits (legs held at q).
 
-    Used when `calfarm_kin.workspace` is not available; uniform in joint space, so denser where
+    `calfarm view --workspace` uses this only while `calfarm_kin.workspace` is absent; uniform in joint space, so denser where
     the map from joints to points is compressive. Colliding samples are dropped when asked.
     """
     q = robot.check_q(q).copy()
@@ -509,6 +511,9 @@ class Viewer:
             zmq_url = self.server.zmq_url
         with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints the URL itself
             self.vis = meshcat.Visualizer(zmq_url=zmq_url)
+        # a dead server must raise, not block the caller for ever on its reply
+        self.vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(1000 * _REPLY_TIMEOUT_S))
+        self.vis.window.zmq_socket.setsockopt(zmq.LINGER, 0)
         self.url: str = self.server.web_url if self.server else self.vis.url()
         self._pviz = MeshcatVisualizer(self.robot.model, None, _own_mesh_materials(
             self.robot.visual_model))
@@ -530,11 +535,20 @@ class Viewer:
 
     def close(self) -> None:
         """Stop the server this viewer started (an attached server is left running)."""
+        self.vis.window.zmq_socket.close(linger=0)
         if self.server is not None:
             self.server.stop()
 
     def alive(self) -> bool:
+        """False once close() ran or the server this viewer started has exited."""
+        if self.vis.window.zmq_socket.closed:
+            return False
         return self.server is None or self.server.running()
+
+    def _check_alive(self) -> None:
+        if not self.alive():
+            raise ViewerServerError(f"the viewer at {self.url} is closed or its Meshcat server "
+                                    f"has stopped; create a new Viewer (or viz.get_viewer())")
 
     def __repr__(self) -> str:
         return f"<calfarm Viewer at {self.url}>"
@@ -548,6 +562,7 @@ class Viewer:
     def display(self, q) -> None:
         """Place the robot at q (Pinocchio order) and move the pinch-point markers with it."""
         self.q = self.robot.check_q(q).copy()
+        self._check_alive()
         self._pviz.display(self.q)
         for side in SIDES:
             name = f"pinch/{side}"
@@ -697,6 +712,7 @@ class Viewer:
         irregular time stamps (a MuJoCo log, IK tracking) play at their real speed.
         """
         traj = trajectory.check(self.robot)
+        self._check_alive()
         if not fps > 0:
             raise ValueError(f"fps must be positive, got {fps!r}")
         n_frames = int(np.floor(traj.duration_s * fps + 1e-9)) + 1

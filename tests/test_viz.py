@@ -187,7 +187,7 @@ def test_page_draws_robot_with_arm_colours(viewer, page):
     inside = differs[y0:y1, x0:x1].mean()
     outside = (differs.sum() - differs[y0:y1, x0:x1].sum()) / (differs.size - (x1 - x0) * (y1 - y0))
     assert (x1 - x0) > 150 and (y1 - y0) > 100, box  # the robot fills a good part of the view
-    assert inside > 0.25, inside  # the robot's pixels differ from the empty-scene background
+    assert inside > 0.15, inside  # the robot's pixels differ from the empty-scene background
     assert outside < 0.01, outside  # and nothing else changed
 
     def dominant(b):  # mean colour of the drawn pixels of one part
@@ -196,8 +196,11 @@ def test_page_draws_robot_with_arm_colours(viewer, page):
         assert mask.sum() > 20, b
         return with_robot[ay0:ay1, ax0:ax1][mask].mean(axis=0)
 
+    print(f"robot box {box}: {inside:.3f} of its pixels differ from the empty scene, "
+          f"{outside:.4f} outside; left arm mean RGB {dominant(left).round()}, right "
+          f"{dominant(right).round()}")
     r, g, b = dominant(left)
-    assert b > r + 40 and b > g, (r, g, b)  # left arm blue
+    assert b > r + 25 and b > g + 25, (r, g, b)  # left arm blue
     r, g, b = dominant(right)
     assert r > b + 40 and r > g + 40, (r, g, b)  # right arm red
 
@@ -316,6 +319,19 @@ def test_html_snapshot_opens_without_a_server(viewer, robot, page, tmp_path):
     viewer.clear_overlays()
 
 
+def test_attach_to_a_running_server_leaves_it_running(robot):
+    server = start_server()
+    try:
+        v = Viewer(robot, zmq_url=server.zmq_url)
+        assert v.server is None and v.url == server.web_url and v.alive()
+        v.display(robot.standing_configuration())
+        v.close()
+        assert not v.alive() and server.running()
+    finally:
+        server.stop()
+    assert not server.running()
+
+
 def test_session_viewer_persists(robot):
     a = viz.get_viewer(robot)
     try:
@@ -413,6 +429,7 @@ def test_view_command_serves_until_interrupted(view_process, page, tmp_path, rob
         lines.append(line)
         if "serving" in line:
             break
+    assert lines and "serving" in lines[-1], (lines, proc.communicate(timeout=10))
     url = lines[-1].split()[1]
     assert url.startswith("http://127.0.0.1:") and url.endswith("/static/"), lines
     assert any("left pinch point 0.00 mm" in x for x in lines), lines

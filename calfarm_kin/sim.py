@@ -101,6 +101,8 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = IMPRATIO
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    # one no-slip pass removes the soft-contact creep of the planted feet (~2 mm in 50 s without)
+    spec.option.noslip_iterations = 1
 
     base = spec.body("base")
     base.add_freejoint(name="root_joint")
@@ -289,6 +291,7 @@ class HoldReport:
     max_foot_slip_m: float               # max horizontal foot displacement from post-settle
     base_tilt_rad: float                 # final angle between base z and world z
     final_q: np.ndarray = field(repr=False)
+    other_contacts: list = field(default_factory=list)  # body pairs touching besides feet-floor
 
 
 class _StanceMonitor:
@@ -302,10 +305,12 @@ class _StanceMonitor:
         self.contact_counts = np.zeros(4)
         self.base_drift = 0.0
         self.foot_slip = 0.0
+        self.other_contacts: set[tuple[str, str]] = set()
 
     def sample(self) -> None:
         s = self.sim
         self.samples += 1
+        self.other_contacts.update(s.non_foot_contacts())
         self.contact_counts += s.feet_in_contact()
         self.base_drift = max(self.base_drift,
                               float(np.linalg.norm(s.base_position() - self.ref_base)))
@@ -319,7 +324,7 @@ class _StanceMonitor:
         return HoldReport(duration_s=duration_s, all_feet_in_contact=bool(min(frac) == 1.0),
                           foot_contact_fraction=frac, base_drift_m=self.base_drift,
                           max_foot_slip_m=self.foot_slip, base_tilt_rad=tilt,
-                          final_q=self.sim.q())
+                          final_q=self.sim.q(), other_contacts=sorted(self.other_contacts))
 
 
 def hold_configuration(robot: Robot, q, duration_s: float = 3.0, *, settle_s: float = 0.5,
@@ -371,7 +376,14 @@ def dls_track_step(robot: Robot, q, target, side: str, *, iterations: int = 4,
         err = target - pin.updateFramePlacement(model, data, fid).translation
         if np.linalg.norm(err) < 1e-5:
             break
-        dq = jac.T @ np.linalg.solve(jac @ jac.T + damping ** 2 * np.eye(3), err)
+        free = np.ones(3, dtype=bool)
+        for _ in range(3):  # drop joints that sit on a limit and would be pushed past it
+            jf = jac * free
+            dq = jf.T @ np.linalg.solve(jf @ jf.T + damping ** 2 * np.eye(3), err)
+            blocked = ((q[qi] <= lo + 1e-9) & (dq < 0)) | ((q[qi] >= hi - 1e-9) & (dq > 0))
+            if not np.any(blocked & free):
+                break
+            free &= ~blocked
         dq *= min(1.0, float(np.min(cap / np.maximum(np.abs(dq), 1e-12))))
         q[qi] = np.clip(q[qi] + dq, lo, hi)
     return q
@@ -390,6 +402,24 @@ def _fk_pinch(robot: Robot, q_stand, side: str, arm_q) -> np.ndarray:
     q = np.array(q_stand, dtype=float)
     q[robot.arm_q_indices(side)] = arm_q
     return robot.pinch_point(q, side)
+
+
+def _yaw_onto_centreline(robot: Robot, q_stand, side: str, q1: float, q2: float) -> float:
+    """The inboard yaw q3 that puts the pinch point on y = 0 (bisection; y is monotonic)."""
+    inward = -1.0 if side == "left" else 1.0
+    a, b = 0.0, inward * param("yaw_limit_rad")
+    ya = _fk_pinch(robot, q_stand, side, (q1, q2, a))[1]
+    yb = _fk_pinch(robot, q_stand, side, (q1, q2, b))[1]
+    if ya * yb > 0:
+        raise ValueError(f"the {side} arm cannot reach y = 0 at q1={q1}, q2={q2}")
+    for _ in range(60):
+        c = 0.5 * (a + b)
+        yc = _fk_pinch(robot, q_stand, side, (q1, q2, c))[1]
+        if yc * ya > 0:
+            a, ya = c, yc
+        else:
+            b = c
+    return 0.5 * (a + b)
 
 
 def reach_targets(robot: Robot, q_stand, side: str) -> list[ReachTarget]:
@@ -416,10 +446,13 @@ def reach_targets(robot: Robot, q_stand, side: str) -> list[ReachTarget]:
 
     add("floor_front", (stroke, down, 0.0), z=0.02)
     add("floor_inboard", (stroke, down, -sgn * 0.6), z=0.04)
-    add("centreline", (0.06, -0.3, -sgn * 1.45), y=0.0)
-    add("top", (0.0, param("pitch_up_limit_rad") + 0.15, 0.0))
-    add("outward_edge", (0.03, 0.0, sgn * param("yaw_limit_rad")))
+    add("centreline", (0.05, -0.2, _yaw_onto_centreline(robot, q_stand, side, 0.05, -0.2)))
     add("forward_mid", (0.05, -0.2, 0.0))
+    # the URDF's pitch range reaches 0.34 m at q3 = 0, but there the gripper is inside the thigh
+    # and trunk; with MuJoCo's convex hulls the gripper clears the thigh by >= 1 cm only up to
+    # about 0.22 m (slider retracted, pitch up 34 deg)
+    add("top", (0.0, -0.60, 0.0))
+    add("outward_edge", (0.03, 0.0, sgn * param("yaw_limit_rad")))
     return out
 
 
@@ -444,6 +477,7 @@ class ScenarioResult:
     time_physics_s: float = 0.0
     time_ik_s: float = 0.0
     time_render_s: float = 0.0
+    other_contacts: list = field(default_factory=list)
 
     def to_json(self) -> dict:
         return asdict(self)
@@ -506,10 +540,9 @@ class _Loop:
 
     def tick(self) -> None:
         t0 = time.perf_counter()
-        for _ in range(self.steps_per_tick):
-            self.sim.step()
-            if self.monitor is not None:
-                self.monitor.sample()
+        self.sim.step(self.steps_per_tick)
+        if self.monitor is not None:
+            self.monitor.sample()
         t1 = time.perf_counter()
         self.t_physics += t1 - t0
         if self.video is not None:
@@ -549,7 +582,8 @@ def _result(name: str, loop: _Loop, wall_s: float, sim_s: float, t_ik: float = 0
         all_feet_in_contact=rep.all_feet_in_contact, base_drift_m=rep.base_drift_m,
         max_foot_slip_m=rep.max_foot_slip_m, foot_contact_fraction=rep.foot_contact_fraction,
         max_pinch_error_m=max(errors.values()) if errors else None, pinch_errors_m=errors,
-        time_physics_s=loop.t_physics, time_ik_s=t_ik, time_render_s=loop.t_render)
+        time_physics_s=loop.t_physics, time_ik_s=t_ik, time_render_s=loop.t_render,
+        other_contacts=[list(p) for p in rep.other_contacts])
 
 
 def run_stand(robot: Robot, *, duration_s: float = 10.0, settle_s: float = 1.0,

@@ -51,7 +51,75 @@ def _cmd_urdf(args) -> int:
     return 0
 
 
-_COMMANDS = [_add_info, _add_urdf]
+def _add_sim(sub) -> None:
+    p = sub.add_parser("sim", help="MuJoCo model tools")
+    sim_sub = p.add_subparsers(dest="sim_command", required=True)
+    e = sim_sub.add_parser("export", help="write the compiled MuJoCo model (MJCF) for inspection")
+    e.add_argument("out", help="output .xml path")
+    e.set_defaults(func=_cmd_sim_export)
+
+
+def _cmd_sim_export(args) -> int:
+    from pathlib import Path
+
+    from .model import load_robot
+    from .sim import export_mjcf
+
+    out = Path(args.out)
+    if out.parent and not out.parent.is_dir():
+        raise FileNotFoundError(f"output folder does not exist: {out.parent}")
+    export_mjcf(load_robot(visual=False), out)
+    print(out)
+    return 0
+
+
+def _add_simulate(sub) -> None:
+    p = sub.add_parser("simulate", help="run a MuJoCo validation rollout and print its metrics")
+    p.add_argument("--scenario", choices=("stand", "reach"), default="stand")
+    p.add_argument("--json", default=None, metavar="OUT", help="write the metrics JSON here")
+    p.add_argument("--video", default=None, metavar="OUT.mp4", help="record an mp4 (offscreen)")
+    p.add_argument("--viewer", action="store_true", help="show MuJoCo's passive viewer")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="stand: seconds measured after settling (default 10); reach: seconds "
+                        "per target (default 3)")
+    p.set_defaults(func=_cmd_simulate)
+
+
+def _cmd_simulate(args) -> int:
+    import os
+
+    if not args.viewer and "MUJOCO_GL" not in os.environ:
+        os.environ["MUJOCO_GL"] = "egl"  # before mujoco is imported: headless rendering
+    from .model import load_robot
+    from .sim import run_reach, run_stand
+
+    if args.video and not str(args.video).lower().endswith(".mp4"):
+        raise ValueError(f"--video must name an .mp4 file, got {args.video!r}")
+    if args.duration is not None and not args.duration > 0:
+        raise ValueError(f"--duration must be > 0 seconds, got {args.duration}")
+    robot = load_robot(visual=False)
+    if args.scenario == "stand":
+        kw = {} if args.duration is None else {"duration_s": args.duration}
+        res = run_stand(robot, video=args.video, viewer=args.viewer, **kw)
+    else:
+        kw = {} if args.duration is None else {"hold_s": args.duration}
+        res = run_reach(robot, video=args.video, viewer=args.viewer, **kw)
+    result = res.to_json()
+    text = json.dumps(result, indent=2)
+    if args.json:
+        with open(args.json, "w") as fh:
+            fh.write(text + "\n")
+    keys = ["all_feet_in_contact", "base_drift_m", "max_foot_slip_m", "max_pinch_error_m"]
+    for k in keys:
+        if result.get(k) is not None:
+            print(f"{k}: {result[k]}")
+    print(f"realtime_factor: {result['realtime_factor']:.1f}x "
+          f"(physics {result['time_physics_s']:.2f} s, IK {result['time_ik_s']:.2f} s, "
+          f"render {result['time_render_s']:.2f} s, sim {result['sim_time_s']:.1f} s)")
+    return 0
+
+
+_COMMANDS = [_add_info, _add_urdf, _add_sim, _add_simulate]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -9,7 +9,11 @@ angular in the base frame, joint rates). Actuators have their own order (`Conven
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
+
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"  # MuJoCo picks its GL backend at import: headless by default
 
 import mujoco
 import numpy as np

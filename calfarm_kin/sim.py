@@ -9,28 +9,23 @@ are the validation rollouts of `calfarm simulate`.
 
 from __future__ import annotations
 
-import os
-
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"  # headless offscreen rendering on a CPU with Mesa
-
 import math
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Callable
 
+from .mjconv import ConventionMap  # noqa: I001 - first: it picks MUJOCO_GL before mujoco loads
 import mujoco
 import numpy as np
 import pinocchio as pin
 
 from .design import SIDES, param, side_prefix
-from .mjconv import ConventionMap
 from .model import LEG_PREFIXES, Robot
 from .urdf import ARM_LINK_SUFFIXES, urdf_for_mujoco
 
 __all__ = [
     "TIMESTEP_S", "CONTROL_HZ", "HEAD_CAMERA", "OVERVIEW_CAMERA", "FLOOR",
-    "build_spec", "build_model", "Simulator", "HoldReport", "hold_configuration",
+    "build_spec", "build_model", "export_mjcf", "Simulator", "HoldReport", "hold_configuration",
     "TrackFn", "dls_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
     "run_stand", "run_reach", "run_hold_load", "HoldLoadResult", "VideoRecorder",
     "render_head_rgbd",
@@ -114,8 +109,10 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
     spec.add_material(name="grid", texrepeat=[8, 8]).textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
     world.add_geom(name=FLOOR, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
                    material="grid", friction=[1.0, 0.02, 0.01])
-    world.add_light(name="sun", pos=[0, 0, 3], dir=[0, 0, -1],
+    # no shadows, no multisampling: offscreen frames on a CPU (llvmpipe) cost 14 ms instead of 120
+    world.add_light(name="sun", pos=[0, 0, 3], dir=[0, 0, -1], castshadow=False,
                     type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    spec.visual.quality.offsamples = 0
     world.add_camera(name=OVERVIEW_CAMERA, pos=[0.9, -0.9, 0.55],
                      mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM, targetbody="base")
     base.add_camera(name=HEAD_CAMERA, pos=list(HEAD_CAMERA_POS_M),
@@ -185,6 +182,14 @@ def _position_actuator(spec: mujoco.MjSpec, joint: str, kp: float, kv: float,
 def build_model(robot: Robot, **kwargs) -> mujoco.MjModel:
     """Compiled MuJoCo model of the robot on a floor; bodies keep the URDF link names."""
     return build_spec(robot, **kwargs).compile()
+
+
+def export_mjcf(robot: Robot, path, **kwargs) -> None:
+    """Write the compiled model as MJCF (absolute mesh paths), loadable by MuJoCo on its own."""
+    spec = build_spec(robot, **kwargs)
+    spec.compile()
+    with open(path, "w") as fh:
+        fh.write(spec.to_xml())
 
 
 # ---------------------------------------------------------------------------------------------
@@ -699,13 +704,14 @@ class HoldLoadResult:
 
 
 def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
-                  duration_s: float = 5.0, slider_m: float | None = None,
+                  duration_s: float = 5.0, slider_m: float | None = None, grasp: bool = True,
                   sim: Simulator | None = None) -> HoldLoadResult:
     """Extend the slider, grasp a `load_kg` box, release it to gravity and watch q1 for 5 s.
 
     The box is created floating (gravity compensated) between the open fingers, the gripper closes
     on it with its 20 N force limit, then gravity is switched on for the box: from that instant on
-    the slider and the pads carry the load.
+    the slider and the pads carry the load. `grasp=False` leaves the gripper open (the control
+    case: the box must fall).
     """
     p = side_prefix(side)
     slider_m = param("slide_stroke_m") if slider_m is None else slider_m
@@ -735,7 +741,7 @@ def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
     d.qpos[load_qadr + 3:load_qadr + 7] = (1, 0, 0, 0)
     mujoco.mj_forward(m, d)
     sim.step(int(0.5 / m.opt.timestep))          # stand settles with the gripper open
-    sim.command(q)                               # close (target 0: squeeze at the force limit)
+    sim.command(q if grasp else q_open)          # close (target 0: squeeze at the force limit)
     sim.step(int(0.5 / m.opt.timestep))
     m.body_gravcomp[load] = 0.0                  # the load now hangs on the pads and the slider
     q1_start = float(d.qpos[slide_qadr])

@@ -1,0 +1,168 @@
+"""Rollouts in MuJoCo: standing, reaching with the IK in the loop, holding a load, the CLI."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from calfarm_kin import sim
+from calfarm_kin.cli import main
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def simulator(robot):
+    return sim.Simulator(robot)
+
+
+def test_stand_10s_on_four_feet(robot, simulator):
+    res = sim.run_stand(robot, duration_s=10.0, lift_m=0.01, sim=simulator)
+    assert res.all_feet_in_contact
+    assert res.base_drift_m < 5e-3
+    assert res.max_foot_slip_m < 2e-3
+    assert res.sim_time_s == pytest.approx(11.0)
+
+
+def test_hold_configuration_reports_a_lifted_foot(robot, simulator):
+    """The reusable hold check sees a foot off the floor (so it can fail)."""
+    q = robot.standing_configuration()
+    good = sim.hold_configuration(robot, q, 1.0, sim=simulator)
+    assert good.all_feet_in_contact and good.base_drift_m < 5e-3
+    q_bad = q.copy()
+    q_bad[robot.idx_q("FL_thigh_joint")] = 0.0   # swing the front-left foot forward and up
+    bad = sim.hold_configuration(robot, q_bad, 1.0, sim=simulator)
+    assert not bad.all_feet_in_contact        # the trunk tips over the short leg; a foot lifts
+    assert min(bad.foot_contact_fraction) < 0.5 and bad.base_tilt_rad > 0.05
+
+
+def test_dls_track_step_converges_and_respects_limits(robot, q_stand):
+    rng = np.random.default_rng(4)
+    lo, hi = robot.arm_limits("left")
+    qi = robot.arm_q_indices("left")
+    for _ in range(10):
+        q_goal = q_stand.copy()
+        q_goal[qi] = rng.uniform(lo, hi)
+        target = robot.pinch_point(q_goal, "left")
+        q = q_stand.copy()
+        for _ in range(60):
+            q = sim.dls_track_step(robot, q, target, "left")
+            assert np.all(q[qi] >= lo) and np.all(q[qi] <= hi)
+        err = np.linalg.norm(robot.pinch_point(q, "left") - target)
+        assert err < 1e-3 or np.linalg.norm(q[qi] - q_goal[qi]) > 0.1  # local solver: best effort
+    # an unreachable target: best effort, still inside the limits
+    q = q_stand.copy()
+    for _ in range(30):
+        q = sim.dls_track_step(robot, q, np.array([2.0, 0.0, 0.1]), "left")
+    assert np.all(q[qi] >= lo) and np.all(q[qi] <= hi)
+
+
+def test_reach_set_covers_floor_centreline_and_edges(robot, q_stand):
+    for side in ("left", "right"):
+        targets = {t.name.split("_", 1)[1]: t.point_m for t in sim.reach_targets(robot, q_stand, side)}
+        assert 0.01 <= targets["floor_front"][2] <= 0.05
+        assert 0.01 <= targets["floor_inboard"][2] <= 0.05
+        assert abs(targets["centreline"][1]) < 1e-9
+        assert targets["top"][2] > 0.2
+        assert abs(targets["outward_edge"][1]) > 0.25
+
+
+def test_reach_tracks_every_target_with_feet_planted(robot, simulator):
+    res = sim.run_reach(robot, sim=simulator)
+    assert len(res.pinch_errors_m) == 6 + 6 + 10     # left, right, both (no centreline pair)
+    assert res.max_pinch_error_m < 5e-3, res.pinch_errors_m
+    assert res.all_feet_in_contact
+    assert res.base_drift_m < 5e-3
+    assert res.max_foot_slip_m < 2e-3
+
+
+def test_reach_error_is_measured_in_mujoco(robot, simulator):
+    """A tracker that never moves the arm leaves a large error: the metric is not the IK's own."""
+    res = sim.run_reach(robot, track=lambda robot, q, target, side: q, phases=("left",),
+                        targets_per_side=2, hold_s=0.5, settle_s=0.3, sim=simulator)
+    assert res.max_pinch_error_m > 0.05
+
+
+def test_slider_holds_a_300g_load_for_5s(robot):
+    res = sim.run_hold_load(robot, load_kg=0.3, duration_s=5.0)
+    assert res.load_held and res.load_slip_m < 2e-3
+    assert res.slider_sag_m < 1e-3
+    assert abs(res.slider_offset_m) < 1e-3
+
+
+def test_open_gripper_drops_the_load(robot):
+    res = sim.run_hold_load(robot, load_kg=0.3, duration_s=0.5, grasp=False)
+    assert not res.load_held
+
+
+def test_simulate_cli_writes_the_metrics_json(tmp_path, capsys):
+    out = tmp_path / "stand.json"
+    assert main(["simulate", "--scenario", "stand", "--duration", "1", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    for key in ("all_feet_in_contact", "base_drift_m", "max_foot_slip_m", "realtime_factor"):
+        assert key in data
+    assert data["all_feet_in_contact"] is True
+    assert "realtime_factor" in capsys.readouterr().out
+    assert main(["simulate", "--scenario", "stand", "--duration", "-1"]) == 2
+
+
+def test_simulate_reach_json_has_the_pinch_error(tmp_path):
+    out = tmp_path / "reach.json"
+    assert main(["simulate", "--scenario", "reach", "--duration", "0.6", "--json", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert {"max_pinch_error_m", "all_feet_in_contact", "base_drift_m", "max_foot_slip_m",
+            "realtime_factor"} <= set(data)
+
+
+def test_sim_export_writes_a_loadable_model(tmp_path, simulator, robot):
+    import mujoco
+
+    out = tmp_path / "go2.xml"
+    assert main(["sim", "export", str(out)]) == 0
+    m = mujoco.MjModel.from_xml_path(str(out))
+    assert m.nbody == simulator.model.nbody and m.nu == simulator.model.nu
+    assert [m.body(i).name for i in range(m.nbody)] == \
+        [simulator.model.body(i).name for i in range(m.nbody)]
+    d = mujoco.MjData(m)
+    d.qpos[:] = simulator.conv.q_to_qpos(robot.standing_configuration())
+    mujoco.mj_kinematics(m, d)
+    simulator.reset(robot.standing_configuration())
+    assert np.allclose(d.xpos, simulator.data.xpos, atol=1e-9)
+
+
+_RENDER_SCRIPT = r"""
+import json, sys, numpy as np
+import calfarm_kin as ck
+from calfarm_kin import sim
+robot = ck.load_robot(visual=False)
+s = sim.Simulator(robot)
+s.reset(robot.standing_configuration())
+rgb, depth = sim.render_head_rgbd(s, width=160, height=120)
+cam = s.model.camera(sim.HEAD_CAMERA).id
+h = s.data.cam_xpos[cam][2]
+# bottom-centre pixel looks down by atan(tan(fovy/2) * (1 - 1/H)) at the floor: z-depth h / tan
+t = np.tan(np.radians(s.model.cam_fovy[cam]) / 2) * (1 - 1 / 120)
+print(json.dumps({"rgb_shape": rgb.shape, "rgb_std": float(rgb.std()),
+                  "depth_bottom": float(depth[-1, 80]), "expected": float(h / t)}))
+"""
+
+
+def test_video_and_head_rgbd_render_offscreen(tmp_path):
+    env = dict(os.environ, MUJOCO_GL="egl", PYTHONPATH=str(ROOT))
+    video = tmp_path / "stand.mp4"
+    subprocess.run([sys.executable, "-m", "calfarm_kin.cli", "simulate", "--scenario", "stand",
+                    "--duration", "0.5", "--video", str(video)], check=True, env=env,
+                   capture_output=True, timeout=300)
+    import imageio_ffmpeg
+
+    frames, secs = imageio_ffmpeg.count_frames_and_secs(str(video))
+    assert frames == pytest.approx(30 * 1.5, abs=2)
+    out = subprocess.run([sys.executable, "-c", _RENDER_SCRIPT], check=True, env=env,
+                         capture_output=True, text=True, timeout=300).stdout
+    r = json.loads(out.strip().splitlines()[-1])
+    assert r["rgb_shape"] == [120, 160, 3] and r["rgb_std"] > 5
+    assert r["depth_bottom"] == pytest.approx(r["expected"], rel=0.03)

@@ -454,9 +454,10 @@ def reach_targets(robot: Robot, q_stand, side: str) -> list[ReachTarget]:
     add("centreline", (0.05, -0.2, _yaw_onto_centreline(robot, q_stand, side, 0.05, -0.2)))
     add("forward_mid", (0.05, -0.2, 0.0))
     # the URDF's pitch range reaches 0.34 m at q3 = 0, but there the gripper is inside the thigh
-    # and trunk; with MuJoCo's convex hulls the gripper clears the thigh by >= 1 cm only up to
-    # about 0.22 m (slider retracted, pitch up 34 deg)
-    add("top", (0.0, -0.60, 0.0))
+    # and trunk; with MuJoCo's convex hulls and the knees sagging under the gains, the gripper
+    # stays clear of the thigh only up to about 0.21 m (slider retracted, pitch up 34 deg, yaw
+    # 23 deg outward)
+    add("top", (0.0, -0.60, sgn * 0.40))
     add("outward_edge", (0.03, 0.0, sgn * param("yaw_limit_rad")))
     return out
 
@@ -615,19 +616,22 @@ def _rate_limit(prev: np.ndarray, new: np.ndarray, max_delta: np.ndarray) -> np.
 
 def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0,
               settle_s: float = 1.0, average_s: float = 0.2, phases=("left", "right", "both"),
-              targets_per_side: int | None = None, video=None, viewer: bool = False,
-              sim: Simulator | None = None) -> ScenarioResult:
+              targets_per_side: int | None = None, targets: dict | None = None, video=None,
+              viewer: bool = False, sim: Simulator | None = None) -> ScenarioResult:
     """Each arm, then both, tracks the reach set at 50 Hz with the IK in the loop.
 
     Every control tick the tracker gets the MEASURED base and legs from MuJoCo with the arm joints
     it last commanded, and returns new arm joints; they go to the position actuators rate-limited
     to the URDF velocities. The steady-state pinch error of a target is the distance from the
     MuJoCo pinch site to the target averaged over the last `average_s` of its `hold_s` window.
+    `targets` ({side: [ReachTarget]}) replaces the default `reach_targets` set.
     """
     track = track if track is not None else dls_track_step
     sim = sim if sim is not None else Simulator(robot)
     q_stand = robot.standing_configuration()
-    per_side = {s: reach_targets(robot, q_stand, s)[:targets_per_side] for s in SIDES}
+    if targets is None:
+        targets = {s: reach_targets(robot, q_stand, s) for s in SIDES}
+    per_side = {s: list(targets.get(s, []))[:targets_per_side] for s in SIDES}
     schedule = []
     for phase in phases:
         if phase in SIDES:

@@ -26,6 +26,12 @@ def _random_q(robot, rng):
     return q
 
 
+def test_package_exposes_sim_lazily(robot):
+    import calfarm_kin as ck
+
+    assert ck.sim.build_model(robot).nbody == 46   # world + the 45 URDF links
+
+
 def test_quaternion_order_is_swapped_explicitly():
     xyzw = np.array([0.1, 0.2, 0.3, 0.9])
     assert np.array_equal(xyzw_to_wxyz(xyzw), [0.9, 0.1, 0.2, 0.3])

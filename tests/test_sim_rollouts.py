@@ -78,6 +78,7 @@ def test_reach_tracks_every_target_with_feet_planted(robot, simulator):
     assert res.all_feet_in_contact
     assert res.base_drift_m < 5e-3
     assert res.max_foot_slip_m < 2e-3
+    assert res.other_contacts == []                  # no gripper against a leg on the way
 
 
 def test_reach_error_is_measured_in_mujoco(robot, simulator):

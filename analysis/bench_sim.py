@@ -76,7 +76,7 @@ def main() -> int:
           + ", ".join(f"{r.realtime_factor:.1f}" for r in runs) + f"; goal >= {GOAL_RTF:.0f}x)")
     print(f"  physics {rows['share_physics']:5.1%} ({rows['physics_us_per_step']:.0f} us/step), "
           f"IK {rows['share_ik']:5.1%} ({rows['ik_ms_per_tick']:.2f} ms/tick), "
-          f"other {rows['share_other']:5.1%}")
+          f"bookkeeping (contact monitor, conversions) {rows['share_other']:5.1%}")
     print(f"reach with 640x480 video at 30 fps: {vid.realtime_factor:6.1f}x real time, "
           f"render {rows['render_ms_per_frame']:.1f} ms/frame "
           f"({rows['share_render_with_video']:.0%} of the wall time)")

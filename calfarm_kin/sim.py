@@ -256,29 +256,28 @@ class Simulator:
         """(4, 3) world positions of the FL, FR, RL, RR foot frames."""
         return self.data.xpos[self.foot_bodies].copy()
 
+    def _contact_bodies(self) -> tuple[np.ndarray, np.ndarray]:
+        n = self.data.ncon
+        bid = self.model.geom_bodyid
+        return bid[self.data.contact.geom1[:n]], bid[self.data.contact.geom2[:n]]
+
     def feet_in_contact(self) -> np.ndarray:
         """(4,) bools: does each foot (FL, FR, RL, RR) touch the floor now."""
-        n = self.data.ncon
-        touching = np.zeros(len(self.foot_bodies), dtype=bool)
-        if n == 0:
-            return touching
-        g1 = self.data.contact.geom1[:n]
-        g2 = self.data.contact.geom2[:n]
-        other = np.where(g1 == self.floor_geom, g2, np.where(g2 == self.floor_geom, g1, -1))
-        bodies = self.model.geom_bodyid[other[other >= 0]]
-        for i, b in enumerate(self.foot_bodies):
-            touching[i] = bool(np.any(bodies == b))
-        return touching
+        return self.contacts()[0]
 
     def non_foot_contacts(self) -> list[tuple[str, str]]:
         """Body-name pairs of every contact that is not a foot on the floor."""
-        out = []
-        for c in self.data.contact[:self.data.ncon]:
-            b1, b2 = self.model.geom_bodyid[c.geom1], self.model.geom_bodyid[c.geom2]
-            if {b1, b2} & set(self.foot_bodies.tolist()) and 0 in (b1, b2):
-                continue
-            out.append((self.model.body(b1).name, self.model.body(b2).name))
-        return out
+        return self.contacts()[1]
+
+    def contacts(self) -> tuple[np.ndarray, list[tuple[str, str]]]:
+        """(feet touching the floor (4,), body-name pairs of every other contact), one pass."""
+        b1, b2 = self._contact_bodies()
+        feet = self.foot_bodies
+        floor_foot = ((b1 == 0) & np.isin(b2, feet)) | ((b2 == 0) & np.isin(b1, feet))
+        touching = np.isin(feet, np.concatenate([b1[floor_foot], b2[floor_foot]]))
+        others = [(self.model.body(a).name, self.model.body(b).name)
+                  for a, b in zip(b1[~floor_foot], b2[~floor_foot])]
+        return touching, others
 
 
 # ---------------------------------------------------------------------------------------------
@@ -315,8 +314,9 @@ class _StanceMonitor:
     def sample(self) -> None:
         s = self.sim
         self.samples += 1
-        self.other_contacts.update(s.non_foot_contacts())
-        self.contact_counts += s.feet_in_contact()
+        touching, others = s.contacts()
+        self.other_contacts.update(others)
+        self.contact_counts += touching
         self.base_drift = max(self.base_drift,
                               float(np.linalg.norm(s.base_position() - self.ref_base)))
         slip = np.linalg.norm((s.foot_positions() - self.ref_feet)[:, :2], axis=1)

@@ -185,3 +185,28 @@ def test_without_the_excludes_the_meshes_touch_at_rest(robot):
     s.reset(q)
     touching = {frozenset(p) for p in s.non_foot_contacts()}
     assert frozenset(("base", "FL_thigh")) in touching
+
+
+def test_inertia_and_gravity_agree(robot, simulator):
+    """Same robot dynamically: M and g of Pinocchio equal MuJoCo's mapped through v -> qvel.
+
+    MuJoCo's mimic finger is its own dof tied by an equality, so its qvel is the image of the
+    gripper's v; G = d qvel / d v maps both (and the free joint's world/base frames).
+    """
+    rng = np.random.default_rng(5)
+    m, d = simulator.model, simulator.data
+    pm, pd = robot.model, robot.model.createData()
+    assert sum(m.body_mass) == pytest.approx(robot.total_mass_kg(), abs=1e-12)
+    for _ in range(20):
+        q = _random_q(robot, rng)
+        G = np.column_stack([simulator.conv.v_to_qvel(q, e) for e in np.eye(pm.nv)])
+        d.qpos[:] = simulator.conv.q_to_qpos(q)
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
+        M = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, M)
+        M -= np.diag(m.dof_armature)       # rotor inertia exists only in the simulator
+        Mp = pin.crba(pm, pd, q)
+        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        assert np.allclose(G.T @ M @ G, Mp, atol=1e-10)
+        assert np.allclose(G.T @ d.qfrc_bias, pin.computeGeneralizedGravity(pm, pd, q), atol=1e-10)

@@ -38,11 +38,11 @@ OVERVIEW_CAMERA = "overview"
 FLOOR = "floor"
 
 # Go2 legs. Joint damping, armature, friction loss, foot friction and impratio are MuJoCo
-# Menagerie's unitree_go2 values; kp 60 N m/rad, kv 5 N m s/rad are the position gains of
-# Unitree's Go2 stand examples; torque limits are the URDF efforts (23.7 / 45.43 N m). Feet keep
+# Menagerie's unitree_go2 values; kp 50 N m/rad, kd 3.5 N m s/rad are the standing gains of
+# unitree_mujoco's stand_go2 example; torque limits are the URDF efforts (23.7 / 45.43 N m). Feet keep
 # condim 3 (Menagerie's condim 6 is for sphere feet; on the mesh feet its rolling friction makes
 # the stance creep ~7 mm in 10 s).
-LEG_KP, LEG_KV = 60.0, 5.0
+LEG_KP, LEG_KV = 50.0, 3.5
 LEG_DAMPING, LEG_ARMATURE, LEG_FRICTIONLOSS = 2.0, 0.01, 0.2
 FOOT_FRICTION = (0.8, 0.02, 0.01)
 IMPRATIO = 100.0
@@ -52,7 +52,8 @@ SERVO_KP, SERVO_KV, SERVO_ARMATURE = 30.0, 0.5, 0.007
 # Gripper rack (q4): 20 N pinch force from the URDF effort; kp keeps omega * dt < 1 at 4 ms.
 GRIPPER_KP, GRIPPER_KV, GRIPPER_ARMATURE = 500.0, 5.0, 0.01
 # Slider q1: NEMA 8 lead screw, 2 mm lead. Reflected rotor inertia 2.5e-7 kg m^2 x (2 pi / 2 mm)^2
-# = 2.5 kg; the screw does not backdrive (modelled by friction loss above any payload weight);
+# = 2.5 kg; the screw does not backdrive (modelled by a friction loss of 15 N, three times the
+# weight of the 0.3 kg payload plus the arm);
 # thrust limited to the URDF effort 60 N; the stiff position loop stands for the stepper.
 SLIDER_KP, SLIDER_KV, SLIDER_ARMATURE, SLIDER_FRICTIONLOSS = 2.0e4, 450.0, 2.5, 15.0
 PAD_FRICTION = (1.2, 0.02, 0.001)   # rubber finger pads
@@ -63,10 +64,6 @@ HEAD_CAMERA_FOVY_DEG = 58.0  # assumption: a RealSense-D435-like depth field of 
 
 # ---------------------------------------------------------------------------------------------
 # the model
-
-
-def _leg_joint_names() -> list[str]:
-    return [f"{leg}_{j}_joint" for leg in LEG_PREFIXES for j in ("hip", "thigh", "calf")]
 
 
 def _arm_bodies(prefix: str) -> list[str]:
@@ -118,7 +115,7 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
     base.add_camera(name=HEAD_CAMERA, pos=list(HEAD_CAMERA_POS_M),
                     quat=list(_camera_quat(head_camera_pitch_rad)), fovy=HEAD_CAMERA_FOVY_DEG)
 
-    for name in _leg_joint_names():
+    for name in robot.leg_joint_names():
         j = spec.joint(name)
         j.damping = [LEG_DAMPING, 0.0, 0.0]  # MuJoCo 4: polynomial, linear term first
         j.armature = LEG_ARMATURE
@@ -134,7 +131,7 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
             geom.condim = 4
             geom.priority = 1
 
-    for name in _leg_joint_names():
+    for name in robot.leg_joint_names():
         lo, hi = spec.joint(name).actfrcrange
         _position_actuator(spec, name, LEG_KP, LEG_KV, (lo, hi))
     for side in SIDES:
@@ -454,10 +451,10 @@ def reach_targets(robot: Robot, q_stand, side: str) -> list[ReachTarget]:
     add("centreline", (0.05, -0.2, _yaw_onto_centreline(robot, q_stand, side, 0.05, -0.2)))
     add("forward_mid", (0.05, -0.2, 0.0))
     # the URDF's pitch range reaches 0.34 m at q3 = 0, but there the gripper is inside the thigh
-    # and trunk; with MuJoCo's convex hulls and the knees sagging under the gains, the gripper
-    # stays clear of the thigh only up to about 0.21 m (slider retracted, pitch up 34 deg, yaw
-    # 23 deg outward)
-    add("top", (0.0, -0.60, sgn * 0.40))
+    # and trunk; with MuJoCo's convex hulls and the knees sagging under the leg gains, the gripper
+    # stays clear of the thigh with some margin only up to about 0.19 m (slider retracted, pitch
+    # up 29 deg, yaw 34 deg outward)
+    add("top", (0.0, -0.50, sgn * 0.60))
     add("outward_edge", (0.03, 0.0, sgn * param("yaw_limit_rad")))
     return out
 
@@ -560,12 +557,14 @@ class _Loop:
                 time.sleep(lag)  # real time in the viewer
         self.t_render += time.perf_counter() - t1
 
-    def run(self, seconds: float, before_tick=None) -> None:
+    def alive(self) -> bool:
+        """False once the user closed the viewer window."""
+        return self.viewer is None or self.viewer.is_running()
+
+    def run(self, seconds: float) -> None:
         for _ in range(int(round(seconds * CONTROL_HZ))):
-            if self.viewer is not None and not self.viewer.is_running():
+            if not self.alive():
                 return
-            if before_tick is not None:
-                before_tick()
             self.tick()
 
     def __enter__(self):
@@ -643,46 +642,37 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
         else:
             raise ValueError(f"phase must be one of {list(SIDES) + ['both']}, got {phase!r}")
 
-    vel = np.zeros(robot.model.nv)
-    for side in SIDES:
-        for name in robot.arm_joint_names(side):
-            j = robot.joint_id(name)
-            vel[robot.model.joints[j].idx_v] = robot.model.velocityLimit[robot.model.joints[j].idx_v]
+    arm_qi = np.concatenate([robot.arm_q_indices(s) for s in SIDES])
+    arm_vi = np.concatenate([robot.arm_v_indices(s) for s in SIDES])
+    max_delta = robot.model.velocityLimit[arm_vi] / CONTROL_HZ  # per control tick
+    n_ticks = int(round(hold_s * CONTROL_HZ))
+    n_avg = max(1, int(round(average_s * CONTROL_HZ)))
     q_cmd = q_stand.copy()
     errors: dict[str, float] = {}
     t_ik = 0.0
     wall0 = time.perf_counter()
     with _Loop(sim, video, viewer) as loop:
-        dt_tick = 1.0 / CONTROL_HZ
-        max_delta = np.array([vel[robot.idx_v(n)] for s in SIDES for n in robot.arm_joint_names(s)]
-                             ) * dt_tick
-        arm_qi = np.concatenate([robot.arm_q_indices(s) for s in SIDES])
         sim.reset(q_stand)
         loop.run(settle_s)
         loop.monitor = _StanceMonitor(sim)
         sim_time = settle_s
         for goal in schedule:
             samples = {t.name: [] for t in goal.values()}
-
-            def tick(goal=goal, samples=samples):
-                nonlocal q_cmd, t_ik
+            for k in range(n_ticks):
+                if not loop.alive():
+                    break
                 t0 = time.perf_counter()
-                q_meas = sim.q()
-                q_ik = q_meas.copy()
-                q_ik[arm_qi] = q_cmd[arm_qi]
+                q_ik = sim.q()
+                q_ik[arm_qi] = q_cmd[arm_qi]     # measured base and legs, commanded arms
                 for side, tgt in goal.items():
                     q_ik = track(robot, q_ik, tgt.point_m, side)
-                q_new = q_cmd.copy()
-                q_new[arm_qi] = _rate_limit(q_cmd[arm_qi], q_ik[arm_qi], max_delta)
-                q_cmd = q_new
+                q_cmd[arm_qi] = _rate_limit(q_cmd[arm_qi], q_ik[arm_qi], max_delta)
                 t_ik += time.perf_counter() - t0
                 sim.command(q_cmd)
-                if sim.time_s >= window_end - average_s - 1e-9:
+                loop.tick()
+                if k >= n_ticks - n_avg:
                     for side, tgt in goal.items():
                         samples[tgt.name].append(np.linalg.norm(sim.pinch_point(side) - tgt.point_m))
-
-            window_end = sim.time_s + hold_s
-            loop.run(hold_s, tick)
             sim_time += hold_s
             for name, vals in samples.items():
                 key = name if name not in errors else f"{name}_both"

@@ -67,7 +67,7 @@ def test_reach_set_covers_floor_centreline_and_edges(robot, q_stand):
         assert 0.01 <= targets["floor_front"][2] <= 0.05
         assert 0.01 <= targets["floor_inboard"][2] <= 0.05
         assert abs(targets["centreline"][1]) < 1e-9
-        assert targets["top"][2] > 0.2
+        assert targets["top"][2] > 0.18
         assert abs(targets["outward_edge"][1]) > 0.25
 
 

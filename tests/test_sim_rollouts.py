@@ -34,7 +34,7 @@ def test_hold_configuration_reports_a_lifted_foot(robot, simulator):
     good = sim.hold_configuration(robot, q, 1.0, sim=simulator)
     assert good.all_feet_in_contact and good.base_drift_m < 5e-3
     q_bad = q.copy()
-    q_bad[robot.idx_q("FL_thigh_joint")] = 0.0   # swing the front-left foot forward and up
+    q_bad[robot.idx_q("FL_calf_joint")] = -2.4   # tuck the front-left foot up
     bad = sim.hold_configuration(robot, q_bad, 1.0, sim=simulator)
     assert not bad.all_feet_in_contact        # the trunk tips over the short leg; a foot lifts
     assert min(bad.foot_contact_fraction) < 0.5 and bad.base_tilt_rad > 0.05

@@ -27,7 +27,7 @@ __all__ = [
     "TIMESTEP_S", "CONTROL_HZ", "HEAD_CAMERA", "OVERVIEW_CAMERA", "FLOOR",
     "build_spec", "build_model", "export_mjcf", "Simulator", "HoldReport", "hold_configuration",
     "TrackFn", "dls_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
-    "run_stand", "run_reach", "run_hold_load", "HoldLoadResult", "VideoRecorder",
+    "run_stand", "run_reach", "run_hold_load", "hold_load_simulator", "HoldLoadResult", "VideoRecorder",
     "render_head_rgbd",
 ]
 
@@ -606,7 +606,7 @@ def run_stand(robot: Robot, *, duration_s: float = 10.0, settle_s: float = 1.0,
         loop.run(settle_s)
         loop.monitor = _StanceMonitor(sim)
         loop.run(duration_s)
-    return _result("stand", loop, time.perf_counter() - wall0, settle_s + duration_s)
+    return _result("stand", loop, time.perf_counter() - wall0, sim.time_s)
 
 
 def _rate_limit(prev: np.ndarray, new: np.ndarray, max_delta: np.ndarray) -> np.ndarray:
@@ -655,7 +655,6 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
         sim.reset(q_stand)
         loop.run(settle_s)
         loop.monitor = _StanceMonitor(sim)
-        sim_time = settle_s
         for goal in schedule:
             samples = {t.name: [] for t in goal.values()}
             for k in range(n_ticks):
@@ -673,11 +672,10 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
                 if k >= n_ticks - n_avg:
                     for side, tgt in goal.items():
                         samples[tgt.name].append(np.linalg.norm(sim.pinch_point(side) - tgt.point_m))
-            sim_time += hold_s
             for name, vals in samples.items():
                 key = name if name not in errors else f"{name}_both"
                 errors[key] = float(np.mean(vals)) if vals else float("nan")
-    return _result("reach", loop, time.perf_counter() - wall0, sim_time, t_ik, errors)
+    return _result("reach", loop, time.perf_counter() - wall0, sim.time_s, t_ik, errors)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -697,49 +695,66 @@ class HoldLoadResult:
     load_slip_m: float           # movement of the object relative to the pinch point
 
 
+LOAD_BOX_HALF_M = (0.012, 0.015, 0.015)   # 24 x 30 x 30 mm, fits the 40 mm open gripper
+
+
+def hold_load_simulator(robot: Robot, load_kg: float = 0.3) -> Simulator:
+    """The robot plus a free `load` box of `load_kg` (gravity compensated until released)."""
+    if not load_kg > 0:
+        raise ValueError(f"load_kg must be > 0, got {load_kg!r}")
+    spec = build_spec(robot)
+    body = spec.worldbody.add_body(name="load", pos=[0.5, 0.0, 0.1])
+    body.add_freejoint(name="load_joint")
+    body.add_geom(name="load_box", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(LOAD_BOX_HALF_M),
+                  mass=load_kg, friction=list(PAD_FRICTION), condim=4, rgba=[0.2, 0.8, 0.3, 1])
+    body.gravcomp = 1.0
+    return Simulator(robot, spec.compile())
+
+
 def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
                   duration_s: float = 5.0, slider_m: float | None = None, grasp: bool = True,
                   sim: Simulator | None = None) -> HoldLoadResult:
     """Extend the slider, grasp a `load_kg` box, release it to gravity and watch q1 for 5 s.
 
-    The box is created floating (gravity compensated) between the open fingers, the gripper closes
-    on it with its 20 N force limit, then gravity is switched on for the box: from that instant on
-    the slider and the pads carry the load. `grasp=False` leaves the gripper open (the control
-    case: the box must fall).
+    After the stance settles the box is put, floating (gravity compensated), between the open
+    fingers at the pinch point; the gripper closes on it with its 20 N force limit, then gravity is
+    switched on for the box: from that instant the slider and the pads carry the load.
+    `grasp=False` leaves the gripper open (the control case: the box must fall). `sim` must come
+    from `hold_load_simulator` (its load mass wins over `load_kg`).
     """
     p = side_prefix(side)
-    slider_m = param("slide_stroke_m") if slider_m is None else slider_m
+    # 5 mm short of full stroke by default, so the joint limit cannot be what carries the load
+    slider_m = param("slide_stroke_m") - 0.005 if slider_m is None else slider_m
+    lo, hi = robot.arm_limits(side)
+    if not lo[0] <= slider_m <= hi[0]:
+        raise ValueError(f"slider_m must be within [{lo[0]}, {hi[0]}] m, got {slider_m!r}")
     q = robot.standing_configuration()
     q[robot.arm_q_indices(side)] = (slider_m, 0.0, 0.0)
     q_open = robot.with_gripper_opening(q, side, param("gripper_opening_max_m"))
-    box_half = np.array([0.012, 0.015, 0.015])
-    pinch = robot.pinch_point(q, side)
-
-    if sim is None:
-        spec = build_spec(robot)
-        body = spec.worldbody.add_body(name="load", pos=list(pinch))
-        body.add_freejoint(name="load_joint")
-        body.add_geom(name="load_box", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(box_half),
-                      mass=load_kg, friction=list(PAD_FRICTION), condim=4,
-                      rgba=[0.2, 0.8, 0.3, 1])
-        body.gravcomp = 1.0
-        sim = Simulator(robot, spec.compile())
+    box_half = np.asarray(LOAD_BOX_HALF_M)
+    sim = sim if sim is not None else hold_load_simulator(robot, load_kg)
     m, d = sim.model, sim.data
     load = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "load")
+    if load < 0:
+        raise ValueError("the simulator has no 'load' body; build it with hold_load_simulator()")
     load_qadr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "load_joint")]
+    load_dadr = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "load_joint")]
     slide_qadr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{p}_arm_slide_joint")]
+    site = sim.pinch_sites[side]
 
     m.body_gravcomp[load] = 1.0
     sim.reset(q_open)
-    d.qpos[load_qadr:load_qadr + 3] = pinch
-    d.qpos[load_qadr + 3:load_qadr + 7] = (1, 0, 0, 0)
+    sim.step(int(round(0.5 / m.opt.timestep)))   # the stance settles with the gripper open
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, d.site_xmat[site])
+    d.qpos[load_qadr:load_qadr + 3] = d.site_xpos[site]
+    d.qpos[load_qadr + 3:load_qadr + 7] = quat
+    d.qvel[load_dadr:load_dadr + 6] = 0.0
     mujoco.mj_forward(m, d)
-    sim.step(int(0.5 / m.opt.timestep))          # stand settles with the gripper open
     sim.command(q if grasp else q_open)          # close (target 0: squeeze at the force limit)
-    sim.step(int(0.5 / m.opt.timestep))
+    sim.step(int(round(0.5 / m.opt.timestep)))
     m.body_gravcomp[load] = 0.0                  # the load now hangs on the pads and the slider
     q1_start = float(d.qpos[slide_qadr])
-    site = sim.pinch_sites[side]
 
     def rel_load():
         rot = d.site_xmat[site].reshape(3, 3)
@@ -753,6 +768,7 @@ def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
         slip = max(slip, float(np.linalg.norm(rel_load() - rel0)))
     held = bool(np.all(np.abs(rel_load()) < box_half + 0.005))
     m.body_gravcomp[load] = 1.0
-    return HoldLoadResult(load_kg=load_kg, duration_s=duration_s, slider_target_m=slider_m,
+    return HoldLoadResult(load_kg=float(m.body_mass[load]), duration_s=duration_s,
+                          slider_target_m=slider_m,
                           slider_sag_m=sag, slider_offset_m=float(d.qpos[slide_qadr]) - slider_m,
                           load_held=held, load_slip_m=slip)

@@ -100,6 +100,19 @@ def test_open_gripper_drops_the_load(robot):
     assert not res.load_held
 
 
+def test_a_backdrivable_slider_would_sag(robot):
+    """Control case for the sag metric: a soft, frictionless slider loop lets the load pull q1."""
+    import mujoco
+
+    s = sim.hold_load_simulator(robot, 0.3)
+    m = s.model
+    a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "FL_arm_slide")
+    m.actuator_gainprm[a, 0], m.actuator_biasprm[a, 1] = 300.0, -300.0   # N/m instead of 2e4
+    m.dof_frictionloss[m.jnt_dofadr[m.actuator_trnid[a, 0]]] = 0.0
+    res = sim.run_hold_load(robot, slider_m=0.08, duration_s=1.0, sim=s)
+    assert res.load_held and res.slider_sag_m > 1e-3
+
+
 def test_simulate_cli_writes_the_metrics_json(tmp_path, capsys):
     out = tmp_path / "stand.json"
     assert main(["simulate", "--scenario", "stand", "--duration", "1", "--json", str(out)]) == 0
@@ -167,3 +180,34 @@ def test_video_and_head_rgbd_render_offscreen(tmp_path):
     r = json.loads(out.strip().splitlines()[-1])
     assert r["rgb_shape"] == [120, 160, 3] and r["rgb_std"] > 5
     assert r["depth_bottom"] == pytest.approx(r["expected"], rel=0.03)
+
+
+class _FakeViewer:
+    """Stands in for MuJoCo's passive viewer handle (no display here): closes after n syncs."""
+
+    def __init__(self, n_open: int):
+        self.syncs, self.n_open, self.closed = 0, n_open, False
+
+    def sync(self):
+        self.syncs += 1
+
+    def is_running(self):
+        return self.syncs < self.n_open
+
+    def close(self):
+        self.closed = True
+
+
+def test_viewer_loop_syncs_paces_and_stops_when_closed(robot, simulator, monkeypatch):
+    import time
+
+    import mujoco.viewer
+
+    fake = _FakeViewer(n_open=10)
+    monkeypatch.setattr(mujoco.viewer, "launch_passive", lambda m, d: fake)
+    t0 = time.perf_counter()
+    res = sim.run_stand(robot, duration_s=5.0, settle_s=0.1, viewer=True, sim=simulator)
+    wall = time.perf_counter() - t0
+    assert fake.syncs == 10 and fake.closed       # stopped at the 10th tick, window released
+    assert 0.2 * 0.9 - 0.05 < wall < 2.0          # paced to real time: 10 ticks of 20 ms
+    assert res.sim_time_s == pytest.approx(10 / sim.CONTROL_HZ)  # what was simulated, not asked

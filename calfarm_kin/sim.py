@@ -203,6 +203,8 @@ class Simulator:
         self.conv = ConventionMap.build(robot.model, self.model)
         self.floor_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR)
         self.foot_bodies = np.array([self._body(f"{leg}_foot") for leg in LEG_PREFIXES])
+        self._foot_index = np.full(self.model.nbody, -1)
+        self._foot_index[self.foot_bodies] = np.arange(len(self.foot_bodies))
         self.base_body = self._body("base")
         self.pinch_sites = {s: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE,
                                                  f"{side_prefix(s)}_pinch_site") for s in SIDES}
@@ -253,11 +255,6 @@ class Simulator:
         """(4, 3) world positions of the FL, FR, RL, RR foot frames."""
         return self.data.xpos[self.foot_bodies].copy()
 
-    def _contact_bodies(self) -> tuple[np.ndarray, np.ndarray]:
-        n = self.data.ncon
-        bid = self.model.geom_bodyid
-        return bid[self.data.contact.geom1[:n]], bid[self.data.contact.geom2[:n]]
-
     def feet_in_contact(self) -> np.ndarray:
         """(4,) bools: does each foot (FL, FR, RL, RR) touch the floor now."""
         return self.contacts()[0]
@@ -268,12 +265,20 @@ class Simulator:
 
     def contacts(self) -> tuple[np.ndarray, list[tuple[str, str]]]:
         """(feet touching the floor (4,), body-name pairs of every other contact), one pass."""
-        b1, b2 = self._contact_bodies()
-        feet = self.foot_bodies
-        floor_foot = ((b1 == 0) & np.isin(b2, feet)) | ((b2 == 0) & np.isin(b1, feet))
-        touching = np.isin(feet, np.concatenate([b1[floor_foot], b2[floor_foot]]))
+        touching = np.zeros(len(self.foot_bodies), dtype=bool)
+        n = self.data.ncon
+        if n == 0:
+            return touching, []
+        b1 = self.model.geom_bodyid[self.data.contact.geom1[:n]]
+        b2 = self.model.geom_bodyid[self.data.contact.geom2[:n]]
+        f1, f2 = self._foot_index[b1], self._foot_index[b2]
+        on1 = (b2 == 0) & (f1 >= 0)   # body 0 is the world, which holds the floor
+        on2 = (b1 == 0) & (f2 >= 0)
+        touching[f1[on1]] = True
+        touching[f2[on2]] = True
+        rest = ~(on1 | on2)
         others = [(self.model.body(a).name, self.model.body(b).name)
-                  for a, b in zip(b1[~floor_foot], b2[~floor_foot])]
+                  for a, b in zip(b1[rest], b2[rest])] if rest.any() else []
         return touching, others
 
 

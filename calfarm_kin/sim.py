@@ -591,7 +591,8 @@ def _result(name: str, loop: _Loop, wall_s: float, sim_s: float, t_ik: float = 0
         realtime_factor=sim_s / wall_s if wall_s > 0 else float("inf"),
         all_feet_in_contact=rep.all_feet_in_contact, base_drift_m=rep.base_drift_m,
         max_foot_slip_m=rep.max_foot_slip_m, foot_contact_fraction=rep.foot_contact_fraction,
-        max_pinch_error_m=max(errors.values()) if errors else None, pinch_errors_m=errors,
+        max_pinch_error_m=max((e for e in errors.values() if e == e), default=None)
+        if errors else None, pinch_errors_m=errors,
         time_physics_s=loop.t_physics, time_ik_s=t_ik, time_render_s=loop.t_render,
         other_contacts=[list(p) for p in rep.other_contacts])
 

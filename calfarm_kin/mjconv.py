@@ -128,7 +128,8 @@ class ConventionMap:
         from `qpos` when given, zero otherwise.
         """
         q = self._check(q, self.nq, "q")
-        qpos = np.zeros(self.mj_nq) if qpos is None else self._check(qpos, self.mj_nq, "qpos").copy()
+        qpos = (np.zeros(self.mj_nq) if qpos is None
+                else self._check(qpos, self.mj_nq, "qpos").copy())
         f = self.free_qpos
         qpos[f:f + 3] = q[0:3]
         qpos[f + 3:f + 7] = xyzw_to_wxyz(q[3:7])
@@ -152,7 +153,8 @@ class ConventionMap:
         """Pinocchio v (base twist in the base frame) -> MuJoCo qvel (base linear in world)."""
         q = self._check(q, self.nq, "q")
         v = self._check(v, self.nv, "v")
-        qvel = np.zeros(self.mj_nv) if qvel is None else self._check(qvel, self.mj_nv, "qvel").copy()
+        qvel = (np.zeros(self.mj_nv) if qvel is None
+                else self._check(qvel, self.mj_nv, "qvel").copy())
         rot = pin.Quaternion(q[3:7]).normalized().toRotationMatrix()
         f = self.free_dof
         qvel[f:f + 3] = rot @ v[0:3]

@@ -27,7 +27,8 @@ __all__ = [
     "TIMESTEP_S", "CONTROL_HZ", "HEAD_CAMERA", "OVERVIEW_CAMERA", "FLOOR",
     "build_spec", "build_model", "export_mjcf", "Simulator", "HoldReport", "hold_configuration",
     "TrackFn", "dls_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
-    "run_stand", "run_reach", "run_hold_load", "hold_load_simulator", "HoldLoadResult", "VideoRecorder",
+    "run_stand", "run_reach", "run_hold_load", "hold_load_simulator", "HoldLoadResult",
+    "VideoRecorder",
     "render_head_rgbd",
 ]
 
@@ -39,8 +40,8 @@ FLOOR = "floor"
 
 # Go2 legs. Joint damping, armature, friction loss, foot friction and impratio are MuJoCo
 # Menagerie's unitree_go2 values; kp 50 N m/rad, kd 3.5 N m s/rad are the standing gains of
-# unitree_mujoco's stand_go2 example; torque limits are the URDF efforts (23.7 / 45.43 N m). Feet keep
-# condim 3 (Menagerie's condim 6 is for sphere feet; on the mesh feet its rolling friction makes
+# unitree_mujoco's stand_go2 example; torque limits are the URDF efforts (23.7 / 45.43 N m).
+# Feet keep condim 3 (Menagerie's condim 6 is for sphere feet; on the mesh feet its rolling friction makes
 # the stance creep ~7 mm in 10 s).
 LEG_KP, LEG_KV = 50.0, 3.5
 LEG_DAMPING, LEG_ARMATURE, LEG_FRICTIONLOSS = 2.0, 0.01, 0.2
@@ -103,7 +104,8 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
     tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=256, height=256,
                            rgb1=[0.75, 0.75, 0.78], rgb2=[0.55, 0.55, 0.6])
-    spec.add_material(name="grid", texrepeat=[8, 8]).textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
+    grid = spec.add_material(name="grid", texrepeat=[8, 8])
+    grid.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
     world.add_geom(name=FLOOR, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
                    material="grid", friction=[1.0, 0.02, 0.01])
     # no shadows, no multisampling: offscreen frames on a CPU (llvmpipe) cost 14 ms instead of 120
@@ -643,7 +645,8 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
             schedule += [{phase: t} for t in per_side[phase]]
         elif phase == "both":
             # mirror pairs except the centreline, where the two grippers would meet
-            schedule += [{"left": a, "right": b} for a, b in zip(per_side["left"], per_side["right"])
+            schedule += [{"left": a, "right": b}
+                         for a, b in zip(per_side["left"], per_side["right"])
                          if not a.name.endswith("centreline")]
         else:
             raise ValueError(f"phase must be one of {list(SIDES) + ['both']}, got {phase!r}")
@@ -677,7 +680,8 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
                 loop.tick()
                 if k >= n_ticks - n_avg:
                     for side, tgt in goal.items():
-                        samples[tgt.name].append(np.linalg.norm(sim.pinch_point(side) - tgt.point_m))
+                        err = sim.pinch_point(side) - tgt.point_m
+                        samples[tgt.name].append(float(np.linalg.norm(err)))
             for name, vals in samples.items():
                 key = name if name not in errors else f"{name}_both"
                 errors[key] = float(np.mean(vals)) if vals else float("nan")
@@ -743,9 +747,10 @@ def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
     load = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "load")
     if load < 0:
         raise ValueError("the simulator has no 'load' body; build it with hold_load_simulator()")
-    load_qadr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "load_joint")]
-    load_dadr = m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "load_joint")]
-    slide_qadr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{p}_arm_slide_joint")]
+    load_joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "load_joint")
+    load_qadr, load_dadr = m.jnt_qposadr[load_joint], m.jnt_dofadr[load_joint]
+    slide_qadr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
+                                                 f"{p}_arm_slide_joint")]
     site = sim.pinch_sites[side]
 
     m.body_gravcomp[load] = 1.0

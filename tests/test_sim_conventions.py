@@ -57,7 +57,8 @@ def test_actuators_have_the_urdf_torque_limits_and_the_arms_are_all_driven(robot
     for a in range(m.nu):
         name = m.joint(m.actuator_trnid[a, 0]).name
         driven[name] = m.actuator_forcerange[a]
-        assert m.actuator_gainprm[a, 0] > 0 and m.actuator_biasprm[a, 1] == -m.actuator_gainprm[a, 0]
+        kp = m.actuator_gainprm[a, 0]
+        assert kp > 0 and m.actuator_biasprm[a, 1] == -kp   # a position servo
     assert set(driven) == set(efforts)  # 12 legs + 2 x (q1, q2, q3, gripper)
     for name, (lo, hi) in driven.items():
         assert (lo, hi) == (-efforts[name], efforts[name])
@@ -164,7 +165,7 @@ def test_a_model_of_another_robot_is_refused(robot):
 
 
 def test_no_contact_besides_the_feet_at_rest(robot, simulator):
-    """The excludes cover every overlap of the coarse meshes in the stance, over the slider stroke."""
+    """The excludes cover every overlap of the coarse meshes in the stance, over the stroke."""
     q = robot.standing_configuration()
     for q1 in np.linspace(0.0, 0.105, 6):
         qq = q.copy()

@@ -63,7 +63,8 @@ def test_dls_track_step_converges_and_respects_limits(robot, q_stand):
 
 def test_reach_set_covers_floor_centreline_and_edges(robot, q_stand):
     for side in ("left", "right"):
-        targets = {t.name.split("_", 1)[1]: t.point_m for t in sim.reach_targets(robot, q_stand, side)}
+        targets = {t.name.split("_", 1)[1]: t.point_m
+                   for t in sim.reach_targets(robot, q_stand, side)}
         assert 0.01 <= targets["floor_front"][2] <= 0.05
         assert 0.01 <= targets["floor_inboard"][2] <= 0.05
         assert abs(targets["centreline"][1]) < 1e-9

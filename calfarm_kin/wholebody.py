@@ -1,0 +1,579 @@
+"""Whole-body planted-stance kinematics: both arms, 12 legs and the free base, four feet fixed.
+
+Built on placo's KinematicsSolver. Each foot is a hard point contact held where the start
+configuration has it, the centre of mass stays inside the support polygon of the four feet with a
+margin, joint and joint-velocity limits are on, and soft tasks pull the pinch points to their
+targets, the base toward level and the joints toward the standing posture. Every result is checked
+independently with Pinocchio (foot drift, CoM margin, target residuals, joint limits) and whatever
+could not be met is named in `WholeBodyResult.failed`.
+
+placo builds its model without URDF mimic joints, so its q has one entry per finger (29 entries);
+`PlacoQMap` is the single place that converts between its q and our Pinocchio q (27 entries) by
+joint name. Both use base xyz + quaternion xyzw first.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+import pinocchio as pin
+
+from .design import SIDES
+from .model import LEG_PREFIXES, Robot, check_side
+
+__all__ = [
+    "FOOT_FRAMES",
+    "WholeBodyConfig",
+    "WholeBodyResult",
+    "WholeBodySolver",
+    "PlacoQMap",
+    "solve_wholebody",
+    "support_polygon",
+    "com_margin_m",
+    "cooperative_lift_targets",
+    "handover_targets",
+]
+
+FOOT_FRAMES = tuple(f"{leg}_foot" for leg in LEG_PREFIXES)
+# clockwise seen from above (placo's polygon constraint takes the inside to the right of each edge)
+_POLYGON_ORDER = ("FL_foot", "FR_foot", "RR_foot", "RL_foot")
+_PRIORITIES = ("hard", "soft")
+_LIMIT_SLACK = 1e-9      # joint values closer than this outside a limit are clipped silently
+_BINDING_Q = 1e-4        # a joint this close to a limit (rad or m) counts as binding
+_BINDING_COM_M = 1e-3    # CoM margin this close to the required margin counts as binding
+_WORKING_DRIFT_M = 1e-3  # foot drift a step may leave while iterating (removed by the projection)
+_PROJECTION_STEPS = 20
+
+
+@dataclass(frozen=True)
+class WholeBodyConfig:
+    """Weights, priorities and tolerances of the whole-body problem (defaults measured to work).
+
+    `dt_s` is the step time the velocity limits are applied with: the control period when
+    tracking, a trust region (how far each iteration may move) for the offline solve.
+    """
+
+    com_margin_m: float = 0.02
+    target_weight: float = 1.0
+    base_orientation_weight: float = 0.1
+    posture_weight: float = 1e-4
+    regularization_weight: float = 1e-5
+    foot_priority: str = "hard"
+    com_priority: str = "hard"
+    joint_limits: bool = True
+    velocity_limits: bool = True
+    dt_s: float = 0.02
+    max_iterations: int = 400
+    refine_scale: float = 1e-2       # posture and base weights are scaled by this in the last phase
+    step_tolerance: float = 1e-7     # converged when the step norm falls below this
+    target_tolerance_m: float = 1e-3
+    foot_drift_tolerance_m: float = 1e-6
+    hold_untargeted_arms: bool = True  # an arm without a target keeps its joints where q has them
+
+    def check(self) -> "WholeBodyConfig":
+        """Return self, or raise ValueError naming the field that is out of range."""
+        for name in ("target_weight", "base_orientation_weight", "posture_weight",
+                     "regularization_weight", "dt_s", "refine_scale", "step_tolerance",
+                     "target_tolerance_m", "foot_drift_tolerance_m"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"WholeBodyConfig.{name} must be a positive finite number, got {v!r}")
+        if not (math.isfinite(self.com_margin_m) and self.com_margin_m >= 0):
+            raise ValueError(f"WholeBodyConfig.com_margin_m must be >= 0 m, got {self.com_margin_m!r}")
+        for name in ("foot_priority", "com_priority"):
+            if getattr(self, name) not in _PRIORITIES:
+                raise ValueError(f"WholeBodyConfig.{name} must be one of {list(_PRIORITIES)}, "
+                                 f"got {getattr(self, name)!r}")
+        if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
+            raise ValueError(f"WholeBodyConfig.max_iterations must be an int >= 1, "
+                             f"got {self.max_iterations!r}")
+        return self
+
+
+@dataclass
+class WholeBodyResult:
+    """A whole-body configuration and what it achieves, measured with Pinocchio."""
+
+    q: np.ndarray                          # Pinocchio order, within joint limits
+    success: bool
+    iterations: int
+    converged: bool                        # the step norm fell below the tolerance
+    targets: dict[str, np.ndarray]         # side -> requested pinch point [m]
+    target_residuals_m: dict[str, float]   # side -> |pinch point - target|
+    foot_drift_m: dict[str, float]         # foot frame -> distance from where it started
+    com_margin_m: float                    # signed distance of the CoM (xy) inside the polygon
+    required_com_margin_m: float
+    failed: dict[str, str] = field(default_factory=dict)   # task/constraint name -> why
+    binding: list[str] = field(default_factory=list)       # constraints active at q
+    solve_time_s: float = 0.0
+    qp_time_s: float = 0.0                 # time spent inside placo's solve()
+
+    @property
+    def max_foot_drift_m(self) -> float:
+        return max(self.foot_drift_m.values())
+
+    def report(self) -> str:
+        """One human-readable paragraph: success, residuals, and what failed and why."""
+        lines = [f"whole-body solve: {'success' if self.success else 'FAILED'} after "
+                 f"{self.iterations} iterations ({'converged' if self.converged else 'not converged'})"]
+        for side, r in self.target_residuals_m.items():
+            lines.append(f"  target {side}: residual {r * 1e3:.3f} mm")
+        lines.append(f"  max foot drift {self.max_foot_drift_m:.2e} m; CoM margin "
+                     f"{self.com_margin_m * 1e3:.1f} mm (required {self.required_com_margin_m * 1e3:.1f} mm)")
+        if self.binding:
+            lines.append("  binding: " + ", ".join(self.binding))
+        for name, why in self.failed.items():
+            lines.append(f"  FAILED {name}: {why}")
+        return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------
+# geometry helpers (pure functions)
+
+
+def support_polygon(robot: Robot, q) -> np.ndarray:
+    """(4, 2) xy of the four foot frames at q, clockwise seen from above (FL, FR, RR, RL)."""
+    q = robot.check_q(q)
+    pin.forwardKinematics(robot.model, robot.data, q)
+    pts = []
+    for name in _POLYGON_ORDER:
+        pts.append(pin.updateFramePlacement(robot.model, robot.data, robot.frame_id(name))
+                   .translation[:2].copy())
+    poly = np.array(pts)
+    if _signed_area(poly) > 0:  # counter-clockwise (e.g. a robot turned upside down): flip it
+        poly = poly[::-1].copy()
+    return poly
+
+
+def _signed_area(poly: np.ndarray) -> float:
+    x, y = poly[:, 0], poly[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def com_margin_m(polygon, point_xy) -> float:
+    """Signed distance of a point inside a convex clockwise polygon (> 0 inside, < 0 outside).
+
+    Inside it is the Euclidean distance to the nearest edge; outside, minus the largest distance
+    beyond an edge line, which is what "margin" means for the CoM constraint.
+    """
+    poly = np.asarray(polygon, float)
+    p = np.asarray(point_xy, float)[:2]
+    best = np.inf
+    for i in range(len(poly)):
+        a, b = poly[i], poly[(i + 1) % len(poly)]
+        edge = b - a
+        n = np.array([edge[1], -edge[0]]) / np.linalg.norm(edge)  # inward for clockwise order
+        best = min(best, float(n @ (p - a)))
+    return best
+
+
+def cooperative_lift_targets(robot: Robot, q=None, box_width_m: float = 0.16,
+                             handle_x_m: float = 0.30, handle_z_m: float = 0.10) -> dict[str, np.ndarray]:
+    """Both pinch points on the two side handles of a box on the body centreline (paper, lift).
+
+    Coordinates are in the frame of the standing base projected on the floor (x forward, y left,
+    z up from the floor); the left arm holds the handle at +y.
+    """
+    x0, y0 = _stance_origin_xy(robot, q)
+    half = box_width_m / 2.0
+    return {"left": np.array([x0 + handle_x_m, y0 + half, handle_z_m]),
+            "right": np.array([x0 + handle_x_m, y0 - half, handle_z_m])}
+
+
+def handover_targets(robot: Robot, q=None, x_m: float = 0.30, z_m: float = 0.20,
+                     gap_m: float = 0.04) -> dict[str, np.ndarray]:
+    """The two pinch points meeting at the frontal centreline, `gap_m` apart (paper, handover)."""
+    x0, y0 = _stance_origin_xy(robot, q)
+    return {"left": np.array([x0 + x_m, y0 + gap_m / 2.0, z_m]),
+            "right": np.array([x0 + x_m, y0 - gap_m / 2.0, z_m])}
+
+
+def _stance_origin_xy(robot: Robot, q) -> tuple[float, float]:
+    q = robot.standing_configuration() if q is None else robot.check_q(q)
+    return float(q[0]), float(q[1])
+
+
+# ---------------------------------------------------------------------------------------------
+# placo <-> Pinocchio configuration
+
+
+class PlacoQMap:
+    """Converts configurations between our Pinocchio model (mimic fingers) and placo's (none).
+
+    Matching is by joint name; a mimic joint's placo entry is multiplier * leader + offset, read
+    from the URDF's <mimic> elements.
+    """
+
+    def __init__(self, robot: Robot, placo_model: pin.Model, urdf_text: str):
+        m = robot.model
+        self.nq_pin, self.nq_placo = m.nq, placo_model.nq
+        mimic = {}
+        for j in ET.fromstring(urdf_text).iter("joint"):
+            el = j.find("mimic")
+            if el is not None:
+                mimic[j.get("name")] = (el.get("joint"), float(el.get("multiplier", "1")),
+                                        float(el.get("offset", "0")))
+        pin_idx, placo_idx, self.mimic_rows = [], [], []
+        for jid in range(2, placo_model.njoints):
+            name = placo_model.names[jid]
+            k = placo_model.joints[jid].idx_q
+            if name in mimic:
+                leader, mult, off = mimic[name]
+                self.mimic_rows.append((k, m.joints[m.getJointId(leader)].idx_q, mult, off))
+                continue
+            if not m.existJointName(name):
+                raise ValueError(f"placo model has joint {name!r} that Pinocchio's model lacks")
+            pin_idx.append(m.joints[m.getJointId(name)].idx_q)
+            placo_idx.append(k)
+        self.pin_idx, self.placo_idx = np.array(pin_idx), np.array(placo_idx)
+        if len(self.pin_idx) != m.nq - 7:
+            raise ValueError(f"placo model maps {len(self.pin_idx)} joints, Pinocchio has {m.nq - 7}")
+
+    def to_placo(self, q: np.ndarray) -> np.ndarray:
+        out = np.zeros(self.nq_placo)
+        out[:7] = q[:7]
+        out[self.placo_idx] = q[self.pin_idx]
+        for k, leader, mult, off in self.mimic_rows:
+            out[k] = mult * q[leader] + off
+        return out
+
+    def to_pinocchio(self, q_placo: np.ndarray) -> np.ndarray:
+        out = np.zeros(self.nq_pin)
+        out[:7] = q_placo[:7]
+        out[3:7] /= np.linalg.norm(out[3:7])
+        out[self.pin_idx] = q_placo[self.placo_idx]
+        return out
+
+
+# ---------------------------------------------------------------------------------------------
+# the solver
+
+
+class WholeBodySolver:
+    """placo whole-body IK with the feet planted, reusable across solves and control steps.
+
+    `solve(targets, q)` iterates to convergence from q; `reset(q)` then `step(targets)` runs one QP
+    per control period (velocity limits applied with `config.dt_s`), for tracking.
+    """
+
+    def __init__(self, robot: Robot, config: WholeBodyConfig | None = None):
+        import placo  # heavy optional-looking import kept local; placo is a core dependency
+
+        self._placo = placo
+        self.robot = robot
+        self.config = (config or WholeBodyConfig()).check()
+        urdf_text = robot.urdf_path.read_text()
+        # Loading from the package folder with the URDF text resolves package:// meshes; collision
+        # meshes stand in for visuals (no COLLADA load) and no collision pairs are built.
+        flags = placo.Flags.ignore_collisions | placo.Flags.collision_as_visual
+        self.placo_robot = placo.RobotWrapper(str(robot.package_dir), flags, urdf_text)
+        self.qmap = PlacoQMap(robot, self.placo_robot.model, urdf_text)
+        self._lower = robot.model.lowerPositionLimit.copy()
+        self._upper = robot.model.upperPositionLimit.copy()
+        self._joint_rows = [(robot.model.names[j], robot.model.joints[j].idx_q)
+                            for j in range(2, robot.model.njoints) if robot.model.joints[j].nq == 1]
+        self._posture = robot.standing_configuration()
+        self._gripper_joints = [n for n in self.placo_robot.model.names if "gripper" in n]
+        self._data = robot.model.createData()
+        self._kin = None
+        self.reset(robot.standing_configuration())
+
+    # -- state ------------------------------------------------------------------------------
+
+    @property
+    def q(self) -> np.ndarray:
+        """Current configuration (Pinocchio order)."""
+        return self.qmap.to_pinocchio(np.array(self.placo_robot.state.q))
+
+    def reset(self, q) -> None:
+        """Start from q: the four feet are held where q has them, the polygon is theirs."""
+        q = self._check_start(q)
+        self._q_start = q.copy()
+        self.placo_robot.state.q = self.qmap.to_placo(q)
+        self.placo_robot.update_kinematics()
+        self._feet = {f: self.robot.frame_position(q, f) for f in FOOT_FRAMES}
+        self._polygon = support_polygon(self.robot, q)
+        yaw = _yaw(pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix())
+        self._base_rotation = pin.rpy.rpyToMatrix(0.0, 0.0, yaw)
+        self._kin = None
+
+    def _check_start(self, q) -> np.ndarray:
+        q = self.robot.check_q(q).copy()
+        q[3:7] /= np.linalg.norm(q[3:7])
+        below = q[7:] < self._lower[7:] - _LIMIT_SLACK
+        above = q[7:] > self._upper[7:] + _LIMIT_SLACK
+        if below.any() or above.any():
+            bad = [name for name, k in self._joint_rows if below[k - 7] or above[k - 7]]
+            raise ValueError(f"start configuration is outside the joint limits at {bad}; the "
+                             f"whole-body solver starts from a configuration within limits")
+        return np.clip(q, np.r_[np.full(7, -np.inf), self._lower[7:]],
+                       np.r_[np.full(7, np.inf), self._upper[7:]])
+
+    # -- problem construction ---------------------------------------------------------------
+
+    def _build(self, sides: tuple[str, ...], scale: float = 1.0, relax: str | None = None,
+               contacts_only: bool = False):
+        """A placo KinematicsSolver with this problem's tasks; `relax` drops one hard group.
+
+        `contacts_only` keeps the feet, CoM, limits and a regulariser and nothing else: its steps
+        project a configuration back onto the planted-feet set.
+        """
+        placo, c = self._placo, self.config
+        solver = placo.KinematicsSolver(self.placo_robot)
+        solver.enable_joint_limits(c.joint_limits and relax != "joint_limits")
+        solver.enable_velocity_limits(c.velocity_limits and relax != "velocity_limits")
+        solver.dt = c.dt_s
+        tasks = {}
+        foot_priority = "soft" if relax == "feet" else c.foot_priority
+        for f, p in self._feet.items():
+            t = solver.add_position_task(f, p)
+            t.configure(f"foot:{f}", foot_priority, 1e3)
+            tasks[f] = t
+        com = solver.add_com_polygon_constraint([np.asarray(v) for v in self._polygon],
+                                                c.com_margin_m)
+        com.configure("com_polygon", "soft" if relax == "com_polygon" else c.com_priority, 1e3)
+        keep = [tasks, com]
+        if not contacts_only:
+            base = solver.add_orientation_task("base", self._base_rotation)
+            base.configure("base_orientation", "soft", c.base_orientation_weight * scale)
+            posture = solver.add_joints_task()
+            for name in self.robot.leg_joint_names() + [n for s in SIDES
+                                                        for n in self.robot.arm_joint_names(s)]:
+                posture.set_joint(name, float(self._posture[self.robot.idx_q(name)]))
+            posture.configure("posture", "soft", c.posture_weight * scale)
+            keep += [base, posture]
+        solver.add_regularization_task(c.regularization_weight)
+        for name in self._gripper_joints:
+            solver.mask_dof(name)
+        if c.hold_untargeted_arms:
+            for side in SIDES:
+                if side not in sides:
+                    for name in self.robot.arm_joint_names(side):
+                        solver.mask_dof(name)
+        target_tasks = {}
+        for side in sides:
+            t = solver.add_position_task(self.robot.pinch_frame_name(side), np.zeros(3))
+            t.configure(f"target:{side}", "soft", c.target_weight)
+            target_tasks[side] = t
+        # placo's tasks and constraints live as long as the solver holds them; keep references
+        return {"solver": solver, "targets": target_tasks, "keep": keep, "sides": sides,
+                "scale": scale}
+
+    # -- iterations -------------------------------------------------------------------------
+
+    def _iterate(self, kin, targets) -> tuple[float, float]:
+        """One QP step with backtracking on the contacts; returns (step norm taken, qp seconds).
+
+        The QP keeps the feet fixed only to first order (the next step corrects the rest); near a
+        singular leg (knee at its stop) a full step can slide a foot far, so the step is halved
+        until the drift stays under `_WORKING_DRIFT_M`. `_project` removes what is left at the end.
+        A step that cannot be made safe is not taken (norm 0).
+        """
+        for side, t in kin["targets"].items():
+            t.target_world = targets[side]
+        state = self.placo_robot.state
+        q0 = np.array(state.q)
+        allowed = max(self._placo_foot_drift(), _WORKING_DRIFT_M)
+        t0 = time.perf_counter()
+        dq = kin["solver"].solve(False)
+        qp_s = time.perf_counter() - t0
+        model = self.placo_robot.model
+        alpha = 1.0
+        for _ in range(16):
+            state.q = pin.integrate(model, q0, alpha * dq)
+            self.placo_robot.update_kinematics()
+            if self._placo_foot_drift() <= allowed:
+                return float(alpha * np.linalg.norm(dq)), qp_s
+            alpha *= 0.5
+        state.q = q0
+        self.placo_robot.update_kinematics()
+        return 0.0, qp_s
+
+    def _project(self) -> tuple[str | None, float]:
+        """Newton steps on the contacts alone until the foot drift is far below the tolerance."""
+        kin, qp_total = None, 0.0
+        for _ in range(_PROJECTION_STEPS):
+            if self._placo_foot_drift() < 1e-3 * self.config.foot_drift_tolerance_m:
+                break
+            kin = kin or self._build((), contacts_only=True)
+            try:
+                norm, qp_s = self._iterate(kin, {})
+            except RuntimeError as exc:
+                return str(exc), qp_total
+            qp_total += qp_s
+            if norm == 0.0:
+                break
+        return None, qp_total
+
+    def _placo_foot_drift(self) -> float:
+        return max(float(np.linalg.norm(self.placo_robot.get_T_world_frame(f)[:3, 3] - p))
+                   for f, p in self._feet.items())
+
+    def step(self, targets: dict) -> WholeBodyResult:
+        """One control step toward `targets` from the current state (call `reset(q)` first)."""
+        t0 = time.perf_counter()
+        targets = self._check_targets(targets)
+        sides = tuple(s for s in SIDES if s in targets)
+        if self._kin is None or self._kin["sides"] != sides or self._kin["scale"] != 1.0:
+            self._kin = self._build(sides)
+        qp_error = None
+        qp_s = 0.0
+        try:
+            norm, qp_s = self._iterate(self._kin, targets)
+        except RuntimeError as exc:
+            qp_error, norm = str(exc), np.inf
+        return self._result(targets, 1, norm < self.config.step_tolerance, qp_error,
+                            time.perf_counter() - t0, qp_s, sides)
+
+    def solve(self, targets: dict, q=None) -> WholeBodyResult:
+        """Iterate from q (default: the current state) until the step vanishes or max_iterations.
+
+        Two phases: first with the full posture and base-orientation weights (they choose the
+        body pose), then with them scaled by `refine_scale` so reachable targets are met exactly.
+        """
+        t0 = time.perf_counter()
+        targets = self._check_targets(targets)
+        if q is not None:
+            self.reset(q)
+        sides = tuple(s for s in SIDES if s in targets)
+        c = self.config
+        qp_error, it, converged, qp_total = None, 0, False, 0.0
+        phase_budget = (max(1, c.max_iterations * 3 // 4), c.max_iterations)
+        for phase, scale in enumerate((1.0, c.refine_scale)):
+            kin = self._build(sides, scale=scale)
+            converged = False
+            while it < phase_budget[phase]:
+                try:
+                    norm, qp_s = self._iterate(kin, targets)
+                except RuntimeError as exc:
+                    qp_error = str(exc)
+                    break
+                qp_total += qp_s
+                it += 1
+                if norm < c.step_tolerance:
+                    converged = True
+                    break
+            if qp_error is not None:
+                break
+        if qp_error is None:
+            qp_error, qp_s = self._project()
+            qp_total += qp_s
+        self._kin = None
+        return self._result(targets, it, converged, qp_error, time.perf_counter() - t0, qp_total,
+                            sides)
+
+    # -- checks and the report --------------------------------------------------------------
+
+    def _check_targets(self, targets) -> dict[str, np.ndarray]:
+        if not isinstance(targets, dict):
+            raise ValueError(f"targets must be a dict {{side: xyz}} with sides in {list(SIDES)}, "
+                             f"got {type(targets).__name__}")
+        out = {}
+        for side, xyz in targets.items():
+            check_side(side)
+            p = np.asarray(xyz, dtype=float)
+            if p.shape != (3,) or not np.all(np.isfinite(p)):
+                raise ValueError(f"target for {side!r} must be a finite (3,) world point in metres, "
+                                 f"got {xyz!r}")
+            out[side] = p
+        return out
+
+    def _result(self, targets, iterations, converged, qp_error, solve_s, qp_s, sides):
+        c, robot = self.config, self.robot
+        failed: dict[str, str] = {}
+        q = self.q
+        lo, hi = self._lower[7:], self._upper[7:]
+        excess = np.maximum(lo - q[7:], q[7:] - hi)
+        for name, k in self._joint_rows:
+            if excess[k - 7] > 1e-6:
+                failed[f"joint_limits:{name}"] = (f"solver left {name} {excess[k - 7]:.2e} outside its "
+                                                  f"limits; clipped back")
+        q[7:] = np.clip(q[7:], lo, hi)
+        if failed:  # the clipped q is what we return; resync placo so tracking continues from it
+            self.placo_robot.state.q = self.qmap.to_placo(q)
+            self.placo_robot.update_kinematics()
+
+        binding = []
+        for name, k in self._joint_rows:
+            if name in self._gripper_joints:
+                continue
+            if q[k] - self._lower[k] < _BINDING_Q:
+                binding.append(f"{name} at lower limit")
+            elif self._upper[k] - q[k] < _BINDING_Q:
+                binding.append(f"{name} at upper limit")
+
+        pin.forwardKinematics(robot.model, self._data, q)
+        pin.updateFramePlacements(robot.model, self._data)
+        drift = {f: float(np.linalg.norm(self._data.oMf[robot.frame_id(f)].translation - p))
+                 for f, p in self._feet.items()}
+        com = pin.centerOfMass(robot.model, self._data, q, False)
+        margin = com_margin_m(self._polygon, com[:2])
+        if margin - c.com_margin_m < _BINDING_COM_M:
+            binding.append(f"com_polygon (margin {margin * 1e3:.1f} mm)")
+        residuals = {}
+        for side, p in targets.items():
+            residuals[side] = float(np.linalg.norm(
+                self._data.oMf[robot.frame_id(robot.pinch_frame_name(side))].translation - p))
+
+        for f, d in drift.items():
+            if d > c.foot_drift_tolerance_m:
+                failed[f"foot:{f}"] = f"moved {d:.2e} m (tolerance {c.foot_drift_tolerance_m:.0e} m)"
+        if margin < c.com_margin_m - 1e-6:
+            failed["com_polygon"] = (f"CoM margin {margin * 1e3:.1f} mm inside the support polygon, "
+                                     f"required {c.com_margin_m * 1e3:.1f} mm")
+        why_binding = ", ".join(binding) if binding else "none (out of reach or a local minimum)"
+        for side, r in residuals.items():
+            if r > c.target_tolerance_m:
+                failed[f"target:{side}"] = (f"pinch point stays {r * 1e3:.1f} mm from the target "
+                                            f"(tolerance {c.target_tolerance_m * 1e3:.1f} mm); "
+                                            f"binding at the best pose: {why_binding}")
+        if qp_error is not None:
+            culprits = self._diagnose(targets)
+            failed["qp"] = (f"placo reported an infeasible QP ({qp_error.strip()}); "
+                            + (f"it becomes feasible when relaxing: {', '.join(culprits)}"
+                               if culprits else "no single relaxed constraint makes it feasible"))
+        return WholeBodyResult(
+            q=q, success=not failed, iterations=iterations, converged=converged,
+            targets=dict(targets), target_residuals_m=residuals, foot_drift_m=drift,
+            com_margin_m=margin, required_com_margin_m=c.com_margin_m, failed=failed,
+            binding=binding, solve_time_s=solve_s, qp_time_s=qp_s)
+
+    def _diagnose(self, targets) -> list[str]:
+        """Names of the hard groups whose relaxation alone makes the current QP feasible."""
+        culprits = []
+        sides = tuple(s for s in SIDES if s in targets)
+        for group in ("com_polygon", "feet", "joint_limits", "velocity_limits"):
+            kin = self._build(sides, relax=group)
+            for side, t in kin["targets"].items():
+                t.target_world = targets[side]
+            try:
+                kin["solver"].solve(False)
+            except RuntimeError:
+                continue
+            culprits.append(group)
+        return culprits
+
+
+def _yaw(rotation: np.ndarray) -> float:
+    return float(math.atan2(rotation[1, 0], rotation[0, 0]))
+
+
+def solve_wholebody(robot: Robot, targets: dict, q=None, config: WholeBodyConfig | None = None,
+                    solver: WholeBodySolver | None = None, **overrides) -> WholeBodyResult:
+    """Whole-body pinch-point IK with the feet planted, from q (default: the standing stance).
+
+    `targets` maps "left"/"right" to world points [m]; keyword overrides set WholeBodyConfig
+    fields (e.g. `com_margin_m=0.03`). Pass a `solver` to reuse its placo model across calls.
+    """
+    cfg = replace(config or (solver.config if solver else WholeBodyConfig()), **overrides).check()
+    if solver is None:
+        solver = WholeBodySolver(robot, cfg)
+    elif solver.robot is not robot:
+        raise ValueError("solver was built for a different Robot than the one passed")
+    else:
+        solver.config = cfg
+    return solver.solve(targets, robot.standing_configuration() if q is None else q)

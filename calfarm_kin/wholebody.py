@@ -42,6 +42,7 @@ FOOT_FRAMES = tuple(f"{leg}_foot" for leg in LEG_PREFIXES)
 # clockwise seen from above (placo's polygon constraint takes the inside to the right of each edge)
 _POLYGON_ORDER = ("FL_foot", "FR_foot", "RR_foot", "RL_foot")
 _PRIORITIES = ("hard", "soft")
+_AVOIDANCE = ("retry", "always", "off")
 _LIMIT_SLACK = 1e-9      # joint values closer than this outside a limit are clipped silently
 _BINDING_Q = 1e-4        # a joint this close to a limit (rad or m) counts as binding
 _BINDING_COM_M = 1e-3    # CoM margin this close to the required margin counts as binding
@@ -62,6 +63,7 @@ class WholeBodyConfig:
     base_orientation_weight: float = 0.1
     posture_weight: float = 1e-4
     regularization_weight: float = 1e-5
+    base_pose_weight: float = 1.0    # only used when a base pose is commanded
     foot_priority: str = "hard"
     com_priority: str = "hard"
     joint_limits: bool = True
@@ -73,11 +75,17 @@ class WholeBodyConfig:
     target_tolerance_m: float = 1e-3
     foot_drift_tolerance_m: float = 1e-6
     hold_untargeted_arms: bool = True  # an arm without a target keeps its joints where q has them
+    check_collisions: bool = True      # report arm parts touching the robot or the floor as failed
+    # "retry": solve without collision constraints, and again with them if the result collides;
+    # "always": with them from the start; "off": never (collisions are still reported)
+    collision_avoidance: str = "retry"
+    collision_margin_m: float = 0.001    # clearance kept by the collision constraints
+    collision_trigger_m: float = 0.02    # pairs closer than this enter the QP
 
     def check(self) -> "WholeBodyConfig":
         """Return self, or raise ValueError naming the field that is out of range."""
         for name in ("target_weight", "base_orientation_weight", "posture_weight",
-                     "regularization_weight", "dt_s", "refine_scale", "step_tolerance",
+                     "regularization_weight", "base_pose_weight", "dt_s", "refine_scale", "step_tolerance",
                      "target_tolerance_m", "foot_drift_tolerance_m"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -88,6 +96,12 @@ class WholeBodyConfig:
             if getattr(self, name) not in _PRIORITIES:
                 raise ValueError(f"WholeBodyConfig.{name} must be one of {list(_PRIORITIES)}, "
                                  f"got {getattr(self, name)!r}")
+        if self.collision_avoidance not in _AVOIDANCE:
+            raise ValueError(f"WholeBodyConfig.collision_avoidance must be one of {list(_AVOIDANCE)}, "
+                             f"got {self.collision_avoidance!r}")
+        if not (0 <= self.collision_margin_m < self.collision_trigger_m):
+            raise ValueError("WholeBodyConfig needs 0 <= collision_margin_m < collision_trigger_m, "
+                             f"got {self.collision_margin_m!r}, {self.collision_trigger_m!r}")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
             raise ValueError(f"WholeBodyConfig.max_iterations must be an int >= 1, "
                              f"got {self.max_iterations!r}")
@@ -279,6 +293,9 @@ class WholeBodySolver:
         self._posture = robot.standing_configuration()
         self._gripper_joints = [n for n in self.placo_robot.model.names if "gripper" in n]
         self._data = robot.model.createData()
+        self._collisions = None
+        self._placo_pairs_ready = False
+        self._avoiding = False
         self._kin = None
         self.reset(robot.standing_configuration())
 
@@ -316,11 +333,13 @@ class WholeBodySolver:
     # -- problem construction ---------------------------------------------------------------
 
     def _build(self, sides: tuple[str, ...], scale: float = 1.0, relax: str | None = None,
-               contacts_only: bool = False):
+               contacts_only: bool = False, base_pose: np.ndarray | None = None,
+               avoid_collisions: bool = False):
         """A placo KinematicsSolver with this problem's tasks; `relax` drops one hard group.
 
         `contacts_only` keeps the feet, CoM, limits and a regulariser and nothing else: its steps
-        project a configuration back onto the planted-feet set.
+        project a configuration back onto the planted-feet set. `base_pose` (4x4, world) replaces
+        the level-base orientation task by a soft frame task on the trunk (body pose command).
         """
         placo, c = self._placo, self.config
         solver = placo.KinematicsSolver(self.placo_robot)
@@ -337,9 +356,20 @@ class WholeBodySolver:
                                                 c.com_margin_m)
         com.configure("com_polygon", "soft" if relax == "com_polygon" else c.com_priority, 1e3)
         keep = [tasks, com]
+        if avoid_collisions:
+            self._prepare_collision_pairs()
+            avoid = solver.add_avoid_self_collisions_constraint()
+            avoid.self_collisions_margin = c.collision_margin_m
+            avoid.self_collisions_trigger = c.collision_trigger_m
+            avoid.configure("collisions", "hard", 1.0)
+            keep.append(avoid)
         if not contacts_only:
-            base = solver.add_orientation_task("base", self._base_rotation)
-            base.configure("base_orientation", "soft", c.base_orientation_weight * scale)
+            if base_pose is None:
+                base = solver.add_orientation_task("base", self._base_rotation)
+                base.configure("base_orientation", "soft", c.base_orientation_weight * scale)
+            else:
+                base = solver.add_frame_task("base", base_pose)
+                base.configure("base_pose", "soft", c.base_pose_weight, c.base_pose_weight)
             posture = solver.add_joints_task()
             for name in self.robot.leg_joint_names() + [n for s in SIDES
                                                         for n in self.robot.arm_joint_names(s)]:
@@ -414,12 +444,16 @@ class WholeBodySolver:
                    for f, p in self._feet.items())
 
     def step(self, targets: dict) -> WholeBodyResult:
-        """One control step toward `targets` from the current state (call `reset(q)` first)."""
+        """One control step toward `targets` from the current state (call `reset(q)` first).
+
+        Collision constraints are on unless `collision_avoidance="off"` (a step cannot retry).
+        """
         t0 = time.perf_counter()
         targets = self._check_targets(targets)
         sides = tuple(s for s in SIDES if s in targets)
         if self._kin is None or self._kin["sides"] != sides or self._kin["scale"] != 1.0:
-            self._kin = self._build(sides)
+            self._avoiding = self.config.collision_avoidance != "off"
+            self._kin = self._build(sides, avoid_collisions=self._avoiding)
         qp_error = None
         qp_s = 0.0
         try:
@@ -429,22 +463,38 @@ class WholeBodySolver:
         return self._result(targets, 1, norm < self.config.step_tolerance, qp_error,
                             time.perf_counter() - t0, qp_s, sides)
 
-    def solve(self, targets: dict, q=None) -> WholeBodyResult:
+    def solve(self, targets: dict, q=None, base_pose=None) -> WholeBodyResult:
         """Iterate from q (default: the current state) until the step vanishes or max_iterations.
 
         Two phases: first with the full posture and base-orientation weights (they choose the
         body pose), then with them scaled by `refine_scale` so reachable targets are met exactly.
+        `base_pose` (4x4 world pose of the trunk) optionally commands the body pose softly.
+        With `collision_avoidance="retry"` a colliding result is solved again from q with placo's
+        collision constraints on (arm parts vs robot and floor).
         """
         t0 = time.perf_counter()
         targets = self._check_targets(targets)
-        if q is not None:
-            self.reset(q)
+        base_pose = _check_pose(base_pose)
+        q_start = self.q if q is None else self._check_start(q)
+        mode = self.config.collision_avoidance
+        result = self._solve_once(targets, q_start, base_pose, avoid=(mode == "always"))
+        if mode == "retry" and "collision" in result.failed:
+            first = result
+            result = self._solve_once(targets, q_start, base_pose, avoid=True)
+            result.iterations += first.iterations
+            result.qp_time_s += first.qp_time_s
+        result.solve_time_s = time.perf_counter() - t0
+        return result
+
+    def _solve_once(self, targets, q_start, base_pose, avoid: bool) -> WholeBodyResult:
+        self.reset(q_start)
+        self._avoiding = avoid
         sides = tuple(s for s in SIDES if s in targets)
         c = self.config
         qp_error, it, converged, qp_total = None, 0, False, 0.0
         phase_budget = (max(1, c.max_iterations * 3 // 4), c.max_iterations)
         for phase, scale in enumerate((1.0, c.refine_scale)):
-            kin = self._build(sides, scale=scale)
+            kin = self._build(sides, scale=scale, base_pose=base_pose, avoid_collisions=avoid)
             converged = False
             while it < phase_budget[phase]:
                 try:
@@ -463,8 +513,7 @@ class WholeBodySolver:
             qp_error, qp_s = self._project()
             qp_total += qp_s
         self._kin = None
-        return self._result(targets, it, converged, qp_error, time.perf_counter() - t0, qp_total,
-                            sides)
+        return self._result(targets, it, converged, qp_error, 0.0, qp_total, sides)
 
     # -- checks and the report --------------------------------------------------------------
 
@@ -506,6 +555,12 @@ class WholeBodySolver:
             elif self._upper[k] - q[k] < _BINDING_Q:
                 binding.append(f"{name} at upper limit")
 
+        if self._avoiding:
+            names = [g.name for g in self.placo_robot.collision_model.geometryObjects]
+            for d in self.placo_robot.distances():
+                if d.min_distance < c.collision_margin_m + 5e-4:
+                    binding.append(f"collision {names[d.objA]}|{names[d.objB]} "
+                                   f"({d.min_distance * 1e3:.1f} mm)")
         pin.forwardKinematics(robot.model, self._data, q)
         pin.updateFramePlacements(robot.model, self._data)
         drift = {f: float(np.linalg.norm(self._data.oMf[robot.frame_id(f)].translation - p))
@@ -531,6 +586,11 @@ class WholeBodySolver:
                 failed[f"target:{side}"] = (f"pinch point stays {r * 1e3:.1f} mm from the target "
                                             f"(tolerance {c.target_tolerance_m * 1e3:.1f} mm); "
                                             f"binding at the best pose: {why_binding}")
+        if c.check_collisions:
+            pairs = self._colliding_pairs(q)
+            if pairs:
+                failed["collision"] = ("arm parts in contact with the robot or the floor: "
+                                       + ", ".join(f"{a}|{b}" for a, b in pairs))
         if qp_error is not None:
             culprits = self._diagnose(targets)
             failed["qp"] = (f"placo reported an infeasible QP ({qp_error.strip()}); "
@@ -542,12 +602,48 @@ class WholeBodySolver:
             com_margin_m=margin, required_com_margin_m=c.com_margin_m, failed=failed,
             binding=binding, solve_time_s=solve_s, qp_time_s=qp_s)
 
+    def _prepare_collision_pairs(self) -> None:
+        """Give placo's collision model the pairs our checker uses (arm parts vs robot and floor).
+
+        Meshes become their convex hulls (GJK distances, ~30x faster than on the triangle
+        meshes; Go2's collision meshes are convex already) and a floor half-space is added.
+        """
+        if self._placo_pairs_ready:
+            return
+        import coal
+
+        from .collision import FLOOR_NAME, CollisionChecker
+
+        cm = self.placo_robot.collision_model
+        for i in range(cm.ngeoms):
+            g = cm.geometryObjects[i]
+            if isinstance(g.geometry, coal.BVHModelBase):
+                g.geometry.buildConvexHull(True, "Qt")
+                g.geometry = g.geometry.convex
+        cm.addGeometryObject(pin.GeometryObject(
+            FLOOR_NAME, 0, 0, pin.SE3.Identity(), coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)))
+        index = {cm.geometryObjects[i].name: i for i in range(cm.ngeoms)}
+        for a, b in CollisionChecker(self.robot).pair_names:
+            cm.addCollisionPair(pin.CollisionPair(index[a], index[b]))
+        self._placo_pairs_ready = True
+
+    def _colliding_pairs(self, q) -> list[tuple[str, str]]:
+        if self._collisions is None:
+            from .collision import CollisionChecker
+
+            self._collisions = CollisionChecker(self.robot)
+        return list(self._collisions.colliding_pairs(q))
+
     def _diagnose(self, targets) -> list[str]:
         """Names of the hard groups whose relaxation alone makes the current QP feasible."""
         culprits = []
         sides = tuple(s for s in SIDES if s in targets)
-        for group in ("com_polygon", "feet", "joint_limits", "velocity_limits"):
-            kin = self._build(sides, relax=group)
+        groups = ["com_polygon", "feet", "joint_limits", "velocity_limits"]
+        if self._avoiding:
+            groups.append("collisions")
+        for group in groups:
+            kin = self._build(sides, relax=group,
+                              avoid_collisions=self._avoiding and group != "collisions")
             for side, t in kin["targets"].items():
                 t.target_world = targets[side]
             try:
@@ -556,6 +652,17 @@ class WholeBodySolver:
                 continue
             culprits.append(group)
         return culprits
+
+
+def _check_pose(pose):
+    if pose is None:
+        return None
+    T = np.asarray(pose, dtype=float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)) or not np.allclose(
+            T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
+        raise ValueError("base_pose must be a finite 4x4 homogeneous transform with a rotation "
+                         "block (world pose of the trunk)")
+    return T
 
 
 def _yaw(rotation: np.ndarray) -> float:
@@ -569,11 +676,15 @@ def solve_wholebody(robot: Robot, targets: dict, q=None, config: WholeBodyConfig
     `targets` maps "left"/"right" to world points [m]; keyword overrides set WholeBodyConfig
     fields (e.g. `com_margin_m=0.03`). Pass a `solver` to reuse its placo model across calls.
     """
-    cfg = replace(config or (solver.config if solver else WholeBodyConfig()), **overrides).check()
     if solver is None:
-        solver = WholeBodySolver(robot, cfg)
-    elif solver.robot is not robot:
+        cfg = replace(config or WholeBodyConfig(), **overrides).check()
+        return WholeBodySolver(robot, cfg).solve(targets, robot.standing_configuration()
+                                                 if q is None else q)
+    if solver.robot is not robot:
         raise ValueError("solver was built for a different Robot than the one passed")
-    else:
-        solver.config = cfg
-    return solver.solve(targets, robot.standing_configuration() if q is None else q)
+    saved = solver.config
+    solver.config = replace(config or saved, **overrides).check()
+    try:
+        return solver.solve(targets, robot.standing_configuration() if q is None else q)
+    finally:
+        solver.config = saved

@@ -1,0 +1,280 @@
+"""Whole-body planted-stance kinematics, measured: reach gain, 500 random targets, bimanual poses.
+
+    PYTHONPATH=. python analysis/wholebody.py [--quick] [--json OUT]
+
+1. Reach gain per side: voxels (same size) reached by the pinch point with the arm alone at the
+   standing stance, against with whole-body motion (random body poses solved with the feet planted
+   and the CoM inside the polygon with the margin, times random arm configurations, each
+   configuration checked for CoM margin and arm collisions with the robot and the floor).
+2. 500 random targets drawn from the whole-body reach, solved from the standing stance: success
+   rate, foot drift, minimum CoM margin, time per solve and placo's per-iteration cost.
+3. The paper's bimanual poses (cooperative lift, handover).
+4. MuJoCo: the solved poses held for 3 s with position actuators (needs `calfarm_kin.sim`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+import warnings
+
+import numpy as np
+import pinocchio as pin
+
+warnings.filterwarnings("ignore", message=".*package dir.*")
+
+import calfarm_kin as ck  # noqa: E402
+from calfarm_kin.collision import CollisionChecker  # noqa: E402
+from calfarm_kin.design import SIDES  # noqa: E402
+from calfarm_kin.wholebody import (WholeBodyConfig, WholeBodySolver, com_margin_m,  # noqa: E402
+                                   cooperative_lift_targets, handover_targets, solve_wholebody,
+                                   support_polygon)
+
+
+def voxel_keys(points: np.ndarray, voxel_m: float) -> set[tuple[int, int, int]]:
+    """The set of voxels (integer grid cells of edge `voxel_m`) the points fall in."""
+    if len(points) == 0:
+        return set()
+    cells = np.floor(np.asarray(points) / voxel_m).astype(np.int64)
+    return set(map(tuple, np.unique(cells, axis=0)))
+
+
+def _random_arms(robot, q, rng) -> np.ndarray:
+    q = q.copy()
+    for side in SIDES:
+        lo, hi = robot.arm_limits(side)
+        q[robot.arm_q_indices(side)] = rng.uniform(lo, hi)
+    return q
+
+
+def _pinch_samples(robot, q_body, n, rng, checkers, polygon, margin):
+    """Pinch points (per side) of n random arm configurations on a fixed body pose.
+
+    A sample counts for a side when that arm is collision-free and the CoM margin holds.
+    """
+    out = {s: [] for s in SIDES}
+    data = robot.model.createData()
+    fids = {s: robot.frame_id(robot.pinch_frame_name(s)) for s in SIDES}
+    for _ in range(n):
+        q = _random_arms(robot, q_body, rng)
+        pin.forwardKinematics(robot.model, data, q)
+        com = pin.centerOfMass(robot.model, data, q, False)
+        if com_margin_m(polygon, com[:2]) < margin:
+            continue
+        for s in SIDES:
+            if not checkers[s].in_collision(q):
+                out[s].append(pin.updateFramePlacement(robot.model, data, fids[s]).translation.copy())
+    return {s: np.array(v).reshape(-1, 3) for s, v in out.items()}
+
+
+def _random_base_pose(q_stand, rng) -> np.ndarray:
+    T = np.eye(4)
+    T[:3, 3] = q_stand[:3] + rng.uniform([-0.10, -0.10, -0.20], [0.10, 0.10, 0.06])
+    T[:3, :3] = pin.rpy.rpyToMatrix(*rng.uniform([-0.4, -0.5, -0.4], [0.4, 0.5, 0.4]))
+    return T
+
+
+def reach_gain(robot, solver, args, rng):
+    cfg = solver.config
+    q0 = robot.standing_configuration()
+    polygon = support_polygon(robot, q0)
+    checkers = {s: CollisionChecker(robot, sides=(s,)) for s in SIDES}
+    t0 = time.perf_counter()
+    arm_only = _pinch_samples(robot, q0, args.arm_samples, rng, checkers, polygon, cfg.com_margin_m)
+    t_arm = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    bodies, tried = [], 0
+    while len(bodies) < args.body_poses and tried < 4 * args.body_poses:
+        tried += 1
+        res = solver.solve({}, q0, base_pose=_random_base_pose(q0, rng))
+        if res.success:
+            bodies.append(res.q)
+    t_body = time.perf_counter() - t0
+    wb = {s: [arm_only[s]] for s in SIDES}  # the standing stance is one whole-body pose
+    half = {s: [arm_only[s]] for s in SIDES}
+    for i, qb in enumerate(bodies):
+        pts = _pinch_samples(robot, qb, args.arm_per_pose, rng, checkers, polygon, cfg.com_margin_m)
+        for s in SIDES:
+            wb[s].append(pts[s])
+            if i < len(bodies) // 2:
+                half[s].append(pts[s])
+    t_total = time.perf_counter() - t0 + t_arm
+    v3 = args.voxel ** 3
+    out = {"voxel_m": args.voxel, "arm_samples": args.arm_samples, "body_poses": len(bodies),
+           "body_pose_attempts": tried, "arm_per_pose": args.arm_per_pose,
+           "time_s": {"arm_only": t_arm, "body_poses": t_body, "total": t_total}, "sides": {}}
+    points = {}
+    for s in SIDES:
+        wb_pts, half_pts = np.vstack(wb[s]), np.vstack(half[s])
+        va, vw, vh = (voxel_keys(p, args.voxel) for p in (arm_only[s], wb_pts, half_pts))
+        out["sides"][s] = {
+            "arm_only_points": len(arm_only[s]), "wholebody_points": len(wb_pts),
+            "arm_only_m3": len(va) * v3, "wholebody_m3": len(vw) * v3,
+            "wholebody_half_samples_m3": len(vh) * v3, "gain": len(vw) / max(1, len(va)),
+            "gain_half_samples": len(vh) / max(1, len(va)),
+            "arm_only_z_range_m": [float(arm_only[s][:, 2].min()), float(arm_only[s][:, 2].max())],
+            "wholebody_z_range_m": [float(wb_pts[:, 2].min()), float(wb_pts[:, 2].max())],
+        }
+        points[s] = {"arm_only_voxels": va, "wholebody": wb_pts[len(arm_only[s]):]}
+    return out, points
+
+
+def random_targets(robot, solver, points, args, rng):
+    """Solve `args.targets` random reachable single-arm targets from the standing stance."""
+    q0 = robot.standing_configuration()
+    rows, outside = [], []
+    for _ in range(args.targets):
+        side = SIDES[int(rng.integers(2))]
+        cloud = points[side]["wholebody"]
+        p = cloud[int(rng.integers(len(cloud)))]
+        key = tuple(np.floor(p / args.voxel).astype(np.int64))
+        res = solve_wholebody(robot, {side: p}, q0, solver=solver)
+        rows.append(res)
+        outside.append(key not in points[side]["arm_only_voxels"])
+    outside = np.array(outside)
+
+    def summary(sel):
+        rs = [r for r, keep in zip(rows, sel) if keep]
+        if not rs:
+            return {"n": 0}
+        t = np.array([r.solve_time_s for r in rs])
+        it = np.array([r.iterations for r in rs])
+        ok = np.array([r.success for r in rs])
+        return {
+            "n": len(rs), "success_rate": float(ok.mean()),
+            "max_foot_drift_m": float(max(r.max_foot_drift_m for r in rs)),
+            "min_com_margin_m": float(min(r.com_margin_m for r in rs)),
+            "median_residual_m": float(np.median([max(r.target_residuals_m.values()) for r in rs])),
+            "time_per_solve_ms": {"mean": 1e3 * t.mean(), "median": 1e3 * float(np.median(t)),
+                                  "p95": 1e3 * float(np.percentile(t, 95))},
+            "iterations_mean": float(it.mean()),
+            "placo_qp_us_per_iteration": 1e6 * sum(r.qp_time_s for r in rs) / max(1, it.sum()),
+            "total_us_per_iteration": 1e6 * t.sum() / max(1, it.sum()),
+            "failures": _count_failures(rs),
+        }
+
+    return {"all": summary(np.ones(len(rows), bool)), "outside_arm_only": summary(outside),
+            "inside_arm_only": summary(~outside)}, rows
+
+
+def _count_failures(rows) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for r in rows:
+        for name in r.failed:
+            key = name.split(":")[0]
+            counts[key] = counts.get(key, 0) + 1
+    return counts
+
+
+def bimanual(robot, solver, points, voxel):
+    q0 = robot.standing_configuration()
+    out, poses = {}, {}
+    for name, targets in (("cooperative_lift", cooperative_lift_targets(robot, q0)),
+                          ("handover", handover_targets(robot, q0))):
+        res = solve_wholebody(robot, targets, q0, solver=solver)
+        inside = {s: tuple(np.floor(p / voxel).astype(np.int64)) in points[s]["arm_only_voxels"]
+                  for s, p in targets.items()}
+        out[name] = {"success": res.success, "targets": {s: p.tolist() for s, p in targets.items()},
+                     "residuals_m": res.target_residuals_m, "max_foot_drift_m": res.max_foot_drift_m,
+                     "com_margin_m": res.com_margin_m, "iterations": res.iterations,
+                     "time_ms": 1e3 * res.solve_time_s, "in_arm_only_workspace": inside,
+                     "base_z_drop_m": float(q0[2] - res.q[2]), "failed": res.failed}
+        poses[name] = res.q
+    return out, poses
+
+
+def mujoco_stance(robot, poses: dict, duration_s: float = 3.0):
+    """Hold each pose with the position actuators in MuJoCo (calfarm_kin.sim, issue 6)."""
+    try:
+        from calfarm_kin import sim
+    except ImportError:
+        print("MuJoCo stance check SKIPPED: calfarm_kin.sim is not on this branch (issue 6); "
+              "it needs sim.hold_configuration(robot, q, duration_s) -> metrics with "
+              "all_feet_in_contact and base_drift_m")
+        return {"skipped": "calfarm_kin.sim absent"}
+    hold = getattr(sim, "hold_configuration", None)
+    if hold is None:
+        print("MuJoCo stance check SKIPPED: calfarm_kin.sim has no hold_configuration(robot, q, "
+              "duration_s) yet; wire it in analysis/wholebody.py:mujoco_stance")
+        return {"skipped": "calfarm_kin.sim.hold_configuration absent"}
+    per_pose = {}
+    for name, q in poses.items():
+        m = hold(robot, q, duration_s)
+        m = m if isinstance(m, dict) else vars(m)
+        per_pose[name] = {k: m.get(k) for k in ("all_feet_in_contact", "base_drift_m")}
+        per_pose[name]["pass"] = (bool(m.get("all_feet_in_contact"))
+                                  and m.get("base_drift_m", 1.0) < 5e-3)
+    passed = sum(v["pass"] for v in per_pose.values())
+    print(f"  {passed}/{len(per_pose)} poses stay on four feet with base drift < 5 mm for "
+          f"{duration_s} s; max base drift "
+          f"{max(v['base_drift_m'] or 0.0 for v in per_pose.values()) * 1e3:.2f} mm")
+    return {"passed": passed, "n": len(per_pose), "poses": per_pose}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--arm-samples", type=int, default=20000)
+    ap.add_argument("--body-poses", type=int, default=1000)
+    ap.add_argument("--arm-per-pose", type=int, default=100)
+    ap.add_argument("--targets", type=int, default=500)
+    ap.add_argument("--voxel", type=float, default=0.02, help="voxel edge [m]")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--quick", action="store_true", help="10x fewer samples (smoke run)")
+    ap.add_argument("--json", default=None, help="write the measurements here")
+    args = ap.parse_args(argv)
+    if args.quick:
+        args.arm_samples, args.body_poses, args.targets = 2000, 30, 50
+    rng = np.random.default_rng(args.seed)
+    robot = ck.load_robot(visual=False)
+    solver = WholeBodySolver(robot, WholeBodyConfig())
+    c = solver.config
+    print(f"config: CoM margin {c.com_margin_m * 1e3:.0f} mm, dt {c.dt_s} s, max "
+          f"{c.max_iterations} iterations, target tolerance {c.target_tolerance_m * 1e3:.1f} mm")
+
+    gain, points = reach_gain(robot, solver, args, rng)
+    print(f"\n== reach gain (voxel {args.voxel * 100:.0f} cm; {gain['body_poses']} body poses "
+          f"x {args.arm_per_pose} arm samples vs {args.arm_samples} arm-only samples)")
+    for s, g in gain["sides"].items():
+        print(f"  {s:5s}: arm-only {g['arm_only_m3'] * 1e3:7.2f} L, whole-body "
+              f"{g['wholebody_m3'] * 1e3:7.2f} L -> gain x{g['gain']:.2f} (half the body poses: "
+              f"x{g['gain_half_samples']:.2f}); pinch z arm-only "
+              f"{g['arm_only_z_range_m'][0]:.3f}..{g['arm_only_z_range_m'][1]:.3f} m, whole-body "
+              f"{g['wholebody_z_range_m'][0]:.3f}..{g['wholebody_z_range_m'][1]:.3f} m")
+
+    stats, rows = random_targets(robot, solver, points, args, rng)
+    print(f"\n== {args.targets} random targets inside the whole-body reach, from the standing stance")
+    for key, st in stats.items():
+        if st["n"] == 0:
+            continue
+        print(f"  {key:17s} n={st['n']:3d} success {100 * st['success_rate']:5.1f}%  max foot drift "
+              f"{st['max_foot_drift_m']:.1e} m  min CoM margin {st['min_com_margin_m'] * 1e3:.1f} mm  "
+              f"solve {st['time_per_solve_ms']['median']:.1f} ms median / "
+              f"{st['time_per_solve_ms']['p95']:.1f} ms p95, {st['iterations_mean']:.0f} it; "
+              f"placo QP {st['placo_qp_us_per_iteration']:.0f} us/it of "
+              f"{st['total_us_per_iteration']:.0f} us/it; failures {st['failures']}")
+
+    bi, poses = bimanual(robot, solver, points, args.voxel)
+    print("\n== bimanual poses")
+    for name, b in bi.items():
+        print(f"  {name:16s} success={b['success']} residuals "
+              f"{ {s: round(r * 1e3, 3) for s, r in b['residuals_m'].items()} } mm, foot drift "
+              f"{b['max_foot_drift_m']:.1e} m, CoM margin {b['com_margin_m'] * 1e3:.1f} mm, base "
+              f"lowered {b['base_z_drop_m'] * 1e3:.0f} mm, in arm-only workspace "
+              f"{b['in_arm_only_workspace']}")
+
+    print("\n== MuJoCo 3 s stance")
+    poses.update({f"target_{i}": r.q for i, r in enumerate(rows) if r.success})
+    mj = mujoco_stance(robot, poses)
+
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"config": vars(c), "reach_gain": gain, "random_targets": stats,
+                       "bimanual": bi, "mujoco": mj}, f, indent=1, default=str)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -153,6 +153,10 @@ def random_targets(robot, solver, points, args, rng):
             "iterations_mean": float(it.mean()),
             "placo_qp_us_per_iteration": 1e6 * sum(r.qp_time_s for r in rs) / max(1, it.sum()),
             "total_us_per_iteration": 1e6 * t.sum() / max(1, it.sum()),
+            "collision_retries": int(sum(r.collision_retry for r in rs)),
+            "no_retry_placo_qp_us_per_iteration": 1e6 * sum(
+                r.qp_time_s for r in rs if not r.collision_retry) / max(1, sum(
+                    r.iterations for r in rs if not r.collision_retry)),
             "failures": _count_failures(rs),
         }
 
@@ -254,7 +258,13 @@ def main(argv=None) -> int:
               f"solve {st['time_per_solve_ms']['median']:.1f} ms median / "
               f"{st['time_per_solve_ms']['p95']:.1f} ms p95, {st['iterations_mean']:.0f} it; "
               f"placo QP {st['placo_qp_us_per_iteration']:.0f} us/it of "
-              f"{st['total_us_per_iteration']:.0f} us/it; failures {st['failures']}")
+              f"{st['total_us_per_iteration']:.0f} us/it ({st['no_retry_placo_qp_us_per_iteration']:.0f}"
+              f" us/it without collision constraints); {st['collision_retries']} collision "
+              f"retries; failures {st['failures']}")
+
+    for i, r in enumerate(rows):
+        if not r.success:
+            print(f"  target {i} failed: " + "; ".join(f"{k}: {v}" for k, v in r.failed.items()))
 
     bi, poses = bimanual(robot, solver, points, args.voxel)
     print("\n== bimanual poses")

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pinocchio as pin
+import placo
 
 from .design import SIDES
 from .model import LEG_PREFIXES, Robot, check_side
@@ -125,6 +126,7 @@ class WholeBodyResult:
     binding: list[str] = field(default_factory=list)       # constraints active at q
     solve_time_s: float = 0.0
     qp_time_s: float = 0.0                 # time spent inside placo's solve()
+    collision_retry: bool = False          # solved again with collision constraints on
 
     @property
     def max_foot_drift_m(self) -> float:
@@ -275,9 +277,6 @@ class WholeBodySolver:
     """
 
     def __init__(self, robot: Robot, config: WholeBodyConfig | None = None):
-        import placo  # heavy optional-looking import kept local; placo is a core dependency
-
-        self._placo = placo
         self.robot = robot
         self.config = (config or WholeBodyConfig()).check()
         urdf_text = robot.urdf_path.read_text()
@@ -341,7 +340,7 @@ class WholeBodySolver:
         project a configuration back onto the planted-feet set. `base_pose` (4x4, world) replaces
         the level-base orientation task by a soft frame task on the trunk (body pose command).
         """
-        placo, c = self._placo, self.config
+        c = self.config
         solver = placo.KinematicsSolver(self.placo_robot)
         solver.enable_joint_limits(c.joint_limits and relax != "joint_limits")
         solver.enable_velocity_limits(c.velocity_limits and relax != "velocity_limits")
@@ -483,6 +482,7 @@ class WholeBodySolver:
             result = self._solve_once(targets, q_start, base_pose, avoid=True)
             result.iterations += first.iterations
             result.qp_time_s += first.qp_time_s
+            result.collision_retry = True
         result.solve_time_s = time.perf_counter() - t0
         return result
 
@@ -605,7 +605,7 @@ class WholeBodySolver:
     def _prepare_collision_pairs(self) -> None:
         """Give placo's collision model the pairs our checker uses (arm parts vs robot and floor).
 
-        Meshes become their convex hulls (GJK distances, ~30x faster than on the triangle
+        Meshes become their convex hulls (GJK distances, ~20x faster than on the triangle
         meshes; Go2's collision meshes are convex already) and a floor half-space is added.
         """
         if self._placo_pairs_ready:
@@ -624,7 +624,10 @@ class WholeBodySolver:
             FLOOR_NAME, 0, 0, pin.SE3.Identity(), coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)))
         index = {cm.geometryObjects[i].name: i for i in range(cm.ngeoms)}
         for a, b in CollisionChecker(self.robot).pair_names:
-            cm.addCollisionPair(pin.CollisionPair(index[a], index[b]))
+            # the front arms cannot reach the rear legs (> 0.35 m behind the front knees); the
+            # result is still checked against every pair
+            if not b.startswith(("RL_", "RR_")):
+                cm.addCollisionPair(pin.CollisionPair(index[a], index[b]))
         self._placo_pairs_ready = True
 
     def _colliding_pairs(self, q) -> list[tuple[str, str]]:

@@ -259,3 +259,17 @@ def test_collisions_reported_and_avoided_on_retry(robot, q_stand, solver):
     assert res.success, res.report()
     assert CollisionChecker(robot).colliding_pairs(res.q) == []
     _check_planted(robot, res, q_stand, solver.config.com_margin_m)
+
+
+def test_cli_wholebody(capsys):
+    import json
+
+    from calfarm_kin.cli import main
+
+    assert main(["wholebody", "--pose", "handover", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["success"] and len(data["q"]) == 27 and max(data["foot_drift_m"].values()) < 1e-6
+    assert main(["wholebody", "--left", "1.5", "0", "0.1"]) == 1
+    assert "FAILED target:left" in capsys.readouterr().out
+    assert main(["wholebody"]) == 2
+    assert "no target" in capsys.readouterr().err

@@ -65,7 +65,8 @@ def _pinch_samples(robot, q_body, n, rng, checkers, polygon, margin):
             continue
         for s in SIDES:
             if not checkers[s].in_collision(q):
-                out[s].append(pin.updateFramePlacement(robot.model, data, fids[s]).translation.copy())
+                pinch = pin.updateFramePlacement(robot.model, data, fids[s]).translation
+                out[s].append(pinch.copy())
     return {s: np.array(v).reshape(-1, 3) for s, v in out.items()}
 
 
@@ -182,12 +183,46 @@ def bimanual(robot, solver, points, voxel):
         inside = {s: tuple(np.floor(p / voxel).astype(np.int64)) in points[s]["arm_only_voxels"]
                   for s, p in targets.items()}
         out[name] = {"success": res.success, "targets": {s: p.tolist() for s, p in targets.items()},
-                     "residuals_m": res.target_residuals_m, "max_foot_drift_m": res.max_foot_drift_m,
+                     "residuals_m": res.target_residuals_m,
+                     "max_foot_drift_m": res.max_foot_drift_m,
                      "com_margin_m": res.com_margin_m, "iterations": res.iterations,
                      "time_ms": 1e3 * res.solve_time_s, "in_arm_only_workspace": inside,
                      "base_z_drop_m": float(q0[2] - res.q[2]), "failed": res.failed}
         poses[name] = res.q
     return out, poses
+
+
+def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
+    """The incremental form at a control rate: both pinch points follow circles ahead."""
+    dt = 1.0 / rate_hz
+    tracker = WholeBodySolver(robot, WholeBodyConfig(dt_s=dt))
+    q0 = robot.standing_configuration()
+    tracker.reset(q0)
+    centre = {s: robot.pinch_point(q0, s) + np.array([0.08, 0.0, -0.02]) for s in SIDES}
+    times, errors, drifts, qps = [], [], [], []
+    for k in range(int(duration_s * rate_hz)):
+        phase = 2 * np.pi * k * dt / 2.0  # one turn in 2 s
+        targets = {s: c + 0.04 * np.array([0.0, np.cos(phase), np.sin(phase)])
+                   for s, c in centre.items()}
+        res = tracker.step(targets)
+        times.append(res.solve_time_s)
+        qps.append(res.qp_time_s)
+        drifts.append(res.max_foot_drift_m)
+        if k * dt >= 1.0:  # after the first second of catching up
+            errors.append(max(res.target_residuals_m.values()))
+    t = np.array(times)
+    out = {"rate_hz": rate_hz, "steps": len(t), "step_ms_median": 1e3 * float(np.median(t)),
+           "step_ms_p95": 1e3 * float(np.percentile(t, 95)),
+           "placo_qp_ms_median": 1e3 * float(np.median(qps)),
+           "max_tracking_error_m": float(max(errors)), "max_foot_drift_m": float(max(drifts)),
+           "realtime_margin": float(dt / np.percentile(t, 95))}
+    print(f"  {rate_hz:.0f} Hz, {len(t)} steps: {out['step_ms_median']:.2f} ms median / "
+          f"{out['step_ms_p95']:.2f} ms p95 per step "
+          f"(placo QP {out['placo_qp_ms_median']:.2f} ms), "
+          f"{out['realtime_margin']:.1f}x faster than the control period at p95; tracking error "
+          f"after 1 s <= {out['max_tracking_error_m'] * 1e3:.2f} mm; max foot drift "
+          f"{out['max_foot_drift_m']:.1e} m")
+    return out
 
 
 def mujoco_stance(robot, poses: dict, duration_s: float = 3.0):
@@ -249,17 +284,20 @@ def main(argv=None) -> int:
               f"{g['wholebody_z_range_m'][0]:.3f}..{g['wholebody_z_range_m'][1]:.3f} m")
 
     stats, rows = random_targets(robot, solver, points, args, rng)
-    print(f"\n== {args.targets} random targets inside the whole-body reach, from the standing stance")
+    print(f"\n== {args.targets} random targets inside the whole-body reach, "
+          "from the standing stance")
     for key, st in stats.items():
         if st["n"] == 0:
             continue
-        print(f"  {key:17s} n={st['n']:3d} success {100 * st['success_rate']:5.1f}%  max foot drift "
-              f"{st['max_foot_drift_m']:.1e} m  min CoM margin {st['min_com_margin_m'] * 1e3:.1f} mm  "
+        print(f"  {key:17s} n={st['n']:3d} success {100 * st['success_rate']:5.1f}%  "
+              f"max foot drift {st['max_foot_drift_m']:.1e} m  "
+              f"min CoM margin {st['min_com_margin_m'] * 1e3:.1f} mm  "
               f"solve {st['time_per_solve_ms']['median']:.1f} ms median / "
               f"{st['time_per_solve_ms']['p95']:.1f} ms p95, {st['iterations_mean']:.0f} it; "
               f"placo QP {st['placo_qp_us_per_iteration']:.0f} us/it of "
-              f"{st['total_us_per_iteration']:.0f} us/it ({st['no_retry_placo_qp_us_per_iteration']:.0f}"
-              f" us/it without collision constraints); {st['collision_retries']} collision "
+              f"{st['total_us_per_iteration']:.0f} us/it "
+              f"({st['no_retry_placo_qp_us_per_iteration']:.0f} us/it without collision "
+              f"constraints); {st['collision_retries']} collision "
               f"retries; failures {st['failures']}")
 
     for i, r in enumerate(rows):
@@ -275,6 +313,9 @@ def main(argv=None) -> int:
               f"lowered {b['base_z_drop_m'] * 1e3:.0f} mm, in arm-only workspace "
               f"{b['in_arm_only_workspace']}")
 
+    print("\n== tracking (incremental form, velocity limits at the control period)")
+    track = tracking(robot)
+
     print("\n== MuJoCo 3 s stance")
     poses.update({f"target_{i}": r.q for i, r in enumerate(rows) if r.success})
     mj = mujoco_stance(robot, poses)
@@ -282,7 +323,7 @@ def main(argv=None) -> int:
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"config": vars(c), "reach_gain": gain, "random_targets": stats,
-                       "bimanual": bi, "mujoco": mj}, f, indent=1, default=str)
+                       "bimanual": bi, "tracking": track, "mujoco": mj}, f, indent=1, default=str)
     return 0
 
 

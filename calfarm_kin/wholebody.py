@@ -86,20 +86,23 @@ class WholeBodyConfig:
     def check(self) -> "WholeBodyConfig":
         """Return self, or raise ValueError naming the field that is out of range."""
         for name in ("target_weight", "base_orientation_weight", "posture_weight",
-                     "regularization_weight", "base_pose_weight", "dt_s", "refine_scale", "step_tolerance",
+                     "regularization_weight", "base_pose_weight", "dt_s", "refine_scale",
+                     "step_tolerance",
                      "target_tolerance_m", "foot_drift_tolerance_m"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"WholeBodyConfig.{name} must be a positive finite number, got {v!r}")
+                raise ValueError(f"WholeBodyConfig.{name} must be a positive finite number, "
+                                 f"got {v!r}")
         if not (math.isfinite(self.com_margin_m) and self.com_margin_m >= 0):
-            raise ValueError(f"WholeBodyConfig.com_margin_m must be >= 0 m, got {self.com_margin_m!r}")
+            raise ValueError(f"WholeBodyConfig.com_margin_m must be >= 0 m, "
+                             f"got {self.com_margin_m!r}")
         for name in ("foot_priority", "com_priority"):
             if getattr(self, name) not in _PRIORITIES:
                 raise ValueError(f"WholeBodyConfig.{name} must be one of {list(_PRIORITIES)}, "
                                  f"got {getattr(self, name)!r}")
         if self.collision_avoidance not in _AVOIDANCE:
-            raise ValueError(f"WholeBodyConfig.collision_avoidance must be one of {list(_AVOIDANCE)}, "
-                             f"got {self.collision_avoidance!r}")
+            raise ValueError(f"WholeBodyConfig.collision_avoidance must be one of "
+                             f"{list(_AVOIDANCE)}, got {self.collision_avoidance!r}")
         if not (0 <= self.collision_margin_m < self.collision_trigger_m):
             raise ValueError("WholeBodyConfig needs 0 <= collision_margin_m < collision_trigger_m, "
                              f"got {self.collision_margin_m!r}, {self.collision_trigger_m!r}")
@@ -134,12 +137,14 @@ class WholeBodyResult:
 
     def report(self) -> str:
         """One human-readable paragraph: success, residuals, and what failed and why."""
+        state = "converged" if self.converged else "not converged"
         lines = [f"whole-body solve: {'success' if self.success else 'FAILED'} after "
-                 f"{self.iterations} iterations ({'converged' if self.converged else 'not converged'})"]
+                 f"{self.iterations} iterations ({state})"]
         for side, r in self.target_residuals_m.items():
             lines.append(f"  target {side}: residual {r * 1e3:.3f} mm")
         lines.append(f"  max foot drift {self.max_foot_drift_m:.2e} m; CoM margin "
-                     f"{self.com_margin_m * 1e3:.1f} mm (required {self.required_com_margin_m * 1e3:.1f} mm)")
+                     f"{self.com_margin_m * 1e3:.1f} mm "
+                     f"(required {self.required_com_margin_m * 1e3:.1f} mm)")
         if self.binding:
             lines.append("  binding: " + ", ".join(self.binding))
         for name, why in self.failed.items():
@@ -188,7 +193,8 @@ def com_margin_m(polygon, point_xy) -> float:
 
 
 def cooperative_lift_targets(robot: Robot, q=None, box_width_m: float = 0.16,
-                             handle_x_m: float = 0.30, handle_z_m: float = 0.10) -> dict[str, np.ndarray]:
+                             handle_x_m: float = 0.30,
+                             handle_z_m: float = 0.10) -> dict[str, np.ndarray]:
     """Both pinch points on the two side handles of a box on the body centreline (paper, lift).
 
     Coordinates are in the frame of the standing base projected on the floor (x forward, y left,
@@ -247,7 +253,8 @@ class PlacoQMap:
             placo_idx.append(k)
         self.pin_idx, self.placo_idx = np.array(pin_idx), np.array(placo_idx)
         if len(self.pin_idx) != m.nq - 7:
-            raise ValueError(f"placo model maps {len(self.pin_idx)} joints, Pinocchio has {m.nq - 7}")
+            raise ValueError(f"placo model maps {len(self.pin_idx)} joints, "
+                             f"Pinocchio has {m.nq - 7}")
 
     def to_placo(self, q: np.ndarray) -> np.ndarray:
         out = np.zeros(self.nq_placo)
@@ -333,7 +340,7 @@ class WholeBodySolver:
 
     def _build(self, sides: tuple[str, ...], scale: float = 1.0, relax: str | None = None,
                contacts_only: bool = False, base_pose: np.ndarray | None = None,
-               avoid_collisions: bool = False):
+               avoid_collisions: bool = False, dt_scale: float = 1.0):
         """A placo KinematicsSolver with this problem's tasks; `relax` drops one hard group.
 
         `contacts_only` keeps the feet, CoM, limits and a regulariser and nothing else: its steps
@@ -344,7 +351,7 @@ class WholeBodySolver:
         solver = placo.KinematicsSolver(self.placo_robot)
         solver.enable_joint_limits(c.joint_limits and relax != "joint_limits")
         solver.enable_velocity_limits(c.velocity_limits and relax != "velocity_limits")
-        solver.dt = c.dt_s
+        solver.dt = c.dt_s * dt_scale
         tasks = {}
         foot_priority = "soft" if relax == "feet" else c.foot_priority
         for f, p in self._feet.items():
@@ -422,10 +429,10 @@ class WholeBodySolver:
         self.placo_robot.update_kinematics()
         return 0.0, qp_s
 
-    def _project(self) -> tuple[str | None, float]:
+    def _project(self, kin=None, steps: int = _PROJECTION_STEPS) -> tuple[str | None, float]:
         """Newton steps on the contacts alone until the foot drift is far below the tolerance."""
-        kin, qp_total = None, 0.0
-        for _ in range(_PROJECTION_STEPS):
+        qp_total = 0.0
+        for _ in range(steps):
             if self._placo_foot_drift() < 1e-3 * self.config.foot_drift_tolerance_m:
                 break
             kin = kin or self._build((), contacts_only=True)
@@ -445,6 +452,9 @@ class WholeBodySolver:
     def step(self, targets: dict) -> WholeBodyResult:
         """One control step toward `targets` from the current state (call `reset(q)` first).
 
+        The task step gets 90 % of each joint's velocity budget for the period `dt_s`, and a
+        contact projection (up to 3 Newton steps on the feet alone) the remaining 10 %, so the
+        feet stay put to well under the tolerance while no joint exceeds its velocity limit.
         Collision constraints are on unless `collision_avoidance="off"` (a step cannot retry).
         """
         t0 = time.perf_counter()
@@ -452,13 +462,17 @@ class WholeBodySolver:
         sides = tuple(s for s in SIDES if s in targets)
         if self._kin is None or self._kin["sides"] != sides or self._kin["scale"] != 1.0:
             self._avoiding = self.config.collision_avoidance != "off"
-            self._kin = self._build(sides, avoid_collisions=self._avoiding)
+            self._kin = self._build(sides, avoid_collisions=self._avoiding, dt_scale=0.9)
+            self._kin_projection = self._build((), contacts_only=True, dt_scale=0.1 / 3)
         qp_error = None
         qp_s = 0.0
         try:
             norm, qp_s = self._iterate(self._kin, targets)
         except RuntimeError as exc:
             qp_error, norm = str(exc), np.inf
+        if qp_error is None:
+            qp_error, proj_s = self._project(self._kin_projection, steps=3)
+            qp_s += proj_s
         return self._result(targets, 1, norm < self.config.step_tolerance, qp_error,
                             time.perf_counter() - t0, qp_s, sides)
 
@@ -526,8 +540,8 @@ class WholeBodySolver:
             check_side(side)
             p = np.asarray(xyz, dtype=float)
             if p.shape != (3,) or not np.all(np.isfinite(p)):
-                raise ValueError(f"target for {side!r} must be a finite (3,) world point in metres, "
-                                 f"got {xyz!r}")
+                raise ValueError(f"target for {side!r} must be a finite (3,) world point in "
+                                 f"metres, got {xyz!r}")
             out[side] = p
         return out
 
@@ -539,16 +553,19 @@ class WholeBodySolver:
         excess = np.maximum(lo - q[7:], q[7:] - hi)
         for name, k in self._joint_rows:
             if excess[k - 7] > 1e-6:
-                failed[f"joint_limits:{name}"] = (f"solver left {name} {excess[k - 7]:.2e} outside its "
-                                                  f"limits; clipped back")
+                failed[f"joint_limits:{name}"] = (f"solver left {name} {excess[k - 7]:.2e} "
+                                                  f"outside its limits; clipped back")
         q[7:] = np.clip(q[7:], lo, hi)
         if failed:  # the clipped q is what we return; resync placo so tracking continues from it
             self.placo_robot.state.q = self.qmap.to_placo(q)
             self.placo_robot.update_kinematics()
 
         binding = []
+        held = set(self._gripper_joints)  # joints the solver never moves cannot bind
+        if c.hold_untargeted_arms:
+            held.update(n for s in SIDES if s not in sides for n in robot.arm_joint_names(s))
         for name, k in self._joint_rows:
-            if name in self._gripper_joints:
+            if name in held:
                 continue
             if q[k] - self._lower[k] < _BINDING_Q:
                 binding.append(f"{name} at lower limit")
@@ -576,10 +593,11 @@ class WholeBodySolver:
 
         for f, d in drift.items():
             if d > c.foot_drift_tolerance_m:
-                failed[f"foot:{f}"] = f"moved {d:.2e} m (tolerance {c.foot_drift_tolerance_m:.0e} m)"
+                failed[f"foot:{f}"] = (f"moved {d:.2e} m "
+                                       f"(tolerance {c.foot_drift_tolerance_m:.0e} m)")
         if margin < c.com_margin_m - 1e-6:
-            failed["com_polygon"] = (f"CoM margin {margin * 1e3:.1f} mm inside the support polygon, "
-                                     f"required {c.com_margin_m * 1e3:.1f} mm")
+            failed["com_polygon"] = (f"CoM margin {margin * 1e3:.1f} mm inside the support "
+                                     f"polygon, required {c.com_margin_m * 1e3:.1f} mm")
         why_binding = ", ".join(binding) if binding else "none (out of reach or a local minimum)"
         for side, r in residuals.items():
             if r > c.target_tolerance_m:

@@ -1,4 +1,4 @@
-"""Whole-body planted-stance solver: conversions, feet, CoM, limits, bimanual poses, failure report."""
+"""Whole-body planted-stance solver: q conversion, feet, CoM, limits, poses, failure report."""
 
 import numpy as np
 import pinocchio as pin
@@ -144,7 +144,7 @@ def test_body_helps_reach_beyond_the_arm(robot, q_stand, solver):
 
 
 def test_com_constraint_holds_and_binds(robot, q_stand, solver):
-    """A far-forward target: the trunk leans until the CoM margin binds; a smaller margin reaches further."""
+    """Far forward: the trunk leans until the CoM margin binds; a smaller margin reaches further."""
     target = robot.pinch_point(q_stand, "left") + np.array([0.25, -0.05, -0.05])
     strict = solve_wholebody(robot, {"left": target}, solver=solver, com_margin_m=0.10)
     loose = solve_wholebody(robot, {"left": target}, solver=solver, com_margin_m=0.02)
@@ -242,7 +242,7 @@ def test_tracking_steps_respect_velocity_limits_and_converge(robot, q_stand):
         v = pin.difference(robot.model, q_prev, res.q)[6:] / dt
         assert np.all(np.abs(v) <= vmax[6:] * (1 + 1e-6) + 1e-9), k
         drift = max(np.linalg.norm(robot.frame_position(res.q, f) - p) for f, p in feet0.items())
-        assert drift < 1e-3
+        assert drift < 1e-6, k
         q_prev = res.q
     assert res.target_residuals_m["right"] < 1e-3, res.report()
     assert res.max_foot_drift_m < 1e-6

@@ -3,9 +3,10 @@
 Built on placo's KinematicsSolver. Each foot is a hard point contact held where the start
 configuration has it, the centre of mass stays inside the support polygon of the four feet with a
 margin, joint and joint-velocity limits are on, and soft tasks pull the pinch points to their
-targets, the base toward level and the joints toward the standing posture. Every result is checked
-independently with Pinocchio (foot drift, CoM margin, target residuals, joint limits) and whatever
-could not be met is named in `WholeBodyResult.failed`.
+targets, the base toward level and the joints toward the standing posture. A result whose arm parts
+touch the robot or the floor is solved again with placo's collision constraints. Every result is
+checked independently with Pinocchio (foot drift, CoM margin, target residuals, joint limits,
+collisions) and whatever could not be met is named in `WholeBodyResult.failed`.
 
 placo builds its model without URDF mimic joints, so its q has one entry per finger (29 entries);
 `PlacoQMap` is the single place that converts between its q and our Pinocchio q (27 entries) by
@@ -87,8 +88,7 @@ class WholeBodyConfig:
         """Return self, or raise ValueError naming the field that is out of range."""
         for name in ("target_weight", "base_orientation_weight", "posture_weight",
                      "regularization_weight", "base_pose_weight", "dt_s", "refine_scale",
-                     "step_tolerance",
-                     "target_tolerance_m", "foot_drift_tolerance_m"):
+                     "step_tolerance", "target_tolerance_m", "foot_drift_tolerance_m"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"WholeBodyConfig.{name} must be a positive finite number, "

@@ -61,11 +61,15 @@ class WholeBodyConfig:
     """
 
     com_margin_m: float = 0.02
-    target_weight: float = 1.0
+    target_weight: float = 10.0
     base_orientation_weight: float = 0.1
     posture_weight: float = 1e-4
     regularization_weight: float = 1e-5
     base_pose_weight: float = 1.0    # only used when a base pose is commanded
+    # soft pull of the CoM (xy) toward the centre of the support polygon: spreads the load over
+    # the four legs; PD-held legs in MuJoCo tip forward when the trunk hangs over the front feet
+    # (analysis/wholebody.py measures it; 0 = off)
+    com_centering_weight: float = 0.1
     foot_priority: str = "hard"
     com_priority: str = "hard"
     joint_limits: bool = True
@@ -93,6 +97,9 @@ class WholeBodyConfig:
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise ValueError(f"WholeBodyConfig.{name} must be a positive finite number, "
                                  f"got {v!r}")
+        if not (math.isfinite(self.com_centering_weight) and self.com_centering_weight >= 0):
+            raise ValueError(f"WholeBodyConfig.com_centering_weight must be >= 0, "
+                             f"got {self.com_centering_weight!r}")
         if not (math.isfinite(self.com_margin_m) and self.com_margin_m >= 0):
             raise ValueError(f"WholeBodyConfig.com_margin_m must be >= 0 m, "
                              f"got {self.com_margin_m!r}")
@@ -206,7 +213,7 @@ def cooperative_lift_targets(robot: Robot, q=None, box_width_m: float = 0.16,
             "right": np.array([x0 + handle_x_m, y0 - half, handle_z_m])}
 
 
-def handover_targets(robot: Robot, q=None, x_m: float = 0.30, z_m: float = 0.20,
+def handover_targets(robot: Robot, q=None, x_m: float = 0.25, z_m: float = 0.18,
                      gap_m: float = 0.04) -> dict[str, np.ndarray]:
     """The two pinch points meeting at the frontal centreline, `gap_m` apart (paper, handover)."""
     x0, y0 = _stance_origin_xy(robot, q)
@@ -382,6 +389,12 @@ class WholeBodySolver:
                 posture.set_joint(name, float(self._posture[self.robot.idx_q(name)]))
             posture.configure("posture", "soft", c.posture_weight * scale)
             keep += [base, posture]
+            if c.com_centering_weight > 0:
+                centre = np.r_[self._polygon.mean(axis=0), 0.0]
+                centring = solver.add_com_task(centre)
+                centring.mask.set_axises("xy")
+                centring.configure("com_centering", "soft", c.com_centering_weight * scale)
+                keep.append(centring)
         solver.add_regularization_task(c.regularization_weight)
         for name in self._gripper_joints:
             solver.mask_dof(name)

@@ -251,7 +251,7 @@ def test_tracking_steps_respect_velocity_limits_and_converge(robot, q_stand):
 def test_collisions_reported_and_avoided_on_retry(robot, q_stand, solver):
     from calfarm_kin.collision import CollisionChecker
 
-    target = robot.pinch_point(q_stand, "right") + np.array([0.0, 0.2, 0.0])
+    target = robot.pinch_point(q_stand, "right") + np.array([0.0, 0.0, 0.15])
     blind = solve_wholebody(robot, {"right": target}, solver=solver, collision_avoidance="off")
     assert "collision" in blind.failed and "|" in blind.failed["collision"]
     assert CollisionChecker(robot).in_collision(blind.q)

@@ -243,14 +243,27 @@ def mujoco_stance(robot, poses: dict, duration_s: float = 3.0):
     for name, q in poses.items():
         m = hold(robot, q, duration_s)
         m = m if isinstance(m, dict) else vars(m)
-        per_pose[name] = {k: m.get(k) for k in ("all_feet_in_contact", "base_drift_m")}
+        per_pose[name] = {k: m.get(k) for k in ("all_feet_in_contact", "base_drift_m",
+                                                "max_foot_slip_m")}
         per_pose[name]["pass"] = (bool(m.get("all_feet_in_contact"))
                                   and m.get("base_drift_m", 1.0) < 5e-3)
-    passed = sum(v["pass"] for v in per_pose.values())
-    print(f"  {passed}/{len(per_pose)} poses stay on four feet with base drift < 5 mm for "
-          f"{duration_s} s; max base drift "
-          f"{max(v['base_drift_m'] or 0.0 for v in per_pose.values()) * 1e3:.2f} mm")
-    return {"passed": passed, "n": len(per_pose), "poses": per_pose}
+    vals = list(per_pose.values())
+    passed = sum(v["pass"] for v in vals)
+    lifted = sum(not v["all_feet_in_contact"] for v in vals)
+    drifted = sum(v["all_feet_in_contact"] and v["base_drift_m"] >= 5e-3 for v in vals)
+    drift = np.array([v["base_drift_m"] for v in vals])
+    print(f"  {passed}/{len(vals)} poses stay on four feet with base drift < 5 mm for "
+          f"{duration_s} s ({lifted} lift a foot, {drifted} drift >= 5 mm on four feet); base "
+          f"drift median {1e3 * np.median(drift):.2f} mm, "
+          f"p95 {1e3 * np.percentile(drift, 95):.1f} mm")
+    for name in ("cooperative_lift", "handover"):
+        if name in per_pose:
+            v = per_pose[name]
+            print(f"  {name}: four feet {v['all_feet_in_contact']}, base drift "
+                  f"{v['base_drift_m'] * 1e3:.2f} mm, "
+                  f"foot slip {v['max_foot_slip_m'] * 1e3:.2f} mm")
+    return {"passed": passed, "n": len(vals), "lifted_a_foot": lifted, "drifted": drifted,
+            "poses": per_pose}
 
 
 def main(argv=None) -> int:
@@ -273,7 +286,10 @@ def main(argv=None) -> int:
     print(f"config: CoM margin {c.com_margin_m * 1e3:.0f} mm, dt {c.dt_s} s, max "
           f"{c.max_iterations} iterations, target tolerance {c.target_tolerance_m * 1e3:.1f} mm")
 
-    gain, points = reach_gain(robot, solver, args, rng)
+    # the reach is the kinematic set (feet planted, CoM margin, limits, no collision): sample it
+    # without the CoM-centring preference, which only picks among poses reaching a target
+    reach_solver = WholeBodySolver(robot, WholeBodyConfig(com_centering_weight=0.0))
+    gain, points = reach_gain(robot, reach_solver, args, rng)
     print(f"\n== reach gain (voxel {args.voxel * 100:.0f} cm; {gain['body_poses']} body poses "
           f"x {args.arm_per_pose} arm samples vs {args.arm_samples} arm-only samples)")
     for s, g in gain["sides"].items():

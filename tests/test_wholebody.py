@@ -273,3 +273,13 @@ def test_cli_wholebody(capsys):
     assert "FAILED target:left" in capsys.readouterr().out
     assert main(["wholebody"]) == 2
     assert "no target" in capsys.readouterr().err
+
+
+def test_com_centring_spreads_the_load(robot, q_stand, solver):
+    """The soft CoM-centring task keeps the trunk over the polygon while meeting the targets."""
+    targets = cooperative_lift_targets(robot, q_stand)
+    off = solve_wholebody(robot, targets, solver=solver, com_centering_weight=0.0)
+    on = solve_wholebody(robot, targets, solver=solver)
+    assert off.success and on.success, on.report()
+    assert on.com_margin_m > off.com_margin_m + 0.03
+    assert abs(on.q[0] - q_stand[0]) < abs(off.q[0] - q_stand[0])  # less forward lean

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 import sys
 import time
 import warnings
@@ -274,6 +275,8 @@ def main(argv=None) -> int:
     ap.add_argument("--targets", type=int, default=500)
     ap.add_argument("--voxel", type=float, default=0.02, help="voxel edge [m]")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--com-centering", type=float, default=None,
+                    help="override WholeBodyConfig.com_centering_weight for the solves")
     ap.add_argument("--quick", action="store_true", help="10x fewer samples (smoke run)")
     ap.add_argument("--json", default=None, help="write the measurements here")
     args = ap.parse_args(argv)
@@ -281,9 +284,13 @@ def main(argv=None) -> int:
         args.arm_samples, args.body_poses, args.targets = 2000, 30, 50
     rng = np.random.default_rng(args.seed)
     robot = ck.load_robot(visual=False)
-    solver = WholeBodySolver(robot, WholeBodyConfig())
+    cfg = WholeBodyConfig()
+    if args.com_centering is not None:
+        cfg = replace(cfg, com_centering_weight=args.com_centering).check()
+    solver = WholeBodySolver(robot, cfg)
     c = solver.config
-    print(f"config: CoM margin {c.com_margin_m * 1e3:.0f} mm, dt {c.dt_s} s, max "
+    print(f"config: CoM margin {c.com_margin_m * 1e3:.0f} mm, CoM centring weight "
+          f"{c.com_centering_weight}, dt {c.dt_s} s, max "
           f"{c.max_iterations} iterations, target tolerance {c.target_tolerance_m * 1e3:.1f} mm")
 
     # the reach is the kinematic set (feet planted, CoM margin, limits, no collision): sample it
@@ -335,6 +342,15 @@ def main(argv=None) -> int:
     print("\n== MuJoCo 3 s stance")
     poses.update({f"target_{i}": r.q for i, r in enumerate(rows) if r.success})
     mj = mujoco_stance(robot, poses)
+    if "poses" in mj:
+        q0 = robot.standing_configuration()
+        for label, want in (("pass", True), ("fail", False)):
+            sel = [rows[int(n.split("_")[1])] for n, v in mj["poses"].items()
+                   if n.startswith("target_") and v["pass"] == want]
+            if sel:
+                print(f"  {label}: {len(sel)} random-target poses, CoM margin median "
+                      f"{1e3 * np.median([r.com_margin_m for r in sel]):.0f} mm, base moved "
+                      f"forward median {1e3 * np.median([r.q[0] - q0[0] for r in sel]):.0f} mm")
 
     if args.json:
         with open(args.json, "w") as f:

@@ -51,7 +51,41 @@ def _cmd_urdf(args) -> int:
     return 0
 
 
-_COMMANDS = [_add_info, _add_urdf]
+def _add_bench(sub) -> None:
+    p = sub.add_parser("bench", help="benchmarks that print measured ratios against peer libraries")
+    bsub = p.add_subparsers(dest="bench", required=True)
+    ik = bsub.add_parser("ik", help="position IK: ours vs pink, placo, mink, ikpy "
+                                    "(analysis/ik_benchmark.py)")
+    ik.add_argument("--reachable", type=int, default=1000, help="reachable targets (FK of random q)")
+    ik.add_argument("--unreachable", type=int, default=200, help="targets outside the workspace")
+    ik.add_argument("--side", default="left", choices=["left", "right"])
+    ik.add_argument("--seed", type=int, default=0)
+    ik.add_argument("--no-peers", action="store_true", help="only calfarm_kin's solvers")
+    ik.add_argument("--out", default="out", help="folder for ik_benchmark.md and .json")
+    ik.set_defaults(func=_cmd_bench_ik)
+
+
+def _load_analysis(name: str):
+    """Import analysis/<name>.py of the source tree (benchmarks are not part of the package)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parent.parent / "analysis" / f"{name}.py"
+    if not path.is_file():
+        raise FileNotFoundError(f"{path} not found; benchmarks run from a source checkout")
+    spec = importlib.util.spec_from_file_location(f"calfarm_analysis_{name}", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _cmd_bench_ik(args) -> int:
+    argv = ["--reachable", str(args.reachable), "--unreachable", str(args.unreachable),
+            "--side", args.side, "--seed", str(args.seed), "--out", args.out]
+    return _load_analysis("ik_benchmark").main(argv + (["--no-peers"] if args.no_peers else []))
+
+
+_COMMANDS = [_add_info, _add_urdf, _add_bench]
 
 
 def build_parser() -> argparse.ArgumentParser:

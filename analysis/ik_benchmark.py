@@ -398,21 +398,19 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
             starts = warm if start_kind == "warm" else start_mid[:len(targets)]
             arm, times = _timed(fn, targets, starts)
             if name == "analytic":
-                ok = [a is not None for a in arm]
-                arm = [a if a is not None else np.full(3, np.nan) for a in arm]
-                sc = _score(arm, times, targets, chain, None)
-                sc["success_rate"] = float(np.mean(ok)) if label == "reachable" else 0.0
-                sc["found_solution_rate"] = float(np.mean(ok))
-                sc["limit_violations"] = int(sum(
-                    np.any((a < chain.lower - _VIOLATION_EPS) | (a > chain.upper + _VIOLATION_EPS))
-                    for a, o in zip(arm, ok) if o))
-                if label == "reachable":
-                    sc.pop("residual_median_m")
-                    sc["residual_median_m"] = float(np.median(
-                        np.linalg.norm(chain.fk(np.array(arm)) - targets, axis=1)))
-                else:
-                    for k in ("residual_median_m", "residual_p95_m"):
-                        sc[k] = None
+                ok = np.array([a is not None for a in arm], dtype=bool)
+                found = np.array([a for a in arm if a is not None]).reshape(-1, 3)
+                res = np.linalg.norm(chain.fk(found) - targets[ok], axis=1) if ok.any() else None
+                t_ms = np.asarray(times) * 1e3
+                sc = {"n": int(len(targets)), "found_solution_rate": float(ok.mean()),
+                      "success_rate": float(ok.mean()) if label == "reachable" else 0.0,
+                      "residual_median_m": float(np.median(res)) if res is not None else None,
+                      "residual_p95_m": float(np.percentile(res, 95)) if res is not None else None,
+                      "time_median_ms": float(np.median(t_ms)),
+                      "time_p95_ms": float(np.percentile(t_ms, 95)),
+                      "limit_violations": int(np.sum(np.any(
+                          (found < chain.lower - _VIOLATION_EPS)
+                          | (found > chain.upper + _VIOLATION_EPS), axis=1)))}
             else:
                 sc = _score(arm, times, targets, chain, true_d)
             entry[label] = sc
@@ -508,6 +506,10 @@ def _ratios(rows):
     return out
 
 
+def _mm(v):
+    return "-" if v is None else f"{v * 1e3:.4f}"
+
+
 def to_markdown(result):
     lines = [f"# Position-IK benchmark ({result['side']} arm)", "",
              f"{result['n_reachable']} reachable targets (FK of random configurations), "
@@ -523,8 +525,8 @@ def to_markdown(result):
         gap = u.get("gap_to_true_distance_max_m")
         within = u.get("within_1mm_rate")
         lines.append(
-            f"| {name} | {100 * r['success_rate']:.1f} % | {r['residual_median_m'] * 1e3:.4f} | "
-            + (f"{r['residual_p95_m'] * 1e3:.4f}" if r.get("residual_p95_m") is not None else "-")
+            f"| {name} | {100 * r['success_rate']:.1f} % | {_mm(r['residual_median_m'])} | "
+            f"{_mm(r['residual_p95_m'])}"
             + f" | {r['time_median_ms']:.4f} | {r['time_p95_ms']:.4f} | "
             f"{r['limit_violations'] + u['limit_violations']} | "
             + (f"{gap * 1e3:.3f}" if gap is not None else "n/a") + " | "

@@ -600,17 +600,40 @@ def _real_quartic_roots(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> li
             t = y - shift
             if not t_lo <= t <= t_hi:
                 continue
-            for _ in range(2):
+            f = (((c4 * t + c3) * t + c2) * t + c1) * t + c0
+            for _ in range(2):              # Newton, kept only while it helps (double roots)
                 df = ((4.0 * c4 * t + 3.0 * c3) * t + 2.0 * c2) * t + c1
                 if df == 0.0:
                     break
-                t -= ((((c4 * t + c3) * t + c2) * t + c1) * t + c0) / df
+                tn = t - f / df
+                fn = (((c4 * tn + c3) * tn + c2) * tn + c1) * tn + c0
+                if abs(fn) >= abs(f):
+                    break
+                t, f = tn, fn
             roots.append(t)
     return roots
 
 
 def _dot(x, y) -> float:
     return float(x[0] * y[0] + x[1] * y[1] + x[2] * y[2])
+
+
+def _refine(sc: _ScalarChain, s, g, iters: int = 12):
+    """A few undamped Newton steps within the limits on a closed-form candidate whose root came
+    out of the quartic only to ~sqrt(eps) (a double root)."""
+    q, r = s, _dist(sc.fk(*s), g)
+    for _ in range(iters):
+        p, j1, j2, j3 = sc.fk_jac(*q)
+        d = _dls_step(j1, j2, j3, g[0] - p[0], g[1] - p[1], g[2] - p[2], 1e-16, q, sc.lower,
+                      sc.upper)
+        qn = _clip3((q[0] + d[0], q[1] + d[1], q[2] + d[2]), sc.lower, sc.upper)
+        rn = _dist(sc.fk(*qn), g)
+        if rn >= r:
+            break
+        q, r = qn, rn
+        if r <= 0.1 * _EXACT_M:
+            break
+    return q
 
 
 def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[float, float, float]]:
@@ -653,9 +676,10 @@ def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[float, float, float]]:
             sq = math.sqrt(max(disc, 0.0))
             cands += [(phi, dS + sq), (phi, dS - sq)]
     lo, hi = sc.lower, sc.upper
-    lo1, hi1 = lo[0] - _LIMIT_EPS, hi[0] + _LIMIT_EPS
-    lo2, hi2 = lo[1] - _LIMIT_EPS, hi[1] + _LIMIT_EPS
-    lo3, hi3 = lo[2] - _LIMIT_EPS, hi[2] + _LIMIT_EPS
+    eps = 1e-6                  # candidates this far out may be a double root's rounding
+    lo1, hi1 = lo[0] - eps, hi[0] + eps
+    lo2, hi2 = lo[1] - eps, hi[1] + eps
+    lo3, hi3 = lo[2] - eps, hi[2] + eps
     (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = sc.ac_t, sc.bc_t, sc.g0_t
     th_c, fk = sc.yaw_mid, sc.fk
     sols = []
@@ -679,7 +703,9 @@ def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[float, float, float]]:
                 s = (q1, min(max(q2k, lo[1]), hi[1]), q3)
                 x, y, z = fk(*s)
                 if (x - g[0]) ** 2 + (y - g[1]) ** 2 + (z - g[2]) ** 2 > _EXACT_M * _EXACT_M:
-                    continue
+                    s = _refine(sc, s, g)       # near a double root (a singular configuration)
+                    if _dist(fk(*s), g) > _EXACT_M:
+                        continue
                 if all(abs(s[0] - o[0]) + abs(s[1] - o[1]) + abs(s[2] - o[2]) > 1e-9
                        for o in sols):
                     sols.append(s)

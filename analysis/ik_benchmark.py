@@ -385,7 +385,7 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
         ("QP (proxqp)", ours(lambda t, qq: ik.solve_qp(robot, t, side, qq).arm_q), "mid"),
         ("analytic", ours(_analytic_first(robot, side)), "mid"),
     ]
-    polished = {"reachable": 0, "unreachable": 0}
+    polished = {}
     rows = {}
     peer_list, backend = (build_peers(robot, side, q, log) if peers else ([], None))
     for p in peer_list:
@@ -423,9 +423,12 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
                if "gap_to_true_distance_max_m" in u else ""))
     # polish usage of DLS reach (how often the closed form had to supply the answer)
     for label, targets in (("reachable", reach), ("unreachable", unreach)):
-        polished[label] = int(sum(ik.solve_dls(robot, t, side, _with(q, idx, mid)).polished
-                                  for t in targets))
-    rows["DLS reach"]["polished_by_closed_form"] = polished
+        for fn, key in ((ik.solve_dls, "DLS reach"), (ik.solve_qp, "QP (proxqp)")):
+            hows = [fn(robot, t, side, _with(q, idx, mid)).polish for t in targets]
+            polished.setdefault(key, {})[label] = {h: hows.count(h) for h in
+                                                   ("closed-form", "boundary-newton")}
+    for key, v in polished.items():
+        rows[key]["polish_counts"] = v
     # batched
     entry = {}
     ik.solve_dls_batch(robot, reach[:2], side, q)     # builds the cached start table (setup)
@@ -439,6 +442,8 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
         sc = _score(b.arm_q, np.full(len(targets), dt / len(targets)), targets, chain, true_d)
         sc["solves_per_s"] = len(targets) / dt
         entry[label] = sc
+        entry.setdefault("polish_counts", {})[label] = {
+            h: int(np.sum(b.polish == h)) for h in ("closed-form", "boundary-newton")}
     rows["DLS batch"] = entry
     r = entry["reachable"]
     log(f"  {'DLS batch':18s} reach {100 * r['success_rate']:6.2f} %  "
@@ -531,10 +536,13 @@ def to_markdown(result):
             f"{r['limit_violations'] + u['limit_violations']} | "
             + (f"{gap * 1e3:.3f}" if gap is not None else "n/a") + " | "
             + (f"{100 * within:.1f} %" if within is not None else "n/a") + " |")
-    p = result["solvers"]["DLS reach"].get("polished_by_closed_form")
-    if p:
-        lines += ["", f"DLS reach needed the closed-form polish on {p['reachable']} reachable and "
-                      f"{p['unreachable']} unreachable targets."]
+    for key in ("DLS reach", "QP (proxqp)", "DLS batch"):
+        p = result["solvers"][key].get("polish_counts")
+        if p:
+            lines += ["", f"{key}: final polish used on reachable targets "
+                          f"{p['reachable']}, on unreachable targets {p['unreachable']} "
+                          "(closed-form: the exact solution replaced a miss; boundary-newton: "
+                          "projected Newton refined the nearest point)."]
     lines += ["", "| ratio | value | goal | met |", "|---|---|---|---|"]
     for k, v in result["ratios"].items():
         lines.append(f"| {k} | {v['value']:.3g} | {v['goal']} | {'yes' if v['met'] else 'no'} |")

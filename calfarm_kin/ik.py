@@ -45,7 +45,8 @@ class IKResult:
     solver: str
     start_residual_m: float = math.nan   # residual at the (limit-projected) start
     starts: int = 1                      # starting configurations tried
-    polished: bool = False               # True when the closed form supplied the answer
+    polish: str = ""                     # "" | "closed-form" | "boundary-newton": who had the
+                                         # last word after the solver's own iterations
 
 
 @dataclass
@@ -58,6 +59,7 @@ class BatchIKResult:
     residual_m: np.ndarray     # (N,)
     iterations: np.ndarray     # (N,) summed over starts
     side: str
+    polish: np.ndarray | None = None   # (N,) "" | "closed-form" | "boundary-newton"
 
 
 @dataclass
@@ -281,12 +283,12 @@ def _dist(p, g) -> float:
     return math.sqrt((p[0] - g[0]) ** 2 + (p[1] - g[1]) ** 2 + (p[2] - g[2]) ** 2)
 
 
-def _result(q, idx, arm, res, tol, iters, side, solver, start_res, starts, polished) -> IKResult:
+def _result(q, idx, arm, res, tol, iters, side, solver, start_res, starts, polish) -> IKResult:
     out = q.copy()
     out[idx] = arm
     return IKResult(q=out, arm_q=np.array(arm), success=bool(res <= tol), residual_m=float(res),
                     iterations=int(iters), side=side, solver=solver,
-                    start_residual_m=float(start_res), starts=starts, polished=polished)
+                    start_residual_m=float(start_res), starts=starts, polish=polish)
 
 
 # --------------------------------------------------------------------------------------------
@@ -412,6 +414,70 @@ def _multi_start(run, sc, start, start_r, g, upper, args, tol):
     return best_q, best_r, iters, n
 
 
+def _grad(sc, q, g):
+    """Gradient of ½|x(q) − g|², i.e. Jᵀ(x − g), and the residual."""
+    p, j1, j2, j3 = sc.fk_jac(*q)
+    e0, e1, e2 = p[0] - g[0], p[1] - g[1], p[2] - g[2]
+    return ((j1[0] * e0 + j1[1] * e1 + j1[2] * e2, j2[0] * e0 + j2[1] * e1 + j2[2] * e2,
+             j3[0] * e0 + j3[1] * e1 + j3[2] * e2), math.sqrt(e0 * e0 + e1 * e1 + e2 * e2))
+
+
+def _boundary_newton(sc, q, g, lo, hi, iters: int = 40):
+    """Projected Newton on ½|x(q) − g|² with the full Hessian (finite differences of the exact
+    gradient), for unreachable targets: Gauss-Newton/DLS ignore the curvature term that is large
+    when the residual is large, and creep along the workspace boundary. Never increases the
+    residual. Returns (q, residual)."""
+    h = 1e-7
+    gr, r = _grad(sc, q, g)
+    for _ in range(iters):
+        free = [not ((q[i] <= lo[i] and gr[i] > 0) or (q[i] >= hi[i] and gr[i] < 0))
+                for i in range(3)]
+        gf = [gr[i] if free[i] else 0.0 for i in range(3)]
+        if max(abs(v) for v in gf) < 1e-15:
+            break
+        H = [[0.0] * 3 for _ in range(3)]
+        for k in range(3):
+            qk = list(q)
+            qk[k] += h
+            gk, _ = _grad(sc, qk, g)
+            for i in range(3):
+                H[i][k] = (gk[i] - gr[i]) / h
+        for i in range(3):
+            for k in range(3):
+                if not (free[i] and free[k]):
+                    H[i][k] = 1.0 if i == k else 0.0
+        mu = 0.0
+        scale = abs(H[0][0]) + abs(H[1][1]) + abs(H[2][2]) + 1e-12
+        d = None
+        for _ in range(12):                 # Levenberg shift until the Hessian is positive
+            m00, m11, m22 = H[0][0] + mu, H[1][1] + mu, H[2][2] + mu
+            m01, m02, m12 = 0.5 * (H[0][1] + H[1][0]), 0.5 * (H[0][2] + H[2][0]), \
+                0.5 * (H[1][2] + H[2][1])
+            if m00 > 0 and m00 * m11 - m01 * m01 > 0 and \
+                    m00 * (m11 * m22 - m12 * m12) - m01 * (m01 * m22 - m12 * m02) \
+                    + m02 * (m01 * m12 - m11 * m02) > 0:
+                y = _solve_sym3(m00, m01, m02, m11, m12, m22, -gf[0], -gf[1], -gf[2])
+                d = [y[i] if free[i] else 0.0 for i in range(3)]
+                break
+            mu = max(2.0 * mu, 1e-6 * scale)
+        if d is None:
+            d = [-v for v in gf]
+        a, improved = 1.0, False
+        for _ in range(30):                 # backtracking on the projected step
+            qn = _clip3((q[0] + a * d[0], q[1] + a * d[1], q[2] + a * d[2]), lo, hi)
+            gn, rn = _grad(sc, qn, g)
+            if rn < r:
+                improved = True
+                break
+            a *= 0.5
+        if not improved or r - rn < 1e-15:
+            if improved:
+                q, gr, r = qn, gn, rn
+            break
+        q, gr, r = qn, gn, rn
+    return q, r
+
+
 def solve_dls(robot: Robot, target, side: str, q=None, mode: str = "reach",
               damping: float = 0.003, max_step: float = 0.3, tol_m: float = DEFAULT_TOL_M,
               max_iters: int = 60, slider_cap: float | None = None,
@@ -421,8 +487,10 @@ def solve_dls(robot: Robot, target, side: str, q=None, mode: str = "reach",
     `damping` is λ [m]; `max_step` caps each iteration's largest joint change (m or rad);
     `max_iters` is per start. mode="track" iterates only from q's arm values (continuous motion);
     mode="reach" also starts from spread-out configurations, nearest pinch point first, and keeps
-    the lowest residual; it stops at the first start within `tol_m`, and if none gets there but the
-    closed form says the target is reachable, returns that exact solution (`polished=True`).
+    the lowest residual; it stops at the first start within `tol_m`. With `polish` (reach only):
+    if no start gets within `tol_m` but the closed form says the target is reachable, the nearest
+    exact solution is returned (`polish="closed-form"`); if the target is unreachable, projected
+    Newton refines the best point towards the nearest reachable one (`polish="boundary-newton"`).
     `slider_cap` [m] bounds the slider during the solve (q1 <= cap) and puts the reach starts'
     slider at the cap, so the solver extends the prismatic axis up to the cap first instead of
     folding the gripper. A start outside the limits is projected onto them.
@@ -435,19 +503,28 @@ def solve_dls(robot: Robot, target, side: str, q=None, mode: str = "reach",
     start = _clip3(tuple(float(v) for v in q[idx]), lo, hi)
     start_r = _dist(sc.fk(*start), g)
     lam2 = damping * damping
+    how = ""
     if mode == "track":
         best_q, best_r, iters = _dls_run(sc, start, g, lam2, max_step, tol_m, max_iters, lo, hi)
-        starts, polished = 1, False
+        starts = 1
     else:
         best_q, best_r, iters, starts = _multi_start(_dls_run, sc, start, start_r, g, hi, (
             g, lam2, max_step, tol_m, max_iters, lo, hi), tol_m)
-        polished = False
         if best_r > tol_m and polish:
-            exact = _polish(sc, g, start, hi)
-            if exact is not None:
-                best_q, best_r, polished = exact, _dist(sc.fk(*exact), g), True
+            best_q, best_r, how = _final_polish(sc, g, start, best_q, best_r, lo, hi)
     return _result(q, idx, best_q, best_r, tol_m, iters, side, "dls-" + mode, start_r, starts,
-                   polished)
+                   how)
+
+
+def _final_polish(sc, g, start, best_q, best_r, lo, hi):
+    """Closed-form answer when reachable, projected Newton towards the boundary otherwise."""
+    exact = _polish(sc, g, start, hi)
+    if exact is not None:
+        return exact, _dist(sc.fk(*exact), g), "closed-form"
+    qn, rn = _boundary_newton(sc, best_q, g, lo, hi)
+    if rn < best_r:
+        return qn, rn, "boundary-newton"
+    return best_q, best_r, ""
 
 
 # --------------------------------------------------------------------------------------------
@@ -494,12 +571,15 @@ def _qp_run(sc, q0, g, solver, lam2, w_post, q_post, max_step, tol, max_iters, l
 def solve_qp(robot: Robot, target, side: str, q=None, mode: str = "reach",
              solver: str = "proxqp", damping: float = 0.003, max_step: float = 0.3,
              tol_m: float = DEFAULT_TOL_M, max_iters: int = 60,
-             slider_cap: float | None = None, posture_weight: float = 1e-7) -> IKResult:
+             slider_cap: float | None = None, posture_weight: float = 1e-7,
+             polish: bool = True) -> IKResult:
     """Differential IK as a QP per iteration: min |J Δq - e|² + λ²|Δq|² + w|q + Δq - q_start|²
     subject to the joint limits and |Δq_i| <= max_step, solved by qpsolvers' `solver`.
 
-    Modes and `slider_cap` as in `solve_dls` (reach: spread starts, keep the best; no closed-form
-    polish). A start exactly at a limit is fine; a start outside the limits is a ValueError.
+    Modes and `slider_cap` as in `solve_dls` (reach: spread starts, keep the best). No
+    closed-form polish: a reachable target the QP misses stays a miss; with `polish`, an
+    unreachable one gets the projected-Newton refinement of `solve_dls`. A start exactly at a
+    limit is fine; a start outside the limits is a ValueError.
     """
     from qpsolvers import available_solvers
 
@@ -528,8 +608,13 @@ def solve_qp(robot: Robot, target, side: str, q=None, mode: str = "reach",
     else:
         best_q, best_r, iters, starts = _multi_start(_qp_run, sc, start, start_r, g, hi, args,
                                                      tol_m)
+    how = ""
+    if mode == "reach" and polish and best_r > tol_m and _polish(sc, g, start, hi) is None:
+        qn, rn = _boundary_newton(sc, best_q, g, lo, hi)
+        if rn < best_r:
+            best_q, best_r, how = qn, rn, "boundary-newton"
     return _result(q, idx, best_q, best_r, tol_m, iters, side, f"qp-{mode}-{solver}", start_r,
-                   starts, False)
+                   starts, how)
 
 
 # --------------------------------------------------------------------------------------------
@@ -722,7 +807,7 @@ def solve_analytic(robot: Robot, target, side: str, q=None) -> list[IKResult]:
     """
     g, q, sc, idx = _prepare(robot, target, side, q)
     return [_result(q, idx, s, _dist(sc.fk(*s), g), DEFAULT_TOL_M, 0, side, "analytic", math.nan,
-                    0, False) for s in _analytic_arm(sc, g)]
+                    0, "") for s in _analytic_arm(sc, g)]
 
 
 # --------------------------------------------------------------------------------------------
@@ -780,27 +865,53 @@ def workspace_distance(robot: Robot, target, side: str, q=None) -> tuple[float, 
 # --------------------------------------------------------------------------------------------
 # Batched DLS
 
-def _batch_seeds(sc: _ScalarChain):
-    hit = sc.__dict__.get("_batch_seeds")
-    if hit is None:
+class _SeedTable:
+    """Start table of the batched DLS: configurations on a grid, their pinch points in a k-d tree,
+    and a voxel look-up (cell -> nearest table entry to the cell centre) for the first round,
+    which costs a few numpy operations instead of a tree query per target."""
+
+    def __init__(self, sc: _ScalarChain, cell_m: float = 0.01):
         from scipy.spatial import cKDTree
 
         lo, hi = sc.chain.lower, sc.chain.upper
         axes = [np.linspace(lo[i], hi[i], n + 2)[1:-1] for i, n in enumerate(_BATCH_GRID)]
-        arm = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        hit = (arm, cKDTree(sc.chain.fk(arm)))
+        self.arm = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+        pts = sc.chain.fk(self.arm)
+        self.tree = cKDTree(pts)
+        self.origin = pts.min(axis=0) - 0.05
+        self.cell = cell_m
+        self.shape = np.ceil((pts.max(axis=0) + 0.05 - self.origin) / cell_m).astype(int) + 1
+        centres = self.origin + (np.stack(np.meshgrid(*[np.arange(k) for k in self.shape],
+                                                      indexing="ij"), axis=-1).reshape(-1, 3)
+                                 + 0.5) * cell_m
+        self.lut = self.tree.query(centres)[1].reshape(tuple(self.shape))
+
+    def first(self, targets: np.ndarray) -> np.ndarray:
+        """Index of the table entry nearest each target's cell centre (clamped to the table)."""
+        ijk = np.floor((targets - self.origin) / self.cell).astype(int)
+        np.clip(ijk, 0, self.shape - 1, out=ijk)
+        return self.lut[ijk[:, 0], ijk[:, 1], ijk[:, 2]]
+
+
+def _batch_seeds(sc: _ScalarChain) -> _SeedTable:
+    hit = sc.__dict__.get("_batch_seeds")
+    if hit is None:
+        hit = _SeedTable(sc)
         sc.__dict__["_batch_seeds"] = hit
     return hit
 
 
-def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iters):
+def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iters, tail: int = 16):
     """Vectorised eq. (1) from arm (M,3) towards g (M,3); returns best arm, residual, iterations.
 
     Row layout (3, M) throughout; a row stops when within tol, when its step vanishes or when its
-    residual stops improving. Joints pushing past a limit drop out of the step (active set).
+    residual stops improving. Joints pushing past a limit drop out of the step (active set). Once
+    `tail` rows or fewer are left, they finish on the scalar path (same iteration, no numpy
+    overhead per call).
     """
     lo, hi = sc.chain.lower[:, None], sc.chain.upper[:, None]
     S0, S1, S2 = sc.S_t
+    SS = (S0 * S0 + lam2, S0 * S1, S0 * S2, S1 * S1 + lam2, S1 * S2, S2 * S2 + lam2)
     n = len(arm)
     best = arm.T.copy()
     best_r = np.full(n, np.inf)
@@ -808,10 +919,21 @@ def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iters):
     act = np.arange(n)
     q = arm.T.copy()
     gt = np.ascontiguousarray(g.T)
-    for _ in range(max_iters + 1):
+    for it in range(max_iters + 1):
+        if len(act) <= tail and it < max_iters:
+            lo_t, hi_t = sc.lower, sc.upper
+            for j, row in enumerate(act.tolist()):
+                gj = (float(gt[0, row]), float(gt[1, row]), float(gt[2, row]))
+                qj, rj, nj = _dls_run(sc, (float(q[0, j]), float(q[1, j]), float(q[2, j])), gj,
+                                      lam2, max_step, tol, max_iters - it, lo_t, hi_t)
+                iters[row] += nj
+                if rj < best_r[row]:
+                    best[:, row] = qj
+                    best_r[row] = rj
+            break
         p, j2, j3 = sc.fk_jac_rows(q[0], q[1], q[2])
         e = gt[:, act] - p
-        r = np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+        r = np.sqrt((e * e).sum(axis=0))
         prev = best_r[act]
         better = r < prev
         ab = act[better]
@@ -823,38 +945,51 @@ def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iters):
         if not keep.all():
             act, q, j2, j3, e = act[keep], q[:, keep], j2[:, keep], j3[:, keep], e[:, keep]
         iters[act] += 1
-        f = np.ones_like(q)
-        at_lo, at_hi = q <= lo, q >= hi
-        for _ in range(3):
-            f1, f2, f3 = f
-            a0, a1, a2 = f1 * S0, f1 * S1, f1 * S2
-            b0, b1, b2 = f2 * j2[0], f2 * j2[1], f2 * j2[2]
-            c0, c1, c2 = f3 * j3[0], f3 * j3[1], f3 * j3[2]
-            y0, y1, y2 = _solve_sym3(a0 * a0 + b0 * b0 + c0 * c0 + lam2,
-                                     a0 * a1 + b0 * b1 + c0 * c1, a0 * a2 + b0 * b2 + c0 * c2,
-                                     a1 * a1 + b1 * b1 + c1 * c1 + lam2,
-                                     a1 * a2 + b1 * b2 + c1 * c2,
-                                     a2 * a2 + b2 * b2 + c2 * c2 + lam2, e[0], e[1], e[2])
-            dq = np.array([a0 * y0 + a1 * y1 + a2 * y2, b0 * y0 + b1 * y1 + b2 * y2,
-                           c0 * y0 + c1 * y1 + c2 * y2])
-            push = (f > 0) & (((dq < 0) & at_lo) | ((dq > 0) & at_hi))
-            if not push.any():
-                break
-            f[push] = 0.0
-        big = np.max(np.abs(dq), axis=0)
-        scale = np.minimum(1.0, max_step / np.maximum(big, 1e-300))
-        q = np.clip(q + dq * scale, lo, hi)
+        b0, b1, b2 = j2
+        c0, c1, c2 = j3
+        y0, y1, y2 = _solve_sym3(SS[0] + b0 * b0 + c0 * c0, SS[1] + b0 * b1 + c0 * c1,
+                                 SS[2] + b0 * b2 + c0 * c2, SS[3] + b1 * b1 + c1 * c1,
+                                 SS[4] + b1 * b2 + c1 * c2, SS[5] + b2 * b2 + c2 * c2,
+                                 e[0], e[1], e[2])
+        dq = np.array([S0 * y0 + S1 * y1 + S2 * y2, b0 * y0 + b1 * y1 + b2 * y2,
+                       c0 * y0 + c1 * y1 + c2 * y2])
+        push = ((dq < 0) & (q <= lo)) | ((dq > 0) & (q >= hi))
+        if push.any():                      # rare: redo those rows with the active set
+            rows = np.flatnonzero(push.any(axis=0))
+            f = np.ones((3, len(rows)))
+            qr, er, jr2, jr3 = q[:, rows], e[:, rows], j2[:, rows], j3[:, rows]
+            for _ in range(3):
+                f1, f2, f3 = f
+                a0, a1, a2 = f1 * S0, f1 * S1, f1 * S2
+                b0, b1, b2 = f2 * jr2[0], f2 * jr2[1], f2 * jr2[2]
+                c0, c1, c2 = f3 * jr3[0], f3 * jr3[1], f3 * jr3[2]
+                y0, y1, y2 = _solve_sym3(a0 * a0 + b0 * b0 + c0 * c0 + lam2,
+                                         a0 * a1 + b0 * b1 + c0 * c1, a0 * a2 + b0 * b2 + c0 * c2,
+                                         a1 * a1 + b1 * b1 + c1 * c1 + lam2,
+                                         a1 * a2 + b1 * b2 + c1 * c2,
+                                         a2 * a2 + b2 * b2 + c2 * c2 + lam2, er[0], er[1], er[2])
+                dr = np.array([a0 * y0 + a1 * y1 + a2 * y2, b0 * y0 + b1 * y1 + b2 * y2,
+                               c0 * y0 + c1 * y1 + c2 * y2])
+                pr = (f > 0) & (((dr < 0) & (qr <= lo)) | ((dr > 0) & (qr >= hi)))
+                if not pr.any():
+                    break
+                f[pr] = 0.0
+            dq[:, rows] = dr
+        big = np.abs(dq).max(axis=0)
+        np.clip(q + dq * np.minimum(1.0, max_step / np.maximum(big, 1e-300)), lo, hi, out=q)
     return best.T, best_r, iters
 
 
 def solve_dls_batch(robot: Robot, targets, side: str, q=None, damping: float = 0.003,
                     max_step: float = 0.3, tol_m: float = DEFAULT_TOL_M, max_iters: int = 40,
-                    starts: int = 4) -> BatchIKResult:
-    """Eq. (1) for N targets at once (numpy over all rows). Each target starts from the nearest
-    entry of a fixed table of configurations (by pinch point); rows still above `tol_m` restart
-    together from the next `starts - 1` nearest entries, then from the spread starts of
-    `solve_dls`'s reach mode; the lowest residual is kept. Legs and base stay at q. No closed-form
-    polish: the result is what DLS finds (`starts=1`: the first round only).
+                    starts: int = 4, polish: bool = True) -> BatchIKResult:
+    """Eq. (1) for N targets at once (numpy over all rows). Each target starts from the table
+    entry nearest its voxel (a fixed table of configurations, by pinch point); rows still above
+    `tol_m` restart together from the `starts` nearest entries, then from the spread starts of
+    `solve_dls`'s reach mode; the lowest residual is kept (`starts=1`: the first round only).
+    Legs and base stay at q. With `polish`, rows that still miss get `solve_dls`'s final polish
+    one by one (closed form when reachable, projected Newton towards the boundary otherwise);
+    `BatchIKResult.polish` says which.
     """
     check_side(side)
     _check_params(damping, max_step, tol_m, max_iters)
@@ -874,14 +1009,16 @@ def solve_dls_batch(robot: Robot, targets, side: str, q=None, damping: float = 0
     iters = np.zeros(n, dtype=int)
     lam2 = damping * damping
     if n:
-        seed_arm, tree = _batch_seeds(sc)
-        _, nn = tree.query(t, k=starts)
-        nn = nn.reshape(n, starts)
-        best, best_r, iters = _batch_run(sc, seed_arm[nn[:, 0]], t, lam2, max_step, tol_m,
-                                         max_iters)
+        table = _batch_seeds(sc)
+        best, best_r, iters = _batch_run(sc, table.arm[table.first(t)], t, lam2, max_step,
+                                         tol_m, max_iters)
         spread = np.array(_seed_table(sc, sc.upper)[0])
-        rounds = [lambda rows: seed_arm[nn[rows, 1:]],
-                  lambda rows: np.broadcast_to(spread, (len(rows),) + spread.shape)]
+
+        def nearest(rows):
+            nn = table.tree.query(t[rows], k=starts)[1].reshape(len(rows), starts)
+            return table.arm[nn]
+
+        rounds = [nearest, lambda rows: np.broadcast_to(spread, (len(rows),) + spread.shape)]
         for init_of in rounds[: (2 if starts > 1 else 0)]:
             todo = np.flatnonzero(best_r > tol_m)
             if not len(todo):
@@ -901,10 +1038,17 @@ def solve_dls_batch(robot: Robot, targets, side: str, q=None, damping: float = 0
             pick = a.reshape(len(todo), extra, 3)[np.arange(len(todo)), k]
             best[todo[better]] = pick[better]
             best_r[todo[better]] = rk[better]
+    how = np.full(n, "", dtype=object)
+    if polish:
+        for i in np.flatnonzero(best_r > tol_m).tolist():
+            g = (float(t[i, 0]), float(t[i, 1]), float(t[i, 2]))
+            qi = (float(best[i, 0]), float(best[i, 1]), float(best[i, 2]))
+            qi, ri, how[i] = _final_polish(sc, g, qi, qi, float(best_r[i]), sc.lower, sc.upper)
+            best[i], best_r[i] = qi, ri
     qs = np.tile(q, (n, 1))
     qs[:, idx] = best
     return BatchIKResult(q=qs, arm_q=best, success=best_r <= tol_m, residual_m=best_r,
-                         iterations=iters, side=side)
+                         iterations=iters, side=side, polish=how)
 
 
 # --------------------------------------------------------------------------------------------

@@ -147,9 +147,9 @@ def test_dls_reach_solves_every_reachable_target_without_polish_mostly(robot, q_
         assert r.success and r.residual_m <= ik.DEFAULT_TOL_M
         assert _in_limits(chain, r.arm_q)
         assert abs(np.linalg.norm(robot.pinch_point(r.q, side) - p) - r.residual_m) < 1e-12
-        polished += r.polished
+        polished += r.polish == "closed-form"
         raw = ik.solve_dls(robot, p, side, q, polish=False)
-        assert raw.polished is False
+        assert raw.polish == ""
     assert polished <= 3
 
 

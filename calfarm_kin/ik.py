@@ -124,6 +124,9 @@ class _ScalarChain:
         self.Pa, self.Pb, self.Pg = float(A @ ac), float(A @ bc), float(A @ self.g0)
         self.ag, self.bg = float(ac @ self.g0), float(bc @ self.g0)
         self.a_sq, self.g_sq = float(ac @ ac), float(self.g0 @ self.g0)
+        m = self.m if abs(self.m) > 1e-9 else 1.0
+        k1, k2 = -self.Pa / m, -self.Pb / m
+        self.quartic_consts = (k1, k2, k1 * k1, k2 * k2, 2.0 * k1 * k2)
         self.fk, self.fk_jac = self._compile()
 
     def _compile(self):
@@ -188,6 +191,11 @@ _CACHE_MAX = 64
 
 def _chain_for(robot: Robot, side: str, q: np.ndarray) -> _ScalarChain:
     """Cached scalar chain of `side` with legs and base frozen at q (its own arm values ignored)."""
+    return _chain_idx(robot, side, q)[0]
+
+
+def _chain_idx(robot: Robot, side: str, q: np.ndarray):
+    """(cached scalar chain, arm index) of `side` with legs and base frozen at q."""
     idx = _arm_idx(robot, side)
     if isinstance(idx, slice):
         frozen_key = q[:idx.start].tobytes() + q[idx.stop:].tobytes()
@@ -198,14 +206,14 @@ def _chain_for(robot: Robot, side: str, q: np.ndarray) -> _ScalarChain:
     key = (id(robot.model), side, frozen_key)
     hit = _CACHE.get(key)
     if hit is not None and hit[0] is robot.model:
-        return hit[1]
+        return hit[1], idx
     frozen = q.copy()
     frozen[idx] = 0.0
     sc = _ScalarChain(arm_chain(robot, side, frozen))
     if len(_CACHE) >= _CACHE_MAX:
         _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = (robot.model, sc)
-    return sc
+    return sc, idx
 
 
 _IDX: dict = {}
@@ -245,24 +253,34 @@ def _check_q(robot: Robot, q) -> np.ndarray:
     if q is None:
         return robot.standing_configuration()
     if (type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (robot.model.nq,)
-            and math.isfinite(q.sum())):
+            and math.isfinite(q.dot(q))):
         return q
     return robot.check_q(q)
 
 
 def _prepare(robot: Robot, target, side: str, q):
-    check_side(side)
+    """(target floats, q, scalar chain, arm index); ValueError on a bad side, target or q."""
+    _arm_idx(robot, side)                   # checks the side first
     g = _check_target(target)
     q = _check_q(robot, q)
-    return g, q, _chain_for(robot, side, q), _arm_idx(robot, side)
+    sc, idx = _chain_idx(robot, side, q)
+    return g, q, sc, idx
+
+
+_CHECKED: set = set()
 
 
 def _check_params(damping, max_step, tol_m, max_iters):
+    key = (damping, max_step, tol_m, max_iters)
+    if key in _CHECKED:
+        return
     for name, v in (("damping", damping), ("max_step", max_step), ("tol_m", tol_m)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be a positive finite number, got {v!r}")
     if not (isinstance(max_iters, (int, np.integer)) and max_iters >= 1):
         raise ValueError(f"max_iters must be a positive integer, got {max_iters!r}")
+    if len(_CHECKED) < 64:
+        _CHECKED.add(key)
 
 
 def _upper_with_cap(sc: _ScalarChain, slider_cap) -> tuple[float, float, float]:
@@ -335,13 +353,17 @@ def _dls_step(j1, j2, j3, e0, e1, e2, lam2, q, lo, hi):
 
 def _dls_run(sc, q0, g, lam2, max_step, tol, max_iters, lo, hi):
     """Iterate eq. (1) from q0 (inside the limits); (best q, best residual, iterations)."""
-    q = q0
+    q1, q2, q3 = q0
+    g0, g1, g2 = g
+    lo1, lo2, lo3 = lo
+    hi1, hi2, hi3 = hi
+    fk_jac = sc.fk_jac
     best_q, best_r = q0, math.inf
     it = stall = 0
     for it in range(1, max_iters + 1):
-        p, j1, j2, j3 = sc.fk_jac(q[0], q[1], q[2])
-        e = (g[0] - p[0], g[1] - p[1], g[2] - p[2])
-        r = math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+        p, j1, j2, j3 = fk_jac(q1, q2, q3)
+        e0, e1, e2 = g0 - p[0], g1 - p[1], g2 - p[2]
+        r = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
         if r < best_r - _STALL_M:
             stall = 0
         else:
@@ -349,21 +371,34 @@ def _dls_run(sc, q0, g, lam2, max_step, tol, max_iters, lo, hi):
             if stall >= 3:                  # a stationary point (limit or workspace boundary)
                 break
         if r < best_r:
-            best_q, best_r = q, r
+            best_q, best_r = (q1, q2, q3), r
         if r <= tol:
             return best_q, best_r, it - 1
-        d1, d2, d3 = _dls_step(j1, j2, j3, e[0], e[1], e[2], lam2, q, lo, hi)
+        a0, a1, a2 = j1
+        b0, b1, b2 = j2
+        c0, c1, c2 = j3
+        y0, y1, y2 = _solve_sym3(a0 * a0 + b0 * b0 + c0 * c0 + lam2, a0 * a1 + b0 * b1 + c0 * c1,
+                                 a0 * a2 + b0 * b2 + c0 * c2, a1 * a1 + b1 * b1 + c1 * c1 + lam2,
+                                 a1 * a2 + b1 * b2 + c1 * c2, a2 * a2 + b2 * b2 + c2 * c2 + lam2,
+                                 e0, e1, e2)
+        d1 = a0 * y0 + a1 * y1 + a2 * y2
+        d2 = b0 * y0 + b1 * y1 + b2 * y2
+        d3 = c0 * y0 + c1 * y1 + c2 * y2
+        if ((d1 < 0.0 and q1 <= lo1) or (d1 > 0.0 and q1 >= hi1) or (d2 < 0.0 and q2 <= lo2)
+                or (d2 > 0.0 and q2 >= hi2) or (d3 < 0.0 and q3 <= lo3) or (d3 > 0.0 and q3 >= hi3)):
+            d1, d2, d3 = _dls_step(j1, j2, j3, e0, e1, e2, lam2, (q1, q2, q3), lo, hi)
         big = max(abs(d1), abs(d2), abs(d3))
         if big < 1e-12:
             break
         if big > max_step:
             s = max_step / big
             d1, d2, d3 = d1 * s, d2 * s, d3 * s
-        q = (min(max(q[0] + d1, lo[0]), hi[0]), min(max(q[1] + d2, lo[1]), hi[1]),
-             min(max(q[2] + d3, lo[2]), hi[2]))
-    r = _dist(sc.fk(*q), g)
+        q1 = min(max(q1 + d1, lo1), hi1)
+        q2 = min(max(q2 + d2, lo2), hi2)
+        q3 = min(max(q3 + d3, lo3), hi3)
+    r = _dist(sc.fk(q1, q2, q3), g)
     if r < best_r:
-        best_q, best_r = q, r
+        best_q, best_r = (q1, q2, q3), r
     return best_q, best_r, it
 
 
@@ -387,7 +422,7 @@ def _seed_table(sc: _ScalarChain, upper) -> tuple[list, np.ndarray]:
 def _polish(sc, g, arm_start, upper):
     """The closed-form solution nearest the start (within `upper`), or None when unreachable."""
     best, best_d = None, math.inf
-    for s in _analytic_arm(sc, g):
+    for s, _ in _analytic_arm(sc, g):
         if s[0] > upper[0] + _LIMIT_EPS:
             continue
         d = sum((s[i] - arm_start[i]) ** 2 for i in range(3))
@@ -499,8 +534,9 @@ def solve_dls(robot: Robot, target, side: str, q=None, mode: str = "reach",
         raise ValueError(f"mode must be 'reach' or 'track', got {mode!r}")
     _check_params(damping, max_step, tol_m, max_iters)
     g, q, sc, idx = _prepare(robot, target, side, q)
-    lo, hi = sc.lower, _upper_with_cap(sc, slider_cap)
-    start = _clip3(tuple(float(v) for v in q[idx]), lo, hi)
+    lo, hi = sc.lower, _upper_with_cap(sc, slider_cap) if slider_cap is not None else sc.upper
+    a, b, c = q[idx].tolist()
+    start = (min(max(a, lo[0]), hi[0]), min(max(b, lo[1]), hi[1]), min(max(c, lo[2]), hi[2]))
     start_r = _dist(sc.fk(*start), g)
     lam2 = damping * damping
     how = ""
@@ -621,46 +657,48 @@ def solve_qp(robot: Robot, target, side: str, q=None, mode: str = "reach",
 # Closed form
 
 def _largest_cubic_root(b: float, c: float, d: float) -> float:
-    """Largest real root of m³ + b m² + c m + d."""
-    p = c - b * b / 3.0
-    qq = 2.0 * b ** 3 / 27.0 - b * c / 3.0 + d
-    disc = (qq / 2.0) ** 2 + (p / 3.0) ** 3
+    """Largest real root of m³ + b m² + c m + d (Cardano / trigonometric, one Newton polish)."""
+    b3 = b / 3.0
+    p = c - b * b3
+    qq = (2.0 * b3 * b3 - c) * b3 + d
+    h = 0.5 * qq
+    p3 = p / 3.0
+    disc = h * h + p3 * p3 * p3
     if disc > 0:
         sq = math.sqrt(disc)
-        z = math.copysign(abs(-qq / 2 + sq) ** (1 / 3), -qq / 2 + sq) + \
-            math.copysign(abs(-qq / 2 - sq) ** (1 / 3), -qq / 2 - sq)
+        u, v = -h + sq, -h - sq
+        z = math.copysign(abs(u) ** (1.0 / 3.0), u) + math.copysign(abs(v) ** (1.0 / 3.0), v)
     elif p == 0:
         z = 0.0
     else:
-        rad = math.sqrt(-p / 3.0)
-        arg = max(-1.0, min(1.0, (3.0 * qq / (2.0 * p)) / rad))
-        z = 2.0 * rad * math.cos(math.acos(arg) / 3.0)
-    m = z - b / 3.0
-    for _ in range(2):                      # Newton polish
-        f = ((m + b) * m + c) * m + d
-        df = (3.0 * m + 2.0 * b) * m + c
-        if df == 0:
-            break
-        m -= f / df
+        rad = math.sqrt(-p3)
+        arg = -h / (rad * rad * rad)
+        z = 2.0 * rad * math.cos(math.acos(1.0 if arg > 1.0 else -1.0 if arg < -1.0 else arg)
+                                 / 3.0)
+    m = z - b3
+    df = (3.0 * m + 2.0 * b) * m + c
+    if df != 0.0:
+        m -= (((m + b) * m + c) * m + d) / df
     return m
 
 
 def _real_quartic_roots(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> list[float]:
     """Real roots of c4 t⁴ + ... + c0 in [t_lo, t_hi] (Ferrari), each Newton-polished;
     near-double roots kept."""
-    scale = max(abs(c4), abs(c3), abs(c2), abs(c1), abs(c0))
+    scale = abs(c4) + abs(c3) + abs(c2) + abs(c1) + abs(c0)
     if scale == 0:
         return []
     if abs(c4) < 1e-13 * scale:           # a root at infinity: the remaining cubic
         r = np.roots([c3, c2, c1, c0])
         return [float(v.real) for v in r if abs(v.imag) < 1e-7 and t_lo <= v.real <= t_hi]
-    b, c, d, e = c3 / c4, c2 / c4, c1 / c4, c0 / c4
+    inv = 1.0 / c4
+    b, c, d, e = c3 * inv, c2 * inv, c1 * inv, c0 * inv
     bb = b * b
     p = c - 0.375 * bb
     qq = d - 0.5 * b * c + 0.125 * bb * b
     r = e - 0.25 * b * d + 0.0625 * bb * c - 0.01171875 * bb * bb
-    pairs = []                              # (linear, constant) of monic quadratics in y
     if abs(qq) < 1e-14 * max(1.0, abs(p), abs(r)) ** 1.5:
+        pairs = []                          # (linear, constant) of monic quadratics in y
         disc = p * p - 4.0 * r
         if disc >= -1e-10 * max(1.0, p * p, abs(r)):
             sq = math.sqrt(max(disc, 0.0))
@@ -673,14 +711,17 @@ def _real_quartic_roots(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> li
             return []
         s = math.sqrt(2.0 * m)
         h = qq / (2.0 * s)
-        pairs = [(-s, 0.5 * p + m + h), (s, 0.5 * p + m - h)]
+        base = 0.5 * p + m
+        pairs = ((-s, base + h), (s, base - h))
     roots = []
     shift = 0.25 * b
     for lin, const in pairs:
         disc = lin * lin - 4.0 * const
-        if disc < -1e-10 * max(1.0, lin * lin, abs(const)):
-            continue
-        sq = math.sqrt(disc) if disc > 0 else 0.0
+        if disc < 0.0:
+            if disc < -1e-10 * max(1.0, lin * lin, abs(const)):
+                continue
+            disc = 0.0
+        sq = math.sqrt(disc)
         for y in ((-lin + sq) * 0.5, (-lin - sq) * 0.5):
             t = y - shift
             if not t_lo <= t <= t_hi:
@@ -721,8 +762,8 @@ def _refine(sc: _ScalarChain, s, g, iters: int = 12):
     return q
 
 
-def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[float, float, float]]:
-    """All (q1, q2, q3) within the limits whose pinch point is g (to _EXACT_M).
+def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[tuple[float, float, float], float]]:
+    """All ((q1, q2, q3), residual) within the limits whose pinch point is g (to _EXACT_M).
 
     Rotating about the pitch axis A keeps v's component along A and its length, so with
     v(phi) = cos(phi) a + sin(phi) b + g0 (the yaw circle) and w = d - q1 S:
@@ -734,17 +775,19 @@ def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[float, float, float]]:
     dd = d0 * d0 + d1 * d1 + d2 * d2
     Ad = A0 * d0 + A1 * d1 + A2 * d2
     Pa, Pb, Pg, ag, bg, aa, gg = sc.Pa, sc.Pb, sc.Pg, sc.ag, sc.bg, sc.a_sq, sc.g_sq
-    cands = []                              # (phi, q1)
+    cands = []                              # (phi, cos phi, sin phi, q1)
     if abs(m) > 1e-9:
-        k0, k1, k2 = (Ad - Pg) / m, -Pa / m, -Pb / m
-        F0 = k0 * k0 - 2 * k0 * dS + dd - aa - gg
-        Fc = 2 * k0 * k1 - 2 * k1 * dS - 2 * ag
-        Fs = 2 * k0 * k2 - 2 * k2 * dS - 2 * bg
-        Fcc, Fss, Fcs = k1 * k1, k2 * k2, 2 * k1 * k2
-        for t in _real_quartic_roots(F0 - Fc + Fcc, 2 * Fs - 2 * Fcs, 2 * F0 - 2 * Fcc + 4 * Fss,
-                                     2 * Fs + 2 * Fcs, F0 + Fc + Fcc, *sc.t_range):
-            phi = 2.0 * math.atan(t)
-            cands.append((phi, k0 + k1 * math.cos(phi) + k2 * math.sin(phi)))
+        k1, k2, Fcc, Fss, Fcs = sc.quartic_consts
+        k0 = (Ad - Pg) / m
+        u = k0 - dS
+        F0 = k0 * k0 - 2.0 * k0 * dS + dd - aa - gg
+        Fc = 2.0 * (k1 * u - ag)
+        Fs = 2.0 * (k2 * u - bg)
+        for t in _real_quartic_roots(F0 - Fc + Fcc, 2.0 * (Fs - Fcs), 2.0 * (F0 - Fcc) + 4.0 * Fss,
+                                     2.0 * (Fs + Fcs), F0 + Fc + Fcc, *sc.t_range):
+            w = 1.0 / (1.0 + t * t)
+            cp, sp = (1.0 - t * t) * w, 2.0 * t * w
+            cands.append((2.0 * math.atan(t), cp, sp, k0 + k1 * cp + k2 * sp))
     else:                                   # pitch axis normal to the slider: q3 first, then q1
         R = math.hypot(Pa, Pb)
         if R < 1e-12:
@@ -754,46 +797,53 @@ def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[float, float, float]]:
             return []
         psi, dphi = math.atan2(Pb, Pa), math.acos(max(-1.0, min(1.0, k)))
         for phi in (psi + dphi, psi - dphi):
-            vv = aa + gg + 2 * math.cos(phi) * ag + 2 * math.sin(phi) * bg
-            disc = dS * dS - dd + vv
+            cp, sp = math.cos(phi), math.sin(phi)
+            disc = dS * dS - dd + aa + gg + 2 * cp * ag + 2 * sp * bg
             if disc < -1e-14:
                 continue
             sq = math.sqrt(max(disc, 0.0))
-            cands += [(phi, dS + sq), (phi, dS - sq)]
+            cands += [(phi, cp, sp, dS + sq), (phi, cp, sp, dS - sq)]
     lo, hi = sc.lower, sc.upper
     eps = 1e-6                  # candidates this far out may be a double root's rounding
     lo1, hi1 = lo[0] - eps, hi[0] + eps
     lo2, hi2 = lo[1] - eps, hi[1] + eps
     lo3, hi3 = lo[2] - eps, hi[2] + eps
     (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = sc.ac_t, sc.bc_t, sc.g0_t
-    th_c, fk = sc.yaw_mid, sc.fk
+    th_c, fk, wraps2, wraps3 = sc.yaw_mid, sc.fk, sc.wraps2, sc.wraps3
+    tol2 = _EXACT_M * _EXACT_M
+    gx, gy, gz = g
     sols = []
-    for phi, q1 in cands:
+    for phi, cp, sp, q1 in cands:
         if not lo1 <= q1 <= hi1:
             continue
-        cp, sp = math.cos(phi), math.sin(phi)
         v0, v1, v2 = cp * a0 + sp * b0 + c0, cp * a1 + sp * b1 + c1, cp * a2 + sp * b2 + c2
         w0, w1, w2 = d0 - q1 * S0, d1 - q1 * S1, d2 - q1 * S2
         a_vxw = A0 * (v1 * w2 - v2 * w1) + A1 * (v2 * w0 - v0 * w2) + A2 * (v0 * w1 - v1 * w0)
         av, aw = A0 * v0 + A1 * v1 + A2 * v2, A0 * w0 + A1 * w1 + A2 * w2
         q2 = math.atan2(a_vxw, v0 * w0 + v1 * w1 + v2 * w2 - av * aw)
         q1 = min(max(q1, lo[0]), hi[0])
-        for q3 in [th_c + phi + k for k in sc.wraps3]:
+        for k3 in wraps3:
+            q3 = th_c + phi + k3
             if not lo3 <= q3 <= hi3:
                 continue
             q3 = min(max(q3, lo[2]), hi[2])
-            for q2k in [q2 + k for k in sc.wraps2]:
+            for k2 in wraps2:
+                q2k = q2 + k2
                 if not lo2 <= q2k <= hi2:
                     continue
                 s = (q1, min(max(q2k, lo[1]), hi[1]), q3)
                 x, y, z = fk(*s)
-                if (x - g[0]) ** 2 + (y - g[1]) ** 2 + (z - g[2]) ** 2 > _EXACT_M * _EXACT_M:
+                r2 = (x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2
+                if r2 > tol2:
                     s = _refine(sc, s, g)       # near a double root (a singular configuration)
-                    if _dist(fk(*s), g) > _EXACT_M:
+                    r2 = _dist(fk(*s), g) ** 2
+                    if r2 > tol2:
                         continue
-                if all(abs(s[0] - o[0]) + abs(s[1] - o[1]) + abs(s[2] - o[2]) > 1e-9
-                       for o in sols):
-                    sols.append(s)
+                for o, _ in sols:
+                    if abs(s[0] - o[0]) + abs(s[1] - o[1]) + abs(s[2] - o[2]) <= 1e-9:
+                        break
+                else:
+                    sols.append((s, math.sqrt(r2)))
     return sols
 
 
@@ -806,8 +856,8 @@ def solve_analytic(robot: Robot, target, side: str, q=None) -> list[IKResult]:
     tan(q3/2), then q1 and q2 follow directly.
     """
     g, q, sc, idx = _prepare(robot, target, side, q)
-    return [_result(q, idx, s, _dist(sc.fk(*s), g), DEFAULT_TOL_M, 0, side, "analytic", math.nan,
-                    0, "") for s in _analytic_arm(sc, g)]
+    return [_result(q, idx, s, r, DEFAULT_TOL_M, 0, side, "analytic", math.nan, 0, "")
+            for s, r in _analytic_arm(sc, g)]
 
 
 # --------------------------------------------------------------------------------------------
@@ -838,7 +888,7 @@ def workspace_distance(robot: Robot, target, side: str, q=None) -> tuple[float, 
     g, q, sc, _ = _prepare(robot, target, side, q)
     sols = _analytic_arm(sc, g)
     if sols:
-        return 0.0, np.array(sols[0])
+        return 0.0, np.array(sols[0][0])
     arm, _, tree = _grid(sc)
     _, nn = tree.query(np.array(g), k=24)
     chain, ga = sc.chain, np.array(g)

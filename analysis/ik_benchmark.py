@@ -429,6 +429,16 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
                                                    ("closed-form", "boundary-newton")}
     for key, v in polished.items():
         rows[key]["polish_counts"] = v
+    # what the iterations alone give on unreachable targets (the polish switched off)
+    raw = {"DLS reach": [ik.solve_dls(robot, t, side, _with(q, idx, mid), polish=False).arm_q
+                         for t in unreach],
+           "QP (proxqp)": [ik.solve_qp(robot, t, side, _with(q, idx, mid), polish=False).arm_q
+                           for t in unreach]}
+    for key, arm in raw.items():
+        sc = _score(arm, np.zeros(len(unreach)), unreach, chain, dist)
+        rows[key]["unreachable_without_polish"] = {
+            k: sc[k] for k in ("gap_to_true_distance_median_m", "gap_to_true_distance_max_m",
+                               "within_1mm_rate")}
     # batched
     entry = {}
     ik.solve_dls_batch(robot, reach[:2], side, q)     # builds the cached start table (setup)
@@ -442,6 +452,12 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
         sc = _score(b.arm_q, np.full(len(targets), dt / len(targets)), targets, chain, true_d)
         sc["solves_per_s"] = len(targets) / dt
         entry[label] = sc
+        if label == "unreachable":
+            nb = ik.solve_dls_batch(robot, targets, side, q, polish=False)
+            raw_sc = _score(nb.arm_q, np.zeros(len(targets)), targets, chain, true_d)
+            entry["unreachable_without_polish"] = {
+                k: raw_sc[k] for k in ("gap_to_true_distance_median_m",
+                                       "gap_to_true_distance_max_m", "within_1mm_rate")}
         entry.setdefault("polish_counts", {})[label] = {
             h: int(np.sum(b.polish == h)) for h in ("closed-form", "boundary-newton")}
     rows["DLS batch"] = entry
@@ -536,13 +552,21 @@ def to_markdown(result):
             f"{r['limit_violations'] + u['limit_violations']} | "
             + (f"{gap * 1e3:.3f}" if gap is not None else "n/a") + " | "
             + (f"{100 * within:.1f} %" if within is not None else "n/a") + " |")
+    lines += ["", "Final polish (closed-form: the exact solution replaced a reachable miss; "
+                  "boundary-newton: projected Newton refined an unreachable target's nearest "
+                  "point) and the unreachable gap with the polish switched off:", "",
+              "| solver | closed-form (reach./unreach.) | boundary-newton (reach./unreach.) "
+              "| unreach. max gap without polish [mm] | within 1 mm without polish |",
+              "|---|---|---|---|---|"]
     for key in ("DLS reach", "QP (proxqp)", "DLS batch"):
-        p = result["solvers"][key].get("polish_counts")
-        if p:
-            lines += ["", f"{key}: final polish used on reachable targets "
-                          f"{p['reachable']}, on unreachable targets {p['unreachable']} "
-                          "(closed-form: the exact solution replaced a miss; boundary-newton: "
-                          "projected Newton refined the nearest point)."]
+        e = result["solvers"].get(key, {})
+        p, raw = e.get("polish_counts"), e.get("unreachable_without_polish")
+        if p and raw:
+            lines.append(
+                f"| {key} | {p['reachable']['closed-form']} / {p['unreachable']['closed-form']} "
+                f"| {p['reachable']['boundary-newton']} / {p['unreachable']['boundary-newton']} "
+                f"| {raw['gap_to_true_distance_max_m'] * 1e3:.3f} "
+                f"| {100 * raw['within_1mm_rate']:.1f} % |")
     lines += ["", "| ratio | value | goal | met |", "|---|---|---|---|"]
     for k, v in result["ratios"].items():
         lines.append(f"| {k} | {v['value']:.3g} | {v['goal']} | {'yes' if v['met'] else 'no'} |")

@@ -56,7 +56,8 @@ def _add_bench(sub) -> None:
     bsub = p.add_subparsers(dest="bench", required=True)
     ik = bsub.add_parser("ik", help="position IK: ours vs pink, placo, mink, ikpy "
                                     "(analysis/ik_benchmark.py)")
-    ik.add_argument("--reachable", type=int, default=1000, help="reachable targets (FK of random q)")
+    ik.add_argument("--reachable", type=int, default=1000,
+                    help="reachable targets (FK of random configurations)")
     ik.add_argument("--unreachable", type=int, default=200, help="targets outside the workspace")
     ik.add_argument("--side", default="left", choices=["left", "right"])
     ik.add_argument("--seed", type=int, default=0)

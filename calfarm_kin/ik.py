@@ -34,7 +34,7 @@ _BATCH_GRID = (6, 14, 14)   # batched DLS start table: slider x pitch x yaw samp
 
 @dataclass
 class IKResult:
-    """One IK answer. `q` is the full configuration; only `side`'s (q1, q2, q3) differ from the input."""
+    """One IK answer. `q` is the full configuration; only `side`'s (q1, q2, q3) differ from it."""
 
     q: np.ndarray
     arm_q: np.ndarray          # (q1 [m], q2 [rad], q3 [rad])
@@ -102,7 +102,8 @@ class _ScalarChain:
         for x in (self.a, self.b, self.g0):
             par = A * float(A @ x)
             parts.append((_v(x - par), _v(np.cross(A, x)), _v(par)))
-        (self.ap, self.ax, self.aa), (self.bp, self.bx, self.ba), (self.gp, self.gx, self.ga) = parts
+        (self.ap, self.ax, self.aa), (self.bp, self.bx, self.ba) = parts[0], parts[1]
+        self.gp, self.gx, self.ga = parts[2]
         self.o_t, self.S_t, self.A_t = _v(self.o), _v(self.S), _v(self.A)
         self.lower = tuple(float(v) for v in chain.lower)
         self.upper = tuple(float(v) for v in chain.upper)
@@ -385,7 +386,8 @@ def _dls_run(sc, q0, g, lam2, max_step, tol, max_iters, lo, hi):
         d2 = b0 * y0 + b1 * y1 + b2 * y2
         d3 = c0 * y0 + c1 * y1 + c2 * y2
         if ((d1 < 0.0 and q1 <= lo1) or (d1 > 0.0 and q1 >= hi1) or (d2 < 0.0 and q2 <= lo2)
-                or (d2 > 0.0 and q2 >= hi2) or (d3 < 0.0 and q3 <= lo3) or (d3 > 0.0 and q3 >= hi3)):
+                or (d2 > 0.0 and q2 >= hi2) or (d3 < 0.0 and q3 <= lo3)
+                or (d3 > 0.0 and q3 >= hi3)):
             d1, d2, d3 = _dls_step(j1, j2, j3, e0, e1, e2, lam2, (q1, q2, q3), lo, hi)
         big = max(abs(d1), abs(d2), abs(d3))
         if big < 1e-12:
@@ -637,7 +639,8 @@ def solve_qp(robot: Robot, target, side: str, q=None, mode: str = "reach",
     start = _clip3(start, lo, hi)
     start_r = _dist(sc.fk(*start), g)
     q_post = np.array(start)
-    args = (g, solver, damping * damping, posture_weight, q_post, max_step, tol_m, max_iters, lo, hi)
+    args = (g, solver, damping * damping, posture_weight, q_post, max_step, tol_m, max_iters,
+            lo, hi)
     if mode == "track":
         best_q, best_r, iters = _qp_run(sc, start, *args)
         starts = 1

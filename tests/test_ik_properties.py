@@ -1,4 +1,4 @@
-"""Property tests over random targets and starts: the solvers' promises hold for any finite input."""
+"""Property tests over random targets and starts: the solvers' promises hold for any input."""
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings

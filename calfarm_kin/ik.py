@@ -743,10 +743,6 @@ def _real_quartic_roots(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> li
     return roots
 
 
-def _dot(x, y) -> float:
-    return float(x[0] * y[0] + x[1] * y[1] + x[2] * y[2])
-
-
 def _refine(sc: _ScalarChain, s, g, iters: int = 12):
     """A few undamped Newton steps within the limits on a closed-form candidate whose root came
     out of the quartic only to ~sqrt(eps) (a double root)."""

@@ -77,6 +77,8 @@ def test_qp_limits_monotone_and_success_iff_reachable(robot, q_stand, side, tf, 
     d, _ = ik.workspace_distance(robot, t, side, q)
     if r.success:
         assert d <= ik.DEFAULT_TOL_M + 1e-9
+    if ik.solve_analytic(robot, t, side, q):         # no closed-form help: the QP itself gets it
+        assert r.success and r.polish == ""
     assert r.residual_m >= d - 1e-9
 
 

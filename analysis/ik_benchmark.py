@@ -522,7 +522,7 @@ def _ratios(rows):
     out["QP limit violations"] = {"value": nv, "goal": "0", "met": nv == 0}
     g = max(rows[n]["unreachable"]["gap_to_true_distance_max_m"]
             for n in ("DLS reach", "QP (proxqp)", "DLS batch"))
-    out["unreachable max |residual - true distance| [mm] (DLS reach, QP, batch)"] = {
+    out["unreachable: max abs(residual - true distance) [mm] (DLS reach, QP, batch)"] = {
         "value": g * 1e3, "goal": "<= 1", "met": g <= 1e-3}
     return out
 

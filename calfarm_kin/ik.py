@@ -195,9 +195,10 @@ def _chain_for(robot: Robot, side: str, q: np.ndarray) -> _ScalarChain:
     return _chain_idx(robot, side, q)[0]
 
 
-def _chain_idx(robot: Robot, side: str, q: np.ndarray):
+def _chain_idx(robot: Robot, side: str, q: np.ndarray, idx=None):
     """(cached scalar chain, arm index) of `side` with legs and base frozen at q."""
-    idx = _arm_idx(robot, side)
+    if idx is None:
+        idx = _arm_idx(robot, side)
     if isinstance(idx, slice):
         frozen_key = q[:idx.start].tobytes() + q[idx.stop:].tobytes()
     else:
@@ -238,8 +239,10 @@ def _target_error(target) -> ValueError:
 
 
 def _check_target(target) -> tuple[float, float, float]:
-    if isinstance(target, np.ndarray) and target.shape != (3,):
-        raise _target_error(target)
+    if isinstance(target, np.ndarray):
+        if target.shape != (3,):
+            raise _target_error(target)
+        target = target.tolist()
     try:
         x, y, z = target
         x, y, z = float(x), float(y), float(z)
@@ -261,11 +264,10 @@ def _check_q(robot: Robot, q) -> np.ndarray:
 
 def _prepare(robot: Robot, target, side: str, q):
     """(target floats, q, scalar chain, arm index); ValueError on a bad side, target or q."""
-    _arm_idx(robot, side)                   # checks the side first
+    idx = _arm_idx(robot, side)             # checks the side first
     g = _check_target(target)
     q = _check_q(robot, q)
-    sc, idx = _chain_idx(robot, side, q)
-    return g, q, sc, idx
+    return g, q, _chain_idx(robot, side, q, idx)[0], idx
 
 
 _CHECKED: set = set()

@@ -6,8 +6,10 @@ given q, never returns a configuration outside the joint limits, and reports an 
 not errors: the result is the best effort with `success=False`.
 
 For speed, single solves run on `_ScalarChain`, a scalar float form of `kinematics.ArmChain`
-(constants derived from the chain read out of the Pinocchio model, evaluated with `math`), and the
-chain is cached per (robot, side, frozen legs and base). Batched solves use `ArmChain` directly.
+(constants derived from the chain read out of the Pinocchio model, evaluated with `math`; its
+`fk_jac_rows` is the numpy form the batched DLS uses), cached per (robot, side, frozen legs and
+base). `workspace_distance`, the ground truth for unreachable targets, refines with `ArmChain`
+itself and scipy, independently of the solvers.
 """
 
 from __future__ import annotations

@@ -5,7 +5,11 @@ are points near the workspace whose true distance to it (`calfarm_kin.ik.workspa
 more than 1 mm. Every solver gets the same targets, the same mid-range start (DLS track and
 "placo warm" get the same warm start near the answer) and the same tolerance. Residuals and limit
 violations are measured on the returned arm configuration with our Pinocchio-derived FK; times
-are wall-clock per solve (setup excluded), one solver after another in one process.
+are wall-clock per solve (setup excluded), in one process, round robin in blocks of 50 targets
+(every solver in turn over the same block), so that load drift on a shared machine hits all of
+them alike while each runs warm as in a control loop. The batched solver
+is timed as whole-batch runs (median of three), each right after a placo pass over the same
+targets, which is the placo time its ratio uses.
 
     python analysis/ik_benchmark.py [--reachable 1000] [--unreachable 200] [--out out]
     calfarm bench ik ...
@@ -32,6 +36,7 @@ from calfarm_kin.kinematics import arm_chain
 
 TOL_M = 1e-4
 PEER_MAX_ITERS = 100
+BLOCK = 50                 # targets per round-robin block
 _VIOLATION_EPS = 1e-9
 
 
@@ -391,12 +396,25 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
     for p in peer_list:
         solvers.append((p.name, lambda t, s, p=p: p.solve(t, s),
                         "warm" if "warm" in p.name else "mid"))
+    # round robin in blocks: every solver in turn over the same BLOCK targets, so load drift on
+    # a shared machine hits all of them alike while each still runs warm, as in a control loop
+    timed = {}
+    for label, targets, warm in (("reachable", reach, warm_r), ("unreachable", unreach, warm_u)):
+        arms = {name: [] for name, _, _ in solvers}
+        times = {name: [] for name, _, _ in solvers}
+        for b0 in range(0, len(targets), BLOCK):
+            sl = slice(b0, b0 + BLOCK)
+            for name, fn, start_kind in solvers:
+                starts = warm[sl] if start_kind == "warm" else start_mid[:len(targets)][sl]
+                a, t = _timed(fn, targets[sl], starts)
+                arms[name] += a
+                times[name] += t
+        timed[label] = (arms, times)
     for name, fn, start_kind in solvers:
         entry = {}
         for label, targets, true_d, warm in (("reachable", reach, None, warm_r),
                                              ("unreachable", unreach, dist, warm_u)):
-            starts = warm if start_kind == "warm" else start_mid[:len(targets)]
-            arm, times = _timed(fn, targets, starts)
+            arm, times = timed[label][0][name], timed[label][1][name]
             if name == "analytic":
                 ok = np.array([a is not None for a in arm], dtype=bool)
                 found = np.array([a for a in arm if a is not None]).reshape(-1, 3)
@@ -442,9 +460,13 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
     # batched
     entry = {}
     ik.solve_dls_batch(robot, reach[:2], side, q)     # builds the cached start table (setup)
+    placo = next((p for p in peer_list if p.name == "placo"), None)
+    placo_next = []
     for label, targets, true_d in (("reachable", reach, None), ("unreachable", unreach, dist)):
         runs = []
         for _ in range(3):                           # median of three whole-batch runs
+            if placo is not None and label == "reachable":   # placo again, right next to it
+                placo_next += _timed(placo.solve, targets, start_mid[:len(targets)])[1]
             t0 = time.perf_counter()
             b = ik.solve_dls_batch(robot, targets, side, q)
             runs.append(time.perf_counter() - t0)
@@ -460,6 +482,8 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
                                        "gap_to_true_distance_max_m", "within_1mm_rate")}
         entry.setdefault("polish_counts", {})[label] = {
             h: int(np.sum(b.polish == h)) for h in ("closed-form", "boundary-newton")}
+    if placo_next:
+        entry["placo_median_ms_next_to_batch"] = float(np.median(placo_next) * 1e3)
     rows["DLS batch"] = entry
     r = entry["reachable"]
     log(f"  {'DLS batch':18s} reach {100 * r['success_rate']:6.2f} %  "
@@ -510,8 +534,10 @@ def _ratios(rows):
                                                               "met": v <= 1}
         v = med(placo) / med("analytic")
         out["placo time / analytic time"] = {"value": v, "goal": ">= 2", "met": v >= 2}
-        v = rows["DLS batch"]["reachable"]["solves_per_s"] / (1e3 / med(placo))
-        out["batched solves/s / placo solves/s"] = {"value": v, "goal": ">= 10", "met": v >= 10}
+        ref = rows["DLS batch"].get("placo_median_ms_next_to_batch", med(placo))
+        v = rows["DLS batch"]["reachable"]["solves_per_s"] / (1e3 / ref)
+        out["batched solves/s / placo solves/s (placo timed next to the batch runs)"] = {
+            "value": v, "goal": ">= 10", "met": v >= 10}
     a = rows["analytic"]["reachable"]
     out["analytic success [%]"] = {"value": 100 * a["success_rate"], "goal": "100",
                                    "met": a["success_rate"] == 1.0}
@@ -536,7 +562,7 @@ def to_markdown(result):
              f"{result['n_reachable']} reachable targets (FK of random configurations), "
              f"{result['n_unreachable']} unreachable (1-50 mm outside the workspace), "
              f"tolerance {result['tol_m'] * 1e3:g} mm, seed {result['seed']}. Times per solve, "
-             f"one process, one solver after another. Peer QP backend: "
+             f"one process, solvers in turn over blocks of {BLOCK} targets. Peer QP backend: "
              f"{result['peer_qp_backend']}.", "",
              "| solver | success | median res [mm] | p95 res [mm] | median t [ms] | p95 t [ms] "
              "| limit viol. | unreach.: max abs(res - dist) [mm] | unreach.: within 1 mm |",

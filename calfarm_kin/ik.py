@@ -31,6 +31,7 @@ DEFAULT_TOL_M = 1e-4
 _LIMIT_EPS = 1e-9        # joint values this close outside a limit count as on it (then clipped)
 _STALL_M = 1e-10         # less residual progress than this for 3 iterations: stationary
 _EXACT_M = 1e-8          # residual below which a closed-form candidate counts as exact
+_BATCH_STALL = 1            # batched rows stop after this many iterations without progress
 _BATCH_GRID = (6, 14, 14)   # batched DLS start table: slider x pitch x yaw samples
 
 
@@ -957,8 +958,8 @@ def _batch_seeds(sc: _ScalarChain) -> _SeedTable:
 def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iters, tail: int = 16):
     """Vectorised eq. (1) from arm (M,3) towards g (M,3); returns best arm, residual, iterations.
 
-    Row layout (3, M) throughout; a row stops when within tol, when its step vanishes or when its
-    residual stops improving. Joints pushing past a limit drop out of the step (active set). Once
+    Row layout (3, M) throughout; a row stops when within tol or when its residual has not
+    improved for `_BATCH_STALL` iterations in a row. Joints pushing past a limit drop out of the step (active set). Once
     `tail` rows or fewer are left, they finish on the scalar path (same iteration, no numpy
     overhead per call).
     """
@@ -972,6 +973,7 @@ def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iters, tail: i
     act = np.arange(n)
     q = arm.T.copy()
     gt = np.ascontiguousarray(g.T)
+    stall = np.zeros(n, dtype=int)
     for it in range(max_iters + 1):
         if len(act) <= tail and it < max_iters:
             lo_t, hi_t = sc.lower, sc.upper
@@ -992,11 +994,13 @@ def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iters, tail: i
         ab = act[better]
         best[:, ab] = q[:, better]
         best_r[ab] = r[better]
-        keep = (r > tol) & (prev - r > 1e-9)
+        stall = np.where(r < prev - _STALL_M, 0, stall + 1)
+        keep = (r > tol) & (stall < _BATCH_STALL)
         if not keep.any():
             break
         if not keep.all():
             act, q, j2, j3, e = act[keep], q[:, keep], j2[:, keep], j3[:, keep], e[:, keep]
+            stall = stall[keep]
         iters[act] += 1
         b0, b1, b2 = j2
         c0, c1, c2 = j3

@@ -263,6 +263,7 @@ class IkpyPeer:
 
 def _fastest_pink_backend(robot, side, q, log):
     """The installed qpsolvers backend with which pink solves a few sample targets fastest."""
+    import pink  # noqa: F401  (ImportError here: pink is not installed)
     import qpsolvers
 
     chain = arm_chain(robot, side, q)

@@ -69,3 +69,17 @@ def test_each_peer_solves_a_reachable_target(robot, q_stand, peer):
             "ikpy": lambda: bench.IkpyPeer(robot, "left", q_stand)}[peer]
     out = make().solve(target, a + 0.05)
     assert np.linalg.norm(chain.fk(out)[0] - target) < 1e-3
+
+
+def test_missing_peers_are_skipped_with_a_message(robot, q_stand, monkeypatch):
+    import sys
+
+    bench = _bench()
+    for mod in ("pink", "mink", "ikpy", "ikpy.chain"):
+        monkeypatch.setitem(sys.modules, mod, None)      # import now raises ImportError
+    lines = []
+    peers, _ = bench.build_peers(robot, "left", q_stand, log=lines.append)
+    names = [p.name for p in peers]
+    assert names == ["placo", "placo (warm)"]
+    for mod in ("pink", "mink", "ikpy"):
+        assert any(f"peer {mod} skipped: not installed" in line for line in lines)

@@ -332,3 +332,23 @@ def test_bad_side_q_mode_and_params(robot, q_stand):
         ik.solve_dls_batch(robot, np.full((2, 3), np.nan), "left")
     with pytest.raises(ValueError, match="left"):
         ik.solve_dls_batch(robot, np.zeros((2, 3)), "up")
+
+
+def test_closed_form_branch_for_a_slider_normal_to_the_pitch_axis(robot, q_stand):
+    """The shipped arm's pitch axis is not normal to the slider (the quartic branch); a chain
+    with the slider made normal to it takes the other branch, checked the same way."""
+    import dataclasses
+
+    chain = arm_chain(robot, "left", q_stand)
+    u = chain.pitch_rotation @ chain.pitch_axis          # pitch axis in the slider frame
+    s = chain.slide_axis - (chain.slide_axis @ u) * u
+    normal = dataclasses.replace(chain, slide_axis=s / np.linalg.norm(s))
+    sc = ik._ScalarChain(normal)
+    assert abs(sc.m) < 1e-12 and abs(ik._ScalarChain(chain).m) > 1e-3
+    rng = np.random.default_rng(15)
+    arm = rng.uniform(chain.lower, chain.upper, (300, 3))
+    for a, p in zip(arm, normal.fk(arm)):
+        sols = ik._analytic_arm(sc, tuple(p))
+        assert sols and min(np.max(np.abs(np.array(x) - a)) for x, _ in sols) < 1e-6
+        for x, r in sols:
+            assert np.linalg.norm(normal.fk(np.array(x))[0] - p) < 1e-8 and r < 1e-8

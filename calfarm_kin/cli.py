@@ -288,8 +288,32 @@ def _cmd_wholebody(args) -> int:
     return 0 if res.success else 1
 
 
+
+def _add_bench(sub) -> None:
+    p = sub.add_parser("bench", help="benchmarks that print measured ratios against peer libraries")
+    bsub = p.add_subparsers(dest="bench", required=True)
+    ik = bsub.add_parser("ik", help="position IK: ours vs pink, placo, mink, ikpy "
+                                    "(calfarm_kin.ik_benchmark)")
+    ik.add_argument("--reachable", type=int, default=1000,
+                    help="reachable targets (FK of random configurations)")
+    ik.add_argument("--unreachable", type=int, default=200, help="targets outside the workspace")
+    ik.add_argument("--side", default="left", choices=["left", "right"])
+    ik.add_argument("--seed", type=int, default=0)
+    ik.add_argument("--no-peers", action="store_true", help="only calfarm_kin's solvers")
+    ik.add_argument("--out", default="out", help="folder for ik_benchmark.md and .json")
+    ik.set_defaults(func=_cmd_bench_ik)
+
+
+def _cmd_bench_ik(args) -> int:
+    argv = ["--reachable", str(args.reachable), "--unreachable", str(args.unreachable),
+            "--side", args.side, "--seed", str(args.seed), "--out", args.out]
+    from .ik_benchmark import main as bench_main
+
+    return bench_main(argv + (["--no-peers"] if args.no_peers else []))
+
+
 _COMMANDS = [_add_info, _add_urdf, _add_workspace, _add_view, _add_sim, _add_simulate,
-             _add_wholebody]
+             _add_wholebody, _add_bench]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -17,7 +17,6 @@ from typing import Callable
 from .mjconv import ConventionMap  # noqa: I001 - first: it picks MUJOCO_GL before mujoco loads
 import mujoco
 import numpy as np
-import pinocchio as pin
 
 from .design import SIDES, param, side_prefix
 from .model import LEG_PREFIXES, Robot
@@ -26,7 +25,7 @@ from .urdf import ARM_LINK_SUFFIXES, urdf_for_mujoco
 __all__ = [
     "TIMESTEP_S", "CONTROL_HZ", "HEAD_CAMERA", "OVERVIEW_CAMERA", "FLOOR",
     "build_spec", "build_model", "export_mjcf", "Simulator", "HoldReport", "hold_configuration",
-    "TrackFn", "dls_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
+    "TrackFn", "ik_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
     "run_stand", "run_reach", "run_hold_load", "hold_load_simulator", "HoldLoadResult",
     "VideoRecorder",
     "render_head_rgbd",
@@ -365,37 +364,11 @@ def hold_configuration(robot: Robot, q, duration_s: float = 3.0, *, settle_s: fl
 TrackFn = Callable[[Robot, np.ndarray, np.ndarray, str], np.ndarray]
 
 
-def dls_track_step(robot: Robot, q, target, side: str, *, iterations: int = 2,
-                   damping: float = 0.01, max_step: tuple[float, float, float] = (0.01, 0.1, 0.1)
-                   ) -> np.ndarray:
-    """A few damped-least-squares steps of one arm's (q1, q2, q3) toward a pinch-point target.
+def ik_track_step(robot: Robot, q, target, side: str) -> np.ndarray:
+    """One control tick of the paper's closed-loop tracking: track-mode DLS from the current q."""
+    from .ik import solve_dls
 
-    Stand-in for `calfarm_kin.ik.solve_dls(robot, target, side, q=q, mode="track").q` until the IK
-    module lands. Steps are clipped per joint (m, rad, rad) and the result to the joint limits.
-    """
-    q = robot.check_q(q).copy()
-    target = np.asarray(target, dtype=float)
-    model, data = robot.model, robot.data
-    fid = robot.frame_id(robot.pinch_frame_name(side))
-    qi, vi = robot.arm_q_indices(side), robot.arm_v_indices(side)
-    lo, hi = robot.arm_limits(side)
-    cap = np.asarray(max_step)
-    for _ in range(iterations):
-        jac = pin.computeFrameJacobian(model, data, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3, vi]
-        err = target - pin.updateFramePlacement(model, data, fid).translation
-        if np.linalg.norm(err) < 1e-5:
-            break
-        free = np.ones(3, dtype=bool)
-        for _ in range(3):  # drop joints that sit on a limit and would be pushed past it
-            jf = jac * free
-            dq = jf.T @ np.linalg.solve(jf @ jf.T + damping ** 2 * np.eye(3), err)
-            blocked = ((q[qi] <= lo + 1e-9) & (dq < 0)) | ((q[qi] >= hi - 1e-9) & (dq > 0))
-            if not np.any(blocked & free):
-                break
-            free &= ~blocked
-        dq *= min(1.0, float(np.min(cap / np.maximum(np.abs(dq), 1e-12))))
-        q[qi] = np.clip(q[qi] + dq, lo, hi)
-    return q
+    return solve_dls(robot, target, side, q=q, mode="track").q
 
 
 @dataclass(frozen=True)
@@ -633,7 +606,7 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
     MuJoCo pinch site to the target averaged over the last `average_s` of its `hold_s` window.
     `targets` ({side: [ReachTarget]}) replaces the default `reach_targets` set.
     """
-    track = track if track is not None else dls_track_step
+    track = track if track is not None else ik_track_step
     sim = sim if sim is not None else Simulator(robot)
     q_stand = robot.standing_configuration()
     if targets is None:

@@ -390,43 +390,12 @@ def support_polygon_xy(robot: Robot, q, contact_tol_m: float = 0.005) -> np.ndar
     return down[hull.vertices]
 
 
-def track_target(robot: Robot, q, target, side: str, steps: int = 5,
-                 damping: float = 1e-2) -> np.ndarray:
-    """q with one arm moved toward `target` by damped least squares on the pinch position.
+def track_target(robot: Robot, q, target, side: str) -> np.ndarray:
+    """q with one arm moved onto (or toward) `target` by track-mode IK, for live use."""
+    from .ik import solve_dls
 
-    Prefers `calfarm_kin.ik.solve_dls(..., mode="track")` when that module exists.
-    """
-    target = np.asarray(target, dtype=float).reshape(3)
-    try:
-        from .ik import solve_dls
-    except ImportError:
-        solve_dls = None
-    if solve_dls is not None:
-        result = solve_dls(robot, target, side, q=q, mode="track")
-        return np.asarray(getattr(result, "q", result), dtype=float)
-    # --- FALLBACK until calfarm_kin.ik lands: a few clipped DLS steps (remove with it) ---
-    q = robot.check_q(q).copy()
-    idx_q, idx_v = robot.arm_q_indices(side), robot.arm_v_indices(side)
-    lo, hi = robot.arm_limits(side)
-    fid = robot.frame_id(robot.pinch_frame_name(side))
-    for _ in range(steps):
-        pin.computeJointJacobians(robot.model, robot.data, q)
-        pin.updateFramePlacements(robot.model, robot.data)
-        err = target - robot.data.oMf[fid].translation
-        J = pin.getFrameJacobian(robot.model, robot.data, fid,
-                                 pin.LOCAL_WORLD_ALIGNED)[:3, idx_v]
-        free = np.ones(3, dtype=bool)
-        for _ in range(3):  # joints a step would push past a limit are held there, the rest re-solved
-            dq = np.zeros(3)
-            Jf = J[:, free]
-            dq[free] = Jf.T @ np.linalg.solve(Jf @ Jf.T + damping ** 2 * np.eye(3), err)
-            hit = free & ((q[idx_q] + dq < lo) | (q[idx_q] + dq > hi))
-            if not hit.any():
-                break
-            free &= ~hit
-        q[idx_q] = np.clip(q[idx_q] + dq, lo, hi)
-    return q
-    # --- end FALLBACK ---
+    return solve_dls(robot, np.asarray(target, dtype=float).reshape(3), side, q=q,
+                     mode="track").q
 
 
 # -- the viewer ------------------------------------------------------------------------------

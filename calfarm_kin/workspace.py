@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .design import SIDES, side_prefix
+from .design import SIDES
 from .kinematics import ArmChain, arm_chain
 from .model import Robot, check_side
 

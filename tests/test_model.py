@@ -1,7 +1,6 @@
 """The modified Go2 model: URDF structure, design numbers, stance, and error paths."""
 
 import math
-import shutil
 import xml.etree.ElementTree as ET
 
 import mujoco

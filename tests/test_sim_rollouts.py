@@ -40,25 +40,13 @@ def test_hold_configuration_reports_a_lifted_foot(robot, simulator):
     assert min(bad.foot_contact_fraction) < 0.5 and bad.base_tilt_rad > 0.05
 
 
-def test_dls_track_step_converges_and_respects_limits(robot, q_stand):
-    rng = np.random.default_rng(4)
-    lo, hi = robot.arm_limits("left")
-    qi = robot.arm_q_indices("left")
-    for _ in range(10):
-        q_goal = q_stand.copy()
-        q_goal[qi] = rng.uniform(lo, hi)
-        target = robot.pinch_point(q_goal, "left")
-        q = q_stand.copy()
-        for _ in range(60):
-            q = sim.dls_track_step(robot, q, target, "left")
-            assert np.all(q[qi] >= lo) and np.all(q[qi] <= hi)
-        err = np.linalg.norm(robot.pinch_point(q, "left") - target)
-        assert err < 1e-3 or np.linalg.norm(q[qi] - q_goal[qi]) > 0.1  # local solver: best effort
-    # an unreachable target: best effort, still inside the limits
-    q = q_stand.copy()
-    for _ in range(30):
-        q = sim.dls_track_step(robot, q, np.array([2.0, 0.0, 0.1]), "left")
-    assert np.all(q[qi] >= lo) and np.all(q[qi] <= hi)
+def test_ik_track_step_is_the_ik_modules_track_mode(robot, q_stand):
+    from calfarm_kin.ik import solve_dls
+
+    target = robot.pinch_point(q_stand, "left") + np.array([0.02, -0.03, -0.04])
+    q = sim.ik_track_step(robot, q_stand, target, "left")
+    assert np.array_equal(q, solve_dls(robot, target, "left", q=q_stand, mode="track").q)
+    assert np.linalg.norm(robot.pinch_point(q, "left") - target) < 1e-4
 
 
 def test_reach_set_covers_floor_centreline_and_edges(robot, q_stand):

@@ -14,12 +14,14 @@ itself and scipy, independently of the solvers.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
 import numpy as np
+import pinocchio as pin
 
-from .kinematics import ArmChain, arm_chain
+from .kinematics import ArmChain, arm_base_placement, arm_chain
 from .model import Robot, check_side
 
 __all__ = [
@@ -93,7 +95,7 @@ class _ScalarChain:
         w = rb @ chain.pitch_rotation                       # pitch joint frame in world (q2 = 0)
         ry, ay, pl = chain.yaw_rotation, chain.yaw_axis, chain.pinch_local
         pl_par = ay * float(ay @ pl)
-        self.chain = chain
+        self._chain = chain
         self.o = tb + rb @ chain.pitch_translation          # pitch joint origin at q1 = 0
         self.S = rb @ chain.slide_axis
         self.A = w @ chain.pitch_axis
@@ -132,6 +134,37 @@ class _ScalarChain:
         k1, k2 = -self.Pa / m, -self.Pb / m
         self.quartic_consts = (k1, k2, k1 * k1, k2 * k2, 2.0 * k1 * k2)
         self.fk, self.fk_jac = self._compile()
+
+    _DIRECTIONS = ("S", "A", "a", "b", "g0")
+    _DIRECTION_TUPLES = ("ap", "ax", "aa", "bp", "bx", "ba", "gp", "gx", "ga", "S_t", "A_t",
+                         "ac_t", "bc_t", "g0_t")
+
+    @property
+    def chain(self) -> ArmChain:
+        """The (numpy) ArmChain this scalar chain evaluates, built on first use after `moved`."""
+        if self._chain is None:
+            self._chain = self._make_chain()
+        return self._chain
+
+    def moved(self, base: pin.SE3, make_chain) -> "_ScalarChain":
+        """This chain, built with the arm base at the origin, with the arm base placed at `base`.
+
+        Everything but the pitch origin is a direction, so moving the base is one rotation of the
+        constants (scalars such as dot products stay): far cheaper than rebuilding the chain.
+        """
+        new = object.__new__(_ScalarChain)
+        new.__dict__.update(self.__dict__)
+        new.__dict__.pop("_KT", None)
+        rot, t = base.rotation, base.translation
+        for name in self._DIRECTIONS:
+            setattr(new, name, rot @ getattr(self, name))
+        for name in self._DIRECTION_TUPLES:
+            setattr(new, name, _v(rot @ np.array(getattr(self, name))))
+        new.o = rot @ self.o + t
+        new.o_t = _v(new.o)
+        new._chain, new._make_chain = None, make_chain
+        new.fk, new.fk_jac = new._compile()
+        return new
 
     def _compile(self):
         """fk(q1, q2, q3) -> p and fk_jac(q1, q2, q3) -> (p, J1, J2, J3) with constants bound."""
@@ -214,11 +247,28 @@ def _chain_idx(robot: Robot, side: str, q: np.ndarray, idx=None):
         return hit[1], idx
     frozen = q.copy()
     frozen[idx] = 0.0
-    sc = _ScalarChain(arm_chain(robot, side, frozen))
+    sc = _local_chain(robot, side).moved(
+        arm_base_placement(robot, side, frozen), lambda: arm_chain(robot, side, frozen))
     if len(_CACHE) >= _CACHE_MAX:
         _CACHE.pop(next(iter(_CACHE)))
     _CACHE[key] = (robot.model, sc)
     return sc, idx
+
+
+_LOCAL: dict = {}
+
+
+def _local_chain(robot: Robot, side: str) -> _ScalarChain:
+    """Scalar chain of `side` with its arm base at the world origin (cached per model)."""
+    key = (id(robot.model), side)
+    hit = _LOCAL.get(key)
+    if hit is None or hit[0] is not robot.model:
+        chain = arm_chain(robot, side)
+        local = dataclasses.replace(chain, base_rotation=np.eye(3),
+                                    base_translation=np.zeros(3))
+        hit = (robot.model, _ScalarChain(local))
+        _LOCAL[key] = hit
+    return hit[1]
 
 
 _IDX: dict = {}

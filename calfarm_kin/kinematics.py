@@ -15,7 +15,7 @@ import pinocchio as pin
 
 from .model import Robot
 
-__all__ = ["ArmChain", "CHUNK", "arm_chain", "joint_axis"]
+__all__ = ["ArmChain", "CHUNK", "arm_chain", "arm_base_placement", "joint_axis"]
 
 _AXES = {"X": np.array([1.0, 0.0, 0.0]), "Y": np.array([0.0, 1.0, 0.0]),
          "Z": np.array([0.0, 0.0, 1.0])}
@@ -222,9 +222,7 @@ def arm_chain(robot: Robot, side: str, q=None) -> ArmChain:
     kinds_axes = [joint_axis(m.joints[i]) for i in ids]
     if [k for k, _ in kinds_axes] != ["prismatic", "revolute", "revolute"]:
         raise ValueError(f"{side} arm joints are {kinds_axes}, expected prismatic, revolute, revolute")
-    pin.forwardKinematics(m, robot.data, q)
-    parent = robot.data.oMi[m.parents[ids[0]]]
-    slide_frame = parent * m.jointPlacements[ids[0]]
+    slide_frame = arm_base_placement(robot, side, q)
     lower, upper = robot.arm_limits(side)
     return ArmChain(
         side=side,
@@ -241,3 +239,11 @@ def arm_chain(robot: Robot, side: str, q=None) -> ArmChain:
         lower=lower,
         upper=upper,
     )
+
+
+def arm_base_placement(robot: Robot, side: str, q) -> pin.SE3:
+    """World placement of `side`'s slider joint frame (q1 = 0) at q: all an ArmChain takes from q."""
+    m = robot.model
+    slide = robot.joint_id(robot.arm_joint_names(side)[0])
+    pin.forwardKinematics(m, robot.data, q)
+    return robot.data.oMi[m.parents[slide]] * m.jointPlacements[slide]

@@ -175,6 +175,14 @@ class ConventionMap:
         v[self.pin_v] = qvel[self.mj_dof]
         return v
 
+    def joint_torque_to_qfrc(self, tau, qfrc=None) -> np.ndarray:
+        """Pinocchio joint torques (nv,; base rows ignored) -> MuJoCo generalized forces (mj_nv,)."""
+        tau = self._check(tau, self.nv, "tau")
+        qfrc = (np.zeros(self.mj_nv) if qfrc is None
+                else self._check(qfrc, self.mj_nv, "qfrc").copy())
+        qfrc[self.mj_dof] = tau[self.pin_v]
+        return qfrc
+
     # -- actuators ---------------------------------------------------------------------------
 
     def q_to_ctrl(self, q) -> np.ndarray:

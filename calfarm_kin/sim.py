@@ -239,9 +239,26 @@ class Simulator:
     def v(self) -> np.ndarray:
         return self.conv.qvel_to_v(self.data.qpos, self.data.qvel)
 
-    def command(self, q_target) -> None:
-        """Position-actuator targets from a Pinocchio q (clipped to the joint ranges)."""
+    def command(self, q_target, tau_ff=None) -> None:
+        """Position-actuator targets from a Pinocchio q, plus optional feed-forward joint torques.
+
+        `tau_ff` (nv,) in Pinocchio order, e.g. `statics.stance_statics(robot, q).tau` restricted
+        to the legs, is added to the joints as Go2's low-level command adds its torque term
+        (clipped to the URDF effort limits); None leaves the previous feed-forward in place.
+        """
         self.data.ctrl[:] = self.conv.q_to_ctrl(q_target)
+        if tau_ff is not None:
+            tau = np.clip(tau_ff, -self.robot.model.effortLimit, self.robot.model.effortLimit)
+            self.data.qfrc_applied[:] = self.conv.joint_torque_to_qfrc(tau)
+
+    def leg_feedforward(self, q) -> np.ndarray:
+        """Static stance torques of the 12 leg joints at q (zero elsewhere), Pinocchio order."""
+        from .statics import stance_statics
+
+        tau = np.zeros(self.robot.model.nv)
+        legs = [self.robot.idx_v(n) for n in self.robot.leg_joint_names()]
+        tau[legs] = stance_statics(self.robot, q).tau[legs]
+        return tau
 
     def step(self, n: int = 1) -> None:
         mujoco.mj_step(self.model, self.data, nstep=n)
@@ -336,11 +353,14 @@ class _StanceMonitor:
 
 
 def hold_configuration(robot: Robot, q, duration_s: float = 3.0, *, settle_s: float = 0.5,
-                       lift_m: float = 0.0, sim: Simulator | None = None) -> HoldReport:
+                       lift_m: float = 0.0, sim: Simulator | None = None,
+                       feedforward: bool = True) -> HoldReport:
     """Place q (optionally `lift_m` above it), hold it with the position actuators, and report.
 
     The first `settle_s` seconds let the robot land and the gains sag; contact, drift and slip are
-    measured over the `duration_s` that follow, sampled every physics step.
+    measured over the `duration_s` that follow, sampled every physics step. With `feedforward`
+    the legs also get the static stance torques of q (`Simulator.leg_feedforward`), so the PD
+    loops do not have to sag to carry the weight.
     """
     if duration_s <= 0 or settle_s < 0:
         raise ValueError(f"duration_s must be > 0 and settle_s >= 0, got {duration_s}, {settle_s}")
@@ -348,7 +368,7 @@ def hold_configuration(robot: Robot, q, duration_s: float = 3.0, *, settle_s: fl
     q0 = robot.check_q(q).copy()
     q0[2] += lift_m
     sim.reset(q0)
-    sim.command(q)
+    sim.command(q, sim.leg_feedforward(q) if feedforward else None)
     sim.step(int(round(settle_s / sim.model.opt.timestep)))
     mon = _StanceMonitor(sim)
     for _ in range(int(round(duration_s / sim.model.opt.timestep))):
@@ -583,7 +603,7 @@ def run_stand(robot: Robot, *, duration_s: float = 10.0, settle_s: float = 1.0,
     wall0 = time.perf_counter()
     with _Loop(sim, video, viewer) as loop:
         sim.reset(q0)
-        sim.command(q)
+        sim.command(q, sim.leg_feedforward(q))
         loop.run(settle_s)
         loop.monitor = _StanceMonitor(sim)
         loop.run(duration_s)
@@ -635,6 +655,7 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
     wall0 = time.perf_counter()
     with _Loop(sim, video, viewer) as loop:
         sim.reset(q_stand)
+        sim.command(q_stand, sim.leg_feedforward(q_stand))
         loop.run(settle_s)
         loop.monitor = _StanceMonitor(sim)
         for goal in schedule:

@@ -227,23 +227,12 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
 
 
 def mujoco_stance(robot, poses: dict, duration_s: float = 3.0):
-    """Hold each pose with the position actuators in MuJoCo (calfarm_kin.sim, issue 6)."""
-    try:
-        from calfarm_kin import sim
-    except ImportError:
-        print("MuJoCo stance check SKIPPED: calfarm_kin.sim is not on this branch (issue 6); "
-              "it needs sim.hold_configuration(robot, q, duration_s) -> metrics with "
-              "all_feet_in_contact and base_drift_m")
-        return {"skipped": "calfarm_kin.sim absent"}
-    hold = getattr(sim, "hold_configuration", None)
-    if hold is None:
-        print("MuJoCo stance check SKIPPED: calfarm_kin.sim has no hold_configuration(robot, q, "
-              "duration_s) yet; wire it in analysis/wholebody.py:mujoco_stance")
-        return {"skipped": "calfarm_kin.sim.hold_configuration absent"}
+    """Hold each pose with the position actuators (and stance feed-forward) in MuJoCo."""
+    from calfarm_kin import sim
+
     per_pose = {}
     for name, q in poses.items():
-        m = hold(robot, q, duration_s)
-        m = m if isinstance(m, dict) else vars(m)
+        m = vars(sim.hold_configuration(robot, q, duration_s))
         per_pose[name] = {k: m.get(k) for k in ("all_feet_in_contact", "base_drift_m",
                                                 "max_foot_slip_m")}
         per_pose[name]["pass"] = (bool(m.get("all_feet_in_contact"))
@@ -277,6 +266,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--com-centering", type=float, default=None,
                     help="override WholeBodyConfig.com_centering_weight for the solves")
+    ap.add_argument("--margin", type=float, default=None,
+                    help="override WholeBodyConfig.com_margin_m [m] for the solves")
     ap.add_argument("--quick", action="store_true", help="10x fewer samples (smoke run)")
     ap.add_argument("--json", default=None, help="write the measurements here")
     args = ap.parse_args(argv)
@@ -287,6 +278,8 @@ def main(argv=None) -> int:
     cfg = WholeBodyConfig()
     if args.com_centering is not None:
         cfg = replace(cfg, com_centering_weight=args.com_centering).check()
+    if args.margin is not None:
+        cfg = replace(cfg, com_margin_m=args.margin).check()
     solver = WholeBodySolver(robot, cfg)
     c = solver.config
     print(f"config: CoM margin {c.com_margin_m * 1e3:.0f} mm, CoM centring weight "

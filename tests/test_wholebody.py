@@ -283,3 +283,14 @@ def test_com_centring_spreads_the_load(robot, q_stand, solver):
     assert off.success and on.success, on.report()
     assert on.com_margin_m > off.com_margin_m + 0.03
     assert abs(on.q[0] - q_stand[0]) < abs(off.q[0] - q_stand[0])  # less forward lean
+
+
+@pytest.mark.parametrize("pose", ["lift", "handover"])
+def test_bimanual_pose_stands_in_mujoco(robot, q_stand, solver, pose):
+    from calfarm_kin import sim
+
+    make = cooperative_lift_targets if pose == "lift" else handover_targets
+    res = solve_wholebody(robot, make(robot, q_stand), solver=solver)
+    assert res.success, res.report()
+    hold = sim.hold_configuration(robot, res.q, 3.0)
+    assert hold.all_feet_in_contact and hold.base_drift_m < 5e-3, hold

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["PinholeCamera", "MarkerDetection", "MarkerTracker", "segment_red",
-           "detect_marker", "add_depth_noise", "RED_MIN", "GREEN_MAX", "BLUE_MAX"]
+           "detect_marker", "detect_markers", "add_depth_noise", "RED_MIN", "GREEN_MAX", "BLUE_MAX"]
 
 RED_MIN, GREEN_MAX, BLUE_MAX = 150, 80, 80
 
@@ -137,13 +137,14 @@ def _outline_extremes(mask: np.ndarray) -> tuple[tuple[int, int], tuple[int, int
     return (int(u[a]), int(v[a])), (int(u[b]), int(v[b]))
 
 
-def detect_marker(rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera,
-                  min_pixels: int = 3) -> MarkerDetection | None:
-    """The paper's single-frame estimate of p_g, or None when fewer than `min_pixels` are red.
+def _measure(mask: np.ndarray, depth: np.ndarray, camera: PinholeCamera) -> MarkerDetection:
+    (ua, va), (ub, vb) = _outline_extremes(mask)
+    pts = camera.back_project([ua, ub], [va, vb], [depth[va, ua], depth[vb, ub]])
+    partial = bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
+    return MarkerDetection(pts.mean(0), (ua, va), (ub, vb), int(mask.sum()), partial)
 
-    Depth pixels that are not finite or not positive (no return) cannot be back-projected; if an
-    outline extreme has no valid depth the nearest valid mask pixel along the axis is used.
-    """
+
+def _valid_mask(rgb, depth_m, camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray]:
     depth = np.asarray(depth_m, float)
     mask = segment_red(rgb)
     if mask.shape != depth.shape:
@@ -151,14 +152,34 @@ def detect_marker(rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera,
     if (camera.height, camera.width) != mask.shape:
         raise ValueError(f"camera is {camera.width}x{camera.height}, image is "
                          f"{mask.shape[1]}x{mask.shape[0]}")
-    mask &= np.isfinite(depth) & (depth > 0.0)
-    n = int(mask.sum())
-    if n < min_pixels:
+    # pixels without a depth return (not finite or not positive) cannot be back-projected
+    return mask & np.isfinite(depth) & (depth > 0.0), depth
+
+
+def detect_marker(rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera,
+                  min_pixels: int = 3) -> MarkerDetection | None:
+    """The paper's single-frame estimate of p_g from all red pixels, or None when fewer than
+    `min_pixels` are red. Use `detect_markers` when the scene holds several markers."""
+    mask, depth = _valid_mask(rgb, depth_m, camera)
+    if int(mask.sum()) < min_pixels:
         return None
-    (ua, va), (ub, vb) = _outline_extremes(mask)
-    pts = camera.back_project([ua, ub], [va, vb], [depth[va, ua], depth[vb, ub]])
-    partial = bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
-    return MarkerDetection(pts.mean(0), (ua, va), (ub, vb), n, partial)
+    return _measure(mask, depth, camera)
+
+
+def detect_markers(rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera,
+                   min_pixels: int = 3) -> list[MarkerDetection]:
+    """One detection per connected red region (8-connectivity) of at least `min_pixels`,
+    largest first: objects with two grasp points (box handles, the handover bar) carry two."""
+    from scipy import ndimage
+
+    mask, depth = _valid_mask(rgb, depth_m, camera)
+    labels, n = ndimage.label(mask, structure=np.ones((3, 3), bool))
+    if n == 0:
+        return []
+    sizes = np.bincount(labels.ravel())[1:]
+    out = [_measure(labels == k + 1, depth, camera) for k in np.argsort(-sizes)
+           if sizes[k] >= min_pixels]
+    return out
 
 
 def add_depth_noise(depth_m: np.ndarray, sigma_m: float, rng: np.random.Generator) -> np.ndarray:
@@ -172,18 +193,20 @@ def add_depth_noise(depth_m: np.ndarray, sigma_m: float, rng: np.random.Generato
 
 
 class MarkerTracker:
-    """Per-frame detection with the paper's partial-detection fallback.
+    """Per-frame detection of one marker with the paper's partial-detection fallback.
 
     Full detections are kept in a window of `history` frames; a partial detection is replaced by
-    their average (or dropped, returning None, if there is none yet). `frames_since_seen` counts
-    consecutive frames without any usable estimate, which the skills read as vision loss.
+    their average (or dropped, returning None, if there is none yet). With several markers in
+    view, `update(..., near=p)` follows the one closest to the world point p, within `gate_m`.
+    `frames_since_seen` counts consecutive frames without a usable estimate (vision loss).
     """
 
-    def __init__(self, history: int = 5, min_pixels: int = 3):
+    def __init__(self, history: int = 5, min_pixels: int = 3, gate_m: float = 0.05):
         if history < 1:
             raise ValueError(f"history must be >= 1 frame, got {history}")
         self.recent: deque[np.ndarray] = deque(maxlen=history)
         self.min_pixels = min_pixels
+        self.gate_m = gate_m
         self.frames_since_seen = 0
         self.last: MarkerDetection | None = None
 
@@ -192,8 +215,22 @@ class MarkerTracker:
         self.frames_since_seen = 0
         self.last = None
 
-    def update(self, rgb, depth_m, camera: PinholeCamera) -> MarkerDetection | None:
-        det = detect_marker(rgb, depth_m, camera, self.min_pixels)
+    def _select(self, dets: list[MarkerDetection], near) -> MarkerDetection | None:
+        if not dets:
+            return None
+        if near is None:
+            return dets[0]
+        near = np.asarray(near, float)
+        dist = [np.linalg.norm(d.p_world - near) for d in dets]
+        k = int(np.argmin(dist))
+        return dets[k] if dist[k] <= self.gate_m else None
+
+    def update(self, rgb, depth_m, camera: PinholeCamera, near=None) -> MarkerDetection | None:
+        """This frame's estimate of p_g (None when the marker is not usable in this frame)."""
+        if near is None:
+            det = detect_marker(rgb, depth_m, camera, self.min_pixels)
+        else:
+            det = self._select(detect_markers(rgb, depth_m, camera, self.min_pixels), near)
         if det is not None and det.partial:
             if self.recent:
                 det = MarkerDetection(np.mean(self.recent, axis=0), det.pixel_a, det.pixel_b,

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from calfarm_kin.perception import (MarkerTracker, PinholeCamera, add_depth_noise, detect_marker,
-                                    segment_red)
+                                    detect_markers, segment_red)
 
 
 def _look_at(eye, target):
@@ -19,8 +19,15 @@ def _look_at(eye, target):
     return np.stack([right, up, back], 1)
 
 
-def _render(cam, centre, radius):
-    """Ray-cast a red sphere and the floor z = 0: uint8 RGB and planar depth [m]."""
+def _render(cam, centre, radius, *more):
+    """Ray-cast red spheres (centre, radius, centre2, radius2, ...) and the floor z = 0:
+    uint8 RGB and planar depth [m]."""
+    if more:
+        rgb, depth = _render(cam, centre, radius)
+        rgb2, depth2 = _render(cam, *more)
+        nearer = depth2 < depth
+        rgb[nearer] = rgb2[nearer]
+        return rgb, np.minimum(depth, depth2)
     dirs = cam.ray_directions()                     # unit planar depth per pixel
     o = cam.pos
     # sphere: |o + s d - c|^2 = r^2 in the planar-depth parameter s
@@ -148,3 +155,17 @@ def test_depth_noise_has_the_requested_spread():
     assert np.array_equal(add_depth_noise(depth, 0.0, rng), depth)
     with pytest.raises(ValueError, match="sigma_m"):
         add_depth_noise(depth, -1.0, rng)
+
+
+def test_two_markers_are_told_apart_and_followed():
+    cam = _camera([0.1, 0.0, 0.35], [0.5, 0.0, 0.0])
+    a, b = np.array([0.45, 0.05, 0.03]), np.array([0.45, -0.04, 0.03])
+    rgb, depth = _render(cam, a, 0.015, b, 0.012)
+    dets = detect_markers(rgb, depth, cam)
+    assert len(dets) == 2 and dets[0].n_pixels > dets[1].n_pixels   # the larger first
+    assert np.linalg.norm(dets[0].p_world - a) < 0.008
+    assert np.linalg.norm(dets[1].p_world - b) < 0.008
+    tracker = MarkerTracker(gate_m=0.03)
+    assert np.linalg.norm(tracker.update(rgb, depth, cam, near=b + 0.01).p_world - b) < 0.008
+    assert tracker.update(rgb, depth, cam, near=[0.3, 0.0, 0.03]) is None   # outside the gate
+    assert tracker.frames_since_seen == 1

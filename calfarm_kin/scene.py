@@ -1,0 +1,167 @@
+"""The task scenes of the paper's Section V in MuJoCo: objects with red markers at their grasp points.
+
+Each object is a free body added to the robot's `MjSpec` (from `calfarm_kin.sim.build_spec`):
+- `pick`: a small object on the floor, a red sphere (the marker, also the part the fingers close
+  on) on a post above a base plate, for the single-arm grasp;
+- `box`: a box with two side handles, a red sphere on a post at each end, for the cooperative lift;
+- `bar`: a handover object, a plate with a red-topped post at each end, one per gripper.
+Marker spheres are 22 mm across (the gripper opens to 40 mm) and sit 45 mm above the floor, so the
+45 mm fingers, whose tips are 16 mm below the pinch point, clear the floor and the base parts.
+Placements are in the world frame of the robot's standing stance (base above the origin, x
+forward, y left); `random_placement` draws them inside the arms' floor-level reach.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+__all__ = ["TASKS", "MARKER_RADIUS_M", "MARKER_HEIGHT_M", "Placement", "SceneObject",
+           "add_task_object", "random_placement", "fixed_placements", "marker_world_positions"]
+
+TASKS = ("grasp", "lift", "handover")
+MARKER_RADIUS_M = 0.011
+MARKER_HEIGHT_M = 0.045         # marker centre above the floor, pick and handover objects
+BOX_MARKER_HEIGHT_M = 0.06      # box handles stand on the 30 mm box
+_MARKER_RGBA = (1.0, 0.05, 0.05, 1.0)
+_BODY_RGBA = (0.25, 0.45, 0.75, 1.0)
+_OBJECT_FRICTION = (1.2, 0.02, 0.001)   # the finger pads' rubber on a hard plastic object
+# The objects weigh 20-110 g. MuJoCo's contact stiffness is scaled by the effective mass, so with
+# the default solref/solimp a 4 N pinch on a 10 g sphere sinks ~8 mm into it; a 5 ms time
+# constant and an impedance of 0.99 keep the penetration near 0.1 mm. Priority 2 makes these
+# (and the friction above) the ones used against the pads and the floor.
+_OBJECT_SOLREF = (0.005, 1.0)
+_OBJECT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+
+# Placement ranges [m, rad] inside the floor-level reach at the stance (x 0.17-0.26 m in front of
+# the base, each arm's side of the centreline; see `random_placement`).
+_RANGES = {
+    "grasp": dict(x=(0.195, 0.245), y=(0.02, 0.10), yaw=(-0.5, 0.5)),
+    "lift": dict(x=(0.20, 0.235), y=(-0.015, 0.015), yaw=(-0.15, 0.15)),
+    "handover": dict(x=(0.20, 0.235), y=(0.055, 0.09), yaw=(-0.3, 0.3)),
+}
+
+
+@dataclass(frozen=True)
+class Placement:
+    """Where an object starts: (x, y) on the floor [m] and yaw about z [rad]."""
+
+    x_m: float
+    y_m: float
+    yaw_rad: float
+
+    def as_dict(self) -> dict:
+        return {"x_m": self.x_m, "y_m": self.y_m, "yaw_rad": self.yaw_rad}
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """Names of one task object in the compiled model: its body and its marker geoms.
+
+    `markers` are ordered left (+y in the object frame) first; `marker_offsets_m` are the marker
+    centres in the object's body frame.
+    """
+
+    task: str
+    body: str
+    markers: tuple[str, ...]
+    marker_offsets_m: tuple[tuple[float, float, float], ...]
+    mass_kg: float
+
+
+def _check_task(task: str) -> str:
+    if task not in TASKS:
+        raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
+    return task
+
+
+def _material(spec: mujoco.MjSpec) -> str:
+    # emissive and matte so the marker stays above the R > 150 threshold in shade and shows no
+    # white specular highlight (which would fail G < 80, B < 80)
+    if not any(m.name == "marker_red" for m in spec.materials):
+        spec.add_material(name="marker_red", rgba=list(_MARKER_RGBA), emission=0.6,
+                          specular=0.0, shininess=0.0)
+    return "marker_red"
+
+
+def add_task_object(spec: mujoco.MjSpec, task: str, placement: Placement) -> SceneObject:
+    """Add the object of `task` ('grasp', 'lift' or 'handover') to `spec` at `placement`."""
+    _check_task(task)
+    mat = _material(spec)
+    name = {"grasp": "pick", "lift": "box", "handover": "bar"}[task]
+    quat = [math.cos(placement.yaw_rad / 2), 0.0, 0.0, math.sin(placement.yaw_rad / 2)]
+    body = spec.worldbody.add_body(name=name, pos=[placement.x_m, placement.y_m, 0.0], quat=quat)
+    body.add_freejoint(name=f"{name}_joint")
+    box, sph, cyl = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CYLINDER
+
+    def geom(gname, kind, size, pos, mass, rgba=_BODY_RGBA, material=None):
+        g = body.add_geom(name=f"{name}_{gname}", type=kind, size=list(size), pos=list(pos),
+                          mass=mass, friction=list(_OBJECT_FRICTION), condim=4, priority=2,
+                          solref=list(_OBJECT_SOLREF), solimp=list(_OBJECT_SOLIMP))
+        if material:
+            g.material = material
+        else:
+            g.rgba = list(rgba)
+        return g
+
+    r, h = MARKER_RADIUS_M, MARKER_HEIGHT_M
+    if task == "grasp":
+        geom("plate", box, (0.016, 0.016, 0.005), (0, 0, 0.005), 0.03)
+        geom("post", cyl, (0.004, (h - 0.01) / 2, 0), (0, 0, 0.01 + (h - 0.01) / 2), 0.005)
+        geom("marker", sph, (r, 0, 0), (0, 0, h), 0.01, material=mat)
+        offsets = ((0.0, 0.0, h),)
+        markers = (f"{name}_marker",)
+    elif task == "lift":
+        hb = BOX_MARKER_HEIGHT_M
+        half_y = 0.06
+        geom("shell", box, (0.025, half_y, 0.015), (0, 0, 0.015), 0.08)
+        offsets = []
+        markers = []
+        for tag, y in (("left", 0.05), ("right", -0.05)):
+            geom(f"{tag}_post", cyl, (0.004, (hb - 0.03) / 2, 0), (0, y, 0.03 + (hb - 0.03) / 2), 0.005)
+            geom(f"{tag}_marker", sph, (r, 0, 0), (0, y, hb), 0.01, material=mat)
+            offsets.append((0.0, y, hb))
+            markers.append(f"{name}_{tag}_marker")
+        offsets, markers = tuple(offsets), tuple(markers)
+    else:
+        geom("plate", box, (0.012, 0.045, 0.005), (0, 0, 0.005), 0.03)
+        offsets = []
+        markers = []
+        for tag, y in (("left", 0.03), ("right", -0.03)):
+            geom(f"{tag}_post", cyl, (0.004, (h - 0.01) / 2, 0), (0, y, 0.01 + (h - 0.01) / 2), 0.004)
+            geom(f"{tag}_marker", sph, (r, 0, 0), (0, y, h), 0.008, material=mat)
+            offsets.append((0.0, y, h))
+            markers.append(f"{name}_{tag}_marker")
+        offsets, markers = tuple(offsets), tuple(markers)
+    mass = sum(g.mass for g in spec.geoms if g.parent.name == name)
+    return SceneObject(task, name, markers, offsets, float(mass))
+
+
+def random_placement(task: str, rng: np.random.Generator) -> Placement:
+    """A placement drawn uniformly from the task's range in front of the planted robot."""
+    rg = _RANGES[_check_task(task)]
+    return Placement(float(rng.uniform(*rg["x"])), float(rng.uniform(*rg["y"])),
+                     float(rng.uniform(*rg["yaw"])))
+
+
+def fixed_placements(task: str, n: int = 8) -> list[Placement]:
+    """n placements spread over the task's range (a 2 x n/2 grid in x, y; yaw alternating),
+    the "fixed basket placements" of the paper's depth-noise protocol."""
+    rg = _RANGES[_check_task(task)]
+    if n < 2 or n % 2:
+        raise ValueError(f"n must be an even number >= 2, got {n}")
+    xs = np.linspace(*rg["x"], 2)
+    ys = np.linspace(*rg["y"], n // 2)
+    yaws = (rg["yaw"][0] / 2, rg["yaw"][1] / 2)
+    return [Placement(float(x), float(y), float(yaws[(i + j) % 2]))
+            for i, x in enumerate(xs) for j, y in enumerate(ys)]
+
+
+def marker_world_positions(model: mujoco.MjModel, data: mujoco.MjData, obj: SceneObject
+                           ) -> np.ndarray:
+    """(k, 3) ground-truth marker centres from the simulator, in `obj.markers` order."""
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in obj.markers]
+    return data.geom_xpos[ids].copy()

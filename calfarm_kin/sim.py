@@ -9,34 +9,29 @@ are the validation rollouts of `calfarm simulate`.
 
 from __future__ import annotations
 
-import os
-
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"  # headless offscreen rendering on a CPU with Mesa
-
 import math
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Callable
 
+from .mjconv import ConventionMap  # noqa: I001 - first: it picks MUJOCO_GL before mujoco loads
 import mujoco
 import numpy as np
 import pinocchio as pin
 
 from .design import SIDES, param, side_prefix
-from .mjconv import ConventionMap
 from .model import LEG_PREFIXES, Robot
 from .urdf import ARM_LINK_SUFFIXES, urdf_for_mujoco
 
 __all__ = [
     "TIMESTEP_S", "CONTROL_HZ", "HEAD_CAMERA", "OVERVIEW_CAMERA", "FLOOR",
-    "build_spec", "build_model", "Simulator", "HoldReport", "hold_configuration",
+    "build_spec", "build_model", "export_mjcf", "Simulator", "HoldReport", "hold_configuration",
     "TrackFn", "dls_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
     "run_stand", "run_reach", "run_hold_load", "HoldLoadResult", "VideoRecorder",
     "render_head_rgbd",
 ]
 
-TIMESTEP_S = 0.002
+TIMESTEP_S = 0.004  # stand, reach and hold metrics agree with 2 ms to 0.2 mm at twice the speed
 CONTROL_HZ = 50.0
 HEAD_CAMERA = "head_camera"
 OVERVIEW_CAMERA = "overview"
@@ -54,8 +49,8 @@ IMPRATIO = 100.0
 # XL430 servos (q2, q3): stall torque from the URDF effort (1.5 N m); armature = rotor inertia
 # (~1e-7 kg m^2) x gear ratio 258.5^2; kp chosen so the arm's own weight sags it < 2 mrad.
 SERVO_KP, SERVO_KV, SERVO_ARMATURE = 30.0, 0.5, 0.007
-# Gripper rack (q4): 20 N pinch force from the URDF effort.
-GRIPPER_KP, GRIPPER_KV, GRIPPER_ARMATURE = 2000.0, 20.0, 0.01
+# Gripper rack (q4): 20 N pinch force from the URDF effort; kp keeps omega * dt < 1 at 4 ms.
+GRIPPER_KP, GRIPPER_KV, GRIPPER_ARMATURE = 500.0, 5.0, 0.01
 # Slider q1: NEMA 8 lead screw, 2 mm lead. Reflected rotor inertia 2.5e-7 kg m^2 x (2 pi / 2 mm)^2
 # = 2.5 kg; the screw does not backdrive (modelled by friction loss above any payload weight);
 # thrust limited to the URDF effort 60 N; the stiff position loop stands for the stepper.
@@ -114,8 +109,10 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
     spec.add_material(name="grid", texrepeat=[8, 8]).textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
     world.add_geom(name=FLOOR, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
                    material="grid", friction=[1.0, 0.02, 0.01])
-    world.add_light(name="sun", pos=[0, 0, 3], dir=[0, 0, -1],
+    # no shadows, no multisampling: offscreen frames on a CPU (llvmpipe) cost 14 ms instead of 120
+    world.add_light(name="sun", pos=[0, 0, 3], dir=[0, 0, -1], castshadow=False,
                     type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    spec.visual.quality.offsamples = 0
     world.add_camera(name=OVERVIEW_CAMERA, pos=[0.9, -0.9, 0.55],
                      mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM, targetbody="base")
     base.add_camera(name=HEAD_CAMERA, pos=list(HEAD_CAMERA_POS_M),
@@ -185,6 +182,14 @@ def _position_actuator(spec: mujoco.MjSpec, joint: str, kp: float, kv: float,
 def build_model(robot: Robot, **kwargs) -> mujoco.MjModel:
     """Compiled MuJoCo model of the robot on a floor; bodies keep the URDF link names."""
     return build_spec(robot, **kwargs).compile()
+
+
+def export_mjcf(robot: Robot, path, **kwargs) -> None:
+    """Write the compiled model as MJCF (absolute mesh paths), loadable by MuJoCo on its own."""
+    spec = build_spec(robot, **kwargs)
+    spec.compile()
+    with open(path, "w") as fh:
+        fh.write(spec.to_xml())
 
 
 # ---------------------------------------------------------------------------------------------
@@ -356,7 +361,7 @@ def hold_configuration(robot: Robot, q, duration_s: float = 3.0, *, settle_s: fl
 TrackFn = Callable[[Robot, np.ndarray, np.ndarray, str], np.ndarray]
 
 
-def dls_track_step(robot: Robot, q, target, side: str, *, iterations: int = 4,
+def dls_track_step(robot: Robot, q, target, side: str, *, iterations: int = 2,
                    damping: float = 0.01, max_step: tuple[float, float, float] = (0.01, 0.1, 0.1)
                    ) -> np.ndarray:
     """A few damped-least-squares steps of one arm's (q1, q2, q3) toward a pinch-point target.
@@ -449,9 +454,10 @@ def reach_targets(robot: Robot, q_stand, side: str) -> list[ReachTarget]:
     add("centreline", (0.05, -0.2, _yaw_onto_centreline(robot, q_stand, side, 0.05, -0.2)))
     add("forward_mid", (0.05, -0.2, 0.0))
     # the URDF's pitch range reaches 0.34 m at q3 = 0, but there the gripper is inside the thigh
-    # and trunk; with MuJoCo's convex hulls the gripper clears the thigh by >= 1 cm only up to
-    # about 0.22 m (slider retracted, pitch up 34 deg)
-    add("top", (0.0, -0.60, 0.0))
+    # and trunk; with MuJoCo's convex hulls and the knees sagging under the gains, the gripper
+    # stays clear of the thigh only up to about 0.21 m (slider retracted, pitch up 34 deg, yaw
+    # 23 deg outward)
+    add("top", (0.0, -0.60, sgn * 0.40))
     add("outward_edge", (0.03, 0.0, sgn * param("yaw_limit_rad")))
     return out
 
@@ -541,10 +547,10 @@ class _Loop:
     def tick(self) -> None:
         t0 = time.perf_counter()
         self.sim.step(self.steps_per_tick)
+        self.t_physics += time.perf_counter() - t0
         if self.monitor is not None:
             self.monitor.sample()
         t1 = time.perf_counter()
-        self.t_physics += t1 - t0
         if self.video is not None:
             self.video.maybe_capture()
         if self.viewer is not None:
@@ -610,19 +616,22 @@ def _rate_limit(prev: np.ndarray, new: np.ndarray, max_delta: np.ndarray) -> np.
 
 def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0,
               settle_s: float = 1.0, average_s: float = 0.2, phases=("left", "right", "both"),
-              targets_per_side: int | None = None, video=None, viewer: bool = False,
-              sim: Simulator | None = None) -> ScenarioResult:
+              targets_per_side: int | None = None, targets: dict | None = None, video=None,
+              viewer: bool = False, sim: Simulator | None = None) -> ScenarioResult:
     """Each arm, then both, tracks the reach set at 50 Hz with the IK in the loop.
 
     Every control tick the tracker gets the MEASURED base and legs from MuJoCo with the arm joints
     it last commanded, and returns new arm joints; they go to the position actuators rate-limited
     to the URDF velocities. The steady-state pinch error of a target is the distance from the
     MuJoCo pinch site to the target averaged over the last `average_s` of its `hold_s` window.
+    `targets` ({side: [ReachTarget]}) replaces the default `reach_targets` set.
     """
     track = track if track is not None else dls_track_step
     sim = sim if sim is not None else Simulator(robot)
     q_stand = robot.standing_configuration()
-    per_side = {s: reach_targets(robot, q_stand, s)[:targets_per_side] for s in SIDES}
+    if targets is None:
+        targets = {s: reach_targets(robot, q_stand, s) for s in SIDES}
+    per_side = {s: list(targets.get(s, []))[:targets_per_side] for s in SIDES}
     schedule = []
     for phase in phases:
         if phase in SIDES:
@@ -699,13 +708,14 @@ class HoldLoadResult:
 
 
 def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
-                  duration_s: float = 5.0, slider_m: float | None = None,
+                  duration_s: float = 5.0, slider_m: float | None = None, grasp: bool = True,
                   sim: Simulator | None = None) -> HoldLoadResult:
     """Extend the slider, grasp a `load_kg` box, release it to gravity and watch q1 for 5 s.
 
     The box is created floating (gravity compensated) between the open fingers, the gripper closes
     on it with its 20 N force limit, then gravity is switched on for the box: from that instant on
-    the slider and the pads carry the load.
+    the slider and the pads carry the load. `grasp=False` leaves the gripper open (the control
+    case: the box must fall).
     """
     p = side_prefix(side)
     slider_m = param("slide_stroke_m") if slider_m is None else slider_m
@@ -735,7 +745,7 @@ def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
     d.qpos[load_qadr + 3:load_qadr + 7] = (1, 0, 0, 0)
     mujoco.mj_forward(m, d)
     sim.step(int(0.5 / m.opt.timestep))          # stand settles with the gripper open
-    sim.command(q)                               # close (target 0: squeeze at the force limit)
+    sim.command(q if grasp else q_open)          # close (target 0: squeeze at the force limit)
     sim.step(int(0.5 / m.opt.timestep))
     m.body_gravcomp[load] = 0.0                  # the load now hangs on the pads and the slider
     q1_start = float(d.qpos[slide_qadr])

@@ -75,7 +75,13 @@ def _cmd_sim_export(args) -> int:
 
 def _add_simulate(sub) -> None:
     p = sub.add_parser("simulate", help="run a MuJoCo validation rollout and print its metrics")
-    p.add_argument("--scenario", choices=("stand", "reach"), default="stand")
+    p.add_argument("--scenario", choices=("stand", "reach", "grasp", "lift", "handover"),
+                   default="stand", help="stand/reach: validation rollouts; grasp/lift/handover: "
+                   "the paper's tasks as skills with the feet planted")
+    p.add_argument("--seed", type=int, default=0,
+                   help="grasp/lift/handover: seed of the object placement and depth noise")
+    p.add_argument("--depth-noise", type=float, default=0.0, metavar="M",
+                   help="grasp/lift/handover: std of Gaussian depth noise [m] (default 0)")
     p.add_argument("--json", default=None, metavar="OUT", help="write the metrics JSON here")
     p.add_argument("--video", default=None, metavar="OUT.mp4", help="record an mp4 (offscreen)")
     p.add_argument("--viewer", action="store_true", help="show MuJoCo's passive viewer")
@@ -98,6 +104,8 @@ def _cmd_simulate(args) -> int:
     if args.duration is not None and not args.duration > 0:
         raise ValueError(f"--duration must be > 0 seconds, got {args.duration}")
     robot = load_robot(visual=False)
+    if args.scenario in ("grasp", "lift", "handover"):
+        return _simulate_task(robot, args)
     if args.scenario == "stand":
         kw = {} if args.duration is None else {"duration_s": args.duration}
         res = run_stand(robot, video=args.video, viewer=args.viewer, **kw)
@@ -117,6 +125,35 @@ def _cmd_simulate(args) -> int:
           f"(physics {result['time_physics_s']:.2f} s, IK {result['time_ik_s']:.2f} s, "
           f"render {result['time_render_s']:.2f} s, sim {result['sim_time_s']:.1f} s)")
     return 0
+
+
+def _simulate_task(robot, args) -> int:
+    from .tasks import TaskConfig, run_task
+
+    if args.duration is not None:
+        raise ValueError("--duration applies to stand/reach; a task runs until Done or Failed")
+    if not args.depth_noise >= 0:
+        raise ValueError(f"--depth-noise must be >= 0 m, got {args.depth_noise}")
+    res = run_task(robot, args.scenario, seed=args.seed, video=args.video, viewer=args.viewer,
+                   config=TaskConfig(depth_noise_m=args.depth_noise))
+    result = res.to_json()
+    if args.json:
+        with open(args.json, "w") as fh:
+            fh.write(json.dumps(result, indent=2) + "\n")
+    for tr in result["phase_log"]:
+        print(f"  {tr['t_s']:6.2f} s  {str(tr['from']):>10s} -> {tr['to']:<10s} {tr['reason']}")
+    pe = result["perception_error_m"]
+    print(f"success: {result['success']} (skill {'Done' if result['fsm_succeeded'] else 'Failed'}, "
+          f"object lift {result['object_lift_m']:.3f} m)")
+    print(f"all_feet_in_contact: {result['all_feet_in_contact']}  base_drift_m: "
+          f"{result['base_drift_m']:.4f}  max_foot_slip_m: {result['max_foot_slip_m']:.4f}")
+    if pe.get("n"):
+        print(f"perception error vs ground truth: median {pe['median'] * 1e3:.1f} mm, "
+              f"p95 {pe['p95'] * 1e3:.1f} mm over {pe['n']} detections")
+    print(f"sim {result['sim_time_s']:.1f} s in {result['wall_time_s']:.1f} s wall")
+    return 0
+
+
 
 
 def _add_bench(sub) -> None:

@@ -1,10 +1,11 @@
 """The simulated head RGB-D sensor: colour and planar depth from a MuJoCo camera, depth noise.
 
-Two persistent offscreen renderers (colour, depth) so a frame costs a few milliseconds on a CPU:
-shadows are off for this sensor (they cost 20x the rest of a frame under Mesa and the marker is
-emissive anyway). The model should be compiled with `visual.quality.offsamples = 0`: with
-multisampling, a silhouette pixel's colour is blended from the marker while its depth is the
-background's, which the paper's two-outline-point back-projection would read as a far point.
+One offscreen render per frame gives both images (colour and z-buffer read together, the depth
+linearised as `mujoco.Renderer` does), so a frame costs a few milliseconds on a CPU; shadows
+and reflections are off for this sensor (shadows cost 20x the rest of a frame under Mesa and the
+marker is emissive). Compile the model with `visual.quality.offsamples = 0`: with multisampling,
+a silhouette pixel's colour is blended from the marker while its depth is the background's,
+which the paper's two-outline-point back-projection would read as a far point.
 """
 
 from __future__ import annotations
@@ -41,21 +42,39 @@ class RGBDSensor:
         self.width, self.height = int(width), int(height)
         self.depth_noise_m = float(depth_noise_m)
         self.rng = rng if rng is not None else np.random.default_rng(0)
-        self._rgb = mujoco.Renderer(model, height=self.height, width=self.width)
-        self._depth = mujoco.Renderer(model, height=self.height, width=self.width)
-        self._depth.enable_depth_rendering()
+        if self.width > model.vis.global_.offwidth or self.height > model.vis.global_.offheight:
+            raise ValueError(f"{self.width}x{self.height} exceeds the model's offscreen buffer "
+                             f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}")
+        self._gl = mujoco.GLContext(self.width, self.height)
+        self._gl.make_current()
+        self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
+        self._ctx.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        self._scn = mujoco.MjvScene(model, maxgeom=10000)
+        self._opt = mujoco.MjvOption()
+        self._cam = mujoco.MjvCamera()
+        self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._cam.fixedcamid = cam_id
+        self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
+        self._rgb = np.empty((self.height, self.width, 3), np.uint8)
+        self._z = np.empty((self.height, self.width), np.float32)
+        extent = model.stat.extent
+        far, near = np.float32(model.vis.map.zfar * extent), np.float32(model.vis.map.znear * extent)
+        # reversed-z perspective: metric depth = d / (z + c) (as mujoco.Renderer computes it)
+        self._c = np.float32(-0.5) * (-(far + near) / (far - near)) - np.float32(0.5)
+        self._d = np.float32(-0.5) * (-(np.float32(2) * far * near) / (far - near))
         self.frames = 0
 
-    def _scene(self, renderer: mujoco.Renderer, data: mujoco.MjData) -> None:
-        renderer.update_scene(data, camera=self.camera)
-        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
-        renderer.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
-
     def capture(self, data: mujoco.MjData) -> RGBDFrame:
-        self._scene(self._rgb, data)
-        rgb = self._rgb.render().copy()
-        self._scene(self._depth, data)
-        depth = self._depth.render().astype(float)
+        self._gl.make_current()
+        mujoco.mjv_updateScene(self.model, data, self._opt, None, self._cam,
+                               mujoco.mjtCatBit.mjCAT_ALL, self._scn)
+        self._scn.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        self._scn.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        mujoco.mjr_render(self._rect, self._scn, self._ctx)
+        mujoco.mjr_readPixels(self._rgb, self._z, self._rect, self._ctx)
+        rgb = np.flipud(self._rgb).copy()                 # OpenGL rows run bottom-up
+        depth = self._d / (np.flipud(self._z).astype(np.float64) + self._c)
         if self.depth_noise_m > 0:
             depth = add_depth_noise(depth, self.depth_noise_m, self.rng)
         cam = PinholeCamera(self.width, self.height, float(self.model.cam_fovy[self.cam_id]),
@@ -65,8 +84,11 @@ class RGBDSensor:
         return RGBDFrame(rgb, depth, cam, float(data.time))
 
     def close(self) -> None:
-        self._rgb.close()
-        self._depth.close()
+        if self._ctx is not None:
+            self._gl.make_current()
+            self._ctx.free()
+            self._ctx = None
+            self._gl.free()
 
     def __enter__(self):
         return self

@@ -30,17 +30,19 @@ _MARKER_RGBA = (1.0, 0.05, 0.05, 1.0)
 _BODY_RGBA = (0.25, 0.45, 0.75, 1.0)
 _OBJECT_FRICTION = (1.2, 0.02, 0.001)   # the finger pads' rubber on a hard plastic object
 # The objects weigh 20-110 g. MuJoCo's contact stiffness is scaled by the effective mass, so with
-# the default solref/solimp a 4 N pinch on a 10 g sphere sinks ~8 mm into it; a 5 ms time
-# constant and an impedance of 0.99 keep the penetration near 0.1 mm. Priority 2 makes these
-# (and the friction above) the ones used against the pads and the floor.
-_OBJECT_SOLREF = (0.005, 1.0)
+# the default solref/solimp a 4 N pinch on a 10 g sphere sinks ~8 mm into it; the stiffest time
+# constant MuJoCo allows (2 x the 4 ms step) and an impedance of 0.99 keep it near a millimetre.
+# Priority 2 makes these (and the friction above) the ones used against the pads and the floor.
+_OBJECT_SOLREF = (0.008, 1.0)
 _OBJECT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 
-# Placement ranges [m, rad] inside the floor-level reach at the stance (x 0.17-0.26 m in front of
-# the base, each arm's side of the centreline; see `random_placement`).
+# Placement ranges [m, rad], chosen so that the markers stay inside the arms' reach at their
+# height with the feet planted: at 45 mm the left pinch point reaches x = 0.23 m only for
+# y >= 0.026 m and x = 0.24 m only for y >= 0.039 m (a slider-stroke boundary), so the ranges are
+# boxes inside that curved band, with a few millimetres of margin.
 _RANGES = {
-    "grasp": dict(x=(0.195, 0.245), y=(0.02, 0.10), yaw=(-0.5, 0.5)),
-    "lift": dict(x=(0.20, 0.235), y=(-0.015, 0.015), yaw=(-0.15, 0.15)),
+    "grasp": dict(x=(0.19, 0.23), y=(0.035, 0.10), yaw=(-0.5, 0.5)),
+    "lift": dict(x=(0.20, 0.225), y=(-0.015, 0.015), yaw=(-0.15, 0.15)),
     "handover": dict(x=(0.20, 0.235), y=(0.055, 0.09), yaw=(-0.3, 0.3)),
 }
 

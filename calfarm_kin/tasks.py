@@ -25,14 +25,15 @@ import mujoco
 import numpy as np
 
 from .design import SIDES, param
+from .ik import solve_dls
 from .model import Robot
 from .perception import MarkerTracker, detect_markers
 from .rgbd import RGBDSensor
 from .scene import (TASKS, Placement, SceneObject, add_task_object, marker_world_positions,
                     random_placement)
-from .skills import DONE, RECOVER, Phase, Skill, SkillRunner
+from .skills import DONE, FAILED, RECOVER, Phase, Skill, SkillRunner
 
-__all__ = ["TaskConfig", "TaskResult", "run_task", "run_random_trials", "TASKS"]
+__all__ = ["TaskConfig", "TaskResult", "TaskScene", "run_task", "run_random_trials", "TASKS"]
 
 _INF = math.inf
 
@@ -56,7 +57,7 @@ class TaskConfig:
     max_recoveries: int = 2
     max_time_s: float = 25.0
     hold_opening_m: float = 0.004      # a gripper stopped wider than this holds something
-    squeeze_m: float = 0.004           # closing command stops this far inside the measured gap
+    grip_force_n: float = 5.0          # squeeze of a closed gripper (the servo can give 20 N)
     lost_frames: int = 12              # camera frames without the marker = vision loss
 
     def __post_init__(self):
@@ -77,6 +78,7 @@ class TaskResult:
     fsm_succeeded: bool                # the skill reached Done by its own success tests
     failed_phase: str | None
     recoveries: int
+    failures: list[str]                # every timeout / loss, in order ("Servo: timeout ...")
     phase_log: list[dict]
     all_feet_in_contact: bool
     foot_contact_fraction: list[float]
@@ -99,21 +101,10 @@ class TaskResult:
 
 
 def _ik_track(robot: Robot, q: np.ndarray, target: np.ndarray, side: str) -> np.ndarray:
-    try:
-        from .ik import solve_dls
-    except ImportError:
-        from .sim import dls_track_step
-        return dls_track_step(robot, q, target, side)
     return solve_dls(robot, target, side, q=q, mode="track").q
 
 
 def _ik_reach(robot: Robot, q: np.ndarray, target: np.ndarray, side: str):
-    try:
-        from .ik import solve_dls
-    except ImportError:
-        from .sim import dls_track_step
-        q = dls_track_step(robot, q, target, side, iterations=200)
-        return q, float(np.linalg.norm(robot.pinch_point(q, side) - target))
     res = solve_dls(robot, target, side, q=q, mode="reach")
     return res.q, float(res.residual_m)
 
@@ -127,23 +118,66 @@ def _smoothstep(s: float) -> float:
     return s * s * (3.0 - 2.0 * s)
 
 
+class TaskScene:
+    """The compiled scene of one task (robot, object, head camera), reusable across placements:
+    compiling and creating the GL context cost about a second, a trial a few."""
+
+    def __init__(self, robot: Robot, task: str, config: TaskConfig | None = None):
+        from .sim import HEAD_CAMERA, Simulator, build_spec
+
+        if task not in TASKS:
+            raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
+        cfg = config if config is not None else TaskConfig()
+        self.robot, self.task = robot, task
+        self.camera_pitch_rad, self.size = cfg.camera_pitch_rad, (cfg.width, cfg.height)
+        spec = build_spec(robot, head_camera_pitch_rad=cfg.camera_pitch_rad)
+        spec.visual.quality.offsamples = 0   # see rgbd.py: colour and depth of the same fragment
+        self.obj: SceneObject = add_task_object(spec, task, random_placement(task, np.random.default_rng(0)))
+        self.sim = Simulator(robot, spec.compile())
+        self.sensor = RGBDSensor(self.sim.model, HEAD_CAMERA, cfg.width, cfg.height)
+        m = self.sim.model
+        self.obj_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, self.obj.body)
+        self.obj_qpos = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
+                                                            f"{self.obj.body}_joint")])
+
+    def reset(self, q, placement: Placement) -> None:
+        """Robot at Pinocchio q, the object at rest on the floor at `placement`."""
+        self.sim.reset(q)
+        d = self.sim.data
+        a = self.obj_qpos
+        d.qpos[a:a + 3] = (placement.x_m, placement.y_m, 0.0)
+        d.qpos[a + 3:a + 7] = (math.cos(placement.yaw_rad / 2), 0.0, 0.0,
+                               math.sin(placement.yaw_rad / 2))
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(self.sim.model, d)
+
+    def check(self, task: str, cfg: TaskConfig) -> None:
+        if task != self.task or cfg.camera_pitch_rad != self.camera_pitch_rad \
+                or (cfg.width, cfg.height) != self.size:
+            raise ValueError(f"this TaskScene was built for task {self.task!r} at "
+                             f"{self.size[0]}x{self.size[1]}, camera pitch "
+                             f"{self.camera_pitch_rad} rad")
+
+    def close(self) -> None:
+        self.sensor.close()
+
+
 class _World:
     """Simulator, sensor, trackers and command state shared by a skill's phases."""
 
-    def __init__(self, robot: Robot, task: str, placement: Placement, cfg: TaskConfig,
+    def __init__(self, robot: Robot, scene: TaskScene, placement: Placement, cfg: TaskConfig,
                  rng: np.random.Generator, video=None, viewer: bool = False):
-        from .sim import CONTROL_HZ, HEAD_CAMERA, Simulator, build_spec
+        from .sim import CONTROL_HZ
 
-        self.robot, self.task, self.cfg = robot, task, cfg
-        spec = build_spec(robot, head_camera_pitch_rad=cfg.camera_pitch_rad)
-        spec.visual.quality.offsamples = 0   # see rgbd.py: colour and depth of the same fragment
-        self.obj: SceneObject = add_task_object(spec, task, placement)
-        self.sim = Simulator(robot, spec.compile())
+        self.robot, self.task, self.cfg, self.scene = robot, scene.task, cfg, scene
+        self.obj = scene.obj
+        self.sim = scene.sim
         self.m, self.d = self.sim.model, self.sim.data
         self.dt = 1.0 / CONTROL_HZ
         self.substeps = int(round(self.dt / self.m.opt.timestep))
-        self.sensor = RGBDSensor(self.m, HEAD_CAMERA, cfg.width, cfg.height, cfg.depth_noise_m, rng)
-        self.obj_body = mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_BODY, self.obj.body)
+        self.sensor = scene.sensor
+        self.sensor.depth_noise_m, self.sensor.rng, self.sensor.frames = cfg.depth_noise_m, rng, 0
+        self.obj_body = scene.obj_body
 
         self.q_stand = robot.standing_configuration()
         self.q_cmd = self.q_stand.copy()
@@ -153,6 +187,10 @@ class _World:
         self.max_delta = {s: vlim[robot.arm_v_indices(s)] * self.dt for s in SIDES}
         self.grip_delta = param("gripper_velocity_m_s") / 2.0 * self.dt
         self.arm_goal = {s: robot.hold_arm_q() for s in SIDES}
+        kp = {s: float(self.m.actuator_gainprm[mujoco.mj_name2id(
+            self.m, mujoco.mjtObj.mjOBJ_ACTUATOR,
+            robot.gripper_joint_name(s).removesuffix("_joint")), 0]) for s in SIDES}
+        self._squeeze_q = {s: cfg.grip_force_n / kp[s] for s in SIDES}
         self._grip_qpos = {s: self.m.jnt_qposadr[mujoco.mj_name2id(
             self.m, mujoco.mjtObj.mjOBJ_JOINT, robot.gripper_joint_name(s))] for s in SIDES}
         self.grip_goal = {s: 0.0 for s in SIDES}        # opening [m]
@@ -177,8 +215,7 @@ class _World:
             self.viewer = mj_viewer.launch_passive(self.m, self.d)
         self._wall0 = time.perf_counter()
 
-        q0 = self.q_stand.copy()
-        self.sim.reset(q0)
+        scene.reset(self.q_stand, placement)
         self.obj_z0 = float(self.d.xpos[self.obj_body][2])
         self._settle()
 
@@ -215,10 +252,10 @@ class _World:
                                                        self.max_delta[s])
             g = self.q_cmd[self.grip_idx[s]]
             g_new = g + np.clip(self.grip_goal[s] / 2.0 - g, -self.grip_delta, self.grip_delta)
-            # closing stops once the fingers lag the command by `squeeze_m` (they are blocked by
-            # the object): a few newtons of grip through the position loop instead of the 20 N
-            # stall force, which MuJoCo's soft contacts turn into millimetres of penetration
-            if g_new < g and self.q_meas_grip(s) - g_new > self.cfg.squeeze_m / 2.0:
+            # closing stops once the blocked fingers lag the command by grip_force / kp: a set
+            # grip force through the position loop instead of the 20 N stall force, which
+            # MuJoCo's soft contacts turn into millimetres of penetration on a light object
+            if g_new < g and self.q_meas_grip(s) - g_new > self._squeeze_q[s]:
                 g_new = g
             self.q_cmd[self.grip_idx[s]] = g_new
         self.sim.command(self.q_cmd)
@@ -320,7 +357,6 @@ class _World:
         return self.d.xpos[self.obj_body][:2].copy()
 
     def close(self) -> None:
-        self.sensor.close()
         if self.video is not None:
             self.video.close()
         if self.viewer is not None:
@@ -451,29 +487,19 @@ def _close(w: _World, sides, rest: dict, name: str = "Close", close_s: float = 0
                  on_exit=exit_)
 
 
-def _raise(w: _World, sides_markers, rest: dict, name: str, height_m: float,
-           along_slider: bool = False) -> Phase:
-    """Raise the end effector(s) by `height_m`; success when the object is seen (marker mean over
-    recent frames) at least delta_lift above its resting height, every gripper still closed on
-    something. With `along_slider`, both sliders retract together (Dual-lift)."""
+def _raise(w: _World, sides_markers, rest: dict, name: str, height_m: float) -> Phase:
+    """Raise the pinch point(s) straight up by `height_m` with track-mode IK; success when the
+    object is seen (marker mean over recent frames) at least delta_lift above its resting
+    height, every gripper still closed on something. (Retracting the sliders alone would also
+    lift, but moves the object ~4 cm back along the calves, out of the head camera's view.)"""
     cfg = w.cfg
-    start = {}
     duration = 1.2
-
-    def enter(_t):
-        for side, _k in sides_markers:
-            start[side] = w.q_cmd[w.arm_idx[side]].copy()
 
     def tick(t):
         w.perceive()
         s = _smoothstep(t / duration)
         for side, _k in sides_markers:
-            if along_slider:
-                goal = start[side].copy()
-                goal[0] = max(0.0, start[side][0] - s * height_m / math.cos(math.radians(37)))
-                w.arm_goal[side] = goal
-            else:
-                w.track(side, rest[side] + np.array([0.0, 0.0, s * height_m]))
+            w.track(side, rest[side] + np.array([0.0, 0.0, s * height_m]))
 
     def success(t):
         if not all(w.opening(side) > cfg.hold_opening_m for side, _k in sides_markers):
@@ -481,7 +507,7 @@ def _raise(w: _World, sides_markers, rest: dict, name: str, height_m: float,
         rises = [w.est_mean(k)[2] - rest[k] for _s, k in sides_markers if k in rest]
         return bool(rises) and min(rises) >= cfg.lift_delta_m
 
-    return Phase(name, success=success, timeout_s=duration + 1.5, on_enter=enter, on_tick=tick)
+    return Phase(name, success=success, timeout_s=duration + 1.5, on_tick=tick)
 
 
 def _recover(w: _World, sides, resume: str = "Search") -> Phase:
@@ -546,7 +572,7 @@ def _lift_skill(w: _World) -> Skill:
         _extend(w, sm, plan),
         _servo(w, sm, name="Dual-align"),
         _close(w, list(SIDES), rest, name="Dual-close"),
-        _raise(w, sm, rest, "Dual-lift", w.cfg.lift_height_m, along_slider=True),
+        _raise(w, sm, rest, "Dual-lift", w.cfg.lift_height_m),
         _done(w),
     ]
     return Skill("lift", phases, recover=_recover(w, list(SIDES)),
@@ -697,11 +723,11 @@ def _error_stats(errors: list[float]) -> dict:
 
 def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
              config: TaskConfig | None = None, seed: int | None = None, video=None,
-             viewer: bool = False) -> TaskResult:
+             viewer: bool = False, scene: TaskScene | None = None) -> TaskResult:
     """Run one task's skill to Done or Failed on the simulated robot and report what happened.
 
     `placement` defaults to `random_placement(task, default_rng(seed))`; `seed` also seeds the
-    depth noise. The reported `success` is ground truth: grasp and lift - the object rose at least
+    depth noise; `scene` reuses a compiled `TaskScene` (batches). The reported `success` is ground truth: grasp and lift - the object rose at least
     delta_lift and the skill reached Done; handover - the right gripper alone held the object at
     least delta_lift up and the object ended on the right of where it started, skill Done.
     """
@@ -711,7 +737,10 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
     rng = np.random.default_rng(seed)
     placement = placement if placement is not None else random_placement(task, rng)
     wall0 = time.perf_counter()
-    w = _World(robot, task, placement, cfg, rng, video=video, viewer=viewer)
+    own_scene = scene is None
+    scene = TaskScene(robot, task, cfg) if own_scene else scene
+    scene.check(task, cfg)
+    w = _World(robot, scene, placement, cfg, rng, video=video, viewer=viewer)
     report: dict = {}
     try:
         if task == "grasp":
@@ -752,6 +781,7 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
             success=bool(success), fsm_succeeded=runner.succeeded,
             failed_phase=None if runner.succeeded else runner.failed_phase,
             recoveries=runner.recoveries, phase_log=runner.phase_log(),
+            failures=[tr.reason for tr in runner.log if tr.dst in (RECOVER, FAILED)],
             all_feet_in_contact=bool(min(frac) == 1.0), foot_contact_fraction=frac,
             base_drift_m=w.base_drift, max_foot_slip_m=w.foot_slip,
             object_lift_m=float(lift_value), perception_error_m=_error_stats(w.errors),
@@ -759,9 +789,16 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
             camera_frames=w.sensor.frames, seed=seed, details=report)
     finally:
         w.close()
+        if own_scene:
+            scene.close()
 
 
 def run_random_trials(robot: Robot, task: str, n: int, *, seed0: int = 0,
                       config: TaskConfig | None = None) -> list[TaskResult]:
     """n runs of `task` with placements (and noise) seeded seed0 .. seed0 + n - 1."""
-    return [run_task(robot, task, seed=seed0 + i, config=config) for i in range(n)]
+    scene = TaskScene(robot, task, config)
+    try:
+        return [run_task(robot, task, seed=seed0 + i, config=config, scene=scene)
+                for i in range(n)]
+    finally:
+        scene.close()

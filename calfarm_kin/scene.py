@@ -8,7 +8,7 @@ Each object is a free body added to the robot's `MjSpec` (from `calfarm_kin.sim.
 Marker spheres are 22 mm across (the gripper opens to 40 mm) and sit 45 mm above the floor, so the
 45 mm fingers, whose tips are 16 mm below the pinch point, clear the floor and the base parts.
 Placements are in the world frame of the robot's standing stance (base above the origin, x
-forward, y left); `random_placement` draws them inside the arms' floor-level reach.
+forward, y left); `random_placement` draws them inside the arms' reach at marker height.
 """
 
 from __future__ import annotations
@@ -20,7 +20,8 @@ import mujoco
 import numpy as np
 
 __all__ = ["TASKS", "MARKER_RADIUS_M", "MARKER_HEIGHT_M", "Placement", "SceneObject",
-           "add_task_object", "random_placement", "fixed_placements", "marker_world_positions"]
+           "add_task_object", "random_placement", "placement_reachable", "fixed_placements",
+           "marker_world_positions"]
 
 TASKS = ("grasp", "lift", "handover")
 MARKER_RADIUS_M = 0.011
@@ -36,15 +37,18 @@ _OBJECT_FRICTION = (1.2, 0.02, 0.001)   # the finger pads' rubber on a hard plas
 _OBJECT_SOLREF = (0.008, 1.0)
 _OBJECT_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
 
-# Placement ranges [m, rad], chosen so that the markers stay inside the arms' reach at their
-# height with the feet planted: at 45 mm the left pinch point reaches x = 0.23 m only for
-# y >= 0.026 m and x = 0.24 m only for y >= 0.039 m (a slider-stroke boundary), so the ranges are
-# boxes inside that curved band, with a few millimetres of margin.
+# Placement boxes [m, rad] around the arms' floor-level reach at the stance. The reach at marker
+# height is a curved band (at 47 mm the left pinch point reaches x = 0.21 m only for y in
+# 0.01-0.06 m, x = 0.24 m for y >= 0.04 m), so draws from these boxes are kept only when every
+# grasp point, moved by +-REACH_MARGIN_M in x and y, and its pre-grasp point are reachable by the
+# closed-form IK with the feet planted (`random_placement`).
 _RANGES = {
-    "grasp": dict(x=(0.19, 0.23), y=(0.035, 0.10), yaw=(-0.5, 0.5)),
-    "lift": dict(x=(0.20, 0.225), y=(-0.015, 0.015), yaw=(-0.15, 0.15)),
-    "handover": dict(x=(0.20, 0.235), y=(0.055, 0.09), yaw=(-0.3, 0.3)),
+    "grasp": dict(x=(0.20, 0.26), y=(0.0, 0.15), yaw=(-0.5, 0.5)),
+    "lift": dict(x=(0.20, 0.25), y=(-0.02, 0.02), yaw=(-0.15, 0.15)),
+    "handover": dict(x=(0.20, 0.26), y=(0.03, 0.10), yaw=(-0.3, 0.3)),
 }
+REACH_MARGIN_M = 0.006
+PREGRASP_HEIGHT_M = 0.04
 
 
 @dataclass(frozen=True)
@@ -142,24 +146,56 @@ def add_task_object(spec: mujoco.MjSpec, task: str, placement: Placement) -> Sce
     return SceneObject(task, name, markers, offsets, float(mass))
 
 
-def random_placement(task: str, rng: np.random.Generator) -> Placement:
-    """A placement drawn uniformly from the task's range in front of the planted robot."""
-    rg = _RANGES[_check_task(task)]
-    return Placement(float(rng.uniform(*rg["x"])), float(rng.uniform(*rg["y"])),
-                     float(rng.uniform(*rg["yaw"])))
+def _marker_points(task: str, p: Placement) -> list[np.ndarray]:
+    """World marker centres of the task object at placement p (before it moves)."""
+    c, s_ = math.cos(p.yaw_rad), math.sin(p.yaw_rad)
+    offsets = {"grasp": [(0.0, 0.0, MARKER_HEIGHT_M)],
+               "lift": [(0.0, 0.05, BOX_MARKER_HEIGHT_M), (0.0, -0.05, BOX_MARKER_HEIGHT_M)],
+               "handover": [(0.0, 0.03, MARKER_HEIGHT_M)]}[task]   # the right one is re-grasped in the air
+    return [np.array([p.x_m + c * ox - s_ * oy, p.y_m + s_ * ox + c * oy, oz])
+            for ox, oy, oz in offsets]
 
 
-def fixed_placements(task: str, n: int = 8) -> list[Placement]:
-    """n placements spread over the task's range (a 2 x n/2 grid in x, y; yaw alternating),
-    the "fixed basket placements" of the paper's depth-noise protocol."""
+def placement_reachable(robot, task: str, p: Placement, q=None) -> bool:
+    """Are all of the placement's floor grasp points (+- REACH_MARGIN_M) and pre-grasp points
+    reachable from the standing stance? grasp: the arm on the object's side; lift: left arm on
+    the left handle, right on the right; handover: the left arm on the left marker."""
+    from .ik import solve_analytic
+
+    q = robot.standing_configuration() if q is None else q
+    pts = _marker_points(_check_task(task), p)
+    sides = {"grasp": ["left" if p.y_m >= 0 else "right"], "lift": ["left", "right"],
+             "handover": ["left"]}[task]
+    d = REACH_MARGIN_M
+    for side, g in zip(sides, pts):
+        probes = [g + np.array(o) for o in ((0, 0, 0), (d, 0, 0), (-d, 0, 0), (0, d, 0), (0, -d, 0),
+                                            (0, 0, PREGRASP_HEIGHT_M))]
+        if not all(solve_analytic(robot, t, side, q=q) for t in probes):
+            return False
+    return True
+
+
+def random_placement(task: str, rng: np.random.Generator, robot=None,
+                     max_draws: int = 2000) -> Placement:
+    """A placement drawn uniformly from the task's box; with `robot`, redrawn until
+    `placement_reachable` (no locomotion exists to walk to an object out of reach)."""
     rg = _RANGES[_check_task(task)]
-    if n < 2 or n % 2:
-        raise ValueError(f"n must be an even number >= 2, got {n}")
-    xs = np.linspace(*rg["x"], 2)
-    ys = np.linspace(*rg["y"], n // 2)
-    yaws = (rg["yaw"][0] / 2, rg["yaw"][1] / 2)
-    return [Placement(float(x), float(y), float(yaws[(i + j) % 2]))
-            for i, x in enumerate(xs) for j, y in enumerate(ys)]
+    q = robot.standing_configuration() if robot is not None else None
+    for _ in range(max_draws):
+        p = Placement(float(rng.uniform(*rg["x"])), float(rng.uniform(*rg["y"])),
+                      float(rng.uniform(*rg["yaw"])))
+        if robot is None or placement_reachable(robot, task, p, q):
+            return p
+    raise RuntimeError(f"no reachable {task} placement in {max_draws} draws from {rg}")
+
+
+def fixed_placements(robot, task: str, n: int = 8, seed: int = 2024) -> list[Placement]:
+    """n reachable placements from a fixed seed: the "fixed basket placements" of the paper's
+    depth-noise protocol."""
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    rng = np.random.default_rng(seed)
+    return [random_placement(task, rng, robot) for _ in range(n)]
 
 
 def marker_world_positions(model: mujoco.MjModel, data: mujoco.MjData, obj: SceneObject

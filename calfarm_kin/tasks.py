@@ -587,7 +587,9 @@ def _handover_skill(w: _World, report: dict) -> Skill:
     cfg = w.cfg
     plan, rest = {}, {}
     left, right = [("left", 0)], [("right", 1)]
-    transfer_z = 0.12
+    # the transfer pose: object centre on the centreline at x = 0.215 m, 0.12 m up, where both
+    # arms reach (their workspaces overlap there)
+    transfer_x, transfer_z = 0.215, 0.12
 
     # Set-down: carry the object so that its centre is on the centreline, at transfer height
     carry = {}
@@ -597,7 +599,7 @@ def _handover_skill(w: _World, report: dict) -> Skill:
         p = w.pinch("left")
         half = 0.5 * (w.est_mean(0) - w.est_mean(1))  # left marker relative to the centre
         carry["from"] = p.copy()
-        carry["to"] = np.array([p[0], half[1], transfer_z])
+        carry["to"] = np.array([transfer_x, half[1], transfer_z])
 
     def setdown_tick(t):
         w.perceive()
@@ -726,7 +728,8 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
              viewer: bool = False, scene: TaskScene | None = None) -> TaskResult:
     """Run one task's skill to Done or Failed on the simulated robot and report what happened.
 
-    `placement` defaults to `random_placement(task, default_rng(seed))`; `seed` also seeds the
+    `placement` defaults to `random_placement(task, default_rng(seed), robot)` (reachable from the
+    planted stance); `seed` also seeds the
     depth noise; `scene` reuses a compiled `TaskScene` (batches). The reported `success` is ground truth: grasp and lift - the object rose at least
     delta_lift and the skill reached Done; handover - the right gripper alone held the object at
     least delta_lift up and the object ended on the right of where it started, skill Done.
@@ -735,7 +738,7 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
         raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
     cfg = config if config is not None else TaskConfig()
     rng = np.random.default_rng(seed)
-    placement = placement if placement is not None else random_placement(task, rng)
+    placement = placement if placement is not None else random_placement(task, rng, robot)
     wall0 = time.perf_counter()
     own_scene = scene is None
     scene = TaskScene(robot, task, cfg) if own_scene else scene

@@ -59,7 +59,8 @@ class RGBDSensor:
         self._rgb = np.empty((self.height, self.width, 3), np.uint8)
         self._z = np.empty((self.height, self.width), np.float32)
         extent = model.stat.extent
-        far, near = np.float32(model.vis.map.zfar * extent), np.float32(model.vis.map.znear * extent)
+        far = np.float32(model.vis.map.zfar * extent)
+        near = np.float32(model.vis.map.znear * extent)
         # reversed-z perspective: metric depth = d / (z + c) (as mujoco.Renderer computes it)
         self._c = np.float32(-0.5) * (-(far + near) / (far - near)) - np.float32(0.5)
         self._d = np.float32(-0.5) * (-(np.float32(2) * far * near) / (far - near))

@@ -101,7 +101,8 @@ def add_task_object(spec: mujoco.MjSpec, task: str, placement: Placement) -> Sce
     quat = [math.cos(placement.yaw_rad / 2), 0.0, 0.0, math.sin(placement.yaw_rad / 2)]
     body = spec.worldbody.add_body(name=name, pos=[placement.x_m, placement.y_m, 0.0], quat=quat)
     body.add_freejoint(name=f"{name}_joint")
-    box, sph, cyl = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_CYLINDER
+    box, sph = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_SPHERE
+    cyl = mujoco.mjtGeom.mjGEOM_CYLINDER
 
     def geom(gname, kind, size, pos, mass, rgba=_BODY_RGBA, material=None):
         g = body.add_geom(name=f"{name}_{gname}", type=kind, size=list(size), pos=list(pos),
@@ -127,7 +128,8 @@ def add_task_object(spec: mujoco.MjSpec, task: str, placement: Placement) -> Sce
         offsets = []
         markers = []
         for tag, y in (("left", 0.05), ("right", -0.05)):
-            geom(f"{tag}_post", cyl, (0.004, (hb - 0.03) / 2, 0), (0, y, 0.03 + (hb - 0.03) / 2), 0.005)
+            geom(f"{tag}_post", cyl, (0.004, (hb - 0.03) / 2, 0),
+                 (0, y, 0.03 + (hb - 0.03) / 2), 0.005)
             geom(f"{tag}_marker", sph, (r, 0, 0), (0, y, hb), 0.01, material=mat)
             offsets.append((0.0, y, hb))
             markers.append(f"{name}_{tag}_marker")
@@ -137,7 +139,8 @@ def add_task_object(spec: mujoco.MjSpec, task: str, placement: Placement) -> Sce
         offsets = []
         markers = []
         for tag, y in (("left", 0.03), ("right", -0.03)):
-            geom(f"{tag}_post", cyl, (0.004, (h - 0.01) / 2, 0), (0, y, 0.01 + (h - 0.01) / 2), 0.004)
+            geom(f"{tag}_post", cyl, (0.004, (h - 0.01) / 2, 0),
+                 (0, y, 0.01 + (h - 0.01) / 2), 0.004)
             geom(f"{tag}_marker", sph, (r, 0, 0), (0, y, h), 0.008, material=mat)
             offsets.append((0.0, y, h))
             markers.append(f"{name}_{tag}_marker")
@@ -151,7 +154,7 @@ def _marker_points(task: str, p: Placement) -> list[np.ndarray]:
     c, s_ = math.cos(p.yaw_rad), math.sin(p.yaw_rad)
     offsets = {"grasp": [(0.0, 0.0, MARKER_HEIGHT_M)],
                "lift": [(0.0, 0.05, BOX_MARKER_HEIGHT_M), (0.0, -0.05, BOX_MARKER_HEIGHT_M)],
-               "handover": [(0.0, 0.03, MARKER_HEIGHT_M)]}[task]   # the right one is re-grasped in the air
+               "handover": [(0.0, 0.03, MARKER_HEIGHT_M)]}[task]  # right one: grasped in the air
     return [np.array([p.x_m + c * ox - s_ * oy, p.y_m + s_ * ox + c * oy, oz])
             for ox, oy, oz in offsets]
 
@@ -168,8 +171,8 @@ def placement_reachable(robot, task: str, p: Placement, q=None) -> bool:
              "handover": ["left"]}[task]
     d = REACH_MARGIN_M
     for side, g in zip(sides, pts):
-        probes = [g + np.array(o) for o in ((0, 0, 0), (d, 0, 0), (-d, 0, 0), (0, d, 0), (0, -d, 0),
-                                            (0, 0, PREGRASP_HEIGHT_M))]
+        probes = [g + np.array(o) for o in ((0, 0, 0), (d, 0, 0), (-d, 0, 0), (0, d, 0),
+                                            (0, -d, 0), (0, 0, PREGRASP_HEIGHT_M))]
         if not all(solve_analytic(robot, t, side, q=q) for t in probes):
             return False
     return True

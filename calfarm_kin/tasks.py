@@ -132,7 +132,8 @@ class TaskScene:
         self.camera_pitch_rad, self.size = cfg.camera_pitch_rad, (cfg.width, cfg.height)
         spec = build_spec(robot, head_camera_pitch_rad=cfg.camera_pitch_rad)
         spec.visual.quality.offsamples = 0   # see rgbd.py: colour and depth of the same fragment
-        self.obj: SceneObject = add_task_object(spec, task, random_placement(task, np.random.default_rng(0)))
+        default = random_placement(task, np.random.default_rng(0))   # moved by `reset`
+        self.obj: SceneObject = add_task_object(spec, task, default)
         self.sim = Simulator(robot, spec.compile())
         self.sensor = RGBDSensor(self.sim.model, HEAD_CAMERA, cfg.width, cfg.height)
         m = self.sim.model
@@ -199,7 +200,6 @@ class _World:
         self.trackers = [MarkerTracker(history=5, gate_m=0.05) for _ in range(n_markers)]
         self.est: list[np.ndarray | None] = [None] * n_markers
         self.locked = False
-        self.frame_new = [False] * n_markers
         self.errors: list[float] = []
         self.ticks = 0
 
@@ -281,7 +281,6 @@ class _World:
 
     def perceive(self) -> None:
         """Update the marker estimates from a new camera frame (every `perceive_every` ticks)."""
-        self.frame_new = [False] * len(self.trackers)
         if self.ticks % self.cfg.perceive_every:
             return
         frame = self.sensor.capture(self.d)
@@ -303,7 +302,6 @@ class _World:
             if det is None:
                 continue
             self.est[k] = det.p_world.copy()
-            self.frame_new[k] = not det.from_history
             if not det.from_history:
                 self.errors.append(float(np.linalg.norm(det.p_world - truth[k])))
 
@@ -730,7 +728,8 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
 
     `placement` defaults to `random_placement(task, default_rng(seed), robot)` (reachable from the
     planted stance); `seed` also seeds the
-    depth noise; `scene` reuses a compiled `TaskScene` (batches). The reported `success` is ground truth: grasp and lift - the object rose at least
+    depth noise; `scene` reuses a compiled `TaskScene` (batches). The reported `success` is
+    ground truth: grasp and lift - the object rose at least
     delta_lift and the skill reached Done; handover - the right gripper alone held the object at
     least delta_lift up and the object ended on the right of where it started, skill Done.
     """

@@ -11,7 +11,8 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from calfarm_kin.cli import main  # noqa: E402
-from calfarm_kin.scene import Placement, fixed_placements, placement_reachable, random_placement  # noqa: E402
+from calfarm_kin.scene import (Placement, fixed_placements, placement_reachable,  # noqa: E402
+                               random_placement)
 from calfarm_kin.skills import DONE, FAILED, RECOVER  # noqa: E402
 from calfarm_kin.tasks import TaskConfig, run_task  # noqa: E402
 

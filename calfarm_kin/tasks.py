@@ -499,11 +499,16 @@ def _raise(w: _World, sides_markers, rest: dict, name: str, height_m: float) -> 
         for side, _k in sides_markers:
             w.track(side, rest[side] + np.array([0.0, 0.0, s * height_m]))
 
+    held = _Held(3)
+
     def success(t):
-        if not all(w.opening(side) > cfg.hold_opening_m for side, _k in sides_markers):
-            return False
+        # judged once the raise is complete (mid-raise the object is not yet delta_lift up and a
+        # noisy estimate could pass early), on three consecutive ticks
+        if t < duration or not all(w.opening(side) > cfg.hold_opening_m
+                                   for side, _k in sides_markers):
+            return held(False)
         rises = [w.est_mean(k)[2] - rest[k] for _s, k in sides_markers if k in rest]
-        return bool(rises) and min(rises) >= cfg.lift_delta_m
+        return held(bool(rises) and min(rises) >= cfg.lift_delta_m)
 
     return Phase(name, success=success, timeout_s=duration + 1.5, on_tick=tick)
 

@@ -111,7 +111,7 @@ def plot(result: dict, path: Path) -> None:
     ax.errorbar(x, y, yerr=[lo, hi], fmt="o-", capsize=3,
                 label=f"ours (MuJoCo, {lv[0]['trials']} trials/level, 95 % CI)")
     px = [s * 1e3 for s in PAPER]
-    ax.vlines(px, [PAPER[s][0] * 100 for s in PAPER], [PAPER[s][1] * 100 + 0.3 for s in PAPER],
+    ax.vlines(px, [PAPER[s][0] * 100 - 1 for s in PAPER], [PAPER[s][1] * 100 + 1 for s in PAPER],
               colors="C3", lw=6, alpha=0.6, label="paper (Sec. V-E)")
     ax.set_xlabel("depth noise std [mm]")
     ax.set_ylabel("grasp success [%]")

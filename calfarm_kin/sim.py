@@ -27,7 +27,8 @@ __all__ = [
     "TIMESTEP_S", "CONTROL_HZ", "HEAD_CAMERA", "OVERVIEW_CAMERA", "FLOOR",
     "build_spec", "build_model", "export_mjcf", "Simulator", "HoldReport", "hold_configuration",
     "TrackFn", "dls_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
-    "run_stand", "run_reach", "run_hold_load", "HoldLoadResult", "VideoRecorder",
+    "run_stand", "run_reach", "run_hold_load", "hold_load_simulator", "HoldLoadResult",
+    "VideoRecorder",
     "render_head_rgbd",
 ]
 
@@ -38,11 +39,11 @@ OVERVIEW_CAMERA = "overview"
 FLOOR = "floor"
 
 # Go2 legs. Joint damping, armature, friction loss, foot friction and impratio are MuJoCo
-# Menagerie's unitree_go2 values; kp 60 N m/rad, kv 5 N m s/rad are the position gains of
-# Unitree's Go2 stand examples; torque limits are the URDF efforts (23.7 / 45.43 N m). Feet keep
-# condim 3 (Menagerie's condim 6 is for sphere feet; on the mesh feet its rolling friction makes
+# Menagerie's unitree_go2 values; kp 50 N m/rad, kd 3.5 N m s/rad are the standing gains of
+# unitree_mujoco's stand_go2 example; torque limits are the URDF efforts (23.7 / 45.43 N m).
+# Feet keep condim 3 (Menagerie's condim 6 is for sphere feet; on the mesh feet its rolling friction makes
 # the stance creep ~7 mm in 10 s).
-LEG_KP, LEG_KV = 60.0, 5.0
+LEG_KP, LEG_KV = 50.0, 3.5
 LEG_DAMPING, LEG_ARMATURE, LEG_FRICTIONLOSS = 2.0, 0.01, 0.2
 FOOT_FRICTION = (0.8, 0.02, 0.01)
 IMPRATIO = 100.0
@@ -52,7 +53,8 @@ SERVO_KP, SERVO_KV, SERVO_ARMATURE = 30.0, 0.5, 0.007
 # Gripper rack (q4): 20 N pinch force from the URDF effort; kp keeps omega * dt < 1 at 4 ms.
 GRIPPER_KP, GRIPPER_KV, GRIPPER_ARMATURE = 500.0, 5.0, 0.01
 # Slider q1: NEMA 8 lead screw, 2 mm lead. Reflected rotor inertia 2.5e-7 kg m^2 x (2 pi / 2 mm)^2
-# = 2.5 kg; the screw does not backdrive (modelled by friction loss above any payload weight);
+# = 2.5 kg; the screw does not backdrive (modelled by a friction loss of 15 N, three times the
+# weight of the 0.3 kg payload plus the arm);
 # thrust limited to the URDF effort 60 N; the stiff position loop stands for the stepper.
 SLIDER_KP, SLIDER_KV, SLIDER_ARMATURE, SLIDER_FRICTIONLOSS = 2.0e4, 450.0, 2.5, 15.0
 PAD_FRICTION = (1.2, 0.02, 0.001)   # rubber finger pads
@@ -63,10 +65,6 @@ HEAD_CAMERA_FOVY_DEG = 58.0  # assumption: a RealSense-D435-like depth field of 
 
 # ---------------------------------------------------------------------------------------------
 # the model
-
-
-def _leg_joint_names() -> list[str]:
-    return [f"{leg}_{j}_joint" for leg in LEG_PREFIXES for j in ("hip", "thigh", "calf")]
 
 
 def _arm_bodies(prefix: str) -> list[str]:
@@ -106,7 +104,8 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
     tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=256, height=256,
                            rgb1=[0.75, 0.75, 0.78], rgb2=[0.55, 0.55, 0.6])
-    spec.add_material(name="grid", texrepeat=[8, 8]).textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
+    grid = spec.add_material(name="grid", texrepeat=[8, 8])
+    grid.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
     world.add_geom(name=FLOOR, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
                    material="grid", friction=[1.0, 0.02, 0.01])
     # no shadows, no multisampling: offscreen frames on a CPU (llvmpipe) cost 14 ms instead of 120
@@ -118,7 +117,7 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
     base.add_camera(name=HEAD_CAMERA, pos=list(HEAD_CAMERA_POS_M),
                     quat=list(_camera_quat(head_camera_pitch_rad)), fovy=HEAD_CAMERA_FOVY_DEG)
 
-    for name in _leg_joint_names():
+    for name in robot.leg_joint_names():
         j = spec.joint(name)
         j.damping = [LEG_DAMPING, 0.0, 0.0]  # MuJoCo 4: polynomial, linear term first
         j.armature = LEG_ARMATURE
@@ -134,7 +133,7 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
             geom.condim = 4
             geom.priority = 1
 
-    for name in _leg_joint_names():
+    for name in robot.leg_joint_names():
         lo, hi = spec.joint(name).actfrcrange
         _position_actuator(spec, name, LEG_KP, LEG_KV, (lo, hi))
     for side in SIDES:
@@ -206,6 +205,8 @@ class Simulator:
         self.conv = ConventionMap.build(robot.model, self.model)
         self.floor_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR)
         self.foot_bodies = np.array([self._body(f"{leg}_foot") for leg in LEG_PREFIXES])
+        self._foot_index = np.full(self.model.nbody, -1)
+        self._foot_index[self.foot_bodies] = np.arange(len(self.foot_bodies))
         self.base_body = self._body("base")
         self.pinch_sites = {s: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE,
                                                  f"{side_prefix(s)}_pinch_site") for s in SIDES}
@@ -258,27 +259,29 @@ class Simulator:
 
     def feet_in_contact(self) -> np.ndarray:
         """(4,) bools: does each foot (FL, FR, RL, RR) touch the floor now."""
-        n = self.data.ncon
-        touching = np.zeros(len(self.foot_bodies), dtype=bool)
-        if n == 0:
-            return touching
-        g1 = self.data.contact.geom1[:n]
-        g2 = self.data.contact.geom2[:n]
-        other = np.where(g1 == self.floor_geom, g2, np.where(g2 == self.floor_geom, g1, -1))
-        bodies = self.model.geom_bodyid[other[other >= 0]]
-        for i, b in enumerate(self.foot_bodies):
-            touching[i] = bool(np.any(bodies == b))
-        return touching
+        return self.contacts()[0]
 
     def non_foot_contacts(self) -> list[tuple[str, str]]:
         """Body-name pairs of every contact that is not a foot on the floor."""
-        out = []
-        for c in self.data.contact[:self.data.ncon]:
-            b1, b2 = self.model.geom_bodyid[c.geom1], self.model.geom_bodyid[c.geom2]
-            if {b1, b2} & set(self.foot_bodies.tolist()) and 0 in (b1, b2):
-                continue
-            out.append((self.model.body(b1).name, self.model.body(b2).name))
-        return out
+        return self.contacts()[1]
+
+    def contacts(self) -> tuple[np.ndarray, list[tuple[str, str]]]:
+        """(feet touching the floor (4,), body-name pairs of every other contact), one pass."""
+        touching = np.zeros(len(self.foot_bodies), dtype=bool)
+        n = self.data.ncon
+        if n == 0:
+            return touching, []
+        b1 = self.model.geom_bodyid[self.data.contact.geom1[:n]]
+        b2 = self.model.geom_bodyid[self.data.contact.geom2[:n]]
+        f1, f2 = self._foot_index[b1], self._foot_index[b2]
+        on1 = (b2 == 0) & (f1 >= 0)   # body 0 is the world, which holds the floor
+        on2 = (b1 == 0) & (f2 >= 0)
+        touching[f1[on1]] = True
+        touching[f2[on2]] = True
+        rest = ~(on1 | on2)
+        others = [(self.model.body(a).name, self.model.body(b).name)
+                  for a, b in zip(b1[rest], b2[rest])] if rest.any() else []
+        return touching, others
 
 
 # ---------------------------------------------------------------------------------------------
@@ -315,8 +318,9 @@ class _StanceMonitor:
     def sample(self) -> None:
         s = self.sim
         self.samples += 1
-        self.other_contacts.update(s.non_foot_contacts())
-        self.contact_counts += s.feet_in_contact()
+        touching, others = s.contacts()
+        self.other_contacts.update(others)
+        self.contact_counts += touching
         self.base_drift = max(self.base_drift,
                               float(np.linalg.norm(s.base_position() - self.ref_base)))
         slip = np.linalg.norm((s.foot_positions() - self.ref_feet)[:, :2], axis=1)
@@ -454,10 +458,10 @@ def reach_targets(robot: Robot, q_stand, side: str) -> list[ReachTarget]:
     add("centreline", (0.05, -0.2, _yaw_onto_centreline(robot, q_stand, side, 0.05, -0.2)))
     add("forward_mid", (0.05, -0.2, 0.0))
     # the URDF's pitch range reaches 0.34 m at q3 = 0, but there the gripper is inside the thigh
-    # and trunk; with MuJoCo's convex hulls and the knees sagging under the gains, the gripper
-    # stays clear of the thigh only up to about 0.21 m (slider retracted, pitch up 34 deg, yaw
-    # 23 deg outward)
-    add("top", (0.0, -0.60, sgn * 0.40))
+    # and trunk; with MuJoCo's convex hulls and the knees sagging under the leg gains, the gripper
+    # stays clear of the thigh with some margin only up to about 0.19 m (slider retracted, pitch
+    # up 29 deg, yaw 34 deg outward)
+    add("top", (0.0, -0.50, sgn * 0.60))
     add("outward_edge", (0.03, 0.0, sgn * param("yaw_limit_rad")))
     return out
 
@@ -560,12 +564,14 @@ class _Loop:
                 time.sleep(lag)  # real time in the viewer
         self.t_render += time.perf_counter() - t1
 
-    def run(self, seconds: float, before_tick=None) -> None:
+    def alive(self) -> bool:
+        """False once the user closed the viewer window."""
+        return self.viewer is None or self.viewer.is_running()
+
+    def run(self, seconds: float) -> None:
         for _ in range(int(round(seconds * CONTROL_HZ))):
-            if self.viewer is not None and not self.viewer.is_running():
+            if not self.alive():
                 return
-            if before_tick is not None:
-                before_tick()
             self.tick()
 
     def __enter__(self):
@@ -587,7 +593,8 @@ def _result(name: str, loop: _Loop, wall_s: float, sim_s: float, t_ik: float = 0
         realtime_factor=sim_s / wall_s if wall_s > 0 else float("inf"),
         all_feet_in_contact=rep.all_feet_in_contact, base_drift_m=rep.base_drift_m,
         max_foot_slip_m=rep.max_foot_slip_m, foot_contact_fraction=rep.foot_contact_fraction,
-        max_pinch_error_m=max(errors.values()) if errors else None, pinch_errors_m=errors,
+        max_pinch_error_m=max((e for e in errors.values() if e == e), default=None)
+        if errors else None, pinch_errors_m=errors,
         time_physics_s=loop.t_physics, time_ik_s=t_ik, time_render_s=loop.t_render,
         other_contacts=[list(p) for p in rep.other_contacts])
 
@@ -607,7 +614,7 @@ def run_stand(robot: Robot, *, duration_s: float = 10.0, settle_s: float = 1.0,
         loop.run(settle_s)
         loop.monitor = _StanceMonitor(sim)
         loop.run(duration_s)
-    return _result("stand", loop, time.perf_counter() - wall0, settle_s + duration_s)
+    return _result("stand", loop, time.perf_counter() - wall0, sim.time_s)
 
 
 def _rate_limit(prev: np.ndarray, new: np.ndarray, max_delta: np.ndarray) -> np.ndarray:
@@ -638,56 +645,47 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
             schedule += [{phase: t} for t in per_side[phase]]
         elif phase == "both":
             # mirror pairs except the centreline, where the two grippers would meet
-            schedule += [{"left": a, "right": b} for a, b in zip(per_side["left"], per_side["right"])
+            schedule += [{"left": a, "right": b}
+                         for a, b in zip(per_side["left"], per_side["right"])
                          if not a.name.endswith("centreline")]
         else:
             raise ValueError(f"phase must be one of {list(SIDES) + ['both']}, got {phase!r}")
 
-    vel = np.zeros(robot.model.nv)
-    for side in SIDES:
-        for name in robot.arm_joint_names(side):
-            j = robot.joint_id(name)
-            vel[robot.model.joints[j].idx_v] = robot.model.velocityLimit[robot.model.joints[j].idx_v]
+    arm_qi = np.concatenate([robot.arm_q_indices(s) for s in SIDES])
+    arm_vi = np.concatenate([robot.arm_v_indices(s) for s in SIDES])
+    max_delta = robot.model.velocityLimit[arm_vi] / CONTROL_HZ  # per control tick
+    n_ticks = int(round(hold_s * CONTROL_HZ))
+    n_avg = max(1, int(round(average_s * CONTROL_HZ)))
     q_cmd = q_stand.copy()
     errors: dict[str, float] = {}
     t_ik = 0.0
     wall0 = time.perf_counter()
     with _Loop(sim, video, viewer) as loop:
-        dt_tick = 1.0 / CONTROL_HZ
-        max_delta = np.array([vel[robot.idx_v(n)] for s in SIDES for n in robot.arm_joint_names(s)]
-                             ) * dt_tick
-        arm_qi = np.concatenate([robot.arm_q_indices(s) for s in SIDES])
         sim.reset(q_stand)
         loop.run(settle_s)
         loop.monitor = _StanceMonitor(sim)
-        sim_time = settle_s
         for goal in schedule:
             samples = {t.name: [] for t in goal.values()}
-
-            def tick(goal=goal, samples=samples):
-                nonlocal q_cmd, t_ik
+            for k in range(n_ticks):
+                if not loop.alive():
+                    break
                 t0 = time.perf_counter()
-                q_meas = sim.q()
-                q_ik = q_meas.copy()
-                q_ik[arm_qi] = q_cmd[arm_qi]
+                q_ik = sim.q()
+                q_ik[arm_qi] = q_cmd[arm_qi]     # measured base and legs, commanded arms
                 for side, tgt in goal.items():
                     q_ik = track(robot, q_ik, tgt.point_m, side)
-                q_new = q_cmd.copy()
-                q_new[arm_qi] = _rate_limit(q_cmd[arm_qi], q_ik[arm_qi], max_delta)
-                q_cmd = q_new
+                q_cmd[arm_qi] = _rate_limit(q_cmd[arm_qi], q_ik[arm_qi], max_delta)
                 t_ik += time.perf_counter() - t0
                 sim.command(q_cmd)
-                if sim.time_s >= window_end - average_s - 1e-9:
+                loop.tick()
+                if k >= n_ticks - n_avg:
                     for side, tgt in goal.items():
-                        samples[tgt.name].append(np.linalg.norm(sim.pinch_point(side) - tgt.point_m))
-
-            window_end = sim.time_s + hold_s
-            loop.run(hold_s, tick)
-            sim_time += hold_s
+                        err = sim.pinch_point(side) - tgt.point_m
+                        samples[tgt.name].append(float(np.linalg.norm(err)))
             for name, vals in samples.items():
                 key = name if name not in errors else f"{name}_both"
                 errors[key] = float(np.mean(vals)) if vals else float("nan")
-    return _result("reach", loop, time.perf_counter() - wall0, sim_time, t_ik, errors)
+    return _result("reach", loop, time.perf_counter() - wall0, sim.time_s, t_ik, errors)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -707,49 +705,67 @@ class HoldLoadResult:
     load_slip_m: float           # movement of the object relative to the pinch point
 
 
+LOAD_BOX_HALF_M = (0.012, 0.015, 0.015)   # 24 x 30 x 30 mm, fits the 40 mm open gripper
+
+
+def hold_load_simulator(robot: Robot, load_kg: float = 0.3) -> Simulator:
+    """The robot plus a free `load` box of `load_kg` (gravity compensated until released)."""
+    if not load_kg > 0:
+        raise ValueError(f"load_kg must be > 0, got {load_kg!r}")
+    spec = build_spec(robot)
+    body = spec.worldbody.add_body(name="load", pos=[0.5, 0.0, 0.1])
+    body.add_freejoint(name="load_joint")
+    body.add_geom(name="load_box", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(LOAD_BOX_HALF_M),
+                  mass=load_kg, friction=list(PAD_FRICTION), condim=4, rgba=[0.2, 0.8, 0.3, 1])
+    body.gravcomp = 1.0
+    return Simulator(robot, spec.compile())
+
+
 def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
                   duration_s: float = 5.0, slider_m: float | None = None, grasp: bool = True,
                   sim: Simulator | None = None) -> HoldLoadResult:
     """Extend the slider, grasp a `load_kg` box, release it to gravity and watch q1 for 5 s.
 
-    The box is created floating (gravity compensated) between the open fingers, the gripper closes
-    on it with its 20 N force limit, then gravity is switched on for the box: from that instant on
-    the slider and the pads carry the load. `grasp=False` leaves the gripper open (the control
-    case: the box must fall).
+    After the stance settles the box is put, floating (gravity compensated), between the open
+    fingers at the pinch point; the gripper closes on it with its 20 N force limit, then gravity is
+    switched on for the box: from that instant the slider and the pads carry the load.
+    `grasp=False` leaves the gripper open (the control case: the box must fall). `sim` must come
+    from `hold_load_simulator` (its load mass wins over `load_kg`).
     """
     p = side_prefix(side)
-    slider_m = param("slide_stroke_m") if slider_m is None else slider_m
+    # 5 mm short of full stroke by default, so the joint limit cannot be what carries the load
+    slider_m = param("slide_stroke_m") - 0.005 if slider_m is None else slider_m
+    lo, hi = robot.arm_limits(side)
+    if not lo[0] <= slider_m <= hi[0]:
+        raise ValueError(f"slider_m must be within [{lo[0]}, {hi[0]}] m, got {slider_m!r}")
     q = robot.standing_configuration()
     q[robot.arm_q_indices(side)] = (slider_m, 0.0, 0.0)
     q_open = robot.with_gripper_opening(q, side, param("gripper_opening_max_m"))
-    box_half = np.array([0.012, 0.015, 0.015])
-    pinch = robot.pinch_point(q, side)
-
-    if sim is None:
-        spec = build_spec(robot)
-        body = spec.worldbody.add_body(name="load", pos=list(pinch))
-        body.add_freejoint(name="load_joint")
-        body.add_geom(name="load_box", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(box_half),
-                      mass=load_kg, friction=list(PAD_FRICTION), condim=4,
-                      rgba=[0.2, 0.8, 0.3, 1])
-        body.gravcomp = 1.0
-        sim = Simulator(robot, spec.compile())
+    box_half = np.asarray(LOAD_BOX_HALF_M)
+    sim = sim if sim is not None else hold_load_simulator(robot, load_kg)
     m, d = sim.model, sim.data
     load = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "load")
-    load_qadr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "load_joint")]
-    slide_qadr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{p}_arm_slide_joint")]
+    if load < 0:
+        raise ValueError("the simulator has no 'load' body; build it with hold_load_simulator()")
+    load_joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "load_joint")
+    load_qadr, load_dadr = m.jnt_qposadr[load_joint], m.jnt_dofadr[load_joint]
+    slide_qadr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
+                                                 f"{p}_arm_slide_joint")]
+    site = sim.pinch_sites[side]
 
     m.body_gravcomp[load] = 1.0
     sim.reset(q_open)
-    d.qpos[load_qadr:load_qadr + 3] = pinch
-    d.qpos[load_qadr + 3:load_qadr + 7] = (1, 0, 0, 0)
+    sim.step(int(round(0.5 / m.opt.timestep)))   # the stance settles with the gripper open
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, d.site_xmat[site])
+    d.qpos[load_qadr:load_qadr + 3] = d.site_xpos[site]
+    d.qpos[load_qadr + 3:load_qadr + 7] = quat
+    d.qvel[load_dadr:load_dadr + 6] = 0.0
     mujoco.mj_forward(m, d)
-    sim.step(int(0.5 / m.opt.timestep))          # stand settles with the gripper open
     sim.command(q if grasp else q_open)          # close (target 0: squeeze at the force limit)
-    sim.step(int(0.5 / m.opt.timestep))
+    sim.step(int(round(0.5 / m.opt.timestep)))
     m.body_gravcomp[load] = 0.0                  # the load now hangs on the pads and the slider
     q1_start = float(d.qpos[slide_qadr])
-    site = sim.pinch_sites[side]
 
     def rel_load():
         rot = d.site_xmat[site].reshape(3, 3)
@@ -763,6 +779,7 @@ def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
         slip = max(slip, float(np.linalg.norm(rel_load() - rel0)))
     held = bool(np.all(np.abs(rel_load()) < box_half + 0.005))
     m.body_gravcomp[load] = 1.0
-    return HoldLoadResult(load_kg=load_kg, duration_s=duration_s, slider_target_m=slider_m,
+    return HoldLoadResult(load_kg=float(m.body_mass[load]), duration_s=duration_s,
+                          slider_target_m=slider_m,
                           slider_sag_m=sag, slider_offset_m=float(d.qpos[slide_qadr]) - slider_m,
                           load_held=held, load_slip_m=slip)

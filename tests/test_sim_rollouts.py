@@ -34,7 +34,7 @@ def test_hold_configuration_reports_a_lifted_foot(robot, simulator):
     good = sim.hold_configuration(robot, q, 1.0, sim=simulator)
     assert good.all_feet_in_contact and good.base_drift_m < 5e-3
     q_bad = q.copy()
-    q_bad[robot.idx_q("FL_thigh_joint")] = 0.0   # swing the front-left foot forward and up
+    q_bad[robot.idx_q("FL_calf_joint")] = -2.4   # tuck the front-left foot up
     bad = sim.hold_configuration(robot, q_bad, 1.0, sim=simulator)
     assert not bad.all_feet_in_contact        # the trunk tips over the short leg; a foot lifts
     assert min(bad.foot_contact_fraction) < 0.5 and bad.base_tilt_rad > 0.05
@@ -63,11 +63,12 @@ def test_dls_track_step_converges_and_respects_limits(robot, q_stand):
 
 def test_reach_set_covers_floor_centreline_and_edges(robot, q_stand):
     for side in ("left", "right"):
-        targets = {t.name.split("_", 1)[1]: t.point_m for t in sim.reach_targets(robot, q_stand, side)}
+        targets = {t.name.split("_", 1)[1]: t.point_m
+                   for t in sim.reach_targets(robot, q_stand, side)}
         assert 0.01 <= targets["floor_front"][2] <= 0.05
         assert 0.01 <= targets["floor_inboard"][2] <= 0.05
         assert abs(targets["centreline"][1]) < 1e-9
-        assert targets["top"][2] > 0.2
+        assert targets["top"][2] > 0.18
         assert abs(targets["outward_edge"][1]) > 0.25
 
 
@@ -98,6 +99,19 @@ def test_slider_holds_a_300g_load_for_5s(robot):
 def test_open_gripper_drops_the_load(robot):
     res = sim.run_hold_load(robot, load_kg=0.3, duration_s=0.5, grasp=False)
     assert not res.load_held
+
+
+def test_a_backdrivable_slider_would_sag(robot):
+    """Control case for the sag metric: a soft, frictionless slider loop lets the load pull q1."""
+    import mujoco
+
+    s = sim.hold_load_simulator(robot, 0.3)
+    m = s.model
+    a = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, "FL_arm_slide")
+    m.actuator_gainprm[a, 0], m.actuator_biasprm[a, 1] = 300.0, -300.0   # N/m instead of 2e4
+    m.dof_frictionloss[m.jnt_dofadr[m.actuator_trnid[a, 0]]] = 0.0
+    res = sim.run_hold_load(robot, slider_m=0.08, duration_s=1.0, sim=s)
+    assert res.load_held and res.slider_sag_m > 1e-3
 
 
 def test_simulate_cli_writes_the_metrics_json(tmp_path, capsys):
@@ -167,3 +181,34 @@ def test_video_and_head_rgbd_render_offscreen(tmp_path):
     r = json.loads(out.strip().splitlines()[-1])
     assert r["rgb_shape"] == [120, 160, 3] and r["rgb_std"] > 5
     assert r["depth_bottom"] == pytest.approx(r["expected"], rel=0.03)
+
+
+class _FakeViewer:
+    """Stands in for MuJoCo's passive viewer handle (no display here): closes after n syncs."""
+
+    def __init__(self, n_open: int):
+        self.syncs, self.n_open, self.closed = 0, n_open, False
+
+    def sync(self):
+        self.syncs += 1
+
+    def is_running(self):
+        return self.syncs < self.n_open
+
+    def close(self):
+        self.closed = True
+
+
+def test_viewer_loop_syncs_paces_and_stops_when_closed(robot, simulator, monkeypatch):
+    import time
+
+    import mujoco.viewer
+
+    fake = _FakeViewer(n_open=10)
+    monkeypatch.setattr(mujoco.viewer, "launch_passive", lambda m, d: fake)
+    t0 = time.perf_counter()
+    res = sim.run_stand(robot, duration_s=5.0, settle_s=0.1, viewer=True, sim=simulator)
+    wall = time.perf_counter() - t0
+    assert fake.syncs == 10 and fake.closed       # stopped at the 10th tick, window released
+    assert 0.2 * 0.9 - 0.05 < wall < 2.0          # paced to real time: 10 ticks of 20 ms
+    assert res.sim_time_s == pytest.approx(10 / sim.CONTROL_HZ)  # what was simulated, not asked

@@ -1,4 +1,4 @@
-"""Property tests over random targets and starts: the solvers' promises hold for any finite input."""
+"""Property tests over random targets and starts: the solvers' promises hold for any input."""
 
 import numpy as np
 from hypothesis import HealthCheck, given, settings
@@ -77,6 +77,8 @@ def test_qp_limits_monotone_and_success_iff_reachable(robot, q_stand, side, tf, 
     d, _ = ik.workspace_distance(robot, t, side, q)
     if r.success:
         assert d <= ik.DEFAULT_TOL_M + 1e-9
+    if ik.solve_analytic(robot, t, side, q):         # no closed-form help: the QP itself gets it
+        assert r.success and r.polish == ""
     assert r.residual_m >= d - 1e-9
 
 

@@ -14,18 +14,18 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Callable
 
-from .mjconv import ConventionMap  # noqa: I001 - first: it picks MUJOCO_GL before mujoco loads
 import mujoco
 import numpy as np
 
 from .design import SIDES, param, side_prefix
+from .mjconv import ConventionMap
 from .model import LEG_PREFIXES, Robot
 from .urdf import ARM_LINK_SUFFIXES, urdf_for_mujoco
 
 __all__ = [
     "TIMESTEP_S", "CONTROL_HZ", "HEAD_CAMERA", "OVERVIEW_CAMERA", "FLOOR",
     "build_spec", "build_model", "export_mjcf", "Simulator", "HoldReport", "hold_configuration",
-    "TrackFn", "ik_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
+    "StanceMonitor", "TrackFn", "ik_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
     "run_stand", "run_reach", "run_hold_load", "hold_load_simulator", "HoldLoadResult",
     "VideoRecorder",
     "render_head_rgbd",
@@ -318,7 +318,7 @@ class HoldReport:
     other_contacts: list = field(default_factory=list)  # body pairs touching besides feet-floor
 
 
-class _StanceMonitor:
+class StanceMonitor:
     """Records feet contact, base drift and foot slip from a reference instant on."""
 
     def __init__(self, sim: Simulator):
@@ -370,7 +370,7 @@ def hold_configuration(robot: Robot, q, duration_s: float = 3.0, *, settle_s: fl
     sim.reset(q0)
     sim.command(q, sim.leg_feedforward(q) if feedforward else None)
     sim.step(int(round(settle_s / sim.model.opt.timestep)))
-    mon = _StanceMonitor(sim)
+    mon = StanceMonitor(sim)
     for _ in range(int(round(duration_s / sim.model.opt.timestep))):
         sim.step()
         mon.sample()
@@ -539,7 +539,7 @@ class _Loop:
 
             self.viewer = mujoco.viewer.launch_passive(sim.model, sim.data)
         self.t_physics = self.t_render = 0.0
-        self.monitor: _StanceMonitor | None = None
+        self.monitor: StanceMonitor | None = None
 
     def tick(self) -> None:
         t0 = time.perf_counter()
@@ -605,7 +605,7 @@ def run_stand(robot: Robot, *, duration_s: float = 10.0, settle_s: float = 1.0,
         sim.reset(q0)
         sim.command(q, sim.leg_feedforward(q))
         loop.run(settle_s)
-        loop.monitor = _StanceMonitor(sim)
+        loop.monitor = StanceMonitor(sim)
         loop.run(duration_s)
     return _result("stand", loop, time.perf_counter() - wall0, sim.time_s)
 
@@ -657,7 +657,7 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
         sim.reset(q_stand)
         sim.command(q_stand, sim.leg_feedforward(q_stand))
         loop.run(settle_s)
-        loop.monitor = _StanceMonitor(sim)
+        loop.monitor = StanceMonitor(sim)
         for goal in schedule:
             samples = {t.name: [] for t in goal.values()}
             for k in range(n_ticks):

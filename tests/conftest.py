@@ -1,3 +1,8 @@
+import os
+
+# before anything imports MuJoCo: headless rendering for every test module, whatever runs first
+os.environ.setdefault("MUJOCO_GL", "egl")
+
 import warnings
 
 import pytest

@@ -223,7 +223,6 @@ class _World:
     # -- stance monitoring (sampled every control tick after the settle) --------------------
 
     def _settle(self) -> None:
-        self.sim.command(self.q_cmd, self.sim.leg_feedforward(self.q_stand))  # legs carry the weight
         for _ in range(int(round(self.cfg.settle_s / self.dt))):
             self._advance()
         self.monitor = StanceMonitor(self.sim)

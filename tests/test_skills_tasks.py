@@ -96,7 +96,6 @@ def test_depth_noise_study_small(robot):
     assert lv[0.0]["trials"] == lv[0.030]["trials"] == 4
     assert lv[0.0]["rate"] == 1.0                      # noise-free: every fixed placement works
     assert 0.0 <= lv[0.030]["rate"] <= 1.0
-    # 30 mm depth noise must show in the grasp-point estimate (measured 2.5x-5x on 4 trials)
-    assert lv[0.030]["median_pg_error_m"] > 2 * lv[0.0]["median_pg_error_m"]
+    assert lv[0.030]["median_pg_error_m"] > 3 * lv[0.0]["median_pg_error_m"]
     lo, hi = study.wilson(3, 4)
     assert lo < 0.75 < hi

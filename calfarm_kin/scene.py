@@ -115,6 +115,18 @@ def add_task_object(spec: mujoco.MjSpec, task: str, placement: Placement) -> Sce
         return g
 
     r, h = MARKER_RADIUS_M, MARKER_HEIGHT_M
+
+    def two_posts(y, foot_z, top_z, post_kg, marker_kg):
+        """Markers on posts at +-y (left, right): the box's handles, the bar's two ends."""
+        offsets, markers = [], []
+        for tag, yy in (("left", y), ("right", -y)):
+            geom(f"{tag}_post", cyl, (0.004, (top_z - foot_z) / 2, 0),
+                 (0, yy, foot_z + (top_z - foot_z) / 2), post_kg)
+            geom(f"{tag}_marker", sph, (r, 0, 0), (0, yy, top_z), marker_kg, material=mat)
+            offsets.append((0.0, yy, top_z))
+            markers.append(f"{name}_{tag}_marker")
+        return tuple(offsets), tuple(markers)
+
     if task == "grasp":
         geom("plate", box, (0.016, 0.016, 0.005), (0, 0, 0.005), 0.03)
         geom("post", cyl, (0.004, (h - 0.01) / 2, 0), (0, 0, 0.01 + (h - 0.01) / 2), 0.005)
@@ -122,29 +134,11 @@ def add_task_object(spec: mujoco.MjSpec, task: str, placement: Placement) -> Sce
         offsets = ((0.0, 0.0, h),)
         markers = (f"{name}_marker",)
     elif task == "lift":
-        hb = BOX_MARKER_HEIGHT_M
-        half_y = 0.06
-        geom("shell", box, (0.025, half_y, 0.015), (0, 0, 0.015), 0.08)
-        offsets = []
-        markers = []
-        for tag, y in (("left", 0.05), ("right", -0.05)):
-            geom(f"{tag}_post", cyl, (0.004, (hb - 0.03) / 2, 0),
-                 (0, y, 0.03 + (hb - 0.03) / 2), 0.005)
-            geom(f"{tag}_marker", sph, (r, 0, 0), (0, y, hb), 0.01, material=mat)
-            offsets.append((0.0, y, hb))
-            markers.append(f"{name}_{tag}_marker")
-        offsets, markers = tuple(offsets), tuple(markers)
+        geom("shell", box, (0.025, 0.06, 0.015), (0, 0, 0.015), 0.08)
+        offsets, markers = two_posts(0.05, 0.03, BOX_MARKER_HEIGHT_M, 0.005, 0.01)
     else:
         geom("plate", box, (0.012, 0.045, 0.005), (0, 0, 0.005), 0.03)
-        offsets = []
-        markers = []
-        for tag, y in (("left", 0.03), ("right", -0.03)):
-            geom(f"{tag}_post", cyl, (0.004, (h - 0.01) / 2, 0),
-                 (0, y, 0.01 + (h - 0.01) / 2), 0.004)
-            geom(f"{tag}_marker", sph, (r, 0, 0), (0, y, h), 0.008, material=mat)
-            offsets.append((0.0, y, h))
-            markers.append(f"{name}_{tag}_marker")
-        offsets, markers = tuple(offsets), tuple(markers)
+        offsets, markers = two_posts(0.03, 0.01, h, 0.004, 0.008)
     mass = sum(g.mass for g in spec.geoms if g.parent.name == name)
     return SceneObject(task, name, markers, offsets, float(mass))
 

@@ -25,7 +25,7 @@ from .urdf import ARM_LINK_SUFFIXES, urdf_for_mujoco
 __all__ = [
     "TIMESTEP_S", "CONTROL_HZ", "HEAD_CAMERA", "OVERVIEW_CAMERA", "FLOOR",
     "build_spec", "build_model", "export_mjcf", "Simulator", "HoldReport", "hold_configuration",
-    "StanceMonitor", "TrackFn", "ik_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
+    "StanceMonitor", "sync_viewer", "TrackFn", "ik_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
     "run_stand", "run_reach", "run_hold_load", "hold_load_simulator", "HoldLoadResult",
     "VideoRecorder",
     "render_head_rgbd",
@@ -526,6 +526,14 @@ def render_head_rgbd(sim: Simulator, width: int = 320, height: int = 240
     return rgb, depth
 
 
+def sync_viewer(viewer, sim_time_s: float, wall0_s: float) -> None:
+    """Draw the passive viewer and hold the simulation to real time (wall clock from wall0_s)."""
+    viewer.sync()
+    lag = sim_time_s - (time.perf_counter() - wall0_s)
+    if lag > 0:
+        time.sleep(lag)
+
+
 class _Loop:
     """Steps the simulator at the control rate with optional video / viewer and time accounting."""
 
@@ -551,10 +559,7 @@ class _Loop:
         if self.video is not None:
             self.video.maybe_capture()
         if self.viewer is not None:
-            self.viewer.sync()
-            lag = self.sim.time_s - (time.perf_counter() - self._wall0)
-            if lag > 0:
-                time.sleep(lag)  # real time in the viewer
+            sync_viewer(self.viewer, self.sim.time_s, self._wall0)
         self.t_render += time.perf_counter() - t1
 
     def alive(self) -> bool:

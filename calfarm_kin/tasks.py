@@ -31,7 +31,7 @@ from .perception import MarkerTracker, detect_markers
 from .rgbd import RGBDSensor
 from .scene import (TASKS, Placement, SceneObject, add_task_object, marker_world_positions,
                     random_placement)
-from .sim import StanceMonitor
+from .sim import StanceMonitor, sync_viewer
 from .skills import DONE, FAILED, RECOVER, Phase, Skill, SkillRunner
 
 __all__ = ["TaskConfig", "TaskResult", "TaskScene", "run_task", "run_random_trials", "TASKS"]
@@ -252,10 +252,7 @@ class _World:
         if self.video is not None:
             self.video.maybe_capture()
         if self.viewer is not None:
-            self.viewer.sync()
-            lag = self.sim.time_s - (time.perf_counter() - self._wall0)
-            if lag > 0:
-                time.sleep(lag)
+            sync_viewer(self.viewer, self.sim.time_s, self._wall0)
 
     def step(self) -> None:
         """One control tick: perception (every few ticks), commands, physics, monitoring."""

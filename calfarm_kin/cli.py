@@ -351,7 +351,9 @@ _COMMANDS = [_add_info, _add_urdf, _add_workspace, _add_view, _add_sim, _add_sim
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="calfarm", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="calfarm", description="calfarm-kin: kinematics, IK, whole-body control and MuJoCo "
+        "tools for a Unitree Go2 with calf-integrated arms.")
     sub = parser.add_subparsers(dest="command", required=True)
     for add in _COMMANDS:
         add(sub)

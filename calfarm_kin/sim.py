@@ -251,6 +251,12 @@ class Simulator:
             tau = np.clip(tau_ff, -self.robot.model.effortLimit, self.robot.model.effortLimit)
             self.data.qfrc_applied[:] = self.conv.joint_torque_to_qfrc(tau)
 
+    def place(self, q_start, q_hold=None, feedforward: bool = True) -> None:
+        """Reset to q_start and hold q_hold (default q_start), legs with the stance feed-forward."""
+        q_hold = q_start if q_hold is None else q_hold
+        self.reset(q_start)
+        self.command(q_hold, self.leg_feedforward(q_hold) if feedforward else None)
+
     def leg_feedforward(self, q) -> np.ndarray:
         """Static stance torques of the 12 leg joints at q (zero elsewhere), Pinocchio order."""
         from .statics import stance_statics
@@ -367,8 +373,7 @@ def hold_configuration(robot: Robot, q, duration_s: float = 3.0, *, settle_s: fl
     sim = sim if sim is not None else Simulator(robot)
     q0 = robot.check_q(q).copy()
     q0[2] += lift_m
-    sim.reset(q0)
-    sim.command(q, sim.leg_feedforward(q) if feedforward else None)
+    sim.place(q0, q, feedforward)
     sim.step(int(round(settle_s / sim.model.opt.timestep)))
     mon = StanceMonitor(sim)
     for _ in range(int(round(duration_s / sim.model.opt.timestep))):
@@ -566,6 +571,11 @@ class _Loop:
         """False once the user closed the viewer window."""
         return self.viewer is None or self.viewer.is_running()
 
+    def settle(self, seconds: float) -> None:
+        """Let the robot land for `seconds`, then measure the stance from here on."""
+        self.run(seconds)
+        self.monitor = StanceMonitor(self.sim)
+
     def run(self, seconds: float) -> None:
         for _ in range(int(round(seconds * CONTROL_HZ))):
             if not self.alive():
@@ -607,10 +617,8 @@ def run_stand(robot: Robot, *, duration_s: float = 10.0, settle_s: float = 1.0,
     q0[2] += lift_m
     wall0 = time.perf_counter()
     with _Loop(sim, video, viewer) as loop:
-        sim.reset(q0)
-        sim.command(q, sim.leg_feedforward(q))
-        loop.run(settle_s)
-        loop.monitor = StanceMonitor(sim)
+        sim.place(q0, q)
+        loop.settle(settle_s)
         loop.run(duration_s)
     return _result("stand", loop, time.perf_counter() - wall0, sim.time_s)
 
@@ -659,10 +667,8 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
     t_ik = 0.0
     wall0 = time.perf_counter()
     with _Loop(sim, video, viewer) as loop:
-        sim.reset(q_stand)
-        sim.command(q_stand, sim.leg_feedforward(q_stand))
-        loop.run(settle_s)
-        loop.monitor = StanceMonitor(sim)
+        sim.place(q_stand)
+        loop.settle(settle_s)
         for goal in schedule:
             samples = {t.name: [] for t in goal.values()}
             for k in range(n_ticks):

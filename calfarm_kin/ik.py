@@ -430,20 +430,7 @@ def _dls_run(sc, q0, g, lam2, max_step, tol, max_iters, lo, hi):
             best_q, best_r = (q1, q2, q3), r
         if r <= tol:
             return best_q, best_r, it - 1
-        a0, a1, a2 = j1
-        b0, b1, b2 = j2
-        c0, c1, c2 = j3
-        y0, y1, y2 = _solve_sym3(a0 * a0 + b0 * b0 + c0 * c0 + lam2, a0 * a1 + b0 * b1 + c0 * c1,
-                                 a0 * a2 + b0 * b2 + c0 * c2, a1 * a1 + b1 * b1 + c1 * c1 + lam2,
-                                 a1 * a2 + b1 * b2 + c1 * c2, a2 * a2 + b2 * b2 + c2 * c2 + lam2,
-                                 e0, e1, e2)
-        d1 = a0 * y0 + a1 * y1 + a2 * y2
-        d2 = b0 * y0 + b1 * y1 + b2 * y2
-        d3 = c0 * y0 + c1 * y1 + c2 * y2
-        if ((d1 < 0.0 and q1 <= lo1) or (d1 > 0.0 and q1 >= hi1) or (d2 < 0.0 and q2 <= lo2)
-                or (d2 > 0.0 and q2 >= hi2) or (d3 < 0.0 and q3 <= lo3)
-                or (d3 > 0.0 and q3 >= hi3)):
-            d1, d2, d3 = _dls_step(j1, j2, j3, e0, e1, e2, lam2, (q1, q2, q3), lo, hi)
+        d1, d2, d3 = _dls_step(j1, j2, j3, e0, e1, e2, lam2, (q1, q2, q3), lo, hi)
         big = max(abs(d1), abs(d2), abs(d3))
         if big < 1e-12:
             break

@@ -124,7 +124,8 @@ def _cmd_view(args) -> int:
     import numpy as np
 
     from .model import load_robot
-    from .viz import Viewer, ViewerServerError, load_configuration, load_trajectory, track_target
+    from .ik import solve_dls
+    from .viz import Viewer, ViewerServerError, load_configuration, load_trajectory
 
     robot = load_robot()
     q = load_configuration(args.q, robot) if args.q else robot.standing_configuration()
@@ -152,11 +153,11 @@ def _cmd_view(args) -> int:
             side = args.side or min(("left", "right"), key=lambda s: np.linalg.norm(
                 robot.arm_base_point(q, s) - target))
             viewer.add_target("goal", target)
-            for _ in range(60):
-                q = track_target(robot, q, target, side)
+            res = solve_dls(robot, target, side, q=q, mode="reach")  # multi-start + polish
+            q = res.q
             viewer.display(q)
-            err_mm = 1e3 * np.linalg.norm(robot.pinch_point(q, side) - target)
-            verdict = "reached" if err_mm < 1.0 else "best effort, not reachable"
+            err_mm = 1e3 * res.residual_m
+            verdict = "reached" if res.success else "best effort, not reachable"
             print(f"target: {side} pinch point {err_mm:.2f} mm from it ({verdict})")
         if traj is not None:
             frames = viewer.animate(traj, fps=args.fps)

@@ -26,7 +26,7 @@ from .model import Robot, check_side
 
 __all__ = [
     "IKResult", "BatchIKResult", "BimanualResult", "solve_dls", "solve_qp", "solve_analytic",
-    "solve_dls_batch", "solve_bimanual", "workspace_distance", "DEFAULT_TOL_M",
+    "solve_dls_batch", "solve_bimanual", "workspace_distance", "track_step", "DEFAULT_TOL_M",
 ]
 
 DEFAULT_TOL_M = 1e-4
@@ -594,6 +594,12 @@ def solve_dls(robot: Robot, target, side: str, q=None, mode: str = "reach",
             best_q, best_r, how = _final_polish(sc, g, start, best_q, best_r, lo, hi)
     return _result(q, idx, best_q, best_r, tol_m, iters, side, "dls-" + mode, start_r, starts,
                    how)
+
+
+def track_step(robot: Robot, q, target, side: str) -> np.ndarray:
+    """One tick of the paper's closed-loop tracking: `q` with `side`'s arm moved by track-mode DLS
+    from where it is (the signature control loops, the sim and the viewer pass around)."""
+    return solve_dls(robot, target, side, q=q, mode="track").q
 
 
 def _final_polish(sc, g, start, best_q, best_r, lo, hi):

@@ -55,10 +55,6 @@ class PinholeCamera:
         """(cx, cy) in pixel-index coordinates (pixel i spans [i - 0.5, i + 0.5])."""
         return (self.width - 1) / 2.0, (self.height - 1) / 2.0
 
-    def intrinsic_matrix(self) -> np.ndarray:
-        cx, cy = self.principal_point
-        return np.array([[self.f_px, 0.0, cx], [0.0, self.f_px, cy], [0.0, 0.0, 1.0]])
-
     @classmethod
     def from_mujoco(cls, model, data, camera: str | int, width: int, height: int) -> "PinholeCamera":
         """The camera `camera` of a MuJoCo model at the pose in `data` (after mj_forward)."""

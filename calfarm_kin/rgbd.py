@@ -78,9 +78,7 @@ class RGBDSensor:
         depth = self._d / (np.flipud(self._z).astype(np.float64) + self._c)
         if self.depth_noise_m > 0:
             depth = add_depth_noise(depth, self.depth_noise_m, self.rng)
-        cam = PinholeCamera(self.width, self.height, float(self.model.cam_fovy[self.cam_id]),
-                            data.cam_xpos[self.cam_id].copy(),
-                            data.cam_xmat[self.cam_id].reshape(3, 3).copy())
+        cam = PinholeCamera.from_mujoco(self.model, data, self.cam_id, self.width, self.height)
         self.frames += 1
         return RGBDFrame(rgb, depth, cam, float(data.time))
 

@@ -19,13 +19,14 @@ import numpy as np
 
 from .design import SIDES, param, side_prefix
 from .mjconv import ConventionMap
+from .kinematics import ArmChain, arm_chain
 from .model import LEG_PREFIXES, Robot
 from .urdf import ARM_LINK_SUFFIXES, urdf_for_mujoco
 
 __all__ = [
     "TIMESTEP_S", "CONTROL_HZ", "HEAD_CAMERA", "OVERVIEW_CAMERA", "FLOOR",
     "build_spec", "build_model", "export_mjcf", "Simulator", "HoldReport", "hold_configuration",
-    "StanceMonitor", "sync_viewer", "TrackFn", "ik_track_step", "ReachTarget", "reach_targets", "ScenarioResult",
+    "StanceMonitor", "sync_viewer", "TrackFn", "ReachTarget", "reach_targets", "ScenarioResult",
     "run_stand", "run_reach", "run_hold_load", "hold_load_simulator", "HoldLoadResult",
     "VideoRecorder",
     "render_head_rgbd",
@@ -389,13 +390,6 @@ def hold_configuration(robot: Robot, q, duration_s: float = 3.0, *, settle_s: fl
 TrackFn = Callable[[Robot, np.ndarray, np.ndarray, str], np.ndarray]
 
 
-def ik_track_step(robot: Robot, q, target, side: str) -> np.ndarray:
-    """One control tick of the paper's closed-loop tracking: track-mode DLS from the current q."""
-    from .ik import solve_dls
-
-    return solve_dls(robot, target, side, q=q, mode="track").q
-
-
 @dataclass(frozen=True)
 class ReachTarget:
     """A pinch-point target in the world, with the name of what it exercises."""
@@ -405,23 +399,16 @@ class ReachTarget:
     point_m: np.ndarray
 
 
-def _fk_pinch(robot: Robot, q_stand, side: str, arm_q) -> np.ndarray:
-    q = np.array(q_stand, dtype=float)
-    q[robot.arm_q_indices(side)] = arm_q
-    return robot.pinch_point(q, side)
-
-
-def _yaw_onto_centreline(robot: Robot, q_stand, side: str, q1: float, q2: float) -> float:
+def _yaw_onto_centreline(chain: ArmChain, q1: float, q2: float) -> float:
     """The inboard yaw q3 that puts the pinch point on y = 0 (bisection; y is monotonic)."""
-    inward = -1.0 if side == "left" else 1.0
-    a, b = 0.0, inward * param("yaw_limit_rad")
-    ya = _fk_pinch(robot, q_stand, side, (q1, q2, a))[1]
-    yb = _fk_pinch(robot, q_stand, side, (q1, q2, b))[1]
+    a, b = 0.0, chain.lower[2] if chain.side == "left" else chain.upper[2]
+    y = lambda q3: float(chain.fk((q1, q2, q3))[0, 1])  # noqa: E731
+    ya, yb = y(a), y(b)
     if ya * yb > 0:
-        raise ValueError(f"the {side} arm cannot reach y = 0 at q1={q1}, q2={q2}")
+        raise ValueError(f"the {chain.side} arm cannot reach y = 0 at q1={q1}, q2={q2}")
     for _ in range(60):
         c = 0.5 * (a + b)
-        yc = _fk_pinch(robot, q_stand, side, (q1, q2, c))[1]
+        yc = y(c)
         if yc * ya > 0:
             a, ya = c, yc
         else:
@@ -442,9 +429,10 @@ def reach_targets(robot: Robot, q_stand, side: str) -> list[ReachTarget]:
     down = param("pitch_down_limit_rad")
     stroke = param("slide_stroke_m")
     out = []
+    chain = arm_chain(robot, side, q_stand)
 
     def add(name, arm_q, z=None, y=None):
-        pt = _fk_pinch(robot, q_stand, side, arm_q)
+        pt = chain.fk(arm_q)[0]
         if z is not None:
             pt[2] = z
         if y is not None:
@@ -453,7 +441,7 @@ def reach_targets(robot: Robot, q_stand, side: str) -> list[ReachTarget]:
 
     add("floor_front", (stroke, down, 0.0), z=0.02)
     add("floor_inboard", (stroke, down, -sgn * 0.6), z=0.04)
-    add("centreline", (0.05, -0.2, _yaw_onto_centreline(robot, q_stand, side, 0.05, -0.2)))
+    add("centreline", (0.05, -0.2, _yaw_onto_centreline(chain, 0.05, -0.2)))
     add("forward_mid", (0.05, -0.2, 0.0))
     # the URDF's pitch range reaches 0.34 m at q3 = 0, but there the gripper is inside the thigh
     # and trunk; with MuJoCo's convex hulls and the knees sagging under the leg gains, the gripper
@@ -639,7 +627,8 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
     MuJoCo pinch site to the target averaged over the last `average_s` of its `hold_s` window.
     `targets` ({side: [ReachTarget]}) replaces the default `reach_targets` set.
     """
-    track = track if track is not None else ik_track_step
+    if track is None:
+        from .ik import track_step as track
     sim = sim if sim is not None else Simulator(robot)
     q_stand = robot.standing_configuration()
     if targets is None:

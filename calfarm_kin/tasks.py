@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 
 from .design import SIDES, param
-from .ik import solve_dls
+from .ik import solve_dls, track_step
 from .model import Robot
 from .perception import MarkerTracker, detect_markers
 from .rgbd import RGBDSensor
@@ -99,10 +99,6 @@ class TaskResult:
 
 # ---------------------------------------------------------------------------------------------
 # IK: the paper's DLS from calfarm_kin.ik (track mode every tick, reach mode for Extend)
-
-
-def _ik_track(robot: Robot, q: np.ndarray, target: np.ndarray, side: str) -> np.ndarray:
-    return solve_dls(robot, target, side, q=q, mode="track").q
 
 
 def _ik_reach(robot: Robot, q: np.ndarray, target: np.ndarray, side: str):
@@ -325,7 +321,7 @@ class _World:
         return q
 
     def track(self, side: str, target) -> None:
-        q = _ik_track(self.robot, self._ik_q(side), np.asarray(target, float), side)
+        q = track_step(self.robot, self._ik_q(side), np.asarray(target, float), side)
         self.arm_goal[side] = q[self.arm_idx[side]].copy()
 
     def reach(self, side: str, target) -> tuple[np.ndarray, float]:

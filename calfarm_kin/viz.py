@@ -47,7 +47,6 @@ __all__ = [
     "get_viewer",
     "side_colour",
     "support_polygon_xy",
-    "track_target",
 ]
 
 DEFAULT_HOST = "127.0.0.1"
@@ -388,14 +387,6 @@ def support_polygon_xy(robot: Robot, q, contact_tol_m: float = 0.005) -> np.ndar
         return down
     hull = ConvexHull(down)
     return down[hull.vertices]
-
-
-def track_target(robot: Robot, q, target, side: str) -> np.ndarray:
-    """q with one arm moved onto (or toward) `target` by track-mode IK, for live use."""
-    from .ik import solve_dls
-
-    return solve_dls(robot, np.asarray(target, dtype=float).reshape(3), side, q=q,
-                     mode="track").q
 
 
 # -- the viewer ------------------------------------------------------------------------------

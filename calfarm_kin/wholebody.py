@@ -643,7 +643,7 @@ class WholeBodySolver:
             return
         import coal
 
-        from .collision import FLOOR_NAME, CollisionChecker
+        from .collision import FLOOR_NAME
 
         cm = self.placo_robot.collision_model
         for i in range(cm.ngeoms):
@@ -654,19 +654,23 @@ class WholeBodySolver:
         cm.addGeometryObject(pin.GeometryObject(
             FLOOR_NAME, 0, 0, pin.SE3.Identity(), coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)))
         index = {cm.geometryObjects[i].name: i for i in range(cm.ngeoms)}
-        for a, b in CollisionChecker(self.robot).pair_names:
+        for a, b in self._checker().pair_names:
             # the front arms cannot reach the rear legs (> 0.35 m behind the front knees); the
             # result is still checked against every pair
             if not b.startswith(("RL_", "RR_")):
                 cm.addCollisionPair(pin.CollisionPair(index[a], index[b]))
         self._placo_pairs_ready = True
 
-    def _colliding_pairs(self, q) -> list[tuple[str, str]]:
+    def _checker(self):
+        """The robot's arm collision checker, built once per solver."""
         if self._collisions is None:
             from .collision import CollisionChecker
 
             self._collisions = CollisionChecker(self.robot)
-        return list(self._collisions.colliding_pairs(q))
+        return self._collisions
+
+    def _colliding_pairs(self, q) -> list[tuple[str, str]]:
+        return list(self._checker().colliding_pairs(q))
 
     def _diagnose(self, targets) -> list[str]:
         """Names of the hard groups whose relaxation alone makes the current QP feasible."""

@@ -5,8 +5,8 @@
     python examples/track_target.py --type               # type "x y z" [m] lines; empty line ends
     python examples/track_target.py --save out/track.json  # then: calfarm view --replay out/track.json
 
-Open the printed URL in a browser. Each tick moves the target, runs a few track-mode IK steps from
-the previous configuration (so the arm moves continuously), and redraws. At the end it prints the
+Open the printed URL in a browser. Each tick moves the target, runs track-mode IK from the
+previous configuration (so the arm moves continuously), and redraws. At the end it prints the
 tracking error and the loop rate it actually kept.
 """
 
@@ -20,7 +20,8 @@ import warnings
 import numpy as np
 
 import calfarm_kin as ck
-from calfarm_kin.viz import Viewer, save_trajectory, track_target
+from calfarm_kin.ik import track_step
+from calfarm_kin.viz import Viewer, save_trajectory
 
 warnings.filterwarnings("ignore", message=".*package dir.*")
 
@@ -38,7 +39,7 @@ def orbit(viewer: Viewer, side: str, seconds: float, rate_hz: float, radius_m: f
         phase = 2 * np.pi * 0.25 * t  # one lap every 4 s
         target = centre + radius_m * np.array([np.cos(phase), np.sin(phase), 0.5 * np.sin(2 * phase)])
         c0 = time.perf_counter()
-        q = track_target(robot, q, target, side)
+        q = track_step(robot, q, target, side)
         viewer.move_target("goal", target)
         viewer.display(q)
         compute_s.append(time.perf_counter() - c0)
@@ -74,8 +75,10 @@ def typed(viewer: Viewer, side: str, rate_hz: float):
             print("  need three numbers: x y z")
             continue
         viewer.move_target("goal", target)
-        for _ in range(int(rate_hz)):  # one second of motion toward the target, drawn live
-            q = track_target(robot, q, target, side, steps=1)
+        start = robot.pinch_point(q, side)
+        n = int(rate_hz)
+        for k in range(1, n + 1):  # one second of motion toward the target, drawn live
+            q = track_step(robot, q, start + k / n * (target - start), side)
             viewer.display(q)
             times.append(times[-1] + 1.0 / rate_hz)
             qs.append(q.copy())

@@ -40,11 +40,13 @@ def test_hold_configuration_reports_a_lifted_foot(robot, simulator):
     assert min(bad.foot_contact_fraction) < 0.5 and bad.base_tilt_rad > 0.05
 
 
-def test_ik_track_step_is_the_ik_modules_track_mode(robot, q_stand):
+def test_track_step_is_the_ik_modules_track_mode(robot, q_stand):
     from calfarm_kin.ik import solve_dls
 
     target = robot.pinch_point(q_stand, "left") + np.array([0.02, -0.03, -0.04])
-    q = sim.ik_track_step(robot, q_stand, target, "left")
+    from calfarm_kin.ik import track_step
+
+    q = track_step(robot, q_stand, target, "left")
     assert np.array_equal(q, solve_dls(robot, target, "left", q=q_stand, mode="track").q)
     assert np.linalg.norm(robot.pinch_point(q, "left") - target) < 1e-4
 

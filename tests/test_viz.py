@@ -17,11 +17,13 @@ import numpy as np
 import pinocchio as pin
 import psutil
 import pytest
+
 from PIL import Image
 
 from calfarm_kin import viz
+from calfarm_kin.ik import track_step as track_target
 from calfarm_kin.viz import (Trajectory, Viewer, ViewerServerError, load_trajectory,
-                             save_trajectory, start_server, track_target)
+                             save_trajectory, start_server)
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--disable-background-networking",

@@ -16,7 +16,7 @@ import pinocchio as pin
 from .design import SIDES, param, side_prefix
 from .urdf import example_robot_data_share, shipped_urdf_path
 
-__all__ = ["Robot", "load_robot", "LEG_PREFIXES", "ARM_JOINT_SUFFIXES", "check_side"]
+__all__ = ["Robot", "load_robot", "geometry_vertices", "LEG_PREFIXES", "ARM_JOINT_SUFFIXES", "check_side"]
 
 LEG_PREFIXES = ("FL", "FR", "RL", "RR")
 ARM_JOINT_SUFFIXES = ("arm_slide_joint", "arm_pitch_joint", "arm_yaw_joint")
@@ -149,7 +149,7 @@ class Robot:
             for go in self.collision_model.geometryObjects:
                 if go.name.startswith(f"{leg}_foot"):
                     oMg = self.data.oMi[go.parentJoint] * go.placement
-                    world_z = _vertices(go) @ oMg.rotation[2] + oMg.translation[2]
+                    world_z = geometry_vertices(go) @ oMg.rotation[2] + oMg.translation[2]
                     zmin = min(zmin, float(world_z.min()))
         return zmin
 
@@ -192,17 +192,33 @@ class Robot:
         return float(sum(inertia.mass for inertia in self.model.inertias))
 
 
-def _vertices(go: pin.GeometryObject) -> np.ndarray:
-    """(N, 3) vertices of a mesh geometry in its own frame."""
-    geom = go.geometry
-    if hasattr(geom, "points"):  # convex
-        pts = np.array(geom.points())
-    elif hasattr(geom, "vertices"):
-        pts = np.array(geom.vertices())
+def geometry_vertices(go: pin.GeometryObject, ring: int = 24) -> np.ndarray:
+    """(V, 3) points on the surface of a collision geometry, in its own frame [m].
+
+    Meshes give their vertices, boxes their corners, cylinders/capsules two rims of `ring`
+    points (plus the caps' poles for capsules), spheres six poles. Every point is on the solid.
+    """
+    g = go.geometry
+    name = type(g).__name__
+    if hasattr(g, "halfSide"):
+        h = np.asarray(g.halfSide)
+        pts = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
+    elif name.startswith(("Cylinder", "Capsule", "Cone")):
+        t = np.linspace(0.0, 2 * np.pi, ring, endpoint=False)
+        r, hl = g.radius, g.halfLength
+        circle = np.stack([r * np.cos(t), r * np.sin(t)], axis=1)
+        pts = np.vstack([np.column_stack([circle, np.full(ring, z)]) for z in (-hl, hl)])
+        if name.startswith("Capsule"):
+            pts = np.vstack([pts, [[0, 0, -hl - r], [0, 0, hl + r]]])
+    elif name.startswith("Sphere"):
+        pts = np.vstack([np.eye(3), -np.eye(3)]) * g.radius
+    elif hasattr(g, "vertices"):
+        pts = np.array(g.vertices())
+    elif hasattr(g, "points"):
+        pts = np.array(g.points())
     else:
-        geom.buildConvexHull(True, "Qt")
-        pts = np.array(geom.convex.points())
-    return pts * go.meshScale
+        raise ValueError(f"no vertices for geometry {go.name!r} of type {name}")
+    return np.asarray(pts, dtype=float) * np.asarray(go.meshScale)
 
 
 def load_robot(urdf_path: str | Path | None = None, package_dir: str | Path | None = None,

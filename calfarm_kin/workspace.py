@@ -19,7 +19,7 @@ import pinocchio as pin
 
 from .design import SIDES
 from .kinematics import ArmChain, arm_chain
-from .model import Robot, check_side
+from .model import Robot, check_side, geometry_vertices
 
 __all__ = [
     "SCHEMA", "VOXEL_SIZE_M", "TRUNK_MOUNT_HEIGHT_M", "METHODS",
@@ -73,35 +73,6 @@ def sample_arm_q(lower, upper, n: int, method: str = "random", seed: int = 0) ->
 
 
 # --------------------------------------------------------------------------- geometry helpers
-
-def geometry_vertices(go: pin.GeometryObject, ring: int = 24) -> np.ndarray:
-    """(V, 3) points on the surface of a collision geometry, in its own frame [m].
-
-    Meshes give their vertices, boxes their corners, cylinders/capsules two rims of `ring`
-    points (plus the caps' poles for capsules), spheres six poles. Every point is on the solid.
-    """
-    g = go.geometry
-    name = type(g).__name__
-    if hasattr(g, "halfSide"):
-        h = np.asarray(g.halfSide)
-        pts = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * h
-    elif name.startswith(("Cylinder", "Capsule", "Cone")):
-        t = np.linspace(0.0, 2 * np.pi, ring, endpoint=False)
-        r, hl = g.radius, g.halfLength
-        circle = np.stack([r * np.cos(t), r * np.sin(t)], axis=1)
-        pts = np.vstack([np.column_stack([circle, np.full(ring, z)]) for z in (-hl, hl)])
-        if name.startswith("Capsule"):
-            pts = np.vstack([pts, [[0, 0, -hl - r], [0, 0, hl + r]]])
-    elif name.startswith("Sphere"):
-        pts = np.vstack([np.eye(3), -np.eye(3)]) * g.radius
-    elif hasattr(g, "vertices"):
-        pts = np.array(g.vertices())
-    elif hasattr(g, "points"):
-        pts = np.array(g.points())
-    else:
-        raise ValueError(f"no vertices for geometry {go.name!r} of type {name}")
-    return np.asarray(pts, dtype=float) * np.asarray(go.meshScale)
-
 
 def _distal_local_points(robot: Robot, side: str, q: np.ndarray) -> np.ndarray:
     """Surface points of the collision parts carried by the yaw joint (gripper, fingers at the

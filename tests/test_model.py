@@ -151,7 +151,7 @@ def test_arm_base_height_in_stance(robot, q_stand):
 def test_standing_feet_on_floor_and_base_level(robot, q_stand):
     assert np.allclose(q_stand[3:7], [0, 0, 0, 1])
     pin.forwardKinematics(robot.model, robot.data, q_stand)
-    from calfarm_kin.model import _vertices
+    from calfarm_kin.model import geometry_vertices as _vertices
     for leg in ("FL", "FR", "RL", "RR"):
         go = next(g for g in robot.collision_model.geometryObjects if g.name.startswith(f"{leg}_foot"))
         M = robot.data.oMi[go.parentJoint] * go.placement

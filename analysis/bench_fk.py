@@ -27,7 +27,7 @@ import pinocchio as pin  # noqa: E402
 warnings.filterwarnings("ignore", message=".*package dir.*")
 
 import calfarm_kin as ck  # noqa: E402
-from calfarm_kin.kinematics import CHUNK, arm_chain  # noqa: E402
+from calfarm_kin.kinematics import CHUNK, arm_chain
 
 
 def pinocchio_loop(robot, side, q_base, arm_q) -> np.ndarray:

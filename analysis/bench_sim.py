@@ -21,7 +21,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import calfarm_kin as ck  # noqa: E402
-from calfarm_kin import sim  # noqa: E402
+from calfarm_kin import sim
 
 GOAL_RTF = 20.0
 

@@ -44,8 +44,8 @@ def run_study(levels_m=LEVELS_M, placements: int = 8, samples: int = 20, robot=N
               progress: bool = True) -> dict:
     """Success rate, perception error and failure reasons per noise level (measured)."""
     import calfarm_kin as ck
-    from calfarm_kin.scene import fixed_placements
-    from calfarm_kin.tasks import TaskConfig, TaskScene, run_task
+    from calfarm_kin.skills import fixed_placements
+    from calfarm_kin.skills import TaskConfig, TaskScene, run_task
 
     robot = robot if robot is not None else ck.load_robot(visual=False)
     places = fixed_placements(robot, "grasp", placements)

@@ -27,7 +27,7 @@ def main(argv=None) -> int:
     import numpy as np
 
     import calfarm_kin as ck
-    from calfarm_kin.tasks import TASKS, run_random_trials
+    from calfarm_kin.skills import TASKS, run_random_trials
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=20)

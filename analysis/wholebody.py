@@ -27,11 +27,9 @@ import pinocchio as pin
 warnings.filterwarnings("ignore", message=".*package dir.*")
 
 import calfarm_kin as ck  # noqa: E402
-from calfarm_kin.collision import CollisionChecker  # noqa: E402
+from calfarm_kin.model import CollisionChecker
 from calfarm_kin.design import SIDES  # noqa: E402
-from calfarm_kin.wholebody import (WholeBodyConfig, WholeBodySolver, com_margin_m,  # noqa: E402
-                                   cooperative_lift_targets, handover_targets, solve_wholebody,
-                                   support_polygon)
+from calfarm_kin.wholebody import WholeBodyConfig, WholeBodySolver, com_margin_m, cooperative_lift_targets, handover_targets, solve_wholebody, support_polygon
 
 
 def voxel_keys(points: np.ndarray, voxel_m: float) -> set[tuple[int, int, int]]:

@@ -15,7 +15,7 @@ import warnings
 warnings.filterwarnings("ignore", message=".*package dir.*")
 
 import calfarm_kin as ck  # noqa: E402
-from calfarm_kin import workspace as ws  # noqa: E402
+from calfarm_kin import kinematics as ws
 
 PAPER = {"pinch_height_min_m": 0.01, "pinch_height_max_m": 0.34, "arm_base_height_m": 0.18}
 

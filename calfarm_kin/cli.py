@@ -23,8 +23,7 @@ def _add_info(sub) -> None:
 
 
 def _cmd_info(args) -> int:
-    from .info import format_summary, robot_summary
-    from .model import load_robot
+    from calfarm_kin.model import format_summary, load_robot, robot_summary
 
     summary = robot_summary(load_robot())
     if args.json:
@@ -45,7 +44,7 @@ def _add_urdf(sub) -> None:
 
 
 def _cmd_urdf(args) -> int:
-    from .urdf import write_urdf
+    from calfarm_kin.model import write_urdf
 
     print(write_urdf(args.out))
     return 0
@@ -72,8 +71,8 @@ def _add_workspace(sub) -> None:
 
 
 def _cmd_workspace(args) -> int:
-    from . import workspace as ws
-    from .model import load_robot
+    from calfarm_kin import kinematics as ws
+    from calfarm_kin.model import load_robot
 
     if args.samples <= 0:
         raise ValueError(f"--samples must be a positive integer, got {args.samples}")
@@ -123,9 +122,14 @@ def _cmd_view(args) -> int:
 
     import numpy as np
 
-    from .model import load_robot
-    from .ik import solve_dls
-    from .viz import Viewer, ViewerServerError, load_configuration, load_trajectory
+    from calfarm_kin.ik import solve_dls
+    from calfarm_kin.model import load_robot
+    from calfarm_kin.viz import (
+        Viewer,
+        ViewerServerError,
+        load_configuration,
+        load_trajectory,
+    )
 
     robot = load_robot()
     q = load_configuration(args.q, robot) if args.q else robot.standing_configuration()
@@ -142,7 +146,7 @@ def _cmd_view(args) -> int:
         viewer.show_pinch_points()
         viewer.show_support_polygon()
         if args.workspace:
-            from .workspace import sample
+            from calfarm_kin.kinematics import sample
 
             clouds = {s: sample(robot, s, args.samples, q=q, collision_free=True)
                       .points_of("collision_free") for s in ("left", "right")}
@@ -189,8 +193,8 @@ def _add_sim(sub) -> None:
 def _cmd_sim_export(args) -> int:
     from pathlib import Path
 
-    from .model import load_robot
-    from .sim import export_mjcf
+    from calfarm_kin.model import load_robot
+    from calfarm_kin.sim import export_mjcf
 
     out = Path(args.out)
     if out.parent and not out.parent.is_dir():
@@ -223,8 +227,8 @@ def _cmd_simulate(args) -> int:
 
     if not args.viewer and "MUJOCO_GL" not in os.environ:
         os.environ["MUJOCO_GL"] = "egl"  # before mujoco is imported: headless rendering
-    from .model import load_robot
-    from .sim import run_reach, run_stand
+    from calfarm_kin.model import load_robot
+    from calfarm_kin.sim import run_reach, run_stand
 
     if args.video and not str(args.video).lower().endswith(".mp4"):
         raise ValueError(f"--video must name an .mp4 file, got {args.video!r}")
@@ -255,7 +259,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _simulate_task(robot, args) -> int:
-    from .tasks import TaskConfig, run_task
+    from calfarm_kin.skills import TaskConfig, run_task
 
     if args.duration is not None:
         raise ValueError("--duration applies to stand/reach; a task runs until Done or Failed")
@@ -295,8 +299,12 @@ def _add_wholebody(sub) -> None:
 
 
 def _cmd_wholebody(args) -> int:
-    from .model import load_robot
-    from .wholebody import cooperative_lift_targets, handover_targets, solve_wholebody
+    from calfarm_kin.model import load_robot
+    from calfarm_kin.wholebody import (
+        cooperative_lift_targets,
+        handover_targets,
+        solve_wholebody,
+    )
 
     robot = load_robot(visual=False)
     if args.pose is not None and (args.left or args.right):
@@ -328,7 +336,7 @@ def _add_bench(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks that print measured ratios against peer libraries")
     bsub = p.add_subparsers(dest="bench", required=True)
     ik = bsub.add_parser("ik", help="position IK: ours vs pink, placo, mink, ikpy "
-                                    "(calfarm_kin.ik_benchmark)")
+                                    "(analysis/ik_benchmark.py of the source checkout)")
     ik.add_argument("--reachable", type=int, default=1000,
                     help="reachable targets (FK of random configurations)")
     ik.add_argument("--unreachable", type=int, default=200, help="targets outside the workspace")
@@ -339,12 +347,27 @@ def _add_bench(sub) -> None:
     ik.set_defaults(func=_cmd_bench_ik)
 
 
+def _analysis_module(name: str):
+    """A script of the checkout's analysis/ folder as a module (benchmarks do not ship in wheels)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "analysis" / f"{name}.py"
+    if not path.is_file():
+        from calfarm_kin.errors import CalfarmError
+
+        raise CalfarmError(f"{path.name} is part of the source checkout's analysis/ folder, "
+                           "which a wheel install does not carry; run it from a clone")
+    spec = importlib.util.spec_from_file_location(f"calfarm_analysis_{name}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 def _cmd_bench_ik(args) -> int:
     argv = ["--reachable", str(args.reachable), "--unreachable", str(args.unreachable),
             "--side", args.side, "--seed", str(args.seed), "--out", args.out]
-    from .ik_benchmark import main as bench_main
-
-    return bench_main(argv + (["--no-peers"] if args.no_peers else []))
+    return _analysis_module("ik_benchmark").main(argv + (["--no-peers"] if args.no_peers else []))
 
 
 _COMMANDS = [_add_info, _add_urdf, _add_workspace, _add_view, _add_sim, _add_simulate,

@@ -6,7 +6,8 @@
 import numpy as np
 
 import calfarm_kin as ck
-from calfarm_kin import ik, sim
+from calfarm_kin import ik
+from calfarm_kin import sim
 
 robot = ck.load_robot()
 q = robot.standing_configuration()

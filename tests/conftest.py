@@ -3,11 +3,23 @@ import os
 # before anything imports MuJoCo: headless rendering for every test module, whatever runs first
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import importlib.util
 import warnings
+from pathlib import Path
 
 import pytest
 
 warnings.filterwarnings("ignore", message=".*package dir.*")
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def load_analysis(name: str):
+    """A script of analysis/ as a module (the benchmarks live outside the library)."""
+    spec = importlib.util.spec_from_file_location(f"analysis_{name}", ROOT / "analysis" / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.fixture(scope="session")

@@ -1,0 +1,169 @@
+"""Input checks, the per-robot chain cache and result building shared by the IK solvers."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from calfarm_kin.ik.results import IKResult
+from calfarm_kin.kinematics.chain import arm_base_placement, arm_chain
+from calfarm_kin.kinematics.scalar import _ScalarChain
+from calfarm_kin.model.robot import Robot, check_side
+
+__all__ = []
+
+
+_LIMIT_EPS = 1e-9        # joint values this close outside a limit count as on it (then clipped)
+
+
+_STALL_M = 1e-10         # less residual progress than this for 3 iterations: stationary
+
+
+_EXACT_M = 1e-8          # residual below which a closed-form candidate counts as exact
+
+
+_CACHE: dict = {}
+
+
+_CACHE_MAX = 64
+
+
+def _chain_for(robot: Robot, side: str, q: np.ndarray) -> _ScalarChain:
+    """Cached scalar chain of `side` with legs and base frozen at q (its own arm values ignored)."""
+    return _chain_idx(robot, side, q)[0]
+
+
+def _chain_idx(robot: Robot, side: str, q: np.ndarray, idx=None):
+    """(cached scalar chain, arm index) of `side` with legs and base frozen at q."""
+    if idx is None:
+        idx = _arm_idx(robot, side)
+    if isinstance(idx, slice):
+        frozen_key = q[:idx.start].tobytes() + q[idx.stop:].tobytes()
+    else:
+        frozen = q.copy()
+        frozen[idx] = 0.0
+        frozen_key = frozen.tobytes()
+    key = (id(robot.model), side, frozen_key)
+    hit = _CACHE.get(key)
+    if hit is not None and hit[0] is robot.model:
+        return hit[1], idx
+    frozen = q.copy()
+    frozen[idx] = 0.0
+    sc = _local_chain(robot, side).moved(
+        arm_base_placement(robot, side, frozen), lambda: arm_chain(robot, side, frozen))
+    if len(_CACHE) >= _CACHE_MAX:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[key] = (robot.model, sc)
+    return sc, idx
+
+
+_LOCAL: dict = {}
+
+
+def _local_chain(robot: Robot, side: str) -> _ScalarChain:
+    """Scalar chain of `side` with its arm base at the world origin (cached per model)."""
+    key = (id(robot.model), side)
+    hit = _LOCAL.get(key)
+    if hit is None or hit[0] is not robot.model:
+        chain = arm_chain(robot, side)
+        local = dataclasses.replace(chain, base_rotation=np.eye(3),
+                                    base_translation=np.zeros(3))
+        hit = (robot.model, _ScalarChain(local))
+        _LOCAL[key] = hit
+    return hit[1]
+
+
+_IDX: dict = {}
+
+
+def _arm_idx(robot: Robot, side: str):
+    """This arm's (q1, q2, q3) positions in q: a slice when contiguous, else an index array."""
+    key = (id(robot.model), side)
+    hit = _IDX.get(key)
+    if hit is None or hit[0] is not robot.model:
+        idx = robot.arm_q_indices(check_side(side))
+        if np.array_equal(idx, np.arange(idx[0], idx[0] + 3)):
+            idx = slice(int(idx[0]), int(idx[0]) + 3)
+        hit = (robot.model, idx)
+        _IDX[key] = hit
+    return hit[1]
+
+
+def _target_error(target) -> ValueError:
+    return ValueError(f"target must be three finite numbers (x, y, z) in metres, got {target!r}")
+
+
+def _check_target(target) -> tuple[float, float, float]:
+    if isinstance(target, np.ndarray):
+        if target.shape != (3,):
+            raise _target_error(target)
+        target = target.tolist()
+    try:
+        x, y, z = target
+        x, y, z = float(x), float(y), float(z)
+    except (TypeError, ValueError):
+        raise _target_error(target) from None
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        raise _target_error(target)
+    return x, y, z
+
+
+def _check_q(robot: Robot, q) -> np.ndarray:
+    if q is None:
+        return robot.standing_configuration()
+    if (type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (robot.model.nq,)
+            and math.isfinite(q.dot(q))):
+        return q
+    return robot.check_q(q)
+
+
+def _prepare(robot: Robot, target, side: str, q):
+    """(target floats, q, scalar chain, arm index); ValueError on a bad side, target or q."""
+    idx = _arm_idx(robot, side)             # checks the side first
+    g = _check_target(target)
+    q = _check_q(robot, q)
+    return g, q, _chain_idx(robot, side, q, idx)[0], idx
+
+
+_CHECKED: set = set()
+
+
+def _check_params(damping, max_step, tol_m, max_iters):
+    key = (damping, max_step, tol_m, max_iters)
+    if key in _CHECKED:
+        return
+    for name, v in (("damping", damping), ("max_step", max_step), ("tol_m", tol_m)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a positive finite number, got {v!r}")
+    if not (isinstance(max_iters, (int, np.integer)) and max_iters >= 1):
+        raise ValueError(f"max_iters must be a positive integer, got {max_iters!r}")
+    if len(_CHECKED) < 64:
+        _CHECKED.add(key)
+
+
+def _upper_with_cap(sc: _ScalarChain, slider_cap) -> tuple[float, float, float]:
+    if slider_cap is None:
+        return sc.upper
+    cap = float(slider_cap)
+    if not (math.isfinite(cap) and sc.lower[0] <= cap <= sc.upper[0]):
+        raise ValueError(f"slider_cap must be within the slider range [{sc.lower[0]}, "
+                         f"{sc.upper[0]}] m, got {slider_cap!r}")
+    return cap, sc.upper[1], sc.upper[2]
+
+
+def _clip3(q, lo, hi):
+    return tuple(min(max(q[i], lo[i]), hi[i]) for i in range(3))
+
+
+def _dist(p, g) -> float:
+    return math.sqrt((p[0] - g[0]) ** 2 + (p[1] - g[1]) ** 2 + (p[2] - g[2]) ** 2)
+
+
+def _result(q, idx, arm, res, tol, iters, side, solver, start_res, starts, polish) -> IKResult:
+    out = q.copy()
+    out[idx] = arm
+    return IKResult(q=out, arm_q=np.array(arm), success=bool(res <= tol), residual_m=float(res),
+                    iterations=int(iters), side=side, solver=solver,
+                    start_residual_m=float(start_res), starts=starts, polish=polish)

@@ -1,0 +1,112 @@
+"""Differential IK as one QP per iteration (qpsolvers), with the joint limits as bounds."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from calfarm_kin.ik.boundary import _boundary_newton
+from calfarm_kin.ik.checks import (
+    _LIMIT_EPS,
+    _STALL_M,
+    _check_params,
+    _clip3,
+    _dist,
+    _prepare,
+    _result,
+    _upper_with_cap,
+)
+from calfarm_kin.ik.dls import _multi_start, _polish
+from calfarm_kin.ik.results import DEFAULT_TOL_M, IKResult
+from calfarm_kin.model.robot import Robot
+
+__all__ = ['solve_qp']
+
+
+def _qp_run(sc, q0, g, solver, lam2, w_post, q_post, max_step, tol, max_iters, lo, hi):
+    from qpsolvers import solve_qp as _qp
+
+    q = np.array(q0)
+    lo_a, hi_a = np.array(lo), np.array(hi)
+    best_q, best_r = q.copy(), math.inf
+    it = stall = 0
+    for it in range(1, max_iters + 1):
+        p, j1, j2, j3 = sc.fk_jac(*q)
+        e = np.array(g) - np.array(p)
+        r = float(np.linalg.norm(e))
+        if r < best_r - _STALL_M:
+            stall = 0
+        else:
+            stall += 1
+            if stall >= 3:
+                break
+        if r < best_r:
+            best_q, best_r = q.copy(), r
+        if r <= tol:
+            return tuple(best_q), best_r, it - 1
+        J = np.array([j1, j2, j3]).T
+        P = J.T @ J + (lam2 + w_post) * np.eye(3)
+        c = -J.T @ e + w_post * (q - q_post)
+        lb = np.maximum(lo_a - q, -max_step)
+        ub = np.minimum(hi_a - q, max_step)
+        dq = _qp(P, c, lb=lb, ub=ub, solver=solver)
+        if dq is None or not np.all(np.isfinite(dq)):
+            break
+        q = np.clip(q + dq, lo_a, hi_a)
+        if np.max(np.abs(dq)) < 1e-12:
+            break
+    r = _dist(sc.fk(*q), g)
+    if r < best_r:
+        best_q, best_r = q.copy(), r
+    return tuple(float(v) for v in best_q), best_r, it
+
+
+def solve_qp(robot: Robot, target, side: str, q=None, mode: str = "reach",
+             solver: str = "proxqp", damping: float = 0.003, max_step: float = 0.3,
+             tol_m: float = DEFAULT_TOL_M, max_iters: int = 60,
+             slider_cap: float | None = None, posture_weight: float = 1e-7,
+             polish: bool = True) -> IKResult:
+    """Differential IK as a QP per iteration: min |J Δq - e|² + λ²|Δq|² + w|q + Δq - q_start|²
+    subject to the joint limits and |Δq_i| <= max_step, solved by qpsolvers' `solver`.
+
+    Modes and `slider_cap` as in `solve_dls` (reach: spread starts, keep the best). No
+    closed-form polish: a reachable target the QP misses stays a miss; with `polish`, an
+    unreachable one gets the projected-Newton refinement of `solve_dls`. A start exactly at a
+    limit is fine; a start outside the limits is a ValueError.
+    """
+    from qpsolvers import available_solvers
+
+    if mode not in ("reach", "track"):
+        raise ValueError(f"mode must be 'reach' or 'track', got {mode!r}")
+    if solver not in available_solvers:
+        raise ValueError(f"QP solver {solver!r} is not installed; available: "
+                         f"{sorted(available_solvers)}")
+    _check_params(damping, max_step, tol_m, max_iters)
+    if not (math.isfinite(posture_weight) and posture_weight >= 0):
+        raise ValueError(f"posture_weight must be >= 0, got {posture_weight!r}")
+    g, q, sc, idx = _prepare(robot, target, side, q)
+    lo, hi = sc.lower, _upper_with_cap(sc, slider_cap)
+    start = tuple(float(v) for v in q[idx])
+    for i, name in enumerate(("q1", "q2", "q3")):
+        if not lo[i] - _LIMIT_EPS <= start[i] <= hi[i] + _LIMIT_EPS:
+            raise ValueError(f"start {name} = {start[i]:.6g} is outside its limits "
+                             f"[{lo[i]:.6g}, {hi[i]:.6g}]; solve_qp needs a start within them")
+    start = _clip3(start, lo, hi)
+    start_r = _dist(sc.fk(*start), g)
+    q_post = np.array(start)
+    args = (g, solver, damping * damping, posture_weight, q_post, max_step, tol_m, max_iters,
+            lo, hi)
+    if mode == "track":
+        best_q, best_r, iters = _qp_run(sc, start, *args)
+        starts = 1
+    else:
+        best_q, best_r, iters, starts = _multi_start(_qp_run, sc, start, start_r, g, hi, args,
+                                                     tol_m)
+    how = ""
+    if mode == "reach" and polish and best_r > tol_m and _polish(sc, g, start, hi) is None:
+        qn, rn = _boundary_newton(sc, best_q, g, lo, hi)
+        if rn < best_r:
+            best_q, best_r, how = qn, rn, "boundary-newton"
+    return _result(q, idx, best_q, best_r, tol_m, iters, side, f"qp-{mode}-{solver}", start_r,
+                   starts, how)

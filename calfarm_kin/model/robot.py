@@ -1,0 +1,228 @@
+"""The modified Go2 as a Pinocchio model: loading, named joints, the standing stance, pinch points.
+
+`Robot` is a thin holder of Pinocchio's model, data and geometry models plus the names and index
+maps every other module needs; it does no solving itself.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from calfarm_kin.design import SIDES, param, side_prefix
+from calfarm_kin.model.geometry import geometry_vertices
+from calfarm_kin.model.urdf import example_robot_data_share, shipped_urdf_path
+
+__all__ = ['LEG_PREFIXES', 'ARM_JOINT_SUFFIXES', 'check_side', 'Robot', 'load_robot']
+
+
+LEG_PREFIXES = ("FL", "FR", "RL", "RR")
+
+
+ARM_JOINT_SUFFIXES = ("arm_slide_joint", "arm_pitch_joint", "arm_yaw_joint")
+
+
+_LEG_SIDE_SIGN = {"FL": 1.0, "FR": -1.0, "RL": 1.0, "RR": -1.0}
+
+
+def check_side(side: str) -> str:
+    """Return `side` if it is 'left' or 'right'; ValueError naming the valid sides otherwise."""
+    side_prefix(side)
+    return side
+
+
+def _check_mesh_paths(urdf_path: Path, package_dir: Path) -> None:
+    """Fail early, naming the file, when a mesh the URDF references does not exist."""
+    try:
+        root = ET.parse(urdf_path).getroot()
+    except ET.ParseError as exc:
+        raise ValueError(f"URDF {urdf_path} is not valid XML: {exc}") from None
+    for mesh in root.iter("mesh"):
+        name = mesh.get("filename", "")
+        if name.startswith("package://"):
+            path = package_dir / name[len("package://"):]
+        else:
+            path = Path(name) if Path(name).is_absolute() else urdf_path.parent / name
+        if not path.is_file():
+            raise FileNotFoundError(
+                f"mesh {name!r} referenced by {urdf_path} not found (looked for {path})")
+
+
+@dataclass
+class Robot:
+    """Pinocchio model, data and geometry of the Go2 with calf-integrated arms."""
+
+    model: pin.Model
+    data: pin.Data
+    collision_model: pin.GeometryModel
+    visual_model: pin.GeometryModel | None
+    urdf_path: Path
+    package_dir: Path
+
+    # -- names and indices -------------------------------------------------------------------
+
+    def arm_joint_names(self, side: str) -> list[str]:
+        """The three IK joints (q1 slider, q2 pitch, q3 yaw) of one arm, in chain order."""
+        p = side_prefix(side)
+        return [f"{p}_{s}" for s in ARM_JOINT_SUFFIXES]
+
+    def gripper_joint_name(self, side: str) -> str:
+        return f"{side_prefix(side)}_gripper_joint"
+
+    def pinch_frame_name(self, side: str) -> str:
+        return f"{side_prefix(side)}_pinch"
+
+    def arm_base_frame_name(self, side: str) -> str:
+        return f"{side_prefix(side)}_arm_base"
+
+    def joint_id(self, name: str) -> int:
+        if not self.model.existJointName(name):
+            raise ValueError(f"no joint named {name!r} in {self.urdf_path.name}")
+        return self.model.getJointId(name)
+
+    def frame_id(self, name: str) -> int:
+        if not self.model.existFrame(name):
+            raise ValueError(f"no frame named {name!r} in {self.urdf_path.name}")
+        return self.model.getFrameId(name)
+
+    def idx_q(self, joint_name: str) -> int:
+        return self.model.joints[self.joint_id(joint_name)].idx_q
+
+    def idx_v(self, joint_name: str) -> int:
+        return self.model.joints[self.joint_id(joint_name)].idx_v
+
+    def arm_q_indices(self, side: str) -> np.ndarray:
+        """Positions of (q1, q2, q3) of one arm in the configuration vector."""
+        return np.array([self.idx_q(n) for n in self.arm_joint_names(side)])
+
+    def arm_v_indices(self, side: str) -> np.ndarray:
+        """Columns of (q1, q2, q3) of one arm in the velocity / Jacobian space."""
+        return np.array([self.idx_v(n) for n in self.arm_joint_names(side)])
+
+    def arm_limits(self, side: str) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) of (q1 [m], q2 [rad], q3 [rad])."""
+        idx = self.arm_q_indices(side)
+        return self.model.lowerPositionLimit[idx].copy(), self.model.upperPositionLimit[idx].copy()
+
+    def leg_joint_names(self) -> list[str]:
+        return [f"{leg}_{j}_joint" for leg in LEG_PREFIXES for j in ("hip", "thigh", "calf")]
+
+    # -- configurations ----------------------------------------------------------------------
+
+    def check_q(self, q) -> np.ndarray:
+        """q as a float array of size nq; ValueError naming the expected size otherwise."""
+        arr = np.asarray(q, dtype=float)
+        if arr.shape != (self.model.nq,):
+            raise ValueError(f"q must have shape ({self.model.nq},) in Pinocchio order "
+                             f"(base xyz, quaternion xyzw, joints), got shape {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError("q must be finite (found NaN or inf)")
+        return arr
+
+    def hold_arm_q(self) -> np.ndarray:
+        """The hold pose (q1, q2, q3): slider retracted, gripper level, pointing forward."""
+        return np.array([0.0, param("hold_pitch_rad"), param("hold_yaw_rad")])
+
+    def standing_configuration(self) -> np.ndarray:
+        """Stock Go2 stance, base level, feet on the floor, arms in the hold pose, grippers closed.
+
+        The base height is computed so that the lowest point of the foot collision meshes is at
+        z = 0 (the stock SRDF's 0.335 m leaves them 0.1 mm below the floor).
+        """
+        q = pin.neutral(self.model)
+        for leg in LEG_PREFIXES:
+            s = _LEG_SIDE_SIGN[leg]
+            q[self.idx_q(f"{leg}_hip_joint")] = s * param("stance_hip_rad")
+            q[self.idx_q(f"{leg}_thigh_joint")] = param("stance_thigh_rad")
+            q[self.idx_q(f"{leg}_calf_joint")] = param("stance_calf_rad")
+        for side in SIDES:
+            q[self.arm_q_indices(side)] = self.hold_arm_q()
+        q[2] = 0.0
+        q[2] = -self.lowest_foot_point_z(q)
+        return q
+
+    def lowest_foot_point_z(self, q) -> float:
+        """Lowest world z of all four feet's collision meshes at q."""
+        q = self.check_q(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        zmin = np.inf
+        for leg in LEG_PREFIXES:
+            for go in self.collision_model.geometryObjects:
+                if go.name.startswith(f"{leg}_foot"):
+                    oMg = self.data.oMi[go.parentJoint] * go.placement
+                    world_z = geometry_vertices(go) @ oMg.rotation[2] + oMg.translation[2]
+                    zmin = min(zmin, float(world_z.min()))
+        return zmin
+
+    # -- kinematics --------------------------------------------------------------------------
+
+    def frame_position(self, q, frame: str) -> np.ndarray:
+        q = self.check_q(q)
+        fid = self.frame_id(frame)
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data, fid).translation.copy()
+
+    def pinch_point(self, q, side: str) -> np.ndarray:
+        """(3,) world position of one arm's pinch point, metres."""
+        return self.frame_position(q, self.pinch_frame_name(side))
+
+    def arm_base_point(self, q, side: str) -> np.ndarray:
+        """(3,) world position of one arm's base (where the slider q1 starts), metres."""
+        return self.frame_position(q, self.arm_base_frame_name(side))
+
+    def gripper_opening_m(self, q, side: str) -> float:
+        """Gap between the two finger pads, metres (twice the q4 travel of each finger)."""
+        q = self.check_q(q)
+        p = side_prefix(side)
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        a = self.data.oMf[self.frame_id(f"{p}_finger_a")].translation
+        b = self.data.oMf[self.frame_id(f"{p}_finger_b")].translation
+        return float(np.linalg.norm(a - b))
+
+    def with_gripper_opening(self, q, side: str, opening_m: float) -> np.ndarray:
+        """Copy of q with one gripper opened to `opening_m` (0 .. 0.04 m)."""
+        q = self.check_q(q).copy()
+        top = param("gripper_opening_max_m")
+        if not np.isfinite(opening_m) or not 0.0 <= opening_m <= top:
+            raise ValueError(f"gripper opening must be within [0, {top}] m, got {opening_m!r}")
+        q[self.idx_q(self.gripper_joint_name(side))] = opening_m / 2.0
+        return q
+
+    def total_mass_kg(self) -> float:
+        return float(sum(inertia.mass for inertia in self.model.inertias))
+
+
+def load_robot(urdf_path: str | Path | None = None, package_dir: str | Path | None = None,
+               visual: bool = True) -> Robot:
+    """Load the shipped URDF (or another) as a floating-base Pinocchio robot with mimic fingers.
+
+    `package_dir` is the folder `package://` resolves against (default: example-robot-data's).
+    Missing files raise FileNotFoundError naming the path.
+    """
+    path = Path(urdf_path) if urdf_path is not None else shipped_urdf_path()
+    if not path.is_file():
+        raise FileNotFoundError(f"URDF not found: {path}")
+    pkg = Path(package_dir) if package_dir is not None else example_robot_data_share()
+    if not pkg.is_dir():
+        raise FileNotFoundError(f"package directory not found: {pkg}")
+    _check_mesh_paths(path, pkg)
+    try:
+        model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer(), mimic=True)
+    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with terse text
+        raise ValueError(f"Pinocchio could not parse URDF {path}: {exc}") from None
+    collision = _geometry(model, path, pkg, pin.GeometryType.COLLISION)
+    visual_model = _geometry(model, path, pkg, pin.GeometryType.VISUAL) if visual else None
+    return Robot(model=model, data=model.createData(), collision_model=collision,
+                 visual_model=visual_model, urdf_path=path, package_dir=pkg)
+
+
+def _geometry(model: pin.Model, path: Path, pkg: Path, kind) -> pin.GeometryModel:
+    geom = pin.GeometryModel()
+    pin.buildGeomFromUrdf(model, str(path), kind, geom, [str(pkg)])
+    return geom

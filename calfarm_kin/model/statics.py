@@ -1,0 +1,51 @@
+"""Static stance torques: the joint torques that hold a configuration on its planted feet.
+
+A position-controlled leg sags under the robot's weight unless the controller adds the static
+torque as feed-forward (Go2's low-level command carries one). With the feet as point contacts on
+the floor, the base rows of `g(q) = Jcᵀ f` fix the contact forces (least norm over the 12
+unknowns, the split the support allows), and the joint rows give `τ = g_j − Jc,jᵀ f`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from calfarm_kin.model.robot import LEG_PREFIXES, Robot
+
+__all__ = ['StanceStatics', 'stance_statics']
+
+
+@dataclass(frozen=True)
+class StanceStatics:
+    """Contact forces and joint torques of a static stance."""
+
+    tau: np.ndarray             # (nv,) generalized force; base rows 0, legs and arms filled [N m, N]
+    foot_forces_n: np.ndarray   # (n_feet, 3) world-frame force of the floor on each foot [N]
+    base_residual: float        # |g_base - Jc_baseᵀ f|: 0 when the feet can carry the robot [N]
+
+
+def _foot_contact_jacobian(robot: Robot, leg: str) -> np.ndarray:
+    """3 x nv Jacobian of the foot's lowest point (on the floor) in world axes."""
+    fid = robot.frame_id(f"{leg}_foot")
+    j6 = pin.getFrameJacobian(robot.model, robot.data, fid, pin.LOCAL_WORLD_ALIGNED)
+    r = np.array([0.0, 0.0, -robot.data.oMf[fid].translation[2]])  # frame origin -> floor
+    skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+    return j6[:3] - skew @ j6[3:]
+
+
+def stance_statics(robot: Robot, q, feet=LEG_PREFIXES) -> StanceStatics:
+    """Least-norm foot forces that carry the robot at q, and the joint torques they imply."""
+    q = robot.check_q(q)
+    m, d = robot.model, robot.data
+    pin.computeJointJacobians(m, d, q)
+    pin.updateFramePlacements(m, d)
+    g = pin.computeGeneralizedGravity(m, d, q)
+    jc = np.vstack([_foot_contact_jacobian(robot, leg) for leg in feet])  # (3k, nv)
+    f, *_ = np.linalg.lstsq(jc[:, :6].T, g[:6], rcond=None)
+    tau = g - jc.T @ f
+    residual = float(np.linalg.norm(tau[:6]))
+    tau[:6] = 0.0
+    return StanceStatics(tau=tau, foot_forces_n=f.reshape(-1, 3), base_residual=residual)

@@ -1,0 +1,308 @@
+"""Generator of the modified Go2 URDF: the stock example-robot-data Go2 with an arm in each front calf.
+
+The shipped `models/urdf/go2_calfarm.urdf` is exactly `generate_urdf()`; a test holds them equal.
+Go2's meshes stay referenced as `package://example-robot-data/...`, never copied.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import math
+import sys
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from calfarm_kin.design import SIDES, param, side_prefix
+
+__all__ = ['ARM_LINK_SUFFIXES', 'example_robot_data_share', 'stock_go2_urdf_path', 'shipped_urdf_path', 'generate_urdf', 'write_urdf', 'urdf_for_mujoco']
+
+
+ARM_LINK_SUFFIXES = ("arm_base", "arm_carriage", "arm_pitch_link", "gripper_base",
+                     "finger_a", "finger_b", "pinch")
+
+
+_COLOURS = {
+    "calfarm_housing": "0.20 0.20 0.22 1",
+    "calfarm_servo": "0.08 0.08 0.08 1",
+    "calfarm_carriage": "0.95 0.55 0.10 1",
+    "calfarm_left": "0.12 0.35 0.90 1",
+    "calfarm_right": "0.88 0.15 0.15 1",
+    "calfarm_pad": "0.15 0.15 0.15 1",
+}
+
+
+def example_robot_data_share() -> Path:
+    """The `share` folder that `package://example-robot-data/...` resolves against.
+
+    Found through the installed distribution's file list, not a hard-coded path.
+    """
+    try:
+        files = importlib.metadata.files("example-robot-data")
+    except importlib.metadata.PackageNotFoundError:
+        raise FileNotFoundError(
+            "example-robot-data is not installed; `pip install example-robot-data` provides the "
+            "stock Go2 meshes") from None
+    for f in files or ():
+        s = str(f).replace("\\", "/")
+        if s.endswith("go2_description/urdf/go2.urdf"):
+            urdf = Path(f.locate()).resolve()
+            share = urdf.parents[4]  # share/example-robot-data/robots/go2_description/urdf/go2.urdf
+            if not urdf.is_file():
+                raise FileNotFoundError(f"example-robot-data lists {urdf} but it is missing")
+            return share
+    raise FileNotFoundError("example-robot-data is installed but holds no go2_description/urdf/go2.urdf")
+
+
+def stock_go2_urdf_path() -> Path:
+    return example_robot_data_share() / "example-robot-data/robots/go2_description/urdf/go2.urdf"
+
+
+def shipped_urdf_path() -> Path:
+    """`models/urdf/go2_calfarm.urdf` of the checkout, or the copy a wheel install puts in share/."""
+    checkout = Path(__file__).resolve().parents[2] / "models" / "urdf" / "go2_calfarm.urdf"
+    if checkout.is_file():
+        return checkout
+    installed = Path(sys.prefix) / "share" / "calfarm-kin" / "urdf" / "go2_calfarm.urdf"
+    return installed if installed.is_file() else checkout
+
+
+@dataclass(frozen=True)
+class _Part:
+    mass_kg: float
+    com_m: np.ndarray   # in the link frame
+    inertia: np.ndarray  # 3x3 about the part's own COM, link axes
+
+
+def _box(mass: float, size: tuple[float, float, float], at: tuple[float, float, float]) -> _Part:
+    x, y, z = size
+    i = mass / 12.0 * np.diag([y * y + z * z, x * x + z * z, x * x + y * y])
+    return _Part(mass, np.array(at, float), i)
+
+
+def _cylinder_x(mass: float, radius: float, length: float, at) -> _Part:
+    """Solid cylinder whose axis is the link x axis."""
+    ia = 0.5 * mass * radius * radius
+    it = mass / 12.0 * (3 * radius * radius + length * length)
+    return _Part(mass, np.array(at, float), np.diag([ia, it, it]))
+
+
+def _combine(parts: list[_Part]) -> _Part:
+    m = sum(p.mass_kg for p in parts)
+    com = sum(p.mass_kg * p.com_m for p in parts) / m
+    inertia = np.zeros((3, 3))
+    for p in parts:
+        r = p.com_m - com
+        inertia += p.inertia + p.mass_kg * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
+    return _Part(m, com, inertia)
+
+
+def _f(x: float) -> str:
+    """Fixed, platform-independent number formatting so the output is byte-stable."""
+    v = float(x)
+    if abs(v) < 1e-12:
+        v = 0.0
+    return f"{v:.9g}"
+
+
+def _vec(v) -> str:
+    return " ".join(_f(x) for x in v)
+
+
+def _origin(parent: ET.Element, xyz=(0, 0, 0), rpy=(0, 0, 0)) -> None:
+    ET.SubElement(parent, "origin", xyz=_vec(xyz), rpy=_vec(rpy))
+
+
+def _inertial(link: ET.Element, part: _Part) -> None:
+    el = ET.SubElement(link, "inertial")
+    _origin(el, part.com_m)
+    ET.SubElement(el, "mass", value=_f(part.mass_kg))
+    i = part.inertia
+    ET.SubElement(el, "inertia", ixx=_f(i[0, 0]), ixy=_f(i[0, 1]), ixz=_f(i[0, 2]),
+                  iyy=_f(i[1, 1]), iyz=_f(i[1, 2]), izz=_f(i[2, 2]))
+
+
+def _shape(link: ET.Element, kind: str, name: str, geom: tuple, xyz, rpy=(0, 0, 0),
+           material: str | None = None) -> None:
+    el = ET.SubElement(link, kind, name=name)
+    _origin(el, xyz, rpy)
+    g = ET.SubElement(el, "geometry")
+    if geom[0] == "box":
+        ET.SubElement(g, "box", size=_vec(geom[1]))
+    elif geom[0] == "cylinder":
+        ET.SubElement(g, "cylinder", radius=_f(geom[1]), length=_f(geom[2]))
+    else:  # pragma: no cover - generator only uses the two above
+        raise ValueError(geom)
+    if material is not None:
+        ET.SubElement(el, "material", name=material)
+
+
+def _visual_and_collision(link, name, geom, xyz, rpy=(0, 0, 0), material=None) -> None:
+    _shape(link, "visual", name, geom, xyz, rpy, material)
+    _shape(link, "collision", name, geom, xyz, rpy)
+
+
+def _joint(robot, name, kind, parent, child, xyz=(0, 0, 0), rpy=(0, 0, 0), axis=None,
+           limit=None, mimic=None) -> ET.Element:
+    j = ET.SubElement(robot, "joint", name=name, type=kind)
+    _origin(j, xyz, rpy)
+    ET.SubElement(j, "parent", link=parent)
+    ET.SubElement(j, "child", link=child)
+    if axis is not None:
+        ET.SubElement(j, "axis", xyz=_vec(axis))
+    if limit is not None:
+        lo, hi, effort, vel = limit
+        ET.SubElement(j, "limit", lower=_f(lo), upper=_f(hi), effort=_f(effort), velocity=_f(vel))
+    if mimic is not None:
+        ET.SubElement(j, "mimic", joint=mimic, multiplier="1", offset="0")
+    return j
+
+
+def _add_arm(robot: ET.Element, side: str) -> None:
+    p = side_prefix(side)
+    inboard = -1.0 if side == "left" else 1.0  # toward the body centreline, in the calf frame
+    hip = param("stance_hip_rad") * (1.0 if side == "left" else -1.0)
+    tilt = -(param("stance_thigh_rad") + param("stance_calf_rad"))
+    stroke = param("slide_stroke_m")
+    reach = param("yaw_to_pinch_reach_m")
+    drop = param("finger_drop_m")
+    servo = (param("servo_x_m"), param("servo_y_m"), param("servo_z_m"))
+    colour = f"calfarm_{side}"
+
+    # arm base: rail housing + stepper, bolted to the calf's inner face (the rebuilt calf)
+    hz = param("housing_z_m")
+    housing = (param("housing_x_m"), param("housing_y_m"), hz)
+    housing_at = (0.0, 0.0, 0.012 - hz / 2.0)
+    base = ET.SubElement(robot, "link", name=f"{p}_arm_base")
+    _inertial(base, _combine([
+        _box(param("rail_housing_mass_kg"), housing, housing_at),
+        _box(param("stepper_mass_kg"), (0.020, 0.020, 0.038), (0.0, 0.0, -0.004)),
+    ]))
+    _visual_and_collision(base, f"{p}_arm_housing", ("box", housing), housing_at,
+                          material="calfarm_housing")
+    _joint(robot, f"{p}_arm_base_joint", "fixed", f"{p}_calf", f"{p}_arm_base",
+           xyz=(param("arm_base_forward_m"), inboard * param("arm_base_inboard_m"),
+                -param("arm_base_along_calf_m")))
+
+    # q1: the slider carriage runs down the calf axis and carries the pitch servo
+    carriage = ET.SubElement(robot, "link", name=f"{p}_arm_carriage")
+    _inertial(carriage, _combine([
+        _box(param("carriage_mass_kg"), (0.017, 0.017, 0.012), (0.0, 0.0, 0.0)),
+        _box(param("servo_mass_kg"), servo, (0.0, 0.0, -0.020)),
+    ]))
+    _visual_and_collision(carriage, f"{p}_pitch_servo", ("box", (servo[0], servo[1] * 0.8, 0.030)),
+                          (0.0, 0.0, -0.020), material="calfarm_carriage")
+    _joint(robot, f"{p}_arm_slide_joint", "prismatic", f"{p}_arm_base", f"{p}_arm_carriage",
+           axis=(0, 0, -1),
+           limit=(0.0, stroke, param("slide_effort_n"), param("slide_velocity_m_s")))
+
+    # q2: pitch about the lateral axis; the joint frame is level in the standing stance
+    pitch_link = ET.SubElement(robot, "link", name=f"{p}_arm_pitch_link")
+    yaw_drop = param("pitch_to_yaw_m")
+    _inertial(pitch_link, _box(param("servo_mass_kg"), (servo[0], servo[1] * 0.8, 0.024),
+                               (0.0, 0.0, -yaw_drop / 2.0)))
+    _visual_and_collision(pitch_link, f"{p}_yaw_servo", ("box", (0.026, servo[1] * 0.8, 0.016)),
+                          (0.0, 0.0, -yaw_drop / 2.0 + 0.002), material="calfarm_servo")
+    _joint(robot, f"{p}_arm_pitch_joint", "revolute", f"{p}_arm_carriage", f"{p}_arm_pitch_link",
+           rpy=(-hip, tilt, 0.0), axis=(0, 1, 0),
+           limit=(param("pitch_up_limit_rad"), param("pitch_down_limit_rad"),
+                  param("servo_effort_nm"), param("servo_velocity_rad_s")))
+
+    # q3: yaw about the (stance-)vertical axis; the gripper body reaches `reach` forward of it
+    grip = ET.SubElement(robot, "link", name=f"{p}_gripper_base")
+    r_tube = param("gripper_tube_radius_m")
+    tube_len = reach - 0.005
+    _inertial(grip, _cylinder_x(param("gripper_body_mass_kg"), r_tube, tube_len,
+                                (tube_len / 2.0 + 0.004, 0.0, 0.0)))
+    _visual_and_collision(grip, f"{p}_gripper_tube", ("cylinder", r_tube, tube_len),
+                          (tube_len / 2.0 + 0.004, 0.0, 0.0), rpy=(0.0, math.pi / 2.0, 0.0),
+                          material=colour)
+    _visual_and_collision(grip, f"{p}_gripper_palm", ("box", (0.018, 0.056, 0.012)),
+                          (reach, 0.0, 0.0), material=colour)
+    _joint(robot, f"{p}_arm_yaw_joint", "revolute", f"{p}_arm_pitch_link", f"{p}_gripper_base",
+           xyz=(0.0, 0.0, -yaw_drop), axis=(0, 0, 1),
+           limit=(-param("yaw_limit_rad"), param("yaw_limit_rad"),
+                  param("servo_effort_nm"), param("servo_velocity_rad_s")))
+
+    # q4: two fingers closing on the pinch point, finger b mimics finger a
+    travel = param("gripper_opening_max_m") / 2.0
+    fx, fy, fz = param("finger_x_m"), param("finger_y_m"), param("finger_z_m")
+    for name, sign, joint_name, mimic in (
+        ("finger_a", 1.0, f"{p}_gripper_joint", None),
+        ("finger_b", -1.0, f"{p}_gripper_mimic_joint", f"{p}_gripper_joint"),
+    ):
+        finger = ET.SubElement(robot, "link", name=f"{p}_{name}")
+        at = (0.0, sign * fy / 2.0, -0.006 - fz / 2.0)
+        _inertial(finger, _box(param("finger_mass_kg"), (fx, fy, fz), at))
+        _visual_and_collision(finger, f"{p}_{name}_pad", ("box", (fx, fy, fz)), at,
+                              material=colour if name == "finger_a" else "calfarm_pad")
+        _joint(robot, joint_name, "prismatic", f"{p}_gripper_base", f"{p}_{name}",
+               xyz=(reach, 0.0, 0.0), axis=(0, sign, 0),
+               limit=(0.0, travel, param("gripper_effort_n"), param("gripper_velocity_m_s")),
+               mimic=mimic)
+
+    ET.SubElement(robot, "link", name=f"{p}_pinch")
+    _joint(robot, f"{p}_pinch_joint", "fixed", f"{p}_gripper_base", f"{p}_pinch",
+           xyz=(reach, 0.0, -drop))
+
+
+def generate_urdf(stock_urdf: Path | None = None) -> str:
+    """The modified Go2 as URDF text (deterministic for a given stock URDF)."""
+    src = Path(stock_urdf) if stock_urdf is not None else stock_go2_urdf_path()
+    if not src.is_file():
+        raise FileNotFoundError(f"stock Go2 URDF not found: {src}")
+    robot = ET.parse(src).getroot()
+    robot.set("name", "go2_calfarm")
+
+    knee_stop = math.radians(param("knee_stop_deg"))
+    for side in SIDES:
+        p = side_prefix(side)
+        joint = robot.find(f"joint[@name='{p}_calf_joint']")
+        limit = joint.find("limit")
+        limit.set("lower", _f(float(limit.get("lower")) + knee_stop))
+
+    for name, rgba in _COLOURS.items():
+        ET.SubElement(ET.SubElement(robot, "material", name=name), "color", rgba=rgba)
+    for side in SIDES:
+        _add_arm(robot, side)
+
+    ET.indent(robot, space="  ")
+    header = (
+        '<?xml version="1.0" encoding="utf-8"?>\n'
+        "<!-- GENERATED by calfarm_kin.model.urdf.generate_urdf() from example-robot-data's go2.urdf.\n"
+        "     Do not edit: change calfarm_kin/design.py and run `calfarm urdf` instead.\n"
+        "     Front calves rebuilt with the calf-integrated arm of 'Calf-Integrated Arms for\n"
+        "     Bimanual Quadruped Loco-Manipulation' (Pan et al.). -->\n"
+    )
+    return header + ET.tostring(robot, encoding="unicode") + "\n"
+
+
+def write_urdf(path: Path | None = None) -> Path:
+    """Regenerate the shipped URDF (or write it elsewhere) and return where it went."""
+    out = Path(path) if path is not None else shipped_urdf_path()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(generate_urdf())
+    return out
+
+
+def urdf_for_mujoco(urdf_path: Path | None = None, package_dir: Path | None = None) -> str:
+    """The URDF text with what MuJoCo cannot read removed: absolute mesh paths, no `.dae` visuals.
+
+    MuJoCo resolves neither `package://` nor COLLADA; collision STLs stay, mesh visuals go (the
+    arm's primitive visuals stay).
+    """
+    src = Path(urdf_path) if urdf_path is not None else shipped_urdf_path()
+    pkg = Path(package_dir) if package_dir is not None else example_robot_data_share()
+    root = ET.parse(src).getroot()
+    for link in root.iter("link"):
+        for visual in list(link.findall("visual")):
+            mesh = visual.find("geometry/mesh")
+            if mesh is not None and mesh.get("filename", "").lower().endswith(".dae"):
+                link.remove(visual)
+    for mesh in root.iter("mesh"):
+        name = mesh.get("filename", "")
+        if name.startswith("package://"):
+            mesh.set("filename", str(pkg / name[len("package://"):]))
+    return ET.tostring(root, encoding="unicode")

@@ -1,0 +1,111 @@
+"""The paper's red-marker grasp-point pipeline on an RGB-D camera (Section IV, "Perception module").
+
+RGB threshold (R > 150, G < 80, B < 80) segments the marker; two opposite points of its outline
+(the extremes of the mask along its principal axis) are back-projected through the depth image
+into world coordinates and the grasp point p_g is their midpoint, which lands on the marker's
+centre rather than on its camera-facing surface. A mask touching the image border is flagged
+partial and replaced by the average of recent full detections (`MarkerTracker`).
+
+Cameras follow MuJoCo: `fovy` is the vertical field of view, square pixels, the principal point at
+the image centre, and the camera frame has x right, y up, looking along -z. Depth is planar
+(distance along the optical axis, as MuJoCo's renderer returns it), in metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from calfarm_kin.perception.camera import PinholeCamera
+
+__all__ = ['RED_MIN', 'GREEN_MAX', 'BLUE_MAX', 'segment_red', 'MarkerDetection', 'detect_marker', 'detect_markers']
+
+
+RED_MIN, GREEN_MAX, BLUE_MAX = 150, 80, 80
+
+
+def segment_red(rgb: np.ndarray) -> np.ndarray:
+    """Boolean (H, W) mask of the paper's red threshold R > 150, G < 80, B < 80 (uint8 RGB)."""
+    img = np.asarray(rgb)
+    if img.ndim != 3 or img.shape[2] < 3:
+        raise ValueError(f"rgb must be an (H, W, 3) image, got shape {img.shape}")
+    r, g, b = (img[..., i].astype(np.int16) for i in range(3))
+    return (r > RED_MIN) & (g < GREEN_MAX) & (b < BLUE_MAX)
+
+
+@dataclass(frozen=True)
+class MarkerDetection:
+    """One detection: grasp point p_g [m, world], the two outline pixels used, and flags.
+
+    `partial`: the mask touched the image border. `from_history`: p_g is the average of recent
+    full detections rather than this frame's measurement.
+    """
+
+    p_world: np.ndarray
+    pixel_a: tuple[int, int]
+    pixel_b: tuple[int, int]
+    n_pixels: int
+    partial: bool
+    from_history: bool = False
+
+
+def _outline_extremes(mask: np.ndarray) -> tuple[tuple[int, int], tuple[int, int]]:
+    """The two mask pixels furthest apart along the mask's principal axis, as (u, v)."""
+    v, u = np.nonzero(mask)
+    pts = np.stack([u, v], -1).astype(float)
+    centred = pts - pts.mean(0)
+    if len(pts) >= 2:
+        cov = centred.T @ centred
+        w, vecs = np.linalg.eigh(cov)
+        axis = vecs[:, -1]
+    else:
+        axis = np.array([1.0, 0.0])
+    s = centred @ axis
+    a, b = int(np.argmin(s)), int(np.argmax(s))
+    return (int(u[a]), int(v[a])), (int(u[b]), int(v[b]))
+
+
+def _measure(mask: np.ndarray, depth: np.ndarray, camera: PinholeCamera) -> MarkerDetection:
+    (ua, va), (ub, vb) = _outline_extremes(mask)
+    pts = camera.back_project([ua, ub], [va, vb], [depth[va, ua], depth[vb, ub]])
+    partial = bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
+    return MarkerDetection(pts.mean(0), (ua, va), (ub, vb), int(mask.sum()), partial)
+
+
+def _valid_mask(rgb, depth_m, camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray]:
+    depth = np.asarray(depth_m, float)
+    mask = segment_red(rgb)
+    if mask.shape != depth.shape:
+        raise ValueError(f"rgb {mask.shape} and depth {depth.shape} must have the same size")
+    if (camera.height, camera.width) != mask.shape:
+        raise ValueError(f"camera is {camera.width}x{camera.height}, image is "
+                         f"{mask.shape[1]}x{mask.shape[0]}")
+    # pixels without a depth return (not finite or not positive) cannot be back-projected
+    return mask & np.isfinite(depth) & (depth > 0.0), depth
+
+
+def detect_marker(rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera,
+                  min_pixels: int = 3) -> MarkerDetection | None:
+    """The paper's single-frame estimate of p_g from all red pixels, or None when fewer than
+    `min_pixels` are red. Use `detect_markers` when the scene holds several markers."""
+    mask, depth = _valid_mask(rgb, depth_m, camera)
+    if int(mask.sum()) < min_pixels:
+        return None
+    return _measure(mask, depth, camera)
+
+
+def detect_markers(rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera,
+                   min_pixels: int = 3) -> list[MarkerDetection]:
+    """One detection per connected red region (8-connectivity) of at least `min_pixels`,
+    largest first: objects with two grasp points (box handles, the handover bar) carry two."""
+    from scipy import ndimage
+
+    mask, depth = _valid_mask(rgb, depth_m, camera)
+    labels, n = ndimage.label(mask, structure=np.ones((3, 3), bool))
+    if n == 0:
+        return []
+    sizes = np.bincount(labels.ravel())[1:]
+    out = [_measure(labels == k + 1, depth, camera) for k in np.argsort(-sizes)
+           if sizes[k] >= min_pixels]
+    return out

@@ -1,0 +1,96 @@
+"""The simulated head RGB-D sensor: colour and planar depth from a MuJoCo camera, depth noise.
+
+One offscreen render per frame gives both images (colour and z-buffer read together, the depth
+linearised as `mujoco.Renderer` does), so a frame costs a few milliseconds on a CPU; shadows
+and reflections are off for this sensor (shadows cost 20x the rest of a frame under Mesa and the
+marker is emissive). Compile the model with `visual.quality.offsamples = 0`: with multisampling,
+a silhouette pixel's colour is blended from the marker while its depth is the background's,
+which the paper's two-outline-point back-projection would read as a far point.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from calfarm_kin.perception.camera import PinholeCamera, add_depth_noise
+
+__all__ = ['RGBDFrame', 'RGBDSensor']
+
+
+class RGBDFrame:
+    """One frame: uint8 colour (H, W, 3), depth [m] (H, W) and the camera it was taken with."""
+
+    __slots__ = ("rgb", "depth_m", "camera", "t_s")
+
+    def __init__(self, rgb, depth_m, camera: PinholeCamera, t_s: float):
+        self.rgb, self.depth_m, self.camera, self.t_s = rgb, depth_m, camera, t_s
+
+
+class RGBDSensor:
+    """Renders `camera` of a model at width x height; adds N(0, depth_noise_m^2) to every depth
+    pixel of every frame when depth_noise_m > 0 (the paper's Section V-E noise model)."""
+
+    def __init__(self, model: mujoco.MjModel, camera: str, width: int = 320, height: int = 240,
+                 depth_noise_m: float = 0.0, rng: np.random.Generator | None = None):
+        cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if cam_id < 0:
+            raise ValueError(f"no camera {camera!r} in the model")
+        if depth_noise_m < 0 or not np.isfinite(depth_noise_m):
+            raise ValueError(f"depth_noise_m must be a finite number >= 0, got {depth_noise_m!r}")
+        self.model, self.camera, self.cam_id = model, camera, cam_id
+        self.width, self.height = int(width), int(height)
+        self.depth_noise_m = float(depth_noise_m)
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        if self.width > model.vis.global_.offwidth or self.height > model.vis.global_.offheight:
+            raise ValueError(f"{self.width}x{self.height} exceeds the model's offscreen buffer "
+                             f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}")
+        self._gl = mujoco.GLContext(self.width, self.height)
+        self._gl.make_current()
+        self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
+        self._ctx.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+        self._scn = mujoco.MjvScene(model, maxgeom=10000)
+        self._opt = mujoco.MjvOption()
+        self._cam = mujoco.MjvCamera()
+        self._cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
+        self._cam.fixedcamid = cam_id
+        self._rect = mujoco.MjrRect(0, 0, self.width, self.height)
+        self._rgb = np.empty((self.height, self.width, 3), np.uint8)
+        self._z = np.empty((self.height, self.width), np.float32)
+        extent = model.stat.extent
+        far = np.float32(model.vis.map.zfar * extent)
+        near = np.float32(model.vis.map.znear * extent)
+        # reversed-z perspective: metric depth = d / (z + c) (as mujoco.Renderer computes it)
+        self._c = np.float32(-0.5) * (-(far + near) / (far - near)) - np.float32(0.5)
+        self._d = np.float32(-0.5) * (-(np.float32(2) * far * near) / (far - near))
+        self.frames = 0
+
+    def capture(self, data: mujoco.MjData) -> RGBDFrame:
+        self._gl.make_current()
+        mujoco.mjv_updateScene(self.model, data, self._opt, None, self._cam,
+                               mujoco.mjtCatBit.mjCAT_ALL, self._scn)
+        self._scn.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        self._scn.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        mujoco.mjr_render(self._rect, self._scn, self._ctx)
+        mujoco.mjr_readPixels(self._rgb, self._z, self._rect, self._ctx)
+        rgb = np.flipud(self._rgb).copy()                 # OpenGL rows run bottom-up
+        depth = self._d / (np.flipud(self._z).astype(np.float64) + self._c)
+        if self.depth_noise_m > 0:
+            depth = add_depth_noise(depth, self.depth_noise_m, self.rng)
+        cam = PinholeCamera.from_mujoco(self.model, data, self.cam_id, self.width, self.height)
+        self.frames += 1
+        return RGBDFrame(rgb, depth, cam, float(data.time))
+
+    def close(self) -> None:
+        if self._ctx is not None:
+            self._gl.make_current()
+            self._ctx.free()
+            self._ctx = None
+            self._gl.free()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -1,0 +1,215 @@
+"""A small finite-state machine for the paper's skills (Table II): named phases, a runner, a log.
+
+A skill is an ordered list of `Phase`s. The runner is ticked once per control step with the
+current time; each phase has an entry and an exit action, a per-tick action, an explicit success
+test, a timeout and an optional loss test (e.g. "the marker is not seen"). When a phase succeeds
+the runner moves to the next one (or to the phase its success names); on a timeout or a loss it
+enters the skill's Recover phase, which decides where to resume, until the retry budget is spent.
+Every transition is logged with its time and reason, so a run can be read back afterwards.
+The runner knows nothing about robots: phases close over whatever world they act on.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+__all__ = ['DONE', 'FAILED', 'RECOVER', 'PHASE_NAMES', 'Action', 'Test', 'Phase', 'Skill', 'Transition', 'SkillRunner']
+
+
+DONE = "Done"
+
+
+FAILED = "Failed"
+
+
+RECOVER = "Recover"
+
+
+# The phase names of the paper's Table II (common, handover, cooperative lift).
+PHASE_NAMES = ("Search", "Approach", "Pre-align", "Extend", "Servo", "Close", "Lift-test",
+               RECOVER, DONE, "Set-down", "Re-grasp", "Dual-align", "Dual-close", "Dual-lift")
+
+
+Action = Callable[[float], None]        # called with the time since the phase was entered [s]
+
+
+Test = Callable[[float], bool]
+
+
+def _never(_t: float) -> bool:
+    return False
+
+
+def _nothing(_t: float) -> None:
+    return None
+
+
+@dataclass
+class Phase:
+    """One named state: what to do on entry, every tick and on exit, and when it is over.
+
+    `success(t)` is the phase's explicit success test; `lost(t)` (vision loss) and `timeout_s`
+    send the runner to Recover. `next` names the phase after success (default: the next in the
+    skill's list). For the Recover phase, `success` means "resume" and `resume_to()` says where.
+    """
+
+    name: str
+    success: Test
+    timeout_s: float
+    on_tick: Action = _nothing
+    on_enter: Action = _nothing
+    on_exit: Action = _nothing
+    lost: Test = _never
+    next: str | None = None
+    resume_to: Callable[[], str] | None = None
+
+    def __post_init__(self):
+        if not self.name or not isinstance(self.name, str):
+            raise ValueError(f"phase name must be a non-empty string, got {self.name!r}")
+        if self.name == FAILED:
+            raise ValueError(f"{FAILED!r} is the runner's terminal state, not a phase name")
+        if not (self.timeout_s > 0.0):  # also rejects NaN; math.inf means "no timeout"
+            raise ValueError(f"phase {self.name!r}: timeout_s must be a positive number of "
+                             f"seconds (math.inf for none), got {self.timeout_s!r}")
+
+
+@dataclass
+class Skill:
+    """A named sequence of phases ending in Done, with an optional Recover phase and retry budget."""
+
+    name: str
+    phases: list[Phase]
+    recover: Phase | None = None
+    max_recoveries: int = 2
+
+    def __post_init__(self):
+        names = [p.name for p in self.phases]
+        if not names:
+            raise ValueError(f"skill {self.name!r} has no phases")
+        if len(set(names)) != len(names):
+            raise ValueError(f"skill {self.name!r}: duplicate phase names in {names}")
+        if names[-1] != DONE:
+            raise ValueError(f"skill {self.name!r}: the last phase must be {DONE!r}, got {names[-1]!r}")
+        if RECOVER in names:
+            raise ValueError(f"skill {self.name!r}: pass the Recover phase as `recover=`, not in the list")
+        if self.recover is not None and self.recover.name != RECOVER:
+            raise ValueError(f"skill {self.name!r}: recover phase must be named {RECOVER!r}")
+        for p in self.phases:
+            if p.next is not None and p.next not in names:
+                raise ValueError(f"skill {self.name!r}: phase {p.name!r} names unknown next "
+                                 f"phase {p.next!r}; known: {names}")
+        if self.max_recoveries < 0:
+            raise ValueError(f"max_recoveries must be >= 0, got {self.max_recoveries}")
+
+    def phase(self, name: str) -> Phase:
+        if self.recover is not None and name == RECOVER:
+            return self.recover
+        for p in self.phases:
+            if p.name == name:
+                return p
+        raise ValueError(f"skill {self.name!r} has no phase {name!r}; "
+                         f"known: {[p.name for p in self.phases]}")
+
+    def after(self, phase: Phase) -> str:
+        if phase.next is not None:
+            return phase.next
+        names = [p.name for p in self.phases]
+        return names[min(names.index(phase.name) + 1, len(names) - 1)]
+
+
+@dataclass(frozen=True)
+class Transition:
+    """One logged phase change: when [s], from where, to where, and why."""
+
+    t_s: float
+    src: str | None
+    dst: str
+    reason: str
+
+    def as_dict(self) -> dict:
+        return {"t_s": round(self.t_s, 4), "from": self.src, "to": self.dst, "reason": self.reason}
+
+
+@dataclass
+class SkillRunner:
+    """Ticks a skill's phases with the control loop's clock and records every transition.
+
+    `tick(t)` runs the current phase once and applies at most one transition. The run is over
+    when the state is Done (success) or Failed (timeout/loss with no Recover left, or the
+    Recover phase itself timing out).
+    """
+
+    skill: Skill
+    log: list[Transition] = field(default_factory=list)
+    state: str | None = None
+    recoveries: int = 0
+    _entered_at: float = 0.0
+    _failed_phase: str | None = None
+
+    @property
+    def finished(self) -> bool:
+        return self.state in (DONE, FAILED)
+
+    @property
+    def succeeded(self) -> bool:
+        return self.state == DONE
+
+    @property
+    def failed_phase(self) -> str | None:
+        """The phase whose timeout or loss triggered the latest Recover (or the failure)."""
+        return self._failed_phase
+
+    def _enter(self, t: float, dst: str, reason: str) -> None:
+        if self.state is not None and self.state != FAILED:
+            self.skill.phase(self.state).on_exit(t - self._entered_at)
+        self.log.append(Transition(t, self.state, dst, reason))
+        self.state = dst
+        self._entered_at = t
+        if dst != FAILED:
+            self.skill.phase(dst).on_enter(0.0)
+
+    def start(self, t: float) -> None:
+        if self.state is not None:
+            raise RuntimeError(f"skill {self.skill.name!r} already started")
+        self._enter(t, self.skill.phases[0].name, "start")
+
+    def _fail_or_recover(self, t: float, phase: Phase, why: str) -> None:
+        self._failed_phase = phase.name
+        if phase.name == RECOVER or self.skill.recover is None \
+                or self.recoveries >= self.skill.max_recoveries:
+            self._enter(t, FAILED, f"{phase.name}: {why}")
+            return
+        self.recoveries += 1
+        self._enter(t, RECOVER, f"{phase.name}: {why}")
+
+    def tick(self, t: float) -> str:
+        """Run one control step of the current phase at time t [s]; return the state after it."""
+        if self.state is None:
+            self.start(t)
+        if self.finished:
+            if self.state == DONE:
+                self.skill.phase(DONE).on_tick(t - self._entered_at)
+            return self.state
+        phase = self.skill.phase(self.state)
+        dt = t - self._entered_at
+        phase.on_tick(dt)
+        if phase.success(dt):
+            if phase.name == DONE:
+                return self.state
+            if phase.name == RECOVER:
+                dst = phase.resume_to() if phase.resume_to is not None else self.skill.phases[0].name
+                self._enter(t, self.skill.phase(dst).name, f"resume after {self._failed_phase}")
+            else:
+                self._enter(t, self.skill.after(phase), f"{phase.name} succeeded")
+        elif phase.lost(dt):
+            self._fail_or_recover(t, phase, "target lost")
+        elif dt >= phase.timeout_s:
+            self._fail_or_recover(t, phase, f"timeout after {phase.timeout_s:g} s")
+        return self.state
+
+    def phase_log(self) -> list[dict]:
+        return [tr.as_dict() for tr in self.log]
+
+    def visited(self) -> list[str]:
+        return [tr.dst for tr in self.log]

@@ -1,0 +1,268 @@
+"""The world a task's skills act on: the MuJoCo scene, perception and the arms' IK."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import mujoco
+import numpy as np
+
+from calfarm_kin.design import SIDES, param
+from calfarm_kin.ik.dls import solve_dls, track_step
+from calfarm_kin.model.robot import Robot
+from calfarm_kin.perception.markers import detect_markers
+from calfarm_kin.perception.tracker import MarkerTracker
+from calfarm_kin.sim.loop import sync_viewer
+from calfarm_kin.sim.monitor import StanceMonitor
+from calfarm_kin.sim.rgbd import RGBDSensor
+from calfarm_kin.skills.config import TaskConfig
+from calfarm_kin.skills.scene import (
+    TASKS,
+    Placement,
+    SceneObject,
+    add_task_object,
+    marker_world_positions,
+    random_placement,
+)
+
+__all__ = ['TaskScene']
+
+
+def _ik_reach(robot: Robot, q: np.ndarray, target: np.ndarray, side: str):
+    res = solve_dls(robot, target, side, q=q, mode="reach")
+    return res.q, float(res.residual_m)
+
+
+def _smoothstep(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+class TaskScene:
+    """The compiled scene of one task (robot, object, head camera), reusable across placements:
+    compiling and creating the GL context cost about a second, a trial a few."""
+
+    def __init__(self, robot: Robot, task: str, config: TaskConfig | None = None):
+        from calfarm_kin.sim.mjcf import HEAD_CAMERA, build_spec
+        from calfarm_kin.sim.simulator import Simulator
+
+        if task not in TASKS:
+            raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
+        cfg = config if config is not None else TaskConfig()
+        self.robot, self.task = robot, task
+        self.camera_pitch_rad, self.size = cfg.camera_pitch_rad, (cfg.width, cfg.height)
+        spec = build_spec(robot, head_camera_pitch_rad=cfg.camera_pitch_rad)
+        spec.visual.quality.offsamples = 0   # see rgbd.py: colour and depth of the same fragment
+        default = random_placement(task, np.random.default_rng(0))   # moved by `reset`
+        self.obj: SceneObject = add_task_object(spec, task, default)
+        self.sim = Simulator(robot, spec.compile())
+        self.sensor = RGBDSensor(self.sim.model, HEAD_CAMERA, cfg.width, cfg.height)
+        m = self.sim.model
+        self.obj_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, self.obj.body)
+        self.obj_qpos = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
+                                                            f"{self.obj.body}_joint")])
+
+    def reset(self, q, placement: Placement) -> None:
+        """Robot at Pinocchio q, the object at rest on the floor at `placement`."""
+        self.sim.reset(q)
+        d = self.sim.data
+        a = self.obj_qpos
+        d.qpos[a:a + 3] = (placement.x_m, placement.y_m, 0.0)
+        d.qpos[a + 3:a + 7] = (math.cos(placement.yaw_rad / 2), 0.0, 0.0,
+                               math.sin(placement.yaw_rad / 2))
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(self.sim.model, d)
+
+    def check(self, task: str, cfg: TaskConfig) -> None:
+        if task != self.task or cfg.camera_pitch_rad != self.camera_pitch_rad \
+                or (cfg.width, cfg.height) != self.size:
+            raise ValueError(f"this TaskScene was built for task {self.task!r} at "
+                             f"{self.size[0]}x{self.size[1]}, camera pitch "
+                             f"{self.camera_pitch_rad} rad")
+
+    def close(self) -> None:
+        self.sensor.close()
+
+
+class _World:
+    """Simulator, sensor, trackers and command state shared by a skill's phases."""
+
+    def __init__(self, robot: Robot, scene: TaskScene, placement: Placement, cfg: TaskConfig,
+                 rng: np.random.Generator, video=None, viewer: bool = False):
+        from calfarm_kin.sim.mjcf import CONTROL_HZ
+
+        self.robot, self.task, self.cfg, self.scene = robot, scene.task, cfg, scene
+        self.obj = scene.obj
+        self.sim = scene.sim
+        self.m, self.d = self.sim.model, self.sim.data
+        self.dt = 1.0 / CONTROL_HZ
+        self.substeps = int(round(self.dt / self.m.opt.timestep))
+        self.sensor = scene.sensor
+        self.sensor.depth_noise_m, self.sensor.rng, self.sensor.frames = cfg.depth_noise_m, rng, 0
+        self.obj_body = scene.obj_body
+
+        self.q_stand = robot.standing_configuration()
+        self.q_cmd = self.q_stand.copy()
+        self.arm_idx = {s: robot.arm_q_indices(s) for s in SIDES}
+        self.grip_idx = {s: robot.idx_q(robot.gripper_joint_name(s)) for s in SIDES}
+        vlim = robot.model.velocityLimit
+        self.max_delta = {s: vlim[robot.arm_v_indices(s)] * self.dt for s in SIDES}
+        self.grip_delta = param("gripper_velocity_m_s") / 2.0 * self.dt
+        self.arm_goal = {s: robot.hold_arm_q() for s in SIDES}
+        kp = {s: float(self.m.actuator_gainprm[mujoco.mj_name2id(
+            self.m, mujoco.mjtObj.mjOBJ_ACTUATOR,
+            robot.gripper_joint_name(s).removesuffix("_joint")), 0]) for s in SIDES}
+        self._squeeze_q = {s: cfg.grip_force_n / kp[s] for s in SIDES}
+        self._grip_qpos = {s: self.m.jnt_qposadr[mujoco.mj_name2id(
+            self.m, mujoco.mjtObj.mjOBJ_JOINT, robot.gripper_joint_name(s))] for s in SIDES}
+        self.grip_goal = {s: 0.0 for s in SIDES}        # opening [m]
+
+        n_markers = len(self.obj.markers)
+        self.trackers = [MarkerTracker(history=5, gate_m=0.05) for _ in range(n_markers)]
+        self.est: list[np.ndarray | None] = [None] * n_markers
+        self.locked = False
+        self.errors: list[float] = []
+        self.ticks = 0
+
+        self.video = None
+        if video:
+            from calfarm_kin.sim.video import VideoRecorder
+
+            self.video = VideoRecorder(self.sim, video)
+        self.viewer = None
+        if viewer:
+            from mujoco import viewer as mj_viewer
+
+            self.viewer = mj_viewer.launch_passive(self.m, self.d)
+        self._wall0 = time.perf_counter()
+
+        scene.reset(self.q_stand, placement)
+        self.obj_z0 = float(self.d.xpos[self.obj_body][2])
+        self._settle()
+
+    # -- stance monitoring (sampled every control tick after the settle) --------------------
+
+    def _settle(self) -> None:
+        for _ in range(int(round(self.cfg.settle_s / self.dt))):
+            self._advance()
+        self.monitor = StanceMonitor(self.sim)
+        self.t0 = self.sim.time_s
+
+    # -- time ------------------------------------------------------------------------------
+
+    @property
+    def t(self) -> float:
+        return self.sim.time_s - self.t0
+
+    def _advance(self) -> None:
+        for s in SIDES:
+            qa = self.q_cmd[self.arm_idx[s]]
+            self.q_cmd[self.arm_idx[s]] = qa + np.clip(self.arm_goal[s] - qa, -self.max_delta[s],
+                                                       self.max_delta[s])
+            g = self.q_cmd[self.grip_idx[s]]
+            g_new = g + np.clip(self.grip_goal[s] / 2.0 - g, -self.grip_delta, self.grip_delta)
+            # closing stops once the blocked fingers lag the command by grip_force / kp: a set
+            # grip force through the position loop instead of the 20 N stall force, which
+            # MuJoCo's soft contacts turn into millimetres of penetration on a light object
+            if g_new < g and self.q_meas_grip(s) - g_new > self._squeeze_q[s]:
+                g_new = g
+            self.q_cmd[self.grip_idx[s]] = g_new
+        self.sim.command(self.q_cmd)
+        self.sim.step(self.substeps)
+        if self.video is not None:
+            self.video.maybe_capture()
+        if self.viewer is not None:
+            sync_viewer(self.viewer, self.sim.time_s, self._wall0)
+
+    def step(self) -> None:
+        """One control tick: perception (every few ticks), commands, physics, monitoring."""
+        self._advance()
+        self.monitor.sample()
+        self.ticks += 1
+
+    def viewer_closed(self) -> bool:
+        return self.viewer is not None and not self.viewer.is_running()
+
+    # -- perception ------------------------------------------------------------------------
+
+    def perceive(self) -> None:
+        """Update the marker estimates from a new camera frame (every `perceive_every` ticks)."""
+        if self.ticks % self.cfg.perceive_every:
+            return
+        frame = self.sensor.capture(self.d)
+        truth = marker_world_positions(self.m, self.d, self.obj)
+        if not self.locked:
+            dets = [d for d in detect_markers(frame.rgb, frame.depth_m, frame.camera)
+                    if not d.partial]
+            if len(dets) < len(self.trackers):
+                for tr in self.trackers:
+                    tr.frames_since_seen += 1
+                return
+            # several markers: left (+y) first, as the object's marker list
+            dets = sorted(dets[:len(self.trackers)], key=lambda d: -d.p_world[1])
+            priors = [d.p_world for d in dets]
+        else:
+            priors = [e for e in self.est]
+        for k, tr in enumerate(self.trackers):
+            det = tr.update(frame.rgb, frame.depth_m, frame.camera, near=priors[k])
+            if det is None:
+                continue
+            self.est[k] = det.p_world.copy()
+            if not det.from_history:
+                self.errors.append(float(np.linalg.norm(det.p_world - truth[k])))
+
+    def lock_count(self) -> int:
+        return min(len(tr.recent) for tr in self.trackers)
+
+    def est_mean(self, k: int) -> np.ndarray:
+        tr = self.trackers[k]
+        return np.mean(tr.recent, axis=0) if tr.recent else self.est[k]
+
+    def lost(self, k: int) -> bool:
+        return self.trackers[k].frames_since_seen > self.cfg.lost_frames
+
+    def reset_perception(self) -> None:
+        for tr in self.trackers:
+            tr.reset()
+        self.est = [None] * len(self.trackers)
+        self.locked = False
+
+    # -- the robot's own state and commands ----------------------------------------------
+
+    def pinch(self, side: str) -> np.ndarray:
+        return self.sim.pinch_point(side)
+
+    def q_meas_grip(self, side: str) -> float:
+        return float(self.d.qpos[self._grip_qpos[side]])
+
+    def opening(self, side: str) -> float:
+        return 2.0 * self.q_meas_grip(side)
+
+    def _ik_q(self, side: str) -> np.ndarray:
+        """Measured base and legs, the arm joints last commanded (continuity of track mode)."""
+        q = self.sim.q()
+        q[self.arm_idx[side]] = self.q_cmd[self.arm_idx[side]]
+        return q
+
+    def track(self, side: str, target) -> None:
+        q = track_step(self.robot, self._ik_q(side), np.asarray(target, float), side)
+        self.arm_goal[side] = q[self.arm_idx[side]].copy()
+
+    def reach(self, side: str, target) -> tuple[np.ndarray, float]:
+        q = self._ik_q(side)
+        q[self.arm_idx[side]] = self.robot.hold_arm_q()
+        q, res = _ik_reach(self.robot, q, np.asarray(target, float), side)
+        return q[self.arm_idx[side]].copy(), res
+
+    def object_height_m(self) -> float:
+        return float(self.d.xpos[self.obj_body][2]) - self.obj_z0
+
+    def object_xy(self) -> np.ndarray:
+        return self.d.xpos[self.obj_body][:2].copy()
+
+    def close(self) -> None:
+        if self.video is not None:
+            self.video.close()
+        if self.viewer is not None:
+            self.viewer.close()

@@ -1,0 +1,486 @@
+"""Whole-body planted-stance kinematics: both arms, 12 legs and the free base, four feet fixed.
+
+Built on placo's KinematicsSolver. Each foot is a hard point contact held where the start
+configuration has it, the centre of mass stays inside the support polygon of the four feet with a
+margin, joint and joint-velocity limits are on, and soft tasks pull the pinch points to their
+targets, the base toward level and the joints toward the standing posture. A result whose arm parts
+touch the robot or the floor is solved again with placo's collision constraints. Every result is
+checked independently with Pinocchio (foot drift, CoM margin, target residuals, joint limits,
+collisions) and whatever could not be met is named in `WholeBodyResult.failed`.
+
+placo builds its model without URDF mimic joints, so its q has one entry per finger (29 entries);
+`PlacoQMap` is the single place that converts between its q and our Pinocchio q (27 entries) by
+joint name. Both use base xyz + quaternion xyzw first.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import replace
+
+import numpy as np
+import pinocchio as pin
+import placo
+
+from calfarm_kin.design import SIDES
+from calfarm_kin.model.robot import Robot, check_side
+from calfarm_kin.wholebody.config import (
+    _BINDING_COM_M,
+    _BINDING_Q,
+    _LIMIT_SLACK,
+    _PROJECTION_STEPS,
+    _WORKING_DRIFT_M,
+    FOOT_FRAMES,
+    WholeBodyConfig,
+    WholeBodyResult,
+)
+from calfarm_kin.wholebody.placo_map import PlacoQMap
+from calfarm_kin.wholebody.support import com_margin_m, support_polygon
+
+__all__ = ['WholeBodySolver', 'solve_wholebody']
+
+
+class WholeBodySolver:
+    """placo whole-body IK with the feet planted, reusable across solves and control steps.
+
+    `solve(targets, q)` iterates to convergence from q; `reset(q)` then `step(targets)` runs one QP
+    per control period (velocity limits applied with `config.dt_s`), for tracking.
+    """
+
+    def __init__(self, robot: Robot, config: WholeBodyConfig | None = None):
+        self.robot = robot
+        self.config = (config or WholeBodyConfig()).check()
+        urdf_text = robot.urdf_path.read_text()
+        # Loading from the package folder with the URDF text resolves package:// meshes; collision
+        # meshes stand in for visuals (no COLLADA load) and no collision pairs are built.
+        flags = placo.Flags.ignore_collisions | placo.Flags.collision_as_visual
+        self.placo_robot = placo.RobotWrapper(str(robot.package_dir), flags, urdf_text)
+        self.qmap = PlacoQMap(robot, self.placo_robot.model, urdf_text)
+        self._lower = robot.model.lowerPositionLimit.copy()
+        self._upper = robot.model.upperPositionLimit.copy()
+        self._joint_rows = [(robot.model.names[j], robot.model.joints[j].idx_q)
+                            for j in range(2, robot.model.njoints) if robot.model.joints[j].nq == 1]
+        self._posture = robot.standing_configuration()
+        self._gripper_joints = [n for n in self.placo_robot.model.names if "gripper" in n]
+        self._data = robot.model.createData()
+        self._collisions = None
+        self._placo_pairs_ready = False
+        self._avoiding = False
+        self._kin = None
+        self.reset(robot.standing_configuration())
+
+    # -- state ------------------------------------------------------------------------------
+
+    @property
+    def q(self) -> np.ndarray:
+        """Current configuration (Pinocchio order)."""
+        return self.qmap.to_pinocchio(np.array(self.placo_robot.state.q))
+
+    def reset(self, q) -> None:
+        """Start from q: the four feet are held where q has them, the polygon is theirs."""
+        q = self._check_start(q)
+        self._q_start = q.copy()
+        self.placo_robot.state.q = self.qmap.to_placo(q)
+        self.placo_robot.update_kinematics()
+        self._feet = {f: self.robot.frame_position(q, f) for f in FOOT_FRAMES}
+        self._polygon = support_polygon(self.robot, q)
+        yaw = _yaw(pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix())
+        self._base_rotation = pin.rpy.rpyToMatrix(0.0, 0.0, yaw)
+        self._kin = None
+
+    def _check_start(self, q) -> np.ndarray:
+        q = self.robot.check_q(q).copy()
+        q[3:7] /= np.linalg.norm(q[3:7])
+        below = q[7:] < self._lower[7:] - _LIMIT_SLACK
+        above = q[7:] > self._upper[7:] + _LIMIT_SLACK
+        if below.any() or above.any():
+            bad = [name for name, k in self._joint_rows if below[k - 7] or above[k - 7]]
+            raise ValueError(f"start configuration is outside the joint limits at {bad}; the "
+                             f"whole-body solver starts from a configuration within limits")
+        return np.clip(q, np.r_[np.full(7, -np.inf), self._lower[7:]],
+                       np.r_[np.full(7, np.inf), self._upper[7:]])
+
+    # -- problem construction ---------------------------------------------------------------
+
+    def _build(self, sides: tuple[str, ...], scale: float = 1.0, relax: str | None = None,
+               contacts_only: bool = False, base_pose: np.ndarray | None = None,
+               avoid_collisions: bool = False, dt_scale: float = 1.0):
+        """A placo KinematicsSolver with this problem's tasks; `relax` drops one hard group.
+
+        `contacts_only` keeps the feet, CoM, limits and a regulariser and nothing else: its steps
+        project a configuration back onto the planted-feet set. `base_pose` (4x4, world) replaces
+        the level-base orientation task by a soft frame task on the trunk (body pose command).
+        """
+        c = self.config
+        solver = placo.KinematicsSolver(self.placo_robot)
+        solver.enable_joint_limits(c.joint_limits and relax != "joint_limits")
+        solver.enable_velocity_limits(c.velocity_limits and relax != "velocity_limits")
+        solver.dt = c.dt_s * dt_scale
+        tasks = {}
+        foot_priority = "soft" if relax == "feet" else c.foot_priority
+        for f, p in self._feet.items():
+            t = solver.add_position_task(f, p)
+            t.configure(f"foot:{f}", foot_priority, 1e3)
+            tasks[f] = t
+        com = solver.add_com_polygon_constraint([np.asarray(v) for v in self._polygon],
+                                                c.com_margin_m)
+        com.configure("com_polygon", "soft" if relax == "com_polygon" else c.com_priority, 1e3)
+        keep = [tasks, com]
+        if avoid_collisions:
+            self._prepare_collision_pairs()
+            avoid = solver.add_avoid_self_collisions_constraint()
+            avoid.self_collisions_margin = c.collision_margin_m
+            avoid.self_collisions_trigger = c.collision_trigger_m
+            avoid.configure("collisions", "hard", 1.0)
+            keep.append(avoid)
+        if not contacts_only:
+            if base_pose is None:
+                base = solver.add_orientation_task("base", self._base_rotation)
+                base.configure("base_orientation", "soft", c.base_orientation_weight * scale)
+            else:
+                base = solver.add_frame_task("base", base_pose)
+                base.configure("base_pose", "soft", c.base_pose_weight, c.base_pose_weight)
+            posture = solver.add_joints_task()
+            for name in self.robot.leg_joint_names() + [n for s in SIDES
+                                                        for n in self.robot.arm_joint_names(s)]:
+                posture.set_joint(name, float(self._posture[self.robot.idx_q(name)]))
+            posture.configure("posture", "soft", c.posture_weight * scale)
+            keep += [base, posture]
+            if c.com_centering_weight > 0:
+                centre = np.r_[self._polygon.mean(axis=0), 0.0]
+                centring = solver.add_com_task(centre)
+                centring.mask.set_axises("xy")
+                centring.configure("com_centering", "soft", c.com_centering_weight * scale)
+                keep.append(centring)
+        solver.add_regularization_task(c.regularization_weight)
+        for name in self._gripper_joints:
+            solver.mask_dof(name)
+        if c.hold_untargeted_arms:
+            for side in SIDES:
+                if side not in sides:
+                    for name in self.robot.arm_joint_names(side):
+                        solver.mask_dof(name)
+        target_tasks = {}
+        for side in sides:
+            t = solver.add_position_task(self.robot.pinch_frame_name(side), np.zeros(3))
+            t.configure(f"target:{side}", "soft", c.target_weight)
+            target_tasks[side] = t
+        # placo's tasks and constraints live as long as the solver holds them; keep references
+        return {"solver": solver, "targets": target_tasks, "keep": keep, "sides": sides,
+                "scale": scale}
+
+    # -- iterations -------------------------------------------------------------------------
+
+    def _iterate(self, kin, targets) -> tuple[float, float]:
+        """One QP step with backtracking on the contacts; returns (step norm taken, qp seconds).
+
+        The QP keeps the feet fixed only to first order (the next step corrects the rest); near a
+        singular leg (knee at its stop) a full step can slide a foot far, so the step is halved
+        until the drift stays under `_WORKING_DRIFT_M`. `_project` removes what is left at the end.
+        A step that cannot be made safe is not taken (norm 0).
+        """
+        for side, t in kin["targets"].items():
+            t.target_world = targets[side]
+        state = self.placo_robot.state
+        q0 = np.array(state.q)
+        allowed = max(self._placo_foot_drift(), _WORKING_DRIFT_M)
+        t0 = time.perf_counter()
+        dq = kin["solver"].solve(False)
+        qp_s = time.perf_counter() - t0
+        model = self.placo_robot.model
+        alpha = 1.0
+        for _ in range(16):
+            state.q = pin.integrate(model, q0, alpha * dq)
+            self.placo_robot.update_kinematics()
+            if self._placo_foot_drift() <= allowed:
+                return float(alpha * np.linalg.norm(dq)), qp_s
+            alpha *= 0.5
+        state.q = q0
+        self.placo_robot.update_kinematics()
+        return 0.0, qp_s
+
+    def _project(self, kin=None, steps: int = _PROJECTION_STEPS) -> tuple[str | None, float]:
+        """Newton steps on the contacts alone until the foot drift is far below the tolerance."""
+        qp_total = 0.0
+        for _ in range(steps):
+            if self._placo_foot_drift() < 1e-3 * self.config.foot_drift_tolerance_m:
+                break
+            kin = kin or self._build((), contacts_only=True)
+            try:
+                norm, qp_s = self._iterate(kin, {})
+            except RuntimeError as exc:
+                return str(exc), qp_total
+            qp_total += qp_s
+            if norm == 0.0:
+                break
+        return None, qp_total
+
+    def _placo_foot_drift(self) -> float:
+        return max(float(np.linalg.norm(self.placo_robot.get_T_world_frame(f)[:3, 3] - p))
+                   for f, p in self._feet.items())
+
+    def step(self, targets: dict) -> WholeBodyResult:
+        """One control step toward `targets` from the current state (call `reset(q)` first).
+
+        The task step gets 90 % of each joint's velocity budget for the period `dt_s`, and a
+        contact projection (up to 3 Newton steps on the feet alone) the remaining 10 %, so the
+        feet stay put to well under the tolerance while no joint exceeds its velocity limit.
+        Collision constraints are on unless `collision_avoidance="off"` (a step cannot retry).
+        """
+        t0 = time.perf_counter()
+        targets = self._check_targets(targets)
+        sides = tuple(s for s in SIDES if s in targets)
+        if self._kin is None or self._kin["sides"] != sides or self._kin["scale"] != 1.0:
+            self._avoiding = self.config.collision_avoidance != "off"
+            self._kin = self._build(sides, avoid_collisions=self._avoiding, dt_scale=0.9)
+            self._kin_projection = self._build((), contacts_only=True, dt_scale=0.1 / 3)
+        qp_error = None
+        qp_s = 0.0
+        try:
+            norm, qp_s = self._iterate(self._kin, targets)
+        except RuntimeError as exc:
+            qp_error, norm = str(exc), np.inf
+        if qp_error is None:
+            qp_error, proj_s = self._project(self._kin_projection, steps=3)
+            qp_s += proj_s
+        return self._result(targets, 1, norm < self.config.step_tolerance, qp_error,
+                            time.perf_counter() - t0, qp_s, sides)
+
+    def solve(self, targets: dict, q=None, base_pose=None) -> WholeBodyResult:
+        """Iterate from q (default: the current state) until the step vanishes or max_iterations.
+
+        Two phases: first with the full posture and base-orientation weights (they choose the
+        body pose), then with them scaled by `refine_scale` so reachable targets are met exactly.
+        `base_pose` (4x4 world pose of the trunk) optionally commands the body pose softly.
+        With `collision_avoidance="retry"` a colliding result is solved again from q with placo's
+        collision constraints on (arm parts vs robot and floor).
+        """
+        t0 = time.perf_counter()
+        targets = self._check_targets(targets)
+        base_pose = _check_pose(base_pose)
+        q_start = self.q if q is None else self._check_start(q)
+        mode = self.config.collision_avoidance
+        result = self._solve_once(targets, q_start, base_pose, avoid=(mode == "always"))
+        if mode == "retry" and "collision" in result.failed:
+            first = result
+            result = self._solve_once(targets, q_start, base_pose, avoid=True)
+            result.iterations += first.iterations
+            result.qp_time_s += first.qp_time_s
+            result.collision_retry = True
+        result.solve_time_s = time.perf_counter() - t0
+        return result
+
+    def _solve_once(self, targets, q_start, base_pose, avoid: bool) -> WholeBodyResult:
+        self.reset(q_start)
+        self._avoiding = avoid
+        sides = tuple(s for s in SIDES if s in targets)
+        c = self.config
+        qp_error, it, converged, qp_total = None, 0, False, 0.0
+        phase_budget = (max(1, c.max_iterations * 3 // 4), c.max_iterations)
+        for phase, scale in enumerate((1.0, c.refine_scale)):
+            kin = self._build(sides, scale=scale, base_pose=base_pose, avoid_collisions=avoid)
+            converged = False
+            while it < phase_budget[phase]:
+                try:
+                    norm, qp_s = self._iterate(kin, targets)
+                except RuntimeError as exc:
+                    qp_error = str(exc)
+                    break
+                qp_total += qp_s
+                it += 1
+                if norm < c.step_tolerance:
+                    converged = True
+                    break
+            if qp_error is not None:
+                break
+        if qp_error is None:
+            qp_error, qp_s = self._project()
+            qp_total += qp_s
+        self._kin = None
+        return self._result(targets, it, converged, qp_error, 0.0, qp_total, sides)
+
+    # -- checks and the report --------------------------------------------------------------
+
+    def _check_targets(self, targets) -> dict[str, np.ndarray]:
+        if not isinstance(targets, dict):
+            raise ValueError(f"targets must be a dict {{side: xyz}} with sides in {list(SIDES)}, "
+                             f"got {type(targets).__name__}")
+        out = {}
+        for side, xyz in targets.items():
+            check_side(side)
+            p = np.asarray(xyz, dtype=float)
+            if p.shape != (3,) or not np.all(np.isfinite(p)):
+                raise ValueError(f"target for {side!r} must be a finite (3,) world point in "
+                                 f"metres, got {xyz!r}")
+            out[side] = p
+        return out
+
+    def _result(self, targets, iterations, converged, qp_error, solve_s, qp_s, sides):
+        c, robot = self.config, self.robot
+        failed: dict[str, str] = {}
+        q = self.q
+        lo, hi = self._lower[7:], self._upper[7:]
+        excess = np.maximum(lo - q[7:], q[7:] - hi)
+        for name, k in self._joint_rows:
+            if excess[k - 7] > 1e-6:
+                failed[f"joint_limits:{name}"] = (f"solver left {name} {excess[k - 7]:.2e} "
+                                                  f"outside its limits; clipped back")
+        q[7:] = np.clip(q[7:], lo, hi)
+        if failed:  # the clipped q is what we return; resync placo so tracking continues from it
+            self.placo_robot.state.q = self.qmap.to_placo(q)
+            self.placo_robot.update_kinematics()
+
+        binding = []
+        held = set(self._gripper_joints)  # joints the solver never moves cannot bind
+        if c.hold_untargeted_arms:
+            held.update(n for s in SIDES if s not in sides for n in robot.arm_joint_names(s))
+        for name, k in self._joint_rows:
+            if name in held:
+                continue
+            if q[k] - self._lower[k] < _BINDING_Q:
+                binding.append(f"{name} at lower limit")
+            elif self._upper[k] - q[k] < _BINDING_Q:
+                binding.append(f"{name} at upper limit")
+
+        if self._avoiding:
+            names = [g.name for g in self.placo_robot.collision_model.geometryObjects]
+            for d in self.placo_robot.distances():
+                if d.min_distance < c.collision_margin_m + 5e-4:
+                    binding.append(f"collision {names[d.objA]}|{names[d.objB]} "
+                                   f"({d.min_distance * 1e3:.1f} mm)")
+        pin.forwardKinematics(robot.model, self._data, q)
+        pin.updateFramePlacements(robot.model, self._data)
+        drift = {f: float(np.linalg.norm(self._data.oMf[robot.frame_id(f)].translation - p))
+                 for f, p in self._feet.items()}
+        com = pin.centerOfMass(robot.model, self._data, q, False)
+        margin = com_margin_m(self._polygon, com[:2])
+        if margin - c.com_margin_m < _BINDING_COM_M:
+            binding.append(f"com_polygon (margin {margin * 1e3:.1f} mm)")
+        residuals = {}
+        for side, p in targets.items():
+            residuals[side] = float(np.linalg.norm(
+                self._data.oMf[robot.frame_id(robot.pinch_frame_name(side))].translation - p))
+
+        for f, d in drift.items():
+            if d > c.foot_drift_tolerance_m:
+                failed[f"foot:{f}"] = (f"moved {d:.2e} m "
+                                       f"(tolerance {c.foot_drift_tolerance_m:.0e} m)")
+        if margin < c.com_margin_m - 1e-6:
+            failed["com_polygon"] = (f"CoM margin {margin * 1e3:.1f} mm inside the support "
+                                     f"polygon, required {c.com_margin_m * 1e3:.1f} mm")
+        why_binding = ", ".join(binding) if binding else "none (out of reach or a local minimum)"
+        for side, r in residuals.items():
+            if r > c.target_tolerance_m:
+                failed[f"target:{side}"] = (f"pinch point stays {r * 1e3:.1f} mm from the target "
+                                            f"(tolerance {c.target_tolerance_m * 1e3:.1f} mm); "
+                                            f"binding at the best pose: {why_binding}")
+        if c.check_collisions:
+            pairs = self._colliding_pairs(q)
+            if pairs:
+                failed["collision"] = ("arm parts in contact with the robot or the floor: "
+                                       + ", ".join(f"{a}|{b}" for a, b in pairs))
+        if qp_error is not None:
+            culprits = self._diagnose(targets)
+            failed["qp"] = (f"placo reported an infeasible QP ({qp_error.strip()}); "
+                            + (f"it becomes feasible when relaxing: {', '.join(culprits)}"
+                               if culprits else "no single relaxed constraint makes it feasible"))
+        return WholeBodyResult(
+            q=q, success=not failed, iterations=iterations, converged=converged,
+            targets=dict(targets), target_residuals_m=residuals, foot_drift_m=drift,
+            com_margin_m=margin, required_com_margin_m=c.com_margin_m, failed=failed,
+            binding=binding, solve_time_s=solve_s, qp_time_s=qp_s)
+
+    def _prepare_collision_pairs(self) -> None:
+        """Give placo's collision model the pairs our checker uses (arm parts vs robot and floor).
+
+        Meshes become their convex hulls (GJK distances, ~20x faster than on the triangle
+        meshes; Go2's collision meshes are convex already) and a floor half-space is added.
+        """
+        if self._placo_pairs_ready:
+            return
+        import coal
+
+        from calfarm_kin.model.collision import FLOOR_NAME
+
+        cm = self.placo_robot.collision_model
+        for i in range(cm.ngeoms):
+            g = cm.geometryObjects[i]
+            if isinstance(g.geometry, coal.BVHModelBase):
+                g.geometry.buildConvexHull(True, "Qt")
+                g.geometry = g.geometry.convex
+        cm.addGeometryObject(pin.GeometryObject(
+            FLOOR_NAME, 0, 0, pin.SE3.Identity(), coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)))
+        index = {cm.geometryObjects[i].name: i for i in range(cm.ngeoms)}
+        for a, b in self._checker().pair_names:
+            # the front arms cannot reach the rear legs (> 0.35 m behind the front knees); the
+            # result is still checked against every pair
+            if not b.startswith(("RL_", "RR_")):
+                cm.addCollisionPair(pin.CollisionPair(index[a], index[b]))
+        self._placo_pairs_ready = True
+
+    def _checker(self):
+        """The robot's arm collision checker, built once per solver."""
+        if self._collisions is None:
+            from calfarm_kin.model.collision import CollisionChecker
+
+            self._collisions = CollisionChecker(self.robot)
+        return self._collisions
+
+    def _colliding_pairs(self, q) -> list[tuple[str, str]]:
+        return list(self._checker().colliding_pairs(q))
+
+    def _diagnose(self, targets) -> list[str]:
+        """Names of the hard groups whose relaxation alone makes the current QP feasible."""
+        culprits = []
+        sides = tuple(s for s in SIDES if s in targets)
+        groups = ["com_polygon", "feet", "joint_limits", "velocity_limits"]
+        if self._avoiding:
+            groups.append("collisions")
+        for group in groups:
+            kin = self._build(sides, relax=group,
+                              avoid_collisions=self._avoiding and group != "collisions")
+            for side, t in kin["targets"].items():
+                t.target_world = targets[side]
+            try:
+                kin["solver"].solve(False)
+            except RuntimeError:
+                continue
+            culprits.append(group)
+        return culprits
+
+
+def _check_pose(pose):
+    if pose is None:
+        return None
+    T = np.asarray(pose, dtype=float)
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)) or not np.allclose(
+            T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
+        raise ValueError("base_pose must be a finite 4x4 homogeneous transform with a rotation "
+                         "block (world pose of the trunk)")
+    return T
+
+
+def _yaw(rotation: np.ndarray) -> float:
+    return float(math.atan2(rotation[1, 0], rotation[0, 0]))
+
+
+def solve_wholebody(robot: Robot, targets: dict, q=None, config: WholeBodyConfig | None = None,
+                    solver: WholeBodySolver | None = None, **overrides) -> WholeBodyResult:
+    """Whole-body pinch-point IK with the feet planted, from q (default: the standing stance).
+
+    `targets` maps "left"/"right" to world points [m]; keyword overrides set WholeBodyConfig
+    fields (e.g. `com_margin_m=0.03`). Pass a `solver` to reuse its placo model across calls.
+    """
+    if solver is None:
+        cfg = replace(config or WholeBodyConfig(), **overrides).check()
+        return WholeBodySolver(robot, cfg).solve(targets, robot.standing_configuration()
+                                                 if q is None else q)
+    if solver.robot is not robot:
+        raise ValueError("solver was built for a different Robot than the one passed")
+    saved = solver.config
+    solver.config = replace(config or saved, **overrides).check()
+    try:
+        return solver.solve(targets, robot.standing_configuration() if q is None else q)
+    finally:
+        solver.config = saved

@@ -1,0 +1,82 @@
+"""The marker pipeline on the simulated head camera, against MuJoCo's ground truth."""
+
+import math
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from calfarm_kin.perception import detect_markers
+from calfarm_kin.skills import fixed_placements, marker_world_positions
+from calfarm_kin.skills import TaskConfig, TaskScene
+
+
+@pytest.fixture(scope="module")
+def lift_scene(robot):
+    scene = TaskScene(robot, "lift", TaskConfig())
+    yield scene
+    scene.close()
+
+
+def test_one_pass_sensor_equals_mujoco_renderer(lift_scene, q_stand):
+    """Colour and depth read from one render equal mujoco.Renderer's two separate passes."""
+    sc = lift_scene
+    sc.reset(q_stand, fixed_placements(sc.robot, "lift", 1)[0])
+    frame = sc.sensor.capture(sc.sim.data)
+    m, d = sc.sim.model, sc.sim.data
+    with mujoco.Renderer(m, sc.sensor.height, sc.sensor.width) as r:
+        r.enable_depth_rendering()
+        r.update_scene(d, camera=sc.sensor.camera)
+        depth = r.render()
+        r.disable_depth_rendering()
+        r.update_scene(d, camera=sc.sensor.camera)
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
+        r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        rgb = r.render()
+    np.testing.assert_allclose(frame.depth_m, depth, atol=1e-6)
+    assert np.array_equal(frame.rgb, rgb)
+    # the camera model of the frame projects the true markers where the mask is
+    truth = marker_world_positions(m, d, sc.obj)
+    uv, _ = frame.camera.project(truth)
+    for u, v in np.round(uv).astype(int):
+        assert frame.rgb[v, u][0] > 150 and frame.rgb[v, u][1] < 80
+
+
+def test_grasp_point_error_statistics(lift_scene, q_stand):
+    """Over 10 placements (20 markers) the estimated p_g is within a few mm of the simulator's
+    marker centre; the error grows with depth noise (the paper's noise model on every pixel)."""
+    sc = lift_scene
+    places = fixed_placements(sc.robot, "lift", 10, seed=7)
+
+    def errors(sigma, seed):
+        sc.sensor.depth_noise_m, sc.sensor.rng = sigma, np.random.default_rng(seed)
+        out = []
+        for p in places:
+            sc.reset(q_stand, p)
+            frame = sc.sensor.capture(sc.sim.data)
+            truth = marker_world_positions(sc.sim.model, sc.sim.data, sc.obj)
+            dets = detect_markers(frame.rgb, frame.depth_m, frame.camera)
+            assert len(dets) == 2 and not any(d.partial for d in dets)
+            for t in truth:
+                out.append(min(np.linalg.norm(d.p_world - t) for d in dets))
+        return np.array(out)
+
+    e0 = errors(0.0, 0)
+    assert np.median(e0) < 0.004, e0
+    assert e0.max() < 0.008, e0
+    e10 = errors(0.010, 1)
+    assert np.median(e10) > 1.5 * np.median(e0)
+    # the midpoint of two noisy depths: about sigma / sqrt(2) along the (near-vertical) ray
+    assert np.median(e10) < 0.010 * 1.5
+    sc.sensor.depth_noise_m = 0.0
+
+
+def test_head_camera_looks_down_at_the_reach_area(lift_scene, q_stand):
+    sc = lift_scene
+    sc.reset(q_stand, fixed_placements(sc.robot, "lift", 1)[0])
+    cam = sc.sensor.capture(sc.sim.data).camera
+    view_dir = -cam.rot[:, 2]
+    assert math.degrees(math.acos(-view_dir[2])) < 1.0      # straight down

@@ -1,0 +1,100 @@
+"""The paper's three tasks as skills in MuJoCo with the feet planted, the CLI, the noise study."""
+
+import importlib.util
+import json
+import os
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from calfarm_kin.cli import main  # noqa: E402
+from calfarm_kin.skills import Placement, fixed_placements, placement_reachable, random_placement
+from calfarm_kin.skills import DONE, FAILED, RECOVER
+from calfarm_kin.skills import TaskConfig, run_task
+
+GRASP_ORDER = ["Search", "Approach", "Pre-align", "Extend", "Servo", "Close", "Lift-test", DONE]
+
+
+def _visited(log):
+    return [tr["to"] for tr in log]
+
+
+def test_cli_grasp_writes_the_phase_log(tmp_path, capsys):
+    out = tmp_path / "grasp.json"
+    assert main(["simulate", "--scenario", "grasp", "--seed", "3", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert res["success"] and res["fsm_succeeded"]
+    assert res["all_feet_in_contact"] and res["base_drift_m"] < 0.005
+    assert _visited(res["phase_log"]) == GRASP_ORDER
+    times = [tr["t_s"] for tr in res["phase_log"]]
+    assert times == sorted(times) and times[-1] > 1.0
+    assert res["object_lift_m"] >= 0.03
+    assert res["perception_error_m"]["median"] < 0.005
+    assert "success: True" in capsys.readouterr().out
+
+
+def test_cooperative_lift(robot):
+    res = run_task(robot, "lift", seed=5)
+    assert res.success, res.failures
+    assert _visited(res.phase_log) == ["Search", "Approach", "Pre-align", "Extend", "Dual-align",
+                                       "Dual-close", "Dual-lift", DONE]
+    assert res.all_feet_in_contact and res.object_lift_m >= 0.03
+
+
+def test_handover_left_to_right(robot):
+    res = run_task(robot, "handover", seed=4)
+    assert res.success, res.failures
+    v = _visited(res.phase_log)
+    assert v[-4:] == ["Set-down", "Re-grasp", "Place", DONE]
+    assert res.details["lift_held_by_right_m"] >= 0.03        # the right gripper alone held it
+    assert res.details["object_moved_y_m"] < -0.05             # and put it down on its side
+    assert res.all_feet_in_contact
+
+
+def test_object_out_of_reach_fails_through_recover(robot):
+    """No locomotion: an object in view but beyond the arms' reach ends in Failed after the
+    retry budget, each attempt logged, the robot still on its four feet."""
+    far = Placement(0.30, 0.0, 0.0)
+    assert not placement_reachable(robot, "grasp", far)
+    res = run_task(robot, "grasp", far, config=TaskConfig(max_recoveries=1))
+    assert not res.success and res.failed_phase == "Approach"
+    assert _visited(res.phase_log).count(RECOVER) == 1 and res.phase_log[-1]["to"] == FAILED
+    assert res.failures == ["Approach: timeout after 0.2 s"] * 2
+    assert res.all_feet_in_contact and abs(res.object_lift_m) < 1e-3
+
+
+def test_placements_are_reachable_and_fixed(robot):
+    rng = np.random.default_rng(0)
+    for task in ("grasp", "lift", "handover"):
+        assert placement_reachable(robot, task, random_placement(task, rng, robot))
+    assert fixed_placements(robot, "grasp", 3) == fixed_placements(robot, "grasp", 3)
+    with pytest.raises(ValueError, match="task must be one of"):
+        random_placement("dance", rng)
+    with pytest.raises(ValueError, match="task must be one of"):
+        run_task(robot, "dance")
+    with pytest.raises(ValueError, match="perceive_every"):
+        TaskConfig(perceive_every=0)
+
+
+def _load_study():
+    path = Path(__file__).resolve().parents[2] / "analysis" / "depth_noise.py"
+    spec = importlib.util.spec_from_file_location("depth_noise", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_depth_noise_study_small(robot):
+    """The paper's protocol, shrunk: 2 placements x 2 noise samples at 0 and 30 mm."""
+    study = _load_study()
+    res = study.run_study((0.0, 0.030), placements=2, samples=2, robot=robot, progress=False)
+    lv = {r["sigma_m"]: r for r in res["levels"]}
+    assert lv[0.0]["trials"] == lv[0.030]["trials"] == 4
+    assert lv[0.0]["rate"] == 1.0                      # noise-free: every fixed placement works
+    assert 0.0 <= lv[0.030]["rate"] <= 1.0
+    assert lv[0.030]["median_pg_error_m"] > 3 * lv[0.0]["median_pg_error_m"]
+    lo, hi = study.wilson(3, 4)
+    assert lo < 0.75 < hi

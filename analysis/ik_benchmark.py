@@ -184,7 +184,7 @@ class MinkPeer:
         self.model = spec.compile()
         m = self.model
         if not np.allclose(q[3:7], [0, 0, 0, 1]):
-            raise ValueError("mink peer: the MuJoCo model has a fixed base; use a level base")
+            raise ck.CalfarmError("mink peer: the MuJoCo model has a fixed base; use a level base")
         self.offset = np.array(q[:3])          # MuJoCo's root sits at the origin
         self.arm = robot.arm_joint_names(side)
         self.arm_adr = [m.jnt_qposadr[m.joint(n).id] for n in self.arm]
@@ -258,7 +258,7 @@ class IkpyPeer:
                 self.init[i] = q[robot.idx_q(n)]
         self.arm_pos = [names.index(n) for n in self.arm]
         if not np.allclose(q[3:7], [0, 0, 0, 1]):
-            raise ValueError("ikpy peer: the chain starts at the base link; use a level base")
+            raise ck.CalfarmError("ikpy peer: the chain starts at the base link; use a level base")
         self.offset = np.array(q[:3])
         self.name = "ikpy"
 
@@ -623,7 +623,7 @@ def main(argv=None):
     ap.add_argument("--out", default="out", help="folder for ik_benchmark.md / .json")
     args = ap.parse_args(argv)
     if args.reachable < 1 or args.unreachable < 1:
-        raise ValueError("--reachable and --unreachable must be at least 1")
+        raise ck.CalfarmError("--reachable and --unreachable must be at least 1")
     result = run(args.reachable, args.unreachable, args.side, args.seed, not args.no_peers)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -7,6 +7,8 @@ import json
 import sys
 import warnings
 
+from calfarm_kin.errors import CalfarmError, CalfarmFileNotFoundError
+
 __all__ = ["main"]
 
 
@@ -75,7 +77,7 @@ def _cmd_workspace(args) -> int:
     from calfarm_kin.model import load_robot
 
     if args.samples <= 0:
-        raise ValueError(f"--samples must be a positive integer, got {args.samples}")
+        raise CalfarmError(f"--samples must be a positive integer, got {args.samples}")
     robot = load_robot(visual=False)
     voxel = ws.VOXEL_SIZE_M if args.voxel is None else args.voxel
     report = ws.analyse(robot, args.samples, args.method, args.seed,
@@ -135,7 +137,7 @@ def _cmd_view(args) -> int:
     q = load_configuration(args.q, robot) if args.q else robot.standing_configuration()
     traj = load_trajectory(args.replay, robot) if args.replay else None
     if args.side and not args.target:
-        raise ValueError("--side only applies together with --target X Y Z")
+        raise CalfarmError("--side only applies together with --target X Y Z")
     try:
         viewer = Viewer(robot, host=args.host, port=args.port, q=q)
     except ViewerServerError as exc:
@@ -198,7 +200,7 @@ def _cmd_sim_export(args) -> int:
 
     out = Path(args.out)
     if out.parent and not out.parent.is_dir():
-        raise FileNotFoundError(f"output folder does not exist: {out.parent}")
+        raise CalfarmFileNotFoundError(f"output folder does not exist: {out.parent}")
     export_mjcf(load_robot(visual=False), out)
     print(out)
     return 0
@@ -231,9 +233,9 @@ def _cmd_simulate(args) -> int:
     from calfarm_kin.sim import run_reach, run_stand
 
     if args.video and not str(args.video).lower().endswith(".mp4"):
-        raise ValueError(f"--video must name an .mp4 file, got {args.video!r}")
+        raise CalfarmError(f"--video must name an .mp4 file, got {args.video!r}")
     if args.duration is not None and not args.duration > 0:
-        raise ValueError(f"--duration must be > 0 seconds, got {args.duration}")
+        raise CalfarmError(f"--duration must be > 0 seconds, got {args.duration}")
     robot = load_robot(visual=False)
     if args.scenario in ("grasp", "lift", "handover"):
         return _simulate_task(robot, args)
@@ -262,9 +264,9 @@ def _simulate_task(robot, args) -> int:
     from calfarm_kin.skills import TaskConfig, run_task
 
     if args.duration is not None:
-        raise ValueError("--duration applies to stand/reach; a task runs until Done or Failed")
+        raise CalfarmError("--duration applies to stand/reach; a task runs until Done or Failed")
     if not args.depth_noise >= 0:
-        raise ValueError(f"--depth-noise must be >= 0 m, got {args.depth_noise}")
+        raise CalfarmError(f"--depth-noise must be >= 0 m, got {args.depth_noise}")
     res = run_task(robot, args.scenario, seed=args.seed, video=args.video, viewer=args.viewer,
                    config=TaskConfig(depth_noise_m=args.depth_noise))
     result = res.to_json()
@@ -308,7 +310,7 @@ def _cmd_wholebody(args) -> int:
 
     robot = load_robot(visual=False)
     if args.pose is not None and (args.left or args.right):
-        raise ValueError("give either --pose or --left/--right targets, not both")
+        raise CalfarmError("give either --pose or --left/--right targets, not both")
     if args.pose == "lift":
         targets = cooperative_lift_targets(robot)
     elif args.pose == "handover":
@@ -316,7 +318,7 @@ def _cmd_wholebody(args) -> int:
     else:
         targets = {side: xyz for side, xyz in (("left", args.left), ("right", args.right)) if xyz}
     if not targets:
-        raise ValueError("no target: give --left X Y Z and/or --right X Y Z, or --pose")
+        raise CalfarmError("no target: give --left X Y Z and/or --right X Y Z, or --pose")
     overrides = {} if args.margin is None else {"com_margin_m": args.margin}
     res = solve_wholebody(robot, targets, **overrides)
     if args.json:
@@ -389,7 +391,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
-    except (ValueError, FileNotFoundError) as exc:
+    except (CalfarmError, FileNotFoundError) as exc:
         print(f"calfarm {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from calfarm_kin.errors import CalfarmError
+
 __all__ = ["Param", "PARAMETERS", "param", "parameter_table", "SIDES", "SIDE_PREFIX", "side_prefix"]
 
 
@@ -111,9 +113,9 @@ def param(name: str) -> float:
 
 
 def side_prefix(side: str) -> str:
-    """'left' -> 'FL', 'right' -> 'FR'; anything else raises ValueError naming the valid sides."""
+    """'left' -> 'FL', 'right' -> 'FR'; anything else raises CalfarmError naming the valid sides."""
     if not isinstance(side, str) or side not in SIDE_PREFIX:
-        raise ValueError(f"side must be one of {list(SIDES)}, got {side!r}")
+        raise CalfarmError(f"side must be one of {list(SIDES)}, got {side!r}")
     return SIDE_PREFIX[side]
 
 

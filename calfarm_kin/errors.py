@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["CalfarmError", "SimulationError"]
+__all__ = ["CalfarmError", "CalfarmFileNotFoundError", "SimulationError"]
 
 
 class CalfarmError(ValueError):
@@ -11,3 +11,7 @@ class CalfarmError(ValueError):
 
 class SimulationError(RuntimeError):
     """A simulation diverged (NaN or inf state, a body flying off, energy growing)."""
+
+
+class CalfarmFileNotFoundError(CalfarmError, FileNotFoundError):
+    """A file or folder the input names does not exist (both a CalfarmError and an OSError)."""

@@ -39,7 +39,7 @@ def orbit(viewer: Viewer, side: str, seconds: float, rate_hz: float, radius_m: f
         phase = 2 * np.pi * 0.25 * t  # one lap every 4 s
         target = centre + radius_m * np.array([np.cos(phase), np.sin(phase), 0.5 * np.sin(2 * phase)])
         c0 = time.perf_counter()
-        q = track_step(robot, q, target, side)
+        q = track_step(robot, target, side, q)
         viewer.move_target("goal", target)
         viewer.display(q)
         compute_s.append(time.perf_counter() - c0)
@@ -78,7 +78,7 @@ def typed(viewer: Viewer, side: str, rate_hz: float):
         start = robot.pinch_point(q, side)
         n = int(rate_hz)
         for k in range(1, n + 1):  # one second of motion toward the target, drawn live
-            q = track_step(robot, q, start + k / n * (target - start), side)
+            q = track_step(robot, start + k / n * (target - start), side, q)
             viewer.display(q)
             times.append(times[-1] + 1.0 / rate_hz)
             qs.append(q.copy())

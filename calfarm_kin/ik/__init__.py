@@ -9,6 +9,7 @@ not errors: the result is the best effort with `success=False`.
 from calfarm_kin.ik.analytic import solve_analytic
 from calfarm_kin.ik.batch import solve_dls_batch
 from calfarm_kin.ik.bimanual import solve_bimanual
+from calfarm_kin.ik.checks import check_targets
 from calfarm_kin.ik.distance import workspace_distance
 from calfarm_kin.ik.dls import solve_dls, track_step
 from calfarm_kin.ik.qp import solve_qp
@@ -20,6 +21,7 @@ from calfarm_kin.ik.results import (
 )
 
 __all__ = [
+    "check_targets",
     "DEFAULT_TOL_M",
     "IKResult",
     "BatchIKResult",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.ik.checks import (
     _STALL_M,
     _arm_idx,
@@ -55,14 +56,14 @@ class _SeedTable:
 
 
 def _batch_seeds(sc: _ScalarChain) -> _SeedTable:
-    hit = sc.__dict__.get("_batch_seeds")
+    hit = sc.memo.get("batch-seeds")
     if hit is None:
         hit = _SeedTable(sc)
-        sc.__dict__["_batch_seeds"] = hit
+        sc.memo["batch-seeds"] = hit
     return hit
 
 
-def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iters, tail: int = 16):
+def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iterations, tail: int = 16):
     """Vectorised eq. (1) from arm (M,3) towards g (M,3); returns best arm, residual, iterations.
 
     Row layout (3, M) throughout; a row stops when within tol or when its residual has not
@@ -81,13 +82,13 @@ def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iters, tail: i
     q = arm.T.copy()
     gt = np.ascontiguousarray(g.T)
     stall = np.zeros(n, dtype=int)
-    for it in range(max_iters + 1):
-        if len(act) <= tail and it < max_iters:
+    for it in range(max_iterations + 1):
+        if len(act) <= tail and it < max_iterations:
             lo_t, hi_t = sc.lower, sc.upper
             for j, row in enumerate(act.tolist()):
                 gj = (float(gt[0, row]), float(gt[1, row]), float(gt[2, row]))
                 qj, rj, nj = _dls_run(sc, (float(q[0, j]), float(q[1, j]), float(q[2, j])), gj,
-                                      lam2, max_step, tol, max_iters - it, lo_t, hi_t)
+                                      lam2, max_step, tol, max_iterations - it, lo_t, hi_t)
                 iters[row] += nj
                 if rj < best_r[row]:
                     best[:, row] = qj
@@ -144,8 +145,8 @@ def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iters, tail: i
     return best.T, best_r, iters
 
 
-def solve_dls_batch(robot: Robot, targets, side: str, q=None, damping: float = 0.003,
-                    max_step: float = 0.3, tol_m: float = DEFAULT_TOL_M, max_iters: int = 40,
+def solve_dls_batch(robot: Robot, targets, side: str, q=None, *, damping: float = 0.003,
+                    max_step: float = 0.3, tol_m: float = DEFAULT_TOL_M, max_iterations: int = 40,
                     starts: int = 4, polish: bool = True) -> BatchIKResult:
     """Eq. (1) for N targets at once (numpy over all rows). Each target starts from the table
     entry nearest its voxel (a fixed table of configurations, by pinch point); rows still above
@@ -156,14 +157,14 @@ def solve_dls_batch(robot: Robot, targets, side: str, q=None, damping: float = 0
     `BatchIKResult.polish` says which.
     """
     check_side(side)
-    _check_params(damping, max_step, tol_m, max_iters)
+    _check_params(damping, max_step, tol_m, max_iterations)
     t = np.asarray(targets, dtype=float)
     if t.ndim != 2 or t.shape[1] != 3 or not np.all(np.isfinite(t)):
-        raise ValueError(f"targets must be an (N, 3) array of finite numbers in metres, got "
+        raise CalfarmError(f"targets must be an (N, 3) array of finite numbers in metres, got "
                          f"shape {t.shape}" + ("" if t.ndim != 2 or t.shape[1] != 3 else
                                               " with non-finite entries"))
     if not (isinstance(starts, (int, np.integer)) and starts >= 1):
-        raise ValueError(f"starts must be a positive integer, got {starts!r}")
+        raise CalfarmError(f"starts must be a positive integer, got {starts!r}")
     q = _check_q(robot, q)
     sc = _chain_for(robot, side, q)
     idx = _arm_idx(robot, side)
@@ -175,7 +176,7 @@ def solve_dls_batch(robot: Robot, targets, side: str, q=None, damping: float = 0
     if n:
         table = _batch_seeds(sc)
         best, best_r, iters = _batch_run(sc, table.arm[table.first(t)], t, lam2, max_step,
-                                         tol_m, max_iters)
+                                         tol_m, max_iterations)
         spread = np.array(_seed_table(sc, sc.upper)[0])
 
         def nearest(rows):
@@ -193,7 +194,7 @@ def solve_dls_batch(robot: Robot, targets, side: str, q=None, damping: float = 0
                 continue
             rows = np.repeat(todo, extra)
             a, r, its = _batch_run(sc, init.reshape(-1, 3), t[rows], lam2, max_step, tol_m,
-                                   max_iters)
+                                   max_iterations)
             np.add.at(iters, rows, its)
             r = r.reshape(len(todo), extra)
             k = np.argmin(r, axis=1)
@@ -212,4 +213,4 @@ def solve_dls_batch(robot: Robot, targets, side: str, q=None, damping: float = 0
     qs = np.tile(q, (n, 1))
     qs[:, idx] = best
     return BatchIKResult(q=qs, arm_q=best, success=best_r <= tol_m, residual_m=best_r,
-                         iterations=iters, side=side, polish=how)
+                         iterations=iters, side=side, polish=how, tol_m=tol_m)

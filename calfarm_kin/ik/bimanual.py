@@ -2,24 +2,34 @@
 
 from __future__ import annotations
 
+from calfarm_kin.design import SIDES
+from calfarm_kin.errors import CalfarmError
+from calfarm_kin.ik.checks import check_targets
 from calfarm_kin.ik.dls import solve_dls
 from calfarm_kin.ik.qp import solve_qp
 from calfarm_kin.ik.results import BimanualResult
 from calfarm_kin.model.robot import Robot
 
-__all__ = ['solve_bimanual']
+__all__ = ["solve_bimanual"]
+
+_METHODS = {"dls": solve_dls, "qp": solve_qp}
 
 
-def solve_bimanual(robot: Robot, left_target, right_target, q=None, solver: str = "dls",
-                   **kwargs) -> BimanualResult:
-    """Both arms on one configuration: each arm's IK with the other arm's answer carried into q.
+def solve_bimanual(robot: Robot, targets: dict, q=None, *, method: str = "dls",
+                   **options) -> BimanualResult:
+    """Every arm of `targets` ({side: xyz}) on one configuration, each solved with the answers of
+    the arms before it (left first) carried into q.
 
-    `solver` is "dls" or "qp"; keyword arguments go to that solver.
+    `method` is "dls" or "qp"; `options` go to that solver (`solve_dls` / `solve_qp`). Each
+    `arms[side].q` is that arm's own answer on the way; `q` holds them all.
     """
-    fn = {"dls": solve_dls, "qp": solve_qp}.get(solver)
+    fn = _METHODS.get(method)
     if fn is None:
-        raise ValueError(f"solver must be 'dls' or 'qp', got {solver!r}")
-    left = fn(robot, left_target, "left", q, **kwargs)
-    right = fn(robot, right_target, "right", left.q, **kwargs)
-    left.q = right.q.copy()
-    return BimanualResult(q=right.q.copy(), left=left, right=right)
+        raise CalfarmError(f"method must be one of {sorted(_METHODS)}, got {method!r}")
+    goals = check_targets(targets)
+    arms = {}
+    for side in (s for s in SIDES if s in goals):
+        res = fn(robot, goals[side], side, q, **options)
+        arms[side] = res
+        q = res.q
+    return BimanualResult(q=q.copy(), arms=arms)

@@ -7,12 +7,14 @@ import math
 
 import numpy as np
 
+from calfarm_kin.design import SIDES
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.ik.results import IKResult
 from calfarm_kin.kinematics.chain import arm_base_placement, arm_chain
 from calfarm_kin.kinematics.scalar import _ScalarChain
 from calfarm_kin.model.robot import Robot, check_side
 
-__all__ = []
+__all__ = ["check_targets"]
 
 
 _LIMIT_EPS = 1e-9        # joint values this close outside a limit count as on it (then clipped)
@@ -24,10 +26,7 @@ _STALL_M = 1e-10         # less residual progress than this for 3 iterations: st
 _EXACT_M = 1e-8          # residual below which a closed-form candidate counts as exact
 
 
-_CACHE: dict = {}
-
-
-_CACHE_MAX = 64
+_FROZEN_MAX = 64   # chains kept per arm for distinct leg/base configurations (oldest dropped)
 
 
 def _chain_for(robot: Robot, side: str, q: np.ndarray) -> _ScalarChain:
@@ -36,7 +35,7 @@ def _chain_for(robot: Robot, side: str, q: np.ndarray) -> _ScalarChain:
 
 
 def _chain_idx(robot: Robot, side: str, q: np.ndarray, idx=None):
-    """(cached scalar chain, arm index) of `side` with legs and base frozen at q."""
+    """(scalar chain, arm index) of `side` with legs and base frozen at q, cached on the robot."""
     if idx is None:
         idx = _arm_idx(robot, side)
     if isinstance(idx, slice):
@@ -45,54 +44,44 @@ def _chain_idx(robot: Robot, side: str, q: np.ndarray, idx=None):
         frozen = q.copy()
         frozen[idx] = 0.0
         frozen_key = frozen.tobytes()
-    key = (id(robot.model), side, frozen_key)
-    hit = _CACHE.get(key)
-    if hit is not None and hit[0] is robot.model:
-        return hit[1], idx
-    frozen = q.copy()
-    frozen[idx] = 0.0
-    sc = _local_chain(robot, side).moved(
-        arm_base_placement(robot, side, frozen), lambda: arm_chain(robot, side, frozen))
-    if len(_CACHE) >= _CACHE_MAX:
-        _CACHE.pop(next(iter(_CACHE)))
-    _CACHE[key] = (robot.model, sc)
+    chains = robot.cached(("ik-chains", side), dict)
+    sc = chains.get(frozen_key)
+    if sc is None:
+        frozen = q.copy()
+        frozen[idx] = 0.0
+        sc = _local_chain(robot, side).moved(
+            arm_base_placement(robot, side, frozen), lambda: arm_chain(robot, side, frozen))
+        if len(chains) >= _FROZEN_MAX:
+            chains.pop(next(iter(chains)))
+        chains[frozen_key] = sc
     return sc, idx
 
 
-_LOCAL: dict = {}
-
-
 def _local_chain(robot: Robot, side: str) -> _ScalarChain:
-    """Scalar chain of `side` with its arm base at the world origin (cached per model)."""
-    key = (id(robot.model), side)
-    hit = _LOCAL.get(key)
-    if hit is None or hit[0] is not robot.model:
+    """Scalar chain of `side` with its arm base at the world origin (cached on the robot)."""
+
+    def build():
         chain = arm_chain(robot, side)
-        local = dataclasses.replace(chain, base_rotation=np.eye(3),
-                                    base_translation=np.zeros(3))
-        hit = (robot.model, _ScalarChain(local))
-        _LOCAL[key] = hit
-    return hit[1]
+        return _ScalarChain(dataclasses.replace(chain, base_rotation=np.eye(3),
+                                                base_translation=np.zeros(3)))
 
-
-_IDX: dict = {}
+    return robot.cached(("ik-local-chain", side), build)
 
 
 def _arm_idx(robot: Robot, side: str):
     """This arm's (q1, q2, q3) positions in q: a slice when contiguous, else an index array."""
-    key = (id(robot.model), side)
-    hit = _IDX.get(key)
-    if hit is None or hit[0] is not robot.model:
+
+    def build():
         idx = robot.arm_q_indices(check_side(side))
         if np.array_equal(idx, np.arange(idx[0], idx[0] + 3)):
-            idx = slice(int(idx[0]), int(idx[0]) + 3)
-        hit = (robot.model, idx)
-        _IDX[key] = hit
-    return hit[1]
+            return slice(int(idx[0]), int(idx[0]) + 3)
+        return idx
+
+    return robot.cached(("arm-idx", side), build)
 
 
-def _target_error(target) -> ValueError:
-    return ValueError(f"target must be three finite numbers (x, y, z) in metres, got {target!r}")
+def _target_error(target) -> CalfarmError:
+    return CalfarmError(f"target must be three finite numbers (x, y, z) in metres, got {target!r}")
 
 
 def _check_target(target) -> tuple[float, float, float]:
@@ -108,6 +97,19 @@ def _check_target(target) -> tuple[float, float, float]:
     if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         raise _target_error(target)
     return x, y, z
+
+
+def check_targets(targets) -> dict[str, tuple[float, float, float]]:
+    """{side: (x, y, z)} of a multi-arm call, checked; CalfarmError naming the bad entry."""
+    if not isinstance(targets, dict) or not targets:
+        raise CalfarmError(f"targets must be a non-empty dict {{side: (x, y, z)}} with sides from "
+                           f"{list(SIDES)}, got {targets!r}")
+    out = {}
+    for side, target in targets.items():
+        if side not in SIDES:
+            raise CalfarmError(f"targets has side {side!r}; sides are {list(SIDES)}")
+        out[side] = _check_target(target)
+    return out
 
 
 def _check_q(robot: Robot, q) -> np.ndarray:
@@ -130,15 +132,15 @@ def _prepare(robot: Robot, target, side: str, q):
 _CHECKED: set = set()
 
 
-def _check_params(damping, max_step, tol_m, max_iters):
-    key = (damping, max_step, tol_m, max_iters)
+def _check_params(damping, max_step, tol_m, max_iterations):
+    key = (damping, max_step, tol_m, max_iterations)
     if key in _CHECKED:
         return
     for name, v in (("damping", damping), ("max_step", max_step), ("tol_m", tol_m)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be a positive finite number, got {v!r}")
-    if not (isinstance(max_iters, (int, np.integer)) and max_iters >= 1):
-        raise ValueError(f"max_iters must be a positive integer, got {max_iters!r}")
+            raise CalfarmError(f"{name} must be a positive finite number, got {v!r}")
+    if not (isinstance(max_iterations, (int, np.integer)) and max_iterations >= 1):
+        raise CalfarmError(f"max_iterations must be a positive integer, got {max_iterations!r}")
     if len(_CHECKED) < 64:
         _CHECKED.add(key)
 
@@ -148,7 +150,7 @@ def _upper_with_cap(sc: _ScalarChain, slider_cap) -> tuple[float, float, float]:
         return sc.upper
     cap = float(slider_cap)
     if not (math.isfinite(cap) and sc.lower[0] <= cap <= sc.upper[0]):
-        raise ValueError(f"slider_cap must be within the slider range [{sc.lower[0]}, "
+        raise CalfarmError(f"slider_cap must be within the slider range [{sc.lower[0]}, "
                          f"{sc.upper[0]}] m, got {slider_cap!r}")
     return cap, sc.upper[1], sc.upper[2]
 
@@ -161,9 +163,10 @@ def _dist(p, g) -> float:
     return math.sqrt((p[0] - g[0]) ** 2 + (p[1] - g[1]) ** 2 + (p[2] - g[2]) ** 2)
 
 
-def _result(q, idx, arm, res, tol, iters, side, solver, start_res, starts, polish) -> IKResult:
+def _result(q, idx, arm, res, tol, iters, side, method, start_res, starts, polish) -> IKResult:
     out = q.copy()
     out[idx] = arm
     return IKResult(q=out, arm_q=np.array(arm), success=bool(res <= tol), residual_m=float(res),
-                    iterations=int(iters), side=side, solver=solver,
-                    start_residual_m=float(start_res), starts=starts, polish=polish)
+                    iterations=int(iters), side=side, method=method,
+                    start_residual_m=float(start_res), starts=starts, polish=polish,
+                    tol_m=tol)

@@ -15,7 +15,7 @@ __all__ = ['workspace_distance']
 
 
 def _grid(sc: _ScalarChain):
-    hit = sc.__dict__.get("_grid")
+    hit = sc.memo.get("grid")
     if hit is None:
         from scipy.spatial import cKDTree
 
@@ -24,7 +24,7 @@ def _grid(sc: _ScalarChain):
         arm = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
         pts = sc.chain.fk(arm)
         hit = (arm, pts, cKDTree(pts))
-        sc.__dict__["_grid"] = hit
+        sc.memo["grid"] = hit
     return hit
 
 

@@ -18,6 +18,7 @@ import math
 
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.ik.analytic import _analytic_arm
 from calfarm_kin.ik.boundary import _boundary_newton
 from calfarm_kin.ik.checks import (
@@ -42,7 +43,7 @@ __all__ = ['solve_dls', 'track_step']
 
 
 
-def _dls_run(sc, q0, g, lam2, max_step, tol, max_iters, lo, hi):
+def _dls_run(sc, q0, g, lam2, max_step, tol, max_iterations, lo, hi):
     """Iterate eq. (1) from q0 (inside the limits); (best q, best residual, iterations)."""
     q1, q2, q3 = q0
     g0, g1, g2 = g
@@ -51,7 +52,7 @@ def _dls_run(sc, q0, g, lam2, max_step, tol, max_iters, lo, hi):
     fk_jac = sc.fk_jac
     best_q, best_r = q0, math.inf
     it = stall = 0
-    for it in range(1, max_iters + 1):
+    for it in range(1, max_iterations + 1):
         p, j1, j2, j3 = fk_jac(q1, q2, q3)
         e0, e1, e2 = g0 - p[0], g1 - p[1], g2 - p[2]
         r = math.sqrt(e0 * e0 + e1 * e1 + e2 * e2)
@@ -84,7 +85,7 @@ def _dls_run(sc, q0, g, lam2, max_step, tol, max_iters, lo, hi):
 def _seed_table(sc: _ScalarChain, upper) -> tuple[list, np.ndarray]:
     """Spread-out starting configurations (slider at its top when capped) and their pinch points."""
     key = ("seeds", upper)
-    hit = sc.__dict__.get("_seed_cache", {}).get(key)
+    hit = sc.memo.get(key)
     if hit is not None:
         return hit
     lo = sc.lower
@@ -94,7 +95,7 @@ def _seed_table(sc: _ScalarChain, upper) -> tuple[list, np.ndarray]:
     q3s = tuple(lo[2] + f * (upper[2] - lo[2]) for f in (0.15, 0.5, 0.85))
     seeds = [(a, b, c) for a in q1s for b in q2s for c in q3s]
     pts = np.array([sc.fk(*s) for s in seeds])
-    sc.__dict__.setdefault("_seed_cache", {})[key] = (seeds, pts)
+    sc.memo[key] = (seeds, pts)
     return seeds, pts
 
 
@@ -128,14 +129,14 @@ def _multi_start(run, sc, start, start_r, g, upper, args, tol):
     return best_q, best_r, iters, n
 
 
-def solve_dls(robot: Robot, target, side: str, q=None, mode: str = "reach",
+def solve_dls(robot: Robot, target, side: str, q=None, *, mode: str = "reach",
               damping: float = 0.003, max_step: float = 0.3, tol_m: float = DEFAULT_TOL_M,
-              max_iters: int = 60, slider_cap: float | None = None,
+              max_iterations: int = 60, slider_cap: float | None = None,
               polish: bool = True) -> IKResult:
     """Damped least squares on the pinch point, eq. (1) of the paper.
 
     `damping` is λ [m]; `max_step` caps each iteration's largest joint change (m or rad);
-    `max_iters` is per start. mode="track" iterates only from q's arm values (continuous motion);
+    `max_iterations` is per start. mode="track" iterates only from q's arm values (continuous motion);
     mode="reach" also starts from spread-out configurations, nearest pinch point first, and keeps
     the lowest residual; it stops at the first start within `tol_m`. With `polish` (reach only):
     if no start gets within `tol_m` but the closed form says the target is reachable, the nearest
@@ -146,8 +147,8 @@ def solve_dls(robot: Robot, target, side: str, q=None, mode: str = "reach",
     folding the gripper. A start outside the limits is projected onto them.
     """
     if mode not in ("reach", "track"):
-        raise ValueError(f"mode must be 'reach' or 'track', got {mode!r}")
-    _check_params(damping, max_step, tol_m, max_iters)
+        raise CalfarmError(f"mode must be 'reach' or 'track', got {mode!r}")
+    _check_params(damping, max_step, tol_m, max_iterations)
     g, q, sc, idx = _prepare(robot, target, side, q)
     lo, hi = sc.lower, _upper_with_cap(sc, slider_cap) if slider_cap is not None else sc.upper
     a, b, c = q[idx].tolist()
@@ -156,21 +157,22 @@ def solve_dls(robot: Robot, target, side: str, q=None, mode: str = "reach",
     lam2 = damping * damping
     how = ""
     if mode == "track":
-        best_q, best_r, iters = _dls_run(sc, start, g, lam2, max_step, tol_m, max_iters, lo, hi)
+        best_q, best_r, iters = _dls_run(sc, start, g, lam2, max_step, tol_m, max_iterations,
+                                         lo, hi)
         starts = 1
     else:
         best_q, best_r, iters, starts = _multi_start(_dls_run, sc, start, start_r, g, hi, (
-            g, lam2, max_step, tol_m, max_iters, lo, hi), tol_m)
+            g, lam2, max_step, tol_m, max_iterations, lo, hi), tol_m)
         if best_r > tol_m and polish:
             best_q, best_r, how = _final_polish(sc, g, start, best_q, best_r, lo, hi)
     return _result(q, idx, best_q, best_r, tol_m, iters, side, "dls-" + mode, start_r, starts,
                    how)
 
 
-def track_step(robot: Robot, q, target, side: str) -> np.ndarray:
+def track_step(robot: Robot, target, side: str, q) -> np.ndarray:
     """One tick of the paper's closed-loop tracking: `q` with `side`'s arm moved by track-mode DLS
     from where it is (the signature control loops, the sim and the viewer pass around)."""
-    return solve_dls(robot, target, side, q=q, mode="track").q
+    return solve_dls(robot, target, side, q, mode="track").q
 
 
 def _final_polish(sc, g, start, best_q, best_r, lo, hi):

@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.ik.boundary import _boundary_newton
 from calfarm_kin.ik.checks import (
-    _LIMIT_EPS,
     _STALL_M,
     _check_params,
     _clip3,
@@ -24,14 +24,14 @@ from calfarm_kin.model.robot import Robot
 __all__ = ['solve_qp']
 
 
-def _qp_run(sc, q0, g, solver, lam2, w_post, q_post, max_step, tol, max_iters, lo, hi):
+def _qp_run(sc, q0, g, qp_solver, lam2, w_post, q_post, max_step, tol, max_iterations, lo, hi):
     from qpsolvers import solve_qp as _qp
 
     q = np.array(q0)
     lo_a, hi_a = np.array(lo), np.array(hi)
     best_q, best_r = q.copy(), math.inf
     it = stall = 0
-    for it in range(1, max_iters + 1):
+    for it in range(1, max_iterations + 1):
         p, j1, j2, j3 = sc.fk_jac(*q)
         e = np.array(g) - np.array(p)
         r = float(np.linalg.norm(e))
@@ -50,7 +50,7 @@ def _qp_run(sc, q0, g, solver, lam2, w_post, q_post, max_step, tol, max_iters, l
         c = -J.T @ e + w_post * (q - q_post)
         lb = np.maximum(lo_a - q, -max_step)
         ub = np.minimum(hi_a - q, max_step)
-        dq = _qp(P, c, lb=lb, ub=ub, solver=solver)
+        dq = _qp(P, c, lb=lb, ub=ub, solver=qp_solver)
         if dq is None or not np.all(np.isfinite(dq)):
             break
         q = np.clip(q + dq, lo_a, hi_a)
@@ -62,40 +62,36 @@ def _qp_run(sc, q0, g, solver, lam2, w_post, q_post, max_step, tol, max_iters, l
     return tuple(float(v) for v in best_q), best_r, it
 
 
-def solve_qp(robot: Robot, target, side: str, q=None, mode: str = "reach",
-             solver: str = "proxqp", damping: float = 0.003, max_step: float = 0.3,
-             tol_m: float = DEFAULT_TOL_M, max_iters: int = 60,
+def solve_qp(robot: Robot, target, side: str, q=None, *, mode: str = "reach",
+             qp_solver: str = "proxqp", damping: float = 0.003, max_step: float = 0.3,
+             tol_m: float = DEFAULT_TOL_M, max_iterations: int = 60,
              slider_cap: float | None = None, posture_weight: float = 1e-7,
              polish: bool = True) -> IKResult:
     """Differential IK as a QP per iteration: min |J Δq - e|² + λ²|Δq|² + w|q + Δq - q_start|²
-    subject to the joint limits and |Δq_i| <= max_step, solved by qpsolvers' `solver`.
+    subject to the joint limits and |Δq_i| <= max_step, solved by qpsolvers' backend `qp_solver`.
 
     Modes and `slider_cap` as in `solve_dls` (reach: spread starts, keep the best). No
     closed-form polish: a reachable target the QP misses stays a miss; with `polish`, an
-    unreachable one gets the projected-Newton refinement of `solve_dls`. A start exactly at a
-    limit is fine; a start outside the limits is a ValueError.
+    unreachable one gets the projected-Newton refinement of `solve_dls`. A start outside the
+    limits is projected onto them, as in `solve_dls`.
     """
     from qpsolvers import available_solvers
 
     if mode not in ("reach", "track"):
-        raise ValueError(f"mode must be 'reach' or 'track', got {mode!r}")
-    if solver not in available_solvers:
-        raise ValueError(f"QP solver {solver!r} is not installed; available: "
+        raise CalfarmError(f"mode must be 'reach' or 'track', got {mode!r}")
+    if qp_solver not in available_solvers:
+        raise CalfarmError(f"QP solver {qp_solver!r} is not installed; available: "
                          f"{sorted(available_solvers)}")
-    _check_params(damping, max_step, tol_m, max_iters)
+    _check_params(damping, max_step, tol_m, max_iterations)
     if not (math.isfinite(posture_weight) and posture_weight >= 0):
-        raise ValueError(f"posture_weight must be >= 0, got {posture_weight!r}")
+        raise CalfarmError(f"posture_weight must be >= 0, got {posture_weight!r}")
     g, q, sc, idx = _prepare(robot, target, side, q)
     lo, hi = sc.lower, _upper_with_cap(sc, slider_cap)
-    start = tuple(float(v) for v in q[idx])
-    for i, name in enumerate(("q1", "q2", "q3")):
-        if not lo[i] - _LIMIT_EPS <= start[i] <= hi[i] + _LIMIT_EPS:
-            raise ValueError(f"start {name} = {start[i]:.6g} is outside its limits "
-                             f"[{lo[i]:.6g}, {hi[i]:.6g}]; solve_qp needs a start within them")
-    start = _clip3(start, lo, hi)
+    start = _clip3(tuple(float(v) for v in q[idx]), lo, hi)
     start_r = _dist(sc.fk(*start), g)
     q_post = np.array(start)
-    args = (g, solver, damping * damping, posture_weight, q_post, max_step, tol_m, max_iters,
+    args = (g, qp_solver, damping * damping, posture_weight, q_post, max_step, tol_m,
+            max_iterations,
             lo, hi)
     if mode == "track":
         best_q, best_r, iters = _qp_run(sc, start, *args)
@@ -108,5 +104,5 @@ def solve_qp(robot: Robot, target, side: str, q=None, mode: str = "reach",
         qn, rn = _boundary_newton(sc, best_q, g, lo, hi)
         if rn < best_r:
             best_q, best_r, how = qn, rn, "boundary-newton"
-    return _result(q, idx, best_q, best_r, tol_m, iters, side, f"qp-{mode}-{solver}", start_r,
+    return _result(q, idx, best_q, best_r, tol_m, iters, side, f"qp-{mode}", start_r,
                    starts, how)

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
 
 __all__ = ['joint_axis', 'CHUNK', 'ArmChain', 'arm_chain', 'arm_base_placement']
@@ -31,7 +32,7 @@ def joint_axis(joint: pin.JointModel) -> tuple[str, np.ndarray]:
     for kind, tag in (("revolute", "JointModelR"), ("prismatic", "JointModelP")):
         if short.startswith(tag) and short[len(tag):] in _AXES:
             return kind, _AXES[short[len(tag):]].copy()
-    raise ValueError(f"joint {short} is not a 1-DoF revolute or prismatic joint")
+    raise CalfarmError(f"joint {short} is not a 1-DoF revolute or prismatic joint")
 
 
 # fk evaluates this many samples at a time, so temporaries stay in cache and memory stays bounded
@@ -119,7 +120,7 @@ class ArmChain:
         if a.ndim == 1 and a.shape == (3,):
             a = a[None, :]
         if a.ndim != 2 or a.shape[1] != 3:
-            raise ValueError(f"arm_q must have shape (N, 3) in (q1, q2, q3) order, got {a.shape}")
+            raise CalfarmError(f"arm_q must have shape (N, 3) in (q1, q2, q3) order, got {a.shape}")
         return a
 
     @staticmethod
@@ -155,10 +156,10 @@ class ArmChain:
         if out is None:
             out = np.empty((n, 3))
         elif out.shape != (n, 3) or out.dtype != np.float64:
-            raise ValueError(f"out must be a float64 array of shape ({n}, 3), got "
+            raise CalfarmError(f"out must be a float64 array of shape ({n}, 3), got "
                              f"{out.dtype} {out.shape}")
         if chunk < 1:
-            raise ValueError(f"chunk must be a positive number of samples, got {chunk}")
+            raise CalfarmError(f"chunk must be a positive number of samples, got {chunk}")
         m = max(1, min(n, chunk))
         f, qt, tmp = np.empty((10, m)), np.empty((3, m)), np.empty(m)
         coef = self.pinch_coefficients
@@ -218,11 +219,11 @@ def arm_chain(robot: Robot, side: str, q=None) -> ArmChain:
     pinch = m.frames[robot.frame_id(robot.pinch_frame_name(side))]
     if not (m.parents[ids[1]] == ids[0] and m.parents[ids[2]] == ids[1]
             and pinch.parentJoint == ids[2]):
-        raise ValueError(f"{side} arm is not a slider -> pitch -> yaw -> pinch chain in "
+        raise CalfarmError(f"{side} arm is not a slider -> pitch -> yaw -> pinch chain in "
                          f"{robot.urdf_path}")
     kinds_axes = [joint_axis(m.joints[i]) for i in ids]
     if [k for k, _ in kinds_axes] != ["prismatic", "revolute", "revolute"]:
-        raise ValueError(f"{side} arm joints are {kinds_axes}, expected prismatic, revolute, revolute")
+        raise CalfarmError(f"{side} arm joints are {kinds_axes}, expected prismatic, revolute, revolute")
     slide_frame = arm_base_placement(robot, side, q)
     lower, upper = robot.arm_limits(side)
     return ArmChain(

@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from calfarm_kin.design import SIDES
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.geometry import geometry_vertices
 from calfarm_kin.model.robot import Robot
 
@@ -25,7 +26,7 @@ def stance_outline(robot: Robot, q, plane: str) -> list[np.ndarray]:
 
     cols = {"xz": (0, 2), "yz": (1, 2)}.get(plane)
     if cols is None:
-        raise ValueError(f"plane must be 'xz' or 'yz', got {plane!r}")
+        raise CalfarmError(f"plane must be 'xz' or 'yz', got {plane!r}")
     q = robot.check_q(q)
     pin.forwardKinematics(robot.model, robot.data, q)
     out = []

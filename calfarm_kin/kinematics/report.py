@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from calfarm_kin.design import SIDES
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.kinematics.plots import plot_views
 from calfarm_kin.kinematics.workspace import (
     SCHEMA,
@@ -65,7 +66,7 @@ def analyse(robot: Robot, n: int, method: str = "random", seed: int = 0, q=None,
     """Sample both arms (the right with seed + 1) and compute every metric."""
     _check_n(n)
     if not np.isfinite(voxel_size_m) or voxel_size_m <= 0:
-        raise ValueError(f"voxel size must be a positive length in metres, got {voxel_size_m!r}")
+        raise CalfarmError(f"voxel size must be a positive length in metres, got {voxel_size_m!r}")
     q = robot.standing_configuration() if q is None else robot.check_q(q)
     samples = {s: sample(robot, s, n, method, seed + k, q, collision_free, progress)
                for k, s in enumerate(SIDES)}

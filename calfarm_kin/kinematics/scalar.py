@@ -63,6 +63,7 @@ class _ScalarChain:
         k1, k2 = -self.Pa / m, -self.Pb / m
         self.quartic_consts = (k1, k2, k1 * k1, k2 * k2, 2.0 * k1 * k2)
         self.fk, self.fk_jac = self._compile()
+        self.memo: dict = {}      # tables derived from this chain (seeds, grids), dropped with it
 
     _DIRECTIONS = ("S", "A", "a", "b", "g0")
     _DIRECTION_TUPLES = ("ap", "ax", "aa", "bp", "bx", "ba", "gp", "gx", "ga", "S_t", "A_t",
@@ -83,7 +84,7 @@ class _ScalarChain:
         """
         new = object.__new__(_ScalarChain)
         new.__dict__.update(self.__dict__)
-        new.__dict__.pop("_KT", None)
+        new.memo = {}
         rot, t = base.rotation, base.translation
         for name in self._DIRECTIONS:
             setattr(new, name, rot @ getattr(self, name))
@@ -133,11 +134,11 @@ class _ScalarChain:
     def fk_jac_rows(self, q1, q2, q3):
         """Batched FK in row layout: p (3, N) and Jacobian columns J2, J3 (3, N) for the (N,)
         rows q1, q2, q3 (J1 is the constant slide axis S)."""
-        K = self.__dict__.get("_KT")
+        K = self.memo.get("KT")
         if K is None:
             K = np.array([self.ap, self.bp, self.gp, self.ax, self.bx, self.gx,
                           self.aa, self.ba, self.ga]).T.copy()
-            self._KT = K
+            self.memo["KT"] = K
         c2, s2, c3, s3 = np.cos(q2), np.sin(q2), np.cos(q3), np.sin(q3)
         c2c3, c2s3, s2c3, s2s3 = c2 * c3, c2 * s3, s2 * c3, s2 * s3
         zero = np.zeros_like(c2)

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from calfarm_kin.design import SIDES
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.kinematics.chain import ArmChain, arm_chain
 from calfarm_kin.model.geometry import geometry_vertices
 from calfarm_kin.model.robot import Robot, check_side
@@ -40,7 +41,7 @@ METHODS = ("random", "grid")
 _FLOOR_TOL_M = 1e-6
 
 
-def pinch_points(robot: Robot, side: str, arm_q, q=None) -> np.ndarray:
+def pinch_points(robot: Robot, arm_q, side: str, q=None) -> np.ndarray:
     """(N, 3) world pinch points [m] of `side` for arm joints (N, 3) in (q1, q2, q3) order,
     legs and base held at q (default: the standing stance)."""
     return arm_chain(robot, check_side(side), q).fk(arm_q)
@@ -48,7 +49,7 @@ def pinch_points(robot: Robot, side: str, arm_q, q=None) -> np.ndarray:
 
 def _check_n(n) -> int:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n <= 0:
-        raise ValueError(f"number of samples must be a positive integer, got {n!r}")
+        raise CalfarmError(f"number of samples must be a positive integer, got {n!r}")
     return int(n)
 
 
@@ -69,7 +70,7 @@ def sample_arm_q(lower, upper, n: int, method: str = "random", seed: int = 0) ->
         axes = [np.linspace(lo, hi, k) if k > 1 else np.array([(lo + hi) / 2])
                 for lo, hi in zip(lower, upper)]
         return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    raise ValueError(f"sampling method must be one of {list(METHODS)}, got {method!r}")
+    raise CalfarmError(f"sampling method must be one of {list(METHODS)}, got {method!r}")
 
 
 def _distal_local_points(robot: Robot, side: str, q: np.ndarray) -> np.ndarray:
@@ -187,7 +188,7 @@ def _voxel_keys(points: np.ndarray, voxel: float, chunk: int = 1 << 20) -> np.nd
     for s in range(0, points.shape[0], chunk):
         idx = np.floor(points[s:s + chunk] / voxel).astype(np.int64) + _KEY_OFFSET
         if idx.size and (idx.min() < 0 or idx.max() >= 1 << _KEY_BITS):
-            raise ValueError(f"points too far from the origin for {voxel} m voxels")
+            raise CalfarmError(f"points too far from the origin for {voxel} m voxels")
         keys.append(np.unique((idx[:, 0] << (2 * _KEY_BITS)) | (idx[:, 1] << _KEY_BITS)
                               | idx[:, 2]))
     return np.unique(np.concatenate(keys)) if keys else np.empty(0, dtype=np.int64)
@@ -203,7 +204,7 @@ def voxel_overlap(left: np.ndarray, right: np.ndarray,
                   voxel_size_m: float = VOXEL_SIZE_M) -> OverlapMetrics:
     """Intersection of the two arms' occupied voxels at the given size."""
     if not np.isfinite(voxel_size_m) or voxel_size_m <= 0:
-        raise ValueError(f"voxel size must be a positive length in metres, got {voxel_size_m!r}")
+        raise CalfarmError(f"voxel size must be a positive length in metres, got {voxel_size_m!r}")
     kl, kr = _voxel_keys(left, voxel_size_m), _voxel_keys(right, voxel_size_m)
     both = _decode(np.intersect1d(kl, kr, assume_unique=True))
     n = len(both)
@@ -305,9 +306,9 @@ class SideSample:
             return self.points
         if which == "collision_free":
             if self.collision_free is None:
-                raise ValueError("this sample was taken without collision_free=True")
+                raise CalfarmError("this sample was taken without collision_free=True")
             return self.points[self.collision_free]
-        raise ValueError(f"set must be 'raw' or 'collision_free', got {which!r}")
+        raise CalfarmError(f"set must be 'raw' or 'collision_free', got {which!r}")
 
     def metrics_of(self, which: str) -> SideMetrics:
         self.points_of(which)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from calfarm_kin.errors import CalfarmError
+
 __all__ = ['geometry_vertices']
 
 
@@ -33,5 +35,5 @@ def geometry_vertices(go: pin.GeometryObject, ring: int = 24) -> np.ndarray:
     elif hasattr(g, "points"):
         pts = np.array(g.points())
     else:
-        raise ValueError(f"no vertices for geometry {go.name!r} of type {name}")
+        raise CalfarmError(f"no vertices for geometry {go.name!r} of type {name}")
     return np.asarray(pts, dtype=float) * np.asarray(go.meshScale)

@@ -7,13 +7,14 @@ maps every other module needs; it does no solving itself.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
 from calfarm_kin.design import SIDES, param, side_prefix
+from calfarm_kin.errors import CalfarmError, CalfarmFileNotFoundError
 from calfarm_kin.model.geometry import geometry_vertices
 from calfarm_kin.model.urdf import example_robot_data_share, shipped_urdf_path
 
@@ -30,7 +31,7 @@ _LEG_SIDE_SIGN = {"FL": 1.0, "FR": -1.0, "RL": 1.0, "RR": -1.0}
 
 
 def check_side(side: str) -> str:
-    """Return `side` if it is 'left' or 'right'; ValueError naming the valid sides otherwise."""
+    """Return `side` if it is 'left' or 'right'; CalfarmError naming the valid sides otherwise."""
     side_prefix(side)
     return side
 
@@ -40,7 +41,7 @@ def _check_mesh_paths(urdf_path: Path, package_dir: Path) -> None:
     try:
         root = ET.parse(urdf_path).getroot()
     except ET.ParseError as exc:
-        raise ValueError(f"URDF {urdf_path} is not valid XML: {exc}") from None
+        raise CalfarmError(f"URDF {urdf_path} is not valid XML: {exc}") from None
     for mesh in root.iter("mesh"):
         name = mesh.get("filename", "")
         if name.startswith("package://"):
@@ -48,7 +49,7 @@ def _check_mesh_paths(urdf_path: Path, package_dir: Path) -> None:
         else:
             path = Path(name) if Path(name).is_absolute() else urdf_path.parent / name
         if not path.is_file():
-            raise FileNotFoundError(
+            raise CalfarmFileNotFoundError(
                 f"mesh {name!r} referenced by {urdf_path} not found (looked for {path})")
 
 
@@ -62,6 +63,34 @@ class Robot:
     visual_model: pin.GeometryModel | None
     urdf_path: Path
     package_dir: Path
+    _caches: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _cache_stamp: tuple | None = field(default=None, init=False, repr=False, compare=False)
+
+    # -- derived tables (IK chains, seed tables, index maps) -----------------------------------
+
+    def cached(self, key, build):
+        """`build()`'s value, kept on this robot under `key` until the model changes.
+
+        Every table derived from the model (the IK chains and their start tables, index maps)
+        lives here, so two robots never share one and a change to the model's joint limits, or a
+        new `robot.model`, rebuilds them on the next call. Other in-place edits of the model
+        (joint placements, frames) are not watched: call `invalidate_caches()` after them.
+        """
+        m = self.model
+        lo, hi = m.lowerPositionLimit.tobytes(), m.upperPositionLimit.tobytes()
+        stamp = self._cache_stamp
+        if stamp is None or stamp[0] is not m or stamp[1] != lo or stamp[2] != hi:
+            self._caches.clear()
+            self._cache_stamp = (m, lo, hi)
+        hit = self._caches.get(key)
+        if hit is None:
+            hit = self._caches[key] = build()
+        return hit
+
+    def invalidate_caches(self) -> None:
+        """Drop every derived table; the next solver call rebuilds what it needs."""
+        self._caches.clear()
+        self._cache_stamp = None
 
     # -- names and indices -------------------------------------------------------------------
 
@@ -81,12 +110,12 @@ class Robot:
 
     def joint_id(self, name: str) -> int:
         if not self.model.existJointName(name):
-            raise ValueError(f"no joint named {name!r} in {self.urdf_path.name}")
+            raise CalfarmError(f"no joint named {name!r} in {self.urdf_path.name}")
         return self.model.getJointId(name)
 
     def frame_id(self, name: str) -> int:
         if not self.model.existFrame(name):
-            raise ValueError(f"no frame named {name!r} in {self.urdf_path.name}")
+            raise CalfarmError(f"no frame named {name!r} in {self.urdf_path.name}")
         return self.model.getFrameId(name)
 
     def idx_q(self, joint_name: str) -> int:
@@ -114,13 +143,13 @@ class Robot:
     # -- configurations ----------------------------------------------------------------------
 
     def check_q(self, q) -> np.ndarray:
-        """q as a float array of size nq; ValueError naming the expected size otherwise."""
+        """q as a float array of size nq; CalfarmError naming the expected size otherwise."""
         arr = np.asarray(q, dtype=float)
         if arr.shape != (self.model.nq,):
-            raise ValueError(f"q must have shape ({self.model.nq},) in Pinocchio order "
+            raise CalfarmError(f"q must have shape ({self.model.nq},) in Pinocchio order "
                              f"(base xyz, quaternion xyzw, joints), got shape {arr.shape}")
         if not np.all(np.isfinite(arr)):
-            raise ValueError("q must be finite (found NaN or inf)")
+            raise CalfarmError("q must be finite (found NaN or inf)")
         return arr
 
     def hold_arm_q(self) -> np.ndarray:
@@ -190,7 +219,7 @@ class Robot:
         q = self.check_q(q).copy()
         top = param("gripper_opening_max_m")
         if not np.isfinite(opening_m) or not 0.0 <= opening_m <= top:
-            raise ValueError(f"gripper opening must be within [0, {top}] m, got {opening_m!r}")
+            raise CalfarmError(f"gripper opening must be within [0, {top}] m, got {opening_m!r}")
         q[self.idx_q(self.gripper_joint_name(side))] = opening_m / 2.0
         return q
 
@@ -203,19 +232,19 @@ def load_robot(urdf_path: str | Path | None = None, package_dir: str | Path | No
     """Load the shipped URDF (or another) as a floating-base Pinocchio robot with mimic fingers.
 
     `package_dir` is the folder `package://` resolves against (default: example-robot-data's).
-    Missing files raise FileNotFoundError naming the path.
+    Missing files raise CalfarmFileNotFoundError naming the path.
     """
     path = Path(urdf_path) if urdf_path is not None else shipped_urdf_path()
     if not path.is_file():
-        raise FileNotFoundError(f"URDF not found: {path}")
+        raise CalfarmFileNotFoundError(f"URDF not found: {path}")
     pkg = Path(package_dir) if package_dir is not None else example_robot_data_share()
     if not pkg.is_dir():
-        raise FileNotFoundError(f"package directory not found: {pkg}")
+        raise CalfarmFileNotFoundError(f"package directory not found: {pkg}")
     _check_mesh_paths(path, pkg)
     try:
         model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer(), mimic=True)
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with terse text
-        raise ValueError(f"Pinocchio could not parse URDF {path}: {exc}") from None
+        raise CalfarmError(f"Pinocchio could not parse URDF {path}: {exc}") from None
     collision = _geometry(model, path, pkg, pin.GeometryType.COLLISION)
     visual_model = _geometry(model, path, pkg, pin.GeometryType.VISUAL) if visual else None
     return Robot(model=model, data=model.createData(), collision_model=collision,

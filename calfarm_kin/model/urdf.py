@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from calfarm_kin.design import SIDES, param, side_prefix
+from calfarm_kin.errors import CalfarmError, CalfarmFileNotFoundError
 
 __all__ = ['ARM_LINK_SUFFIXES', 'example_robot_data_share', 'stock_go2_urdf_path', 'shipped_urdf_path', 'generate_urdf', 'write_urdf', 'urdf_for_mujoco']
 
@@ -42,7 +43,7 @@ def example_robot_data_share() -> Path:
     try:
         files = importlib.metadata.files("example-robot-data")
     except importlib.metadata.PackageNotFoundError:
-        raise FileNotFoundError(
+        raise CalfarmFileNotFoundError(
             "example-robot-data is not installed; `pip install example-robot-data` provides the "
             "stock Go2 meshes") from None
     for f in files or ():
@@ -51,9 +52,9 @@ def example_robot_data_share() -> Path:
             urdf = Path(f.locate()).resolve()
             share = urdf.parents[4]  # share/example-robot-data/robots/go2_description/urdf/go2.urdf
             if not urdf.is_file():
-                raise FileNotFoundError(f"example-robot-data lists {urdf} but it is missing")
+                raise CalfarmFileNotFoundError(f"example-robot-data lists {urdf} but it is missing")
             return share
-    raise FileNotFoundError("example-robot-data is installed but holds no go2_description/urdf/go2.urdf")
+    raise CalfarmFileNotFoundError("example-robot-data is installed but holds no go2_description/urdf/go2.urdf")
 
 
 def stock_go2_urdf_path() -> Path:
@@ -134,7 +135,7 @@ def _shape(link: ET.Element, kind: str, name: str, geom: tuple, xyz, rpy=(0, 0, 
     elif geom[0] == "cylinder":
         ET.SubElement(g, "cylinder", radius=_f(geom[1]), length=_f(geom[2]))
     else:  # pragma: no cover - generator only uses the two above
-        raise ValueError(geom)
+        raise CalfarmError(geom)
     if material is not None:
         ET.SubElement(el, "material", name=material)
 
@@ -252,7 +253,7 @@ def generate_urdf(stock_urdf: Path | None = None) -> str:
     """The modified Go2 as URDF text (deterministic for a given stock URDF)."""
     src = Path(stock_urdf) if stock_urdf is not None else stock_go2_urdf_path()
     if not src.is_file():
-        raise FileNotFoundError(f"stock Go2 URDF not found: {src}")
+        raise CalfarmFileNotFoundError(f"stock Go2 URDF not found: {src}")
     robot = ET.parse(src).getroot()
     robot.set("name", "go2_calfarm")
 

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
+
 __all__ = ['PinholeCamera', 'add_depth_noise']
 
 
@@ -22,9 +24,9 @@ class PinholeCamera:
 
     def __post_init__(self):
         if int(self.width) < 2 or int(self.height) < 2:
-            raise ValueError(f"image size must be at least 2x2, got {self.width}x{self.height}")
+            raise CalfarmError(f"image size must be at least 2x2, got {self.width}x{self.height}")
         if not 0.0 < self.fovy_deg < 180.0:
-            raise ValueError(f"fovy_deg must be in (0, 180), got {self.fovy_deg!r}")
+            raise CalfarmError(f"fovy_deg must be in (0, 180), got {self.fovy_deg!r}")
         object.__setattr__(self, "pos", np.zeros(3) if self.pos is None
                            else np.asarray(self.pos, float).reshape(3))
         object.__setattr__(self, "rot", np.eye(3) if self.rot is None
@@ -48,7 +50,7 @@ class PinholeCamera:
         cam_id = camera if isinstance(camera, int) else mujoco.mj_name2id(
             model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if cam_id < 0 or cam_id >= model.ncam:
-            raise ValueError(f"no camera {camera!r} in the model ({model.ncam} cameras)")
+            raise CalfarmError(f"no camera {camera!r} in the model ({model.ncam} cameras)")
         return cls(width, height, float(model.cam_fovy[cam_id]), data.cam_xpos[cam_id].copy(),
                    data.cam_xmat[cam_id].reshape(3, 3).copy())
 
@@ -80,7 +82,7 @@ class PinholeCamera:
 def add_depth_noise(depth_m: np.ndarray, sigma_m: float, rng: np.random.Generator) -> np.ndarray:
     """Depth image plus zero-mean Gaussian noise of standard deviation sigma_m (paper Sec. V-E)."""
     if not sigma_m >= 0.0:
-        raise ValueError(f"sigma_m must be >= 0, got {sigma_m!r}")
+        raise CalfarmError(f"sigma_m must be >= 0, got {sigma_m!r}")
     depth = np.asarray(depth_m, float)
     if sigma_m == 0.0:
         return depth.copy()

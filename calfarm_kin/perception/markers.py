@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.perception.camera import PinholeCamera
 
 __all__ = ['RED_MIN', 'GREEN_MAX', 'BLUE_MAX', 'segment_red', 'MarkerDetection', 'detect_marker', 'detect_markers']
@@ -29,7 +30,7 @@ def segment_red(rgb: np.ndarray) -> np.ndarray:
     """Boolean (H, W) mask of the paper's red threshold R > 150, G < 80, B < 80 (uint8 RGB)."""
     img = np.asarray(rgb)
     if img.ndim != 3 or img.shape[2] < 3:
-        raise ValueError(f"rgb must be an (H, W, 3) image, got shape {img.shape}")
+        raise CalfarmError(f"rgb must be an (H, W, 3) image, got shape {img.shape}")
     r, g, b = (img[..., i].astype(np.int16) for i in range(3))
     return (r > RED_MIN) & (g < GREEN_MAX) & (b < BLUE_MAX)
 
@@ -77,9 +78,9 @@ def _valid_mask(rgb, depth_m, camera: PinholeCamera) -> tuple[np.ndarray, np.nda
     depth = np.asarray(depth_m, float)
     mask = segment_red(rgb)
     if mask.shape != depth.shape:
-        raise ValueError(f"rgb {mask.shape} and depth {depth.shape} must have the same size")
+        raise CalfarmError(f"rgb {mask.shape} and depth {depth.shape} must have the same size")
     if (camera.height, camera.width) != mask.shape:
-        raise ValueError(f"camera is {camera.width}x{camera.height}, image is "
+        raise CalfarmError(f"camera is {camera.width}x{camera.height}, image is "
                          f"{mask.shape[1]}x{mask.shape[0]}")
     # pixels without a depth return (not finite or not positive) cannot be back-projected
     return mask & np.isfinite(depth) & (depth > 0.0), depth

@@ -6,6 +6,7 @@ from collections import deque
 
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.perception.camera import PinholeCamera
 from calfarm_kin.perception.markers import (
     MarkerDetection,
@@ -27,7 +28,7 @@ class MarkerTracker:
 
     def __init__(self, history: int = 5, min_pixels: int = 3, gate_m: float = 0.05):
         if history < 1:
-            raise ValueError(f"history must be >= 1 frame, got {history}")
+            raise CalfarmError(f"history must be >= 1 frame, got {history}")
         self.recent: deque[np.ndarray] = deque(maxlen=history)
         self.min_pixels = min_pixels
         self.gate_m = gate_m

@@ -15,6 +15,8 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from calfarm_kin.errors import CalfarmError
+
 __all__ = ['xyzw_to_wxyz', 'wxyz_to_xyzw', 'ConventionMap']
 
 
@@ -62,23 +64,23 @@ class ConventionMap:
 
     @classmethod
     def build(cls, pin_model: pin.Model, mj_model: mujoco.MjModel) -> "ConventionMap":
-        """Pair joints by name; ValueError naming any joint one side has and the other lacks."""
+        """Pair joints by name; CalfarmError naming any joint one side has and the other lacks."""
         if pin_model.njoints < 2 or pin_model.joints[1].shortname() != "JointModelFreeFlyer":
-            raise ValueError("the Pinocchio model needs a free-flyer root joint")
+            raise CalfarmError("the Pinocchio model needs a free-flyer root joint")
         root = next(f.name for f in pin_model.frames
                     if f.parentJoint == 1 and f.type == pin.FrameType.BODY)
         root_body = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, root)
         free = [j for j in range(mj_model.njnt) if mj_model.jnt_bodyid[j] == root_body
                 and mj_model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
         if root_body < 0 or len(free) != 1:
-            raise ValueError(f"the MuJoCo model needs a free joint on body {root!r}")
+            raise CalfarmError(f"the MuJoCo model needs a free joint on body {root!r}")
         pin_q, mj_qpos, pin_v, mj_dof = [], [], [], []
         mim_qpos, mim_dof, mim_q, mim_v, mim_k, mim_o = [], [], [], [], [], []
         for jid in range(2, pin_model.njoints):
             name = pin_model.names[jid]
             mj_j = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_JOINT, name)
             if mj_j < 0:
-                raise ValueError(f"Pinocchio joint {name!r} has no MuJoCo joint of that name")
+                raise CalfarmError(f"Pinocchio joint {name!r} has no MuJoCo joint of that name")
             jm = pin_model.joints[jid]
             if jm.shortname() == "JointModelMimic":
                 src, scale, offset = _mimic_source(pin_model, jid)
@@ -90,7 +92,7 @@ class ConventionMap:
                 mim_o.append(offset)
                 continue
             if jm.nq != 1 or jm.nv != 1:
-                raise ValueError(f"joint {name!r}: only 1-dof joints besides the base are mapped")
+                raise CalfarmError(f"joint {name!r}: only 1-dof joints besides the base are mapped")
             pin_q.append(jm.idx_q)
             mj_qpos.append(mj_model.jnt_qposadr[mj_j])
             pin_v.append(jm.idx_v)
@@ -98,10 +100,10 @@ class ConventionMap:
         act_names, act_q = [], []
         for a in range(mj_model.nu):
             if mj_model.actuator_trntype[a] != mujoco.mjtTrn.mjTRN_JOINT:
-                raise ValueError(f"actuator {mj_model.actuator(a).name!r} does not drive a joint")
+                raise CalfarmError(f"actuator {mj_model.actuator(a).name!r} does not drive a joint")
             jname = mj_model.joint(mj_model.actuator_trnid[a, 0]).name
             if not pin_model.existJointName(jname):
-                raise ValueError(f"actuator {mj_model.actuator(a).name!r} drives {jname!r}, "
+                raise CalfarmError(f"actuator {mj_model.actuator(a).name!r} drives {jname!r}, "
                                  "which Pinocchio does not have")
             act_names.append(mj_model.actuator(a).name)
             act_q.append(pin_model.joints[pin_model.getJointId(jname)].idx_q)
@@ -189,9 +191,9 @@ class ConventionMap:
     def _check(x, n: int, what: str) -> np.ndarray:
         arr = np.asarray(x, dtype=float)
         if arr.shape != (n,):
-            raise ValueError(f"{what} must have shape ({n},), got {arr.shape}")
+            raise CalfarmError(f"{what} must have shape ({n},), got {arr.shape}")
         if not np.all(np.isfinite(arr)):
-            raise ValueError(f"{what} must be finite (found NaN or inf)")
+            raise CalfarmError(f"{what} must be finite (found NaN or inf)")
         return arr
 
 
@@ -205,5 +207,5 @@ def _mimic_source(model: pin.Model, jid: int) -> tuple[int, float, float]:
     src = [j for j in range(2, model.njoints)
            if j != jid and model.joints[j].nq > 0 and model.joints[j].idx_q == ext.idx_q]
     if len(src) != 1:  # pragma: no cover - URDFs with one mimicked joint per mimic
-        raise ValueError(f"cannot identify the joint mimicked by {model.names[jid]!r}")
+        raise CalfarmError(f"cannot identify the joint mimicked by {model.names[jid]!r}")
     return src[0], float(ext.scaling), float(ext.offset)

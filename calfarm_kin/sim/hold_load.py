@@ -8,6 +8,7 @@ import mujoco
 import numpy as np
 
 from calfarm_kin.design import param, side_prefix
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.sim.mjcf import PAD_FRICTION, build_spec
 from calfarm_kin.sim.simulator import Simulator
@@ -34,7 +35,7 @@ LOAD_BOX_HALF_M = (0.012, 0.015, 0.015)   # 24 x 30 x 30 mm, fits the 40 mm open
 def hold_load_simulator(robot: Robot, load_kg: float = 0.3) -> Simulator:
     """The robot plus a free `load` box of `load_kg` (gravity compensated until released)."""
     if not load_kg > 0:
-        raise ValueError(f"load_kg must be > 0, got {load_kg!r}")
+        raise CalfarmError(f"load_kg must be > 0, got {load_kg!r}")
     spec = build_spec(robot)
     body = spec.worldbody.add_body(name="load", pos=[0.5, 0.0, 0.1])
     body.add_freejoint(name="load_joint")
@@ -60,7 +61,7 @@ def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
     slider_m = param("slide_stroke_m") - 0.005 if slider_m is None else slider_m
     lo, hi = robot.arm_limits(side)
     if not lo[0] <= slider_m <= hi[0]:
-        raise ValueError(f"slider_m must be within [{lo[0]}, {hi[0]}] m, got {slider_m!r}")
+        raise CalfarmError(f"slider_m must be within [{lo[0]}, {hi[0]}] m, got {slider_m!r}")
     q = robot.standing_configuration()
     q[robot.arm_q_indices(side)] = (slider_m, 0.0, 0.0)
     q_open = robot.with_gripper_opening(q, side, param("gripper_opening_max_m"))
@@ -69,7 +70,7 @@ def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
     m, d = sim.model, sim.data
     load = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "load")
     if load < 0:
-        raise ValueError("the simulator has no 'load' body; build it with hold_load_simulator()")
+        raise CalfarmError("the simulator has no 'load' body; build it with hold_load_simulator()")
     load_joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "load_joint")
     load_qadr, load_dadr = m.jnt_qposadr[load_joint], m.jnt_dofadr[load_joint]
     slide_qadr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,

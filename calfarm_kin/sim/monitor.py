@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.sim.simulator import Simulator
 
@@ -72,7 +73,7 @@ def hold_configuration(robot: Robot, q, duration_s: float = 3.0, *, settle_s: fl
     loops do not have to sag to carry the weight.
     """
     if duration_s <= 0 or settle_s < 0:
-        raise ValueError(f"duration_s must be > 0 and settle_s >= 0, got {duration_s}, {settle_s}")
+        raise CalfarmError(f"duration_s must be > 0 and settle_s >= 0, got {duration_s}, {settle_s}")
     sim = sim if sim is not None else Simulator(robot)
     q0 = robot.check_q(q).copy()
     q0[2] += lift_m

@@ -13,6 +13,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.perception.camera import PinholeCamera, add_depth_noise
 
 __all__ = ['RGBDFrame', 'RGBDSensor']
@@ -35,15 +36,15 @@ class RGBDSensor:
                  depth_noise_m: float = 0.0, rng: np.random.Generator | None = None):
         cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if cam_id < 0:
-            raise ValueError(f"no camera {camera!r} in the model")
+            raise CalfarmError(f"no camera {camera!r} in the model")
         if depth_noise_m < 0 or not np.isfinite(depth_noise_m):
-            raise ValueError(f"depth_noise_m must be a finite number >= 0, got {depth_noise_m!r}")
+            raise CalfarmError(f"depth_noise_m must be a finite number >= 0, got {depth_noise_m!r}")
         self.model, self.camera, self.cam_id = model, camera, cam_id
         self.width, self.height = int(width), int(height)
         self.depth_noise_m = float(depth_noise_m)
         self.rng = rng if rng is not None else np.random.default_rng(0)
         if self.width > model.vis.global_.offwidth or self.height > model.vis.global_.offheight:
-            raise ValueError(f"{self.width}x{self.height} exceeds the model's offscreen buffer "
+            raise CalfarmError(f"{self.width}x{self.height} exceeds the model's offscreen buffer "
                              f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}")
         self._gl = mujoco.GLContext(self.width, self.height)
         self._gl.make_current()

@@ -9,6 +9,7 @@ from typing import Callable
 import numpy as np
 
 from calfarm_kin.design import SIDES, param, side_prefix
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.kinematics.chain import ArmChain, arm_chain
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.sim.loop import _Loop, _rate_limit
@@ -18,7 +19,7 @@ from calfarm_kin.sim.simulator import Simulator
 __all__ = ['TrackFn', 'ReachTarget', 'reach_targets', 'ScenarioResult', 'run_stand', 'run_reach']
 
 
-TrackFn = Callable[[Robot, np.ndarray, np.ndarray, str], np.ndarray]
+TrackFn = Callable[[Robot, np.ndarray, str, np.ndarray], np.ndarray]   # (robot, target, side, q)
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,7 @@ def _yaw_onto_centreline(chain: ArmChain, q1: float, q2: float) -> float:
     y = lambda q3: float(chain.fk((q1, q2, q3))[0, 1])  # noqa: E731
     ya, yb = y(a), y(b)
     if ya * yb > 0:
-        raise ValueError(f"the {chain.side} arm cannot reach y = 0 at q1={q1}, q2={q2}")
+        raise CalfarmError(f"the {chain.side} arm cannot reach y = 0 at q1={q1}, q2={q2}")
     for _ in range(60):
         c = 0.5 * (a + b)
         yc = y(c)
@@ -165,7 +166,7 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
                          for a, b in zip(per_side["left"], per_side["right"])
                          if not a.name.endswith("centreline")]
         else:
-            raise ValueError(f"phase must be one of {list(SIDES) + ['both']}, got {phase!r}")
+            raise CalfarmError(f"phase must be one of {list(SIDES) + ['both']}, got {phase!r}")
 
     arm_qi = np.concatenate([robot.arm_q_indices(s) for s in SIDES])
     arm_vi = np.concatenate([robot.arm_v_indices(s) for s in SIDES])
@@ -188,7 +189,7 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
                 q_ik = sim.q()
                 q_ik[arm_qi] = q_cmd[arm_qi]     # measured base and legs, commanded arms
                 for side, tgt in goal.items():
-                    q_ik = track(robot, q_ik, tgt.point_m, side)
+                    q_ik = track(robot, tgt.point_m, side, q_ik)
                 q_cmd[arm_qi] = _rate_limit(q_cmd[arm_qi], q_ik[arm_qi], max_delta)
                 t_ik += time.perf_counter() - t0
                 sim.command(q_cmd)

@@ -13,6 +13,7 @@ import mujoco
 import numpy as np
 
 from calfarm_kin.design import SIDES, side_prefix
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import LEG_PREFIXES, Robot
 from calfarm_kin.sim.conventions import ConventionMap
 from calfarm_kin.sim.mjcf import FLOOR, build_model
@@ -39,7 +40,7 @@ class Simulator:
     def _body(self, name: str) -> int:
         bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
         if bid < 0:
-            raise ValueError(f"no body named {name!r} in the MuJoCo model")
+            raise CalfarmError(f"no body named {name!r} in the MuJoCo model")
         return bid
 
     @property

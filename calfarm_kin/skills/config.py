@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
+from calfarm_kin.errors import CalfarmError
+
 __all__ = ['TaskConfig', 'TaskResult']
 
 
@@ -35,9 +37,9 @@ class TaskConfig:
 
     def __post_init__(self):
         if self.perceive_every < 1:
-            raise ValueError(f"perceive_every must be >= 1 control tick, got {self.perceive_every}")
+            raise CalfarmError(f"perceive_every must be >= 1 control tick, got {self.perceive_every}")
         if self.depth_noise_m < 0:
-            raise ValueError(f"depth_noise_m must be >= 0, got {self.depth_noise_m}")
+            raise CalfarmError(f"depth_noise_m must be >= 0, got {self.depth_noise_m}")
 
 
 @dataclass

@@ -14,6 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
+from calfarm_kin.errors import CalfarmError
+
 __all__ = ['DONE', 'FAILED', 'RECOVER', 'PHASE_NAMES', 'Action', 'Test', 'Phase', 'Skill', 'Transition', 'SkillRunner']
 
 
@@ -66,11 +68,11 @@ class Phase:
 
     def __post_init__(self):
         if not self.name or not isinstance(self.name, str):
-            raise ValueError(f"phase name must be a non-empty string, got {self.name!r}")
+            raise CalfarmError(f"phase name must be a non-empty string, got {self.name!r}")
         if self.name == FAILED:
-            raise ValueError(f"{FAILED!r} is the runner's terminal state, not a phase name")
+            raise CalfarmError(f"{FAILED!r} is the runner's terminal state, not a phase name")
         if not (self.timeout_s > 0.0):  # also rejects NaN; math.inf means "no timeout"
-            raise ValueError(f"phase {self.name!r}: timeout_s must be a positive number of "
+            raise CalfarmError(f"phase {self.name!r}: timeout_s must be a positive number of "
                              f"seconds (math.inf for none), got {self.timeout_s!r}")
 
 
@@ -86,21 +88,21 @@ class Skill:
     def __post_init__(self):
         names = [p.name for p in self.phases]
         if not names:
-            raise ValueError(f"skill {self.name!r} has no phases")
+            raise CalfarmError(f"skill {self.name!r} has no phases")
         if len(set(names)) != len(names):
-            raise ValueError(f"skill {self.name!r}: duplicate phase names in {names}")
+            raise CalfarmError(f"skill {self.name!r}: duplicate phase names in {names}")
         if names[-1] != DONE:
-            raise ValueError(f"skill {self.name!r}: the last phase must be {DONE!r}, got {names[-1]!r}")
+            raise CalfarmError(f"skill {self.name!r}: the last phase must be {DONE!r}, got {names[-1]!r}")
         if RECOVER in names:
-            raise ValueError(f"skill {self.name!r}: pass the Recover phase as `recover=`, not in the list")
+            raise CalfarmError(f"skill {self.name!r}: pass the Recover phase as `recover=`, not in the list")
         if self.recover is not None and self.recover.name != RECOVER:
-            raise ValueError(f"skill {self.name!r}: recover phase must be named {RECOVER!r}")
+            raise CalfarmError(f"skill {self.name!r}: recover phase must be named {RECOVER!r}")
         for p in self.phases:
             if p.next is not None and p.next not in names:
-                raise ValueError(f"skill {self.name!r}: phase {p.name!r} names unknown next "
+                raise CalfarmError(f"skill {self.name!r}: phase {p.name!r} names unknown next "
                                  f"phase {p.next!r}; known: {names}")
         if self.max_recoveries < 0:
-            raise ValueError(f"max_recoveries must be >= 0, got {self.max_recoveries}")
+            raise CalfarmError(f"max_recoveries must be >= 0, got {self.max_recoveries}")
 
     def phase(self, name: str) -> Phase:
         if self.recover is not None and name == RECOVER:
@@ -108,7 +110,7 @@ class Skill:
         for p in self.phases:
             if p.name == name:
                 return p
-        raise ValueError(f"skill {self.name!r} has no phase {name!r}; "
+        raise CalfarmError(f"skill {self.name!r} has no phase {name!r}; "
                          f"known: {[p.name for p in self.phases]}")
 
     def after(self, phase: Phase) -> str:

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
+
 __all__ = ['TASKS', 'MARKER_RADIUS_M', 'MARKER_HEIGHT_M', 'BOX_MARKER_HEIGHT_M', 'REACH_MARGIN_M', 'PREGRASP_HEIGHT_M', 'Placement', 'SceneObject', 'add_task_object', 'placement_reachable', 'random_placement', 'fixed_placements', 'marker_world_positions']
 
 
@@ -100,7 +102,7 @@ class SceneObject:
 
 def _check_task(task: str) -> str:
     if task not in TASKS:
-        raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
+        raise CalfarmError(f"task must be one of {list(TASKS)}, got {task!r}")
     return task
 
 
@@ -210,7 +212,7 @@ def fixed_placements(robot, task: str, n: int = 8, seed: int = 2024) -> list[Pla
     """n reachable placements from a fixed seed: the "fixed basket placements" of the paper's
     depth-noise protocol."""
     if n < 1:
-        raise ValueError(f"n must be >= 1, got {n}")
+        raise CalfarmError(f"n must be >= 1, got {n}")
     rng = np.random.default_rng(seed)
     return [random_placement(task, rng, robot) for _ in range(n)]
 

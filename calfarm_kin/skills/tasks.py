@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.skills.config import TaskConfig, TaskResult
 from calfarm_kin.skills.fsm import FAILED, RECOVER, SkillRunner
@@ -58,7 +59,7 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
     least delta_lift up and the object ended on the right of where it started, skill Done.
     """
     if task not in TASKS:
-        raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
+        raise CalfarmError(f"task must be one of {list(TASKS)}, got {task!r}")
     cfg = config if config is not None else TaskConfig()
     rng = np.random.default_rng(seed)
     placement = placement if placement is not None else random_placement(task, rng, robot)

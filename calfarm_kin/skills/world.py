@@ -9,6 +9,7 @@ import mujoco
 import numpy as np
 
 from calfarm_kin.design import SIDES, param
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.ik.dls import solve_dls, track_step
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.perception.markers import detect_markers
@@ -48,7 +49,7 @@ class TaskScene:
         from calfarm_kin.sim.simulator import Simulator
 
         if task not in TASKS:
-            raise ValueError(f"task must be one of {list(TASKS)}, got {task!r}")
+            raise CalfarmError(f"task must be one of {list(TASKS)}, got {task!r}")
         cfg = config if config is not None else TaskConfig()
         self.robot, self.task = robot, task
         self.camera_pitch_rad, self.size = cfg.camera_pitch_rad, (cfg.width, cfg.height)
@@ -77,7 +78,7 @@ class TaskScene:
     def check(self, task: str, cfg: TaskConfig) -> None:
         if task != self.task or cfg.camera_pitch_rad != self.camera_pitch_rad \
                 or (cfg.width, cfg.height) != self.size:
-            raise ValueError(f"this TaskScene was built for task {self.task!r} at "
+            raise CalfarmError(f"this TaskScene was built for task {self.task!r} at "
                              f"{self.size[0]}x{self.size[1]}, camera pitch "
                              f"{self.camera_pitch_rad} rad")
 
@@ -246,7 +247,7 @@ class _World:
         return q
 
     def track(self, side: str, target) -> None:
-        q = track_step(self.robot, self._ik_q(side), np.asarray(target, float), side)
+        q = track_step(self.robot, np.asarray(target, float), side, self._ik_q(side))
         self.arm_goal[side] = q[self.arm_idx[side]].copy()
 
     def reach(self, side: str, target) -> tuple[np.ndarray, float]:

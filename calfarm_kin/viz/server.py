@@ -13,6 +13,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from calfarm_kin.errors import CalfarmError
+
 __all__ = ['DEFAULT_HOST', 'DEFAULT_WEB_PORT', 'ViewerServerError', 'MeshcatServer', 'start_server']
 
 
@@ -173,7 +175,7 @@ def start_server(host: str = DEFAULT_HOST, port: int | None = None,
     `port=None` takes a free port; a taken port raises ViewerServerError saying so.
     """
     if port is not None and not (0 < int(port) < 65536):
-        raise ValueError(f"port must be within 1..65535, got {port!r}")
+        raise CalfarmError(f"port must be within 1..65535, got {port!r}")
     package_parent = str(Path(__file__).resolve().parents[1])
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_parent, env.get("PYTHONPATH")) if p)

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError, CalfarmFileNotFoundError
 from calfarm_kin.model.robot import Robot
 
 __all__ = ['TRAJECTORY_FORMAT', 'Trajectory', 'save_trajectory', 'load_trajectory', 'load_configuration']
@@ -27,14 +28,14 @@ class Trajectory:
         self.times_s = np.asarray(self.times_s, dtype=float).reshape(-1)
         self.q = np.atleast_2d(np.asarray(self.q, dtype=float))
         if self.q.shape[0] != self.times_s.shape[0]:
-            raise ValueError(f"trajectory needs one q per time stamp: {self.times_s.shape[0]} "
+            raise CalfarmError(f"trajectory needs one q per time stamp: {self.times_s.shape[0]} "
                              f"times, {self.q.shape[0]} configurations")
         if self.times_s.size == 0:
-            raise ValueError("trajectory is empty (no time stamps)")
+            raise CalfarmError("trajectory is empty (no time stamps)")
         if not (np.all(np.isfinite(self.times_s)) and np.all(np.isfinite(self.q))):
-            raise ValueError("trajectory times and q must be finite (found NaN or inf)")
+            raise CalfarmError("trajectory times and q must be finite (found NaN or inf)")
         if np.any(np.diff(self.times_s) <= 0):
-            raise ValueError("trajectory times must be strictly increasing")
+            raise CalfarmError("trajectory times must be strictly increasing")
 
     @property
     def duration_s(self) -> float:
@@ -42,7 +43,7 @@ class Trajectory:
 
     def check(self, robot: Robot) -> "Trajectory":
         if self.q.shape[1] != robot.model.nq:
-            raise ValueError(f"trajectory q has {self.q.shape[1]} columns, the robot has "
+            raise CalfarmError(f"trajectory q has {self.q.shape[1]} columns, the robot has "
                              f"nq = {robot.model.nq} (Pinocchio order)")
         return self
 
@@ -60,7 +61,7 @@ def save_trajectory(path: str | Path, times_s, q, joint_names: list[str] | None 
     elif path.suffix == ".npz":
         np.savez(path, t_s=traj.times_s, q=traj.q)
     else:
-        raise ValueError(f"trajectory log must end in .json or .npz, got {path.name!r}")
+        raise CalfarmError(f"trajectory log must end in .json or .npz, got {path.name!r}")
     return path
 
 
@@ -68,27 +69,27 @@ def load_trajectory(path: str | Path, robot: Robot | None = None) -> Trajectory:
     """Read a `.json` or `.npz` trajectory log (see `save_trajectory`); checks nq if given a robot."""
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"trajectory log not found: {path}")
+        raise CalfarmFileNotFoundError(f"trajectory log not found: {path}")
     if path.suffix == ".npz":
         with np.load(path) as data:
             missing = {"t_s", "q"} - set(data.files)
             if missing:
-                raise ValueError(f"{path.name} lacks array(s) {sorted(missing)}; a trajectory "
+                raise CalfarmError(f"{path.name} lacks array(s) {sorted(missing)}; a trajectory "
                                  f".npz holds t_s (T,) and q (T, nq)")
             traj = Trajectory(data["t_s"], data["q"])
     elif path.suffix == ".json":
         try:
             doc = json.loads(path.read_text())
         except json.JSONDecodeError as exc:
-            raise ValueError(f"{path.name} is not valid JSON: {exc}") from None
+            raise CalfarmError(f"{path.name} is not valid JSON: {exc}") from None
         if not isinstance(doc, dict) or "t_s" not in doc or "q" not in doc:
-            raise ValueError(f"{path.name} must be a JSON object with keys 't_s' and 'q'")
+            raise CalfarmError(f"{path.name} must be a JSON object with keys 't_s' and 'q'")
         if doc.get("format", TRAJECTORY_FORMAT) != TRAJECTORY_FORMAT:
-            raise ValueError(f"{path.name} has format {doc['format']!r}, expected "
+            raise CalfarmError(f"{path.name} has format {doc['format']!r}, expected "
                              f"{TRAJECTORY_FORMAT!r}")
         traj = Trajectory(doc["t_s"], doc["q"])
     else:
-        raise ValueError(f"trajectory log must end in .json or .npz, got {path.name!r}")
+        raise CalfarmError(f"trajectory log must end in .json or .npz, got {path.name!r}")
     return traj.check(robot) if robot is not None else traj
 
 
@@ -96,22 +97,22 @@ def load_configuration(path: str | Path, robot: Robot) -> np.ndarray:
     """q from a file: `.npy`, `.json` (a list, or {"q": [...]}) or whitespace-separated text."""
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"configuration file not found: {path}")
+        raise CalfarmFileNotFoundError(f"configuration file not found: {path}")
     if path.suffix == ".npy":
         q = np.load(path)
     elif path.suffix == ".json":
         try:
             doc = json.loads(path.read_text())
         except json.JSONDecodeError as exc:
-            raise ValueError(f"{path.name} is not valid JSON: {exc}") from None
+            raise CalfarmError(f"{path.name} is not valid JSON: {exc}") from None
         q = doc["q"] if isinstance(doc, dict) and "q" in doc else doc
     else:
         try:
             q = np.loadtxt(path, dtype=float).reshape(-1)
         except ValueError as exc:
-            raise ValueError(f"{path.name} is not whitespace-separated numbers: {exc}") from None
+            raise CalfarmError(f"{path.name} is not whitespace-separated numbers: {exc}") from None
     try:
         q = np.asarray(q, dtype=float).reshape(-1)
     except (TypeError, ValueError):
-        raise ValueError(f"{path.name} does not hold a list of numbers") from None
+        raise CalfarmError(f"{path.name} does not hold a list of numbers") from None
     return robot.check_q(q)

@@ -23,6 +23,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTransform
 
 from calfarm_kin.design import SIDES
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot, check_side, load_robot
 from calfarm_kin.viz.server import (
     _REPLY_TIMEOUT_S,
@@ -78,7 +79,7 @@ def _as_matrix(pose) -> np.ndarray:
         return pose.homogeneous
     m = np.asarray(pose, dtype=float)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise ValueError(f"a pose must be a pinocchio.SE3 or a finite 4x4 matrix, got shape "
+        raise CalfarmError(f"a pose must be a pinocchio.SE3 or a finite 4x4 matrix, got shape "
                          f"{m.shape}")
     return m
 
@@ -86,16 +87,16 @@ def _as_matrix(pose) -> np.ndarray:
 def _as_points(points, what: str) -> np.ndarray:
     p = np.asarray(points, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3:
-        raise ValueError(f"{what} must be an array of shape (N, 3) in metres, got {p.shape}")
+        raise CalfarmError(f"{what} must be an array of shape (N, 3) in metres, got {p.shape}")
     if not np.all(np.isfinite(p)):
-        raise ValueError(f"{what} must be finite (found NaN or inf)")
+        raise CalfarmError(f"{what} must be finite (found NaN or inf)")
     return p
 
 
 def _check_name(name: str) -> str:
     if not isinstance(name, str) or not name.strip("/") or any(not part for part in
                                                               name.strip("/").split("/")):
-        raise ValueError(f"overlay name must be a non-empty path like 'workspace/left', "
+        raise CalfarmError(f"overlay name must be a non-empty path like 'workspace/left', "
                          f"got {name!r}")
     return name.strip("/")
 
@@ -111,7 +112,7 @@ class Viewer:
                  host: str = DEFAULT_HOST, port: int | None = None, q=None):
         self.robot = robot if robot is not None else load_robot()
         if self.robot.visual_model is None:
-            raise ValueError("the robot was loaded without visuals; use load_robot(visual=True)")
+            raise CalfarmError("the robot was loaded without visuals; use load_robot(visual=True)")
         self.server: MeshcatServer | None = None
         if zmq_url is None:
             self.server = start_server(host=host, port=port)
@@ -263,7 +264,7 @@ class Viewer:
         """A closed outline through vertices (K, 2) at height z_m, or (K, 3) as given."""
         v = np.asarray(vertices, dtype=float)
         if v.ndim != 2 or v.shape[1] not in (2, 3) or len(v) < 2:
-            raise ValueError(f"polygon vertices must be (K, 2) or (K, 3) with K >= 2, got "
+            raise CalfarmError(f"polygon vertices must be (K, 2) or (K, 3) with K >= 2, got "
                              f"{v.shape}")
         if v.shape[1] == 2:
             v = np.column_stack([v, np.full(len(v), z_m)])
@@ -284,7 +285,7 @@ class Viewer:
         """Show or hide an overlay (or a group of them, e.g. 'workspace')."""
         name = _check_name(name)
         if not any(n == name or n.startswith(name + "/") for n in self._overlays):
-            raise ValueError(f"no overlay named {name!r}; overlays: {self.overlays}")
+            raise CalfarmError(f"no overlay named {name!r}; overlays: {self.overlays}")
         self._node(name).set_property("visible", bool(visible))
         for n in self._overlays:
             if n == name or n.startswith(name + "/"):
@@ -298,7 +299,7 @@ class Viewer:
         name = _check_name(name)
         gone = [n for n in self._overlays if n == name or n.startswith(name + "/")]
         if not gone:
-            raise ValueError(f"no overlay named {name!r}; overlays: {self.overlays}")
+            raise CalfarmError(f"no overlay named {name!r}; overlays: {self.overlays}")
         self._node(name).delete()
         for n in gone:
             del self._overlays[n]
@@ -321,7 +322,7 @@ class Viewer:
         traj = trajectory.check(self.robot)
         self._check_alive()
         if not fps > 0:
-            raise ValueError(f"fps must be positive, got {fps!r}")
+            raise CalfarmError(f"fps must be positive, got {fps!r}")
         n_frames = int(np.floor(traj.duration_s * fps + 1e-9)) + 1
         times = traj.times_s[0] + np.arange(n_frames) / fps
         model, vm = self.robot.model, self._pviz.visual_model

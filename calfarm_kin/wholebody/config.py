@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import LEG_PREFIXES
 
 __all__ = ['FOOT_FRAMES', 'WholeBodyConfig', 'WholeBodyResult']
@@ -77,32 +78,32 @@ class WholeBodyConfig:
     collision_trigger_m: float = 0.02    # pairs closer than this enter the QP
 
     def check(self) -> "WholeBodyConfig":
-        """Return self, or raise ValueError naming the field that is out of range."""
+        """Return self, or raise CalfarmError naming the field that is out of range."""
         for name in ("target_weight", "base_orientation_weight", "posture_weight",
                      "regularization_weight", "base_pose_weight", "dt_s", "refine_scale",
                      "step_tolerance", "target_tolerance_m", "foot_drift_tolerance_m"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"WholeBodyConfig.{name} must be a positive finite number, "
+                raise CalfarmError(f"WholeBodyConfig.{name} must be a positive finite number, "
                                  f"got {v!r}")
         if not (math.isfinite(self.com_centering_weight) and self.com_centering_weight >= 0):
-            raise ValueError(f"WholeBodyConfig.com_centering_weight must be >= 0, "
+            raise CalfarmError(f"WholeBodyConfig.com_centering_weight must be >= 0, "
                              f"got {self.com_centering_weight!r}")
         if not (math.isfinite(self.com_margin_m) and self.com_margin_m >= 0):
-            raise ValueError(f"WholeBodyConfig.com_margin_m must be >= 0 m, "
+            raise CalfarmError(f"WholeBodyConfig.com_margin_m must be >= 0 m, "
                              f"got {self.com_margin_m!r}")
         for name in ("foot_priority", "com_priority"):
             if getattr(self, name) not in _PRIORITIES:
-                raise ValueError(f"WholeBodyConfig.{name} must be one of {list(_PRIORITIES)}, "
+                raise CalfarmError(f"WholeBodyConfig.{name} must be one of {list(_PRIORITIES)}, "
                                  f"got {getattr(self, name)!r}")
         if self.collision_avoidance not in _AVOIDANCE:
-            raise ValueError(f"WholeBodyConfig.collision_avoidance must be one of "
+            raise CalfarmError(f"WholeBodyConfig.collision_avoidance must be one of "
                              f"{list(_AVOIDANCE)}, got {self.collision_avoidance!r}")
         if not (0 <= self.collision_margin_m < self.collision_trigger_m):
-            raise ValueError("WholeBodyConfig needs 0 <= collision_margin_m < collision_trigger_m, "
+            raise CalfarmError("WholeBodyConfig needs 0 <= collision_margin_m < collision_trigger_m, "
                              f"got {self.collision_margin_m!r}, {self.collision_trigger_m!r}")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
-            raise ValueError(f"WholeBodyConfig.max_iterations must be an int >= 1, "
+            raise CalfarmError(f"WholeBodyConfig.max_iterations must be an int >= 1, "
                              f"got {self.max_iterations!r}")
         return self
 

@@ -7,6 +7,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pinocchio as pin
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
 
 __all__ = ['PlacoQMap']
@@ -37,12 +38,12 @@ class PlacoQMap:
                 self.mimic_rows.append((k, m.joints[m.getJointId(leader)].idx_q, mult, off))
                 continue
             if not m.existJointName(name):
-                raise ValueError(f"placo model has joint {name!r} that Pinocchio's model lacks")
+                raise CalfarmError(f"placo model has joint {name!r} that Pinocchio's model lacks")
             pin_idx.append(m.joints[m.getJointId(name)].idx_q)
             placo_idx.append(k)
         self.pin_idx, self.placo_idx = np.array(pin_idx), np.array(placo_idx)
         if len(self.pin_idx) != m.nq - 7:
-            raise ValueError(f"placo model maps {len(self.pin_idx)} joints, "
+            raise CalfarmError(f"placo model maps {len(self.pin_idx)} joints, "
                              f"Pinocchio has {m.nq - 7}")
 
     def to_placo(self, q: np.ndarray) -> np.ndarray:

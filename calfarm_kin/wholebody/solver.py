@@ -24,6 +24,7 @@ import pinocchio as pin
 import placo
 
 from calfarm_kin.design import SIDES
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot, check_side
 from calfarm_kin.wholebody.config import (
     _BINDING_COM_M,
@@ -96,7 +97,7 @@ class WholeBodySolver:
         above = q[7:] > self._upper[7:] + _LIMIT_SLACK
         if below.any() or above.any():
             bad = [name for name, k in self._joint_rows if below[k - 7] or above[k - 7]]
-            raise ValueError(f"start configuration is outside the joint limits at {bad}; the "
+            raise CalfarmError(f"start configuration is outside the joint limits at {bad}; the "
                              f"whole-body solver starts from a configuration within limits")
         return np.clip(q, np.r_[np.full(7, -np.inf), self._lower[7:]],
                        np.r_[np.full(7, np.inf), self._upper[7:]])
@@ -304,14 +305,14 @@ class WholeBodySolver:
 
     def _check_targets(self, targets) -> dict[str, np.ndarray]:
         if not isinstance(targets, dict):
-            raise ValueError(f"targets must be a dict {{side: xyz}} with sides in {list(SIDES)}, "
+            raise CalfarmError(f"targets must be a dict {{side: xyz}} with sides in {list(SIDES)}, "
                              f"got {type(targets).__name__}")
         out = {}
         for side, xyz in targets.items():
             check_side(side)
             p = np.asarray(xyz, dtype=float)
             if p.shape != (3,) or not np.all(np.isfinite(p)):
-                raise ValueError(f"target for {side!r} must be a finite (3,) world point in "
+                raise CalfarmError(f"target for {side!r} must be a finite (3,) world point in "
                                  f"metres, got {xyz!r}")
             out[side] = p
         return out
@@ -456,7 +457,7 @@ def _check_pose(pose):
     T = np.asarray(pose, dtype=float)
     if T.shape != (4, 4) or not np.all(np.isfinite(T)) or not np.allclose(
             T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
-        raise ValueError("base_pose must be a finite 4x4 homogeneous transform with a rotation "
+        raise CalfarmError("base_pose must be a finite 4x4 homogeneous transform with a rotation "
                          "block (world pose of the trunk)")
     return T
 
@@ -477,7 +478,7 @@ def solve_wholebody(robot: Robot, targets: dict, q=None, config: WholeBodyConfig
         return WholeBodySolver(robot, cfg).solve(targets, robot.standing_configuration()
                                                  if q is None else q)
     if solver.robot is not robot:
-        raise ValueError("solver was built for a different Robot than the one passed")
+        raise CalfarmError("solver was built for a different Robot than the one passed")
     saved = solver.config
     solver.config = replace(config or saved, **overrides).check()
     try:

@@ -236,11 +236,11 @@ def test_qp_reaches_targets_and_respects_limits(robot, q_stand):
     for p in pts:
         r = ik.solve_qp(robot, p, side, q)
         assert r.success and _in_limits(chain, r.arm_q)
-    r = ik.solve_qp(robot, pts[0], side, q, solver="daqp")
-    assert r.success and r.solver.endswith("daqp")
+    r = ik.solve_qp(robot, pts[0], side, q, qp_solver="daqp")
+    assert r.success and r.method == "qp-reach"
 
 
-def test_qp_start_at_a_limit_works_and_outside_is_an_error(robot, q_stand):
+def test_qp_start_at_a_limit_works_and_outside_is_projected(robot, q_stand):
     side = "left"
     lo, hi = robot.arm_limits(side)
     chain = arm_chain(robot, side, q_stand)
@@ -254,12 +254,13 @@ def test_qp_start_at_a_limit_works_and_outside_is_an_error(robot, q_stand):
         assert _in_limits(chain, r.arm_q) and r.residual_m <= r.start_residual_m
     q = q_stand.copy()
     q[robot.arm_q_indices(side)] = [hi[0] + 0.01, 0.0, 0.0]
-    with pytest.raises(ValueError, match="q1 .* outside its limits"):
-        ik.solve_qp(robot, target, side, q)
-    r = ik.solve_dls(robot, target, side, q)         # DLS projects the start instead
-    assert r.success and _in_limits(chain, r.arm_q)
+    for solve in (ik.solve_qp, ik.solve_dls):           # both project the start onto the limits
+        r = solve(robot, target, side, q)
+        assert r.success and _in_limits(chain, r.arm_q)
+        assert r.start_residual_m == pytest.approx(
+            np.linalg.norm(chain.fk(np.array([hi[0], 0.0, 0.0]))[0] - target))
     with pytest.raises(ValueError, match="not installed; available"):
-        ik.solve_qp(robot, target, side, q_stand, solver="nosuchsolver")
+        ik.solve_qp(robot, target, side, q_stand, qp_solver="nosuchsolver")
 
 
 # -- batch and bimanual ------------------------------------------------------------------------
@@ -287,17 +288,17 @@ def test_batch_matches_single_solves(robot, q_stand, side):
 def test_bimanual_solves_both_arms_in_one_configuration(robot, q_stand):
     lt = arm_chain(robot, "left", q_stand).fk(np.array([0.05, -0.9, -0.5]))[0]
     rt = arm_chain(robot, "right", q_stand).fk(np.array([0.03, -0.4, 0.6]))[0]
-    res = ik.solve_bimanual(robot, lt, rt, q_stand)
+    res = ik.solve_bimanual(robot, {"left": lt, "right": rt}, q_stand)
     assert res.success and res.left.success and res.right.success
     assert np.linalg.norm(robot.pinch_point(res.q, "left") - lt) <= ik.DEFAULT_TOL_M
     assert np.linalg.norm(robot.pinch_point(res.q, "right") - rt) <= ik.DEFAULT_TOL_M
     moved = np.zeros(robot.model.nq, dtype=bool)
     moved[robot.arm_q_indices("left")] = moved[robot.arm_q_indices("right")] = True
     assert np.array_equal(res.q[~moved], q_stand[~moved])
-    res_qp = ik.solve_bimanual(robot, lt, rt, q_stand, solver="qp")
+    res_qp = ik.solve_bimanual(robot, {"left": lt, "right": rt}, q_stand, method="qp")
     assert res_qp.success
-    with pytest.raises(ValueError, match="'dls' or 'qp'"):
-        ik.solve_bimanual(robot, lt, rt, q_stand, solver="magic")
+    with pytest.raises(ValueError, match="method must be one of"):
+        ik.solve_bimanual(robot, {"left": lt, "right": rt}, q_stand, method="magic")
 
 
 # -- bad input ---------------------------------------------------------------------------------
@@ -325,8 +326,8 @@ def test_bad_side_q_mode_and_params(robot, q_stand):
         ik.solve_dls(robot, t, "left", mode="walk")
     with pytest.raises(ValueError, match="damping"):
         ik.solve_dls(robot, t, "left", damping=-1.0)
-    with pytest.raises(ValueError, match="max_iters"):
-        ik.solve_dls(robot, t, "left", max_iters=0)
+    with pytest.raises(ValueError, match="max_iterations"):
+        ik.solve_dls(robot, t, "left", max_iterations=0)
     with pytest.raises(ValueError, match=r"\(N, 3\)"):
         ik.solve_dls_batch(robot, np.zeros((4, 2)), "left")
     with pytest.raises(ValueError, match="non-finite"):

@@ -88,11 +88,11 @@ def test_qp_limits_monotone_and_success_iff_reachable(robot, q_stand, side, tf, 
 def test_any_finite_target_is_handled(robot, q_stand, side, t, sf):
     q = _start(robot, q_stand, side, sf)
     for mode in ("reach", "track"):
-        r = ik.solve_dls(robot, t, side, q, mode=mode, max_iters=20)
+        r = ik.solve_dls(robot, t, side, q, mode=mode, max_iterations=20)
         _held(robot, q, r, side)
         assert np.isfinite(r.residual_m) and r.residual_m <= r.start_residual_m + 1e-9
     for s in ik.solve_analytic(robot, t, side, q):
         _held(robot, q, s, side)
-    b = ik.solve_dls_batch(robot, [t], side, q, max_iters=20)
+    b = ik.solve_dls_batch(robot, [t], side, q, max_iterations=20)
     lo, hi = robot.arm_limits(side)
     assert np.all(b.arm_q >= lo) and np.all(b.arm_q <= hi) and np.isfinite(b.residual_m[0])

@@ -30,7 +30,7 @@ def _pinocchio_pinch(robot, side, q_base, arm_q):
 def test_pinch_points_match_pinocchio_on_10000_random_samples(robot, q_stand, side):
     lower, upper = robot.arm_limits(side)
     arm_q = ws.sample_arm_q(lower, upper, 10_000, "random", seed=11)
-    got = ck.kinematics.pinch_points(robot, side, arm_q)          # default q: the stance
+    got = ck.kinematics.pinch_points(robot, arm_q, side)          # default q: the stance
     assert got.shape == (10_000, 3)
     assert np.max(np.abs(got - _pinocchio_pinch(robot, side, q_stand, arm_q))) < 1e-9
 
@@ -43,7 +43,7 @@ def test_pinch_points_other_stance_and_out_of_range_angles(robot):
     arm_q = np.column_stack([rng.uniform(-0.1, 0.2, 2000), rng.uniform(-6, 6, 2000),
                              rng.uniform(-6, 6, 2000)])
     for side in ("left", "right"):
-        got = ws.pinch_points(robot, side, arm_q, q)
+        got = ws.pinch_points(robot, arm_q, side, q)
         assert np.max(np.abs(got - _pinocchio_pinch(robot, side, q, arm_q))) < 1e-9
 
 
@@ -290,11 +290,11 @@ def test_bad_arguments(robot):
     with pytest.raises(ValueError, match="left"):
         ws.sample(robot, "middle", 10)
     with pytest.raises(ValueError, match="left"):
-        ws.pinch_points(robot, "centre", np.zeros((2, 3)))
+        ws.pinch_points(robot, np.zeros((2, 3)), "centre")
     with pytest.raises(ValueError, match="random"):
         ws.sample_arm_q(lower, upper, 10, "sobol")
     with pytest.raises(ValueError, match=r"\(N, 3\)"):
-        ws.pinch_points(robot, "left", np.zeros((5, 4)))
+        ws.pinch_points(robot, np.zeros((5, 4)), "left")
     with pytest.raises(ValueError, match="voxel"):
         ws.analyse(robot, 10, voxel_size_m=0.0)
     with pytest.raises(ValueError, match="shape"):

@@ -46,7 +46,7 @@ def test_track_step_is_the_ik_modules_track_mode(robot, q_stand):
     target = robot.pinch_point(q_stand, "left") + np.array([0.02, -0.03, -0.04])
     from calfarm_kin.ik import track_step
 
-    q = track_step(robot, q_stand, target, "left")
+    q = track_step(robot, target, "left", q_stand)
     assert np.array_equal(q, solve_dls(robot, target, "left", q=q_stand, mode="track").q)
     assert np.linalg.norm(robot.pinch_point(q, "left") - target) < 1e-4
 
@@ -74,7 +74,7 @@ def test_reach_tracks_every_target_with_feet_planted(robot, simulator):
 
 def test_reach_error_is_measured_in_mujoco(robot, simulator):
     """A tracker that never moves the arm leaves a large error: the metric is not the IK's own."""
-    res = sim.run_reach(robot, track=lambda robot, q, target, side: q, phases=("left",),
+    res = sim.run_reach(robot, track=lambda robot, target, side, q: q, phases=("left",),
                         targets_per_side=2, hold_s=0.5, settle_s=0.3, sim=simulator)
     assert res.max_pinch_error_m > 0.05
 

@@ -384,14 +384,14 @@ def test_track_target_reaches_reachable_and_respects_limits(robot, q_stand):
         q = q_stand.copy()
         for alpha in np.linspace(0.0, 1.0, 30):  # a moving target, as track mode is meant for
             target = robot.pinch_point(q_stand + alpha * (q_goal - q_stand), "right")
-            q = track_target(robot, q, target, "right")
+            q = track_target(robot, target, "right", q)
             assert np.linalg.norm(robot.pinch_point(q, "right") - target) < 1e-2  # lag
         for _ in range(20):  # the target stops: the arm settles on it
-            q = track_target(robot, q, target, "right")
+            q = track_target(robot, target, "right", q)
         assert np.linalg.norm(robot.pinch_point(q, "right") - target) < 1e-3
     q = q_stand.copy()
     for _ in range(20):
-        q = track_target(robot, q, [2.0, -2.0, 2.0], "right")  # far out of reach: best effort
+        q = track_target(robot, [2.0, -2.0, 2.0], "right", q)  # far out of reach: best effort
     arm = q[robot.arm_q_indices("right")]
     assert np.all(arm >= lo) and np.all(arm <= hi)
     assert np.array_equal(q[robot.arm_q_indices("left")], q_stand[robot.arm_q_indices("left")])

@@ -245,7 +245,7 @@ def _cmd_simulate(args) -> int:
     else:
         kw = {} if args.duration is None else {"hold_s": args.duration}
         res = run_reach(robot, video=args.video, viewer=args.viewer, **kw)
-    result = res.to_json()
+    result = res.to_dict()
     text = json.dumps(result, indent=2)
     if args.json:
         with open(args.json, "w") as fh:
@@ -269,7 +269,7 @@ def _simulate_task(robot, args) -> int:
         raise CalfarmError(f"--depth-noise must be >= 0 m, got {args.depth_noise}")
     res = run_task(robot, args.scenario, seed=args.seed, video=args.video, viewer=args.viewer,
                    config=TaskConfig(depth_noise_m=args.depth_noise))
-    result = res.to_json()
+    result = res.to_dict()
     if args.json:
         with open(args.json, "w") as fh:
             fh.write(json.dumps(result, indent=2) + "\n")
@@ -322,12 +322,7 @@ def _cmd_wholebody(args) -> int:
     overrides = {} if args.margin is None else {"com_margin_m": args.margin}
     res = solve_wholebody(robot, targets, **overrides)
     if args.json:
-        print(json.dumps({
-            "success": res.success, "q": res.q.tolist(), "iterations": res.iterations,
-            "targets": {s: p.tolist() for s, p in res.targets.items()},
-            "target_residuals_m": res.target_residuals_m, "foot_drift_m": res.foot_drift_m,
-            "com_margin_m": res.com_margin_m, "failed": res.failed, "binding": res.binding,
-            "solve_time_s": res.solve_time_s}, indent=2))
+        print(json.dumps(res.to_dict(), indent=2))
     else:
         print(res.report())
     return 0 if res.success else 1

@@ -23,12 +23,13 @@ from calfarm_kin.kinematics.workspace import (
     set_metrics,
 )
 from calfarm_kin.model.robot import Robot
+from calfarm_kin.results import Result
 
 __all__ = ['WorkspaceReport', 'analyse', 'write_report', 'format_headline']
 
 
 @dataclass
-class WorkspaceReport:
+class WorkspaceReport(Result):
     """Samples of both arms and the metrics of the raw and collision-free sets."""
 
     samples: dict[str, SideSample]
@@ -56,8 +57,6 @@ class WorkspaceReport:
             "collision_free": None if self.collision_free is None else asdict(self.collision_free),
         }
 
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=2)
 
 
 def analyse(robot: Robot, n: int, method: str = "random", seed: int = 0, q=None,
@@ -81,7 +80,7 @@ def write_report(report: WorkspaceReport, robot: Robot, out_dir) -> dict[str, Pa
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = plot_views(report, robot, out_dir)
     paths["json"] = out_dir / "workspace.json"
-    paths["json"].write_text(report.to_json() + "\n")
+    paths["json"].write_text(json.dumps(report.to_dict(), indent=2) + "\n")
     return paths
 
 

@@ -20,6 +20,7 @@ from calfarm_kin.errors import CalfarmError
 from calfarm_kin.kinematics.chain import ArmChain, arm_chain
 from calfarm_kin.model.geometry import geometry_vertices
 from calfarm_kin.model.robot import Robot, check_side
+from calfarm_kin.results import Result
 
 __all__ = ['SCHEMA', 'VOXEL_SIZE_M', 'TRUNK_MOUNT_HEIGHT_M', 'METHODS', 'pinch_points', 'sample_arm_q', 'distal_floor_contact', 'SideMetrics', 'side_metrics', 'OverlapMetrics', 'voxel_overlap', 'TrunkMountComparison', 'trunk_mount_comparison', 'SetMetrics', 'set_metrics', 'SideSample', 'sample']
 
@@ -99,7 +100,7 @@ def distal_floor_contact(chain: ArmChain, local_points: np.ndarray, arm_q) -> np
 
 
 @dataclass
-class SideMetrics:
+class SideMetrics(Result):
     """Workspace numbers of one arm over one set of samples (heights are world z, floor = 0)."""
 
     side: str
@@ -161,7 +162,7 @@ def side_metrics(side: str, arm_q: np.ndarray, points: np.ndarray,
 
 
 @dataclass
-class OverlapMetrics:
+class OverlapMetrics(Result):
     """Voxels (cubes of voxel_size_m on a grid with y = 0 as a face) occupied by both arms."""
 
     voxel_size_m: float
@@ -222,7 +223,7 @@ def voxel_overlap(left: np.ndarray, right: np.ndarray,
 
 
 @dataclass
-class TrunkMountComparison:
+class TrunkMountComparison(Result):
     """Reach to the arm's lowest sampled pinch point from our calf mount vs from a trunk mount.
 
     reach_ratio: trunk mount directly above the floor point (the paper's comparison) over our
@@ -267,7 +268,7 @@ def trunk_mount_comparison(side: str, points: np.ndarray, arm_base_m: np.ndarray
 
 
 @dataclass
-class SetMetrics:
+class SetMetrics(Result):
     """All metrics of one set of samples (raw or collision-free) for both arms."""
 
     left: SideMetrics

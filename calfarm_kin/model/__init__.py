@@ -11,6 +11,7 @@ from calfarm_kin.model.robot import (
     load_robot,
 )
 from calfarm_kin.model.statics import StanceStatics, stance_statics
+from calfarm_kin.model.support import FOOT_FRAMES, com_margin_m, support_polygon
 from calfarm_kin.model.urdf import (
     ARM_LINK_SUFFIXES,
     example_robot_data_share,
@@ -22,6 +23,9 @@ from calfarm_kin.model.urdf import (
 )
 
 __all__ = [
+    "FOOT_FRAMES",
+    "com_margin_m",
+    "support_polygon",
     "ARM_LINK_SUFFIXES",
     "example_robot_data_share",
     "stock_go2_urdf_path",

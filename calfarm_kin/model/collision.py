@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from calfarm_kin.design import SIDES, side_prefix
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.model.urdf import ARM_LINK_SUFFIXES
 
@@ -50,6 +51,12 @@ class CollisionChecker:
     pair_names: list[tuple[str, str]] = field(init=False)
 
     def __post_init__(self) -> None:
+        if isinstance(self.sides, str):          # CollisionChecker(robot, "left") means one arm
+            self.sides = (self.sides,)
+        self.sides = tuple(self.sides)
+        if not self.sides or any(s not in SIDES for s in self.sides):
+            raise CalfarmError(f"sides must be one of {list(SIDES)} or a tuple of them, "
+                               f"got {self.sides!r}")
         r = self.robot
         gm = r.collision_model.copy()
         floor = pin.GeometryObject(FLOOR_NAME, 0, 0, pin.SE3.Identity(),

@@ -14,12 +14,13 @@ import numpy as np
 import pinocchio as pin
 
 from calfarm_kin.model.robot import LEG_PREFIXES, Robot
+from calfarm_kin.results import Result
 
 __all__ = ['StanceStatics', 'stance_statics']
 
 
 @dataclass(frozen=True)
-class StanceStatics:
+class StanceStatics(Result):
     """Contact forces and joint torques of a static stance."""
 
     tau: np.ndarray             # (nv,) generalized force; base rows 0, legs and arms filled [N m, N]

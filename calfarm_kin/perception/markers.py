@@ -19,6 +19,7 @@ import numpy as np
 
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.perception.camera import PinholeCamera
+from calfarm_kin.results import Result
 
 __all__ = ['RED_MIN', 'GREEN_MAX', 'BLUE_MAX', 'segment_red', 'MarkerDetection', 'detect_marker', 'detect_markers']
 
@@ -36,7 +37,7 @@ def segment_red(rgb: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class MarkerDetection:
+class MarkerDetection(Result):
     """One detection: grasp point p_g [m, world], the two outline pixels used, and flags.
 
     `partial`: the mask touched the image border. `from_history`: p_g is the average of recent

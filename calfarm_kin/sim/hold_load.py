@@ -10,6 +10,7 @@ import numpy as np
 from calfarm_kin.design import param, side_prefix
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
+from calfarm_kin.results import Result
 from calfarm_kin.sim.mjcf import PAD_FRICTION, build_spec
 from calfarm_kin.sim.simulator import Simulator
 
@@ -17,7 +18,7 @@ __all__ = ['HoldLoadResult', 'LOAD_BOX_HALF_M', 'hold_load_simulator', 'run_hold
 
 
 @dataclass
-class HoldLoadResult:
+class HoldLoadResult(Result):
     """Slider q1 extended with a load in the closed gripper."""
 
     load_kg: float

@@ -9,13 +9,14 @@ import numpy as np
 
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
+from calfarm_kin.results import Result
 from calfarm_kin.sim.simulator import Simulator
 
 __all__ = ['HoldReport', 'StanceMonitor', 'hold_configuration']
 
 
 @dataclass
-class HoldReport:
+class HoldReport(Result):
     """Result of holding one configuration with the position actuators."""
 
     duration_s: float

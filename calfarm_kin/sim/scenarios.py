@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
@@ -12,6 +12,7 @@ from calfarm_kin.design import SIDES, param, side_prefix
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.kinematics.chain import ArmChain, arm_chain
 from calfarm_kin.model.robot import Robot
+from calfarm_kin.results import Result
 from calfarm_kin.sim.loop import _Loop, _rate_limit
 from calfarm_kin.sim.mjcf import CONTROL_HZ
 from calfarm_kin.sim.simulator import Simulator
@@ -85,7 +86,7 @@ def reach_targets(robot: Robot, q_stand, side: str) -> list[ReachTarget]:
 
 
 @dataclass
-class ScenarioResult:
+class ScenarioResult(Result):
     """Metrics of one `calfarm simulate` run (what `--json` writes)."""
 
     scenario: str
@@ -103,8 +104,6 @@ class ScenarioResult:
     time_render_s: float = 0.0
     other_contacts: list = field(default_factory=list)
 
-    def to_json(self) -> dict:
-        return asdict(self)
 
 
 def _result(name: str, loop: _Loop, wall_s: float, sim_s: float, t_ik: float = 0.0,

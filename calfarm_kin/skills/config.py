@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 from calfarm_kin.errors import CalfarmError
+from calfarm_kin.results import Result
 
 __all__ = ['TaskConfig', 'TaskResult']
 
@@ -43,7 +44,7 @@ class TaskConfig:
 
 
 @dataclass
-class TaskResult:
+class TaskResult(Result):
     """What one run did and measured (`calfarm simulate --json` writes this)."""
 
     task: str
@@ -67,5 +68,3 @@ class TaskResult:
     seed: int | None = None
     details: dict = field(default_factory=dict)
 
-    def to_json(self) -> dict:
-        return asdict(self)

@@ -20,7 +20,6 @@ from calfarm_kin.viz.viewer import (
     Viewer,
     get_viewer,
     side_colour,
-    support_polygon_xy,
 )
 
 __all__ = [
@@ -37,7 +36,6 @@ __all__ = [
     "ROBOT_NODE",
     "OVERLAY_NODE",
     "side_colour",
-    "support_polygon_xy",
     "Viewer",
     "get_viewer",
 ]

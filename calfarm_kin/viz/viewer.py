@@ -25,6 +25,7 @@ from pinocchio.visualize.meshcat_visualizer import applyScalingOnHomegeneousTran
 from calfarm_kin.design import SIDES
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot, check_side, load_robot
+from calfarm_kin.model.support import support_polygon
 from calfarm_kin.viz.server import (
     _REPLY_TIMEOUT_S,
     DEFAULT_HOST,
@@ -34,7 +35,7 @@ from calfarm_kin.viz.server import (
 )
 from calfarm_kin.viz.trajectory import Trajectory
 
-__all__ = ['ROBOT_NODE', 'OVERLAY_NODE', 'side_colour', 'support_polygon_xy', 'Viewer', 'get_viewer']
+__all__ = ['ROBOT_NODE', 'OVERLAY_NODE', 'side_colour', 'Viewer', 'get_viewer']
 
 
 ROBOT_NODE = "robot"
@@ -51,22 +52,6 @@ def side_colour(robot: Robot, side: str) -> tuple[float, float, float]:
     if vm is None or not vm.existGeometryName(name):
         return (0.12, 0.35, 0.90) if side == "left" else (0.88, 0.15, 0.15)
     return tuple(float(c) for c in vm.geometryObjects[vm.getGeometryId(name)].meshColor[:3])
-
-
-def support_polygon_xy(robot: Robot, q, contact_tol_m: float = 0.005) -> np.ndarray:
-    """(K, 2) counter-clockwise convex hull of the feet within contact_tol_m of the lowest one."""
-    from scipy.spatial import ConvexHull
-
-    q = robot.check_q(q)
-    pin.forwardKinematics(robot.model, robot.data, q)
-    pin.updateFramePlacements(robot.model, robot.data)
-    feet = np.array([robot.data.oMf[robot.frame_id(f"{leg}_foot")].translation
-                     for leg in ("FL", "FR", "RR", "RL")])
-    down = feet[feet[:, 2] <= feet[:, 2].min() + contact_tol_m][:, :2]
-    if len(down) < 3:
-        return down
-    hull = ConvexHull(down)
-    return down[hull.vertices]
 
 
 def _rgb_int(rgb) -> int:
@@ -279,7 +264,7 @@ class Viewer:
     def show_support_polygon(self, q=None) -> str:
         """The feet's support polygon at q (default: the displayed q) as 'support_polygon'."""
         q = self.q if q is None else q
-        return self.add_polygon("support_polygon", support_polygon_xy(self.robot, q))
+        return self.add_polygon("support_polygon", support_polygon(self.robot, q, contact_tol_m=0.005))
 
     def set_visible(self, name: str, visible: bool) -> None:
         """Show or hide an overlay (or a group of them, e.g. 'workspace')."""
@@ -390,11 +375,16 @@ _SESSION_VIEWER: Viewer | None = None
 def get_viewer(robot: Robot | None = None, **kwargs) -> Viewer:
     """The session's Viewer: created on first call, reused while its server lives.
 
-    In IPython or Jupyter this keeps one server and one browser tab across cells.
+    In IPython or Jupyter this keeps one server and one browser tab across cells. Keyword
+    arguments configure a new viewer; passing them while one is alive is an error (close it first),
+    since the live viewer could not honour them.
     """
     global _SESSION_VIEWER
-    if _SESSION_VIEWER is None or not _SESSION_VIEWER.alive() or (
-            robot is not None and robot is not _SESSION_VIEWER.robot):
+    live = _SESSION_VIEWER is not None and _SESSION_VIEWER.alive()
+    if live and kwargs and (robot is None or robot is _SESSION_VIEWER.robot):
+        raise CalfarmError(f"get_viewer: a viewer is already open, so {sorted(kwargs)} cannot "
+                           "apply; call get_viewer() without them, or close() it first")
+    if not live or (robot is not None and robot is not _SESSION_VIEWER.robot):
         if _SESSION_VIEWER is not None:
             _SESSION_VIEWER.close()
         _SESSION_VIEWER = Viewer(robot, **kwargs)

@@ -8,16 +8,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from calfarm_kin.errors import CalfarmError
-from calfarm_kin.model.robot import LEG_PREFIXES
+from calfarm_kin.results import Result
 
-__all__ = ['FOOT_FRAMES', 'WholeBodyConfig', 'WholeBodyResult']
+__all__ = ['WholeBodyConfig', 'WholeBodyResult']
 
 
-FOOT_FRAMES = tuple(f"{leg}_foot" for leg in LEG_PREFIXES)
 
 
 # clockwise seen from above (placo's polygon constraint takes the inside to the right of each edge)
-_POLYGON_ORDER = ("FL_foot", "FR_foot", "RR_foot", "RL_foot")
 
 
 _PRIORITIES = ("hard", "soft")
@@ -109,7 +107,7 @@ class WholeBodyConfig:
 
 
 @dataclass
-class WholeBodyResult:
+class WholeBodyResult(Result):
     """A whole-body configuration and what it achieves, measured with Pinocchio."""
 
     q: np.ndarray                          # Pinocchio order, within joint limits

@@ -26,18 +26,17 @@ import placo
 from calfarm_kin.design import SIDES
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot, check_side
+from calfarm_kin.model.support import FOOT_FRAMES, com_margin_m, support_polygon
 from calfarm_kin.wholebody.config import (
     _BINDING_COM_M,
     _BINDING_Q,
     _LIMIT_SLACK,
     _PROJECTION_STEPS,
     _WORKING_DRIFT_M,
-    FOOT_FRAMES,
     WholeBodyConfig,
     WholeBodyResult,
 )
 from calfarm_kin.wholebody.placo_map import PlacoQMap
-from calfarm_kin.wholebody.support import com_margin_m, support_polygon
 
 __all__ = ['WholeBodySolver', 'solve_wholebody']
 
@@ -124,7 +123,8 @@ class WholeBodySolver:
             t = solver.add_position_task(f, p)
             t.configure(f"foot:{f}", foot_priority, 1e3)
             tasks[f] = t
-        com = solver.add_com_polygon_constraint([np.asarray(v) for v in self._polygon],
+        # placo wants the polygon clockwise; ours is counter-clockwise
+        com = solver.add_com_polygon_constraint([np.asarray(v) for v in self._polygon[::-1]],
                                                 c.com_margin_m)
         com.configure("com_polygon", "soft" if relax == "com_polygon" else c.com_priority, 1e3)
         keep = [tasks, com]

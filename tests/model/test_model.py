@@ -236,3 +236,12 @@ def test_one_sided_checker_keeps_pairs_with_the_other_arm(robot):
     right = CollisionChecker(robot, sides=("right",))
     assert any(a.startswith("FL_gripper") or b.startswith("FL_gripper") for a, b in right.pair_names)
     assert len(set(right.pair_names)) == len(right.pair_names)
+
+
+def test_collision_checker_takes_one_side_or_several(robot):
+    one = CollisionChecker(robot, "left")
+    assert one.sides == ("left",)
+    assert CollisionChecker(robot, ("left", "right")).sides == ("left", "right")
+    for bad in ("centre", ("left", "l"), ()):
+        with pytest.raises(ck.CalfarmError, match="sides must be one of"):
+            CollisionChecker(robot, bad)

@@ -292,3 +292,15 @@ def test_bimanual_pose_stands_in_mujoco(robot, q_stand, solver, pose):
     assert res.success, res.report()
     hold = sim.hold_configuration(robot, res.q, 3.0)
     assert hold.all_feet_in_contact and hold.base_drift_m < 5e-3, hold
+
+
+def test_one_support_polygon_counter_clockwise_for_planner_and_viewer(robot, q_stand):
+    """The solver's polygon and the viewer's (feet in contact) are the same, counter-clockwise."""
+    from calfarm_kin.model.support import _signed_area
+
+    planted = support_polygon(robot, q_stand)
+    touching = support_polygon(robot, q_stand, contact_tol_m=0.005)
+    assert _signed_area(planted) > 0 and _signed_area(touching) > 0
+    assert len(touching) == 4
+    assert {tuple(np.round(p, 12)) for p in planted} == {tuple(np.round(p, 12)) for p in touching}
+    assert com_margin_m(planted, [0.0, 0.0]) == pytest.approx(com_margin_m(planted[::-1], [0.0, 0.0]))

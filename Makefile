@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test install urdf clean browser
+.PHONY: demo test test-fast lint format bench install urdf clean browser
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,22 @@ browser:
 
 test: $(STAMP) browser
 	$(PY) -m pytest -q
+
+# everything but the slow simulations and the browser tests: under two minutes on 2 cores
+test-fast: $(STAMP)
+	$(PY) -m pytest -q -m "not slow and not browser"
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
+
+format: $(STAMP)
+	$(VENV)/bin/ruff check --fix .
+	$(VENV)/bin/ruff format .
+
+# reruns every benchmark script; each writes analysis/results/<name>.json and .md
+bench: $(STAMP)
+	for s in analysis/bench_*.py; do $(PY) $$s || exit 1; done
 
 urdf: $(STAMP)
 	$(VENV)/bin/calfarm urdf

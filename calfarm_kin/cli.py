@@ -333,7 +333,7 @@ def _add_bench(sub) -> None:
     p = sub.add_parser("bench", help="benchmarks that print measured ratios against peer libraries")
     bsub = p.add_subparsers(dest="bench", required=True)
     ik = bsub.add_parser("ik", help="position IK: ours vs pink, placo, mink, ikpy "
-                                    "(analysis/ik_benchmark.py of the source checkout)")
+                                    "(analysis/bench_ik.py of the source checkout)")
     ik.add_argument("--reachable", type=int, default=1000,
                     help="reachable targets (FK of random configurations)")
     ik.add_argument("--unreachable", type=int, default=200, help="targets outside the workspace")
@@ -364,7 +364,7 @@ def _analysis_module(name: str):
 def _cmd_bench_ik(args) -> int:
     argv = ["--reachable", str(args.reachable), "--unreachable", str(args.unreachable),
             "--side", args.side, "--seed", str(args.seed), "--out", args.out]
-    return _analysis_module("ik_benchmark").main(argv + (["--no-peers"] if args.no_peers else []))
+    return _analysis_module("bench_ik").main(argv + (["--no-peers"] if args.no_peers else []))
 
 
 _COMMANDS = [_add_info, _add_urdf, _add_workspace, _add_view, _add_sim, _add_simulate,

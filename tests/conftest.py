@@ -32,3 +32,10 @@ def robot():
 @pytest.fixture(scope="session")
 def q_stand(robot):
     return robot.standing_configuration()
+
+
+def pytest_collection_modifyitems(config, items):
+    """Tests that drive chromium (through the `browser` fixture) carry the `browser` marker."""
+    for item in items:
+        if "browser" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.browser)

@@ -87,6 +87,7 @@ def _load_study():
     return mod
 
 
+@pytest.mark.slow
 def test_depth_noise_study_small(robot):
     """The paper's protocol, shrunk: 2 placements x 2 noise samples at 0 and 30 mm."""
     study = _load_study()

@@ -8,7 +8,7 @@ from conftest import load_analysis
 
 from calfarm_kin.cli import main
 
-ik_benchmark = load_analysis("ik_benchmark")
+ik_benchmark = load_analysis("bench_ik")
 
 
 def _bench():

@@ -13,7 +13,7 @@ medians leave such outliers out in the same way), each right after a placo pass 
 same targets, whose per-solve median is the placo time the batch ratio uses.
 
     calfarm bench ik [--reachable 1000] [--unreachable 200] [--out out]
-    python analysis/ik_benchmark.py ...
+    python analysis/bench_ik.py ...
 """
 
 from __future__ import annotations

@@ -181,22 +181,48 @@ def _cmd_view(args) -> int:
 def _add_sim(sub) -> None:
     p = sub.add_parser("sim", help="MuJoCo model tools")
     sim_sub = p.add_subparsers(dest="sim_command", required=True)
-    e = sim_sub.add_parser("export", help="write the compiled MuJoCo model (MJCF) for inspection")
+    e = sim_sub.add_parser("export", help="write the simulator's model as MJCF, its meshes in "
+                           "meshes/ beside it (relative paths; the folder is created if missing)")
     e.add_argument("out", help="output .xml path")
     e.set_defaults(func=_cmd_sim_export)
 
 
 def _cmd_sim_export(args) -> int:
-    from pathlib import Path
-
+    from .export import write_mjcf_file
     from .model import load_robot
-    from .sim import export_mjcf
 
-    out = Path(args.out)
-    if out.parent and not out.parent.is_dir():
-        raise FileNotFoundError(f"output folder does not exist: {out.parent}")
-    export_mjcf(load_robot(visual=False), out)
-    print(out)
+    res = write_mjcf_file(load_robot(visual=False), args.out)
+    print(f"{args.out} (meshes and their licences in {res.folder / 'meshes'})")
+    return 0
+
+
+def _add_export(sub) -> None:
+    p = sub.add_parser("export", help="write a self-contained folder: URDF, MJCF, SRDF, meshes",
+                       description="Write the robot for other tools into one folder that can be "
+                       "copied anywhere: urdf/, mjcf/ (the simulator's model), srdf/ (standing "
+                       "and hold states, ignored collision pairs), the referenced meshes with "
+                       "their licences, and a README. No file holds an absolute path.")
+    p.add_argument("--out", required=True, help="folder to write (created if missing)")
+    p.add_argument("--force", action="store_true",
+                   help="write into a non-empty folder, replacing the export's own entries")
+    p.add_argument("--ros", action="store_true",
+                   help="ROS 2 package form: package://go2_calfarm/ meshes, package.xml, "
+                        "CMakeLists.txt")
+    p.add_argument("--maintainer", default=None,
+                   help="--ros: package.xml maintainer as 'Name <email>' (default: a placeholder "
+                        "at example.invalid)")
+    p.set_defaults(func=_cmd_export)
+
+
+def _cmd_export(args) -> int:
+    from .export import export_folder
+    from .model import load_robot
+
+    if args.maintainer is not None and not args.ros:
+        raise ValueError("--maintainer only applies together with --ros")
+    kw = {} if args.maintainer is None else {"maintainer": args.maintainer}
+    res = export_folder(load_robot(visual=False), args.out, force=args.force, ros=args.ros, **kw)
+    print(res.report())
     return 0
 
 
@@ -348,7 +374,7 @@ def _cmd_bench_ik(args) -> int:
 
 
 _COMMANDS = [_add_info, _add_urdf, _add_workspace, _add_view, _add_sim, _add_simulate,
-             _add_wholebody, _add_bench]
+             _add_wholebody, _add_export, _add_bench]
 
 
 def build_parser() -> argparse.ArgumentParser:

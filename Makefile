@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test install urdf clean browser
+.PHONY: demo test install urdf clean browser urdfdom
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -23,7 +23,11 @@ demo: $(STAMP)
 browser:
 	command -v chromium >/dev/null || (apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y chromium)
 
-test: $(STAMP) browser
+# The export tests parse the exported URDF with urdfdom's check_urdf (Debian's liburdfdom-tools).
+urdfdom:
+	command -v check_urdf >/dev/null || (apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y liburdfdom-tools)
+
+test: $(STAMP) browser urdfdom
 	$(PY) -m pytest -q
 
 urdf: $(STAMP)

@@ -161,7 +161,8 @@ def export_folder(robot: Robot, out, *, force: bool = False, ros: bool = False,
     stock_srdf = stock_go2_srdf_path(stock_go2_urdf_path())
     urdf = portable_urdf(robot.urdf_path, share, ros=ros)
     mjcf = portable_mjcf(robot, share, PurePosixPath("..") / MESH_DIR)
-    srdf = generate_srdf(robot, stock_srdf)
+    pairs = disabled_collision_pairs(robot, stock_srdf)
+    srdf = generate_srdf(robot, pairs)
     meshes = urdf.meshes + [m for m in mjcf.meshes if m not in urdf.meshes]
     sources = _mesh_sources(meshes, share)
     contents = {URDF_FILE: urdf.text.encode(), MJCF_FILE: mjcf.text.encode(),
@@ -171,11 +172,10 @@ def export_folder(robot: Robot, out, *, force: bool = False, ros: bool = False,
         contents[PACKAGE_XML] = readme.package_xml(__version__, *owner).encode()
         contents[CMAKE_LISTS] = readme.cmake_lists().encode()
     files = sorted(list(contents) + list(sources) + [README_FILE])
-    n_pairs = len(disabled_collision_pairs(robot, stock_srdf))
-    contents[README_FILE] = readme.folder_readme(__version__, files, len(meshes), n_pairs,
+    contents[README_FILE] = readme.folder_readme(__version__, files, len(meshes), len(pairs),
                                                  ros).encode()
     _write(out, contents, sources)
-    return ExportResult(out, files, sorted(sources), n_pairs, ros)
+    return ExportResult(out, files, sorted(sources), len(pairs), ros)
 
 
 def _maintainer(text: str) -> tuple[str, str]:

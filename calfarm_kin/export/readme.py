@@ -42,6 +42,8 @@ then e.g. `robot_state_publisher` with the URDF text and RViz. Mesh references a
 `package://{ROBOT_NAME}/meshes/...`; Pinocchio resolves them with the folder's *parent* as the
 package directory.
 """ if ros else "")
+    mesh_form = (f"`package://{ROBOT_NAME}/meshes/...`" if ros
+                 else "mesh paths relative to the URDF file")
     pin_dirs, pin_note = (
         ("[str(folder.resolve().parent)]", "package:// resolves in the folder's parent")
         if ros else ('[str(folder / "urdf")]', "mesh paths are relative to the URDF's folder"))
@@ -57,10 +59,9 @@ the folder can be copied anywhere.
 {listing}
 - `meshes/go2_description/...`: the {n_meshes} stock Go2 meshes the URDF and MJCF reference
 
-`{URDF_FILE}` is the kinematic and inertial description (mesh paths
-{"`package://" + ROBOT_NAME + "/meshes/...`" if ros else "relative to the URDF file"}; `.dae`
-visuals, `.stl` collisions, the arm's parts as boxes and cylinders; the fingers are a mimic pair).
-The floating base is implicit: add a free joint at link `base`.
+`{URDF_FILE}` is the kinematic and inertial description: `.dae` visuals and `.stl` collisions
+({mesh_form}), the arm's parts as boxes and cylinders, the fingers a mimic pair. The floating
+base is implicit: add a free joint at link `base`.
 
 `{MJCF_FILE}` is the simulator's model as calfarm-kin runs it: floor, free joint `root_joint`,
 position actuators with the toolkit's gains and limits, armature and friction, pinch-point sites,

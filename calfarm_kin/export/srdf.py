@@ -13,6 +13,8 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+import pinocchio as pin
+
 from ..collision import FLOOR_NAME, CollisionChecker
 from ..design import SIDES, side_prefix
 from ..model import LEG_PREFIXES, Robot
@@ -37,7 +39,7 @@ def stock_go2_srdf_path(urdf_stock: Path) -> Path:
     return urdf_stock.parent.parent / "srdf" / "go2.srdf"
 
 
-def _link_of(robot: Robot, geometry) -> str:
+def _link_of(robot: Robot, geometry: pin.GeometryObject) -> str:
     return robot.model.frames[geometry.parentFrame].name
 
 
@@ -136,8 +138,9 @@ def _groups(root: ET.Element, robot: Robot) -> None:
         ET.SubElement(body, "joint", name=name)
 
 
-def generate_srdf(robot: Robot, stock_srdf: Path) -> str:
-    """SRDF text: groups, states `standing` (whole body) and `hold` (arms), end effectors, pairs.
+def generate_srdf(robot: Robot, pairs: list[DisabledPair]) -> str:
+    """SRDF text: groups, states `standing` (whole body) and `hold` (arms), end effectors, and the
+    disabled collision `pairs` (`disabled_collision_pairs(robot, stock_srdf)`).
 
     Joint values are written with repr() so Pinocchio's `loadReferenceConfigurations` gives
     `standing_configuration()` back bit for bit; the floating base is `root_joint` as
@@ -145,13 +148,12 @@ def generate_srdf(robot: Robot, stock_srdf: Path) -> str:
     """
     root = ET.Element("robot", name=ROBOT_NAME)
     _groups(root, robot)
-    q_stand = robot.standing_configuration()
-    _state(root, robot, "standing", "whole_body", q_stand, _actuated_joints(robot))
-    hold = q_stand.copy()
-    arm_joints = [n for s in SIDES for n in robot.arm_joint_names(s)]
+    _state(root, robot, "standing", "whole_body", robot.standing_configuration(),
+           _actuated_joints(robot))
+    hold = pin.neutral(robot.model)
     for side in SIDES:
         hold[robot.arm_q_indices(side)] = robot.hold_arm_q()
-    _state(root, robot, "hold", "arms", hold, arm_joints)
+    _state(root, robot, "hold", "arms", hold, [n for s in SIDES for n in robot.arm_joint_names(s)])
     for side in SIDES:
         p = side_prefix(side)
         ET.SubElement(root, "end_effector", name=f"{side}_pinch", parent_link=f"{p}_gripper_base",
@@ -161,7 +163,7 @@ def generate_srdf(robot: Robot, stock_srdf: Path) -> str:
                       parent_link=f"{leg}_foot", group=_LEG_GROUPS[leg])
     ET.SubElement(root, "virtual_joint", name="root_joint", type="floating",
                   parent_frame="world", child_link="base")
-    for p in disabled_collision_pairs(robot, stock_srdf):
+    for p in pairs:
         ET.SubElement(root, "disable_collisions", link1=p.link1, link2=p.link2, reason=p.reason)
     ET.indent(root, space="  ")
     header = ('<?xml version="1.0" encoding="utf-8"?>\n'

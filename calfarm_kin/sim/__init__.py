@@ -36,7 +36,6 @@ from calfarm_kin.sim.mjcf import (
     TIMESTEP_S,
     build_model,
     build_spec,
-    export_mjcf,
 )
 from calfarm_kin.sim.monitor import HoldReport, StanceMonitor, hold_configuration
 from calfarm_kin.sim.rgbd import RGBDFrame, RGBDSensor
@@ -83,7 +82,6 @@ __all__ = [
     "HEAD_CAMERA_FOVY_DEG",
     "build_spec",
     "build_model",
-    "export_mjcf",
     "Simulator",
     "HoldReport",
     "StanceMonitor",

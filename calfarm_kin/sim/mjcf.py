@@ -11,7 +11,7 @@ from calfarm_kin.design import SIDES, side_prefix
 from calfarm_kin.model.robot import LEG_PREFIXES, Robot
 from calfarm_kin.model.urdf import ARM_LINK_SUFFIXES, urdf_for_mujoco
 
-__all__ = ['TIMESTEP_S', 'CONTROL_HZ', 'HEAD_CAMERA', 'OVERVIEW_CAMERA', 'FLOOR', 'LEG_KP', 'LEG_KV', 'LEG_DAMPING', 'LEG_ARMATURE', 'LEG_FRICTIONLOSS', 'FOOT_FRICTION', 'IMPRATIO', 'SERVO_KP', 'SERVO_KV', 'SERVO_ARMATURE', 'GRIPPER_KP', 'GRIPPER_KV', 'GRIPPER_ARMATURE', 'SLIDER_KP', 'SLIDER_KV', 'SLIDER_ARMATURE', 'SLIDER_FRICTIONLOSS', 'PAD_FRICTION', 'HEAD_CAMERA_POS_M', 'HEAD_CAMERA_FOVY_DEG', 'build_spec', 'build_model', 'export_mjcf']
+__all__ = ['TIMESTEP_S', 'CONTROL_HZ', 'HEAD_CAMERA', 'OVERVIEW_CAMERA', 'FLOOR', 'LEG_KP', 'LEG_KV', 'LEG_DAMPING', 'LEG_ARMATURE', 'LEG_FRICTIONLOSS', 'FOOT_FRICTION', 'IMPRATIO', 'SERVO_KP', 'SERVO_KV', 'SERVO_ARMATURE', 'GRIPPER_KP', 'GRIPPER_KV', 'GRIPPER_ARMATURE', 'SLIDER_KP', 'SLIDER_KV', 'SLIDER_ARMATURE', 'SLIDER_FRICTIONLOSS', 'PAD_FRICTION', 'HEAD_CAMERA_POS_M', 'HEAD_CAMERA_FOVY_DEG', 'build_spec', 'build_model']
 
 
 TIMESTEP_S = 0.004  # stand, reach and hold metrics agree with 2 ms to 0.2 mm at twice the speed
@@ -186,11 +186,3 @@ def _position_actuator(spec: mujoco.MjSpec, joint: str, kp: float, kv: float,
 def build_model(robot: Robot, **kwargs) -> mujoco.MjModel:
     """Compiled MuJoCo model of the robot on a floor; bodies keep the URDF link names."""
     return build_spec(robot, **kwargs).compile()
-
-
-def export_mjcf(robot: Robot, path, **kwargs) -> None:
-    """Write the compiled model as MJCF (absolute mesh paths), loadable by MuJoCo on its own."""
-    spec = build_spec(robot, **kwargs)
-    spec.compile()
-    with open(path, "w") as fh:
-        fh.write(spec.to_xml())

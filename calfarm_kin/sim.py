@@ -136,7 +136,7 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
     for name in robot.leg_joint_names():
         lo, hi = spec.joint(name).actfrcrange
         _position_actuator(spec, name, LEG_KP, LEG_KV, (lo, hi))
-    for side in SIDES:
+    for side in _arm_sides(spec):
         p = side_prefix(side)
         slide, pitch, yaw = (spec.joint(f"{p}_{s}") for s in
                              ("arm_slide_joint", "arm_pitch_joint", "arm_yaw_joint"))
@@ -157,13 +157,18 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
     # trunk with each thigh, and each arm's parts with their own calf and with each other
     for leg in LEG_PREFIXES:
         spec.add_exclude(bodyname1="base", bodyname2=f"{leg}_thigh")
-    for side in SIDES:
+    for side in _arm_sides(spec):
         p = side_prefix(side)
         chain = [f"{p}_calf"] + [b for b in _arm_bodies(p) if b != f"{p}_pinch"]
         for i, a in enumerate(chain):
             for b in chain[i + 1:]:
                 spec.add_exclude(bodyname1=a, bodyname2=b)
     return spec
+
+
+def _arm_sides(spec: mujoco.MjSpec) -> list[str]:
+    """The sides whose arm exists in the model (none for the stock Go2 of example-robot-data)."""
+    return [s for s in SIDES if spec.joint(f"{side_prefix(s)}_arm_slide_joint") is not None]
 
 
 def _position_actuator(spec: mujoco.MjSpec, joint: str, kp: float, kv: float,

@@ -1,0 +1,236 @@
+"""The default walking controller: trot, Raibert footholds, swing curves, balance-QP stance.
+
+Each 50 Hz step reads the measured state (MuJoCo ground truth through `Simulator.q()/v()`),
+advances the gait clock and the desired base pose (integrated command, kept within a few cm of
+the measured base), then
+- stance feet: ground forces from the balance QP (`balance.balance_qp`) on the centroidal model
+  of the full robot (arm masses and the heavier calves included, Pinocchio CCRBA), mapped to leg
+  torques tau = h_legs - J^T f; their joint targets hold the touchdown spot under the desired base;
+- swing feet: joint targets from leg IK of the swing curve towards the Raibert foothold,
+  feed-forward = the leg's own gravity/Coriolis.
+Arm joints keep the targets given at `reset` (the hold pose by default).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..model import Robot
+from ..sim import LEG_DAMPING, LEG_KV
+from .balance import balance_qp
+from .footholds import raibert_foothold
+from .gait import GaitSchedule, trot
+from .interface import CommandLimits, LegCommand, VelocityCommand, check_command
+from .legs import LegKinematics, nominal_stance
+from .params import loco_param
+from .swing import swing_position
+
+__all__ = ["WalkerOptions", "ModelBasedWalker"]
+
+_JOINT_DAMPING = LEG_KV + LEG_DAMPING   # N m s/rad acting on the leg joint velocities in MuJoCo
+
+
+@dataclass(frozen=True)
+class WalkerOptions:
+    control_hz: float = 50.0
+    gait: GaitSchedule | None = None
+    clearance_m: float = loco_param("swing_clearance_m")
+    limits: CommandLimits = CommandLimits()
+    qp_solver: str = "daqp"
+    payload_kg: float = 0.0          # a held object the model adds at the pinch point
+    payload_side: str = "left"
+
+
+def _yaw(rot: np.ndarray) -> float:
+    return float(np.arctan2(rot[1, 0], rot[0, 0]))
+
+
+def _rz(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _with_payload(robot: Robot, kg: float, side: str) -> Robot:
+    """A copy of the robot whose pinch body carries `kg` at the pinch point."""
+    if kg <= 0:
+        return robot
+    model = robot.model.copy()
+    fid = robot.frame_id(robot.pinch_frame_name(side))
+    frame = model.frames[fid]
+    extra = pin.Inertia.FromSphere(kg, 0.01)
+    model.appendBodyToJoint(frame.parentJoint, extra, frame.placement)
+    return Robot(model=model, data=model.createData(), collision_model=robot.collision_model,
+                 visual_model=None, urdf_path=robot.urdf_path, package_dir=robot.package_dir)
+
+
+class ModelBasedWalker:
+    """Trot controller behind the `Locomotion` interface (see module docstring)."""
+
+    def __init__(self, robot: Robot, *, options: WalkerOptions | None = None):
+        self.options = options or WalkerOptions()
+        self.robot = robot
+        self.model_robot = _with_payload(robot, self.options.payload_kg, self.options.payload_side)
+        self.legs = LegKinematics(self.model_robot)
+        self.gait = self.options.gait or trot()
+        self.control_hz = self.options.control_hz
+        self.dt = 1.0 / self.control_hz
+        self.mass_kg = float(sum(i.mass for i in self.model_robot.model.inertias))
+        q0 = nominal_stance(robot)
+        self.height_m = float(q0[2])
+        self.feet_base0 = self.legs.feet_in_base(q0)       # nominal foot spots, base frame
+        self.cmd = check_command(0.0, 0.0, 0.0, limits=self.options.limits)
+        self.last_clipped: tuple[str, ...] = ()
+        self.q_hold = q0
+        self._reset_state()
+
+    def _reset_state(self) -> None:
+        self.t_s = 0.0
+        self.v_ref = np.zeros(3)
+        self.p_des = np.zeros(3)
+        self.yaw_des = 0.0
+        self.was_stance = np.ones(4, bool)
+        self.liftoff = np.zeros((4, 3))
+        self.anchor = np.zeros((4, 3))      # world spot each stance foot holds
+        self.q_legs_target = None
+        self.last_forces = np.zeros((4, 3))
+
+    # -- interface ---------------------------------------------------------------------------
+
+    def reset(self, sim, *, q_hold=None) -> None:
+        """Start from the simulator's current state; arms hold `q_hold`'s arm joints."""
+        self._reset_state()
+        q = sim.q()
+        self.q_hold = np.array(q if q_hold is None else q_hold, float)
+        rot = pin.Quaternion(q[3:7]).toRotationMatrix()
+        self.p_des = q[:3].copy()
+        self.p_des[2] = self.height_m
+        self.yaw_des = _yaw(rot)
+        self.legs.update(q, sim.v())
+        self.anchor = self.legs.foot_positions()
+        self.anchor[:, 2] = self.legs.radius_m
+        self.q_legs_target = q[self.legs.q_idx].copy()
+
+    def command(self, vx: float, vy: float, wz: float) -> VelocityCommand:
+        """Set the body velocity command; NaN raises CalfarmError, beyond limits is clipped."""
+        self.cmd = check_command(vx, vy, wz, limits=self.options.limits)
+        self.last_clipped = self.cmd.clipped
+        return self.cmd
+
+    # -- the step ----------------------------------------------------------------------------
+
+    def step(self, sim) -> LegCommand:
+        q, v = sim.q(), sim.v()
+        lk = self.legs
+        lk.update(q, v)
+        rot = pin.Quaternion(q[3:7]).toRotationMatrix()
+        v_world = rot @ v[:3]
+        w_world = rot @ v[3:6]
+        self._advance_reference(q, rot)
+
+        t_next = self.t_s + self.dt
+        stance = self.gait.in_stance(self.t_s)
+        feet = lk.foot_positions()
+        for i in range(4):
+            if self.was_stance[i] and not stance[i]:
+                self.liftoff[i] = feet[i]
+            if stance[i] and not self.was_stance[i]:
+                self.anchor[i] = feet[i]
+                self.anchor[i, 2] = lk.radius_m
+        self.was_stance = stance
+
+        forces = self._stance_forces(q, rot, v_world, w_world, feet, stance)
+        targets_world = self._foot_targets(q, rot, v_world, stance, t_next)
+
+        # joint targets: stance feet under the desired base, swing feet under the predicted base
+        r_des = _rz(self.yaw_des)
+        base_next = q[:3] + v_world * self.dt
+        tb = np.empty((4, 3))
+        for i in range(4):
+            if stance[i]:
+                p_b = self.p_des + np.array([*(self.v_ref_world()[:2] * self.dt), 0.0])
+                tb[i] = r_des.T @ (targets_world[i] - p_b)
+            else:
+                tb[i] = rot.T @ (targets_world[i] - base_next)
+        guess = q.copy()
+        guess[lk.q_idx] = self.q_legs_target
+        q_new = lk.ik_base_frame(guess, tb)
+        # Go2's command carries a joint-velocity target; the simulator's actuators damp the
+        # joint velocity itself, so the velocity target becomes the torque that cancels that
+        # damping (without it a 0.25 s swing reaches only half its height)
+        dq_des = (q_new - self.q_legs_target) / self.dt
+        self.q_legs_target = q_new
+
+        jac = lk.contact_jacobians()
+        tau = np.zeros(self.robot.model.nv)
+        nle = lk.nle
+        for i in range(4):
+            cols = lk.v_idx[i]
+            tau[cols] = nle[cols] - jac[i][:, cols].T @ forces[i] + _JOINT_DAMPING * dq_des[i]
+        q_target = self.q_hold.copy()
+        q_target[lk.q_idx] = self.q_legs_target
+        self.t_s = t_next
+        self.last_forces = forces
+        return LegCommand(q_target=q_target, tau_ff=tau, contact_plan=stance)
+
+    def v_ref_world(self) -> np.ndarray:
+        r = _rz(self.yaw_des)
+        return np.array([*(r[:2, :2] @ self.v_ref[:2]), 0.0])
+
+    def _advance_reference(self, q, rot) -> None:
+        step = loco_param("cmd_accel_m_s2") * self.dt
+        self.v_ref += np.clip(self.cmd.as_array() - self.v_ref, -step, step)
+        self.yaw_des += self.v_ref[2] * self.dt
+        self.p_des += self.v_ref_world() * self.dt
+        # the desired base stays within reach of the measured one (no wind-up after a push)
+        err = self.p_des[:2] - q[:2]
+        cap = loco_param("max_pos_error_m")
+        n = np.linalg.norm(err)
+        if n > cap:
+            self.p_des[:2] = q[:2] + err * cap / n
+        ey = np.angle(np.exp(1j * (self.yaw_des - _yaw(rot))))
+        cap_y = loco_param("max_yaw_error_rad")
+        self.yaw_des = _yaw(rot) + float(np.clip(ey, -cap_y, cap_y))
+        self.p_des[2] = self.height_m
+
+    def _stance_forces(self, q, rot, v_world, w_world, feet, stance) -> np.ndarray:
+        lk = self.legs
+        com = lk.data.com[0]
+        vcom = lk.data.vcom[0]
+        v_des = self.v_ref_world()
+        acc = np.zeros(3)
+        acc[:2] = (loco_param("kp_xy_1_s2") * (self.p_des[:2] - q[:2])
+                   + loco_param("kd_xy_1_s") * (v_des[:2] - vcom[:2]))
+        acc[2] = (loco_param("kp_height_1_s2") * (self.height_m - q[2])
+                  - loco_param("kd_height_1_s") * vcom[2])
+        r_des = _rz(self.yaw_des)
+        e_rot = pin.log3(r_des @ rot.T)
+        w_des = np.array([0.0, 0.0, self.v_ref[2]])
+        alpha = loco_param("kp_att_1_s2") * e_rot + loco_param("kd_att_1_s") * (w_des - w_world)
+        inertia = lk.data.Ig.inertia
+        wrench = np.concatenate([self.mass_kg * (acc + np.array([0.0, 0.0, 9.81])),
+                                 inertia @ alpha])
+        contact = feet.copy()
+        contact[:, 2] -= lk.radius_m
+        res = balance_qp(contact - com, stance, wrench, solver=self.options.qp_solver)
+        return res.forces_n
+
+    def _foot_targets(self, q, rot, v_world, stance, t_next) -> np.ndarray:
+        """(4, 3) world foot-frame targets at the end of this tick."""
+        out = self.anchor.copy()
+        yaw_r = _rz(_yaw(rot))
+        v_cmd_w = self.v_ref_world()[:2]
+        swing_left = self.gait.swing_remaining_s(self.t_s)
+        s_next = self.gait.swing_progress(self.t_s) + self.dt / max(self.gait.swing_s, 1e-9)
+        for i in range(4):
+            if stance[i]:
+                continue
+            hip = q[:3] + yaw_r @ np.array([*self.feet_base0[i, :2], 0.0])
+            land = raibert_foothold(hip[:2], v_world[:2], v_cmd_w, self.v_ref[2],
+                                    self.gait.stance_s, swing_left[i], base_xy_world=q[:2])
+            end = np.array([land[0], land[1], self.legs.radius_m])
+            out[i] = swing_position(self.liftoff[i], end, min(s_next[i], 1.0),
+                                    clearance_m=self.options.clearance_m)
+        return out

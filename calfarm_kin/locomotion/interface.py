@@ -1,0 +1,90 @@
+"""The one locomotion interface the skills use: reset on a simulator, command, step at 50 Hz.
+
+Both controllers (`ModelBasedWalker`, `OnnxPolicy`) implement `Locomotion`; a step returns the
+full Pinocchio-order joint targets (legs walking, arms at their hold targets) and feed-forward
+torques for `Simulator.command(q, tau_ff)`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from ..errors import CalfarmError
+from .params import loco_param
+
+__all__ = ["VelocityCommand", "CommandLimits", "check_command", "LegCommand", "Locomotion"]
+
+
+@dataclass(frozen=True)
+class CommandLimits:
+    """Largest |vx| [m/s], |vy| [m/s], |wz| [rad/s] a controller accepts (beyond: clipped)."""
+
+    vx_m_s: float = loco_param("vx_max_m_s")
+    vy_m_s: float = loco_param("vy_max_m_s")
+    wz_rad_s: float = loco_param("wz_max_rad_s")
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.vx_m_s, self.vy_m_s, self.wz_rad_s])
+
+
+@dataclass(frozen=True)
+class VelocityCommand:
+    """A body-frame velocity command after limit checking; `clipped` names what was clipped."""
+
+    vx: float
+    vy: float
+    wz: float
+    requested: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    clipped: tuple[str, ...] = field(default_factory=tuple)
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.vx, self.vy, self.wz])
+
+    def to_dict(self) -> dict:
+        return {"vx": self.vx, "vy": self.vy, "wz": self.wz,
+                "requested": [float(x) for x in self.requested], "clipped": list(self.clipped)}
+
+
+def check_command(vx, vy, wz, *, limits: CommandLimits | None = None) -> VelocityCommand:
+    """NaN / inf / non-numbers raise CalfarmError; values beyond `limits` are clipped and named."""
+    limits = limits or CommandLimits()
+    vals = []
+    for name, x in (("vx", vx), ("vy", vy), ("wz", wz)):
+        try:
+            xf = float(x)
+        except (TypeError, ValueError):
+            raise CalfarmError(f"velocity command {name} must be a number, got {x!r}") from None
+        if not math.isfinite(xf):
+            raise CalfarmError(f"velocity command {name} must be finite, got {x!r}")
+        vals.append(xf)
+    lim = limits.as_array()
+    out = np.clip(vals, -lim, lim)
+    clipped = tuple(f"{n}: {v:g} -> {o:g} (limit +-{li:g})"
+                    for n, v, o, li in zip(("vx", "vy", "wz"), vals, out, lim) if v != o)
+    return VelocityCommand(float(out[0]), float(out[1]), float(out[2]),
+                           requested=tuple(vals), clipped=clipped)
+
+
+@dataclass
+class LegCommand:
+    """What one control step sends to `Simulator.command`: q (nq) targets and tau_ff (nv)."""
+
+    q_target: np.ndarray
+    tau_ff: np.ndarray
+    contact_plan: np.ndarray    # (4,) bools: which feet the controller plans in stance (FL..RR)
+
+
+class Locomotion(Protocol):
+    """A velocity-command walking controller for one simulator."""
+
+    control_hz: float
+
+    def reset(self, sim, *, q_hold=None) -> None: ...
+
+    def command(self, vx: float, vy: float, wz: float) -> VelocityCommand: ...
+
+    def step(self, sim) -> LegCommand: ...

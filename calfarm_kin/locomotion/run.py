@@ -1,0 +1,244 @@
+"""The `walk` scenario: a controller walks on commands, optionally carrying, pushed, slippery."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import CalfarmError
+from .controller import ModelBasedWalker, WalkerOptions
+from .interface import check_command
+from .legs import nominal_stance
+from .metrics import WalkMetrics
+from .world import (ROBOT_KINDS, WorldOptions, grasp_payload, load_walking_robot,
+                    payload_offset, walking_simulator)
+
+__all__ = ["WalkOptions", "WalkResult", "run_walk", "random_commands", "load_commands"]
+
+
+@dataclass(frozen=True)
+class WalkOptions:
+    """One walking run. `commands` (list of {t_s, vx, vy, wz}) overrides vx / vy / wz."""
+
+    vx: float = 0.0
+    vy: float = 0.0
+    wz: float = 0.0
+    duration_s: float = 10.0
+    commands: tuple = ()
+    robot: str = "calfarm"
+    payload_kg: float = 0.0
+    payload_side: str = "left"
+    friction: float = 0.8
+    push_n: float = 0.0
+    push_at_s: float = 5.0
+    push_duration_s: float = 0.1
+    seed: int = 0
+    sphere_feet: bool = True
+    settle_s: float = 0.5
+    measure_after_s: float = 1.0
+    video: str | None = None
+    policy: str | None = None        # an ONNX file: walk with OnnxPolicy instead
+
+
+@dataclass
+class WalkResult:
+    """What `calfarm simulate --scenario walk --json` writes."""
+
+    robot: str
+    fell: bool
+    fall_reason: str
+    fall_time_s: float | None
+    duration_s: float
+    commanded: dict
+    achieved: dict
+    velocity_error: dict
+    min_base_height_m: float
+    min_knee_margin_deg: float
+    foot_clearance_m: float
+    cost_of_transport: float
+    realtime_factor: float
+    payload_held: bool | None = None
+    clipped_commands: list = field(default_factory=list)
+    details: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        def clean(x):
+            if isinstance(x, dict):
+                return {k: clean(v) for k, v in x.items()}
+            if isinstance(x, (list, tuple)):
+                return [clean(v) for v in x]
+            if isinstance(x, (float, np.floating)):
+                return float(x) if math.isfinite(x) else None
+            if isinstance(x, np.bool_):
+                return bool(x)
+            return x
+        return clean(dict(self.__dict__))
+
+
+def load_commands(path) -> tuple:
+    """Read a JSON list of {"t_s", "vx", "vy", "wz"} steps; CalfarmError naming what is wrong."""
+    try:
+        data = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise CalfarmError(f"cannot read commands file {path}: {exc}") from None
+    return _check_schedule(data)
+
+
+def _check_schedule(data) -> tuple:
+    if not isinstance(data, (list, tuple)) or not data:
+        raise CalfarmError("commands must be a non-empty list of {t_s, vx, vy, wz} steps")
+    out, last = [], -math.inf
+    for i, step in enumerate(data):
+        if not isinstance(step, dict) or "t_s" not in step:
+            raise CalfarmError(f"command step {i} must be an object with t_s, vx, vy, wz")
+        t = float(step["t_s"])
+        if not math.isfinite(t) or t < last:
+            raise CalfarmError(f"command step {i}: t_s must be finite and non-decreasing")
+        last = t
+        out.append({"t_s": t, **{k: step.get(k, 0.0) for k in ("vx", "vy", "wz")}})
+    return tuple(out)
+
+
+def random_commands(seed: int, duration_s: float, *, every_s: float = 2.0) -> tuple:
+    """Uniform random commands within the controller limits, changing every `every_s`."""
+    from .interface import CommandLimits
+
+    rng = np.random.default_rng(seed)
+    lim = CommandLimits().as_array()
+    n = int(math.ceil(duration_s / every_s))
+    vals = rng.uniform(-lim, lim, size=(n, 3))
+    return tuple({"t_s": k * every_s, "vx": float(a), "vy": float(b), "wz": float(c)}
+                 for k, (a, b, c) in enumerate(vals))
+
+
+def _command_at(schedule, t_s: float) -> dict:
+    cur = schedule[0]
+    for step in schedule:
+        if step["t_s"] <= t_s + 1e-9:
+            cur = step
+    return cur
+
+
+def _controller(robot, opt: WalkOptions):
+    if opt.policy:
+        from .onnx_policy import OnnxPolicy
+
+        return OnnxPolicy(robot, opt.policy)
+    return ModelBasedWalker(robot, options=WalkerOptions(payload_kg=opt.payload_kg,
+                                                         payload_side=opt.payload_side))
+
+
+def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
+    """Settle, then walk the command schedule for `duration_s`; a fall ends the run early."""
+    opt = options or WalkOptions()
+    if opt.robot not in ROBOT_KINDS:
+        raise CalfarmError(f"robot must be one of {list(ROBOT_KINDS)}, got {opt.robot!r}")
+    if not (math.isfinite(opt.duration_s) and 0 < opt.duration_s <= 3600):
+        raise CalfarmError(f"duration_s must be within (0, 3600] s, got {opt.duration_s!r}")
+    if not math.isfinite(opt.push_n) or abs(opt.push_n) > 500:
+        raise CalfarmError(f"push_n must be within [-500, 500] N, got {opt.push_n!r}")
+    schedule = _check_schedule(opt.commands) if opt.commands else (
+        {"t_s": 0.0, "vx": opt.vx, "vy": opt.vy, "wz": opt.wz},)
+    for step in schedule:       # NaN / non-numbers raise here, before anything runs
+        check_command(step["vx"], step["vy"], step["wz"])
+    robot = load_walking_robot(opt.robot)
+    sim = walking_simulator(robot, options=WorldOptions(
+        sphere_feet=opt.sphere_feet, friction=opt.friction, payload_kg=opt.payload_kg,
+        payload_side=opt.payload_side))
+    rng = np.random.default_rng(opt.seed)
+    if opt.payload_kg > 0:
+        q_hold = grasp_payload(sim, opt.payload_side)
+    else:
+        q_hold = nominal_stance(robot)
+        q0 = q_hold.copy()
+        legs = [robot.idx_q(n) for n in robot.leg_joint_names()]
+        q0[legs] += rng.uniform(-0.02, 0.02, len(legs))   # the seed perturbs the start
+        sim.reset(q0)
+        sim.command(q_hold, sim.leg_feedforward(q_hold))
+    sim.step(int(round(opt.settle_s / sim.model.opt.timestep)))
+    ctrl = _controller(robot, opt)
+    ctrl.reset(sim, q_hold=q_hold)
+    dt_phys = sim.model.opt.timestep
+    n_sub = int(round(1.0 / (ctrl.control_hz * dt_phys)))
+    t0 = sim.time_s
+    period_ticks = int(round(getattr(getattr(ctrl, "gait", None), "period_s", 0.5)
+                             * ctrl.control_hz))
+    metrics = WalkMetrics(sim, foot_radius_m=_radius(ctrl, robot), period_ticks=period_ticks,
+                          start_s=t0 + opt.measure_after_s)
+    video = None
+    if opt.video:
+        from ..sim import VideoRecorder
+
+        video = VideoRecorder(sim, opt.video)
+    clipped: list[str] = []
+    push_sign = 1.0 if rng.uniform() < 0.5 else -1.0
+    n_ticks = int(round(opt.duration_s * ctrl.control_hz))
+    wall0 = time.perf_counter()
+    t_video = 0.0
+    fell_at = None
+    for _ in range(n_ticks):
+        t_rel = sim.time_s - t0
+        step = _command_at(schedule, t_rel)
+        cmd = ctrl.command(step["vx"], step["vy"], step["wz"])
+        for c in cmd.clipped:
+            msg = f"t={step['t_s']:g} s {c}"
+            if msg not in clipped:
+                clipped.append(msg)
+        out = ctrl.step(sim)
+        sim.command(out.q_target, out.tau_ff)
+        for _ in range(n_sub):
+            pushing = opt.push_n and opt.push_at_s <= t_rel < opt.push_at_s + opt.push_duration_s
+            _apply_push(sim, push_sign * opt.push_n if pushing else 0.0)
+            sim.step()
+            metrics.sample_power(dt_phys)
+        if video is not None:
+            tv = time.perf_counter()
+            video.maybe_capture()
+            t_video += time.perf_counter() - tv
+        if not metrics.sample(cmd.as_array(), ~out.contact_plan):
+            fell_at = sim.time_s - t0
+            break
+    wall = time.perf_counter() - wall0 - t_video
+    _apply_push(sim, 0.0)
+    if video is not None:
+        video.close()
+    s = metrics.summary()
+    walked = sim.time_s - t0
+    held = None
+    if opt.payload_kg > 0:
+        held = bool(payload_offset(sim, opt.payload_side) < 0.03)
+    cmd0 = schedule[0] if len(schedule) == 1 else {"t_s": 0.0, "vx": math.nan, "vy": math.nan,
+                                                   "wz": math.nan}
+    return WalkResult(
+        robot=opt.robot, fell=metrics.fell, fall_reason=metrics.fall_reason,
+        fall_time_s=fell_at, duration_s=walked,
+        commanded={k: float(cmd0[k]) for k in ("vx", "vy", "wz")} if len(schedule) == 1
+        else {"schedule": [dict(x) for x in schedule]},
+        achieved=s["achieved"], velocity_error=s["velocity_error"],
+        min_base_height_m=s["min_base_height_m"], min_knee_margin_deg=s["min_knee_margin_deg"],
+        foot_clearance_m=s["foot_clearance_m"], cost_of_transport=s["cost_of_transport"],
+        realtime_factor=walked / wall if wall > 0 else math.inf, payload_held=held,
+        clipped_commands=clipped,
+        details={k: s[k] for k in ("deepest_front_calf_rad", "knee_stop_rad", "swings_measured",
+                                   "distance_m", "energy_j")}
+        | {"friction": opt.friction, "payload_kg": opt.payload_kg, "push_n": opt.push_n,
+           "push_at_s": opt.push_at_s, "seed": opt.seed, "sphere_feet": opt.sphere_feet,
+           "controller": type(ctrl).__name__, "wall_time_s": wall})
+
+
+def _radius(ctrl, robot) -> float:
+    legs = getattr(ctrl, "legs", None)
+    if legs is not None:
+        return legs.radius_m
+    from .legs import foot_radius_m
+
+    return foot_radius_m(robot)
+
+
+def _apply_push(sim, force_n: float) -> None:
+    sim.data.xfrc_applied[sim.base_body, :3] = (0.0, force_n, 0.0)

@@ -1,0 +1,25 @@
+"""Swing-foot trajectory: lift-off to foothold with a stated apex clearance."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .params import loco_param
+
+__all__ = ["swing_position"]
+
+
+def swing_position(start, end, s: float, *, clearance_m: float | None = None) -> np.ndarray:
+    """(3,) foot position at swing progress s in [0, 1].
+
+    Horizontal: smoothstep from start to end (zero velocity at both ends). Vertical: the straight
+    line from start z to end z plus clearance * (1 - cos 2 pi s) / 2, which is zero with zero
+    vertical speed at lift-off and touchdown and peaks at `clearance_m` above the line at s = 0.5.
+    """
+    h = loco_param("swing_clearance_m") if clearance_m is None else clearance_m
+    s = float(np.clip(s, 0.0, 1.0))
+    a, b = np.asarray(start, float), np.asarray(end, float)
+    blend = s * s * (3.0 - 2.0 * s)
+    p = a + (b - a) * blend
+    p[2] = a[2] + (b[2] - a[2]) * s + h * 0.5 * (1.0 - np.cos(2.0 * np.pi * s))
+    return p

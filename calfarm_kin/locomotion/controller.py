@@ -84,6 +84,10 @@ class ModelBasedWalker:
         self.cmd = check_command(0.0, 0.0, 0.0, limits=self.options.limits)
         self.last_clipped: tuple[str, ...] = ()
         self.q_hold = q0
+        leg_v = set(self.legs.v_idx.ravel())
+        self.arm_v = np.array([robot.idx_v(n) for n in robot.model.names[2:]
+                               if robot.idx_v(n) not in leg_v
+                               and robot.model.joints[robot.joint_id(n)].nv == 1], dtype=int)
         self._reset_state()
 
     def _reset_state(self) -> None:
@@ -169,6 +173,9 @@ class ModelBasedWalker:
         for i in range(4):
             cols = lk.v_idx[i]
             tau[cols] = nle[cols] - jac[i][:, cols].T @ forces[i] + _JOINT_DAMPING * dq_des[i]
+        # the arms hold their targets; their servos get the model's gravity / Coriolis torque
+        # (arm links plus any payload the model carries) so a swinging calf does not swing them
+        tau[self.arm_v] = nle[self.arm_v]
         q_target = self.q_hold.copy()
         q_target[lk.q_idx] = self.q_legs_target
         self.t_s = t_next

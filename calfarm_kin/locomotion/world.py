@@ -24,7 +24,7 @@ __all__ = ["ROBOT_KINDS", "WorldOptions", "load_walking_robot", "walking_simulat
 
 ROBOT_KINDS = ("calfarm", "stock")
 PAYLOAD_BODY = "payload"
-PAYLOAD_SLIDER_M = 0.04   # carry pose: slider 4 cm out (pinch ~8 cm above the floor), level, fwd
+CARRY_ARM_Q = (0.04, 0.0, 0.0)   # carry pose: slider 4 cm out (pinch ~9 cm above the floor), level, fwd
 
 
 @dataclass(frozen=True)
@@ -102,7 +102,7 @@ def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> S
 def carry_configuration(robot: Robot, side: str, *, opening_m: float | None = None) -> np.ndarray:
     """Stance with one slider out to the carry pose (gripper at `opening_m`, default closed)."""
     q = nominal_stance(robot)
-    q[robot.arm_q_indices(side)] = (PAYLOAD_SLIDER_M, 0.0, 0.0)
+    q[robot.arm_q_indices(side)] = CARRY_ARM_Q
     if opening_m is not None:
         q = robot.with_gripper_opening(q, side, opening_m)
     return q
@@ -142,3 +142,4 @@ def payload_offset(sim: Simulator, side: str) -> float:
     """Distance from the payload box centre to the pinch point [m] (held: ~0)."""
     body = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD_BODY)
     return float(np.linalg.norm(sim.data.xpos[body] - sim.pinch_point(side)))
+

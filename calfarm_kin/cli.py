@@ -202,9 +202,9 @@ def _cmd_sim_export(args) -> int:
 
 def _add_simulate(sub) -> None:
     p = sub.add_parser("simulate", help="run a MuJoCo validation rollout and print its metrics")
-    p.add_argument("--scenario", choices=("stand", "reach", "grasp", "lift", "handover"),
+    p.add_argument("--scenario", choices=("stand", "reach", "grasp", "lift", "handover", "walk"),
                    default="stand", help="stand/reach: validation rollouts; grasp/lift/handover: "
-                   "the paper's tasks as skills with the feet planted")
+                   "the paper's tasks as skills with the feet planted; walk: velocity commands")
     p.add_argument("--seed", type=int, default=0,
                    help="grasp/lift/handover: seed of the object placement and depth noise")
     p.add_argument("--depth-noise", type=float, default=0.0, metavar="M",
@@ -214,7 +214,10 @@ def _add_simulate(sub) -> None:
     p.add_argument("--viewer", action="store_true", help="show MuJoCo's passive viewer")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="stand: seconds measured after settling (default 10); reach: seconds "
-                        "per target (default 3)")
+                        "per target (default 3); walk: seconds walked (default 10)")
+    from .locomotion.cli_walk import add_walk_arguments
+
+    add_walk_arguments(p)
     p.set_defaults(func=_cmd_simulate)
 
 
@@ -230,6 +233,10 @@ def _cmd_simulate(args) -> int:
         raise ValueError(f"--video must name an .mp4 file, got {args.video!r}")
     if args.duration is not None and not args.duration > 0:
         raise ValueError(f"--duration must be > 0 seconds, got {args.duration}")
+    if args.scenario == "walk":
+        from .locomotion.cli_walk import simulate_walk
+
+        return simulate_walk(args)
     robot = load_robot(visual=False)
     if args.scenario in ("grasp", "lift", "handover"):
         return _simulate_task(robot, args)

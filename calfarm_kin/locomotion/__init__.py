@@ -2,16 +2,26 @@
 
 `ModelBasedWalker` (default, no training) and `OnnxPolicy` (a trained policy) share the
 `Locomotion` interface: `reset(sim)`, `command(vx, vy, wz)`, `step(sim) -> LegCommand` at 50 Hz.
-`run_walk` is the `calfarm simulate --scenario walk` rollout.
+`run_walk` is the `calfarm simulate --scenario walk` rollout. Names load on first use so that
+`calfarm --help` does not import MuJoCo.
 """
 
-from .controller import ModelBasedWalker, WalkerOptions
-from .gait import GaitSchedule, stand, trot
-from .interface import CommandLimits, LegCommand, Locomotion, VelocityCommand, check_command
-from .run import WalkOptions, WalkResult, random_commands, run_walk
-from .world import WorldOptions, load_walking_robot, walking_simulator
+import importlib
 
-__all__ = ["ModelBasedWalker", "WalkerOptions", "GaitSchedule", "trot", "stand",
-           "CommandLimits", "LegCommand", "Locomotion", "VelocityCommand", "check_command",
-           "WalkOptions", "WalkResult", "run_walk", "random_commands", "WorldOptions",
-           "load_walking_robot", "walking_simulator"]
+_WHERE = {
+    "ModelBasedWalker": "controller", "WalkerOptions": "controller",
+    "GaitSchedule": "gait", "trot": "gait", "stand": "gait",
+    "CommandLimits": "interface", "LegCommand": "interface", "Locomotion": "interface",
+    "VelocityCommand": "interface", "check_command": "interface",
+    "WalkOptions": "run", "WalkResult": "run", "run_walk": "run", "random_commands": "run",
+    "WorldOptions": "world", "load_walking_robot": "world", "walking_simulator": "world",
+    "OnnxPolicy": "onnx_policy", "WalkEnv": "env", "build_observation": "observation",
+}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -43,6 +43,7 @@ class WalkOptions:
     measure_after_s: float = 1.0
     video: str | None = None
     policy: str | None = None        # an ONNX file: walk with OnnxPolicy instead
+    clearance_m: float | None = None  # swing apex of the model-based walker (default: params)
 
 
 @dataclass
@@ -129,8 +130,9 @@ def _controller(robot, opt: WalkOptions):
         from .onnx_policy import OnnxPolicy
 
         return OnnxPolicy(robot, opt.policy)
+    extra = {} if opt.clearance_m is None else {"clearance_m": opt.clearance_m}
     return ModelBasedWalker(robot, options=WalkerOptions(payload_kg=opt.payload_kg,
-                                                         payload_side=opt.payload_side))
+                                                         payload_side=opt.payload_side, **extra))
 
 
 def run_walk(*, options: WalkOptions | None = None) -> WalkResult:

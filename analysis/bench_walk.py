@@ -1,0 +1,201 @@
+"""Walking goals of issue 12 and the paper's locomotion trade-off (Sec. III), measured.
+
+    PYTHONPATH=. python analysis/bench_walk.py [--quick] [--out analysis/results/walk]
+
+In one run, with the model-based controller (`calfarm_kin.locomotion.ModelBasedWalker`):
+- tracking: vx 0.3 m/s, vy 0.15 m/s, wz 0.5 rad/s, each for 10 s measured after the first
+  second; goal mean error <= 15 % of the command;
+- robustness: 60 s of random commands changing every 2 s, friction 0.4 and 1.0, with and
+  without a 0.5 kg box in the left gripper (slider out); goal no fall;
+- pushes: 0.1 s lateral pushes of 20 N (the goal) and more, while walking at 0.3 m/s;
+- real-time factor of walking with the controller in the loop (goal >= 5x), next to bare physics;
+- trade-off: the same commands on the stock Go2 (example-robot-data) and on ours: velocity error,
+  cost of transport, deepest knee flex against the arm's 8 deg knee stop, swing clearance; and
+  the swing clearance at which the knee stop would start to bind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+import numpy as np  # noqa: E402
+
+from calfarm_kin.locomotion.run import WalkOptions, random_commands, run_walk  # noqa: E402
+from calfarm_kin.locomotion.world import load_walking_robot, walking_simulator  # noqa: E402
+
+GOAL_REL_ERROR = 0.15
+GOAL_RTF = 5.0
+TRACK = {"vx": 0.3, "vy": 0.15, "wz": 0.5}
+
+
+def _walk(**kw) -> dict:
+    return run_walk(options=WalkOptions(**kw)).to_dict()
+
+
+def tracking(robot: str, duration: float) -> dict:
+    out = {}
+    for comp, val in TRACK.items():
+        r = _walk(robot=robot, duration_s=duration + 1.0, **{comp: val})
+        err = r["velocity_error"][comp]
+        out[comp] = {"command": val, "achieved": r["achieved"][comp], "mean_abs_error": err,
+                     "relative_error": err / abs(val), "fell": r["fell"],
+                     "cost_of_transport": r["cost_of_transport"],
+                     "min_knee_margin_deg": r["min_knee_margin_deg"],
+                     "foot_clearance_m": r["foot_clearance_m"],
+                     "realtime_factor": r["realtime_factor"],
+                     "cross_errors": r["velocity_error"]}
+    return out
+
+
+def random_runs(duration: float, seeds) -> list:
+    rows = []
+    for friction in (0.4, 1.0):
+        for payload in (0.0, 0.5):
+            for seed in seeds:
+                r = _walk(commands=random_commands(seed, duration), duration_s=duration,
+                          friction=friction, payload_kg=payload, seed=seed)
+                rows.append({"friction": friction, "payload_kg": payload, "seed": seed,
+                             "fell": r["fell"], "fall_time_s": r["fall_time_s"],
+                             "payload_held": r["payload_held"],
+                             "velocity_error": r["velocity_error"],
+                             "min_base_height_m": r["min_base_height_m"],
+                             "min_knee_margin_deg": r["min_knee_margin_deg"],
+                             "realtime_factor": r["realtime_factor"]})
+    return rows
+
+
+def pushes(forces) -> list:
+    rows = []
+    for f in forces:
+        for seed in (0, 1):   # the seed picks the push direction (left or right)
+            r = _walk(vx=0.3, duration_s=8.0, push_n=f, push_at_s=4.0, seed=seed)
+            rows.append({"push_n": f, "seed": seed, "fell": r["fell"],
+                         "min_base_height_m": r["min_base_height_m"]})
+    return rows
+
+
+def bare_physics_rtf(seconds: float = 5.0) -> float:
+    robot = load_walking_robot("calfarm")
+    sim = walking_simulator(robot)
+    sim.place(robot.standing_configuration())
+    n = int(seconds / sim.model.opt.timestep)
+    t0 = time.perf_counter()
+    sim.step(n)
+    return seconds / (time.perf_counter() - t0)
+
+
+def clearance_sweep(clearances, duration: float) -> list:
+    """Min knee margin of our robot walking 0.3 m/s with higher and higher swing apexes."""
+    rows = []
+    for h in clearances:
+        r = _walk(vx=0.3, duration_s=duration, clearance_m=h)
+        rows.append({"clearance_cmd_m": h, "foot_clearance_m": r["foot_clearance_m"],
+                     "min_knee_margin_deg": r["min_knee_margin_deg"], "fell": r["fell"],
+                     "cost_of_transport": r["cost_of_transport"]})
+    return rows
+
+
+def _md(res: dict) -> str:
+    g = res["goals"]
+    lines = ["# Walking benchmark (issue 12)", "",
+             f"Command: `{res['command']}`, {res['date']}. Model-based trot "
+             "(balance QP + Raibert footholds), MuJoCo, sphere feet, 4 ms physics, 50 Hz control.",
+             "", "## Goals", "", "| goal | measured | pass |", "|---|---|---|"]
+    for comp, row in res["tracking"]["calfarm"].items():
+        lines.append(f"| {comp} {row['command']} tracked within 15 % over 10 s | "
+                     f"{100 * row['relative_error']:.1f} % (achieved {row['achieved']:.3f}) | "
+                     f"{'yes' if row['relative_error'] <= GOAL_REL_ERROR and not row['fell'] else 'NO'} |")
+    for row in res["random"]:
+        held = "" if row["payload_held"] is None else f", box held: {row['payload_held']}"
+        lines.append(f"| 60 s random commands, friction {row['friction']}, payload "
+                     f"{row['payload_kg']} kg, seed {row['seed']}: no fall | fell: {row['fell']}"
+                     f"{held} | {'yes' if not row['fell'] else 'NO'} |")
+    p20 = [r for r in res["pushes"] if r["push_n"] == 20]
+    lines.append(f"| 20 N lateral push survived | falls: {sum(r['fell'] for r in p20)}/{len(p20)} "
+                 f"| {'yes' if g['push_20n'] else 'NO'} |")
+    lines.append(f"| real-time factor >= 5x | {g['realtime_factor']:.1f}x (bare physics "
+                 f"{res['bare_physics_rtf']:.1f}x) | {'yes' if g['rtf'] else 'NO'} |")
+    lines += ["", "Pushes at 0.3 m/s (0.1 s, lateral):", "",
+              "| push [N] | falls / runs |", "|---|---|"]
+    for f in sorted({r["push_n"] for r in res["pushes"]}):
+        rr = [r for r in res["pushes"] if r["push_n"] == f]
+        lines.append(f"| {f} | {sum(r['fell'] for r in rr)}/{len(rr)} |")
+    lines += ["", "## Locomotion trade-off: stock Go2 vs ours (same controller, same commands)", "",
+              "| command | robot | velocity error | cost of transport | min knee margin to the "
+              "8 deg stop [deg] | swing clearance [m] |", "|---|---|---|---|---|---|"]
+    for comp in TRACK:
+        for rb in ("stock", "calfarm"):
+            row = res["tracking"][rb][comp]
+            lines.append(f"| {comp} {row['command']} | {rb} | {row['mean_abs_error']:.4f} | "
+                         f"{row['cost_of_transport']:.2f} | {row['min_knee_margin_deg']:.1f} | "
+                         f"{row['foot_clearance_m']:.3f} |")
+    lines += ["", "Swing apex against the knee stop (ours, 0.3 m/s):", "",
+              "| commanded apex [m] | measured clearance [m] | min knee margin [deg] | fell |",
+              "|---|---|---|---|"]
+    for row in res["clearance_sweep"]:
+        lines.append(f"| {row['clearance_cmd_m']:.2f} | {row['foot_clearance_m']:.3f} | "
+                     f"{row['min_knee_margin_deg']:.1f} | {row['fell']} |")
+    lines += ["", res["verdict"], ""]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "walk"))
+    ap.add_argument("--quick", action="store_true", help="short runs (smoke test)")
+    args = ap.parse_args(argv)
+    dur = 2.0 if args.quick else 10.0
+    rdur = 6.0 if args.quick else 60.0
+    seeds = (0,) if args.quick else (0, 1)
+    t0 = time.perf_counter()
+    res = {"command": "PYTHONPATH=. python analysis/bench_walk.py" + (" --quick" * args.quick),
+           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
+    res["tracking"] = {rb: tracking(rb, dur) for rb in ("calfarm", "stock")}
+    res["random"] = random_runs(rdur, seeds)
+    res["pushes"] = pushes((20.0, 40.0, 60.0, 80.0) if not args.quick else (20.0,))
+    res["bare_physics_rtf"] = bare_physics_rtf()
+    res["clearance_sweep"] = clearance_sweep((0.07, 0.10, 0.13) if not args.quick else (0.07,),
+                                             dur)
+    rtfs = [row["realtime_factor"] for row in res["tracking"]["calfarm"].values()]
+    rtfs += [row["realtime_factor"] for row in res["random"]]
+    tr = res["tracking"]["calfarm"]
+    res["goals"] = {
+        "tracking": all(r["relative_error"] <= GOAL_REL_ERROR and not r["fell"]
+                        for r in tr.values()),
+        "random_no_fall": not any(r["fell"] for r in res["random"]),
+        "push_20n": not any(r["fell"] for r in res["pushes"] if r["push_n"] == 20.0),
+        "realtime_factor": float(np.median(rtfs)),
+        "rtf": float(np.median(rtfs)) >= GOAL_RTF,
+    }
+    st, ca = res["tracking"]["stock"], res["tracking"]["calfarm"]
+    margin_c = min(r["min_knee_margin_deg"] for r in ca.values())
+    margin_s = min(r["min_knee_margin_deg"] for r in st.values())
+    res["verdict"] = (
+        f"Knee stop: walking uses at most the front calf angle that leaves {margin_c:.1f} deg to "
+        f"the 8 deg stop on ours ({margin_s:.1f} deg on the stock Go2, measured against the same "
+        "angle); swing clearance "
+        f"{np.mean([r['foot_clearance_m'] for r in ca.values()]):.3f} m vs "
+        f"{np.mean([r['foot_clearance_m'] for r in st.values()]):.3f} m; cost of transport "
+        f"{np.mean([r['cost_of_transport'] for r in ca.values()]):.2f} vs "
+        f"{np.mean([r['cost_of_transport'] for r in st.values()]):.2f} (ours vs stock, mean of "
+        "the three commands). The paper's claim that the stop leaves walking unaffected holds "
+        f"if the margin stays > 0: {'CONFIRMED' if margin_c > 0 else 'REFUTED'} for this gait.")
+    res["wall_time_s"] = time.perf_counter() - t0
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.with_suffix(".json").write_text(json.dumps(res, indent=2) + "\n")
+    out.with_suffix(".md").write_text(_md(res))
+    print(_md(res))
+    return 0 if all(v for k, v in res["goals"].items() if isinstance(v, bool)) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

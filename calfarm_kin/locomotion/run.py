@@ -15,6 +15,7 @@ from .controller import ModelBasedWalker, WalkerOptions
 from .interface import check_command
 from .legs import nominal_stance
 from .metrics import WalkMetrics
+from .params import loco_param
 from .world import (ROBOT_KINDS, WorldOptions, grasp_payload, load_walking_robot,
                     payload_offset, walking_simulator)
 
@@ -149,9 +150,11 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
     for step in schedule:       # NaN / non-numbers raise here, before anything runs
         check_command(step["vx"], step["vy"], step["wz"])
     robot = load_walking_robot(opt.robot)
+    # a policy runs on the physics rate it was trained at (paper: 200 Hz)
+    world = {"timestep_s": 1.0 / loco_param("policy_physics_hz")} if opt.policy else {}
     sim = walking_simulator(robot, options=WorldOptions(
         sphere_feet=opt.sphere_feet, friction=opt.friction, payload_kg=opt.payload_kg,
-        payload_side=opt.payload_side))
+        payload_side=opt.payload_side, **world))
     rng = np.random.default_rng(opt.seed)
     if opt.payload_kg > 0:
         q_hold = grasp_payload(sim, opt.payload_side)

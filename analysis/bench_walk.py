@@ -110,9 +110,10 @@ def _md(res: dict) -> str:
              "(balance QP + Raibert footholds), MuJoCo, sphere feet, 4 ms physics, 50 Hz control.",
              "", "## Goals", "", "| goal | measured | pass |", "|---|---|---|"]
     for comp, row in res["tracking"]["calfarm"].items():
+        ok = row["relative_error"] <= GOAL_REL_ERROR and not row["fell"]
         lines.append(f"| {comp} {row['command']} tracked within 15 % over 10 s | "
                      f"{100 * row['relative_error']:.1f} % (achieved {row['achieved']:.3f}) | "
-                     f"{'yes' if row['relative_error'] <= GOAL_REL_ERROR and not row['fell'] else 'NO'} |")
+                     f"{'yes' if ok else 'NO'} |")
     for row in res["random"]:
         held = "" if row["payload_held"] is None else f", box held: {row['payload_held']}"
         lines.append(f"| 60 s random commands, friction {row['friction']}, payload "

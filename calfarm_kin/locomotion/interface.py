@@ -64,7 +64,8 @@ def check_command(vx, vy, wz, *, limits: CommandLimits | None = None) -> Velocit
     lim = limits.as_array()
     out = np.clip(vals, -lim, lim)
     clipped = tuple(f"{n}: {v:g} -> {o:g} (limit +-{li:g})"
-                    for n, v, o, li in zip(("vx", "vy", "wz"), vals, out, lim) if v != o)
+                    for n, v, o, li in zip(("vx", "vy", "wz"), vals, out, lim, strict=True)
+                    if v != o)
     return VelocityCommand(float(out[0]), float(out[1]), float(out[2]),
                            requested=tuple(vals), clipped=clipped)
 

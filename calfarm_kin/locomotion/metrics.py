@@ -98,8 +98,8 @@ class WalkMetrics:
         work = self.mass_kg * 9.81 * self.distance_m
         margin = math.degrees(self.deepest_calf - self.knee_stop) if self.body_v else math.nan
         return {
-            "achieved": dict(zip(("vx", "vy", "wz"), map(float, ach))),
-            "velocity_error": dict(zip(("vx", "vy", "wz"), map(float, err))),
+            "achieved": dict(zip(("vx", "vy", "wz"), map(float, ach), strict=True)),
+            "velocity_error": dict(zip(("vx", "vy", "wz"), map(float, err), strict=True)),
             "min_base_height_m": float(self.min_height) if self.body_v else math.nan,
             "min_knee_margin_deg": float(margin),
             "deepest_front_calf_rad": float(self.deepest_calf) if self.body_v else math.nan,

@@ -33,7 +33,7 @@ def mlp_onnx(weights, biases, path, *, activation: str = "Elu") -> Path:
         raise CalfarmError("weights and biases must be non-empty lists of equal length")
     nodes, inits = [], []
     x = "obs"
-    for i, (w, b) in enumerate(zip(weights, biases)):
+    for i, (w, b) in enumerate(zip(weights, biases, strict=True)):
         w, b = np.asarray(w, np.float32), np.asarray(b, np.float32)
         inits += [numpy_helper.from_array(w, f"W{i}"), numpy_helper.from_array(b, f"B{i}")]
         y = "action" if i == len(weights) - 1 else f"h{i}"

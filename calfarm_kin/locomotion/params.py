@@ -77,7 +77,8 @@ def loco_param(name: str) -> float:
     try:
         return _BY_NAME[name].value
     except KeyError:
-        raise KeyError(f"unknown locomotion parameter {name!r}; known: {sorted(_BY_NAME)}") from None
+        known = sorted(_BY_NAME)
+        raise KeyError(f"unknown locomotion parameter {name!r}; known: {known}") from None
 
 
 def loco_parameter_table() -> list[dict]:

@@ -16,8 +16,14 @@ from .interface import check_command
 from .legs import nominal_stance
 from .metrics import WalkMetrics
 from .params import loco_param
-from .world import (ROBOT_KINDS, WorldOptions, grasp_payload, load_walking_robot,
-                    payload_offset, walking_simulator)
+from .world import (
+    ROBOT_KINDS,
+    WorldOptions,
+    grasp_payload,
+    load_walking_robot,
+    payload_offset,
+    walking_simulator,
+)
 
 __all__ = ["WalkOptions", "WalkResult", "run_walk", "random_commands", "load_commands"]
 

@@ -24,7 +24,8 @@ __all__ = ["ROBOT_KINDS", "WorldOptions", "load_walking_robot", "walking_simulat
 
 ROBOT_KINDS = ("calfarm", "stock")
 PAYLOAD_BODY = "payload"
-CARRY_ARM_Q = (0.04, 0.0, 0.0)   # carry pose: slider 4 cm out (pinch ~9 cm above the floor), level, fwd
+# carry pose (q1, q2, q3): slider 4 cm out (pinch ~9 cm above the floor), level, forward
+CARRY_ARM_Q = (0.04, 0.0, 0.0)
 
 
 @dataclass(frozen=True)

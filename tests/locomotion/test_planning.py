@@ -69,7 +69,7 @@ def test_balance_forces_carry_the_weight_within_the_cone():
     res = balance_qp(FEET, [True] * 4, [0, 0, mg, 0, 0, 0], mu=0.4)
     assert res.solved
     assert res.forces_n.sum(axis=0) == pytest.approx([0, 0, mg], abs=1e-3)
-    moment = sum(np.cross(r, f) for r, f in zip(FEET, res.forces_n))
+    moment = sum(np.cross(r, f) for r, f in zip(FEET, res.forces_n, strict=True))
     assert np.allclose(moment, 0, atol=1e-3)
     f = res.forces_n
     assert np.all(np.abs(f[:, :2]) <= 0.4 * f[:, 2:3] + 1e-6)
@@ -86,8 +86,8 @@ def test_balance_swing_feet_carry_nothing_and_cone_limits_shear():
     a = wrench_matrix(FEET)
     ff = np.random.default_rng(0).normal(size=12)
     fr = ff.reshape(4, 3)
-    assert np.allclose(a @ ff, np.concatenate([fr.sum(0),
-                                               sum(np.cross(r, x) for r, x in zip(FEET, fr))]))
+    moments = sum(np.cross(r, x) for r, x in zip(FEET, fr, strict=True))
+    assert np.allclose(a @ ff, np.concatenate([fr.sum(0), moments]))
 
 
 def test_commands_checked_and_clipped():

@@ -77,6 +77,7 @@ class LegCommand:
     q_target: np.ndarray
     tau_ff: np.ndarray
     contact_plan: np.ndarray    # (4,) bools: which feet the controller plans in stance (FL..RR)
+    interpolate: bool = True    # the low-level loop may ramp from the previous command to this
 
 
 class Locomotion(Protocol):

@@ -104,4 +104,4 @@ class OnnxPolicy:
         q_target = self.q_hold.copy()
         q_target[self.legs.q_idx.ravel()] = self.q_nom_legs + self.scale * a
         return LegCommand(q_target=q_target, tau_ff=np.zeros(self.robot.model.nv),
-                          contact_plan=np.ones(4, bool))
+                          contact_plan=np.ones(4, bool), interpolate=False)

@@ -12,6 +12,7 @@ import numpy as np
 
 from ..errors import CalfarmError
 from .controller import ModelBasedWalker, WalkerOptions
+from .gait import trot
 from .interface import check_command
 from .legs import nominal_stance
 from .metrics import WalkMetrics
@@ -51,6 +52,7 @@ class WalkOptions:
     video: str | None = None
     policy: str | None = None        # an ONNX file: walk with OnnxPolicy instead
     clearance_m: float | None = None  # swing apex of the model-based walker (default: params)
+    gait_period_s: float | None = None  # trot cycle of the model-based walker (default: params)
 
 
 @dataclass
@@ -138,6 +140,8 @@ def _controller(robot, opt: WalkOptions):
 
         return OnnxPolicy(robot, opt.policy)
     extra = {} if opt.clearance_m is None else {"clearance_m": opt.clearance_m}
+    if opt.gait_period_s is not None:
+        extra["gait"] = trot(period_s=opt.gait_period_s)
     return ModelBasedWalker(robot, options=WalkerOptions(payload_kg=opt.payload_kg,
                                                          payload_side=opt.payload_side, **extra))
 
@@ -192,6 +196,7 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
     wall0 = time.perf_counter()
     t_video = 0.0
     fell_at = None
+    ramp = _Ramp(sim)
     for _ in range(n_ticks):
         t_rel = sim.time_s - t0
         step = _command_at(schedule, t_rel)
@@ -201,8 +206,9 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
             if msg not in clipped:
                 clipped.append(msg)
         out = ctrl.step(sim)
-        sim.command(out.q_target, out.tau_ff)
-        for _ in range(n_sub):
+        ramp.set(out)
+        for j in range(n_sub):
+            ramp.apply((j + 1) / n_sub)
             pushing = opt.push_n and opt.push_at_s <= t_rel < opt.push_at_s + opt.push_duration_s
             _apply_push(sim, push_sign * opt.push_n if pushing else 0.0)
             sim.step()
@@ -249,6 +255,35 @@ def _radius(ctrl, robot) -> float:
     from .legs import foot_radius_m
 
     return foot_radius_m(robot)
+
+
+class _Ramp:
+    """The low-level loop: ramps each 50 Hz command over the physics steps of its tick.
+
+    Stepping targets and torques every 20 ms jerks the light legs (up to 6 g at the gripper);
+    the controller's targets are for the end of the tick, so a linear ramp from the previous
+    command is what a faster joint loop (Go2's runs at 500 Hz+) would track.
+    """
+
+    def __init__(self, sim):
+        self.sim = sim
+        self.c0 = self.c1 = self.f0 = self.f1 = None
+        self.ramped = self.started = False
+
+    def set(self, out) -> None:
+        d = self.sim.data
+        self.c0, self.f0 = d.ctrl.copy(), d.qfrc_applied.copy()
+        self.sim.command(out.q_target, out.tau_ff)     # MuJoCo-side arrays, converted once
+        self.c1, self.f1 = d.ctrl.copy(), d.qfrc_applied.copy()
+        self.ramped = out.interpolate and self.started   # the first command is applied as is
+        self.started = True
+
+    def apply(self, alpha: float) -> None:
+        if not self.ramped:
+            return
+        d = self.sim.data
+        d.ctrl[:] = self.c0 + alpha * (self.c1 - self.c0)
+        d.qfrc_applied[:] = self.f0 + alpha * (self.f1 - self.f0)
 
 
 def _apply_push(sim, force_n: float) -> None:

@@ -119,6 +119,10 @@ def _md(res: dict) -> str:
         lines.append(f"| 60 s random commands, friction {row['friction']}, payload "
                      f"{row['payload_kg']} kg, seed {row['seed']}: no fall | fell: {row['fell']}"
                      f"{held} | {'yes' if not row['fell'] else 'NO'} |")
+    carried = [r for r in res["random"] if r["payload_kg"] > 0]
+    lines.append(f"| the 0.5 kg box stays in the gripper | held in "
+                 f"{sum(bool(r['payload_held']) for r in carried)}/{len(carried)} runs | "
+                 f"{'yes' if g['payload_held'] else 'NO'} |")
     p20 = [r for r in res["pushes"] if r["push_n"] == 20]
     lines.append(f"| 20 N lateral push survived | falls: {sum(r['fell'] for r in p20)}/{len(p20)} "
                  f"| {'yes' if g['push_20n'] else 'NO'} |")
@@ -144,7 +148,12 @@ def _md(res: dict) -> str:
     for row in res["clearance_sweep"]:
         lines.append(f"| {row['clearance_cmd_m']:.2f} | {row['foot_clearance_m']:.3f} | "
                      f"{row['min_knee_margin_deg']:.1f} | {row['fell']} |")
-    lines += ["", res["verdict"], ""]
+    lines += ["", res["verdict"], "",
+              "Definitions: velocity error = mean over gait cycles (after the first second) of "
+              "|cycle-mean body velocity - command|; cost of transport = sum over leg joints of "
+              "|tau * qdot| dt (no regeneration) / (m g distance); knee margin = deepest front "
+              "calf angle minus the knee stop (stock fold limit + 8 deg), the same angle for both "
+              "robots; clearance = mean swing apex of the foot sphere's lowest point.", ""]
     return "\n".join(lines)
 
 
@@ -161,7 +170,7 @@ def main(argv=None) -> int:
            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
     res["tracking"] = {rb: tracking(rb, dur) for rb in ("calfarm", "stock")}
     res["random"] = random_runs(rdur, seeds)
-    res["pushes"] = pushes((20.0, 40.0, 60.0, 80.0) if not args.quick else (20.0,))
+    res["pushes"] = pushes((20.0, 40.0, 80.0, 120.0, 160.0) if not args.quick else (20.0,))
     res["bare_physics_rtf"] = bare_physics_rtf()
     res["clearance_sweep"] = clearance_sweep((0.07, 0.10, 0.13) if not args.quick else (0.07,),
                                              dur)
@@ -172,6 +181,8 @@ def main(argv=None) -> int:
         "tracking": all(r["relative_error"] <= GOAL_REL_ERROR and not r["fell"]
                         for r in tr.values()),
         "random_no_fall": not any(r["fell"] for r in res["random"]),
+        "payload_held": all(bool(r["payload_held"]) for r in res["random"]
+                            if r["payload_kg"] > 0),
         "push_20n": not any(r["fell"] for r in res["pushes"] if r["push_n"] == 20.0),
         "realtime_factor": float(np.median(rtfs)),
         "rtf": float(np.median(rtfs)) >= GOAL_RTF,

@@ -7,8 +7,8 @@ import pinocchio as pin
 import pytest
 
 from calfarm_kin import ik
-from calfarm_kin.kinematics.scalar import _ScalarChain
 from calfarm_kin.kinematics import arm_chain
+from calfarm_kin.kinematics.scalar import _ScalarChain
 
 SIDES = ["left", "right"]
 

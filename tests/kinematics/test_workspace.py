@@ -8,10 +8,9 @@ import pytest
 
 import calfarm_kin as ck
 from calfarm_kin import kinematics as ws
-from calfarm_kin.model import geometry_vertices
 from calfarm_kin.cli import main
-from calfarm_kin.model import CollisionChecker
 from calfarm_kin.kinematics import arm_chain
+from calfarm_kin.model import CollisionChecker, geometry_vertices
 
 
 def _pinocchio_pinch(robot, side, q_base, arm_q):

@@ -10,8 +10,7 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from calfarm_kin.perception import detect_markers
-from calfarm_kin.skills import fixed_placements, marker_world_positions
-from calfarm_kin.skills import TaskConfig, TaskScene
+from calfarm_kin.skills import TaskConfig, TaskScene, fixed_placements, marker_world_positions
 
 
 @pytest.fixture(scope="module")

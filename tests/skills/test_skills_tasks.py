@@ -11,9 +11,17 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from calfarm_kin.cli import main  # noqa: E402
-from calfarm_kin.skills import Placement, fixed_placements, placement_reachable, random_placement
-from calfarm_kin.skills import DONE, FAILED, RECOVER
-from calfarm_kin.skills import TaskConfig, run_task
+from calfarm_kin.skills import (
+    DONE,
+    FAILED,
+    RECOVER,
+    Placement,
+    TaskConfig,
+    fixed_placements,
+    placement_reachable,
+    random_placement,
+    run_task,
+)
 
 GRASP_ORDER = ["Search", "Approach", "Pre-align", "Extend", "Servo", "Close", "Lift-test", DONE]
 

@@ -94,6 +94,26 @@ PARAMETERS: tuple[Param, ...] = (
     Param("finger_x_m", 0.012, "m", "design: finger 12 mm deep"),
     Param("finger_y_m", 0.006, "m", "design: finger 6 mm thick"),
     Param("finger_z_m", 0.045, "m", "design: finger 45 mm long"),
+    # --- task geometry and motion timings of the skills (calfarm_kin.skills)
+    Param("grip_close_s", 0.5, "s",
+          "design: Close waits this long for the fingers (0.4 s full travel at 0.05 m/s) to stop"),
+    Param("raise_duration_s", 1.2, "s",
+          "design: Lift-test / Dual-lift raise the pinch points over this time (smoothstep)"),
+    Param("recover_rise_m", 0.05, "m",
+          "design: Recover lifts the open gripper this far before folding to the hold pose"),
+    Param("handover_transfer_x_m", 0.215, "m",
+          "design: handover transfer pose, object centre on the centreline this far ahead of "
+          "the base, where both arms' workspaces overlap"),
+    Param("handover_transfer_z_m", 0.12, "m",
+          "design: handover transfer pose, object centre this high above the floor"),
+    Param("handover_carry_s", 1.5, "s",
+          "design: Set-down carries the object to the transfer pose, and Place to its side, "
+          "over this time (smoothstep)"),
+    Param("handover_place_dy_m", 0.06, "m",
+          "design: Place moves the object this far to the right arm's side before releasing it"),
+    Param("handover_place_clearance_m", 0.008, "m",
+          "design: Place lowers the pinch point to this height above the marker's floor rest, "
+          "then opens"),
 )
 
 _BY_NAME = {p.name: p for p in PARAMETERS}

@@ -7,7 +7,7 @@ from calfarm_kin.sim.hold_load import (
     hold_load_simulator,
     run_hold_load,
 )
-from calfarm_kin.sim.loop import sync_viewer
+from calfarm_kin.sim.loop import ControlLoop, rate_limit, sync_viewer
 from calfarm_kin.sim.mjcf import (
     CONTROL_HZ,
     FLOOR,
@@ -90,6 +90,8 @@ __all__ = [
     "hold_configuration",
     "VideoRecorder",
     "sync_viewer",
+    "rate_limit",
+    "ControlLoop",
     "TrackFn",
     "ReachTarget",
     "reach_targets",

@@ -1,8 +1,14 @@
-"""The one control loop: 50 Hz commands over physics steps, optional viewer and video."""
+"""The one control loop: 50 Hz commands over physics steps, optional viewer and video.
+
+`ControlLoop` is what the sim scenarios and the skills' tasks both tick: an optional `control`
+callback sets the actuator targets before each tick's physics steps (the tasks' rate-limited arm
+and gripper commands), then come the stance monitor, the video frame and the viewer sync.
+"""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import numpy as np
 
@@ -11,7 +17,7 @@ from calfarm_kin.sim.monitor import StanceMonitor
 from calfarm_kin.sim.simulator import Simulator
 from calfarm_kin.sim.video import VideoRecorder
 
-__all__ = ['sync_viewer']
+__all__ = ['sync_viewer', 'rate_limit', 'ControlLoop']
 
 
 def sync_viewer(viewer, sim_time_s: float, wall0_s: float) -> None:
@@ -22,11 +28,24 @@ def sync_viewer(viewer, sim_time_s: float, wall0_s: float) -> None:
         time.sleep(lag)
 
 
-class _Loop:
-    """Steps the simulator at the control rate with optional video / viewer and time accounting."""
+def rate_limit(prev, new, max_delta):
+    """`new` approached from `prev` by at most `max_delta` per component (one control tick)."""
+    return prev + np.clip(new - prev, -max_delta, max_delta)
 
-    def __init__(self, sim: Simulator, video=None, viewer: bool = False):
+
+class ControlLoop:
+    """Steps the simulator at the control rate with optional video / viewer and time accounting.
+
+    `control()` (optional) is called at the start of every tick to command the actuators; a loop
+    without it steps whatever targets were last commanded. Use as a context manager (or call
+    `close()`) so the video file and the viewer window are closed.
+    """
+
+    def __init__(self, sim: Simulator, video=None, viewer: bool = False, *,
+                 control: Callable[[], None] | None = None):
         self.sim = sim
+        self.control = control
+        self.dt_s = 1.0 / CONTROL_HZ
         self.steps_per_tick = int(round(1.0 / (CONTROL_HZ * sim.model.opt.timestep)))
         self.video = VideoRecorder(sim, video) if video else None
         self.viewer = None
@@ -36,8 +55,11 @@ class _Loop:
             self.viewer = mujoco.viewer.launch_passive(sim.model, sim.data)
         self.t_physics = self.t_render = 0.0
         self.monitor: StanceMonitor | None = None
+        self._wall0 = time.perf_counter()
 
     def tick(self) -> None:
+        if self.control is not None:
+            self.control()
         t0 = time.perf_counter()
         self.sim.step(self.steps_per_tick)
         self.t_physics += time.perf_counter() - t0
@@ -65,16 +87,17 @@ class _Loop:
                 return
             self.tick()
 
+    def close(self) -> None:
+        if self.video is not None:
+            self.video.close()
+            self.video = None
+        if self.viewer is not None:
+            self.viewer.close()
+            self.viewer = None
+
     def __enter__(self):
         self._wall0 = time.perf_counter()
         return self
 
     def __exit__(self, *exc):
-        if self.video is not None:
-            self.video.close()
-        if self.viewer is not None:
-            self.viewer.close()
-
-
-def _rate_limit(prev: np.ndarray, new: np.ndarray, max_delta: np.ndarray) -> np.ndarray:
-    return prev + np.clip(new - prev, -max_delta, max_delta)
+        self.close()

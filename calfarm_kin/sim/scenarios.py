@@ -11,7 +11,7 @@ import numpy as np
 from calfarm_kin.design import SIDES, param, side_prefix
 from calfarm_kin.kinematics.chain import ArmChain, arm_chain
 from calfarm_kin.model.robot import Robot
-from calfarm_kin.sim.loop import _Loop, _rate_limit
+from calfarm_kin.sim.loop import ControlLoop, rate_limit
 from calfarm_kin.sim.mjcf import CONTROL_HZ
 from calfarm_kin.sim.simulator import Simulator
 
@@ -106,7 +106,7 @@ class ScenarioResult:
         return asdict(self)
 
 
-def _result(name: str, loop: _Loop, wall_s: float, sim_s: float, t_ik: float = 0.0,
+def _result(name: str, loop: ControlLoop, wall_s: float, sim_s: float, t_ik: float = 0.0,
             errors: dict | None = None) -> ScenarioResult:
     rep = loop.monitor.report(sim_s)
     return ScenarioResult(
@@ -129,7 +129,7 @@ def run_stand(robot: Robot, *, duration_s: float = 10.0, settle_s: float = 1.0,
     q0 = q.copy()
     q0[2] += lift_m
     wall0 = time.perf_counter()
-    with _Loop(sim, video, viewer) as loop:
+    with ControlLoop(sim, video, viewer) as loop:
         sim.place(q0, q)
         loop.settle(settle_s)
         loop.run(duration_s)
@@ -176,7 +176,7 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
     errors: dict[str, float] = {}
     t_ik = 0.0
     wall0 = time.perf_counter()
-    with _Loop(sim, video, viewer) as loop:
+    with ControlLoop(sim, video, viewer) as loop:
         sim.place(q_stand)
         loop.settle(settle_s)
         for goal in schedule:
@@ -189,7 +189,7 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
                 q_ik[arm_qi] = q_cmd[arm_qi]     # measured base and legs, commanded arms
                 for side, tgt in goal.items():
                     q_ik = track(robot, q_ik, tgt.point_m, side)
-                q_cmd[arm_qi] = _rate_limit(q_cmd[arm_qi], q_ik[arm_qi], max_delta)
+                q_cmd[arm_qi] = rate_limit(q_cmd[arm_qi], q_ik[arm_qi], max_delta)
                 t_ik += time.perf_counter() - t0
                 sim.command(q_cmd)
                 loop.tick()

@@ -6,15 +6,18 @@ test, a timeout and an optional loss test (e.g. "the marker is not seen"). When 
 the runner moves to the next one (or to the phase its success names); on a timeout or a loss it
 enters the skill's Recover phase, which decides where to resume, until the retry budget is spent.
 Every transition is logged with its time and reason, so a run can be read back afterwards.
-The runner knows nothing about robots: phases close over whatever world they act on.
+The runner knows nothing about robots. A phase is a `BasePhase` subclass that keeps its own state
+on the instance (the tasks' phases in `calfarm_kin.skills.phases`), or a `Phase` built from
+callables (quick toy phases, as in the tests).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
-__all__ = ['DONE', 'FAILED', 'RECOVER', 'PHASE_NAMES', 'Action', 'Test', 'Phase', 'Skill', 'Transition', 'SkillRunner']
+__all__ = ['DONE', 'FAILED', 'RECOVER', 'PHASE_NAMES', 'Action', 'Test', 'BasePhase', 'Phase',
+           'Skill', 'Transition', 'SkillRunner']
 
 
 DONE = "Done"
@@ -37,6 +40,49 @@ Action = Callable[[float], None]        # called with the time since the phase w
 Test = Callable[[float], bool]
 
 
+def _check_phase(p: BasePhase) -> None:
+    if not p.name or not isinstance(p.name, str):
+        raise ValueError(f"phase name must be a non-empty string, got {p.name!r}")
+    if p.name == FAILED:
+        raise ValueError(f"{FAILED!r} is the runner's terminal state, not a phase name")
+    if not (p.timeout_s > 0.0):  # also rejects NaN; math.inf means "no timeout"
+        raise ValueError(f"phase {p.name!r}: timeout_s must be a positive number of "
+                         f"seconds (math.inf for none), got {p.timeout_s!r}")
+
+
+class BasePhase:
+    """One named state: what to do on entry, every tick and on exit, and when it is over.
+
+    Subclass it and override the hooks; every hook gets the time since the phase was entered
+    [s]. `success(t)` is the phase's explicit success test; `lost(t)` (vision loss) and
+    `timeout_s` send the runner to Recover. `next` names the phase after success (default: the
+    next in the skill's list). For the Recover phase, `success` means "resume" and `resume()`
+    names where (None: the skill's first phase).
+    """
+
+    name: str
+    timeout_s: float
+    next: str | None = None
+
+    def on_enter(self, t: float) -> None:
+        return None
+
+    def on_tick(self, t: float) -> None:
+        return None
+
+    def on_exit(self, t: float) -> None:
+        return None
+
+    def success(self, t: float) -> bool:
+        return False
+
+    def lost(self, t: float) -> bool:
+        return False
+
+    def resume(self) -> str | None:
+        return None
+
+
 def _never(_t: float) -> bool:
     return False
 
@@ -46,17 +92,12 @@ def _nothing(_t: float) -> None:
 
 
 @dataclass
-class Phase:
-    """One named state: what to do on entry, every tick and on exit, and when it is over.
+class Phase(BasePhase):
+    """A phase built from callables: `success(t)`, `on_tick(t)`, ... and `resume_to()` (Recover)."""
 
-    `success(t)` is the phase's explicit success test; `lost(t)` (vision loss) and `timeout_s`
-    send the runner to Recover. `next` names the phase after success (default: the next in the
-    skill's list). For the Recover phase, `success` means "resume" and `resume_to()` says where.
-    """
-
-    name: str
-    success: Test
-    timeout_s: float
+    name: str = field()             # field(): no default inherited from BasePhase's hooks
+    success: Test = field()
+    timeout_s: float = field()
     on_tick: Action = _nothing
     on_enter: Action = _nothing
     on_exit: Action = _nothing
@@ -65,34 +106,35 @@ class Phase:
     resume_to: Callable[[], str] | None = None
 
     def __post_init__(self):
-        if not self.name or not isinstance(self.name, str):
-            raise ValueError(f"phase name must be a non-empty string, got {self.name!r}")
-        if self.name == FAILED:
-            raise ValueError(f"{FAILED!r} is the runner's terminal state, not a phase name")
-        if not (self.timeout_s > 0.0):  # also rejects NaN; math.inf means "no timeout"
-            raise ValueError(f"phase {self.name!r}: timeout_s must be a positive number of "
-                             f"seconds (math.inf for none), got {self.timeout_s!r}")
+        _check_phase(self)
+
+    def resume(self) -> str | None:
+        return self.resume_to() if self.resume_to is not None else None
 
 
 @dataclass
 class Skill:
-    """A named sequence of phases ending in Done, with an optional Recover phase and retry budget."""
+    """A named sequence of phases ending in Done, an optional Recover phase and a retry budget."""
 
     name: str
-    phases: list[Phase]
-    recover: Phase | None = None
+    phases: list[BasePhase]
+    recover: BasePhase | None = None
     max_recoveries: int = 2
 
     def __post_init__(self):
+        for p in self.phases + ([self.recover] if self.recover is not None else []):
+            _check_phase(p)
         names = [p.name for p in self.phases]
         if not names:
             raise ValueError(f"skill {self.name!r} has no phases")
         if len(set(names)) != len(names):
             raise ValueError(f"skill {self.name!r}: duplicate phase names in {names}")
         if names[-1] != DONE:
-            raise ValueError(f"skill {self.name!r}: the last phase must be {DONE!r}, got {names[-1]!r}")
+            raise ValueError(f"skill {self.name!r}: the last phase must be {DONE!r}, "
+                             f"got {names[-1]!r}")
         if RECOVER in names:
-            raise ValueError(f"skill {self.name!r}: pass the Recover phase as `recover=`, not in the list")
+            raise ValueError(f"skill {self.name!r}: pass the Recover phase as `recover=`, "
+                             f"not in the list")
         if self.recover is not None and self.recover.name != RECOVER:
             raise ValueError(f"skill {self.name!r}: recover phase must be named {RECOVER!r}")
         for p in self.phases:
@@ -102,7 +144,7 @@ class Skill:
         if self.max_recoveries < 0:
             raise ValueError(f"max_recoveries must be >= 0, got {self.max_recoveries}")
 
-    def phase(self, name: str) -> Phase:
+    def phase(self, name: str) -> BasePhase:
         if self.recover is not None and name == RECOVER:
             return self.recover
         for p in self.phases:
@@ -111,7 +153,7 @@ class Skill:
         raise ValueError(f"skill {self.name!r} has no phase {name!r}; "
                          f"known: {[p.name for p in self.phases]}")
 
-    def after(self, phase: Phase) -> str:
+    def after(self, phase: BasePhase) -> str:
         if phase.next is not None:
             return phase.next
         names = [p.name for p in self.phases]
@@ -174,7 +216,7 @@ class SkillRunner:
             raise RuntimeError(f"skill {self.skill.name!r} already started")
         self._enter(t, self.skill.phases[0].name, "start")
 
-    def _fail_or_recover(self, t: float, phase: Phase, why: str) -> None:
+    def _fail_or_recover(self, t: float, phase: BasePhase, why: str) -> None:
         self._failed_phase = phase.name
         if phase.name == RECOVER or self.skill.recover is None \
                 or self.recoveries >= self.skill.max_recoveries:
@@ -198,7 +240,7 @@ class SkillRunner:
             if phase.name == DONE:
                 return self.state
             if phase.name == RECOVER:
-                dst = phase.resume_to() if phase.resume_to is not None else self.skill.phases[0].name
+                dst = phase.resume() or self.skill.phases[0].name
                 self._enter(t, self.skill.phase(dst).name, f"resume after {self._failed_phase}")
             else:
                 self._enter(t, self.skill.after(phase), f"{phase.name} succeeded")

@@ -1,34 +1,35 @@
-"""The single-arm ground grasp."""
+"""The single-arm ground grasp: the arm on the object's side grasps its marker and lifts it."""
 
 from __future__ import annotations
 
-from calfarm_kin.skills.fsm import Skill
-from calfarm_kin.skills.phases import (
-    _close,
-    _done,
-    _extend,
-    _raise,
-    _reachable,
-    _recover,
-    _search,
-    _servo,
-)
+import numpy as np
+
+from calfarm_kin.skills.fsm import Skill, SkillRunner
+from calfarm_kin.skills.phases import Close, Done, Extend, Raise, Reach, Recover, Search, Servo
+from calfarm_kin.skills.scene import Placement
 from calfarm_kin.skills.world import _World
 
-__all__ = []
+__all__ = ['grasp_side', 'grasp_skill', 'judge']
 
 
-def _grasp_skill(w: _World, side: str) -> Skill:
-    plan, rest = {}, {}
+def grasp_side(placement: Placement) -> str:
+    """The arm on the object's side of the centreline (left at y = 0)."""
+    return "left" if placement.y_m >= 0.0 else "right"
+
+
+def grasp_skill(w: _World, side: str) -> Skill:
+    """Search, Approach, Pre-align, Extend, Servo, Close, Lift-test, Done with `side`'s arm."""
+    cfg = w.cfg
     sm = [(side, 0)]
-    phases = [
-        _search(w),
-        _reachable(w, sm, 0.0, "Approach", plan),
-        _reachable(w, sm, w.cfg.pregrasp_height_m, "Pre-align", plan),
-        _extend(w, sm, plan),
-        _servo(w, sm),
-        _close(w, [side], rest),
-        _raise(w, sm, rest, "Lift-test", w.cfg.lift_height_m),
-        _done(w),
-    ]
-    return Skill("grasp", phases, recover=_recover(w, [side]), max_recoveries=w.cfg.max_recoveries)
+    prealign = Reach(w, sm, cfg.pregrasp_height_m, "Pre-align")
+    close = Close(w, [side])
+    phases = [Search(w), Reach(w, sm, 0.0, "Approach"), prealign, Extend(w, sm, prealign),
+              Servo(w, sm), close, Raise(w, sm, close, "Lift-test", cfg.lift_height_m), Done(w)]
+    return Skill("grasp", phases, recover=Recover(w, [side]), max_recoveries=cfg.max_recoveries)
+
+
+def judge(w: _World, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
+          ) -> tuple[bool, float, dict]:
+    """Ground truth: the object is at least delta_lift up now and the skill reached Done."""
+    lift = w.object_height_m()
+    return runner.succeeded and lift >= w.cfg.lift_delta_m, lift, {}

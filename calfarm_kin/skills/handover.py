@@ -1,153 +1,217 @@
-"""The handover from the left gripper to the right."""
+"""The handover from the left gripper to the right.
+
+The left arm grasps the object by its left marker and lifts it (the grasp phases), carries it to
+the frontal centreline (Set-down: the transfer pose, where both arms reach), the right arm
+re-grasps it by its right marker, the left lets go and folds away while the right holds it up
+alone (Re-grasp), and the right arm sets it down on its own side (Place, not in the paper's
+Table II).
+"""
 
 from __future__ import annotations
+
+from enum import IntEnum
 
 import numpy as np
 
 from calfarm_kin.design import SIDES, param
-from calfarm_kin.skills.fsm import Phase, Skill
+from calfarm_kin.skills.fsm import Skill, SkillRunner
 from calfarm_kin.skills.phases import (
-    _close,
-    _done,
-    _extend,
-    _raise,
-    _reachable,
-    _recover,
-    _search,
-    _servo,
+    Close,
+    Done,
+    Extend,
+    Raise,
+    Reach,
+    Recover,
+    Search,
+    Servo,
+    WorldPhase,
 )
 from calfarm_kin.skills.world import _smoothstep, _World
 
-__all__ = []
+__all__ = ['SetDown', 'ReGrasp', 'Place', 'handover_skill', 'judge']
 
 
-def _handover_skill(w: _World, report: dict) -> Skill:
-    """Left grasps the object by its left marker and lifts it, carries it to the frontal
-    centreline (Set-down: the transfer pose), the right arm re-grasps it by its right marker, the
-    left lets go and folds away while the right holds it up alone (Re-grasp), and the right arm
-    sets it down on its own side (Place, not in the paper's Table II)."""
-    cfg = w.cfg
-    plan, rest = {}, {}
-    left = [("left", 0)]
-    # the transfer pose: object centre on the centreline at x = 0.215 m, 0.12 m up, where both
-    # arms reach (their workspaces overlap there)
-    transfer_x, transfer_z = 0.215, 0.12
+class SetDown(WorldPhase):
+    """Carry the object in the left gripper so that its centre is on the centreline at the
+    transfer pose; `floor_z` keeps the height its left marker first rested at."""
 
-    # Set-down: carry the object so that its centre is on the centreline, at transfer height
-    carry = {}
+    def __init__(self, w: _World, close: Close, tol_m: float = 0.015):
+        super().__init__(w, "Set-down", 3.0)
+        self.close, self.tol_m = close, tol_m
+        self.carry_s = param("handover_carry_s")
+        self.floor_z: float | None = None
+        self.start = self.goal = np.zeros(3)
 
-    def setdown_enter(_t):
-        rest.setdefault("floor", rest[0])   # both markers rest at the same height
-        p = w.pinch("left")
+    def on_enter(self, t: float) -> None:
+        w = self.w
+        if self.floor_z is None:             # both markers rest at the same height
+            self.floor_z = self.close.rest_z[0]
         half = 0.5 * (w.est_mean(0) - w.est_mean(1))  # left marker relative to the centre
-        carry["from"] = p.copy()
-        carry["to"] = np.array([transfer_x, half[1], transfer_z])
+        self.start = w.pinch("left").copy()
+        self.goal = np.array([param("handover_transfer_x_m"), half[1],
+                              param("handover_transfer_z_m")])
 
-    def setdown_tick(t):
-        w.perceive()
-        s = _smoothstep(t / 1.5)
-        w.track("left", carry["from"] + s * (carry["to"] - carry["from"]))
+    def on_tick(self, t: float) -> None:
+        self.w.perceive()
+        s = _smoothstep(t / self.carry_s)
+        self.w.track("left", self.start + s * (self.goal - self.start))
 
-    def setdown_success(t):
-        return t >= 1.5 and np.linalg.norm(w.pinch("left") - carry["to"]) < 0.015 \
-            and w.opening("left") > cfg.hold_opening_m
+    def success(self, t: float) -> bool:
+        w = self.w
+        return t >= self.carry_s and np.linalg.norm(w.pinch("left") - self.goal) < self.tol_m \
+            and w.opening("left") > self.cfg.hold_opening_m
 
-    setdown = Phase("Set-down", success=setdown_success, timeout_s=3.0, on_enter=setdown_enter,
-                    on_tick=setdown_tick)
 
-    # Re-grasp: the right arm extends above its marker, descends on it, closes; the left opens
-    rg = {"stage": 0, "t": 0.0}
+class _Stage(IntEnum):
+    EXTEND = 0     # the right arm extends above its marker
+    SERVO = 1      # ... descends on it and closes
+    CLOSE = 2      # ... waits for its fingers
+    RELEASE = 3    # the left opens, rises off the object, folds to its hold pose
 
-    def regrasp_enter(_t):
-        rg["stage"], rg["t"] = 0, 0.0
-        rg["start"] = w.q_cmd[w.arm_idx["right"]].copy()
+
+class ReGrasp(WorldPhase):
+    """The right arm re-grasps the object by its right marker, then the left lets go and folds
+    away; success when the right gripper alone holds the object up (still closed on it, marker
+    seen at least delta_lift above where it rested). `held_by_right_m` is the ground-truth lift
+    at that moment."""
+
+    let_go_s, lift_off_s, fold_s, check_s = 0.8, 0.5, 1.0, 2.3   # from the RELEASE stage
+
+    def __init__(self, w: _World, setdown: SetDown):
+        super().__init__(w, "Re-grasp", w.cfg.extend_s + 4.0)
+        self.setdown = setdown
+        self.stage, self.t_stage = _Stage.EXTEND, 0.0
+        self.close_s = param("grip_close_s")
+        self.start = self.pre = self.left_q = self.left_pinch = self.left_top = np.zeros(3)
+        self.reach_residual_m = 0.0
+        self.held_by_right_m: float | None = None
+
+    def on_enter(self, t: float) -> None:
+        w = self.w
+        self.stage, self.t_stage = _Stage.EXTEND, 0.0
+        self.start = w.q_cmd[w.arm_idx["right"]].copy()
         w.grip_goal["right"] = param("gripper_opening_max_m")
-        target = w.est_mean(1) + np.array([0.0, 0.0, cfg.pregrasp_height_m])
-        rg["pre"], rg["res"] = w.reach("right", target)
+        target = w.est_mean(1) + np.array([0.0, 0.0, self.cfg.pregrasp_height_m])
+        self.pre, self.reach_residual_m = w.reach("right", target)
 
-    def regrasp_tick(t):
-        w.perceive()
-        if rg["stage"] < 3:
-            w.arm_goal["left"] = w.q_cmd[w.arm_idx["left"]].copy()
-        if rg["stage"] == 0:                       # extend
-            s = _smoothstep(t / cfg.extend_s)
-            w.arm_goal["right"] = rg["start"] + s * (rg["pre"] - rg["start"])
+    def _next(self, stage: _Stage, t: float) -> None:
+        self.stage, self.t_stage = stage, t
+
+    def on_tick(self, t: float) -> None:
+        self.w.perceive()
+        if self.stage < _Stage.RELEASE:
+            self.hold_arm("left")
+        if self.stage == _Stage.EXTEND:
+            s = _smoothstep(t / self.cfg.extend_s)
+            self.w.arm_goal["right"] = self.start + s * (self.pre - self.start)
             if s >= 1.0:
-                rg["stage"], rg["t"] = 1, t
-        elif rg["stage"] == 1:                     # servo down on the right marker
-            h = cfg.pregrasp_height_m * max(0.0, 1.0 - (t - rg["t"]) / cfg.descend_s)
-            w.track("right", w.est[1] + np.array([0.0, 0.0, h]))
-            if h == 0.0 and np.linalg.norm(w.pinch("right") - w.est_mean(1)) < cfg.servo_tol_m:
-                rg["stage"], rg["t"] = 2, t
-                w.grip_goal["right"] = 0.0
-        elif rg["stage"] == 2 and t - rg["t"] >= 0.5:   # right closed: left lets go
-            rg["stage"], rg["t"] = 3, t
-            rg["left"] = w.q_cmd[w.arm_idx["left"]].copy()
-            rg["left_pinch"] = w.pinch("left")
-            rest[1] = float(w.est_mean(1)[2])
-            rest["right"] = w.pinch("right").copy()
-            w.grip_goal["left"] = param("gripper_opening_max_m")
-        elif rg["stage"] == 3:                     # ... rises off it, folds to its hold pose
-            w.arm_goal["right"] = w.q_cmd[w.arm_idx["right"]].copy()
-            dt = t - rg["t"]
-            if dt < 0.8:
-                rg["left_top"] = rg["left"]
-            elif dt < 1.3:
-                w.track("left", rg["left_pinch"] + np.array([0.0, 0.0, 0.05 * (dt - 0.8) / 0.5]))
-                rg["left_top"] = w.q_cmd[w.arm_idx["left"]].copy()
-            else:
-                s = _smoothstep((dt - 1.3) / 1.0)
-                w.arm_goal["left"] = rg["left_top"] + s * (w.robot.hold_arm_q() - rg["left_top"])
+                self._next(_Stage.SERVO, t)
+        elif self.stage == _Stage.SERVO:
+            self._servo(t)
+        elif self.stage == _Stage.CLOSE and t - self.t_stage >= self.close_s:
+            self._let_go(t)
+        elif self.stage == _Stage.RELEASE:
+            self._release(t - self.t_stage)
 
-    def regrasp_success(t):
-        # the receiving gripper alone holds the object up: still closed on it, marker still seen
-        # at least delta_lift above where the object rested on the floor
-        if rg["stage"] != 3 or t - rg["t"] < 2.3:
+    def _servo(self, t: float) -> None:
+        w, cfg = self.w, self.cfg
+        h = cfg.pregrasp_height_m * max(0.0, 1.0 - (t - self.t_stage) / cfg.descend_s)
+        w.track("right", w.est[1] + np.array([0.0, 0.0, h]))
+        if h == 0.0 and np.linalg.norm(w.pinch("right") - w.est_mean(1)) < cfg.servo_tol_m:
+            self._next(_Stage.CLOSE, t)
+            w.grip_goal["right"] = 0.0
+
+    def _let_go(self, t: float) -> None:
+        w = self.w
+        self._next(_Stage.RELEASE, t)
+        self.left_q = w.q_cmd[w.arm_idx["left"]].copy()
+        self.left_pinch = w.pinch("left")
+        w.grip_goal["left"] = param("gripper_opening_max_m")
+
+    def _release(self, dt: float) -> None:
+        """The right arm holds still; the left waits open, rises off the object, folds."""
+        w = self.w
+        self.hold_arm("right")
+        rise_end_s = self.let_go_s + self.lift_off_s
+        if dt < self.let_go_s:
+            self.left_top = self.left_q
+        elif dt < rise_end_s:
+            rise_m = param("recover_rise_m") * (dt - self.let_go_s) / self.lift_off_s
+            w.track("left", self.left_pinch + np.array([0.0, 0.0, rise_m]))
+            self.left_top = w.q_cmd[w.arm_idx["left"]].copy()
+        else:
+            s = _smoothstep((dt - rise_end_s) / self.fold_s)
+            w.arm_goal["left"] = self.left_top + s * (w.robot.hold_arm_q() - self.left_top)
+
+    def success(self, t: float) -> bool:
+        w, cfg = self.w, self.cfg
+        if self.stage != _Stage.RELEASE or t - self.t_stage < self.check_s:
             return False
         ok = w.opening("right") > cfg.hold_opening_m and \
-            w.est_mean(1)[2] - rest["floor"] >= cfg.lift_delta_m
+            w.est_mean(1)[2] - self.setdown.floor_z >= cfg.lift_delta_m
         if ok:
-            report["lift_held_by_right_m"] = w.object_height_m()
+            self.held_by_right_m = w.object_height_m()
         return ok
 
-    regrasp = Phase("Re-grasp", success=regrasp_success, timeout_s=cfg.extend_s + 4.0,
-                    on_enter=regrasp_enter, on_tick=regrasp_tick,
-                    lost=lambda _t: w.lost(1))
+    def lost(self, t: float) -> bool:
+        return self.w.lost(1)
 
-    # Place: the right arm carries the object to its side, lowers it and opens
-    place = {}
 
-    def place_enter(_t):
-        p = w.pinch("right")
-        place["from"] = p.copy()
-        place["to"] = np.array([p[0], p[1] - 0.06, rest["floor"] + 0.008])
+class Place(WorldPhase):
+    """The right arm carries the object to its side, lowers it and opens; success when the
+    marker is back near its floor height and the gripper open."""
 
-    def place_tick(t):
+    open_at_s, check_s, tol_m, open_m = 1.7, 2.2, 0.015, 0.03
+
+    def __init__(self, w: _World, setdown: SetDown):
+        super().__init__(w, "Place", 3.5)
+        self.setdown = setdown
+        self.carry_s = param("handover_carry_s")
+        self.start = self.goal = np.zeros(3)
+
+    def on_enter(self, t: float) -> None:
+        p = self.w.pinch("right")
+        self.start = p.copy()
+        self.goal = np.array([p[0], p[1] - param("handover_place_dy_m"),
+                              self.setdown.floor_z + param("handover_place_clearance_m")])
+
+    def on_tick(self, t: float) -> None:
+        w = self.w
         w.perceive()
-        s = _smoothstep(t / 1.5)
-        w.track("right", place["from"] + s * (place["to"] - place["from"]))
-        if t >= 1.7:
+        s = _smoothstep(t / self.carry_s)
+        w.track("right", self.start + s * (self.goal - self.start))
+        if t >= self.open_at_s:
             w.grip_goal["right"] = param("gripper_opening_max_m")
 
-    def place_success(t):
-        return t >= 2.2 and abs(w.est_mean(1)[2] - rest["floor"]) < 0.015 \
-            and w.opening("right") > 0.03
+    def success(self, t: float) -> bool:
+        w = self.w
+        return t >= self.check_s and abs(w.est_mean(1)[2] - self.setdown.floor_z) < self.tol_m \
+            and w.opening("right") > self.open_m
 
-    place_phase = Phase("Place", success=place_success, timeout_s=3.5, on_enter=place_enter,
-                        on_tick=place_tick)
 
-    phases = [
-        _search(w),
-        _reachable(w, left, 0.0, "Approach", plan),
-        _reachable(w, left, cfg.pregrasp_height_m, "Pre-align", plan),
-        _extend(w, left, plan),
-        _servo(w, left),
-        _close(w, ["left"], rest),
-        _raise(w, left, rest, "Lift-test", cfg.lift_height_m),
-        setdown,
-        regrasp,
-        place_phase,
-        _done(w),
-    ]
-    return Skill("handover", phases, recover=_recover(w, list(SIDES)),
-                 max_recoveries=w.cfg.max_recoveries)
+def handover_skill(w: _World) -> Skill:
+    """The grasp phases with the left arm, then Set-down, Re-grasp, Place, Done."""
+    cfg = w.cfg
+    left = [("left", 0)]
+    prealign = Reach(w, left, cfg.pregrasp_height_m, "Pre-align")
+    close = Close(w, ["left"])
+    setdown = SetDown(w, close)
+    phases = [Search(w), Reach(w, left, 0.0, "Approach"), prealign, Extend(w, left, prealign),
+              Servo(w, left), close, Raise(w, left, close, "Lift-test", cfg.lift_height_m),
+              setdown, ReGrasp(w, setdown), Place(w, setdown), Done(w)]
+    return Skill("handover", phases, recover=Recover(w, list(SIDES)),
+                 max_recoveries=cfg.max_recoveries)
+
+
+def judge(w: _World, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
+          ) -> tuple[bool, float, dict]:
+    """Ground truth: the right gripper alone held the object at least delta_lift up and the
+    object ended at least 3 cm to the right of where it started, skill Done."""
+    details = {}
+    held_m = skill.phase("Re-grasp").held_by_right_m
+    if held_m is not None:
+        details["lift_held_by_right_m"] = held_m
+    moved_y = float(w.object_xy()[1] - start_xy[1])
+    details["object_moved_y_m"] = moved_y
+    held_m = held_m if held_m is not None else 0.0
+    return runner.succeeded and held_m >= w.cfg.lift_delta_m and moved_y < -0.03, held_m, details

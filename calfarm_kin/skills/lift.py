@@ -1,36 +1,24 @@
-"""The cooperative (bimanual) lift."""
+"""The cooperative (bimanual) lift: each arm grasps one marker of the bar, both raise it."""
 
 from __future__ import annotations
 
 from calfarm_kin.design import SIDES
 from calfarm_kin.skills.fsm import Skill
-from calfarm_kin.skills.phases import (
-    _close,
-    _done,
-    _extend,
-    _raise,
-    _reachable,
-    _recover,
-    _search,
-    _servo,
-)
+from calfarm_kin.skills.grasp import judge
+from calfarm_kin.skills.phases import Close, Done, Extend, Raise, Reach, Recover, Search, Servo
 from calfarm_kin.skills.world import _World
 
-__all__ = []
+__all__ = ['lift_skill', 'judge']
 
 
-def _lift_skill(w: _World) -> Skill:
-    plan, rest = {}, {}
+def lift_skill(w: _World) -> Skill:
+    """Search, Approach, Pre-align, Extend, Dual-align, Dual-close, Dual-lift, Done."""
+    cfg = w.cfg
     sm = [("left", 0), ("right", 1)]
-    phases = [
-        _search(w),
-        _reachable(w, sm, 0.0, "Approach", plan),
-        _reachable(w, sm, w.cfg.pregrasp_height_m, "Pre-align", plan),
-        _extend(w, sm, plan),
-        _servo(w, sm, name="Dual-align"),
-        _close(w, list(SIDES), rest, name="Dual-close"),
-        _raise(w, sm, rest, "Dual-lift", w.cfg.lift_height_m),
-        _done(w),
-    ]
-    return Skill("lift", phases, recover=_recover(w, list(SIDES)),
-                 max_recoveries=w.cfg.max_recoveries)
+    prealign = Reach(w, sm, cfg.pregrasp_height_m, "Pre-align")
+    close = Close(w, list(SIDES), name="Dual-close")
+    phases = [Search(w), Reach(w, sm, 0.0, "Approach"), prealign, Extend(w, sm, prealign),
+              Servo(w, sm, name="Dual-align"), close,
+              Raise(w, sm, close, "Dual-lift", cfg.lift_height_m), Done(w)]
+    return Skill("lift", phases, recover=Recover(w, list(SIDES)),
+                 max_recoveries=cfg.max_recoveries)

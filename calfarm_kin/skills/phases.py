@@ -1,192 +1,271 @@
-"""The phases of the paper's Table II, built on one world."""
+"""The phases of the paper's Table II as small objects acting on one task world.
+
+Each phase keeps its own state on the instance; a phase that needs what an earlier one found
+holds a reference to it (Extend reads Pre-align's reach solution, Lift-test reads where Close
+left the object). `sides_markers` pairs each acting arm with the marker it grasps:
+`[("left", 0)]` for a one-arm grasp, `[("left", 0), ("right", 1)]` for the cooperative lift.
+"""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
 from calfarm_kin.design import param
 from calfarm_kin.skills.config import _INF
-from calfarm_kin.skills.fsm import DONE, RECOVER, Phase
+from calfarm_kin.skills.fsm import DONE, RECOVER, BasePhase
 from calfarm_kin.skills.world import _smoothstep, _World
 
-__all__ = []
+__all__ = ['Held', 'WorldPhase', 'Search', 'Reach', 'Extend', 'Servo', 'Close', 'Raise',
+           'Recover', 'Done']
+
+SidesMarkers = list[tuple[str, int]]
 
 
-class _Held:
+@dataclass
+class Held:
     """A success test that must hold for `n` consecutive ticks."""
 
-    def __init__(self, n: int):
-        self.n, self.count = n, 0
+    n: int
+    count: int = 0
 
     def __call__(self, ok: bool) -> bool:
         self.count = self.count + 1 if ok else 0
         return self.count >= self.n
 
+    def reset(self) -> None:
+        self.count = 0
 
-def _search(w: _World, n_lock: int = 3) -> Phase:
-    def enter(_t):
-        w.reset_perception()
 
-    def success(_t):
-        if w.lock_count() >= n_lock:
-            w.locked = True
+class WorldPhase(BasePhase):
+    """A phase acting on a task world `w`; by default it keeps perceiving every tick."""
+
+    def __init__(self, w: _World, name: str, timeout_s: float):
+        self.w, self.cfg, self.name, self.timeout_s = w, w.cfg, name, timeout_s
+
+    def on_tick(self, t: float) -> None:
+        self.w.perceive()
+
+    def hold_arm(self, side: str) -> None:
+        """Keep `side`'s arm where it was last commanded."""
+        self.w.arm_goal[side] = self.w.q_cmd[self.w.arm_idx[side]].copy()
+
+
+class Search(WorldPhase):
+    """Lock the marker(s): every tracker has `n_lock` recent detections."""
+
+    def __init__(self, w: _World, n_lock: int = 3, timeout_s: float = 1.5):
+        super().__init__(w, "Search", timeout_s)
+        self.n_lock = n_lock
+
+    def on_enter(self, t: float) -> None:
+        self.w.reset_perception()
+
+    def success(self, t: float) -> bool:
+        if self.w.lock_count() >= self.n_lock:
+            self.w.locked = True
             return True
         return False
 
-    return Phase("Search", success=success, timeout_s=1.5, on_enter=enter,
-                 on_tick=lambda _t: w.perceive())
 
-
-def _reachable(w: _World, sides_markers, height_m: float, name: str, plan: dict) -> Phase:
+class Reach(WorldPhase):
     """Approach / Pre-align without locomotion: succeed when each arm reaches its (pre-)grasp
-    point from the planted stance (IK reach residual under 5 mm); store the reach solution."""
-    ok = {"v": False}
+    point `height_m` above its marker from the planted stance (IK reach residual under
+    `tol_m`); `arm_q[side]` keeps the reach solution."""
 
-    def enter(_t):
-        ok["v"] = True
-        for side, k in sides_markers:
-            target = w.est_mean(k) + np.array([0.0, 0.0, height_m])
-            arm_q, res = w.reach(side, target)
-            plan[(name, side)] = arm_q
-            ok["v"] &= res < 0.005
+    def __init__(self, w: _World, sides_markers: SidesMarkers, height_m: float, name: str,
+                 tol_m: float = 0.005, timeout_s: float = 0.2):
+        super().__init__(w, name, timeout_s)
+        self.sides_markers, self.height_m, self.tol_m = sides_markers, height_m, tol_m
+        self.arm_q: dict[str, np.ndarray] = {}
+        self.ok = False
 
-    return Phase(name, success=lambda _t: ok["v"], timeout_s=0.2, on_enter=enter,
-                 on_tick=lambda _t: w.perceive())
+    def on_enter(self, t: float) -> None:
+        self.ok = True
+        for side, k in self.sides_markers:
+            target = self.w.est_mean(k) + np.array([0.0, 0.0, self.height_m])
+            self.arm_q[side], res = self.w.reach(side, target)
+            self.ok &= res < self.tol_m
+
+    def success(self, t: float) -> bool:
+        return self.ok
 
 
-def _extend(w: _World, sides_markers, plan: dict, name: str = "Extend") -> Phase:
-    """Open the gripper(s) and move smoothly from the current arm pose to the pre-grasp pose."""
-    start = {}
-    cfg = w.cfg
+class Extend(WorldPhase):
+    """Open the gripper(s) and move smoothly from the current arm pose to Pre-align's pose."""
 
-    def enter(_t):
-        for side, _k in sides_markers:
-            start[side] = w.q_cmd[w.arm_idx[side]].copy()
-            w.grip_goal[side] = param("gripper_opening_max_m")
+    def __init__(self, w: _World, sides_markers: SidesMarkers, prealign: Reach,
+                 name: str = "Extend", tol_m: float = 0.02):
+        super().__init__(w, name, w.cfg.extend_s + 1.5)
+        self.sides_markers, self.prealign, self.tol_m = sides_markers, prealign, tol_m
+        self.start: dict[str, np.ndarray] = {}
 
-    def tick(t):
-        w.perceive()
-        s = _smoothstep(t / cfg.extend_s)
-        for side, _k in sides_markers:
-            w.arm_goal[side] = start[side] + s * (plan[("Pre-align", side)] - start[side])
+    def on_enter(self, t: float) -> None:
+        for side, _k in self.sides_markers:
+            self.start[side] = self.w.q_cmd[self.w.arm_idx[side]].copy()
+            self.w.grip_goal[side] = param("gripper_opening_max_m")
 
-    def success(t):
-        if t < cfg.extend_s:
+    def on_tick(self, t: float) -> None:
+        self.w.perceive()
+        s = _smoothstep(t / self.cfg.extend_s)
+        for side, _k in self.sides_markers:
+            a = self.start[side]
+            self.w.arm_goal[side] = a + s * (self.prealign.arm_q[side] - a)
+
+    def success(self, t: float) -> bool:
+        if t < self.cfg.extend_s:
             return False
-        return all(np.linalg.norm(w.pinch(side) - w.est_mean(k) - [0, 0, cfg.pregrasp_height_m])
-                   < 0.02 for side, k in sides_markers)
-
-    return Phase(name, success=success, timeout_s=cfg.extend_s + 1.5, on_enter=enter,
-                 on_tick=tick)
+        up = [0, 0, self.cfg.pregrasp_height_m]
+        return all(np.linalg.norm(self.w.pinch(side) - self.w.est_mean(k) - up) < self.tol_m
+                   for side, k in self.sides_markers)
 
 
-def _servo(w: _World, sides_markers, name: str = "Servo") -> Phase:
+class Servo(WorldPhase):
     """Track p_g re-estimated every frame with track-mode IK, descending from the pre-grasp
-    height; success when every pinch point is within servo_tol of its marker's recent mean."""
-    cfg = w.cfg
-    held = _Held(3)
+    height; success when every pinch point is within servo_tol of its marker's recent mean on
+    3 consecutive ticks; losing a marker sends the skill to Recover."""
 
-    def enter(_t):
-        held.count = 0
+    def __init__(self, w: _World, sides_markers: SidesMarkers, name: str = "Servo"):
+        super().__init__(w, name, w.cfg.descend_s + 2.0)
+        self.sides_markers = sides_markers
+        self.held = Held(3)
 
-    def tick(t):
+    def on_enter(self, t: float) -> None:
+        self.held.reset()
+
+    def on_tick(self, t: float) -> None:
+        w, cfg = self.w, self.cfg
         w.perceive()
         h = cfg.pregrasp_height_m * max(0.0, 1.0 - t / cfg.descend_s)
-        for side, k in sides_markers:
+        for side, k in self.sides_markers:
             w.track(side, w.est[k] + np.array([0.0, 0.0, h]))
 
-    def success(t):
-        if t < cfg.descend_s:
+    def success(self, t: float) -> bool:
+        if t < self.cfg.descend_s:
             return False
-        return held(all(np.linalg.norm(w.pinch(side) - w.est_mean(k)) < cfg.servo_tol_m
-                        for side, k in sides_markers))
+        return self.held(all(np.linalg.norm(self.w.pinch(side) - self.w.est_mean(k))
+                             < self.cfg.servo_tol_m for side, k in self.sides_markers))
 
-    return Phase(name, success=success, timeout_s=cfg.descend_s + 2.0, on_enter=enter,
-                 on_tick=tick, lost=lambda _t: any(w.lost(k) for _s, k in sides_markers))
+    def lost(self, t: float) -> bool:
+        return any(self.w.lost(k) for _s, k in self.sides_markers)
 
 
-def _close(w: _World, sides, rest: dict, name: str = "Close", close_s: float = 0.5) -> Phase:
-    """Close the gripper(s) (squeeze at the force limit), record the target's resting height;
-    success when every gripper stopped on something (opening above hold_opening_m)."""
+class Close(WorldPhase):
+    """Close the gripper(s) (squeeze at the force limit) holding the arms still; success when
+    every gripper stopped on something (opening above hold_opening_m). On exit it records where
+    the object rests: `rest_z[k]` (marker k's height) and `rest_pinch[side]`."""
 
-    def enter(_t):
-        for side in sides:
-            w.grip_goal[side] = 0.0
+    def __init__(self, w: _World, sides: list[str], name: str = "Close",
+                 close_s: float | None = None):
+        close_s = param("grip_close_s") if close_s is None else close_s
+        super().__init__(w, name, close_s + 0.3)
+        self.sides, self.close_s = sides, close_s
+        self.rest_z: dict[int, float] = {}
+        self.rest_pinch: dict[str, np.ndarray] = {}
 
-    def tick(_t):
-        w.perceive()
-        for side in sides:
-            w.arm_goal[side] = w.q_cmd[w.arm_idx[side]].copy()   # hold still while closing
+    def on_enter(self, t: float) -> None:
+        for side in self.sides:
+            self.w.grip_goal[side] = 0.0
 
-    def exit_(_t):
+    def on_tick(self, t: float) -> None:
+        self.w.perceive()
+        for side in self.sides:
+            self.hold_arm(side)
+
+    def on_exit(self, t: float) -> None:
+        w = self.w
         for k in range(len(w.trackers)):
             if w.est[k] is not None:
-                rest[k] = float(w.est_mean(k)[2])
-        for side in sides:
-            rest[side] = w.pinch(side).copy()
+                self.rest_z[k] = float(w.est_mean(k)[2])
+        for side in self.sides:
+            self.rest_pinch[side] = w.pinch(side).copy()
 
-    def success(t):
-        return t >= close_s and all(w.opening(s) > w.cfg.hold_opening_m for s in sides)
-
-    return Phase(name, success=success, timeout_s=close_s + 0.3, on_enter=enter, on_tick=tick,
-                 on_exit=exit_)
+    def success(self, t: float) -> bool:
+        return t >= self.close_s and all(self.w.opening(s) > self.cfg.hold_opening_m
+                                         for s in self.sides)
 
 
-def _raise(w: _World, sides_markers, rest: dict, name: str, height_m: float) -> Phase:
-    """Raise the pinch point(s) straight up by `height_m` with track-mode IK; success when the
-    object is seen (marker mean over recent frames) at least delta_lift above its resting
-    height, every gripper still closed on something. (Retracting the sliders alone would also
-    lift, but moves the object ~4 cm back along the calves, out of the head camera's view.)"""
-    cfg = w.cfg
-    duration = 1.2
+class Raise(WorldPhase):
+    """Raise the pinch point(s) straight up by `height_m` from where Close left them, with
+    track-mode IK; success when the object is seen (marker mean over recent frames) at least
+    delta_lift above its resting height, every gripper still closed on something. (Retracting
+    the sliders alone would also lift, but moves the object ~4 cm back along the calves, out of
+    the head camera's view.)"""
 
-    def tick(t):
-        w.perceive()
-        s = _smoothstep(t / duration)
-        for side, _k in sides_markers:
-            w.track(side, rest[side] + np.array([0.0, 0.0, s * height_m]))
+    def __init__(self, w: _World, sides_markers: SidesMarkers, close: Close, name: str,
+                 height_m: float):
+        self.duration_s = param("raise_duration_s")
+        super().__init__(w, name, self.duration_s + 1.5)
+        self.sides_markers, self.close, self.height_m = sides_markers, close, height_m
+        self.held = Held(3)
 
-    held = _Held(3)
+    def on_enter(self, t: float) -> None:
+        self.held.reset()
 
-    def success(t):
+    def on_tick(self, t: float) -> None:
+        self.w.perceive()
+        s = _smoothstep(t / self.duration_s)
+        for side, _k in self.sides_markers:
+            up = np.array([0.0, 0.0, s * self.height_m])
+            self.w.track(side, self.close.rest_pinch[side] + up)
+
+    def success(self, t: float) -> bool:
         # judged once the raise is complete (mid-raise the object is not yet delta_lift up and a
         # noisy estimate could pass early), on three consecutive ticks
-        if t < duration or not all(w.opening(side) > cfg.hold_opening_m
-                                   for side, _k in sides_markers):
-            return held(False)
-        rises = [w.est_mean(k)[2] - rest[k] for _s, k in sides_markers if k in rest]
-        return held(bool(rises) and min(rises) >= cfg.lift_delta_m)
+        w, rest_z = self.w, self.close.rest_z
+        if t < self.duration_s or not all(w.opening(side) > self.cfg.hold_opening_m
+                                          for side, _k in self.sides_markers):
+            return self.held(False)
+        rises = [w.est_mean(k)[2] - rest_z[k] for _s, k in self.sides_markers if k in rest_z]
+        return self.held(bool(rises) and min(rises) >= self.cfg.lift_delta_m)
 
-    return Phase(name, success=success, timeout_s=duration + 1.5, on_tick=tick)
 
+class Recover(WorldPhase):
+    """Back off: open, rise above where the pinch is, fold to the hold pose, reacquire; then
+    resume at `resume_to`."""
 
-def _recover(w: _World, sides, resume: str = "Search") -> Phase:
-    """Back off: open, rise 5 cm above where the pinch is, fold to the hold pose, reacquire."""
-    start = {}
-    top = {}
+    rise_s, fold_s, done_s = 0.5, 0.8, 1.5
 
-    def enter(_t):
-        for side in sides:
-            w.grip_goal[side] = param("gripper_opening_max_m")
-            top[side] = w.pinch(side) + np.array([0.0, 0.0, 0.05])
+    def __init__(self, w: _World, sides: list[str], resume_to: str = "Search"):
+        super().__init__(w, RECOVER, 3.0)
+        self.sides, self.resume_to = sides, resume_to
+        self.start: dict[str, np.ndarray] = {}
+        self.top: dict[str, np.ndarray] = {}
 
-    def tick(t):
-        for side in sides:
-            if t < 0.5:
-                w.track(side, top[side])
-                start[side] = w.q_cmd[w.arm_idx[side]].copy()
+    def on_enter(self, t: float) -> None:
+        for side in self.sides:
+            self.w.grip_goal[side] = param("gripper_opening_max_m")
+            self.top[side] = self.w.pinch(side) + np.array([0.0, 0.0, param("recover_rise_m")])
+
+    def on_tick(self, t: float) -> None:
+        w = self.w
+        for side in self.sides:
+            if t < self.rise_s:
+                w.track(side, self.top[side])
+                self.start[side] = w.q_cmd[w.arm_idx[side]].copy()
             else:
-                s = _smoothstep((t - 0.5) / 0.8)
-                w.arm_goal[side] = start[side] + s * (w.robot.hold_arm_q() - start[side])
+                s = _smoothstep((t - self.rise_s) / self.fold_s)
+                a = self.start[side]
+                w.arm_goal[side] = a + s * (w.robot.hold_arm_q() - a)
                 if s >= 1.0:
                     w.grip_goal[side] = 0.0
 
-    def exit_(_t):
-        w.reset_perception()
+    def on_exit(self, t: float) -> None:
+        self.w.reset_perception()
 
-    return Phase(RECOVER, success=lambda t: t >= 1.5, timeout_s=3.0, on_enter=enter,
-                 on_tick=tick, on_exit=exit_, resume_to=lambda: resume)
+    def success(self, t: float) -> bool:
+        return t >= self.done_s
+
+    def resume(self) -> str:
+        return self.resume_to
 
 
-def _done(w: _World) -> Phase:
-    return Phase(DONE, success=lambda _t: True, timeout_s=_INF, on_tick=lambda _t: w.perceive())
+class Done(WorldPhase):
+    """The skill's end: keep perceiving (the runner holds Done briefly to catch a slip)."""
+
+    def __init__(self, w: _World):
+        super().__init__(w, DONE, _INF)
+
+    def success(self, t: float) -> bool:
+        return True

@@ -22,11 +22,9 @@ import time
 import numpy as np
 
 from calfarm_kin.model.robot import Robot
+from calfarm_kin.skills import grasp, handover, lift
 from calfarm_kin.skills.config import TaskConfig, TaskResult
-from calfarm_kin.skills.fsm import FAILED, RECOVER, SkillRunner
-from calfarm_kin.skills.grasp import _grasp_skill
-from calfarm_kin.skills.handover import _handover_skill
-from calfarm_kin.skills.lift import _lift_skill
+from calfarm_kin.skills.fsm import FAILED, RECOVER, Skill, SkillRunner
 from calfarm_kin.skills.scene import (
     TASKS,
     Placement,
@@ -43,6 +41,34 @@ def _error_stats(errors: list[float]) -> dict:
     e = np.asarray(errors)
     return {"n": int(e.size), "mean": float(e.mean()), "median": float(np.median(e)),
             "p95": float(np.percentile(e, 95)), "max": float(e.max())}
+
+
+_MODULES = {"grasp": grasp, "lift": lift, "handover": handover}   # one file per task
+
+
+def _skill(w: _World, task: str, placement: Placement) -> tuple[Skill, dict]:
+    """The task's skill on world `w`, and the details known before it runs."""
+    if task == "grasp":
+        side = grasp.grasp_side(placement)
+        return grasp.grasp_skill(w, side), {"side": side}
+    if task == "lift":
+        return lift.lift_skill(w), {}
+    return handover.handover_skill(w), {}
+
+
+def _run(w: _World, runner: SkillRunner) -> float:
+    """Tick the skill to Done / Failed (or max_time_s, or a closed viewer); hold Done briefly so
+    a slipping object shows up. Returns the peak ground-truth object lift [m]."""
+    peak_lift = 0.0
+    while not runner.finished and w.t < w.cfg.max_time_s and not w.viewer_closed():
+        runner.tick(w.t)
+        w.step()
+        peak_lift = max(peak_lift, w.object_height_m())
+    if runner.succeeded:
+        for _ in range(int(0.3 / w.dt)):
+            runner.tick(w.t)
+            w.step()
+    return peak_lift
 
 
 def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
@@ -67,37 +93,13 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
     scene = TaskScene(robot, task, cfg) if own_scene else scene
     scene.check(task, cfg)
     w = _World(robot, scene, placement, cfg, rng, video=video, viewer=viewer)
-    report: dict = {}
     try:
-        if task == "grasp":
-            side = "left" if placement.y_m >= 0.0 else "right"
-            skill = _grasp_skill(w, side)
-            report["side"] = side
-        elif task == "lift":
-            skill = _lift_skill(w)
-        else:
-            skill = _handover_skill(w, report)
+        skill, report = _skill(w, task, placement)
         runner = SkillRunner(skill)
-        peak_lift = 0.0
         xy0 = w.object_xy()
-        while not runner.finished and w.t < cfg.max_time_s and not w.viewer_closed():
-            runner.tick(w.t)
-            w.step()
-            peak_lift = max(peak_lift, w.object_height_m())
-        if runner.succeeded:       # hold Done briefly so a slipping object shows up
-            for _ in range(int(0.3 / w.dt)):
-                runner.tick(w.t)
-                w.step()
-        lift_now = w.object_height_m()
-        if task == "handover":
-            held = report.get("lift_held_by_right_m", 0.0)
-            moved_y = float(w.object_xy()[1] - xy0[1])
-            report["object_moved_y_m"] = moved_y
-            success = runner.succeeded and held >= cfg.lift_delta_m and moved_y < -0.03
-            lift_value = held
-        else:
-            success = runner.succeeded and lift_now >= cfg.lift_delta_m
-            lift_value = lift_now
+        peak_lift = _run(w, runner)
+        success, lift_value, more = _MODULES[task].judge(w, skill, runner, xy0)
+        report.update(more)
         report["peak_object_lift_m"] = peak_lift
         if not runner.finished:
             report["stopped"] = "viewer closed" if w.viewer_closed() else "max_time_s reached"

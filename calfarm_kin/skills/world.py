@@ -3,18 +3,16 @@
 from __future__ import annotations
 
 import math
-import time
 
 import mujoco
 import numpy as np
 
 from calfarm_kin.design import SIDES, param
-from calfarm_kin.ik.dls import solve_dls, track_step
+from calfarm_kin.ik.dls import solve_dls
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.perception.markers import detect_markers
 from calfarm_kin.perception.tracker import MarkerTracker
-from calfarm_kin.sim.loop import sync_viewer
-from calfarm_kin.sim.monitor import StanceMonitor
+from calfarm_kin.sim.loop import ControlLoop, rate_limit
 from calfarm_kin.sim.rgbd import RGBDSensor
 from calfarm_kin.skills.config import TaskConfig
 from calfarm_kin.skills.scene import (
@@ -27,11 +25,6 @@ from calfarm_kin.skills.scene import (
 )
 
 __all__ = ['TaskScene']
-
-
-def _ik_reach(robot: Robot, q: np.ndarray, target: np.ndarray, side: str):
-    res = solve_dls(robot, target, side, q=q, mode="reach")
-    return res.q, float(res.residual_m)
 
 
 def _smoothstep(s: float) -> float:
@@ -86,21 +79,24 @@ class TaskScene:
 
 
 class _World:
-    """Simulator, sensor, trackers and command state shared by a skill's phases."""
+    """Simulator, sensor, trackers and command state shared by a skill's phases.
+
+    Time runs on the simulator's `ControlLoop`: every tick it calls `_command` (the arm and
+    gripper goals, rate-limited, to the actuators), steps the physics, samples the stance monitor
+    and feeds the video and viewer.
+    """
 
     def __init__(self, robot: Robot, scene: TaskScene, placement: Placement, cfg: TaskConfig,
                  rng: np.random.Generator, video=None, viewer: bool = False):
-        from calfarm_kin.sim.mjcf import CONTROL_HZ
-
         self.robot, self.task, self.cfg, self.scene = robot, scene.task, cfg, scene
         self.obj = scene.obj
         self.sim = scene.sim
         self.m, self.d = self.sim.model, self.sim.data
-        self.dt = 1.0 / CONTROL_HZ
-        self.substeps = int(round(self.dt / self.m.opt.timestep))
         self.sensor = scene.sensor
         self.sensor.depth_noise_m, self.sensor.rng, self.sensor.frames = cfg.depth_noise_m, rng, 0
         self.obj_body = scene.obj_body
+        self.loop = ControlLoop(self.sim, video, viewer, control=self._command)
+        self.dt = self.loop.dt_s
 
         self.q_stand = robot.standing_configuration()
         self.q_cmd = self.q_stand.copy()
@@ -125,43 +121,23 @@ class _World:
         self.errors: list[float] = []
         self.ticks = 0
 
-        self.video = None
-        if video:
-            from calfarm_kin.sim.video import VideoRecorder
-
-            self.video = VideoRecorder(self.sim, video)
-        self.viewer = None
-        if viewer:
-            from mujoco import viewer as mj_viewer
-
-            self.viewer = mj_viewer.launch_passive(self.m, self.d)
-        self._wall0 = time.perf_counter()
-
         scene.reset(self.q_stand, placement)
         self.obj_z0 = float(self.d.xpos[self.obj_body][2])
-        self._settle()
-
-    # -- stance monitoring (sampled every control tick after the settle) --------------------
-
-    def _settle(self) -> None:
-        for _ in range(int(round(self.cfg.settle_s / self.dt))):
-            self._advance()
-        self.monitor = StanceMonitor(self.sim)
+        self.loop.settle(cfg.settle_s)       # stance monitoring starts after the settle
+        self.monitor = self.loop.monitor
         self.t0 = self.sim.time_s
-
-    # -- time ------------------------------------------------------------------------------
 
     @property
     def t(self) -> float:
         return self.sim.time_s - self.t0
 
-    def _advance(self) -> None:
+    def _command(self) -> None:
+        """Arm and gripper commands one tick closer to their goals (URDF velocity limits)."""
         for s in SIDES:
-            qa = self.q_cmd[self.arm_idx[s]]
-            self.q_cmd[self.arm_idx[s]] = qa + np.clip(self.arm_goal[s] - qa, -self.max_delta[s],
-                                                       self.max_delta[s])
+            a = self.arm_idx[s]
+            self.q_cmd[a] = rate_limit(self.q_cmd[a], self.arm_goal[s], self.max_delta[s])
             g = self.q_cmd[self.grip_idx[s]]
-            g_new = g + np.clip(self.grip_goal[s] / 2.0 - g, -self.grip_delta, self.grip_delta)
+            g_new = rate_limit(g, self.grip_goal[s] / 2.0, self.grip_delta)
             # closing stops once the blocked fingers lag the command by grip_force / kp: a set
             # grip force through the position loop instead of the 20 N stall force, which
             # MuJoCo's soft contacts turn into millimetres of penetration on a light object
@@ -169,20 +145,14 @@ class _World:
                 g_new = g
             self.q_cmd[self.grip_idx[s]] = g_new
         self.sim.command(self.q_cmd)
-        self.sim.step(self.substeps)
-        if self.video is not None:
-            self.video.maybe_capture()
-        if self.viewer is not None:
-            sync_viewer(self.viewer, self.sim.time_s, self._wall0)
 
     def step(self) -> None:
-        """One control tick: perception (every few ticks), commands, physics, monitoring."""
-        self._advance()
-        self.monitor.sample()
+        """One control tick: commands, physics, monitoring, video / viewer."""
+        self.loop.tick()
         self.ticks += 1
 
     def viewer_closed(self) -> bool:
-        return self.viewer is not None and not self.viewer.is_running()
+        return not self.loop.alive()
 
     # -- perception ------------------------------------------------------------------------
 
@@ -246,14 +216,17 @@ class _World:
         return q
 
     def track(self, side: str, target) -> None:
-        q = track_step(self.robot, self._ik_q(side), np.asarray(target, float), side)
-        self.arm_goal[side] = q[self.arm_idx[side]].copy()
+        """One tick of closed-loop tracking: track-mode DLS from the arm's last command."""
+        res = solve_dls(self.robot, np.asarray(target, float), side, self._ik_q(side),
+                        mode="track")
+        self.arm_goal[side] = res.q[self.arm_idx[side]].copy()
 
     def reach(self, side: str, target) -> tuple[np.ndarray, float]:
+        """Reach-mode DLS from the hold pose: the arm joints and the residual [m]."""
         q = self._ik_q(side)
         q[self.arm_idx[side]] = self.robot.hold_arm_q()
-        q, res = _ik_reach(self.robot, q, np.asarray(target, float), side)
-        return q[self.arm_idx[side]].copy(), res
+        res = solve_dls(self.robot, np.asarray(target, float), side, q, mode="reach")
+        return res.q[self.arm_idx[side]].copy(), float(res.residual_m)
 
     def object_height_m(self) -> float:
         return float(self.d.xpos[self.obj_body][2]) - self.obj_z0
@@ -262,7 +235,4 @@ class _World:
         return self.d.xpos[self.obj_body][:2].copy()
 
     def close(self) -> None:
-        if self.video is not None:
-            self.video.close()
-        if self.viewer is not None:
-            self.viewer.close()
+        self.loop.close()

@@ -7,7 +7,7 @@ import numpy as np
 from calfarm_kin.skills.fsm import Skill, SkillRunner
 from calfarm_kin.skills.phases import Close, Done, Extend, Raise, Reach, Recover, Search, Servo
 from calfarm_kin.skills.scene import Placement
-from calfarm_kin.skills.world import _World
+from calfarm_kin.skills.world import TaskWorld
 
 __all__ = ['grasp_side', 'grasp_skill', 'judge']
 
@@ -17,7 +17,7 @@ def grasp_side(placement: Placement) -> str:
     return "left" if placement.y_m >= 0.0 else "right"
 
 
-def grasp_skill(w: _World, side: str) -> Skill:
+def grasp_skill(w: TaskWorld, side: str) -> Skill:
     """Search, Approach, Pre-align, Extend, Servo, Close, Lift-test, Done with `side`'s arm."""
     cfg = w.cfg
     sm = [(side, 0)]
@@ -28,7 +28,7 @@ def grasp_skill(w: _World, side: str) -> Skill:
     return Skill("grasp", phases, recover=Recover(w, [side]), max_recoveries=cfg.max_recoveries)
 
 
-def judge(w: _World, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
+def judge(w: TaskWorld, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
           ) -> tuple[bool, float, dict]:
     """Ground truth: the object is at least delta_lift up now and the skill reached Done."""
     lift = w.object_height_m()

@@ -25,8 +25,9 @@ from calfarm_kin.skills.phases import (
     Search,
     Servo,
     WorldPhase,
+    smoothstep,
 )
-from calfarm_kin.skills.world import _smoothstep, _World
+from calfarm_kin.skills.world import TaskWorld
 
 __all__ = ['SetDown', 'ReGrasp', 'Place', 'handover_skill', 'judge']
 
@@ -35,7 +36,7 @@ class SetDown(WorldPhase):
     """Carry the object in the left gripper so that its centre is on the centreline at the
     transfer pose; `floor_z` keeps the height its left marker first rested at."""
 
-    def __init__(self, w: _World, close: Close, tol_m: float = 0.015):
+    def __init__(self, w: TaskWorld, close: Close, tol_m: float = 0.015):
         super().__init__(w, "Set-down", 3.0)
         self.close, self.tol_m = close, tol_m
         self.carry_s = param("handover_carry_s")
@@ -53,7 +54,7 @@ class SetDown(WorldPhase):
 
     def on_tick(self, t: float) -> None:
         self.w.perceive()
-        s = _smoothstep(t / self.carry_s)
+        s = smoothstep(t / self.carry_s)
         self.w.track("left", self.start + s * (self.goal - self.start))
 
     def success(self, t: float) -> bool:
@@ -77,7 +78,7 @@ class ReGrasp(WorldPhase):
 
     let_go_s, lift_off_s, fold_s, check_s = 0.8, 0.5, 1.0, 2.3   # from the RELEASE stage
 
-    def __init__(self, w: _World, setdown: SetDown):
+    def __init__(self, w: TaskWorld, setdown: SetDown):
         super().__init__(w, "Re-grasp", w.cfg.extend_s + 4.0)
         self.setdown = setdown
         self.stage, self.t_stage = _Stage.EXTEND, 0.0
@@ -102,7 +103,7 @@ class ReGrasp(WorldPhase):
         if self.stage < _Stage.RELEASE:
             self.hold_arm("left")
         if self.stage == _Stage.EXTEND:
-            s = _smoothstep(t / self.cfg.extend_s)
+            s = smoothstep(t / self.cfg.extend_s)
             self.w.arm_goal["right"] = self.start + s * (self.pre - self.start)
             if s >= 1.0:
                 self._next(_Stage.SERVO, t)
@@ -140,7 +141,7 @@ class ReGrasp(WorldPhase):
             w.track("left", self.left_pinch + np.array([0.0, 0.0, rise_m]))
             self.left_top = w.q_cmd[w.arm_idx["left"]].copy()
         else:
-            s = _smoothstep((dt - rise_end_s) / self.fold_s)
+            s = smoothstep((dt - rise_end_s) / self.fold_s)
             w.arm_goal["left"] = self.left_top + s * (w.robot.hold_arm_q() - self.left_top)
 
     def success(self, t: float) -> bool:
@@ -163,7 +164,7 @@ class Place(WorldPhase):
 
     open_at_s, check_s, tol_m, open_m = 1.7, 2.2, 0.015, 0.03
 
-    def __init__(self, w: _World, setdown: SetDown):
+    def __init__(self, w: TaskWorld, setdown: SetDown):
         super().__init__(w, "Place", 3.5)
         self.setdown = setdown
         self.carry_s = param("handover_carry_s")
@@ -178,7 +179,7 @@ class Place(WorldPhase):
     def on_tick(self, t: float) -> None:
         w = self.w
         w.perceive()
-        s = _smoothstep(t / self.carry_s)
+        s = smoothstep(t / self.carry_s)
         w.track("right", self.start + s * (self.goal - self.start))
         if t >= self.open_at_s:
             w.grip_goal["right"] = param("gripper_opening_max_m")
@@ -189,7 +190,7 @@ class Place(WorldPhase):
             and w.opening("right") > self.open_m
 
 
-def handover_skill(w: _World) -> Skill:
+def handover_skill(w: TaskWorld) -> Skill:
     """The grasp phases with the left arm, then Set-down, Re-grasp, Place, Done."""
     cfg = w.cfg
     left = [("left", 0)]
@@ -203,7 +204,7 @@ def handover_skill(w: _World) -> Skill:
                  max_recoveries=cfg.max_recoveries)
 
 
-def judge(w: _World, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
+def judge(w: TaskWorld, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
           ) -> tuple[bool, float, dict]:
     """Ground truth: the right gripper alone held the object at least delta_lift up and the
     object ended at least 3 cm to the right of where it started, skill Done."""

@@ -6,12 +6,12 @@ from calfarm_kin.design import SIDES
 from calfarm_kin.skills.fsm import Skill
 from calfarm_kin.skills.grasp import judge
 from calfarm_kin.skills.phases import Close, Done, Extend, Raise, Reach, Recover, Search, Servo
-from calfarm_kin.skills.world import _World
+from calfarm_kin.skills.world import TaskWorld
 
 __all__ = ['lift_skill', 'judge']
 
 
-def lift_skill(w: _World) -> Skill:
+def lift_skill(w: TaskWorld) -> Skill:
     """Search, Approach, Pre-align, Extend, Dual-align, Dual-close, Dual-lift, Done."""
     cfg = w.cfg
     sm = [("left", 0), ("right", 1)]

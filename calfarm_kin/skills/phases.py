@@ -15,12 +15,18 @@ import numpy as np
 from calfarm_kin.design import param
 from calfarm_kin.skills.config import _INF
 from calfarm_kin.skills.fsm import DONE, RECOVER, BasePhase
-from calfarm_kin.skills.world import _smoothstep, _World
+from calfarm_kin.skills.world import TaskWorld
 
-__all__ = ['Held', 'WorldPhase', 'Search', 'Reach', 'Extend', 'Servo', 'Close', 'Raise',
-           'Recover', 'Done']
+__all__ = ['smoothstep', 'Held', 'WorldPhase', 'Search', 'Reach', 'Extend', 'Servo', 'Close',
+           'Raise', 'Recover', 'Done']
 
 SidesMarkers = list[tuple[str, int]]
+
+
+def smoothstep(s: float) -> float:
+    """0 -> 1 with zero slope at both ends (s clipped to [0, 1]): the phases' motion profile."""
+    s = min(max(s, 0.0), 1.0)
+    return s * s * (3.0 - 2.0 * s)
 
 
 @dataclass
@@ -41,7 +47,7 @@ class Held:
 class WorldPhase(BasePhase):
     """A phase acting on a task world `w`; by default it keeps perceiving every tick."""
 
-    def __init__(self, w: _World, name: str, timeout_s: float):
+    def __init__(self, w: TaskWorld, name: str, timeout_s: float):
         self.w, self.cfg, self.name, self.timeout_s = w, w.cfg, name, timeout_s
 
     def on_tick(self, t: float) -> None:
@@ -55,7 +61,7 @@ class WorldPhase(BasePhase):
 class Search(WorldPhase):
     """Lock the marker(s): every tracker has `n_lock` recent detections."""
 
-    def __init__(self, w: _World, n_lock: int = 3, timeout_s: float = 1.5):
+    def __init__(self, w: TaskWorld, n_lock: int = 3, timeout_s: float = 1.5):
         super().__init__(w, "Search", timeout_s)
         self.n_lock = n_lock
 
@@ -74,7 +80,7 @@ class Reach(WorldPhase):
     point `height_m` above its marker from the planted stance (IK reach residual under
     `tol_m`); `arm_q[side]` keeps the reach solution."""
 
-    def __init__(self, w: _World, sides_markers: SidesMarkers, height_m: float, name: str,
+    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, height_m: float, name: str,
                  tol_m: float = 0.005, timeout_s: float = 0.2):
         super().__init__(w, name, timeout_s)
         self.sides_markers, self.height_m, self.tol_m = sides_markers, height_m, tol_m
@@ -95,7 +101,7 @@ class Reach(WorldPhase):
 class Extend(WorldPhase):
     """Open the gripper(s) and move smoothly from the current arm pose to Pre-align's pose."""
 
-    def __init__(self, w: _World, sides_markers: SidesMarkers, prealign: Reach,
+    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, prealign: Reach,
                  name: str = "Extend", tol_m: float = 0.02):
         super().__init__(w, name, w.cfg.extend_s + 1.5)
         self.sides_markers, self.prealign, self.tol_m = sides_markers, prealign, tol_m
@@ -108,7 +114,7 @@ class Extend(WorldPhase):
 
     def on_tick(self, t: float) -> None:
         self.w.perceive()
-        s = _smoothstep(t / self.cfg.extend_s)
+        s = smoothstep(t / self.cfg.extend_s)
         for side, _k in self.sides_markers:
             a = self.start[side]
             self.w.arm_goal[side] = a + s * (self.prealign.arm_q[side] - a)
@@ -126,7 +132,7 @@ class Servo(WorldPhase):
     height; success when every pinch point is within servo_tol of its marker's recent mean on
     3 consecutive ticks; losing a marker sends the skill to Recover."""
 
-    def __init__(self, w: _World, sides_markers: SidesMarkers, name: str = "Servo"):
+    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, name: str = "Servo"):
         super().__init__(w, name, w.cfg.descend_s + 2.0)
         self.sides_markers = sides_markers
         self.held = Held(3)
@@ -156,7 +162,7 @@ class Close(WorldPhase):
     every gripper stopped on something (opening above hold_opening_m). On exit it records where
     the object rests: `rest_z[k]` (marker k's height) and `rest_pinch[side]`."""
 
-    def __init__(self, w: _World, sides: list[str], name: str = "Close",
+    def __init__(self, w: TaskWorld, sides: list[str], name: str = "Close",
                  close_s: float | None = None):
         close_s = param("grip_close_s") if close_s is None else close_s
         super().__init__(w, name, close_s + 0.3)
@@ -193,7 +199,7 @@ class Raise(WorldPhase):
     the sliders alone would also lift, but moves the object ~4 cm back along the calves, out of
     the head camera's view.)"""
 
-    def __init__(self, w: _World, sides_markers: SidesMarkers, close: Close, name: str,
+    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, close: Close, name: str,
                  height_m: float):
         self.duration_s = param("raise_duration_s")
         super().__init__(w, name, self.duration_s + 1.5)
@@ -205,7 +211,7 @@ class Raise(WorldPhase):
 
     def on_tick(self, t: float) -> None:
         self.w.perceive()
-        s = _smoothstep(t / self.duration_s)
+        s = smoothstep(t / self.duration_s)
         for side, _k in self.sides_markers:
             up = np.array([0.0, 0.0, s * self.height_m])
             self.w.track(side, self.close.rest_pinch[side] + up)
@@ -227,7 +233,7 @@ class Recover(WorldPhase):
 
     rise_s, fold_s, done_s = 0.5, 0.8, 1.5
 
-    def __init__(self, w: _World, sides: list[str], resume_to: str = "Search"):
+    def __init__(self, w: TaskWorld, sides: list[str], resume_to: str = "Search"):
         super().__init__(w, RECOVER, 3.0)
         self.sides, self.resume_to = sides, resume_to
         self.start: dict[str, np.ndarray] = {}
@@ -245,7 +251,7 @@ class Recover(WorldPhase):
                 w.track(side, self.top[side])
                 self.start[side] = w.q_cmd[w.arm_idx[side]].copy()
             else:
-                s = _smoothstep((t - self.rise_s) / self.fold_s)
+                s = smoothstep((t - self.rise_s) / self.fold_s)
                 a = self.start[side]
                 w.arm_goal[side] = a + s * (w.robot.hold_arm_q() - a)
                 if s >= 1.0:
@@ -264,7 +270,7 @@ class Recover(WorldPhase):
 class Done(WorldPhase):
     """The skill's end: keep perceiving (the runner holds Done briefly to catch a slip)."""
 
-    def __init__(self, w: _World):
+    def __init__(self, w: TaskWorld):
         super().__init__(w, DONE, _INF)
 
     def success(self, t: float) -> bool:

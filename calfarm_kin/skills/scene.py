@@ -1,4 +1,4 @@
-"""The task scenes of the paper's Section V in MuJoCo: objects with red markers at their grasp points.
+"""The task scenes of the paper's Section V in MuJoCo: objects with red markers at grasp points.
 
 Each object is a free body added to the robot's `MjSpec` (from `calfarm_kin.sim.build_spec`):
 - `pick`: a small object on the floor, a red sphere (the marker, also the part the fingers close
@@ -19,7 +19,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-__all__ = ['TASKS', 'MARKER_RADIUS_M', 'MARKER_HEIGHT_M', 'BOX_MARKER_HEIGHT_M', 'REACH_MARGIN_M', 'PREGRASP_HEIGHT_M', 'Placement', 'SceneObject', 'add_task_object', 'placement_reachable', 'random_placement', 'fixed_placements', 'marker_world_positions']
+__all__ = ['TASKS', 'MARKER_RADIUS_M', 'MARKER_HEIGHT_M', 'BOX_MARKER_HEIGHT_M', 'REACH_MARGIN_M',
+           'PREGRASP_HEIGHT_M', 'Placement', 'SceneObject', 'add_task_object',
+           'placement_reachable', 'random_placement', 'fixed_placements',
+           'marker_world_positions']
 
 
 TASKS = ("grasp", "lift", "handover")
@@ -184,7 +187,7 @@ def placement_reachable(robot, task: str, p: Placement, q=None) -> bool:
     sides = {"grasp": ["left" if p.y_m >= 0 else "right"], "lift": ["left", "right"],
              "handover": ["left"]}[task]
     d = REACH_MARGIN_M
-    for side, g in zip(sides, pts):
+    for side, g in zip(sides, pts, strict=False):   # handover: the left marker only
         probes = [g + np.array(o) for o in ((0, 0, 0), (d, 0, 0), (-d, 0, 0), (0, d, 0),
                                             (0, -d, 0), (0, 0, PREGRASP_HEIGHT_M))]
         if not all(solve_analytic(robot, t, side, q=q) for t in probes):

@@ -30,7 +30,7 @@ from calfarm_kin.skills.scene import (
     Placement,
     random_placement,
 )
-from calfarm_kin.skills.world import TaskScene, _World
+from calfarm_kin.skills.world import TaskScene, TaskWorld
 
 __all__ = ['run_task', 'run_random_trials']
 
@@ -46,7 +46,7 @@ def _error_stats(errors: list[float]) -> dict:
 _MODULES = {"grasp": grasp, "lift": lift, "handover": handover}   # one file per task
 
 
-def _skill(w: _World, task: str, placement: Placement) -> tuple[Skill, dict]:
+def _skill(w: TaskWorld, task: str, placement: Placement) -> tuple[Skill, dict]:
     """The task's skill on world `w`, and the details known before it runs."""
     if task == "grasp":
         side = grasp.grasp_side(placement)
@@ -56,7 +56,7 @@ def _skill(w: _World, task: str, placement: Placement) -> tuple[Skill, dict]:
     return handover.handover_skill(w), {}
 
 
-def _run(w: _World, runner: SkillRunner) -> float:
+def _run(w: TaskWorld, runner: SkillRunner) -> float:
     """Tick the skill to Done / Failed (or max_time_s, or a closed viewer); hold Done briefly so
     a slipping object shows up. Returns the peak ground-truth object lift [m]."""
     peak_lift = 0.0
@@ -92,7 +92,7 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
     own_scene = scene is None
     scene = TaskScene(robot, task, cfg) if own_scene else scene
     scene.check(task, cfg)
-    w = _World(robot, scene, placement, cfg, rng, video=video, viewer=viewer)
+    w = TaskWorld(robot, scene, placement, cfg, rng, video=video, viewer=viewer)
     try:
         skill, report = _skill(w, task, placement)
         runner = SkillRunner(skill)

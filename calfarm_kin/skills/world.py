@@ -24,12 +24,7 @@ from calfarm_kin.skills.scene import (
     random_placement,
 )
 
-__all__ = ['TaskScene']
-
-
-def _smoothstep(s: float) -> float:
-    s = min(max(s, 0.0), 1.0)
-    return s * s * (3.0 - 2.0 * s)
+__all__ = ['TaskScene', 'TaskWorld']
 
 
 class TaskScene:
@@ -78,7 +73,7 @@ class TaskScene:
         self.sensor.close()
 
 
-class _World:
+class TaskWorld:
     """Simulator, sensor, trackers and command state shared by a skill's phases.
 
     Time runs on the simulator's `ControlLoop`: every tick it calls `_command` (the arm and

@@ -202,3 +202,23 @@ def test_viewer_loop_syncs_paces_and_stops_when_closed(robot, simulator, monkeyp
     assert fake.syncs == 10 and fake.closed       # stopped at the 10th tick, window released
     assert 0.2 * 0.9 - 0.05 < wall < 2.0          # paced to real time: 10 ticks of 20 ms
     assert res.sim_time_s == pytest.approx(10 / sim.CONTROL_HZ)  # what was simulated, not asked
+
+
+def test_control_loop_commands_before_every_tick(robot, simulator):
+    """The one loop the scenarios and the tasks share: `control` runs once per 50 Hz tick, before
+    that tick's physics steps; the stance monitor starts after the settle."""
+    seen = []
+    simulator.place(robot.standing_configuration())
+    t0 = simulator.time_s
+
+    def control():
+        seen.append(round(simulator.time_s - t0, 9))
+
+    with sim.ControlLoop(simulator, control=control) as loop:
+        loop.settle(0.1)
+        assert loop.monitor is not None and len(seen) == 5
+        loop.run(0.06)
+    assert seen == pytest.approx([0.02 * k for k in range(8)])
+    assert simulator.time_s - t0 == pytest.approx(0.16)
+    np.testing.assert_allclose(sim.rate_limit(np.zeros(2), np.array([1.0, -0.01]), 0.1),
+                               [0.1, -0.01])

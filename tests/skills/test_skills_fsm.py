@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from calfarm_kin.skills import DONE, FAILED, RECOVER, Phase, Skill, SkillRunner
+from calfarm_kin.skills import DONE, FAILED, RECOVER, BasePhase, Phase, Skill, SkillRunner
 
 
 def _run(runner, dt=0.01, t_end=10.0):
@@ -139,3 +139,46 @@ def test_bad_skills_are_rejected(kwargs, match):
 def test_bad_timeouts_are_rejected(timeout):
     with pytest.raises(ValueError, match="timeout_s"):
         Phase("A", lambda _t: True, timeout)
+
+
+class _CountTo(BasePhase):
+    """A phase object holding its own state: succeeds on its n-th tick after each entry."""
+
+    def __init__(self, name, n, timeout_s=1.0):
+        self.name, self.n, self.timeout_s, self.ticks, self.entries = name, n, timeout_s, 0, 0
+
+    def on_enter(self, t):
+        self.ticks, self.entries = 0, self.entries + 1
+
+    def on_tick(self, t):
+        self.ticks += 1
+
+    def success(self, t):
+        return self.ticks >= self.n
+
+
+class _BackTo(BasePhase):
+    name, timeout_s = RECOVER, 1.0
+
+    def __init__(self, where):
+        self.where = where
+
+    def success(self, t):
+        return True
+
+    def resume(self):
+        return self.where
+
+
+def test_phase_objects_keep_their_state_and_resume_where_recover_says():
+    a, b = _CountTo("A", 2), _CountTo("B", 10**6, timeout_s=0.05)
+    done = _CountTo(DONE, 0, timeout_s=math.inf)
+    r = _run(SkillRunner(Skill("objs", [a, b, done], recover=_BackTo("B"), max_recoveries=1)))
+    assert r.visited() == ["A", "B", RECOVER, "B", FAILED]
+    assert (a.entries, b.entries) == (1, 2)       # Recover resumed at B, not at the first phase
+    assert r.log[-1].reason.startswith("B: timeout")
+
+
+def test_phase_objects_are_checked_when_the_skill_is_built():
+    with pytest.raises(ValueError, match="timeout_s"):
+        Skill("bad", [_CountTo("A", 1, timeout_s=0.0), _CountTo(DONE, 0)])

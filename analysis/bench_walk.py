@@ -65,6 +65,7 @@ def random_runs(duration: float, seeds) -> list:
                 rows.append({"friction": friction, "payload_kg": payload, "seed": seed,
                              "fell": r["fell"], "fall_time_s": r["fall_time_s"],
                              "payload_held": r["payload_held"],
+                             "payload_lost_at_s": r["details"]["payload_lost_at_s"],
                              "velocity_error": r["velocity_error"],
                              "min_base_height_m": r["min_base_height_m"],
                              "min_knee_margin_deg": r["min_knee_margin_deg"],
@@ -116,6 +117,8 @@ def _md(res: dict) -> str:
                      f"{'yes' if ok else 'NO'} |")
     for row in res["random"]:
         held = "" if row["payload_held"] is None else f", box held: {row['payload_held']}"
+        if row.get("payload_lost_at_s") is not None:
+            held += f" (slid out at {row['payload_lost_at_s']:.1f} s)"
         lines.append(f"| 60 s random commands, friction {row['friction']}, payload "
                      f"{row['payload_kg']} kg, seed {row['seed']}: no fall | fell: {row['fell']}"
                      f"{held} | {'yes' if not row['fell'] else 'NO'} |")

@@ -28,6 +28,8 @@ from .world import (
 
 __all__ = ["WalkOptions", "WalkResult", "run_walk", "random_commands", "load_commands"]
 
+PAYLOAD_HELD_M = 0.03   # the box counts as held while its centre is within 3 cm of the pinch point
+
 
 @dataclass(frozen=True)
 class WalkOptions:
@@ -146,9 +148,8 @@ def _controller(robot, opt: WalkOptions):
                                                          payload_side=opt.payload_side, **extra))
 
 
-def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
-    """Settle, then walk the command schedule for `duration_s`; a fall ends the run early."""
-    opt = options or WalkOptions()
+def _checked_schedule(opt: WalkOptions) -> tuple:
+    """The command schedule of a run; every bad option raises CalfarmError before anything runs."""
     if opt.robot not in ROBOT_KINDS:
         raise CalfarmError(f"robot must be one of {list(ROBOT_KINDS)}, got {opt.robot!r}")
     if not (math.isfinite(opt.duration_s) and 0 < opt.duration_s <= 3600):
@@ -157,15 +158,19 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
         raise CalfarmError(f"push_n must be within [-500, 500] N, got {opt.push_n!r}")
     schedule = _check_schedule(opt.commands) if opt.commands else (
         {"t_s": 0.0, "vx": opt.vx, "vy": opt.vy, "wz": opt.wz},)
-    for step in schedule:       # NaN / non-numbers raise here, before anything runs
+    for step in schedule:
         check_command(step["vx"], step["vy"], step["wz"])
+    return schedule
+
+
+def _start(opt: WalkOptions, rng):
+    """(robot, sim, q_hold): the world built and the robot settled on its feet."""
     robot = load_walking_robot(opt.robot)
     # a policy runs on the physics rate it was trained at (paper: 200 Hz)
     world = {"timestep_s": 1.0 / loco_param("policy_physics_hz")} if opt.policy else {}
     sim = walking_simulator(robot, options=WorldOptions(
         sphere_feet=opt.sphere_feet, friction=opt.friction, payload_kg=opt.payload_kg,
         payload_side=opt.payload_side, **world))
-    rng = np.random.default_rng(opt.seed)
     if opt.payload_kg > 0:
         q_hold = grasp_payload(sim, opt.payload_side)
     else:
@@ -176,6 +181,15 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
         sim.reset(q0)
         sim.command(q_hold, sim.leg_feedforward(q_hold))
     sim.step(int(round(opt.settle_s / sim.model.opt.timestep)))
+    return robot, sim, q_hold
+
+
+def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
+    """Settle, then walk the command schedule for `duration_s`; a fall ends the run early."""
+    opt = options or WalkOptions()
+    schedule = _checked_schedule(opt)
+    rng = np.random.default_rng(opt.seed)
+    robot, sim, q_hold = _start(opt, rng)
     ctrl = _controller(robot, opt)
     ctrl.reset(sim, q_hold=q_hold)
     dt_phys = sim.model.opt.timestep
@@ -195,7 +209,7 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
     n_ticks = int(round(opt.duration_s * ctrl.control_hz))
     wall0 = time.perf_counter()
     t_video = 0.0
-    fell_at = None
+    fell_at = payload_lost_at = None
     ramp = _Ramp(sim)
     for _ in range(n_ticks):
         t_rel = sim.time_s - t0
@@ -217,6 +231,9 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
             tv = time.perf_counter()
             video.maybe_capture()
             t_video += time.perf_counter() - tv
+        if (opt.payload_kg > 0 and payload_lost_at is None
+                and payload_offset(sim, opt.payload_side) > PAYLOAD_HELD_M):
+            payload_lost_at = sim.time_s - t0
         if not metrics.sample(cmd.as_array(), ~out.contact_plan):
             fell_at = sim.time_s - t0
             break
@@ -226,9 +243,7 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
         video.close()
     s = metrics.summary()
     walked = sim.time_s - t0
-    held = None
-    if opt.payload_kg > 0:
-        held = bool(payload_offset(sim, opt.payload_side) < 0.03)
+    held = (payload_lost_at is None) if opt.payload_kg > 0 else None
     cmd0 = schedule[0] if len(schedule) == 1 else {"t_s": 0.0, "vx": math.nan, "vy": math.nan,
                                                    "wz": math.nan}
     return WalkResult(
@@ -245,7 +260,8 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
                                    "distance_m", "energy_j")}
         | {"friction": opt.friction, "payload_kg": opt.payload_kg, "push_n": opt.push_n,
            "push_at_s": opt.push_at_s, "seed": opt.seed, "sphere_feet": opt.sphere_feet,
-           "controller": type(ctrl).__name__, "wall_time_s": wall})
+           "controller": type(ctrl).__name__, "wall_time_s": wall,
+           "payload_lost_at_s": payload_lost_at})
 
 
 def _radius(ctrl, robot) -> float:

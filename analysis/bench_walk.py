@@ -28,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
 
+from calfarm_kin.locomotion.interface import CommandLimits  # noqa: E402
 from calfarm_kin.locomotion.run import WalkOptions, random_commands, run_walk  # noqa: E402
 from calfarm_kin.locomotion.world import load_walking_robot, walking_simulator  # noqa: E402
 
@@ -60,7 +61,9 @@ def random_runs(duration: float, seeds) -> list:
     for friction in (0.4, 1.0):
         for payload in (0.0, 0.5):
             for seed in seeds:
-                r = _walk(commands=random_commands(seed, duration), duration_s=duration,
+                # carrying walks the slower carry trot, whose command limits are lower
+                lim = CommandLimits.carry() if payload else None
+                r = _walk(commands=random_commands(seed, duration, limits=lim), duration_s=duration,
                           friction=friction, payload_kg=payload, seed=seed)
                 rows.append({"friction": friction, "payload_kg": payload, "seed": seed,
                              "fell": r["fell"], "fall_time_s": r["fall_time_s"],
@@ -126,6 +129,10 @@ def _md(res: dict) -> str:
     lines.append(f"| the 0.5 kg box stays in the gripper | held in "
                  f"{sum(bool(r['payload_held']) for r in carried)}/{len(carried)} runs | "
                  f"{'yes' if g['payload_held'] else 'NO'} |")
+    cs = res["carry_straight"]
+    lines.append(f"| carry 0.5 kg at vx 0.3 for {cs['duration_s']:.0f} s with a 20 N push | "
+                 f"fell: {cs['fell']}, box held: {cs['payload_held']} | "
+                 f"{'yes' if cs['payload_held'] and not cs['fell'] else 'NO'} |")
     p20 = [r for r in res["pushes"] if r["push_n"] == 20]
     lines.append(f"| 20 N lateral push survived | falls: {sum(r['fell'] for r in p20)}/{len(p20)} "
                  f"| {'yes' if g['push_20n'] else 'NO'} |")
@@ -173,6 +180,10 @@ def main(argv=None) -> int:
            "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
     res["tracking"] = {rb: tracking(rb, dur) for rb in ("calfarm", "stock")}
     res["random"] = random_runs(rdur, seeds)
+    carry = _walk(vx=0.3, duration_s=dur, payload_kg=0.5, push_n=20.0, push_at_s=dur / 2)
+    res["carry_straight"] = {"fell": carry["fell"], "payload_held": carry["payload_held"],
+                             "payload_lost_at_s": carry["details"]["payload_lost_at_s"],
+                             "achieved": carry["achieved"], "duration_s": dur}
     res["pushes"] = pushes((20.0, 40.0, 80.0, 120.0, 160.0) if not args.quick else (20.0,))
     res["bare_physics_rtf"] = bare_physics_rtf()
     res["clearance_sweep"] = clearance_sweep((0.07, 0.10, 0.13) if not args.quick else (0.07,),

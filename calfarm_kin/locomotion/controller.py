@@ -99,6 +99,9 @@ class ModelBasedWalker:
         self.liftoff = np.zeros((4, 3))
         self.anchor = np.zeros((4, 3))      # world spot each stance foot holds
         self.q_legs_target = None
+        self.dq_des_prev = np.zeros((4, 3))
+        self.stance_prev = np.ones(4, bool)
+        self.steady_prev = np.zeros(4, bool)
         self.last_forces = np.zeros((4, 3))
 
     # -- interface ---------------------------------------------------------------------------
@@ -173,9 +176,17 @@ class ModelBasedWalker:
         for i in range(4):
             cols = lk.v_idx[i]
             tau[cols] = nle[cols] - jac[i][:, cols].T @ forces[i] + _JOINT_DAMPING * dq_des[i]
-        # the arms hold their targets; their servos get the model's gravity / Coriolis torque
-        # (arm links plus any payload the model carries) so a swinging calf does not swing them
-        tau[self.arm_v] = nle[self.arm_v]
+        # the arms hold their targets; their servos get the torque the model says holding them
+        # takes: gravity / Coriolis of the arm links and any payload, plus the reaction to the
+        # planned leg accelerations (a swinging calf would otherwise swing the arm on it)
+        # (legs that switched contact this tick or the last have no meaningful acceleration)
+        qdd = np.zeros(self.robot.model.nv)
+        steady = (stance == self.stance_prev)[:, None] & self.steady_prev[:, None]
+        qdd[lk.v_idx] = np.where(steady, (dq_des - self.dq_des_prev) / self.dt, 0.0)
+        self.steady_prev = stance == self.stance_prev
+        self.stance_prev = stance.copy()
+        self.dq_des_prev = dq_des
+        tau[self.arm_v] = lk.inverse_dynamics(q, v, qdd)[self.arm_v]
         q_target = self.q_hold.copy()
         q_target[lk.q_idx] = self.q_legs_target
         self.t_s = t_next

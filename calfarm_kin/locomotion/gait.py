@@ -9,7 +9,7 @@ import numpy as np
 from ..errors import CalfarmError
 from .params import loco_param
 
-__all__ = ["GaitSchedule", "trot", "stand"]
+__all__ = ["GaitSchedule", "trot", "carry_trot", "stand"]
 
 
 @dataclass(frozen=True)
@@ -68,6 +68,11 @@ def trot(*, period_s: float | None = None) -> GaitSchedule:
     """Diagonal pairs FL+RR and FR+RL alternate, duty 0.5."""
     period = loco_param("gait_period_s") if period_s is None else period_s
     return GaitSchedule("trot", period, loco_param("duty_factor"), (0.0, 0.5, 0.5, 0.0))
+
+
+def carry_trot() -> GaitSchedule:
+    """The slower trot used while a gripper holds a payload (`carry_gait_period_s`)."""
+    return trot(period_s=loco_param("carry_gait_period_s"))
 
 
 def stand() -> GaitSchedule:

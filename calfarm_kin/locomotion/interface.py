@@ -30,6 +30,12 @@ class CommandLimits:
     def as_array(self) -> np.ndarray:
         return np.array([self.vx_m_s, self.vy_m_s, self.wz_rad_s])
 
+    @classmethod
+    def carry(cls) -> CommandLimits:
+        """The lower limits of the slower trot used while carrying a payload."""
+        return cls(loco_param("carry_vx_max_m_s"), loco_param("carry_vy_max_m_s"),
+                   loco_param("carry_wz_max_rad_s"))
+
 
 @dataclass(frozen=True)
 class VelocityCommand:

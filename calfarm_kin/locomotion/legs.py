@@ -83,6 +83,10 @@ class LegKinematics:
         pin.centerOfMass(m, d, q, v)
         pin.ccrba(m, d, q, v)
 
+    def inverse_dynamics(self, q, v, a) -> np.ndarray:
+        """(nv,) generalized forces for accelerations a at (q, v) (RNEA, base rows included)."""
+        return pin.rnea(self.model, self.ik_data, q, v, a).copy()
+
     def foot_positions(self) -> np.ndarray:
         """(4, 3) world foot-frame positions (after `update`)."""
         return np.array([self.data.oMf[f].translation for f in self.foot_frames])

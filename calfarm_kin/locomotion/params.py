@@ -26,6 +26,11 @@ LOCO_PARAMETERS: tuple[LocoParam, ...] = (
     LocoParam("duty_factor", 0.5, "1", "trot: each diagonal pair in stance half the cycle"),
     LocoParam("swing_clearance_m", 0.07, "m",
               "choice: swing apex 7 cm above the floor (Go2 default trot foot raise 0.08 m)"),
+    LocoParam("carry_gait_period_s", 0.7, "s",
+              "measured: with a 0.5 kg box in a gripper the 0.5 s trot shakes it out of the pads "
+              "in ~5 s, a 0.7 s trot keeps it ~2x longer; a 1 s trot holds it but falls under "
+              "random commands"),
+    LocoParam("carry_clearance_m", 0.04, "m", "measured with carry_gait_period_s (same runs)"),
     LocoParam("raibert_gain_s", 0.18, "s",
               "capture-point gain sqrt(h/g) at h = 0.31 m (Raibert 1986; MIT Cheetah 3 footholds)"),
     LocoParam("foothold_max_offset_m", 0.12, "m",
@@ -49,6 +54,9 @@ LOCO_PARAMETERS: tuple[LocoParam, ...] = (
     LocoParam("vx_max_m_s", 0.6, "m/s", "choice: forward/backward speed the trot is tuned for"),
     LocoParam("vy_max_m_s", 0.3, "m/s", "choice: lateral speed limit"),
     LocoParam("wz_max_rad_s", 1.0, "rad/s", "choice: yaw-rate limit"),
+    LocoParam("carry_vx_max_m_s", 0.3, "m/s", "choice: command limits of the carry trot"),
+    LocoParam("carry_vy_max_m_s", 0.15, "m/s", "choice: command limits of the carry trot"),
+    LocoParam("carry_wz_max_rad_s", 0.5, "rad/s", "choice: command limits of the carry trot"),
     LocoParam("cmd_accel_m_s2", 1.0, "m/s^2", "choice: commands ramp at 1 m/s^2 (1 rad/s^2)"),
     # --- falls
     LocoParam("fall_height_m", 0.16, "m", "choice: base below 16 cm = fallen (stance 0.33 m)"),

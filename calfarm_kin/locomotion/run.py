@@ -12,8 +12,8 @@ import numpy as np
 
 from ..errors import CalfarmError
 from .controller import ModelBasedWalker, WalkerOptions
-from .gait import trot
-from .interface import check_command
+from .gait import carry_trot, trot
+from .interface import CommandLimits, check_command
 from .legs import nominal_stance
 from .metrics import WalkMetrics
 from .params import loco_param
@@ -21,6 +21,7 @@ from .world import (
     ROBOT_KINDS,
     WorldOptions,
     grasp_payload,
+    grip_squeeze,
     load_walking_robot,
     payload_offset,
     walking_simulator,
@@ -116,12 +117,11 @@ def _check_schedule(data) -> tuple:
     return tuple(out)
 
 
-def random_commands(seed: int, duration_s: float, *, every_s: float = 2.0) -> tuple:
-    """Uniform random commands within the controller limits, changing every `every_s`."""
-    from .interface import CommandLimits
-
+def random_commands(seed: int, duration_s: float, *, every_s: float = 2.0,
+                    limits: CommandLimits | None = None) -> tuple:
+    """Uniform random commands within `limits` (default the walker's), changing every `every_s`."""
     rng = np.random.default_rng(seed)
-    lim = CommandLimits().as_array()
+    lim = (limits or CommandLimits()).as_array()
     n = int(math.ceil(duration_s / every_s))
     vals = rng.uniform(-lim, lim, size=(n, 3))
     return tuple({"t_s": k * every_s, "vx": float(a), "vy": float(b), "wz": float(c)}
@@ -141,7 +141,12 @@ def _controller(robot, opt: WalkOptions):
         from .onnx_policy import OnnxPolicy
 
         return OnnxPolicy(robot, opt.policy)
-    extra = {} if opt.clearance_m is None else {"clearance_m": opt.clearance_m}
+    extra = {}
+    if opt.payload_kg > 0:   # carrying: the slower, lower trot (see params carry_*)
+        extra = {"gait": carry_trot(), "clearance_m": loco_param("carry_clearance_m"),
+                 "limits": CommandLimits.carry()}
+    if opt.clearance_m is not None:
+        extra["clearance_m"] = opt.clearance_m
     if opt.gait_period_s is not None:
         extra["gait"] = trot(period_s=opt.gait_period_s)
     return ModelBasedWalker(robot, options=WalkerOptions(payload_kg=opt.payload_kg,
@@ -220,6 +225,9 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
             if msg not in clipped:
                 clipped.append(msg)
         out = ctrl.step(sim)
+        if opt.payload_kg > 0:
+            gi, squeeze = grip_squeeze(sim, opt.payload_side)
+            out.tau_ff[gi] += squeeze
         ramp.set(out)
         for j in range(n_sub):
             ramp.apply((j + 1) / n_sub)

@@ -20,7 +20,8 @@ from .legs import foot_radius_m, nominal_stance
 from .params import loco_param
 
 __all__ = ["ROBOT_KINDS", "WorldOptions", "load_walking_robot", "walking_simulator",
-           "grasp_payload", "payload_offset", "PAYLOAD_BODY", "carry_configuration"]
+           "grasp_payload", "payload_offset", "PAYLOAD_BODY", "carry_configuration",
+           "grip_squeeze"]
 
 ROBOT_KINDS = ("calfarm", "stock")
 PAYLOAD_BODY = "payload"
@@ -93,9 +94,13 @@ def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> S
         h = loco_param("payload_box_half_m")
         body = spec.worldbody.add_body(name=PAYLOAD_BODY, pos=[0.5, 0.0, 0.1])
         body.add_freejoint(name=f"{PAYLOAD_BODY}_joint")
+        # a hard box: its contacts win (priority) and are as stiff as the time step allows
+        # (timeconst 2 dt); MuJoCo's default soft contact lets a 20 N squeeze push the light
+        # finger pads 8 mm into it
         body.add_geom(name=f"{PAYLOAD_BODY}_box", type=mujoco.mjtGeom.mjGEOM_BOX,
                       size=[h * 0.8, h, h], mass=opt.payload_kg, friction=[1.2, 0.02, 0.001],
-                      condim=4, rgba=[0.9, 0.5, 0.1, 1])
+                      condim=4, rgba=[0.9, 0.5, 0.1, 1], priority=2,
+                      solref=[2.0 * opt.timestep_s, 1.0], solimp=[0.99, 0.999, 0.001, 0.5, 2.0])
         body.gravcomp = 1.0
     return Simulator(robot, spec.compile())
 
@@ -144,3 +149,20 @@ def payload_offset(sim: Simulator, side: str) -> float:
     body = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD_BODY)
     return float(np.linalg.norm(sim.data.xpos[body] - sim.pinch_point(side)))
 
+
+
+def grip_squeeze(sim: Simulator, side: str) -> tuple[int, float]:
+    """(v index, feed-forward torque) making the closed gripper squeeze at its rated force.
+
+    The gripper's position servo alone pushes with kp x opening (~6 N on the 24 mm box); a trot
+    shakes the box sideways at 10-30 m/s^2, which unloads one pad, and the box slides out. With
+    this feed-forward the pads squeeze at `gripper_effort_n` (20 N), like a current-limited
+    gripper closing on an object.
+    """
+    from ..sim import GRIPPER_KP
+
+    robot = sim.robot
+    name = robot.gripper_joint_name(side)
+    q4 = float(sim.q()[robot.idx_q(name)])
+    servo = GRIPPER_KP * max(q4, 0.0)
+    return robot.idx_v(name), -max(param("gripper_effort_n") - servo, 0.0)

@@ -78,5 +78,26 @@ def test_stock_and_payload_walks():
     stock = run_walk(options=WalkOptions(robot="stock", vx=0.3, duration_s=4.0))
     assert not stock.fell and stock.achieved["vx"] == pytest.approx(0.3, abs=0.06)
     carry = run_walk(options=WalkOptions(vx=0.2, duration_s=4.0, payload_kg=0.5, friction=0.4))
-    assert not carry.fell and carry.payload_held is not None
+    assert not carry.fell and carry.payload_held is True
+    assert carry.details["payload_lost_at_s"] is None
     assert np.isfinite(carry.cost_of_transport)
+    # carrying walks the carry trot, whose limits are lower: 0.5 m/s is clipped and reported
+    fast = run_walk(options=WalkOptions(vx=0.5, duration_s=1.0, payload_kg=0.5,
+                                        measure_after_s=0.5))
+    assert fast.clipped_commands and fast.achieved["vx"] < 0.45
+
+
+def test_grip_squeeze_closes_at_the_rated_force():
+    from calfarm_kin.design import param
+    from calfarm_kin.locomotion.world import (WorldOptions, grasp_payload, grip_squeeze,
+                                              load_walking_robot, walking_simulator)
+    from calfarm_kin.sim import GRIPPER_KP
+
+    robot = load_walking_robot("calfarm")
+    sim = walking_simulator(robot, options=WorldOptions(payload_kg=0.5))
+    grasp_payload(sim, "left")
+    vi, tau = grip_squeeze(sim, "left")
+    q4 = sim.q()[robot.idx_q(robot.gripper_joint_name("left"))]
+    assert vi == robot.idx_v(robot.gripper_joint_name("left"))
+    assert tau < 0    # towards closed
+    assert -tau + GRIPPER_KP * q4 == pytest.approx(param("gripper_effort_n"))

@@ -111,7 +111,9 @@ def _md(res: dict) -> str:
     g = res["goals"]
     lines = ["# Walking benchmark (issue 12)", "",
              f"Command: `{res['command']}`, {res['date']}. Model-based trot "
-             "(balance QP + Raibert footholds), MuJoCo, sphere feet, 4 ms physics, 50 Hz control.",
+             "(balance QP + Raibert footholds), MuJoCo, sphere feet, 4 ms physics, 50 Hz control. "
+             f"Machine: {res['cpus']} CPUs, load average {res['load_average_start']:.1f} at the "
+             f"start and {res['load_average_end']:.1f} at the end (timings scale with it).",
              "", "## Goals", "", "| goal | measured | pass |", "|---|---|---|"]
     for comp, row in res["tracking"]["calfarm"].items():
         ok = row["relative_error"] <= GOAL_REL_ERROR and not row["fell"]
@@ -177,7 +179,8 @@ def main(argv=None) -> int:
     seeds = (0,) if args.quick else (0, 1)
     t0 = time.perf_counter()
     res = {"command": "PYTHONPATH=. python analysis/bench_walk.py" + (" --quick" * args.quick),
-           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
+           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+           "load_average_start": os.getloadavg()[0], "cpus": os.cpu_count()}
     res["tracking"] = {rb: tracking(rb, dur) for rb in ("calfarm", "stock")}
     res["random"] = random_runs(rdur, seeds)
     carry = _walk(vx=0.3, duration_s=dur, payload_kg=0.5, push_n=20.0, push_at_s=dur / 2)
@@ -215,6 +218,7 @@ def main(argv=None) -> int:
         "the three commands). The paper's claim that the stop leaves walking unaffected holds "
         f"if the margin stays > 0: {'CONFIRMED' if margin_c > 0 else 'REFUTED'} for this gait.")
     res["wall_time_s"] = time.perf_counter() - t0
+    res["load_average_end"] = os.getloadavg()[0]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps(res, indent=2) + "\n")

@@ -39,8 +39,11 @@ def wrench_matrix(r_feet) -> np.ndarray:
 
 
 def _solve_daqp(p, q, g, lb, ub):
-    """daqp directly (no qpsolvers conversion: this QP runs every control tick)."""
-    import daqp
+    """daqp directly (no qpsolvers conversion: this QP runs every control tick); None if absent."""
+    try:
+        import daqp
+    except ImportError:
+        return None
 
     n = len(q)
     upper = np.concatenate([ub, np.zeros(len(g))])

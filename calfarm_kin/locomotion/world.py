@@ -56,11 +56,9 @@ def load_walking_robot(kind: str = "calfarm") -> Robot:
     if kind == "calfarm":
         return load_robot(visual=False)
     if kind == "stock":
-        from ..urdf import example_robot_data_share
+        from ..urdf import stock_go2_urdf_path
 
-        share = example_robot_data_share()
-        return load_robot(share / "example-robot-data/robots/go2_description/urdf/go2.urdf",
-                          visual=False)
+        return load_robot(stock_go2_urdf_path(), visual=False)
     raise CalfarmError(f"robot must be one of {list(ROBOT_KINDS)}, got {kind!r}")
 
 

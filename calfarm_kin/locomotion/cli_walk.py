@@ -34,6 +34,8 @@ def add_walk_arguments(p) -> None:
 def simulate_walk(args) -> int:
     from .run import WalkOptions, load_commands, random_commands, run_walk
 
+    if args.viewer:
+        raise ValueError("--viewer is not available for --scenario walk; use --video OUT.mp4")
     duration = 10.0 if args.duration is None else args.duration
     commands: tuple = ()
     if args.commands == "random":

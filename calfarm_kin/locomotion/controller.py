@@ -120,6 +120,10 @@ class ModelBasedWalker:
         self.anchor[:, 2] = self.legs.radius_m
         self.q_legs_target = q[self.legs.q_idx].copy()
 
+    def hold(self, q) -> None:
+        """New arm (and gripper) targets from a full q, e.g. the IK's; the legs keep walking."""
+        self.q_hold = self.robot.check_q(q).copy()
+
     def command(self, vx: float, vy: float, wz: float) -> VelocityCommand:
         """Set the body velocity command; NaN raises CalfarmError, beyond limits is clipped."""
         self.cmd = check_command(vx, vy, wz, limits=self.options.limits)

@@ -88,6 +88,10 @@ class OnnxPolicy:
         self.last_action = np.zeros(ACTION_DIM)
         self.q_hold = np.array(self.q_nominal if q_hold is None else q_hold, float)
 
+    def hold(self, q) -> None:
+        """New arm (and gripper) targets from a full q, e.g. the IK's; the legs keep walking."""
+        self.q_hold = self.robot.check_q(q).copy()
+
     def command(self, vx: float, vy: float, wz: float) -> VelocityCommand:
         self.cmd = check_command(vx, vy, wz, limits=self.limits)
         return self.cmd

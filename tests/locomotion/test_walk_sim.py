@@ -34,6 +34,30 @@ def test_yaw_in_place_turns():
     assert abs(res.achieved["vx"]) < 0.05
 
 
+def test_arms_follow_new_targets_while_walking():
+    from calfarm_kin.locomotion.controller import ModelBasedWalker
+    from calfarm_kin.locomotion.legs import nominal_stance
+    from calfarm_kin.locomotion.world import load_walking_robot, walking_simulator
+
+    robot = load_walking_robot("calfarm")
+    sim = walking_simulator(robot)
+    q0 = nominal_stance(robot)
+    sim.place(q0)
+    walker = ModelBasedWalker(robot)
+    walker.reset(sim)
+    walker.command(0.2, 0.0, 0.0)
+    q_arm = q0.copy()
+    q_arm[robot.arm_q_indices("right")] = (0.03, -0.3, 0.2)
+    walker.hold(q_arm)
+    for _ in range(75):
+        out = walker.step(sim)
+        sim.command(out.q_target, out.tau_ff)
+        sim.step(5)
+    got = sim.q()[robot.arm_q_indices("right")]
+    assert np.allclose(got, (0.03, -0.3, 0.2), atol=0.03)
+    assert sim.q()[0] > 0.15      # and it walked
+
+
 def test_a_fall_ends_the_run_with_fell_true():
     res = run_walk(options=WalkOptions(vx=0.3, duration_s=4.0, friction=0.05, push_n=200,
                                        push_at_s=1.0))

@@ -9,7 +9,12 @@ import pytest
 
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.locomotion.env import WalkEnv
-from calfarm_kin.locomotion.observation import OBS_DIM, OBS_LAYOUT, build_observation, obs_slices
+from calfarm_kin.locomotion.observation import (
+    OBS_DIM,
+    OBS_LAYOUT,
+    build_observation,
+    obs_slices,
+)
 from calfarm_kin.locomotion.onnx_policy import OnnxPolicy, mlp_onnx
 from calfarm_kin.locomotion.params import loco_param
 

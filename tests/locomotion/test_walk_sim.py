@@ -113,8 +113,13 @@ def test_stock_and_payload_walks():
 
 def test_grip_squeeze_closes_at_the_rated_force():
     from calfarm_kin.design import param
-    from calfarm_kin.locomotion.world import (WorldOptions, grasp_payload, grip_squeeze,
-                                              load_walking_robot, walking_simulator)
+    from calfarm_kin.locomotion.world import (
+        WorldOptions,
+        grasp_payload,
+        grip_squeeze,
+        load_walking_robot,
+        walking_simulator,
+    )
     from calfarm_kin.sim import GRIPPER_KP
 
     robot = load_walking_robot("calfarm")

@@ -20,7 +20,12 @@ from .interface import CommandLimits
 from .legs import LegKinematics, nominal_stance
 from .observation import ACTION_DIM, OBS_DIM, build_observation
 from .params import loco_param
-from .world import WorldOptions, _restitution_solref, load_walking_robot, walking_simulator
+from .world import (
+    WorldOptions,
+    load_walking_robot,
+    restitution_solref,
+    walking_simulator,
+)
 
 __all__ = ["WalkEnv", "REWARD_WEIGHTS"]
 
@@ -81,7 +86,7 @@ class WalkEnv(gym.Env):
         else:
             mu, e, dm = 0.8, 0.0, 0.0
         m.geom_friction[self.foot_geoms, 0] = mu
-        m.geom_solref[self.foot_geoms] = _restitution_solref(e)
+        m.geom_solref[self.foot_geoms] = restitution_solref(e)
         m.body_mass[self.sim.base_body] = self.base_mass0 + dm
         self.world_params = {"friction": float(mu), "restitution": float(e),
                              "added_base_mass_kg": float(dm)}

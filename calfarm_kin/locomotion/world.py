@@ -21,7 +21,7 @@ from .params import loco_param
 
 __all__ = ["ROBOT_KINDS", "WorldOptions", "load_walking_robot", "walking_simulator",
            "grasp_payload", "payload_offset", "PAYLOAD_BODY", "carry_configuration",
-           "grip_squeeze"]
+           "grip_squeeze", "restitution_solref"]
 
 ROBOT_KINDS = ("calfarm", "stock")
 PAYLOAD_BODY = "payload"
@@ -62,7 +62,7 @@ def load_walking_robot(kind: str = "calfarm") -> Robot:
     raise CalfarmError(f"robot must be one of {list(ROBOT_KINDS)}, got {kind!r}")
 
 
-def _restitution_solref(e: float) -> list[float]:
+def restitution_solref(e: float) -> list[float]:
     """MuJoCo (timeconst, dampratio) whose mass-spring contact rebounds with restitution e."""
     if e <= 0.0:
         return [0.02, 1.0]
@@ -85,7 +85,7 @@ def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> S
                 geom.size = [radius, 0.0, 0.0]
                 geom.pos = [0.0, 0.0, 0.0]
             geom.friction = [opt.friction, 0.02, 0.01]
-            geom.solref = _restitution_solref(opt.restitution)
+            geom.solref = restitution_solref(opt.restitution)
     if opt.payload_kg > 0:
         if not robot.model.existJointName(f"{side_prefix(opt.payload_side)}_gripper_joint"):
             raise CalfarmError("a payload needs a gripper: use robot 'calfarm'")

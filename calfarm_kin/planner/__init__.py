@@ -1,0 +1,22 @@
+"""The skill planner (paper Sections IV-B, V-C): a skill library, a world state of binary
+progress flags, and planners behind one interface, `plan(instruction, world_state) -> Decision`.
+
+`RulePlanner` decides offline from the flags and the task template; `ChatPlanner` asks any
+OpenAI-compatible chat endpoint. `run_instruction` drives a task end to end, querying the planner
+on a background thread while the stance controller keeps ticking; `draw_trace` draws its trace.
+"""
+
+from .chat import DEFAULT_API_KEY_ENV, ChatPlanner
+from .decision import Decision, Planner, PlannerUnavailable
+from .executive import RunResult, make_planner, run_instruction
+from .library import ABORT_SKILL, DONE_SKILL, SkillLibrary, SkillSpec
+from .rule import RulePlanner
+from .template import BoundTask, Rule, TaskTemplate, match_template, register_template, templates
+from .trace_figure import draw_trace
+from .world_state import MEASURED, PLANNER, FlagSpec, WorldState
+
+__all__ = ["ABORT_SKILL", "DEFAULT_API_KEY_ENV", "DONE_SKILL", "MEASURED", "PLANNER",
+           "BoundTask", "ChatPlanner", "Decision", "FlagSpec", "Planner", "PlannerUnavailable",
+           "Rule", "RulePlanner", "RunResult", "SkillLibrary", "SkillSpec", "TaskTemplate",
+           "WorldState", "draw_trace", "make_planner", "match_template", "register_template",
+           "run_instruction", "templates"]

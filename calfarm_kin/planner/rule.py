@@ -1,0 +1,41 @@
+"""The offline planner: deterministic, from the world-state flags and the task template's rules.
+
+The first rule whose conditions hold picks the skill, so the order is not scripted: a flag that
+flips back (the object slipped out of the gripper) makes the rule that set it apply again, and
+the skill is picked again. When no rule applies the planner answers `abort` and says why.
+"""
+
+from __future__ import annotations
+
+from .decision import Decision
+from .library import ABORT_SKILL
+from .template import TaskTemplate
+from .world_state import FlagSpec, WorldState
+
+__all__ = ["RulePlanner"]
+
+
+def _fmt(flags: dict[str, bool]) -> str:
+    return ", ".join(f"{k}={'yes' if v else 'no'}" for k, v in flags.items())
+
+
+class RulePlanner:
+    """`plan(instruction, world_state) -> Decision` from `template.rules`; never fails."""
+
+    name = "rule"
+
+    def __init__(self, template: TaskTemplate):
+        self.template = template
+
+    def setup(self, instruction: str, image=None) -> list[FlagSpec]:
+        """The flag schema is the template's (the instruction only selected the template)."""
+        return list(self.template.flags)
+
+    def plan(self, instruction: str, world_state: WorldState) -> Decision:
+        flags = world_state.snapshot()
+        for rule in self.template.rules:
+            if rule.matches(flags):
+                cond = _fmt(rule.when) or "always"
+                return Decision(rule.skill, f"{rule.reason} ({cond})", flags, source=self.name)
+        return Decision(ABORT_SKILL, f"no rule of task {self.template.name!r} applies to "
+                        f"{_fmt(flags)}", flags, source=self.name)

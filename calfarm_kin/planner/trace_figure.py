@@ -1,0 +1,56 @@
+"""The planner trace drawn like the paper's Fig. 5: per query, the head-camera frame, the flags
+(green satisfied, red not) and the chosen skill with its reasoning line."""
+
+from __future__ import annotations
+
+import textwrap
+
+__all__ = ["draw_trace"]
+
+_GREEN, _RED = "#2e9d48", "#d1352b"
+
+
+def draw_trace(result, path, *, wrap: int = 34):
+    """Write the figure of a `RunResult` (its trace and images) to `path` (PNG); return path."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    trace = result.trace if hasattr(result, "trace") else result["trace"]
+    images = getattr(result, "images", []) or []
+    n = max(len(trace), 1)
+    fig, axes = plt.subplots(2, n, figsize=(3.3 * n, 6.4), squeeze=False,
+                             gridspec_kw={"height_ratios": [1.0, 1.25]})
+    instruction = getattr(result, "instruction", "")
+    fig.suptitle(f"\u201c{instruction}\u201d  ({getattr(result, 'planner', '')} planner, "
+                 f"success: {getattr(result, 'success', '')})", fontsize=11)
+    for i in range(n):
+        top, bottom = axes[0, i], axes[1, i]
+        top.set_axis_off()
+        bottom.set_axis_off()
+        if i >= len(trace):
+            continue
+        step = trace[i]
+        if i < len(images) and images[i] is not None:
+            top.imshow(images[i])
+        top.set_title(f"step {i + 1}  t = {step['t_s']:.1f} s  ({step['latency_s']:.1f} s query)",
+                      fontsize=8)
+        y = 0.98
+        for name, value in step["flags_before"].items():
+            bottom.text(0.02, y, ("\u25cf " if value else "\u25cb ") + name, fontsize=8,
+                        color=_GREEN if value else _RED, transform=bottom.transAxes, va="top")
+            y -= 0.075
+        skill = step.get("skill") or "(no decision)"
+        bottom.text(0.02, y - 0.02, f"skill: {skill}", fontsize=9, weight="bold",
+                    transform=bottom.transAxes, va="top")
+        why = step.get("reasoning") or step.get("error") or ""
+        bottom.text(0.02, y - 0.11, "\n".join(textwrap.wrap(why, wrap)[:6]), fontsize=7,
+                    style="italic", transform=bottom.transAxes, va="top")
+        if step.get("error"):
+            bottom.text(0.02, 0.02, "planner error (see trace)", fontsize=7, color=_RED,
+                        transform=bottom.transAxes, va="bottom")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

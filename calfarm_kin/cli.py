@@ -347,8 +347,69 @@ def _cmd_bench_ik(args) -> int:
     return bench_main(argv + (["--no-peers"] if args.no_peers else []))
 
 
+def _add_run(sub) -> None:
+    p = sub.add_parser("run", help="carry out an instruction with the skill planner (MuJoCo)")
+    p.add_argument("instruction", help='e.g. "lift the box with both arms", "hand the object '
+                   'from the left gripper to the right", "pick up the object from the ground"')
+    p.add_argument("--planner", choices=("rule", "chat"), default="rule",
+                   help="rule: offline, from the flags; chat: an OpenAI-compatible endpoint")
+    p.add_argument("--base-url", default=None, help="chat: API base URL, e.g. "
+                   "http://127.0.0.1:8000/v1")
+    p.add_argument("--model", default=None, help="chat: model name")
+    p.add_argument("--api-key-env", default=None, metavar="VAR", help="chat: environment "
+                   "variable holding the API key (default CALFARM_PLANNER_API_KEY)")
+    p.add_argument("--timeout", type=float, default=60.0, metavar="S",
+                   help="chat: seconds per request (default 60)")
+    p.add_argument("--attempts", type=int, default=3, help="chat: attempts per query (default 3)")
+    p.add_argument("--no-fallback", action="store_true",
+                   help="chat: stop instead of falling back to the rule planner")
+    p.add_argument("--seed", type=int, default=0, help="seed of the object placement")
+    p.add_argument("--max-queries", type=int, default=12)
+    p.add_argument("--json", default=None, metavar="OUT", help="write the run's JSON here")
+    p.add_argument("--video", default=None, metavar="OUT.mp4", help="record an mp4 (offscreen)")
+    p.add_argument("--trace-figure", default=None, metavar="PNG",
+                   help="draw the planner trace (camera frame, flags, reasoning per step)")
+    p.set_defaults(func=_cmd_run)
+
+
+def _cmd_run(args) -> int:
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from .model import load_robot
+    from .planner import draw_trace, run_instruction
+
+    if args.video and not str(args.video).lower().endswith(".mp4"):
+        raise ValueError(f"--video must name an .mp4 file, got {args.video!r}")
+    options = {}
+    if args.planner == "chat":
+        options = {"base_url": args.base_url, "model": args.model,
+                   "fallback": not args.no_fallback, "timeout_s": args.timeout,
+                   "max_attempts": args.attempts}
+        if args.api_key_env:
+            options["api_key_env"] = args.api_key_env
+    elif args.base_url or args.model:
+        raise ValueError("--base-url/--model apply to --planner chat")
+    res = run_instruction(load_robot(visual=False), args.instruction, planner=args.planner,
+                          seed=args.seed, video=args.video, max_queries=args.max_queries,
+                          planner_options=options)
+    out = res.to_dict()
+    if args.json:
+        with open(args.json, "w") as fh:
+            fh.write(json.dumps(out, indent=2) + "\n")
+    for step in out["trace"]:
+        print(f"  {step['t_s']:6.2f} s  query {step['latency_s']:5.2f} s  -> "
+              f"{str(step['skill']):24s} {step['reasoning'] or step['error']}")
+    if args.trace_figure:
+        draw_trace(res, args.trace_figure)
+    print(f"success: {out['success']}  skills: {', '.join(out['skills_run']) or '-'}  "
+          f"motion {out['motion_time_s']:.1f} s  queries {out['queries']}  "
+          f"planner errors {out['planner_errors']}  ({out['stop_reason']})")
+    return 0 if out["success"] else 1
+
+
 _COMMANDS = [_add_info, _add_urdf, _add_workspace, _add_view, _add_sim, _add_simulate,
-             _add_wholebody, _add_bench]
+             _add_wholebody, _add_bench, _add_run]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -152,8 +152,12 @@ def _run_skill(task, library: SkillLibrary, name: str, ws: WorldState, max_s: fl
 def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
                     seed: int | None = None, video=None, config=None, max_queries: int = 12,
                     max_skill_s: float | None = None, realtime_queries: bool = True,
-                    planner_options: dict | None = None) -> RunResult:
-    """Drive the task an instruction names, end to end, with a rule or chat planner."""
+                    planner_options: dict | None = None, after_skill=None) -> RunResult:
+    """Drive the task an instruction names, end to end, with a rule or chat planner.
+
+    `after_skill(task, skill_name, index)` is called after each skill ran, before the robot
+    observes again: the place for a disturbance (a door pushed shut, an object knocked loose)
+    that the planner must then recover from."""
     from ..scene import random_placement
     from ..tasks import TaskConfig
 
@@ -221,6 +225,8 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
                 skills_run.append(decision.skill)
                 skill_times[decision.skill] = skill_times.get(decision.skill, 0.0) + dur
                 ws.record(decision.skill, succeeded=ok, t_s=t_q, duration_s=dur, note=note)
+                if after_skill is not None:
+                    after_skill(task, decision.skill, len(skills_run) - 1)
                 flags, image = task.observe()
                 ws.observe(flags, image, task.world.t)
                 entry.update(flags_after=ws.snapshot(), skill_ok=ok, skill_note=note)

@@ -41,7 +41,7 @@ class Planner(Protocol):
 
     name: str
 
-    def setup(self, instruction: str, world_state_image=None) -> list[FlagSpec]:
+    def setup(self, instruction: str, image=None) -> list[FlagSpec]:
         ...
 
     def plan(self, instruction: str, world_state: WorldState) -> Decision:

@@ -25,6 +25,9 @@ from .world_state import WorldState
 __all__ = ["RunResult", "run_instruction", "make_planner"]
 
 _HOLD_AFTER_DONE_S = 0.3
+# The stance sinks and slides back ~4 mm in its first 2 s on the position actuators (then stays
+# within ~1 mm): the robot stands this long before it first looks and asks.
+SETTLE_S = 2.0
 
 
 @dataclass
@@ -152,7 +155,8 @@ def _run_skill(task, library: SkillLibrary, name: str, ws: WorldState, max_s: fl
 def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
                     seed: int | None = None, video=None, config=None, max_queries: int = 12,
                     max_skill_s: float | None = None, realtime_queries: bool = True,
-                    planner_options: dict | None = None, after_skill=None) -> RunResult:
+                    planner_options: dict | None = None, after_skill=None,
+                    settle_s: float = SETTLE_S) -> RunResult:
     """Drive the task an instruction names, end to end, with a rule or chat planner.
 
     `after_skill(task, skill_name, index)` is called after each skill ran, before the robot
@@ -181,6 +185,8 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
     planner_said_done = False
     max_drift = 0.0
     try:
+        for _ in range(int(round(settle_s / task.world.dt))):
+            task.world.step()
         flags0, image0 = task.observe()
         try:
             schema = planner_obj.setup(instruction, image0)

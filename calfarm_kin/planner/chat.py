@@ -162,6 +162,8 @@ class ChatPlanner:
             raise _AttemptFailed(f"connection error: {exc}") from None
         except oa.OpenAIError as exc:
             raise _AttemptFailed(f"{type(exc).__name__}: {exc}") from None
+        except ValueError as exc:       # a 200 whose body is not JSON (json.JSONDecodeError)
+            raise _AttemptFailed(f"malformed reply body: {exc}") from None
         try:
             content = resp.choices[0].message.content
         except (AttributeError, IndexError, TypeError):

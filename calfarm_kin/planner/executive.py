@@ -129,6 +129,9 @@ def _query(pool, clock, planner: Planner, instruction: str, ws: WorldState):
         return fut.result(), None, latency, drift, sim_s
     except PlannerUnavailable as exc:
         return None, exc, latency, drift, sim_s
+    except Exception as exc:   # a planner bug must stop the run with its reason, not crash it
+        why = f"the {planner.name} planner raised {type(exc).__name__}: {exc}"
+        return None, PlannerUnavailable(why, [why]), latency, drift, sim_s
 
 
 def _run_skill(task, library: SkillLibrary, name: str, ws: WorldState, max_s: float):
@@ -156,12 +159,13 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
                     seed: int | None = None, video=None, config=None, max_queries: int = 12,
                     max_skill_s: float | None = None, realtime_queries: bool = True,
                     planner_options: dict | None = None, after_skill=None,
-                    settle_s: float = SETTLE_S) -> RunResult:
+                    settle_s: float = SETTLE_S, placement=None) -> RunResult:
     """Drive the task an instruction names, end to end, with a rule or chat planner.
 
     `after_skill(task, skill_name, index)` is called after each skill ran, before the robot
     observes again: the place for a disturbance (a door pushed shut, an object knocked loose)
-    that the planner must then recover from."""
+    that the planner must then recover from. `placement` (a `scene.Placement`) overrides the
+    seeded random one."""
     from ..scene import random_placement
     from ..tasks import TaskConfig
 
@@ -176,7 +180,8 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
         planner_obj = planner
     rng = np.random.default_rng(seed)
     scene_task = template.name
-    placement = random_placement(scene_task, rng, robot)
+    if placement is None:
+        placement = random_placement(scene_task, rng, robot)
     wall0 = time.perf_counter()
     task = template.bind(robot, placement, config=cfg, rng=rng, video=video)
     library = template.library()

@@ -39,7 +39,13 @@ class Rule:
 
 
 class BoundTask(Protocol):
-    """One task set up in the simulator, as the planner's executive drives it."""
+    """One task set up in the simulator, as the planner's executive drives it.
+
+    `world` is the control loop the skills share; the executive uses its `step()` (one 50 Hz
+    tick of every controller: the stance or walking policy and the arms' commands), `t` and `dt`
+    [s], `sim.base_position()`, `monitor.report(t)` (a `sim.StanceMonitor`) and
+    `viewer_closed()`, as `calfarm_kin.tasks._World` provides them.
+    """
 
     world: Any
 

@@ -71,6 +71,8 @@ def test_valid_reply_sends_image_schema_and_key_and_returns_the_decision():
     (ScriptedReply(json.dumps({"flags": {"box_detected": True, "box_held": False,
                                          "box_lifted": False},
                                "reasoning": "x", "skill": "open_the_fridge"})), "unknown skill"),
+    (ScriptedReply(body="<html>gateway says hi</html>"), "malformed reply"),
+    (ScriptedReply(body=json.dumps({"choices": []})), "malformed reply"),
     (ScriptedReply(status=429, headers={"retry-after": "0.05"}), "HTTP 429"),
     (ScriptedReply(status=500), "HTTP 500"),
     (ScriptedReply(_decision().content, delay_s=1.5), "timeout"),

@@ -3,6 +3,7 @@ disturbance the planner recovers from, and the stance through a 20 s query."""
 
 import json
 
+import numpy as np
 import pytest
 
 from calfarm_kin.planner import run_instruction
@@ -75,6 +76,51 @@ def test_chat_planner_drives_the_handover_and_survives_bad_replies(monkeypatch):
     assert "malformed JSON" in errors[0] and "unknown skill 'teleport'" in errors[1]
     assert all(s["source"] == "chat" for s in d["trace"])
     assert KEY not in json.dumps(d)
+
+
+def test_the_right_arm_grasps_an_object_on_the_right():
+    from calfarm_kin.scene import Placement, random_placement
+
+    left = random_placement("grasp", np.random.default_rng(4), _robot())
+    mirrored = Placement(left.x_m, -left.y_m, -left.yaw_rad)   # the stance is symmetric
+    res = run_instruction(_robot(), "pick up the object from the ground", placement=mirrored)
+    assert res.trace[0]["flags_before"]["object_on_left"] is False
+    assert res.skills_run == ["grasp_right"] and res.success is True
+
+
+def test_calfarm_run_chat_without_fallback_stops_with_the_reason(tmp_path, monkeypatch):
+    from calfarm_kin.cli import main
+
+    monkeypatch.setenv("CALFARM_PLANNER_API_KEY", KEY)
+    out = tmp_path / "run.json"
+    with ScriptedChatServer([ScriptedReply(status=500)]) as srv:
+        rc = main(["run", "lift the box with both arms", "--planner", "chat", "--base-url",
+                   srv.base_url, "--model", "down", "--attempts", "2", "--no-fallback",
+                   "--json", str(out)])
+        n_requests = len(srv.requests)
+    res = json.loads(out.read_text())
+    assert rc == 1 and res["success"] is False and res["skills_run"] == []
+    assert res["stop_reason"].startswith("planner unavailable")
+    assert n_requests == 2 and res["planner_errors"] == 2 and res["queries"] == 0
+    assert KEY not in out.read_text()
+
+
+def test_a_planner_that_raises_stops_the_run_instead_of_crashing():
+    class Broken:
+        name = "broken"
+
+        def setup(self, instruction, image=None):
+            from calfarm_kin.planner import templates
+
+            return list(templates()["lift"].flags)
+
+        def plan(self, instruction, world_state):
+            raise ZeroDivisionError("bug in a planner")
+
+    res = run_instruction(_robot(), "lift the box with both arms", planner=Broken(), seed=0)
+    assert res.success is False and res.queries == 1
+    assert "ZeroDivisionError: bug in a planner" in res.stop_reason
+    assert res.trace[0]["skill"] is None and "bug in a planner" in res.trace[0]["error"]
 
 
 _ROBOT = []

@@ -106,6 +106,8 @@ class TaskTemplate:
 
 
 _TEMPLATES: dict[str, TaskTemplate] = {}
+# modules whose import registers templates (a new task adds its module here)
+TEMPLATE_MODULES = ("calfarm_kin.planner.stance_tasks",)
 
 
 def register_template(template: TaskTemplate) -> TaskTemplate:
@@ -116,8 +118,11 @@ def register_template(template: TaskTemplate) -> TaskTemplate:
 
 
 def templates() -> dict[str, TaskTemplate]:
-    from . import stance_tasks  # noqa: F401  (registers today's templates)
+    """Every registered template by name (importing the modules that register them)."""
+    import importlib
 
+    for module in TEMPLATE_MODULES:
+        importlib.import_module(module)
     return dict(_TEMPLATES)
 
 

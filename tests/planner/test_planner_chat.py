@@ -7,8 +7,15 @@ import numpy as np
 import pytest
 
 from calfarm_kin.errors import CalfarmError
-from calfarm_kin.planner import (MEASURED, PLANNER, ChatPlanner, PlannerUnavailable, RulePlanner,
-                                 WorldState, templates)
+from calfarm_kin.planner import (
+    MEASURED,
+    PLANNER,
+    ChatPlanner,
+    PlannerUnavailable,
+    RulePlanner,
+    WorldState,
+    templates,
+)
 from calfarm_kin.planner.testing import ScriptedChatServer, ScriptedReply
 
 KEY = "sk-test-do-not-leak-0123456789"

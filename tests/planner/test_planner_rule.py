@@ -3,9 +3,19 @@
 import pytest
 
 from calfarm_kin.errors import CalfarmError
-from calfarm_kin.planner import (ABORT_SKILL, DONE_SKILL, FlagSpec, Rule, RulePlanner,
-                                 SkillLibrary, SkillSpec, TaskTemplate, WorldState,
-                                 match_template, templates)
+from calfarm_kin.planner import (
+    ABORT_SKILL,
+    DONE_SKILL,
+    FlagSpec,
+    Rule,
+    RulePlanner,
+    SkillLibrary,
+    SkillSpec,
+    TaskTemplate,
+    WorldState,
+    match_template,
+    templates,
+)
 
 
 def _decide(name, **flags):

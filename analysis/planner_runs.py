@@ -2,7 +2,8 @@
 
 1. `calfarm run` with the rule planner on the lift, handover and ground-grasp instructions over
    `--seeds` placements: success (ground truth), skills, motion time, wall time; the trace
-   figure of seed 0 per task (planner_trace_<task>.png).
+   figure of seed 0 per task (planner_trace_<task>.png); and the same with the object dropped
+   after the first skill that held it up (`disturb="drop"`): how often the planner recovers.
 2. The chat planner against a scripted OpenAI-compatible server on 127.0.0.1 whose every reply
    takes `--query-s` seconds (the paper's Kimi took 16-40 s): the control loop keeps ticking the
    stance in real time on the main thread; the base drift through each query is measured.
@@ -45,6 +46,26 @@ def _rule_runs(robot, seeds: int, figure_dir: Path) -> dict:
                       "success_rate": len(ok) / len(runs),
                       "mean_motion_time_s": sum(x["motion_time_s"] for x in runs) / len(runs),
                       "mean_wall_time_s": sum(x["wall_time_s"] for x in runs) / len(runs)}
+    return rows
+
+
+def _drop_runs(robot, seeds: int) -> dict:
+    """The object dropped right after the first skill that held it up: does the planner
+    grasp again and finish?"""
+    from calfarm_kin.planner import run_instruction
+
+    rows = {}
+    for task, instruction in INSTRUCTIONS.items():
+        runs = []
+        for seed in range(seeds):
+            r = run_instruction(robot, instruction, planner="rule", seed=seed, disturb="drop")
+            runs.append({"seed": seed, "success": r.success, "skills_run": r.skills_run,
+                         "dropped": r.details["disturbance"] is not None,
+                         "motion_time_s": r.motion_time_s, "stop_reason": r.stop_reason})
+        dropped = [x for x in runs if x["dropped"]]
+        rows[task] = {"runs": runs, "dropped": len(dropped),
+                      "recovered": sum(x["success"] for x in dropped),
+                      "aborted": sum(x["stop_reason"].startswith("abort") for x in dropped)}
     return rows
 
 
@@ -92,6 +113,12 @@ def _markdown(res: dict) -> str:
         lines.append(f"| {task} | {round(row['success_rate'] * n)}/{n} | "
                      f"{row['mean_motion_time_s']:.2f} | {row['mean_wall_time_s']:.2f} | "
                      f"{', '.join(row['runs'][0]['skills_run'])} |")
+    lines += ["", "## The object dropped after the first skill that held it up (rule planner)",
+              "", "| task | dropped | recovered (grasped again, finished) | aborted |",
+              "|---|---|---|---|"]
+    for task, row in res["drops"].items():
+        lines.append(f"| {task} | {row['dropped']}/{len(row['runs'])} | {row['recovered']} | "
+                     f"{row['aborted']} |")
     s = res["slow_queries"]
     lines += ["", f"## Stance through {s['query_s']:g} s chat queries (lift task, scripted "
               "endpoint on 127.0.0.1)", "",
@@ -117,7 +144,7 @@ def main(argv=None) -> int:
     robot = ck.load_robot(visual=False)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    res = {"rule": _rule_runs(robot, args.seeds, out),
+    res = {"rule": _rule_runs(robot, args.seeds, out), "drops": _drop_runs(robot, args.seeds),
            "slow_queries": _slow_query_run(robot, args.query_s)}
     (out / "planner_runs.json").write_text(json.dumps(res, indent=2) + "\n")
     md = _markdown(res)

@@ -365,6 +365,9 @@ def _add_run(sub) -> None:
                    help="chat: stop instead of falling back to the rule planner")
     p.add_argument("--seed", type=int, default=0, help="seed of the object placement")
     p.add_argument("--max-queries", type=int, default=12)
+    p.add_argument("--disturb", default=None, choices=("drop",),
+                   help="drop: the object falls out of the grippers after the first skill that "
+                        "held it (the planner must grasp again)")
     p.add_argument("--json", default=None, metavar="OUT", help="write the run's JSON here")
     p.add_argument("--video", default=None, metavar="OUT.mp4", help="record an mp4 (offscreen)")
     p.add_argument("--trace-figure", default=None, metavar="PNG",
@@ -392,7 +395,7 @@ def _cmd_run(args) -> int:
         raise ValueError("--base-url/--model apply to --planner chat")
     res = run_instruction(load_robot(visual=False), args.instruction, planner=args.planner,
                           seed=args.seed, video=args.video, max_queries=args.max_queries,
-                          planner_options=options)
+                          planner_options=options, disturb=args.disturb)
     out = res.to_dict()
     if args.json:
         with open(args.json, "w") as fh:

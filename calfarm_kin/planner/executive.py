@@ -159,13 +159,15 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
                     seed: int | None = None, video=None, config=None, max_queries: int = 12,
                     max_skill_s: float | None = None, realtime_queries: bool = True,
                     planner_options: dict | None = None, after_skill=None,
-                    settle_s: float = SETTLE_S, placement=None) -> RunResult:
+                    settle_s: float = SETTLE_S, placement=None,
+                    disturb: str | None = None) -> RunResult:
     """Drive the task an instruction names, end to end, with a rule or chat planner.
 
     `after_skill(task, skill_name, index)` is called after each skill ran, before the robot
     observes again: the place for a disturbance (a door pushed shut, an object knocked loose)
-    that the planner must then recover from. `placement` (a `scene.Placement`) overrides the
-    seeded random one."""
+    that the planner must then recover from; `disturb` names one the task applies itself, once
+    (today's tasks: 'drop', the object falls out of the grippers after the first skill that
+    left it held). `placement` (a `scene.Placement`) overrides the seeded random one."""
     from ..scene import random_placement
     from ..tasks import TaskConfig
 
@@ -187,9 +189,14 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
     library = template.library()
     trace, images, skills_run, skill_times = [], [], [], {}
     n_errors, stop_reason = 0, "max_queries reached"
+    disturbance = None
     planner_said_done = False
     max_drift = 0.0
     try:
+        kinds = tuple(getattr(task, "DISTURBANCES", ()))
+        if disturb is not None and disturb not in kinds:
+            raise CalfarmError(f"disturb must be one of {kinds} for task {template.name!r}, "
+                               f"got {disturb!r}")
         for _ in range(int(round(settle_s / task.world.dt))):
             task.world.step()
         flags0, image0 = task.observe()
@@ -238,6 +245,11 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
                 ws.record(decision.skill, succeeded=ok, t_s=t_q, duration_s=dur, note=note)
                 if after_skill is not None:
                     after_skill(task, decision.skill, len(skills_run) - 1)
+                if disturb and disturbance is None and task.disturb(disturb, decision.skill,
+                                                                     len(skills_run) - 1):
+                    disturbance = {"kind": disturb, "after_skill": decision.skill,
+                                   "after_run": len(skills_run) - 1,
+                                   "t_s": round(task.world.t, 3)}
                 flags, image = task.observe()
                 ws.observe(flags, image, task.world.t)
                 entry.update(flags_after=ws.snapshot(), skill_ok=ok, skill_note=note)
@@ -259,7 +271,7 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
             max_query_base_drift_m=max_drift, base_drift_m=stance.base_drift_m,
             all_feet_in_contact=stance.all_feet_in_contact,
             sim_time_s=float(task.world.t), wall_time_s=time.perf_counter() - wall0, seed=seed,
-            details={**out["details"], "history": ws.history,
+            details={**out["details"], "history": ws.history, "disturbance": disturbance,
                      "ground_truth_goal_met": bool(out["success"])},
             images=images)
     finally:

@@ -2,7 +2,9 @@
 
 The first rule whose conditions hold picks the skill, so the order is not scripted: a flag that
 flips back (the object slipped out of the gripper) makes the rule that set it apply again, and
-the skill is picked again. When no rule applies the planner answers `abort` and says why.
+the skill is picked again. When no rule applies, or the rule's skill has just failed
+`max_failures` times in a row (the scene is out of its reach: no walking today), the planner
+answers `abort` and says why.
 """
 
 from __future__ import annotations
@@ -19,13 +21,22 @@ def _fmt(flags: dict[str, bool]) -> str:
     return ", ".join(f"{k}={'yes' if v else 'no'}" for k, v in flags.items())
 
 
+def _trailing_failures(history: list[dict], skill: str) -> int:
+    n = 0
+    for h in reversed(history):
+        if h["skill"] != skill or h["succeeded"]:
+            break
+        n += 1
+    return n
+
+
 class RulePlanner:
     """`plan(instruction, world_state) -> Decision` from `template.rules`; never fails."""
 
     name = "rule"
 
-    def __init__(self, template: TaskTemplate):
-        self.template = template
+    def __init__(self, template: TaskTemplate, *, max_failures: int = 3):
+        self.template, self.max_failures = template, int(max_failures)
 
     def setup(self, instruction: str, image=None) -> list[FlagSpec]:
         """The flag schema is the template's (the instruction only selected the template)."""
@@ -35,6 +46,11 @@ class RulePlanner:
         flags = world_state.snapshot()
         for rule in self.template.rules:
             if rule.matches(flags):
+                failed = _trailing_failures(world_state.history, rule.skill)
+                if failed >= self.max_failures:
+                    return Decision(ABORT_SKILL, f"{rule.skill} failed {failed} times in a row; "
+                                    f"the scene is out of its reach ({_fmt(flags)})", flags,
+                                    source=self.name)
                 cond = _fmt(rule.when) or "always"
                 return Decision(rule.skill, f"{rule.reason} ({cond})", flags, source=self.name)
         return Decision(ABORT_SKILL, f"no rule of task {self.template.name!r} applies to "

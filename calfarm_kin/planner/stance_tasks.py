@@ -132,6 +132,27 @@ class StanceTask:
                      "object_placed": bool(on_floor and moved and not any(held.values()))}
         return flags, frame.rgb.copy()
 
+    # -- disturbances the planner must recover from -------------------------------------------
+
+    DISTURBANCES = ("drop",)
+
+    def disturb(self, kind: str, skill: str, index: int) -> bool:
+        """'drop': right after the first skill that leaves the object held up (the simulator
+        says so: this is the test harness acting, not the robot knowing), open every gripper and
+        let it fall (0.6 s). True when applied, so the executive applies it once."""
+        if kind not in self.DISTURBANCES:
+            raise CalfarmError(f"disturbance must be one of {self.DISTURBANCES} for task "
+                               f"{self.scene_task!r}, got {kind!r}")
+        w = self.world
+        if not any(self.holding(s) for s in ("left", "right")) \
+                or w.object_height_m() < self.cfg.lift_delta_m:
+            return False
+        for side in ("left", "right"):
+            w.grip_goal[side] = 0.04
+        for _ in range(int(round(0.6 / w.dt))):
+            w.step()
+        return True
+
     # -- ground truth, afterwards ------------------------------------------------------------
 
     def fell(self) -> bool:

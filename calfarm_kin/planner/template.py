@@ -55,6 +55,10 @@ class BoundTask(Protocol):
     def observe(self) -> tuple[dict[str, bool], np.ndarray]:
         """Measured flags from perception and the robot's joints, and the head-camera image."""
 
+    def disturb(self, kind: str, skill: str, index: int) -> bool:
+        """Apply disturbance `kind` after skill `skill` (the `index`-th run) if it is due now;
+        True when applied. Unknown kinds raise CalfarmError."""
+
     def outcome(self) -> dict:
         """Ground truth after the run (success, door_angle_deg, basket_in_cabinet, details)."""
 

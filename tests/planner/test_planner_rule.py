@@ -120,3 +120,19 @@ def test_world_state_measured_flags_are_not_overridden_by_the_planner():
     assert ws.to_dict()["history"][0]["skill"] == "dual_grasp"
     with pytest.raises(CalfarmError, match="duplicate"):
         WorldState([FlagSpec("a", "x"), FlagSpec("a", "y")])
+
+
+def test_a_skill_that_keeps_failing_from_the_same_state_ends_in_abort():
+    t = templates()["handover"]
+    planner, ws = RulePlanner(t, max_failures=3), WorldState(list(t.flags))
+    ws.observe({"object_detected": True}, None, 0.0)
+    picks = []
+    for _ in range(4):
+        d = planner.plan(t.instruction, ws)
+        picks.append(d.skill)
+        if d.skill == "grasp_left":
+            ws.record("grasp_left", succeeded=False, t_s=0.0, duration_s=4.0, note="Approach")
+    assert picks == ["grasp_left"] * 3 + [ABORT_SKILL]
+    assert "failed 3 times in a row" in d.reasoning
+    ws.record("grasp_left", succeeded=True, t_s=0.0, duration_s=4.0)   # a success resets it
+    assert planner.plan(t.instruction, ws).skill == "grasp_left"

@@ -78,6 +78,16 @@ def test_chat_planner_drives_the_handover_and_survives_bad_replies(monkeypatch):
     assert KEY not in json.dumps(d)
 
 
+def test_the_built_in_drop_is_recovered_by_grasping_again():
+    from calfarm_kin.errors import CalfarmError
+
+    res = run_instruction(_robot(), "pick up the object from the ground", seed=1, disturb="drop")
+    assert res.details["disturbance"]["after_skill"] == "grasp_left"
+    assert res.skills_run == ["grasp_left", "grasp_left"] and res.success is True
+    with pytest.raises(CalfarmError, match="disturb must be one of"):
+        run_instruction(_robot(), "pick up the object from the ground", disturb="door")
+
+
 def test_the_right_arm_grasps_an_object_on_the_right():
     from calfarm_kin.scene import Placement, random_placement
 

@@ -25,7 +25,7 @@ def _add_info(sub) -> None:
 
 
 def _cmd_info(args) -> int:
-    from calfarm_kin.model import format_summary, load_robot, robot_summary
+    from calfarm_kin.model.robot import format_summary, load_robot, robot_summary
 
     summary = robot_summary(load_robot())
     if args.json:
@@ -46,7 +46,7 @@ def _add_urdf(sub) -> None:
 
 
 def _cmd_urdf(args) -> int:
-    from calfarm_kin.model import write_urdf
+    from calfarm_kin.model.robot import write_urdf
 
     print(write_urdf(args.out))
     return 0
@@ -124,14 +124,11 @@ def _cmd_view(args) -> int:
 
     import numpy as np
 
-    from calfarm_kin.ik import solve_dls
+    from calfarm_kin.ik.dls import solve_dls
     from calfarm_kin.model import load_robot
-    from calfarm_kin.viz import (
-        Viewer,
-        ViewerServerError,
-        load_configuration,
-        load_trajectory,
-    )
+    from calfarm_kin.viz.server import ViewerServerError
+    from calfarm_kin.viz.trajectory import load_configuration, load_trajectory
+    from calfarm_kin.viz.viewer import Viewer
 
     robot = load_robot()
     q = load_configuration(args.q, robot) if args.q else robot.standing_configuration()
@@ -148,7 +145,7 @@ def _cmd_view(args) -> int:
         viewer.show_pinch_points()
         viewer.show_support_polygon()
         if args.workspace:
-            from calfarm_kin.kinematics import sample
+            from calfarm_kin.kinematics.chain import sample
 
             clouds = {s: sample(robot, s, args.samples, q=q, collision_free=True)
                       .points_of("collision_free") for s in ("left", "right")}
@@ -259,7 +256,7 @@ def _cmd_simulate(args) -> int:
     if not args.viewer and "MUJOCO_GL" not in os.environ:
         os.environ["MUJOCO_GL"] = "egl"  # before mujoco is imported: headless rendering
     from calfarm_kin.model import load_robot
-    from calfarm_kin.sim import run_reach, run_stand
+    from calfarm_kin.sim.scenarios import run_reach, run_stand
 
     if args.video and not str(args.video).lower().endswith(".mp4"):
         raise CalfarmError(f"--video must name an .mp4 file, got {args.video!r}")
@@ -294,7 +291,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _simulate_task(robot, args) -> int:
-    from calfarm_kin.skills import TaskConfig, run_task
+    from calfarm_kin.skills.fsm import TaskConfig, run_task
 
     if args.duration is not None:
         raise CalfarmError("--duration applies to stand/reach; a task runs until Done or Failed")
@@ -335,11 +332,8 @@ def _add_wholebody(sub) -> None:
 
 def _cmd_wholebody(args) -> int:
     from calfarm_kin.model import load_robot
-    from calfarm_kin.wholebody import (
-        cooperative_lift_targets,
-        handover_targets,
-        solve_wholebody,
-    )
+    from calfarm_kin.wholebody.solver import solve_wholebody
+    from calfarm_kin.wholebody.targets import cooperative_lift_targets, handover_targets
 
     robot = load_robot(visual=False)
     if args.pose is not None and (args.left or args.right):
@@ -400,8 +394,72 @@ def _cmd_bench_ik(args) -> int:
     return _analysis_module("bench_ik").main(argv + (["--no-peers"] if args.no_peers else []))
 
 
+def _add_run(sub) -> None:
+    p = sub.add_parser("run", help="carry out an instruction with the skill planner (MuJoCo)")
+    p.add_argument("instruction", help='e.g. "lift the box with both arms", "hand the object '
+                   'from the left gripper to the right", "pick up the object from the ground"')
+    p.add_argument("--planner", choices=("rule", "chat"), default="rule",
+                   help="rule: offline, from the flags; chat: an OpenAI-compatible endpoint")
+    p.add_argument("--base-url", default=None, help="chat: API base URL, e.g. "
+                   "http://127.0.0.1:8000/v1")
+    p.add_argument("--model", default=None, help="chat: model name")
+    p.add_argument("--api-key-env", default=None, metavar="VAR", help="chat: environment "
+                   "variable holding the API key (default CALFARM_PLANNER_API_KEY)")
+    p.add_argument("--timeout", type=float, default=60.0, metavar="S",
+                   help="chat: seconds per request (default 60)")
+    p.add_argument("--attempts", type=int, default=3, help="chat: attempts per query (default 3)")
+    p.add_argument("--no-fallback", action="store_true",
+                   help="chat: stop instead of falling back to the rule planner")
+    p.add_argument("--seed", type=int, default=0, help="seed of the object placement")
+    p.add_argument("--max-queries", type=int, default=12)
+    p.add_argument("--disturb", default=None, choices=("drop",),
+                   help="drop: the object falls out of the grippers after the first skill that "
+                        "held it (the planner must grasp again)")
+    p.add_argument("--json", default=None, metavar="OUT", help="write the run's JSON here")
+    p.add_argument("--video", default=None, metavar="OUT.mp4", help="record an mp4 (offscreen)")
+    p.add_argument("--trace-figure", default=None, metavar="PNG",
+                   help="draw the planner trace (camera frame, flags, reasoning per step)")
+    p.set_defaults(func=_cmd_run)
+
+
+def _cmd_run(args) -> int:
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from calfarm_kin.model import load_robot
+    from calfarm_kin.planner import draw_trace, run_instruction
+
+    if args.video and not str(args.video).lower().endswith(".mp4"):
+        raise ValueError(f"--video must name an .mp4 file, got {args.video!r}")
+    options = {}
+    if args.planner == "chat":
+        options = {"base_url": args.base_url, "model": args.model,
+                   "fallback": not args.no_fallback, "timeout_s": args.timeout,
+                   "max_attempts": args.attempts}
+        if args.api_key_env:
+            options["api_key_env"] = args.api_key_env
+    elif args.base_url or args.model:
+        raise ValueError("--base-url/--model apply to --planner chat")
+    res = run_instruction(load_robot(visual=False), args.instruction, planner=args.planner,
+                          seed=args.seed, video=args.video, max_queries=args.max_queries,
+                          planner_options=options, disturb=args.disturb)
+    out = res.to_dict()
+    if args.json:
+        with open(args.json, "w") as fh:
+            fh.write(json.dumps(out, indent=2) + "\n")
+    for step in out["trace"]:
+        print(f"  {step['t_s']:6.2f} s  query {step['latency_s']:5.2f} s  -> "
+              f"{str(step['skill']):24s} {step['reasoning'] or step['error']}")
+    if args.trace_figure:
+        draw_trace(res, args.trace_figure)
+    print(f"success: {out['success']}  skills: {', '.join(out['skills_run']) or '-'}  "
+          f"motion {out['motion_time_s']:.1f} s  queries {out['queries']}  "
+          f"planner errors {out['planner_errors']}  ({out['stop_reason']})")
+    return 0 if out["success"] else 1
+
+
 _COMMANDS = [_add_info, _add_urdf, _add_workspace, _add_view, _add_sim, _add_simulate,
-             _add_wholebody, _add_export, _add_bench]
+             _add_wholebody, _add_export, _add_bench, _add_run]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -8,6 +8,7 @@ import sys
 import warnings
 
 from calfarm_kin.errors import CalfarmError
+from calfarm_kin.studio.cli import add_studio
 
 __all__ = ["main"]
 
@@ -395,6 +396,7 @@ def _cmd_bench_ik(args) -> int:
 
 _COMMANDS = [_add_info, _add_urdf, _add_workspace, _add_view, _add_sim, _add_simulate,
              _add_wholebody, _add_export, _add_bench]
+_COMMANDS.append(add_studio)   # calfarm studio (calfarm_kin/studio/cli.py)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,0 +1,127 @@
+"""The studio's control panel: solver choice, joint sliders, overlays, trajectory, save."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from calfarm_kin.design import SIDES
+from calfarm_kin.errors import CalfarmError
+from calfarm_kin.studio.solvers import METHODS
+
+if TYPE_CHECKING:
+    from calfarm_kin.studio.app import Studio
+    from calfarm_kin.studio.scrub import Scrubber
+
+__all__ = ["Widgets", "JOINT_LABELS"]
+
+JOINT_LABELS = ("q1 slider [m]", "q2 pitch [rad]", "q3 yaw [rad]")
+
+
+def _from_client(event) -> bool:
+    """True for a person's change; our own `value =` syncs come with client None."""
+    return event.client is not None
+
+
+class Widgets:
+    """GUI handles on the page; callbacks call back into the Studio."""
+
+    def __init__(self, studio: "Studio"):
+        self.studio = studio
+        gui, robot = studio.server.gui, studio.robot
+        self.joint_sliders: dict[str, object] = {}
+        with gui.add_folder("Solver"):
+            labels = list(METHODS)
+            self.method = gui.add_dropdown("method", labels, initial_value=studio.method,
+                                           hint="; ".join(f"{k}: {v}" for k, v in METHODS.items()))
+            self.status = gui.add_markdown("drag a target gizmo (blue: left, red: right)")
+        self.method.on_update(self._on_method)
+        for side in SIDES:
+            with gui.add_folder(f"{side.capitalize()} arm"):
+                for label, name in zip(JOINT_LABELS, robot.arm_joint_names(side)):
+                    self._slider(name, label)
+                self._slider(robot.gripper_joint_name(side), "q4 gripper [m]")
+        with gui.add_folder("Legs", expand_by_default=False):
+            self.pose_mode = gui.add_checkbox("pose mode (move the legs)", False)
+            for name in robot.leg_joint_names():
+                self._slider(name, name.replace("_joint", ""), disabled=True)
+        self.pose_mode.on_update(self._on_pose_mode)
+        with gui.add_folder("Show", expand_by_default=False):
+            self.show_robot = gui.add_checkbox("robot meshes", True)
+            self.show_collision = gui.add_checkbox("collision geometry", False)
+            self.clouds = {(side, free): gui.add_checkbox(
+                f"{side} workspace ({'collision-free' if free else 'raw'})", False)
+                for side in SIDES for free in (False, True)}
+        self.show_robot.on_update(lambda e: setattr(studio.robot_view, "visible", e.target.value))
+        self.show_collision.on_update(lambda e: studio.show_collision(e.target.value))
+        for (side, free), box in self.clouds.items():
+            box.on_update(lambda e, s=side, f=free: studio.overlays.show_workspace(
+                s, f, e.target.value, studio.q))
+        with gui.add_folder("Trajectory", expand_by_default=False):
+            self.log_path = gui.add_text("log (.json/.npz)", "")
+            self.load_log = gui.add_button("load log")
+            self.time = gui.add_slider("time [s]", min=0.0, max=1.0, step=0.01, initial_value=0.0,
+                                       disabled=True)
+        self.load_log.on_click(lambda e: self._guard(lambda: studio.load_trajectory(
+            self.log_path.value.strip())))
+        self.time.on_update(lambda e: _from_client(e) and studio.scrubber is not None
+                            and studio.scrub(e.target.value))
+        with gui.add_folder("Save"):
+            self.save_path = gui.add_text("configuration (.json)", "studio_q.json")
+            self.save = gui.add_button("save q")
+        self.save.on_click(lambda e: self._guard(lambda: self.show_status(
+            f"saved {studio.save_configuration(self.save_path.value.strip())}")))
+
+    def _slider(self, joint: str, label: str, disabled: bool = False) -> None:
+        robot = self.studio.robot
+        i = robot.idx_q(joint)
+        lo, hi = float(robot.model.lowerPositionLimit[i]), float(robot.model.upperPositionLimit[i])
+        step = 1e-4 if hi - lo < 0.5 else 1e-3
+        slider = self.studio.server.gui.add_slider(
+            label, min=lo, max=hi, step=step, initial_value=float(np.clip(self.studio.q[i], lo, hi)),
+            disabled=disabled)
+        slider.on_update(lambda e, j=i: _from_client(e) and self._on_slider(j, e.target.value))
+        self.joint_sliders[joint] = slider
+
+    def _on_slider(self, i: int, value: float) -> None:
+        q = self.studio.q.copy()
+        m = self.studio.robot.model
+        q[i] = float(np.clip(value, m.lowerPositionLimit[i], m.upperPositionLimit[i]))
+        self.studio.set_q(q, sync_widgets=False)
+
+    def _on_method(self, event) -> None:
+        if _from_client(event):
+            self.studio.set_method(event.target.value)
+
+    def _on_pose_mode(self, event) -> None:
+        for name in self.studio.robot.leg_joint_names():
+            self.joint_sliders[name].disabled = not event.target.value
+
+    def _guard(self, action) -> None:
+        try:
+            action()
+        except CalfarmError as exc:
+            self.show_status(f"**error**: {exc}")
+
+    def show_status(self, text: str) -> None:
+        self.status.content = text
+
+    def sync(self, q) -> None:
+        """Sliders to q (without calling back: server-side values carry no client)."""
+        robot = self.studio.robot
+        for joint, slider in self.joint_sliders.items():
+            i = robot.idx_q(joint)
+            v = float(np.clip(q[i], slider.min, slider.max))
+            if abs(slider.value - v) > 1e-9:
+                slider.value = v
+
+    def set_trajectory(self, scrubber: "Scrubber") -> None:
+        self.time.min, self.time.max = scrubber.start_s, scrubber.end_s
+        self.time.step = max(scrubber.trajectory.duration_s / 1000.0, 1e-4)
+        self.time.value = scrubber.start_s
+        self.time.disabled = False
+        self.log_path.value = scrubber.source
+        n = len(scrubber.trajectory.times_s)
+        self.show_status(f"trajectory {scrubber.source}: {n} samples, "
+                         f"{scrubber.trajectory.duration_s:.2f} s")

@@ -44,6 +44,9 @@ ROBOT_NODE = "robot"
 OVERLAY_NODE = "overlays"
 
 
+FLOOR_NODE = "floor"
+
+
 def side_colour(robot: Robot, side: str) -> tuple[float, float, float]:
     """RGB of one arm's tube in the URDF (left blue, right red), used for its overlays too."""
     prefix = "FL" if check_side(side) == "left" else "FR"
@@ -166,10 +169,14 @@ class Viewer:
         self.vis[ROBOT_NODE].set_property("visible", bool(visible))
 
     def _set_camera(self) -> None:
-        # meshcat's camera sits in a y-up frame under /Cameras/default/rotated: (x, z, -y)
-        eye_m = np.array([0.80, -0.62, 0.50])
+        """First view: three-quarter from the front left, a floor grid under the feet."""
+        # meshcat's camera sits in a y-up frame under /Cameras/default/rotated: (x, z, -y);
+        # its orbit target is the origin, on the floor under the trunk
+        eye_m = np.array([0.80, 0.66, 0.52])
         self.vis["/Cameras/default/rotated/<object>"].set_property(
             "position", [eye_m[0], eye_m[2], -eye_m[1]])
+        self.vis["/Grid"].set_property("visible", False)   # 20 m wide, drawn off the floor
+        self.vis[FLOOR_NODE].set_object(_floor_grid())
 
     # -- overlays --------------------------------------------------------------------------
 
@@ -356,6 +363,16 @@ def _own_mesh_materials(visual_model: pin.GeometryModel) -> pin.GeometryModel:
         if go.meshPath.lower().endswith(".dae") and np.allclose(go.meshColor, 1.0):
             go.overrideMaterial = False
     return vm
+
+
+def _floor_grid(half_m: float = 1.0, cell_m: float = 0.1) -> mg.LineSegments:
+    """Lines of a square grid on the floor (z = 0), centred under the robot."""
+    ticks = np.arange(-half_m, half_m + 1e-9, cell_m)
+    ends = []
+    for t in ticks:
+        ends += [(t, -half_m, 0.0), (t, half_m, 0.0), (-half_m, t, 0.0), (half_m, t, 0.0)]
+    return mg.LineSegments(mg.PointsGeometry(np.array(ends, dtype=np.float32).T),
+                           mg.LineBasicMaterial(color=0x9AA3B0))
 
 
 def _interpolate(model: pin.Model, traj: Trajectory, t: float) -> np.ndarray:

@@ -11,7 +11,7 @@ from calfarm_kin.design import SIDES, side_prefix
 from calfarm_kin.model.robot import LEG_PREFIXES, Robot
 from calfarm_kin.model.urdf import ARM_LINK_SUFFIXES, urdf_for_mujoco
 
-__all__ = ['TIMESTEP_S', 'CONTROL_HZ', 'HEAD_CAMERA', 'OVERVIEW_CAMERA', 'FLOOR', 'LEG_KP', 'LEG_KV', 'LEG_DAMPING', 'LEG_ARMATURE', 'LEG_FRICTIONLOSS', 'FOOT_FRICTION', 'IMPRATIO', 'SERVO_KP', 'SERVO_KV', 'SERVO_ARMATURE', 'GRIPPER_KP', 'GRIPPER_KV', 'GRIPPER_ARMATURE', 'SLIDER_KP', 'SLIDER_KV', 'SLIDER_ARMATURE', 'SLIDER_FRICTIONLOSS', 'PAD_FRICTION', 'HEAD_CAMERA_POS_M', 'HEAD_CAMERA_FOVY_DEG', 'build_spec', 'build_model']
+__all__ = ['TIMESTEP_S', 'CONTROL_HZ', 'HEAD_CAMERA', 'OVERVIEW_CAMERA', 'TRACKING_CAMERA', 'FLOOR', 'LEG_KP', 'LEG_KV', 'LEG_DAMPING', 'LEG_ARMATURE', 'LEG_FRICTIONLOSS', 'FOOT_FRICTION', 'IMPRATIO', 'SERVO_KP', 'SERVO_KV', 'SERVO_ARMATURE', 'GRIPPER_KP', 'GRIPPER_KV', 'GRIPPER_ARMATURE', 'SLIDER_KP', 'SLIDER_KV', 'SLIDER_ARMATURE', 'SLIDER_FRICTIONLOSS', 'PAD_FRICTION', 'HEAD_CAMERA_POS_M', 'HEAD_CAMERA_FOVY_DEG', 'build_spec', 'build_model']
 
 
 TIMESTEP_S = 0.004  # stand, reach and hold metrics agree with 2 ms to 0.2 mm at twice the speed
@@ -24,6 +24,12 @@ HEAD_CAMERA = "head_camera"
 
 
 OVERVIEW_CAMERA = "overview"
+
+
+# the videos' camera: three-quarter view from the front left, following the robot as it walks
+TRACKING_CAMERA = "tracking"
+TRACKING_CAMERA_OFFSET_M = (0.85, 0.72, 0.28)   # from the trunk's CoM, world axes
+TRACKING_CAMERA_AIM_M = (0.15, -0.08, -0.08)     # looked-at point, from the trunk's CoM
 
 
 FLOOR = "floor"
@@ -88,6 +94,35 @@ def _camera_quat(pitch_down_rad: float) -> np.ndarray:
     return quat
 
 
+def _look_at_quat(eye, target) -> np.ndarray:
+    """MuJoCo camera orientation (wxyz) at `eye` looking at `target`, world z up."""
+    forward = np.asarray(target, float) - np.asarray(eye, float)
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.column_stack([right, up, -forward]).reshape(-1))
+    return quat
+
+
+def _add_visuals(spec: mujoco.MjSpec) -> None:
+    """Sky, lights and the tracking camera: what the videos look like (no effect on physics)."""
+    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+                     builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT, width=512, height=3072,
+                     rgb1=[0.62, 0.76, 0.92], rgb2=[0.96, 0.97, 0.99])
+    head = spec.visual.headlight
+    head.ambient, head.diffuse, head.specular = [0.3] * 3, [0.35] * 3, [0.05] * 3
+    # a key light from the front left, high up; no shadows (offscreen CPU frames stay cheap)
+    spec.worldbody.add_light(name="key", dir=[-0.45, -0.35, -0.82], castshadow=False,
+                             diffuse=[0.45, 0.45, 0.42], specular=[0.1, 0.1, 0.1],
+                             type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    spec.body("base").add_camera(
+        name=TRACKING_CAMERA, pos=list(TRACKING_CAMERA_OFFSET_M),
+        quat=list(_look_at_quat(TRACKING_CAMERA_OFFSET_M, TRACKING_CAMERA_AIM_M)), fovy=50.0,
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM)
+
+
 def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
                head_camera_pitch_rad: float = 0.0) -> mujoco.MjSpec:
     """The MjSpec of the robot on a floor, ready to compile (see `build_model`)."""
@@ -121,6 +156,7 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
                      mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM, targetbody="base")
     base.add_camera(name=HEAD_CAMERA, pos=list(HEAD_CAMERA_POS_M),
                     quat=list(_camera_quat(head_camera_pitch_rad)), fovy=HEAD_CAMERA_FOVY_DEG)
+    _add_visuals(spec)
 
     for name in robot.leg_joint_names():
         j = spec.joint(name)

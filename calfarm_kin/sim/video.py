@@ -1,21 +1,25 @@
-"""MP4 recording of a simulation from a fixed camera."""
+"""MP4 recording of a simulation, from a camera that follows the robot."""
 
 from __future__ import annotations
 
 import mujoco
 import numpy as np
 
-from calfarm_kin.sim.mjcf import OVERVIEW_CAMERA
+from calfarm_kin.sim.mjcf import TRACKING_CAMERA
 from calfarm_kin.sim.simulator import Simulator
 
 __all__ = ['VideoRecorder']
 
 
 class VideoRecorder:
-    """Offscreen frames from one camera, written as H.264 mp4 through imageio-ffmpeg's ffmpeg."""
+    """Offscreen frames from one camera, written as H.264 mp4 through imageio-ffmpeg's ffmpeg.
+
+    The default camera tracks the trunk from the front left, so every scenario is framed alike
+    and a walking robot stays in the picture.
+    """
 
     def __init__(self, sim: Simulator, path, fps: int = 30, width: int = 640, height: int = 480,
-                 camera: str = OVERVIEW_CAMERA):
+                 camera: str = TRACKING_CAMERA):
         import imageio_ffmpeg
 
         self.sim, self.camera, self.fps = sim, camera, fps

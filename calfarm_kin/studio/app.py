@@ -37,12 +37,13 @@ class Studio:
     """Serve the studio on `host:port` (127.0.0.1 by default; port 0 picks a free one).
 
     `q` is the starting configuration (default: standing), `trajectory` a log to scrub,
-    `method` the solver the gizmos start with (a key of `METHODS`).
+    `method` the solver the gizmos start with (a key of `METHODS`); `shadows=False` makes each
+    frame cheaper where WebGL runs in software.
     """
 
     def __init__(self, robot: Robot | None = None, *, host: str = DEFAULT_HOST, port: int = 8080,
                  q=None, trajectory: str | Path | None = None, method: str = "dls-track",
-                 verbose: bool = False):
+                 shadows: bool = True, verbose: bool = False):
         if method not in METHODS:
             raise CalfarmError(f"solver method must be one of {list(METHODS)}, got {method!r}")
         self.robot = robot if robot is not None else load_robot()
@@ -59,7 +60,7 @@ class Studio:
         self._closed = False
         self._wholebody = None
         self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
-        self._setup_scene()
+        self._setup_scene(shadows)
         self.robot_view = RobotScene(self.server, self.robot, self.robot.visual_model, "/robot")
         self.collision_view = RobotScene(self.server, self.robot, self.robot.collision_model,
                                          "/collision", colour=(1.0, 0.55, 0.0), opacity=0.45,
@@ -94,7 +95,7 @@ class Studio:
         self._worker.join(timeout=30)
         self.server.stop()
 
-    def __enter__(self) -> "Studio":
+    def __enter__(self) -> Studio:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -102,14 +103,15 @@ class Studio:
 
     # -- the scene -------------------------------------------------------------------------
 
-    def _setup_scene(self) -> None:
+    def _setup_scene(self, shadows: bool) -> None:
         scene = self.server.scene
         scene.set_up_direction("+z")
-        scene.configure_default_lights(enabled=True, cast_shadow=True)
+        scene.configure_default_lights(enabled=True, cast_shadow=shadows)
         scene.configure_environment_map("studio", environment_intensity=0.25)
         scene.add_grid("/floor", width=3.0, height=3.0, plane="xy", cell_size=0.1,
                        section_size=0.5, cell_color=(185, 190, 198), section_color=(140, 146, 156),
-                       plane_color=(226, 229, 234), plane_opacity=1.0, shadow_opacity=0.3)
+                       plane_color=(226, 229, 234), plane_opacity=1.0,
+                       shadow_opacity=0.3 if shadows else 0.0)
         cam = self.server.initial_camera
         cam.position = CAMERA_EYE_M
         cam.look_at = CAMERA_LOOK_AT_M

@@ -55,7 +55,7 @@ class Overlays:
                 self.support.points = segs
 
     def show_workspace(self, side: str, collision_free: bool, visible: bool, q, *,
-                       n: int = 4000) -> None:
+                       n: int = 2500) -> None:
         """Show or hide one arm's reachable pinch points (sampled once per kind, at q's stance)."""
         key = (side, collision_free)
         if key not in self.clouds:
@@ -65,5 +65,6 @@ class Overlays:
             pts = s.points_of("collision_free" if collision_free else "raw")
             name = f"/overlays/workspace/{side}_{'free' if collision_free else 'raw'}"
             self.clouds[key] = self.server.scene.add_point_cloud(
-                name, pts.astype(np.float32), colors=side_rgb(side), point_size=0.004)
+                name, pts.astype(np.float32), colors=side_rgb(side), point_size=0.003,
+                point_shape="circle")
         self.clouds[key].visible = bool(visible)

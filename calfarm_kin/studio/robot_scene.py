@@ -92,7 +92,7 @@ class RobotScene:
     def place(self, q) -> None:
         """Move every node to its pose at q in one atomic update of the page."""
         with self.server.atomic():
-            for frame, m in zip(self.frames, self.placements(q)):
+            for frame, m in zip(self.frames, self.placements(q), strict=True):
                 frame.position = m.translation
                 frame.wxyz = rotation_wxyz(m.rotation)
 

@@ -23,7 +23,7 @@ class Scrubber:
     source: str = ""
 
     @classmethod
-    def load(cls, robot: Robot, path: str | Path) -> "Scrubber":
+    def load(cls, robot: Robot, path: str | Path) -> Scrubber:
         """Read a `.json`/`.npz` log (viz/trajectory.py's format) and check it fits the robot."""
         return cls(robot, load_trajectory(path, robot), str(path))
 

@@ -76,7 +76,8 @@ def joints_on_limits(robot: Robot, q, joints: list[str] | None = None) -> list[s
         if m.joints[j].nq != 1:
             continue
         i = m.joints[j].idx_q
-        if q[i] <= m.lowerPositionLimit[i] + _LIMIT_EPS or q[i] >= m.upperPositionLimit[i] - _LIMIT_EPS:
+        lo, hi = m.lowerPositionLimit[i], m.upperPositionLimit[i]
+        if q[i] <= lo + _LIMIT_EPS or q[i] >= hi - _LIMIT_EPS:
             out.append(name)
     return out
 

@@ -27,7 +27,7 @@ def _from_client(event) -> bool:
 class Widgets:
     """GUI handles on the page; callbacks call back into the Studio."""
 
-    def __init__(self, studio: "Studio"):
+    def __init__(self, studio: Studio):
         self.studio = studio
         gui, robot = studio.server.gui, studio.robot
         self.joint_sliders: dict[str, object] = {}
@@ -39,7 +39,7 @@ class Widgets:
         self.method.on_update(self._on_method)
         for side in SIDES:
             with gui.add_folder(f"{side.capitalize()} arm"):
-                for label, name in zip(JOINT_LABELS, robot.arm_joint_names(side)):
+                for label, name in zip(JOINT_LABELS, robot.arm_joint_names(side), strict=True):
                     self._slider(name, label)
                 self._slider(robot.gripper_joint_name(side), "q4 gripper [m]")
         with gui.add_folder("Legs", expand_by_default=False):
@@ -79,8 +79,8 @@ class Widgets:
         lo, hi = float(robot.model.lowerPositionLimit[i]), float(robot.model.upperPositionLimit[i])
         step = 1e-4 if hi - lo < 0.5 else 1e-3
         slider = self.studio.server.gui.add_slider(
-            label, min=lo, max=hi, step=step, initial_value=float(np.clip(self.studio.q[i], lo, hi)),
-            disabled=disabled)
+            label, min=lo, max=hi, step=step,
+            initial_value=float(np.clip(self.studio.q[i], lo, hi)), disabled=disabled)
         slider.on_update(lambda e, j=i: _from_client(e) and self._on_slider(j, e.target.value))
         self.joint_sliders[joint] = slider
 
@@ -116,7 +116,7 @@ class Widgets:
             if abs(slider.value - v) > 1e-9:
                 slider.value = v
 
-    def set_trajectory(self, scrubber: "Scrubber") -> None:
+    def set_trajectory(self, scrubber: Scrubber) -> None:
         self.time.min, self.time.max = scrubber.start_s, scrubber.end_s
         self.time.step = max(scrubber.trajectory.duration_s / 1000.0, 1e-4)
         self.time.value = scrubber.start_s

@@ -19,6 +19,7 @@ import pytest
 
 from calfarm_kin.ik import DEFAULT_TOL_M
 from calfarm_kin.studio import Studio, solve_targets
+from calfarm_kin.studio.app import CAMERA_EYE_M
 from calfarm_kin.studio.robot_scene import rotation_wxyz
 from calfarm_kin.viz import load_configuration, save_trajectory
 
@@ -27,7 +28,7 @@ CHROMIUM_ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--disable-backg
                  "--disable-component-update", "--disable-sync", "--no-first-run",
                  "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1"]
 ROOT = Path(__file__).resolve().parents[2]
-VIEWPORT = {"width": 1280, "height": 800}
+VIEWPORT = {"width": 800, "height": 600}   # software WebGL: every frame costs CPU
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +45,7 @@ def browser():
 
 @pytest.fixture(scope="module")
 def studio(robot):
-    s = Studio(robot, port=0)
+    s = Studio(robot, port=0, shadows=False)
     yield s
     s.close()
 
@@ -66,21 +67,29 @@ def page(browser, studio):
     ctx.route("**/*", guard)
     pg = ctx.new_page()
     pg.goto(studio.url)
-    _camera(studio)                       # the client connected and reported its camera
-    pg.wait_for_timeout(4000)             # meshes decoded and drawn (software WebGL is slow)
+    t0 = time.time()                      # the page applied the studio's first view
+    while not np.allclose(_camera(studio).position, CAMERA_EYE_M, atol=1e-6):
+        assert time.time() - t0 < 90, "the page never took the studio's initial camera"
+        time.sleep(0.5)
+    pg.wait_for_timeout(2000)             # meshes decoded and drawn (software WebGL is slow)
     yield pg
     ctx.close()
     assert refused == [], f"the page tried to reach non-loopback URLs: {refused}"
 
 
-def _camera(studio, timeout_s: float = 60.0):
-    t0 = time.time()
+def _camera(studio, timeout_s: float = 90.0):
+    """The page's camera once it has the viewport's size and has stopped changing."""
+    t0, last = time.time(), None
     while time.time() - t0 < timeout_s:
         for client in studio.server.get_clients().values():
-            if client.camera.image_width > 0:
-                return client.camera
-        time.sleep(0.2)
-    pytest.fail("the page never connected to the studio (no client camera)")
+            cam = client.camera
+            if cam.image_width == VIEWPORT["width"] and cam.image_height == VIEWPORT["height"]:
+                now = (tuple(cam.position), tuple(cam.wxyz), cam.fov)
+                if now == last:
+                    return cam
+                last = now
+        time.sleep(0.5)
+    pytest.fail("the page never reported a settled camera to the studio")
 
 
 def _project(camera, points) -> np.ndarray:
@@ -94,7 +103,7 @@ def _project(camera, points) -> np.ndarray:
                             f * pc[:, 1] / pc[:, 2] + 0.5 * camera.image_height])
 
 
-def _drag(page, a, b, steps: int = 20) -> None:
+def _drag(page, a, b, steps: int = 6) -> None:
     page.mouse.move(*a)
     page.mouse.down()
     for k in range(1, steps + 1):
@@ -115,7 +124,7 @@ def test_dragging_a_gizmo_moves_the_arm(studio, page, robot):
     grab = start + 0.6 * scale * z                   # on the blue (z) arrow
     drop = grab - 0.03 * z                           # 3 cm down: inside the workspace
     moved = None
-    for _ in range(5):                               # the page may still be busy drawing
+    for _ in range(3):                               # a miss orbits the view: project again
         a, b = _project(_camera(studio), np.stack([grab, drop]))
         _drag(page, a, b)
         studio.wait_idle(30)
@@ -132,7 +141,8 @@ def test_dragging_a_gizmo_moves_the_arm(studio, page, robot):
     assert np.linalg.norm(pinch - target) <= DEFAULT_TOL_M, (pinch, target)
     assert studio.last is not None and studio.last.residual_m[side] <= DEFAULT_TOL_M
     # the drawn robot is where Pinocchio puts it at the studio's q
-    for frame, m in zip(studio.robot_view.frames, studio.robot_view.placements(studio.q)):
+    for frame, m in zip(studio.robot_view.frames, studio.robot_view.placements(studio.q),
+                        strict=True):
         assert np.allclose(frame.position, m.translation, atol=1e-9)
         assert np.allclose(np.abs(frame.wxyz @ rotation_wxyz(m.rotation)), 1.0, atol=1e-9)
     assert np.allclose(studio.overlays.pinch[side].position, pinch)

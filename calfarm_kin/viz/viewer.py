@@ -111,13 +111,14 @@ class Viewer:
         self.vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(1000 * _REPLY_TIMEOUT_S))
         self.vis.window.zmq_socket.setsockopt(zmq.LINGER, 0)
         self.url: str = self.server.web_url if self.server else self.vis.url()
+        # first in the server's scene tree, so a new page gets the view before the meshes
+        self._set_camera()
         self._pviz = MeshcatVisualizer(self.robot.model, None, _own_mesh_materials(
             self.robot.visual_model))
         self._pviz.initViewer(viewer=self.vis)
         self._pviz.loadViewerModel(rootNodeName=ROBOT_NODE)
         self._overlays: dict[str, bool] = {}
         self._markers: set[str] = set()
-        self._set_camera()
         self.q = self.robot.standing_configuration() if q is None else self.robot.check_q(q)
         self.display(self.q)
 
@@ -172,7 +173,7 @@ class Viewer:
         """First view: three-quarter from the front left, a floor grid under the feet."""
         # meshcat's camera sits in a y-up frame under /Cameras/default/rotated: (x, z, -y);
         # its orbit target is the origin, on the floor under the trunk
-        eye_m = np.array([0.80, 0.66, 0.52])
+        eye_m = np.array([0.60, 0.50, 0.36])
         self.vis["/Cameras/default/rotated/<object>"].set_property(
             "position", [eye_m[0], eye_m[2], -eye_m[1]])
         self.vis["/Grid"].set_property("visible", False)   # 20 m wide, drawn off the floor

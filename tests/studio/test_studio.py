@@ -23,24 +23,9 @@ from calfarm_kin.studio.app import CAMERA_EYE_M
 from calfarm_kin.studio.robot_scene import rotation_wxyz
 from calfarm_kin.viz import load_configuration, save_trajectory
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run",
-                 "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1"]
 ROOT = Path(__file__).resolve().parents[2]
 VIEWPORT = {"width": 800, "height": 600}   # software WebGL: every frame costs CPU
 
-
-@pytest.fixture(scope="module")
-def browser():
-    sync_playwright = pytest.importorskip("playwright.sync_api").sync_playwright
-    if not os.path.exists(CHROMIUM):
-        pytest.fail(f"{CHROMIUM} missing: `make test` installs Debian's chromium")
-    pw = sync_playwright().start()
-    b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-    yield b
-    b.close()
-    pw.stop()
 
 
 @pytest.fixture(scope="module")

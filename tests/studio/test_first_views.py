@@ -33,8 +33,8 @@ def test_viewer_opens_on_the_robot_from_the_front_left(browser, robot):
     with Viewer(robot) as v:
         page = browser.new_page(viewport={"width": 800, "height": 600})
         page.goto(v.url)
-        page.wait_for_function("() => " + MESHES_JS + f" >= {len(robot.visual_model.geometryObjects)}",
-                               timeout=90_000)
+        n_meshes = len(robot.visual_model.geometryObjects)
+        page.wait_for_function(f"() => {MESHES_JS} >= {n_meshes}", timeout=90_000)
         page.wait_for_timeout(500)
         view = page.evaluate(VIEW_JS)
         if os.environ.get("CALFARM_VIEW_SHOT"):     # to look at the view by eye

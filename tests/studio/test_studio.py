@@ -188,6 +188,37 @@ def test_unreachable_target_is_reported_not_raised(robot, q_stand):
     assert not res.success and res.residual_m["left"] > 0.1 and "NOT reached" in res.report()
 
 
+def test_pose_mode_moves_a_leg_and_the_support_polygon(studio, robot, q_stand):
+    studio.set_q(q_stand)
+    before = studio.overlays.support.points.copy()
+    calf = robot.idx_q("FL_calf_joint")
+    assert studio.widgets.joint_sliders["FL_calf_joint"].disabled      # until pose mode is on
+    studio.widgets.pose_mode.value = True
+    assert not studio.widgets.joint_sliders["FL_calf_joint"].disabled
+    studio.widgets._on_slider(calf, q_stand[calf] + 0.3)
+    assert studio.q[calf] == pytest.approx(q_stand[calf] + 0.3)
+    assert not np.allclose(studio.overlays.support.points, before)   # the FL corner moved
+    studio.widgets._on_slider(calf, 99.0)                             # clamped to the limit
+    assert studio.q[calf] == robot.model.upperPositionLimit[calf]
+    studio.widgets.pose_mode.value = False
+    studio.set_q(q_stand)
+
+
+def test_collision_view_and_workspace_clouds_toggle(studio, robot):
+    studio.widgets.show_collision.value = True
+    assert studio.collision_view.visible
+    for frame, m in zip(studio.collision_view.frames,
+                        studio.collision_view.placements(studio.q), strict=True):
+        assert np.allclose(frame.position, m.translation, atol=1e-9)
+    studio.widgets.show_collision.value = False
+    assert not studio.collision_view.visible
+    studio.widgets.clouds[("right", True)].value = True
+    cloud = studio.overlays.clouds[("right", True)]
+    assert cloud.visible and len(cloud.points) > 100
+    studio.widgets.clouds[("right", True)].value = False
+    assert not cloud.visible
+
+
 def test_save_configuration_reads_back(studio, robot, tmp_path):
     q = studio.q.copy()
     path = studio.save_configuration(tmp_path / "q.json")

@@ -59,20 +59,26 @@ class Studio:
         self._busy = False
         self._closed = False
         self._wholebody = None
+        scrubber = Scrubber.load(self.robot, trajectory) if trajectory is not None else None
         self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
-        self._setup_scene(shadows)
-        self.robot_view = RobotScene(self.server, self.robot, self.robot.visual_model, "/robot")
-        self.collision_view = RobotScene(self.server, self.robot, self.robot.collision_model,
-                                         "/collision", colour=(1.0, 0.55, 0.0), opacity=0.45,
-                                         visible=False)
-        self.overlays = Overlays(self.server, self.robot)
-        self.targets = {side: self._add_gizmo(side) for side in SIDES}
-        self.widgets = Widgets(self)
+        try:
+            self._setup_scene(shadows)
+            self.robot_view = RobotScene(self.server, self.robot, self.robot.visual_model,
+                                         "/robot")
+            self.collision_view = RobotScene(self.server, self.robot, self.robot.collision_model,
+                                             "/collision", colour=(1.0, 0.55, 0.0), opacity=0.45,
+                                             visible=False)
+            self.overlays = Overlays(self.server, self.robot)
+            self.targets = {side: self._add_gizmo(side) for side in SIDES}
+            self.widgets = Widgets(self)
+            self.set_q(self.q)
+            if scrubber is not None:
+                self._show_trajectory(scrubber)
+        except BaseException:
+            self.server.stop()   # bad input found late must not leave a server running
+            raise
         self._worker = threading.Thread(target=self._work, name="studio-solver", daemon=True)
         self._worker.start()
-        self.set_q(self.q)
-        if trajectory is not None:
-            self.load_trajectory(trajectory)
 
     # -- lifecycle -------------------------------------------------------------------------
 
@@ -231,10 +237,13 @@ class Studio:
 
     def load_trajectory(self, path: str | Path) -> Scrubber:
         """Load a log to scrub with the time slider; shows its first configuration."""
-        self.scrubber = Scrubber.load(self.robot, path)
-        self.widgets.set_trajectory(self.scrubber)
-        self.scrub(self.scrubber.start_s)
-        return self.scrubber
+        return self._show_trajectory(Scrubber.load(self.robot, path))
+
+    def _show_trajectory(self, scrubber: Scrubber) -> Scrubber:
+        self.scrubber = scrubber
+        self.widgets.set_trajectory(scrubber)
+        self.scrub(scrubber.start_s)
+        return scrubber
 
     def scrub(self, t_s: float) -> None:
         if self.scrubber is None:

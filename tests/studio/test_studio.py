@@ -219,6 +219,27 @@ def test_collision_view_and_workspace_clouds_toggle(studio, robot):
     assert not cloud.visible
 
 
+def _listening_ports() -> set[int]:
+    return {c.laddr.port for c in psutil.Process().net_connections("inet")
+            if c.status == psutil.CONN_LISTEN}
+
+
+def test_bad_input_is_a_clear_error_and_leaves_no_server(robot, q_stand, tmp_path):
+    from calfarm_kin.errors import CalfarmError
+
+    before = _listening_ports()
+    q = q_stand.copy()
+    q[robot.idx_q("FL_arm_slide_joint")] = 0.5           # past the 0.105 m stroke
+    with pytest.raises(CalfarmError, match="outside the joint limits"):
+        Studio(robot, port=0, q=q)
+    with pytest.raises(CalfarmError, match="not found"):
+        Studio(robot, port=0, trajectory=tmp_path / "missing.npz")
+    with pytest.raises(CalfarmError, match="solver method must be one of"):
+        Studio(robot, port=0, method="newton")
+    time.sleep(0.5)
+    assert _listening_ports() <= before
+
+
 def test_save_configuration_reads_back(studio, robot, tmp_path):
     q = studio.q.copy()
     path = studio.save_configuration(tmp_path / "q.json")

@@ -152,6 +152,29 @@ def test_slider_moves_its_joint(studio, page, robot):
     assert np.allclose(studio.overlays.pinch["right"].position, pinch)
 
 
+def test_dragging_a_slider_thumb_moves_its_joint(studio, page, robot):
+    name = robot.arm_joint_names("left")[2]               # left yaw q3, range +-pi/2
+    i = robot.idx_q(name)
+    before = studio.q.copy()
+    thumb = page.get_by_role("slider").nth(_slider_input_index(page, studio, name))
+    box = thumb.bounding_box()
+    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+    page.mouse.move(x, y)
+    page.mouse.down()
+    for k in range(1, 5):
+        page.mouse.move(x + 10 * k, y)
+    page.mouse.up()
+    t0 = time.time()
+    while studio.q[i] == before[i] and time.time() - t0 < 20:
+        time.sleep(0.1)
+    time.sleep(0.5)
+    shown = float(thumb.get_attribute("aria-valuenow"))
+    assert studio.q[i] > before[i] + 0.1, (studio.q[i], before[i])   # moved right = larger
+    assert studio.q[i] == pytest.approx(shown, abs=1e-6)
+    others = np.delete(np.arange(robot.model.nq), i)
+    assert np.allclose(studio.q[others], before[others])
+
+
 def _slider_input_index(page, studio, joint) -> int:
     """Index among the page's text boxes of a joint slider's number field (panel order)."""
     order = list(studio.widgets.joint_sliders)     # left arm (4), right arm (4), then legs

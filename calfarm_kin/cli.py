@@ -8,6 +8,7 @@ import sys
 import warnings
 
 from calfarm_kin.errors import CalfarmError
+from calfarm_kin.studio.cli import add_studio
 
 __all__ = ["main"]
 
@@ -25,7 +26,7 @@ def _add_info(sub) -> None:
 
 
 def _cmd_info(args) -> int:
-    from calfarm_kin.model.robot import format_summary, load_robot, robot_summary
+    from calfarm_kin.model import format_summary, load_robot, robot_summary
 
     summary = robot_summary(load_robot())
     if args.json:
@@ -46,7 +47,7 @@ def _add_urdf(sub) -> None:
 
 
 def _cmd_urdf(args) -> int:
-    from calfarm_kin.model.robot import write_urdf
+    from calfarm_kin.model import write_urdf
 
     print(write_urdf(args.out))
     return 0
@@ -145,7 +146,7 @@ def _cmd_view(args) -> int:
         viewer.show_pinch_points()
         viewer.show_support_polygon()
         if args.workspace:
-            from calfarm_kin.kinematics.chain import sample
+            from calfarm_kin.kinematics import sample
 
             clouds = {s: sample(robot, s, args.samples, q=q, collision_free=True)
                       .points_of("collision_free") for s in ("left", "right")}
@@ -291,7 +292,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _simulate_task(robot, args) -> int:
-    from calfarm_kin.skills.fsm import TaskConfig, run_task
+    from calfarm_kin.skills import TaskConfig, run_task
 
     if args.duration is not None:
         raise CalfarmError("--duration applies to stand/reach; a task runs until Done or Failed")
@@ -460,6 +461,7 @@ def _cmd_run(args) -> int:
 
 _COMMANDS = [_add_info, _add_urdf, _add_workspace, _add_view, _add_sim, _add_simulate,
              _add_wholebody, _add_export, _add_bench, _add_run]
+_COMMANDS.append(add_studio)   # calfarm studio (calfarm_kin/studio/cli.py)
 
 
 def build_parser() -> argparse.ArgumentParser:

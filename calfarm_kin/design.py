@@ -50,8 +50,8 @@ PARAMETERS: tuple[Param, ...] = (
           "design: yaw servo hangs 20 mm below the pitch axis (servo horn to horn, XL430 size)"),
     Param("yaw_to_pinch_reach_m", 0.150, "m",
           "design: horizontal distance yaw axis -> pinch point; >= 0.153 m - inboard offset so the "
-          "pinch point crosses y = 0 (geometry.md), and sqrt(reach^2 + drop^2) = 0.16 m gives the "
-          "paper's 0.34 m top (0.18 m base + 0.16 m)"),
+          "pinch point crosses y = 0 (docs/geometry.md), and sqrt(reach^2 + drop^2) = 0.16 m "
+          "gives the paper's 0.34 m top (0.18 m base + 0.16 m)"),
     Param("finger_drop_m", 0.035, "m",
           "design: pinch point 35 mm below the gripper body axis (finger length 45 mm, pinch at "
           "the pad centre); with pitch_to_yaw sets the drop of 0.055 m"),

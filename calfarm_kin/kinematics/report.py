@@ -41,6 +41,11 @@ class WorkspaceReport(Result):
     n_requested: int
     voxel_size_m: float
 
+    @property
+    def interrupted(self) -> bool:
+        """True when a stop request cut the collision check short (the samples are a prefix)."""
+        return any(s.interrupted for s in self.samples.values())
+
     def to_dict(self) -> dict:
         return {
             "schema": SCHEMA,
@@ -55,6 +60,7 @@ class WorkspaceReport(Result):
             "timings_s": {s: self.samples[s].timings_s for s in SIDES},
             "raw": asdict(self.raw),
             "collision_free": None if self.collision_free is None else asdict(self.collision_free),
+            "interrupted": self.interrupted,
         }
 
 

@@ -301,6 +301,7 @@ class SideSample:
     raw: SideMetrics
     filtered: SideMetrics | None              # metrics of the collision-free subset
     timings_s: dict[str, float] = field(default_factory=dict)
+    interrupted: bool = False                 # the collision check was stopped: N is a prefix
 
     def points_of(self, which: str) -> np.ndarray:
         if which == "raw":
@@ -317,10 +318,13 @@ class SideSample:
 
 
 def _collision_free_mask(robot: Robot, side: str, q: np.ndarray, chain: ArmChain,
-                         arm_q: np.ndarray, points: np.ndarray, progress: bool) -> np.ndarray:
+                         arm_q: np.ndarray, points: np.ndarray,
+                         progress: bool) -> tuple[np.ndarray, int]:
     """Samples whose pinch point is above the floor and whose arm parts touch neither the robot
     (own calf included) nor the floor (coal); certain floor contacts are found vectorised and
-    skip coal."""
+    skip coal. Also returns how many leading samples were decided: all of them, unless
+    `calfarm_kin.interrupt.request_stop()` cut the check short (polled every 1000 samples)."""
+    from calfarm_kin.interrupt import stop_requested
     from calfarm_kin.model.collision import CollisionChecker
 
     free = points[:, 2] >= 0.0
@@ -334,16 +338,21 @@ def _collision_free_mask(robot: Robot, side: str, q: np.ndarray, chain: ArmChain
         from tqdm import tqdm
 
         bar = tqdm(total=len(todo), desc=f"collisions {side}", unit="sample", leave=False)
+    n_done = len(arm_q)
     for k, i in enumerate(todo):
+        if k % 1000 == 0 and stop_requested():
+            n_done = int(i)
+            break
         qq[idx] = arm_q[i]
         if checker.in_collision(qq):
             free[i] = False
         if bar is not None and k % 1000 == 999:
             bar.update(1000)
     if bar is not None:
-        bar.update(len(todo) - bar.n)
+        if n_done == len(arm_q):
+            bar.update(len(todo) - bar.n)
         bar.close()
-    return free
+    return free, n_done
 
 
 def sample(robot: Robot, side: str, n: int, method: str = "random", seed: int = 0, q=None,
@@ -351,7 +360,9 @@ def sample(robot: Robot, side: str, n: int, method: str = "random", seed: int = 
     """Sample one arm's joints over their limits, legs/base at q (default: standing stance).
 
     Returns the joint samples, pinch points and metrics; with collision_free=True also the mask
-    of samples clear of the robot and floor and the metrics of that subset.
+    of samples clear of the robot and floor and the metrics of that subset. A stop request
+    (`calfarm_kin.interrupt`) during the collision check keeps the samples checked so far
+    (`interrupted=True`).
     """
     check_side(side)
     _check_n(n)
@@ -359,6 +370,7 @@ def sample(robot: Robot, side: str, n: int, method: str = "random", seed: int = 
     t0 = time.perf_counter()
     chain = arm_chain(robot, side, q)
     arm_q = sample_arm_q(chain.lower, chain.upper, n, method, seed)
+    n_total = len(arm_q)
     t1 = time.perf_counter()
     points = chain.fk(arm_q)
     t2 = time.perf_counter()
@@ -367,10 +379,13 @@ def sample(robot: Robot, side: str, n: int, method: str = "random", seed: int = 
     mask = None
     filtered = None
     if collision_free:
-        mask = _collision_free_mask(robot, side, q, chain, arm_q, points, progress)
+        mask, n_done = _collision_free_mask(robot, side, q, chain, arm_q, points, progress)
         timings["collision_s"] = time.perf_counter() - t2
+        if n_done < len(arm_q):
+            arm_q, points, mask = arm_q[:n_done], points[:n_done], mask[:n_done]
         filtered = side_metrics(side, arm_q[mask], points[mask], base)
     t3 = time.perf_counter()
     raw = side_metrics(side, arm_q, points, base)
     timings["metrics_s"] = time.perf_counter() - t3
-    return SideSample(side, method, int(seed), arm_q, points, base, mask, raw, filtered, timings)
+    return SideSample(side, method, int(seed), arm_q, points, base, mask, raw, filtered, timings,
+                      interrupted=bool(collision_free and mask.shape[0] < n_total))

@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 
+from calfarm_kin.interrupt import stop_requested
 from calfarm_kin.sim.mjcf import CONTROL_HZ
 from calfarm_kin.sim.monitor import StanceMonitor
 from calfarm_kin.sim.simulator import Simulator
@@ -51,8 +52,10 @@ class _Loop:
         self.t_render += time.perf_counter() - t1
 
     def alive(self) -> bool:
-        """False once the user closed the viewer window."""
-        return self.viewer is None or self.viewer.is_running()
+        """False once the user closed the viewer window or a stop was requested
+        (`calfarm_kin.interrupt`: Ctrl-C in `calfarm simulate`); the scenario then reports
+        what it measured so far."""
+        return not stop_requested() and (self.viewer is None or self.viewer.is_running())
 
     def settle(self, seconds: float) -> None:
         """Let the robot land for `seconds`, then measure the stance from here on."""

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import mujoco
 import numpy as np
 
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.sim.mjcf import OVERVIEW_CAMERA
 from calfarm_kin.sim.simulator import Simulator
 
@@ -18,11 +21,24 @@ class VideoRecorder:
                  camera: str = OVERVIEW_CAMERA):
         import imageio_ffmpeg
 
+        path = Path(path)
+        if not path.parent.is_dir():
+            raise CalfarmError(f"cannot record the video {path}: the folder {path.parent} does "
+                               "not exist")
+        try:                # ffmpeg would only fail at the end, with its whole command line
+            with open(path, "ab"):
+                pass
+        except OSError as exc:
+            raise CalfarmError(f"cannot record the video {path}: {exc.strerror}") from None
         self.sim, self.camera, self.fps = sim, camera, fps
-        self.renderer = mujoco.Renderer(sim.model, height=height, width=width)
         self.writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps,
                                                   macro_block_size=8, quality=6)
-        self.writer.send(None)
+        try:
+            self.writer.send(None)
+        except (OSError, RuntimeError) as exc:   # ffmpeg could not start: say why, not its argv
+            raise CalfarmError(f"cannot record the video {path}: ffmpeg failed to start "
+                               f"({str(exc).splitlines()[0][:120]})") from None
+        self.renderer = mujoco.Renderer(sim.model, height=height, width=width)
         self.next_t = 0.0
         self.frames = 0
 

@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from calfarm_kin.errors import CalfarmError
+from calfarm_kin.interrupt import stop_requested
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.skills.config import TaskConfig, TaskResult
 from calfarm_kin.skills.fsm import FAILED, RECOVER, SkillRunner
@@ -81,11 +82,13 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
         runner = SkillRunner(skill)
         peak_lift = 0.0
         xy0 = w.object_xy()
-        while not runner.finished and w.t < cfg.max_time_s and not w.viewer_closed():
+        while (not runner.finished and w.t < cfg.max_time_s and not w.viewer_closed()
+               and not stop_requested()):
             runner.tick(w.t)
             w.step()
             peak_lift = max(peak_lift, w.object_height_m())
-        if runner.succeeded:       # hold Done briefly so a slipping object shows up
+        # hold Done briefly so a slipping object shows up
+        if runner.succeeded and not stop_requested():
             for _ in range(int(0.3 / w.dt)):
                 runner.tick(w.t)
                 w.step()
@@ -101,7 +104,8 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
             lift_value = lift_now
         report["peak_object_lift_m"] = peak_lift
         if not runner.finished:
-            report["stopped"] = "viewer closed" if w.viewer_closed() else "max_time_s reached"
+            report["stopped"] = ("interrupted" if stop_requested() else "viewer closed"
+                                 if w.viewer_closed() else "max_time_s reached")
         stance = w.monitor.report(float(w.t))
         return TaskResult(
             task=task, placement=placement.as_dict(), depth_noise_m=cfg.depth_noise_m,

@@ -124,6 +124,9 @@ class WholeBodyResult(Result):
     solve_time_s: float = 0.0
     qp_time_s: float = 0.0                 # time spent inside placo's solve()
     collision_retry: bool = False          # solved again with collision constraints on
+    # WholeBodySolver.step: one incremental QP, not a solve; residuals before the step
+    incremental: bool = False
+    start_residuals_m: dict[str, float] = field(default_factory=dict)
 
     @property
     def max_foot_drift_m(self) -> float:
@@ -131,6 +134,8 @@ class WholeBodyResult(Result):
 
     def report(self) -> str:
         """One human-readable paragraph: success, residuals, and what failed and why."""
+        if self.incremental:
+            return self._step_report()
         state = "converged" if self.converged else "not converged"
         lines = [f"whole-body solve: {'success' if self.success else 'FAILED'} after "
                  f"{self.iterations} iterations ({state})"]
@@ -142,5 +147,25 @@ class WholeBodyResult(Result):
         if self.binding:
             lines.append("  binding: " + ", ".join(self.binding))
         for name, why in self.failed.items():
+            lines.append(f"  FAILED {name}: {why}")
+        return "\n".join(lines)
+
+    def _step_report(self) -> str:
+        """A `WholeBodySolver.step` result: the progress of this one step, not a verdict."""
+        other = {k: v for k, v in self.failed.items() if not k.startswith("target:")}
+        at = all(k not in self.failed for k in (f"target:{s}" for s in self.targets))
+        state = ("FAILED" if other else "at the targets" if at
+                 else "on the way (call step() again next control period)")
+        lines = [f"whole-body step (incremental, one QP): {state}"]
+        for side, r in self.target_residuals_m.items():
+            before = self.start_residuals_m.get(side)
+            gain = "" if before is None else f", {(before - r) * 1e3:+.3f} mm closer this step"
+            lines.append(f"  target {side}: residual so far {r * 1e3:.3f} mm{gain}")
+        lines.append(f"  max foot drift {self.max_foot_drift_m:.2e} m; CoM margin "
+                     f"{self.com_margin_m * 1e3:.1f} mm "
+                     f"(required {self.required_com_margin_m * 1e3:.1f} mm)")
+        if self.binding:
+            lines.append("  binding: " + ", ".join(self.binding))
+        for name, why in other.items():
             lines.append(f"  FAILED {name}: {why}")
         return "\n".join(lines)

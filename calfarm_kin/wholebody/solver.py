@@ -224,6 +224,9 @@ class WholeBodySolver:
     def step(self, targets: dict) -> WholeBodyResult:
         """One control step toward `targets` from the current state (call `reset(q)` first).
 
+        Incremental: the result reports this step's progress (residual so far, how much closer),
+        and its `success` is True only once the targets are within tolerance.
+
         The task step gets 90 % of each joint's velocity budget for the period `dt_s`, and a
         contact projection (up to 3 Newton steps on the feet alone) the remaining 10 %, so the
         feet stay put to well under the tolerance while no joint exceeds its velocity limit.
@@ -232,6 +235,8 @@ class WholeBodySolver:
         t0 = time.perf_counter()
         targets = self._check_targets(targets)
         sides = tuple(s for s in SIDES if s in targets)
+        before = {s: float(np.linalg.norm(self.robot.pinch_point(self.q, s) - p))
+                  for s, p in targets.items()}
         if self._kin is None or self._kin["sides"] != sides or self._kin["scale"] != 1.0:
             self._avoiding = self.config.collision_avoidance != "off"
             self._kin = self._build(sides, avoid_collisions=self._avoiding, dt_scale=0.9)
@@ -245,8 +250,10 @@ class WholeBodySolver:
         if qp_error is None:
             qp_error, proj_s = self._project(self._kin_projection, steps=3)
             qp_s += proj_s
-        return self._result(targets, 1, norm < self.config.step_tolerance, qp_error,
-                            time.perf_counter() - t0, qp_s, sides)
+        res = self._result(targets, 1, norm < self.config.step_tolerance, qp_error,
+                           time.perf_counter() - t0, qp_s, sides)
+        res.incremental, res.start_residuals_m = True, before
+        return res
 
     def solve(self, targets: dict, q=None, base_pose=None) -> WholeBodyResult:
         """Iterate from q (default: the current state) until the step vanishes or max_iterations.

@@ -1,0 +1,149 @@
+"""`calfarm simulate`: a MuJoCo validation rollout (stand, reach) or one of the paper's tasks."""
+
+from __future__ import annotations
+
+import os
+import sys
+
+from calfarm_kin.cli.common import (
+    INTERRUPTED_EXIT,
+    Interruption,
+    add_json,
+    check_output_file,
+    emit_json,
+    reject_inapplicable,
+    text_stream,
+)
+from calfarm_kin.errors import CalfarmError
+
+__all__ = ["register", "SCENARIOS", "COMMON_OPTIONS"]
+
+# the options each scenario takes besides COMMON_OPTIONS; an option given to a scenario that does
+# not take it is an error naming these
+SCENARIOS: dict[str, tuple[str, ...]] = {
+    "stand": ("--duration",),
+    "reach": ("--duration",),
+    "grasp": ("--seed", "--depth-noise"),
+    "lift": ("--seed", "--depth-noise"),
+    "handover": ("--seed", "--depth-noise"),
+}
+COMMON_OPTIONS = ("--json", "--video", "--viewer")
+TASKS = ("grasp", "lift", "handover")
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "simulate", help="run a MuJoCo validation rollout or a task and print its metrics",
+        description="stand/reach: validation rollouts of the standing robot (stance drift, foot "
+        "slip, pinch-point error with the IK in the loop); grasp/lift/handover: the paper's "
+        "tasks as skills with all four feet planted. Ctrl-C or SIGTERM stops the run within a "
+        "second and writes the metrics so far, marked \"interrupted\": true (exit code 130).")
+    p.add_argument("--scenario", choices=tuple(SCENARIOS), default="stand",
+                   help="what to simulate")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="stand/reach only [s]: stand - seconds measured after the 1 s settle "
+                        "(default: 10); reach - seconds per target (default: 3)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="grasp/lift/handover only: seed of the object placement and the depth "
+                        "noise (default: 0)")
+    p.add_argument("--depth-noise", type=float, default=None, metavar="M",
+                   help="grasp/lift/handover only: std of Gaussian depth noise [m] (default: 0)")
+    add_json(p, "the metrics")
+    p.add_argument("--video", default=None, metavar="OUT.mp4",
+                   help="record an mp4 offscreen (640x480, 30 fps; folders created if missing)")
+    p.add_argument("--viewer", action="store_true",
+                   help="show MuJoCo's passive viewer in real time (needs a display; headless: "
+                        "use --video)")
+    p.set_defaults(func=run, _parser=p)
+
+
+def _check(args) -> None:
+    given = {"--duration": args.duration, "--seed": args.seed, "--depth-noise": args.depth_noise}
+    reject_inapplicable(given, f"--scenario {args.scenario}", SCENARIOS[args.scenario],
+                        COMMON_OPTIONS)
+    if args.duration is not None and not args.duration > 0:
+        raise CalfarmError(f"--duration must be > 0 seconds, got {args.duration}")
+    if args.depth_noise is not None and not args.depth_noise >= 0:
+        raise CalfarmError(f"--depth-noise must be >= 0 m, got {args.depth_noise}")
+    if args.viewer and sys.platform.startswith("linux") and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise CalfarmError("--viewer needs a display and there is none (DISPLAY is not set); "
+                           "record the run headless with --video OUT.mp4 instead")
+    check_output_file(args.json, "--json", (".json",))
+    check_output_file(args.video, "--video", (".mp4",))
+
+
+def run(args) -> int:
+    _check(args)
+    say = text_stream(args)
+    print(f"calfarm simulate: {args.scenario} (Ctrl-C stops it and keeps the metrics so far)",
+          file=sys.stderr, flush=True)
+    from calfarm_kin.model import load_robot
+
+    with Interruption(cooperative=True) as intr:
+        robot = load_robot(visual=False)
+        try:
+            result = _task(robot, args) if args.scenario in TASKS else _rollout(robot, args)
+        except RuntimeError as exc:
+            if args.viewer and "glfw" in str(exc).lower():
+                raise CalfarmError(f"--viewer could not open a window ({exc}); record the run "
+                                   "headless with --video OUT.mp4 instead") from None
+            raise
+    if intr.interrupted:
+        result["interrupted"] = True
+    emit_json(result, args.json)
+    _summary(args.scenario, result, say)
+    if intr.interrupted:
+        where = "" if args.json in (None, "-") else f"; {args.json} holds them"
+        print(f"calfarm simulate: interrupted ({intr.signal_name}) after {result['sim_time_s']:.1f}"
+              f" s simulated in {result['wall_time_s']:.1f} s: the metrics above cover that part"
+              f" only, marked \"interrupted\": true{where}", file=sys.stderr)
+        return INTERRUPTED_EXIT
+    return 0
+
+
+def _rollout(robot, args) -> dict:
+    from calfarm_kin.sim import run_reach, run_stand
+
+    if args.scenario == "stand":
+        kw = {} if args.duration is None else {"duration_s": args.duration}
+        return run_stand(robot, video=args.video, viewer=args.viewer, **kw).to_dict()
+    kw = {} if args.duration is None else {"hold_s": args.duration}
+    return run_reach(robot, video=args.video, viewer=args.viewer, **kw).to_dict()
+
+
+def _task(robot, args) -> dict:
+    from calfarm_kin.skills import TaskConfig, run_task
+
+    cfg = TaskConfig(depth_noise_m=args.depth_noise or 0.0)
+    res = run_task(robot, args.scenario, seed=args.seed or 0, video=args.video,
+                   viewer=args.viewer, config=cfg)
+    return res.to_dict()
+
+
+def _summary(scenario: str, result: dict, say) -> None:
+    if scenario in TASKS:
+        _task_summary(result, say)
+        return
+    for k in ("all_feet_in_contact", "base_drift_m", "max_foot_slip_m", "max_pinch_error_m"):
+        if result.get(k) is not None:
+            print(f"{k}: {result[k]}", file=say)
+    print(f"realtime_factor: {result['realtime_factor']:.1f}x "
+          f"(physics {result['time_physics_s']:.2f} s, IK {result['time_ik_s']:.2f} s, "
+          f"render {result['time_render_s']:.2f} s, sim {result['sim_time_s']:.1f} s)", file=say)
+
+
+def _task_summary(result: dict, say) -> None:
+    for tr in result["phase_log"]:
+        print(f"  {tr['t_s']:6.2f} s  {str(tr['from']):>10s} -> {tr['to']:<10s} {tr['reason']}",
+              file=say)
+    pe = result["perception_error_m"]
+    print(f"success: {result['success']} (skill {'Done' if result['fsm_succeeded'] else 'Failed'}, "
+          f"object lift {result['object_lift_m']:.3f} m)", file=say)
+    print(f"all_feet_in_contact: {result['all_feet_in_contact']}  base_drift_m: "
+          f"{result['base_drift_m']:.4f}  max_foot_slip_m: {result['max_foot_slip_m']:.4f}",
+          file=say)
+    if pe.get("n"):
+        print(f"perception error vs ground truth: median {pe['median'] * 1e3:.1f} mm, "
+              f"p95 {pe['p95'] * 1e3:.1f} mm over {pe['n']} detections", file=say)
+    print(f"sim {result['sim_time_s']:.1f} s in {result['wall_time_s']:.1f} s wall", file=say)

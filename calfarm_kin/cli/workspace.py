@@ -70,7 +70,10 @@ def run(args) -> int:
     check_output_file(args.json, "--json", (".json",))
     say = text_stream(args)
     if args.method == "grid" and (note := _grid_note(args.samples)):
-        print(note, file=say)
+        print(note, file=sys.stderr)
+    print(f"calfarm workspace: {args.samples:,} {args.method} samples per arm"
+          + (", collision check (Ctrl-C keeps the samples checked so far)"
+             if args.collision_free else ""), file=sys.stderr, flush=True)
     robot = load_robot(visual=False)
     # only the collision check polls the stop flag; without it the run is seconds long
     with Interruption(cooperative=args.collision_free) as intr:

@@ -40,7 +40,8 @@ def register(sub) -> None:
                         "(default: 0)")
     p.add_argument("--collision-free", action="store_true",
                    help="also check every sample for arm contact with the robot and the floor "
-                        "(Pinocchio + coal; measured by analysis/bench_fk.py) and report the "
+                        "(Pinocchio + coal, thousands of samples per second: the progress bar "
+                        "shows the rate, the JSON's timings_s the time) and report the "
                         "collision-free set")
     p.add_argument("--voxel", type=float, default=DEFAULT_VOXEL_M, metavar="M",
                    help="voxel edge for the left-right overlap volume [m]")

@@ -1,4 +1,4 @@
-"""docs/api.md lists every public name of every subpackage's `__all__`, and only names that exist."""
+"""docs/api.md lists every public name of each subpackage's `__all__`, and only names that exist."""
 
 from __future__ import annotations
 

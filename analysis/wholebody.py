@@ -16,10 +16,10 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import replace
 import sys
 import time
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pinocchio as pin
@@ -27,9 +27,17 @@ import pinocchio as pin
 warnings.filterwarnings("ignore", message=".*package dir.*")
 
 import calfarm_kin as ck  # noqa: E402
-from calfarm_kin.model import CollisionChecker
 from calfarm_kin.design import SIDES  # noqa: E402
-from calfarm_kin.wholebody import WholeBodyConfig, WholeBodySolver, com_margin_m, cooperative_lift_targets, handover_targets, solve_wholebody, support_polygon
+from calfarm_kin.model import CollisionChecker
+from calfarm_kin.wholebody import (
+    WholeBodyConfig,
+    WholeBodySolver,
+    com_margin_m,
+    cooperative_lift_targets,
+    handover_targets,
+    solve_wholebody,
+    support_polygon,
+)
 
 
 def voxel_keys(points: np.ndarray, voxel_m: float) -> set[tuple[int, int, int]]:

@@ -30,7 +30,7 @@ import warnings
 
 from calfarm_kin._version import __version__
 from calfarm_kin.cli import bench, export, info, simulate, view, wholebody, workspace
-from calfarm_kin.cli.common import INTERRUPTED_EXIT, Parser
+from calfarm_kin.cli.common import INTERRUPTED_EXIT, Parser, record_given
 from calfarm_kin.errors import CalfarmError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
@@ -49,6 +49,7 @@ def build_parser() -> Parser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in COMMANDS:
         module.register(sub)
+    record_given(parser)
     return parser
 
 

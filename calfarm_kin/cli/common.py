@@ -15,7 +15,8 @@ from calfarm_kin.errors import CalfarmError
 from calfarm_kin.interrupt import clear_stop, request_stop
 
 __all__ = ["Parser", "HelpFormatter", "add_count", "add_json", "emit_json", "text_stream",
-           "check_output_file", "check_output_dir", "reject_inapplicable", "require_with",
+           "check_output_file", "check_output_dir", "record_given", "given", "reject_inapplicable",
+           "require_with",
            "Interruption", "INTERRUPTED_EXIT"]
 
 INTERRUPTED_EXIT = 130          # 128 + SIGINT, what a shell reports for a Ctrl-C'd command
@@ -145,11 +146,43 @@ def check_output_dir(path, option: str) -> Path:
     return p
 
 
-def reject_inapplicable(given: dict[str, object], choice: str, applicable: tuple[str, ...],
-                        common: tuple[str, ...] = ()) -> None:
-    """Options given (value not None) that `choice` does not take are an error naming the ones
-    it does take. `given` maps option flags to their parsed values (None = not given)."""
-    wrong = [opt for opt, v in given.items() if v is not None and opt not in applicable]
+_RECORDING: dict[type, type] = {}
+
+
+def _recording(cls: type) -> type:
+    """`cls` that also notes its option in the namespace's `_given` set when it is used."""
+    if cls not in _RECORDING:
+        def __call__(self, parser, namespace, values, option_string=None):
+            given = set(getattr(namespace, "_given", None) or ())
+            namespace._given = given | {max(self.option_strings, key=len)}
+            cls.__call__(self, parser, namespace, values, option_string)
+
+        _RECORDING[cls] = type(f"Recording{cls.__name__}", (cls,), {"__call__": __call__})
+    return _RECORDING[cls]
+
+
+def record_given(parser: argparse.ArgumentParser) -> None:
+    """Make every option of `parser` and its subparsers note when the user gives it (see
+    `given`), so scenario checks see `--vx 0` even when 0 is the default."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                record_given(sub)
+        elif action.option_strings and not isinstance(
+                action, (argparse._HelpAction, argparse._VersionAction)):
+            action.__class__ = _recording(type(action))
+
+
+def given(args) -> set[str]:
+    """The options (long form) the user gave on the command line."""
+    return set(getattr(args, "_given", None) or ())
+
+
+def reject_inapplicable(args, choice: str, options: tuple[str, ...],
+                        applicable: tuple[str, ...], common: tuple[str, ...] = ()) -> None:
+    """Of `options`, those given on the command line that `choice` does not take (not in
+    `applicable`) are an error naming the options `choice` does take."""
+    wrong = [opt for opt in options if opt in given(args) and opt not in applicable]
     if wrong:
         takes = ", ".join(applicable + common) or "no further options"
         raise CalfarmError(f"{', '.join(wrong)} {'does' if len(wrong) == 1 else 'do'} not apply "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import sys
 
@@ -16,18 +17,23 @@ from calfarm_kin.cli.common import (
 )
 from calfarm_kin.errors import CalfarmError
 
-__all__ = ["register", "SCENARIOS", "COMMON_OPTIONS"]
+__all__ = ["register", "SCENARIOS", "COMMON_OPTIONS", "WALK_OPTIONS"]
 
 # the options each scenario takes besides COMMON_OPTIONS; an option given to a scenario that does
 # not take it is an error naming these
+_VISUAL = ("--video", "--viewer")
+WALK_OPTIONS = ("--vx", "--vy", "--wz", "--commands", "--payload-kg", "--payload-side",
+                "--friction", "--push-n", "--push-at", "--robot", "--policy", "--mesh-feet")
 SCENARIOS: dict[str, tuple[str, ...]] = {
-    "stand": ("--duration",),
-    "reach": ("--duration",),
-    "grasp": ("--seed", "--depth-noise"),
-    "lift": ("--seed", "--depth-noise"),
-    "handover": ("--seed", "--depth-noise"),
+    "stand": ("--duration", *_VISUAL),
+    "reach": ("--duration", *_VISUAL),
+    "grasp": ("--seed", "--depth-noise", *_VISUAL),
+    "lift": ("--seed", "--depth-noise", *_VISUAL),
+    "handover": ("--seed", "--depth-noise", *_VISUAL),
+    "walk": ("--duration", "--seed", "--video", *WALK_OPTIONS),
 }
-COMMON_OPTIONS = ("--json", "--video", "--viewer")
+COMMON_OPTIONS = ("--json",)
+_SPECIFIC = tuple(dict.fromkeys(o for opts in SCENARIOS.values() for o in opts))
 TASKS = ("grasp", "lift", "handover")
 
 
@@ -41,11 +47,12 @@ def register(sub) -> None:
     p.add_argument("--scenario", choices=tuple(SCENARIOS), default="stand",
                    help="what to simulate")
     p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="stand/reach only [s]: stand - seconds measured after the 1 s settle "
-                        "(default: 10); reach - seconds per target (default: 3)")
+                   help="stand/reach/walk [s]: stand - seconds measured after the 1 s settle "
+                        "(default: 10); reach - seconds per target (default: 3); walk - seconds "
+                        "walked (default: 10)")
     p.add_argument("--seed", type=int, default=None,
-                   help="grasp/lift/handover only: seed of the object placement and the depth "
-                        "noise (default: 0)")
+                   help="grasp/lift/handover: seed of the object placement and the depth noise; "
+                        "walk: of the start perturbation and --commands random (default: 0)")
     p.add_argument("--depth-noise", type=float, default=None, metavar="M",
                    help="grasp/lift/handover only: std of Gaussian depth noise [m] (default: 0)")
     add_json(p, "the metrics")
@@ -54,15 +61,21 @@ def register(sub) -> None:
     p.add_argument("--viewer", action="store_true",
                    help="show MuJoCo's passive viewer in real time (needs a display; headless: "
                         "use --video)")
+    from calfarm_kin.locomotion.cli_walk import add_walk_arguments
+
+    add_walk_arguments(p)
     p.set_defaults(func=run, _parser=p)
 
 
 def _check(args) -> None:
-    given = {"--duration": args.duration, "--seed": args.seed, "--depth-noise": args.depth_noise}
-    reject_inapplicable(given, f"--scenario {args.scenario}", SCENARIOS[args.scenario],
-                        COMMON_OPTIONS)
+    reject_inapplicable(args, f"--scenario {args.scenario}", _SPECIFIC,
+                        SCENARIOS[args.scenario], COMMON_OPTIONS)
     if args.duration is not None and not args.duration > 0:
         raise CalfarmError(f"--duration must be > 0 seconds, got {args.duration}")
+    for opt, unit in (("vx", "m/s"), ("vy", "m/s"), ("wz", "rad/s")):
+        if not math.isfinite(getattr(args, opt)):
+            raise CalfarmError(f"--{opt} must be a finite number [{unit}], got "
+                               f"{getattr(args, opt)}")
     if args.depth_noise is not None and not args.depth_noise >= 0:
         raise CalfarmError(f"--depth-noise must be >= 0 m, got {args.depth_noise}")
     if args.viewer and sys.platform.startswith("linux") and not (
@@ -81,9 +94,16 @@ def run(args) -> int:
     from calfarm_kin.model import load_robot
 
     with Interruption(cooperative=True) as intr:
-        robot = load_robot(visual=False)
+        robot = None if args.scenario == "walk" else load_robot(visual=False)
         try:
-            result = _task(robot, args) if args.scenario in TASKS else _rollout(robot, args)
+            if args.scenario == "walk":
+                from calfarm_kin.locomotion.cli_walk import walk_result
+
+                result = walk_result(args)
+            elif args.scenario in TASKS:
+                result = _task(robot, args)
+            else:
+                result = _rollout(robot, args)
         except RuntimeError as exc:
             if args.viewer and "glfw" in str(exc).lower():
                 raise CalfarmError(f"--viewer could not open a window ({exc}); record the run "
@@ -95,9 +115,10 @@ def run(args) -> int:
     _summary(args.scenario, result, say)
     if intr.interrupted:
         where = "" if args.json in (None, "-") else f"; {args.json} holds them"
-        print(f"calfarm simulate: interrupted ({intr.signal_name}) after {result['sim_time_s']:.1f}"
-              f" s simulated in {result['wall_time_s']:.1f} s: the metrics above cover that part"
-              f" only, marked \"interrupted\": true{where}", file=sys.stderr)
+        sim_s = result.get("sim_time_s", result.get("duration_s")) or 0.0   # walk: duration_s
+        print(f"calfarm simulate: interrupted ({intr.signal_name}) after {sim_s:.1f} s "
+              f"simulated: the metrics above cover that part only, marked "
+              f"\"interrupted\": true{where}", file=sys.stderr)
         return INTERRUPTED_EXIT
     return 0
 
@@ -122,6 +143,11 @@ def _task(robot, args) -> dict:
 
 
 def _summary(scenario: str, result: dict, say) -> None:
+    if scenario == "walk":
+        from calfarm_kin.locomotion.cli_walk import print_walk_summary
+
+        print_walk_summary(result, say)
+        return
     if scenario in TASKS:
         _task_summary(result, say)
         return

@@ -63,7 +63,7 @@ def run(args) -> int:
     from calfarm_kin.model import load_robot
 
     if args.method == "grid":
-        reject_inapplicable({"--seed": args.seed}, "--method grid",
+        reject_inapplicable(args, "--method grid", ("--seed",),
                             ("--samples", "--collision-free", "--voxel", "--out", "--json"))
     if not args.voxel > 0:
         raise CalfarmError(f"--voxel must be a positive length in metres, got {args.voxel}")

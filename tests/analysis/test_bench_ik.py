@@ -3,7 +3,6 @@
 import json
 
 import pytest
-
 from conftest import load_analysis
 
 from calfarm_kin.cli import main

@@ -80,7 +80,13 @@ BAD_CASES = [
     (["view", "--samples", "100"], ["--samples only applies together with --workspace"]),
     (["wholebody"], ["no target"]),
     (["wholebody", "--pose", "lift", "--left", "0.3", "0", "0.1"], ["either --pose or"]),
-    (["simulate", "--scenario", "walk"], ["invalid choice: 'walk'"]),
+    (["simulate", "--scenario", "fly"], ["invalid choice: 'fly'"]),
+    (["simulate", "--scenario", "stand", "--vx", "0"],        # given, even at its default
+     ["--vx does not apply to --scenario stand"]),
+    (["simulate", "--scenario", "walk", "--viewer"],
+     ["--viewer does not apply to --scenario walk", "--vx"]),
+    (["simulate", "--scenario", "walk", "--depth-noise", "0.01"], ["--depth-noise does not"]),
+    (["simulate", "--scenario", "walk", "--vx", "nan", "--duration", "1"], ["vx"]),
     (["nosuchcommand"], ["invalid choice"]),
 ]
 

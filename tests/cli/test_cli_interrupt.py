@@ -94,3 +94,13 @@ def test_bench_ik_stops_and_writes_nothing(tmp_path):
     assert proc.returncode == 130 and "Traceback" not in stderr, stderr
     assert "calfarm bench ik: interrupted" in stderr
     assert not (tmp_path / "bench" / "ik_benchmark.json").exists()
+
+
+def test_walk_stops_and_writes_the_walk_so_far(tmp_path):
+    out = tmp_path / "walk.json"
+    proc = _start(["simulate", "--scenario", "walk", "--vx", "0.3", "--duration", "600",
+                   "--json", str(out)], tmp_path)
+    _, stderr = _interrupt_after(proc, "stderr", "calfarm simulate: walk", 4.0, signal.SIGINT)
+    assert proc.returncode == 130 and "Traceback" not in stderr, stderr
+    data = json.loads(out.read_text())
+    assert data["interrupted"] is True and 0.0 < data["duration_s"] < 600.0

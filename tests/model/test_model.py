@@ -9,8 +9,13 @@ import pinocchio as pin
 import pytest
 
 import calfarm_kin as ck
-from calfarm_kin.model import CollisionChecker
-from calfarm_kin.model import generate_urdf, shipped_urdf_path, stock_go2_urdf_path, urdf_for_mujoco
+from calfarm_kin.model import (
+    CollisionChecker,
+    generate_urdf,
+    shipped_urdf_path,
+    stock_go2_urdf_path,
+    urdf_for_mujoco,
+)
 
 SIDES = {"left": "FL", "right": "FR"}
 

@@ -5,7 +5,14 @@ import math
 import numpy as np
 import pytest
 
-from calfarm_kin.perception import MarkerTracker, PinholeCamera, add_depth_noise, detect_marker, detect_markers, segment_red
+from calfarm_kin.perception import (
+    MarkerTracker,
+    PinholeCamera,
+    add_depth_noise,
+    detect_marker,
+    detect_markers,
+    segment_red,
+)
 
 
 def _look_at(eye, target):

@@ -5,7 +5,16 @@ import pinocchio as pin
 import pytest
 
 from calfarm_kin.design import SIDES
-from calfarm_kin.wholebody import FOOT_FRAMES, WholeBodyConfig, WholeBodySolver, com_margin_m, cooperative_lift_targets, handover_targets, solve_wholebody, support_polygon
+from calfarm_kin.wholebody import (
+    FOOT_FRAMES,
+    WholeBodyConfig,
+    WholeBodySolver,
+    com_margin_m,
+    cooperative_lift_targets,
+    handover_targets,
+    solve_wholebody,
+    support_polygon,
+)
 
 
 @pytest.fixture(scope="module")

@@ -242,7 +242,7 @@ def test_distal_floor_contact_is_a_certain_coal_collision(robot, q_stand):
 
 _TOP_KEYS = {"schema", "method", "seed", "samples_requested_per_side", "samples_per_side",
              "voxel_size_m", "trunk_mount_height_m", "floor_z_m", "base_configuration_q",
-             "timings_s", "raw", "collision_free"}
+             "timings_s", "raw", "collision_free", "interrupted"}
 _SIDE_KEYS = {"side", "n_samples", "pinch_height_min_m", "pinch_height_max_m",
               "arm_base_height_m", "arm_base_m", "x_min_m", "x_max_m", "y_min_m", "y_max_m",
               "z_min_m", "z_max_m", "convex_hull_volume_m3", "lowest_point_m",
@@ -312,3 +312,19 @@ def test_cli_workspace(tmp_path, capsys):
     assert data["samples_per_side"] == {"left": 3000, "right": 3000}
     assert main(["workspace", "--out", str(tmp_path), "--samples", "0"]) == 2
     assert "--samples must be a positive integer" in capsys.readouterr().err
+
+
+def test_a_stop_request_keeps_the_samples_checked_so_far(robot):
+    from calfarm_kin.interrupt import clear_stop, request_stop
+
+    request_stop()          # before the collision check starts: nothing is checked
+    try:
+        s = ws.sample(robot, "left", 3000, collision_free=True)
+    finally:
+        clear_stop()
+    assert s.interrupted and s.points.shape[0] == s.arm_q.shape[0] == s.collision_free.shape[0]
+    assert s.points.shape[0] < 3000
+    full = ws.sample(robot, "left", 3000, collision_free=True)
+    assert not full.interrupted and full.points.shape[0] == 3000
+    n = s.points.shape[0]   # the kept prefix is the same samples, judged the same way
+    assert np.array_equal(full.collision_free[:n], s.collision_free)

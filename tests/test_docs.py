@@ -95,3 +95,36 @@ def test_block_runs(page, block, tmp_path):
                          stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=300)
     assert res.returncode == 0, (f"{page.relative_to(ROOT)} line {block['line']}:\n"
                                  f"{res.stderr[-3000:]}")
+
+
+def calfarm_lines(page: Path) -> list[str]:
+    """The `calfarm ...` command lines of the page's sh blocks, comments removed, without the
+    ones that show placeholders ([--opt], a|b, X Y Z)."""
+    out, inside = [], False
+    for line in page.read_text().splitlines():
+        if line.startswith("```"):
+            inside = line.strip() == "```sh"
+            continue
+        cmd = line.split("#")[0].strip()
+        if inside and cmd.startswith("calfarm") and not any(c in cmd for c in "[]|<>…"):
+            if " X Y Z" not in cmd:
+                out.append(cmd)
+    return out
+
+
+def test_every_calfarm_command_shown_parses():
+    import shlex
+
+    from calfarm_kin.cli import build_parser, simulate
+    from calfarm_kin.cli.common import reject_inapplicable
+
+    shown = [(page, cmd) for page in PAGES for cmd in calfarm_lines(page)]
+    assert len(shown) > 20
+    for page, cmd in shown:
+        try:
+            args = build_parser().parse_args(shlex.split(cmd)[1:])
+        except SystemExit as exc:
+            raise AssertionError(f"{page.name}: `{cmd}` does not parse") from exc
+        if args.command == "simulate":          # and takes only options its scenario takes
+            reject_inapplicable(args, args.scenario, simulate._SPECIFIC,
+                                simulate.SCENARIOS[args.scenario])

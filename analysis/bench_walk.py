@@ -28,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
 
+from calfarm_kin.locomotion.interface import CommandLimits  # noqa: E402
 from calfarm_kin.locomotion.run import WalkOptions, random_commands, run_walk  # noqa: E402
 from calfarm_kin.locomotion.world import load_walking_robot, walking_simulator  # noqa: E402
 
@@ -60,11 +61,14 @@ def random_runs(duration: float, seeds) -> list:
     for friction in (0.4, 1.0):
         for payload in (0.0, 0.5):
             for seed in seeds:
-                r = _walk(commands=random_commands(seed, duration), duration_s=duration,
+                # carrying walks the slower carry trot, whose command limits are lower
+                lim = CommandLimits.carry() if payload else None
+                r = _walk(commands=random_commands(seed, duration, limits=lim), duration_s=duration,
                           friction=friction, payload_kg=payload, seed=seed)
                 rows.append({"friction": friction, "payload_kg": payload, "seed": seed,
                              "fell": r["fell"], "fall_time_s": r["fall_time_s"],
                              "payload_held": r["payload_held"],
+                             "payload_lost_at_s": r["details"]["payload_lost_at_s"],
                              "velocity_error": r["velocity_error"],
                              "min_base_height_m": r["min_base_height_m"],
                              "min_knee_margin_deg": r["min_knee_margin_deg"],
@@ -107,7 +111,9 @@ def _md(res: dict) -> str:
     g = res["goals"]
     lines = ["# Walking benchmark (issue 12)", "",
              f"Command: `{res['command']}`, {res['date']}. Model-based trot "
-             "(balance QP + Raibert footholds), MuJoCo, sphere feet, 4 ms physics, 50 Hz control.",
+             "(balance QP + Raibert footholds), MuJoCo, sphere feet, 4 ms physics, 50 Hz control. "
+             f"Machine: {res['cpus']} CPUs, load average {res['load_average_start']:.1f} at the "
+             f"start and {res['load_average_end']:.1f} at the end (timings scale with it).",
              "", "## Goals", "", "| goal | measured | pass |", "|---|---|---|"]
     for comp, row in res["tracking"]["calfarm"].items():
         ok = row["relative_error"] <= GOAL_REL_ERROR and not row["fell"]
@@ -116,6 +122,8 @@ def _md(res: dict) -> str:
                      f"{'yes' if ok else 'NO'} |")
     for row in res["random"]:
         held = "" if row["payload_held"] is None else f", box held: {row['payload_held']}"
+        if row.get("payload_lost_at_s") is not None:
+            held += f" (slid out at {row['payload_lost_at_s']:.1f} s)"
         lines.append(f"| 60 s random commands, friction {row['friction']}, payload "
                      f"{row['payload_kg']} kg, seed {row['seed']}: no fall | fell: {row['fell']}"
                      f"{held} | {'yes' if not row['fell'] else 'NO'} |")
@@ -123,6 +131,10 @@ def _md(res: dict) -> str:
     lines.append(f"| the 0.5 kg box stays in the gripper | held in "
                  f"{sum(bool(r['payload_held']) for r in carried)}/{len(carried)} runs | "
                  f"{'yes' if g['payload_held'] else 'NO'} |")
+    cs = res["carry_straight"]
+    lines.append(f"| carry 0.5 kg at vx 0.3 for {cs['duration_s']:.0f} s with a 20 N push | "
+                 f"fell: {cs['fell']}, box held: {cs['payload_held']} | "
+                 f"{'yes' if cs['payload_held'] and not cs['fell'] else 'NO'} |")
     p20 = [r for r in res["pushes"] if r["push_n"] == 20]
     lines.append(f"| 20 N lateral push survived | falls: {sum(r['fell'] for r in p20)}/{len(p20)} "
                  f"| {'yes' if g['push_20n'] else 'NO'} |")
@@ -167,9 +179,14 @@ def main(argv=None) -> int:
     seeds = (0,) if args.quick else (0, 1)
     t0 = time.perf_counter()
     res = {"command": "PYTHONPATH=. python analysis/bench_walk.py" + (" --quick" * args.quick),
-           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
+           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+           "load_average_start": os.getloadavg()[0], "cpus": os.cpu_count()}
     res["tracking"] = {rb: tracking(rb, dur) for rb in ("calfarm", "stock")}
     res["random"] = random_runs(rdur, seeds)
+    carry = _walk(vx=0.3, duration_s=dur, payload_kg=0.5, push_n=20.0, push_at_s=dur / 2)
+    res["carry_straight"] = {"fell": carry["fell"], "payload_held": carry["payload_held"],
+                             "payload_lost_at_s": carry["details"]["payload_lost_at_s"],
+                             "achieved": carry["achieved"], "duration_s": dur}
     res["pushes"] = pushes((20.0, 40.0, 80.0, 120.0, 160.0) if not args.quick else (20.0,))
     res["bare_physics_rtf"] = bare_physics_rtf()
     res["clearance_sweep"] = clearance_sweep((0.07, 0.10, 0.13) if not args.quick else (0.07,),
@@ -201,6 +218,7 @@ def main(argv=None) -> int:
         "the three commands). The paper's claim that the stop leaves walking unaffected holds "
         f"if the margin stays > 0: {'CONFIRMED' if margin_c > 0 else 'REFUTED'} for this gait.")
     res["wall_time_s"] = time.perf_counter() - t0
+    res["load_average_end"] = os.getloadavg()[0]
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps(res, indent=2) + "\n")

@@ -101,7 +101,8 @@ def calfarm_lines(page: Path) -> list[str]:
     """The `calfarm ...` command lines of the page's sh blocks, comments removed, without the
     ones that show placeholders ([--opt], a|b, X Y Z)."""
     out, inside = [], False
-    for line in page.read_text().splitlines():
+    text = page.read_text().replace("\\\n", " ")          # join continued lines
+    for line in text.splitlines():
         if line.startswith("```"):
             inside = line.strip() == "```sh"
             continue

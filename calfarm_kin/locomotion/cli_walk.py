@@ -38,6 +38,8 @@ def walk_result(args) -> dict:
     """Run the walk the parsed arguments describe; the result as a JSON-safe dict."""
     from calfarm_kin.locomotion.run import WalkOptions, load_commands, random_commands, run_walk
 
+    if args.viewer:
+        raise ValueError("--viewer is not available for --scenario walk; use --video OUT.mp4")
     duration = 10.0 if args.duration is None else args.duration
     seed = 0 if args.seed is None else args.seed
     commands: tuple = ()

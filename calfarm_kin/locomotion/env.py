@@ -22,8 +22,8 @@ from calfarm_kin.locomotion.observation import ACTION_DIM, OBS_DIM, build_observ
 from calfarm_kin.locomotion.params import loco_param
 from calfarm_kin.locomotion.world import (
     WorldOptions,
-    _restitution_solref,
     load_walking_robot,
+    restitution_solref,
     walking_simulator,
 )
 
@@ -86,7 +86,7 @@ class WalkEnv(gym.Env):
         else:
             mu, e, dm = 0.8, 0.0, 0.0
         m.geom_friction[self.foot_geoms, 0] = mu
-        m.geom_solref[self.foot_geoms] = _restitution_solref(e)
+        m.geom_solref[self.foot_geoms] = restitution_solref(e)
         m.body_mass[self.sim.base_body] = self.base_mass0 + dm
         self.world_params = {"friction": float(mu), "restitution": float(e),
                              "added_base_mass_kg": float(dm)}

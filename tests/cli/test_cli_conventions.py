@@ -88,6 +88,11 @@ BAD_CASES = [
     (["simulate", "--scenario", "walk", "--depth-noise", "0.01"], ["--depth-noise does not"]),
     (["simulate", "--scenario", "walk", "--vx", "nan", "--duration", "1"], ["vx"]),
     (["nosuchcommand"], ["invalid choice"]),
+    (["run", "lift the box with both arms", "--model", "m"],
+     ["--model does not apply to --planner rule", "takes --seed"]),
+    (["run", "lift the box with both arms", "--json", "afile/run.json"], ["afile is a file"]),
+    (["run", "lift the box with both arms", "--trace-figure", "t.jpg"], ["must name a .png"]),
+    (["run", "lift the box with both arms", "--max-queries", "2.5"], ["--max-queries must be"]),
 ]
 
 
@@ -182,7 +187,7 @@ def test_every_option_shows_its_default_and_json_is_one_convention():
     with_json = {" ".join(n) for n, p in leaves.items()
                  if any(a.dest == "json" for a in p._actions)}
     assert {"calfarm info", "calfarm workspace", "calfarm simulate", "calfarm wholebody",
-            "calfarm export", "calfarm sim export", "calfarm bench ik"} <= with_json
+            "calfarm export", "calfarm sim export", "calfarm bench ik", "calfarm run"} <= with_json
 
 
 def test_help_texts_match_the_code():

@@ -129,3 +129,11 @@ def test_every_calfarm_command_shown_parses():
         if args.command == "simulate":          # and takes only options its scenario takes
             reject_inapplicable(args, args.scenario, simulate._SPECIFIC,
                                 simulate.SCENARIOS[args.scenario])
+
+
+def test_relative_links_resolve():
+    for page in PAGES:
+        for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", page.read_text()):
+            if "://" in target:
+                continue
+            assert (page.parent / target).exists(), f"{page.name}: broken link {target}"

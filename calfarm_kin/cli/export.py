@@ -44,8 +44,8 @@ def register(sub) -> None:
 
 
 def run_export(args) -> int:
-    from calfarm_kin.export import export_folder
-    from calfarm_kin.model import load_robot
+    from calfarm_kin.export.folder import export_folder
+    from calfarm_kin.model.robot import load_robot
 
     require_with(args, {"--maintainer": ("--ros", args.ros)})
     check_output_dir(args.out, "--out")
@@ -58,8 +58,8 @@ def run_export(args) -> int:
 
 
 def run_sim_export(args) -> int:
-    from calfarm_kin.export import write_mjcf_file
-    from calfarm_kin.model import load_robot
+    from calfarm_kin.export.folder import write_mjcf_file
+    from calfarm_kin.model.robot import load_robot
 
     check_output_file(args.out, "OUT.xml", (".xml",))
     check_output_file(args.json, "--json", (".json",))

@@ -22,7 +22,8 @@ def register(sub) -> None:
 
 
 def run_info(args) -> int:
-    from calfarm_kin.model import format_summary, load_robot, robot_summary
+    from calfarm_kin.model.info import format_summary, robot_summary
+    from calfarm_kin.model.robot import load_robot
 
     check_output_file(args.json, "--json", (".json",))
     summary = robot_summary(load_robot())
@@ -39,7 +40,7 @@ def run_info(args) -> int:
 
 
 def run_urdf(args) -> int:
-    from calfarm_kin.model import write_urdf
+    from calfarm_kin.model.urdf import write_urdf
 
     check_output_file(args.out, "--out", (".urdf",))
     print(write_urdf(args.out))

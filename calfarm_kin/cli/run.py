@@ -57,7 +57,8 @@ def register(sub) -> None:
 def run(args) -> int:
     from calfarm_kin.errors import CalfarmError
     from calfarm_kin.model.robot import load_robot
-    from calfarm_kin.planner import draw_trace, run_instruction
+    from calfarm_kin.planner.executive import run_instruction
+    from calfarm_kin.planner.trace_figure import draw_trace
 
     if args.planner == "rule":
         reject_inapplicable(args, "--planner rule", CHAT_OPTIONS,

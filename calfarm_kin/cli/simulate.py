@@ -91,7 +91,7 @@ def run(args) -> int:
     say = text_stream(args)
     print(f"calfarm simulate: {args.scenario} (Ctrl-C stops it and keeps the metrics so far)",
           file=sys.stderr, flush=True)
-    from calfarm_kin.model import load_robot
+    from calfarm_kin.model.robot import load_robot
 
     with Interruption(cooperative=True) as intr:
         robot = None if args.scenario == "walk" else load_robot(visual=False)
@@ -124,7 +124,7 @@ def run(args) -> int:
 
 
 def _rollout(robot, args) -> dict:
-    from calfarm_kin.sim import run_reach, run_stand
+    from calfarm_kin.sim.scenarios import run_reach, run_stand
 
     if args.scenario == "stand":
         kw = {} if args.duration is None else {"duration_s": args.duration}
@@ -134,7 +134,8 @@ def _rollout(robot, args) -> dict:
 
 
 def _task(robot, args) -> dict:
-    from calfarm_kin.skills import TaskConfig, run_task
+    from calfarm_kin.skills.config import TaskConfig
+    from calfarm_kin.skills.tasks import run_task
 
     cfg = TaskConfig(depth_noise_m=args.depth_noise or 0.0)
     res = run_task(robot, args.scenario, seed=args.seed or 0, video=args.video,

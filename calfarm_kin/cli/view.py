@@ -47,9 +47,11 @@ def run(args) -> int:
 
     import numpy as np
 
-    from calfarm_kin.ik import solve_dls
-    from calfarm_kin.model import load_robot
-    from calfarm_kin.viz import Viewer, ViewerServerError, load_configuration, load_trajectory
+    from calfarm_kin.ik.dls import solve_dls
+    from calfarm_kin.model.robot import load_robot
+    from calfarm_kin.viz.server import ViewerServerError
+    from calfarm_kin.viz.trajectory import load_configuration, load_trajectory
+    from calfarm_kin.viz.viewer import Viewer
 
     require_with(args, {"--side": ("--target X Y Z", args.target),
                         "--samples": ("--workspace", args.workspace),
@@ -70,7 +72,7 @@ def run(args) -> int:
         viewer.show_pinch_points()
         viewer.show_support_polygon()
         if args.workspace:
-            from calfarm_kin.kinematics import sample
+            from calfarm_kin.kinematics.workspace import sample
 
             n = args.samples or 1500
             clouds = {s: sample(robot, s, n, q=q, collision_free=True)

@@ -30,8 +30,9 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from calfarm_kin.model import load_robot
-    from calfarm_kin.wholebody import cooperative_lift_targets, handover_targets, solve_wholebody
+    from calfarm_kin.model.robot import load_robot
+    from calfarm_kin.wholebody.solver import solve_wholebody
+    from calfarm_kin.wholebody.targets import cooperative_lift_targets, handover_targets
 
     if args.pose is not None and (args.left or args.right):
         raise CalfarmError("give either --pose or --left/--right targets, not both")

@@ -58,9 +58,9 @@ def _grid_note(n: int) -> str | None:
 
 
 def run(args) -> int:
-    from calfarm_kin import kinematics as ws
     from calfarm_kin.errors import CalfarmError
-    from calfarm_kin.model import load_robot
+    from calfarm_kin.kinematics.report import analyse, format_headline, write_report
+    from calfarm_kin.model.robot import load_robot
 
     if args.method == "grid":
         reject_inapplicable(args, "--method grid", ("--seed",),
@@ -78,15 +78,15 @@ def run(args) -> int:
     robot = load_robot(visual=False)
     # only the collision check polls the stop flag; without it the run is seconds long
     with Interruption(cooperative=args.collision_free) as intr:
-        report = ws.analyse(robot, args.samples, args.method, args.seed or 0,
+        report = analyse(robot, args.samples, args.method, args.seed or 0,
                             collision_free=args.collision_free, voxel_size_m=args.voxel,
                             progress=True)
-        paths = ws.write_report(report, robot, out)
+        paths = write_report(report, robot, out)
     data = report.to_dict()
     emit_json(data, args.json)
     for name in ("json", "side", "front"):
         print(f"wrote {paths[name]}", file=say)
-    print(ws.format_headline(report), file=say)
+    print(format_headline(report), file=say)
     if report.interrupted:
         done = ", ".join(f"{s} {n:,}" for s, n in data["samples_per_side"].items())
         print(f"calfarm workspace: interrupted ({intr.signal_name}) during the collision check: "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sys
 
 from calfarm_kin.cli.common import (
@@ -81,16 +82,21 @@ def run(args) -> int:
         report = analyse(robot, args.samples, args.method, args.seed or 0,
                             collision_free=args.collision_free, voxel_size_m=args.voxel,
                             progress=True)
-        paths = write_report(report, robot, out)
-    data = report.to_dict()
+        data = report.to_dict()
+        if report.interrupted:      # the JSON now; the figures of a cut-short run are skipped
+            paths = {"json": out / "workspace.json"}
+            paths["json"].write_text(json.dumps(data, indent=2) + "\n")
+        else:
+            paths = write_report(report, robot, out)
     emit_json(data, args.json)
-    for name in ("json", "side", "front"):
-        print(f"wrote {paths[name]}", file=say)
+    for path in paths.values():
+        print(f"wrote {path}", file=say)
     print(format_headline(report), file=say)
     if report.interrupted:
         done = ", ".join(f"{s} {n:,}" for s, n in data["samples_per_side"].items())
         print(f"calfarm workspace: interrupted ({intr.signal_name}) during the collision check: "
               f"collision-checked samples kept per arm: {done} of {args.samples:,}; "
-              f"{paths['json']} is marked \"interrupted\": true", file=sys.stderr)
+              f"{paths['json']} is marked \"interrupted\": true (figures skipped)",
+              file=sys.stderr)
         return INTERRUPTED_EXIT
     return 0

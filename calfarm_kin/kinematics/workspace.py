@@ -17,6 +17,7 @@ import pinocchio as pin
 
 from calfarm_kin.design import SIDES
 from calfarm_kin.errors import CalfarmError
+from calfarm_kin.interrupt import stop_requested
 from calfarm_kin.kinematics.chain import ArmChain, arm_chain
 from calfarm_kin.model.geometry import geometry_vertices
 from calfarm_kin.model.robot import Robot, check_side
@@ -324,7 +325,6 @@ def _collision_free_mask(robot: Robot, side: str, q: np.ndarray, chain: ArmChain
     (own calf included) nor the floor (coal); certain floor contacts are found vectorised and
     skip coal. Also returns how many leading samples were decided: all of them, unless
     `calfarm_kin.interrupt.request_stop()` cut the check short (polled every 1000 samples)."""
-    from calfarm_kin.interrupt import stop_requested
     from calfarm_kin.model.collision import CollisionChecker
 
     free = points[:, 2] >= 0.0
@@ -371,6 +371,8 @@ def sample(robot: Robot, side: str, n: int, method: str = "random", seed: int = 
     chain = arm_chain(robot, side, q)
     arm_q = sample_arm_q(chain.lower, chain.upper, n, method, seed)
     n_total = len(arm_q)
+    if collision_free and stop_requested():    # stopped before this arm's check: none checked
+        arm_q = arm_q[:0]
     t1 = time.perf_counter()
     points = chain.fk(arm_q)
     t2 = time.perf_counter()

@@ -85,6 +85,7 @@ def test_workspace_keeps_the_samples_checked_so_far(tmp_path):
     n = data["samples_per_side"]
     assert n["left"] < 1_000_000 and n["right"] < 1_000_000
     assert data["collision_free"]["left"]["n_samples"] <= n["left"]
+    assert not (tmp_path / "ws" / "workspace_side.png").exists()     # figures skipped
 
 
 def test_bench_ik_stops_and_writes_nothing(tmp_path):

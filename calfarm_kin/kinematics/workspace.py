@@ -329,8 +329,8 @@ def _collision_free_mask(robot: Robot, side: str, q: np.ndarray, chain: ArmChain
 
     free = points[:, 2] >= 0.0
     free &= ~distal_floor_contact(chain, _distal_local_points(robot, side, q), arm_q)
-    checker = CollisionChecker(robot, sides=(side,))
     todo = np.flatnonzero(free)
+    checker = CollisionChecker(robot, sides=(side,)) if len(todo) else None
     qq = q.copy()
     idx = robot.arm_q_indices(side)
     bar = None

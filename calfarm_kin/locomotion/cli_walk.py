@@ -16,13 +16,13 @@ def add_walk_arguments(p) -> None:
     g.add_argument("--commands", default=None, metavar="FILE.json",
                    help="walk: a JSON list of {t_s, vx, vy, wz} steps, or 'random' (new random "
                         "command every 2 s from --seed)")
-    g.add_argument("--payload-kg", type=float, default=0.0,
-                   help="walk: a box of this mass held in one gripper, slider out (default 0)")
+    g.add_argument("--payload-kg", type=float, default=0.0, metavar="KG",
+                   help="walk: mass of a box held in one gripper, slider out [kg]")
     g.add_argument("--payload-side", choices=("left", "right"), default="left",
                    help="walk: the gripper that holds the --payload-kg box")
-    g.add_argument("--friction", type=float, default=0.8,
+    g.add_argument("--friction", type=float, default=0.8, metavar="MU",
                    help="walk: foot-floor friction coefficient")
-    g.add_argument("--push-n", type=float, default=0.0,
+    g.add_argument("--push-n", type=float, default=0.0, metavar="N",
                    help="walk: a 0.1 s lateral push on the trunk [N]")
     g.add_argument("--push-at", type=float, default=5.0, metavar="S",
                    help="walk: when the push starts [s after walking starts]")

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import json
+import sys
 
-__all__ = ["add_walk_arguments", "simulate_walk"]
+__all__ = ["add_walk_arguments", "walk_result", "print_walk_summary", "simulate_walk"]
 
 
 def add_walk_arguments(p) -> None:
@@ -15,11 +16,13 @@ def add_walk_arguments(p) -> None:
     g.add_argument("--commands", default=None, metavar="FILE.json",
                    help="walk: a JSON list of {t_s, vx, vy, wz} steps, or 'random' (new random "
                         "command every 2 s from --seed)")
-    g.add_argument("--payload-kg", type=float, default=0.0,
-                   help="walk: a box of this mass held in one gripper, slider out (default 0)")
-    g.add_argument("--payload-side", choices=("left", "right"), default="left")
-    g.add_argument("--friction", type=float, default=0.8, help="walk: foot-floor friction")
-    g.add_argument("--push-n", type=float, default=0.0,
+    g.add_argument("--payload-kg", type=float, default=0.0, metavar="KG",
+                   help="walk: mass of a box held in one gripper, slider out [kg]")
+    g.add_argument("--payload-side", choices=("left", "right"), default="left",
+                   help="walk: the gripper that holds the --payload-kg box")
+    g.add_argument("--friction", type=float, default=0.8, metavar="MU",
+                   help="walk: foot-floor friction coefficient")
+    g.add_argument("--push-n", type=float, default=0.0, metavar="N",
                    help="walk: a 0.1 s lateral push on the trunk [N]")
     g.add_argument("--push-at", type=float, default=5.0, metavar="S",
                    help="walk: when the push starts [s after walking starts]")
@@ -31,36 +34,50 @@ def add_walk_arguments(p) -> None:
                    help="walk: collide the feet as their meshes (default: spheres)")
 
 
-def simulate_walk(args) -> int:
+def walk_result(args) -> dict:
+    """Run the walk the parsed arguments describe; the result as a JSON-safe dict."""
     from calfarm_kin.locomotion.run import WalkOptions, load_commands, random_commands, run_walk
 
     if args.viewer:
         raise ValueError("--viewer is not available for --scenario walk; use --video OUT.mp4")
     duration = 10.0 if args.duration is None else args.duration
+    seed = 0 if args.seed is None else args.seed
     commands: tuple = ()
     if args.commands == "random":
-        commands = random_commands(args.seed, duration)
+        commands = random_commands(seed, duration)
     elif args.commands:
         commands = load_commands(args.commands)
     res = run_walk(options=WalkOptions(
         vx=args.vx, vy=args.vy, wz=args.wz, duration_s=duration, commands=commands,
         robot=args.robot, payload_kg=args.payload_kg, payload_side=args.payload_side,
-        friction=args.friction, push_n=args.push_n, push_at_s=args.push_at, seed=args.seed,
+        friction=args.friction, push_n=args.push_n, push_at_s=args.push_at, seed=seed,
         sphere_feet=not args.mesh_feet, video=args.video, policy=args.policy))
-    result = res.to_dict()
-    if args.json:
-        with open(args.json, "w") as fh:
-            fh.write(json.dumps(result, indent=2) + "\n")
+    return res.to_dict()
+
+
+def print_walk_summary(result: dict, file=None) -> None:
+    """The text lines of `calfarm simulate --scenario walk` (to `file`, default stdout)."""
+    out = {"file": file or sys.stdout}
     for c in result["clipped_commands"]:
-        print(f"clipped: {c}")
+        print(f"clipped: {c}", **out)
     print(f"fell: {result['fell']}" + (f" ({result['fall_reason']} at "
-                                       f"{result['fall_time_s']:.2f} s)" if result["fell"] else ""))
+                                       f"{result['fall_time_s']:.2f} s)" if result["fell"] else ""),
+          **out)
     for k in ("achieved", "velocity_error"):
         print(f"{k}: " + "  ".join(f"{a} {b:+.3f}" if b is not None else f"{a} -"
-                                  for a, b in result[k].items()))
+                                  for a, b in result[k].items()), **out)
     for k in ("min_base_height_m", "min_knee_margin_deg", "foot_clearance_m",
               "cost_of_transport", "payload_held", "realtime_factor"):
         if result.get(k) is not None:
             v = result[k]
-            print(f"{k}: {v:.3f}" if isinstance(v, float) else f"{k}: {v}")
+            print(f"{k}: {v:.3f}" if isinstance(v, float) else f"{k}: {v}", **out)
+
+
+def simulate_walk(args) -> int:
+    """Run the walk, write `--json` (a file path) and print the summary."""
+    result = walk_result(args)
+    if args.json:
+        with open(args.json, "w") as fh:
+            fh.write(json.dumps(result, indent=2) + "\n")
+    print_walk_summary(result)
     return 0

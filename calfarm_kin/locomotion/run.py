@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from calfarm_kin.errors import CalfarmError
+from calfarm_kin.interrupt import stop_requested
 from calfarm_kin.locomotion.controller import ModelBasedWalker, WalkerOptions
 from calfarm_kin.locomotion.gait import carry_trot, trot
 from calfarm_kin.locomotion.interface import CommandLimits, check_command
@@ -216,7 +217,7 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
     t_video = 0.0
     fell_at = payload_lost_at = None
     ramp = _Ramp(sim)
-    for _ in range(n_ticks):
+    for _ in _ticks(n_ticks):
         t_rel = sim.time_s - t0
         step = _command_at(schedule, t_rel)
         cmd = ctrl.command(step["vx"], step["vy"], step["wz"])
@@ -270,6 +271,14 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
            "push_at_s": opt.push_at_s, "seed": opt.seed, "sphere_feet": opt.sphere_feet,
            "controller": type(ctrl).__name__, "wall_time_s": wall,
            "payload_lost_at_s": payload_lost_at})
+
+
+def _ticks(n: int):
+    """range(n), cut short by a stop request (Ctrl-C in `calfarm simulate`: the walk so far)."""
+    for k in range(n):
+        if stop_requested():
+            return
+        yield k
 
 
 def _radius(ctrl, robot) -> float:

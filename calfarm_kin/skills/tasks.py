@@ -22,6 +22,7 @@ import time
 import numpy as np
 
 from calfarm_kin.errors import CalfarmError
+from calfarm_kin.interrupt import stop_requested
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.skills import grasp, handover, lift
 from calfarm_kin.skills.config import TaskConfig, TaskResult
@@ -58,14 +59,15 @@ def _skill(w: TaskWorld, task: str, placement: Placement) -> tuple[Skill, dict]:
 
 
 def _run(w: TaskWorld, runner: SkillRunner) -> float:
-    """Tick the skill to Done / Failed (or max_time_s, or a closed viewer); hold Done briefly so
-    a slipping object shows up. Returns the peak ground-truth object lift [m]."""
+    """Tick the skill to Done / Failed (or max_time_s, a closed viewer, a stop request); hold
+    Done briefly so a slipping object shows up. Returns the peak ground-truth object lift [m]."""
     peak_lift = 0.0
-    while not runner.finished and w.t < w.cfg.max_time_s and not w.viewer_closed():
+    while (not runner.finished and w.t < w.cfg.max_time_s and not w.viewer_closed()
+           and not stop_requested()):          # a stop request: Ctrl-C in `calfarm simulate`
         runner.tick(w.t)
         w.step()
         peak_lift = max(peak_lift, w.object_height_m())
-    if runner.succeeded:
+    if runner.succeeded and not stop_requested():
         for _ in range(int(0.3 / w.dt)):
             runner.tick(w.t)
             w.step()
@@ -103,7 +105,8 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
         report.update(more)
         report["peak_object_lift_m"] = peak_lift
         if not runner.finished:
-            report["stopped"] = "viewer closed" if w.viewer_closed() else "max_time_s reached"
+            report["stopped"] = ("interrupted" if stop_requested() else "viewer closed"
+                                 if w.viewer_closed() else "max_time_s reached")
         stance = w.monitor.report(float(w.t))
         return TaskResult(
             task=task, placement=placement.as_dict(), depth_noise_m=cfg.depth_noise_m,

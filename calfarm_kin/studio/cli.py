@@ -1,4 +1,4 @@
-"""`calfarm studio`: the subcommand's parser and body (cli.py only registers `add_studio`)."""
+"""`calfarm studio`: the subcommand's parser and body (calfarm_kin/cli/studio.py registers it)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import time
 __all__ = ["add_studio"]
 
 
-def add_studio(sub) -> None:
+def add_studio(sub):
     from calfarm_kin.studio.solvers import METHODS
 
     p = sub.add_parser("studio", help="drag arm targets in the browser; serves on 127.0.0.1 "
@@ -21,10 +21,11 @@ def add_studio(sub) -> None:
                                                "Pinocchio order); default: standing")
     p.add_argument("--replay", metavar="LOG", help="trajectory log (.json or .npz) to scrub")
     p.add_argument("--method", choices=list(METHODS), default="dls-track",
-                   help="solver the gizmos start with (default dls-track)")
+                   help="solver the gizmos start with")
     p.add_argument("--port", type=int, default=8080,
-                   help="web port (default 8080, the next free one if taken; 0 = any free port)")
-    p.set_defaults(func=_cmd_studio)
+                   help="web port (the next free one if taken; 0 = any free port)")
+    p.set_defaults(func=_cmd_studio, _parser=p)
+    return p
 
 
 def _cmd_studio(args) -> int:

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from calfarm_kin.design import SIDES
+from calfarm_kin.design import SIDES, param
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.kinematics.chain import ArmChain, arm_chain
 from calfarm_kin.model.geometry import geometry_vertices
@@ -31,8 +31,7 @@ SCHEMA = "calfarm.workspace/1"
 VOXEL_SIZE_M = 0.01
 
 
-# paper Sec. III "Workspace": a trunk mount sits 0.36 m above the floor (vs 0.18 m on the calf)
-TRUNK_MOUNT_HEIGHT_M = 0.36
+TRUNK_MOUNT_HEIGHT_M = param("trunk_mount_height_m")  # paper Sec. III, design.py
 
 
 METHODS = ("random", "grid")

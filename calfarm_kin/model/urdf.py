@@ -175,11 +175,13 @@ def _add_arm(robot: ET.Element, side: str) -> None:
     # arm base: rail housing + stepper, bolted to the calf's inner face (the rebuilt calf)
     hz = param("housing_z_m")
     housing = (param("housing_x_m"), param("housing_y_m"), hz)
-    housing_at = (0.0, 0.0, 0.012 - hz / 2.0)
+    housing_at = (0.0, 0.0, param("housing_top_above_slider_m") - hz / 2.0)
     base = ET.SubElement(robot, "link", name=f"{p}_arm_base")
     _inertial(base, _combine([
         _box(param("rail_housing_mass_kg"), housing, housing_at),
-        _box(param("stepper_mass_kg"), (0.020, 0.020, 0.038), (0.0, 0.0, -0.004)),
+        _box(param("stepper_mass_kg"),
+             (param("stepper_x_m"), param("stepper_y_m"), param("stepper_z_m")),
+             (0.0, 0.0, -param("stepper_below_slider_m"))),
     ]))
     _visual_and_collision(base, f"{p}_arm_housing", ("box", housing), housing_at,
                           material="calfarm_housing")
@@ -189,12 +191,17 @@ def _add_arm(robot: ET.Element, side: str) -> None:
 
     # q1: the slider carriage runs down the calf axis and carries the pitch servo
     carriage = ET.SubElement(robot, "link", name=f"{p}_arm_carriage")
+    servo_at = (0.0, 0.0, -param("pitch_servo_below_carriage_m"))
+    servo_w = servo[1] * param("servo_visual_width_ratio")
     _inertial(carriage, _combine([
-        _box(param("carriage_mass_kg"), (0.017, 0.017, 0.012), (0.0, 0.0, 0.0)),
-        _box(param("servo_mass_kg"), servo, (0.0, 0.0, -0.020)),
+        _box(param("carriage_mass_kg"),
+             (param("carriage_x_m"), param("carriage_y_m"), param("carriage_z_m")),
+             (0.0, 0.0, 0.0)),
+        _box(param("servo_mass_kg"), servo, servo_at),
     ]))
-    _visual_and_collision(carriage, f"{p}_pitch_servo", ("box", (servo[0], servo[1] * 0.8, 0.030)),
-                          (0.0, 0.0, -0.020), material="calfarm_carriage")
+    _visual_and_collision(carriage, f"{p}_pitch_servo",
+                          ("box", (servo[0], servo_w, param("pitch_servo_visual_z_m"))),
+                          servo_at, material="calfarm_carriage")
     _joint(robot, f"{p}_arm_slide_joint", "prismatic", f"{p}_arm_base", f"{p}_arm_carriage",
            axis=(0, 0, -1),
            limit=(0.0, stroke, param("slide_effort_n"), param("slide_velocity_m_s")))
@@ -202,10 +209,14 @@ def _add_arm(robot: ET.Element, side: str) -> None:
     # q2: pitch about the lateral axis; the joint frame is level in the standing stance
     pitch_link = ET.SubElement(robot, "link", name=f"{p}_arm_pitch_link")
     yaw_drop = param("pitch_to_yaw_m")
-    _inertial(pitch_link, _box(param("servo_mass_kg"), (servo[0], servo[1] * 0.8, 0.024),
+    _inertial(pitch_link, _box(param("servo_mass_kg"),
+                               (servo[0], servo_w, param("yaw_servo_body_z_m")),
                                (0.0, 0.0, -yaw_drop / 2.0)))
-    _visual_and_collision(pitch_link, f"{p}_yaw_servo", ("box", (0.026, servo[1] * 0.8, 0.016)),
-                          (0.0, 0.0, -yaw_drop / 2.0 + 0.002), material="calfarm_servo")
+    _visual_and_collision(pitch_link, f"{p}_yaw_servo",
+                          ("box", (param("yaw_servo_visual_x_m"), servo_w,
+                                   param("yaw_servo_visual_z_m"))),
+                          (0.0, 0.0, -yaw_drop / 2.0 + param("yaw_servo_visual_raise_m")),
+                          material="calfarm_servo")
     _joint(robot, f"{p}_arm_pitch_joint", "revolute", f"{p}_arm_carriage", f"{p}_arm_pitch_link",
            rpy=(-hip, tilt, 0.0), axis=(0, 1, 0),
            limit=(param("pitch_up_limit_rad"), param("pitch_down_limit_rad"),
@@ -214,13 +225,13 @@ def _add_arm(robot: ET.Element, side: str) -> None:
     # q3: yaw about the (stance-)vertical axis; the gripper body reaches `reach` forward of it
     grip = ET.SubElement(robot, "link", name=f"{p}_gripper_base")
     r_tube = param("gripper_tube_radius_m")
-    tube_len = reach - 0.005
-    _inertial(grip, _cylinder_x(param("gripper_body_mass_kg"), r_tube, tube_len,
-                                (tube_len / 2.0 + 0.004, 0.0, 0.0)))
+    tube_len = reach - param("gripper_tube_short_m")
+    tube_at = (tube_len / 2.0 + param("gripper_tube_start_m"), 0.0, 0.0)
+    _inertial(grip, _cylinder_x(param("gripper_body_mass_kg"), r_tube, tube_len, tube_at))
     _visual_and_collision(grip, f"{p}_gripper_tube", ("cylinder", r_tube, tube_len),
-                          (tube_len / 2.0 + 0.004, 0.0, 0.0), rpy=(0.0, math.pi / 2.0, 0.0),
-                          material=colour)
-    _visual_and_collision(grip, f"{p}_gripper_palm", ("box", (0.018, 0.056, 0.012)),
+                          tube_at, rpy=(0.0, math.pi / 2.0, 0.0), material=colour)
+    _visual_and_collision(grip, f"{p}_gripper_palm",
+                          ("box", (param("palm_x_m"), param("palm_y_m"), param("palm_z_m"))),
                           (reach, 0.0, 0.0), material=colour)
     _joint(robot, f"{p}_arm_yaw_joint", "revolute", f"{p}_arm_pitch_link", f"{p}_gripper_base",
            xyz=(0.0, 0.0, -yaw_drop), axis=(0, 0, 1),
@@ -235,7 +246,7 @@ def _add_arm(robot: ET.Element, side: str) -> None:
         ("finger_b", -1.0, f"{p}_gripper_mimic_joint", f"{p}_gripper_joint"),
     ):
         finger = ET.SubElement(robot, "link", name=f"{p}_{name}")
-        at = (0.0, sign * fy / 2.0, -0.006 - fz / 2.0)
+        at = (0.0, sign * fy / 2.0, -param("finger_top_below_gripper_m") - fz / 2.0)
         _inertial(finger, _box(param("finger_mass_kg"), (fx, fy, fz), at))
         _visual_and_collision(finger, f"{p}_{name}_pad", ("box", (fx, fy, fz)), at,
                               material=colour if name == "finger_a" else "calfarm_pad")

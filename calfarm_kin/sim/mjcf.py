@@ -7,7 +7,7 @@ import math
 import mujoco
 import numpy as np
 
-from calfarm_kin.design import SIDES, side_prefix
+from calfarm_kin.design import SIDES, param, side_prefix
 from calfarm_kin.model.robot import LEG_PREFIXES, Robot
 from calfarm_kin.model.urdf import ARM_LINK_SUFFIXES, urdf_for_mujoco
 
@@ -29,47 +29,58 @@ OVERVIEW_CAMERA = "overview"
 FLOOR = "floor"
 
 
+FLOOR_FRICTION = (param("floor_friction_slide"), param("floor_friction_torsion_m"),
+                  param("floor_friction_roll_m"))
+
+
 # Go2 legs. Joint damping, armature, friction loss, foot friction and impratio are MuJoCo
 # Menagerie's unitree_go2 values; kp 50 N m/rad, kd 3.5 N m s/rad are the standing gains of
 # unitree_mujoco's stand_go2 example; torque limits are the URDF efforts (23.7 / 45.43 N m).
 # Feet keep condim 3 (Menagerie's condim 6 is for sphere feet; on the mesh feet its rolling friction makes
 # the stance creep ~7 mm in 10 s).
-LEG_KP, LEG_KV = 50.0, 3.5
+LEG_KP, LEG_KV = param("leg_kp_nm_rad"), param("leg_kv_nms_rad")
 
 
-LEG_DAMPING, LEG_ARMATURE, LEG_FRICTIONLOSS = 2.0, 0.01, 0.2
+LEG_DAMPING, LEG_ARMATURE, LEG_FRICTIONLOSS = (
+    param("leg_damping_nms_rad"), param("leg_armature_kgm2"), param("leg_frictionloss_nm"))
 
 
-FOOT_FRICTION = (0.8, 0.02, 0.01)
+FOOT_FRICTION = (param("foot_friction_slide"), param("foot_friction_torsion_m"),
+                 param("foot_friction_roll_m"))
 
 
-IMPRATIO = 100.0
+IMPRATIO = param("impratio")
 
 
 # XL430 servos (q2, q3): stall torque from the URDF effort (1.5 N m); armature = rotor inertia
 # (~1e-7 kg m^2) x gear ratio 258.5^2; kp chosen so the arm's own weight sags it < 2 mrad.
-SERVO_KP, SERVO_KV, SERVO_ARMATURE = 30.0, 0.5, 0.007
+SERVO_KP, SERVO_KV, SERVO_ARMATURE = (
+    param("servo_kp_nm_rad"), param("servo_kv_nms_rad"), param("servo_armature_kgm2"))
 
 
 # Gripper rack (q4): 20 N pinch force from the URDF effort; kp keeps omega * dt < 1 at 4 ms.
-GRIPPER_KP, GRIPPER_KV, GRIPPER_ARMATURE = 500.0, 5.0, 0.01
+GRIPPER_KP, GRIPPER_KV, GRIPPER_ARMATURE = (
+    param("gripper_kp_n_m"), param("gripper_kv_ns_m"), param("gripper_armature_kg"))
 
 
 # Slider q1: NEMA 8 lead screw, 2 mm lead. Reflected rotor inertia 2.5e-7 kg m^2 x (2 pi / 2 mm)^2
 # = 2.5 kg; the screw does not backdrive (modelled by a friction loss of 15 N, three times the
 # weight of the 0.3 kg payload plus the arm);
 # thrust limited to the URDF effort 60 N; the stiff position loop stands for the stepper.
-SLIDER_KP, SLIDER_KV, SLIDER_ARMATURE, SLIDER_FRICTIONLOSS = 2.0e4, 450.0, 2.5, 15.0
+SLIDER_KP, SLIDER_KV, SLIDER_ARMATURE, SLIDER_FRICTIONLOSS = (
+    param("slider_kp_n_m"), param("slider_kv_ns_m"), param("slider_armature_kg"),
+    param("slider_frictionloss_n"))
 
 
-PAD_FRICTION = (1.2, 0.02, 0.001)   # rubber finger pads
+PAD_FRICTION = (param("pad_friction_slide"), param("pad_friction_torsion_m"),
+                param("pad_friction_roll_m"))   # rubber finger pads
 
 
 # Go2's front camera (official Go2 URDF, front_camera_joint in the base frame); looks along +x.
 HEAD_CAMERA_POS_M = (0.32715, -0.00003, 0.04297)
 
 
-HEAD_CAMERA_FOVY_DEG = 58.0  # assumption: a RealSense-D435-like depth field of view
+HEAD_CAMERA_FOVY_DEG = param("head_camera_fovy_deg")  # a RealSense-D435-like field of view
 
 
 def _arm_bodies(prefix: str) -> list[str]:
@@ -112,7 +123,7 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
     grid = spec.add_material(name="grid", texrepeat=[8, 8])
     grid.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
     world.add_geom(name=FLOOR, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
-                   material="grid", friction=[1.0, 0.02, 0.01])
+                   material="grid", friction=list(FLOOR_FRICTION))
     # no shadows, no multisampling: offscreen frames on a CPU (llvmpipe) cost 14 ms instead of 120
     world.add_light(name="sun", pos=[0, 0, 3], dir=[0, 0, -1], castshadow=False,
                     type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)

@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from calfarm_kin.design import param
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.results import Result
 
@@ -41,39 +42,39 @@ _PROJECTION_STEPS = 20
 
 @dataclass(frozen=True)
 class WholeBodyConfig:
-    """Weights, priorities and tolerances of the whole-body problem (defaults measured to work).
+    """Weights, priorities and tolerances of the whole-body problem (defaults: design.py, wb_*).
 
     `dt_s` is the step time the velocity limits are applied with: the control period when
     tracking, a trust region (how far each iteration may move) for the offline solve.
     """
 
-    com_margin_m: float = 0.02
-    target_weight: float = 10.0
-    base_orientation_weight: float = 0.1
-    posture_weight: float = 1e-4
-    regularization_weight: float = 1e-5
-    base_pose_weight: float = 1.0    # only used when a base pose is commanded
+    com_margin_m: float = param("wb_com_margin_m")
+    target_weight: float = param("wb_target_weight")
+    base_orientation_weight: float = param("wb_base_orientation_weight")
+    posture_weight: float = param("wb_posture_weight")
+    regularization_weight: float = param("wb_regularization_weight")
+    base_pose_weight: float = param("wb_base_pose_weight")    # only used when a base pose is commanded
     # soft pull of the CoM (xy) toward the centre of the support polygon: spreads the load over
     # the four legs; PD-held legs in MuJoCo tip forward when the trunk hangs over the front feet
     # (analysis/wholebody.py measures it; 0 = off)
-    com_centering_weight: float = 0.1
+    com_centering_weight: float = param("wb_com_centering_weight")
     foot_priority: str = "hard"
     com_priority: str = "hard"
     joint_limits: bool = True
     velocity_limits: bool = True
-    dt_s: float = 0.02
-    max_iterations: int = 400
-    refine_scale: float = 1e-2       # posture and base weights are scaled by this in the last phase
-    step_tolerance: float = 1e-7     # converged when the step norm falls below this
-    target_tolerance_m: float = 1e-3
-    foot_drift_tolerance_m: float = 1e-6
+    dt_s: float = param("wb_dt_s")
+    max_iterations: int = int(param("wb_max_iterations"))
+    refine_scale: float = param("wb_refine_scale")
+    step_tolerance: float = param("wb_step_tolerance")
+    target_tolerance_m: float = param("wb_target_tolerance_m")
+    foot_drift_tolerance_m: float = param("wb_foot_drift_tolerance_m")
     hold_untargeted_arms: bool = True  # an arm without a target keeps its joints where q has them
     check_collisions: bool = True      # report arm parts touching the robot or the floor as failed
     # "retry": solve without collision constraints, and again with them if the result collides;
     # "always": with them from the start; "off": never (collisions are still reported)
     collision_avoidance: str = "retry"
-    collision_margin_m: float = 0.001    # clearance kept by the collision constraints
-    collision_trigger_m: float = 0.02    # pairs closer than this enter the QP
+    collision_margin_m: float = param("wb_collision_margin_m")
+    collision_trigger_m: float = param("wb_collision_trigger_m")
 
     def check(self) -> "WholeBodyConfig":
         """Return self, or raise CalfarmError naming the field that is out of range."""

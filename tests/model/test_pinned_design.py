@@ -173,7 +173,8 @@ def design_pinch_in_calf(side, q1, q2, q3):
 def test_design_table_fk_matches_the_model_over_the_full_ranges(robot, q_stand, side):
     p = side_prefix(side)
     grid = itertools.product(np.linspace(0.0, PAPER_STROKE_M, 8),
-                             np.linspace(math.radians(PITCH_UP_DEG), math.radians(PITCH_DOWN_DEG), 15),
+                             np.linspace(math.radians(PITCH_UP_DEG),
+                                         math.radians(PITCH_DOWN_DEG), 15),
                              np.linspace(-math.radians(YAW_DEG), math.radians(YAW_DEG), 15))
     data = robot.model.createData()
     calf, pinch = robot.frame_id(f"{p}_calf"), robot.frame_id(robot.pinch_frame_name(side))

@@ -180,6 +180,12 @@ PARAMETERS: tuple[Param, ...] = (
     Param("pad_friction_slide", 1.2, "1", "rubber finger pads (rubber on plastic ~1.2)"),
     Param("pad_friction_torsion_m", 0.02, "m", "design: finger pad torsional friction"),
     Param("pad_friction_roll_m", 0.001, "m", "design: finger pad rolling friction"),
+    Param("sim_max_body_speed_m_s", 20.0, "m/s",
+          "design: a body faster than this has diverged (Go2 top speed ~5 m/s, the arm's pinch "
+          "point ~1 m/s at the XL430's 6.1 rad/s); the same speed for the whole mass bounds the "
+          "kinetic energy"),
+    Param("sim_max_distance_m", 1000.0, "m",
+          "design: a body farther than this from the world origin has flown off"),
     Param("head_camera_fovy_deg", 58.0, "deg",
           "assumption: a RealSense-D435-like depth field of view"),
 )

@@ -105,8 +105,11 @@ def _refine(sc: _ScalarChain, s, g, iters: int = 12):
     q, r = s, _dist(sc.fk(*s), g)
     for _ in range(iters):
         p, j1, j2, j3 = sc.fk_jac(*q)
-        d = _dls_step(j1, j2, j3, g[0] - p[0], g[1] - p[1], g[2] - p[2], 1e-16, q, sc.lower,
-                      sc.upper)
+        try:
+            d = _dls_step(j1, j2, j3, g[0] - p[0], g[1] - p[1], g[2] - p[2], 1e-16, q, sc.lower,
+                          sc.upper)
+        except ZeroDivisionError:   # exactly singular J J^T at this candidate (fuzz_ik found it)
+            break
         qn = _clip3((q[0] + d[0], q[1] + d[1], q[2] + d[2]), sc.lower, sc.upper)
         rn = _dist(sc.fk(*qn), g)
         if rn >= r:

@@ -9,16 +9,27 @@ are the validation rollouts of `calfarm simulate`.
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 
-from calfarm_kin.design import SIDES, side_prefix
-from calfarm_kin.errors import CalfarmError
+from calfarm_kin.design import SIDES, param, side_prefix
+from calfarm_kin.errors import CalfarmError, SimulationError
 from calfarm_kin.model.robot import LEG_PREFIXES, Robot
 from calfarm_kin.sim.conventions import ConventionMap
 from calfarm_kin.sim.mjcf import FLOOR, build_model
 
 __all__ = ['Simulator']
+
+_DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
+                        mujoco.mjtWarning.mjWARN_BADQACC)
+_WARNING_NAMES = {mujoco.mjtWarning.mjWARN_BADQPOS: "qpos",
+                  mujoco.mjtWarning.mjWARN_BADQVEL: "qvel",
+                  mujoco.mjtWarning.mjWARN_BADQACC: "qacc"}
+_MAX_DISTANCE_M = param("sim_max_distance_m")
+_MAX_SPEED_M_S = param("sim_max_body_speed_m_s")
+_SQRT3 = math.sqrt(3.0)
 
 
 class Simulator:
@@ -36,6 +47,8 @@ class Simulator:
         self.base_body = self._body("base")
         self.pinch_sites = {s: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE,
                                                  f"{side_prefix(s)}_pinch_site") for s in SIDES}
+        self._warnings_seen = (0,) * len(_DIVERGENCE_WARNINGS)
+        self._max_kinetic_j = 0.5 * float(self.model.body_mass.sum()) * _MAX_SPEED_M_S ** 2
 
     def _body(self, name: str) -> int:
         bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
@@ -51,6 +64,7 @@ class Simulator:
         """Place the robot at Pinocchio q (and v), targets = q, and compute derived quantities."""
         q = self.robot.check_q(q)
         mujoco.mj_resetData(self.model, self.data)
+        self._warnings_seen = (0,) * len(_DIVERGENCE_WARNINGS)
         self.data.qpos[:] = self.conv.q_to_qpos(q, self.model.qpos0)
         if v is not None:
             self.data.qvel[:] = self.conv.v_to_qvel(q, v, self.data.qvel)
@@ -73,8 +87,12 @@ class Simulator:
         to the legs, is added to the joints as Go2's low-level command adds its torque term
         (clipped to the URDF effort limits); None leaves the previous feed-forward in place.
         """
-        self.data.ctrl[:] = self.conv.q_to_ctrl(q_target)
+        self.data.ctrl[:] = self.conv.q_to_ctrl(self.robot.check_q(q_target))
         if tau_ff is not None:
+            tau_ff = np.asarray(tau_ff, dtype=float)
+            if tau_ff.shape != (self.robot.model.nv,) or not np.all(np.isfinite(tau_ff)):
+                raise CalfarmError(f"tau_ff must be {self.robot.model.nv} finite joint torques "
+                                   f"(Pinocchio v order), got shape {tau_ff.shape}")
             tau = np.clip(tau_ff, -self.robot.model.effortLimit, self.robot.model.effortLimit)
             self.data.qfrc_applied[:] = self.conv.joint_torque_to_qfrc(tau)
 
@@ -94,7 +112,73 @@ class Simulator:
         return tau
 
     def step(self, n: int = 1) -> None:
+        """Advance n physics steps; SimulationError if the state diverged (see `check_state`)."""
+        t0 = self.data.time
         mujoco.mj_step(self.model, self.data, nstep=n)
+        self.check_state(t0, n)
+
+    def check_state(self, t0: float | None = None, n: int = 1) -> None:
+        """SimulationError naming the time and the body when the last steps diverged.
+
+        Diverged: MuJoCo found a NaN, inf or huge value (it then silently resets the state, so
+        its warning counters are what is left to see), a non-finite state, a body farther than
+        `sim_max_distance_m` from the origin or faster than `sim_max_body_speed_m_s`, or a
+        kinetic energy above that speed for the whole robot's mass (design.py).
+        """
+        m, d = self.model, self.data
+        t1 = d.time
+        when = f"t = {t1:.4f} s"
+        counts = tuple(d.warning[k].number for k in _DIVERGENCE_WARNINGS)
+        prev, self._warnings_seen = self._warnings_seen, counts
+        grown = [k for k, c0, c1 in zip(_DIVERGENCE_WARNINGS, prev, counts, strict=True) if c1 > c0]
+        if grown:
+            k = grown[0]
+            if t0 is not None:   # the state was reset: the step that failed started in here
+                last = t0 + (n - 1) * m.opt.timestep
+                when = f"t = {t0:.4f} s" if n <= 1 else f"t in [{t0:.4f}, {last:.4f}] s"
+            dof = int(d.warning[k].lastinfo)
+            body = m.body(int(m.dof_bodyid[dof])).name if 0 <= dof < m.nv else "?"
+            raise SimulationError(
+                f"simulation diverged at {when}: MuJoCo found a NaN, inf or huge value in "
+                f"{_WARNING_NAMES[k]} at DOF {dof} (body {body!r}) and reset the state"
+                f"{self._bad_inputs()}")
+        if not math.isfinite(d.qpos.dot(d.qpos) + d.qvel.dot(d.qvel)):
+            bad = np.flatnonzero(~np.isfinite(d.qvel))
+            body = m.body(int(m.dof_bodyid[bad[0]])).name if len(bad) else "base"
+            raise SimulationError(f"simulation diverged at {when}: non-finite state at body "
+                                  f"{body!r}{self._bad_inputs()}")
+        # cheap screens first (the largest component bounds the norm), the exact test after
+        if np.abs(d.xpos).max() > _MAX_DISTANCE_M / _SQRT3:
+            far = np.linalg.norm(d.xpos, axis=1)
+            b = int(np.argmax(far))
+            if far[b] > _MAX_DISTANCE_M:
+                raise SimulationError(f"simulation diverged at {when}: body {m.body(b).name!r} "
+                                      f"is {far[b]:.3g} m from the origin (limit "
+                                      f"{_MAX_DISTANCE_M} m)")
+        if np.abs(d.cvel[:, 3:]).max() > _MAX_SPEED_M_S / _SQRT3:
+            speed = np.linalg.norm(d.cvel[:, 3:], axis=1)
+            b = int(np.argmax(speed))
+            if speed[b] > _MAX_SPEED_M_S:
+                raise SimulationError(f"simulation diverged at {when}: body {m.body(b).name!r} "
+                                      f"moves at {speed[b]:.3g} m/s (limit {_MAX_SPEED_M_S} m/s)")
+        mujoco.mj_energyVel(m, d)
+        if d.energy[1] > self._max_kinetic_j:
+            spin = np.linalg.norm(d.cvel, axis=1) * m.body_mass
+            raise SimulationError(f"simulation diverged at {when}: kinetic energy "
+                                  f"{d.energy[1]:.3g} J (limit {self._max_kinetic_j:.3g} J), "
+                                  f"largest in body {m.body(int(np.argmax(spin))).name!r}")
+
+    def _bad_inputs(self) -> str:
+        """'; ctrl of actuator X is nan' when a command or applied force is what went wrong."""
+        m, d = self.model, self.data
+        bad = np.flatnonzero(~np.isfinite(d.ctrl))
+        if len(bad):
+            return f"; ctrl of actuator {m.actuator(int(bad[0])).name!r} is {d.ctrl[bad[0]]}"
+        bad = np.flatnonzero(~np.isfinite(d.qfrc_applied))
+        if len(bad):
+            body = m.body(int(m.dof_bodyid[bad[0]])).name
+            return f"; qfrc_applied at DOF {bad[0]} (body {body!r}) is {d.qfrc_applied[bad[0]]}"
+        return ""
 
     def pinch_point(self, side: str) -> np.ndarray:
         return self.data.site_xpos[self.pinch_sites[side]].copy()

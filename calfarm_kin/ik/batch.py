@@ -158,7 +158,11 @@ def solve_dls_batch(robot: Robot, targets, side: str, q=None, *, damping: float 
     """
     check_side(side)
     _check_params(damping, max_step, tol_m, max_iterations)
-    t = np.asarray(targets, dtype=float)
+    try:
+        t = np.asarray(targets, dtype=float)
+    except (TypeError, ValueError):
+        raise CalfarmError(f"targets must be an (N, 3) array of numbers in metres, got "
+                           f"{targets!r:.80}") from None
     if t.ndim != 2 or t.shape[1] != 3 or not np.all(np.isfinite(t)):
         raise CalfarmError(f"targets must be an (N, 3) array of finite numbers in metres, got "
                          f"shape {t.shape}" + ("" if t.ndim != 2 or t.shape[1] != 3 else

@@ -116,11 +116,17 @@ class ArmChain:
         return coef
 
     def _check(self, arm_q) -> np.ndarray:
-        a = np.asarray(arm_q, dtype=float)
+        try:
+            a = np.asarray(arm_q, dtype=float)
+        except (TypeError, ValueError):
+            raise CalfarmError(f"arm_q must be numbers, shape (N, 3) in (q1, q2, q3) order, got "
+                               f"{arm_q!r:.80}") from None
         if a.ndim == 1 and a.shape == (3,):
             a = a[None, :]
         if a.ndim != 2 or a.shape[1] != 3:
             raise CalfarmError(f"arm_q must have shape (N, 3) in (q1, q2, q3) order, got {a.shape}")
+        if not np.isfinite(a.sum()):
+            raise CalfarmError("arm_q must be finite (found NaN or inf)")
         return a
 
     @staticmethod

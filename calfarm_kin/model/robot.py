@@ -144,7 +144,11 @@ class Robot:
 
     def check_q(self, q) -> np.ndarray:
         """q as a float array of size nq; CalfarmError naming the expected size otherwise."""
-        arr = np.asarray(q, dtype=float)
+        try:
+            arr = np.asarray(q, dtype=float)
+        except (TypeError, ValueError):
+            raise CalfarmError(f"q must be {self.model.nq} numbers in Pinocchio order, got "
+                               f"{q!r:.80}") from None
         if arr.shape != (self.model.nq,):
             raise CalfarmError(f"q must have shape ({self.model.nq},) in Pinocchio order "
                              f"(base xyz, quaternion xyzw, joints), got shape {arr.shape}")
@@ -245,6 +249,11 @@ def load_robot(urdf_path: str | Path | None = None, package_dir: str | Path | No
         model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer(), mimic=True)
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError with terse text
         raise CalfarmError(f"Pinocchio could not parse URDF {path}: {exc}") from None
+    names = [f"{side_prefix(side)}_{s}" for side in SIDES for s in ARM_JOINT_SUFFIXES]
+    missing = [n for n in names if not model.existJointName(n)]
+    if missing:
+        raise CalfarmError(f"{path.name} is not a Go2 with calf-integrated arms: it has no "
+                           f"joint(s) {missing}")
     collision = _geometry(model, path, pkg, pin.GeometryType.COLLISION)
     visual_model = _geometry(model, path, pkg, pin.GeometryType.VISUAL) if visual else None
     return Robot(model=model, data=model.createData(), collision_model=collision,

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,10 +12,50 @@ import numpy as np
 from calfarm_kin.errors import CalfarmError, CalfarmFileNotFoundError
 from calfarm_kin.model.robot import Robot
 
-__all__ = ['TRAJECTORY_FORMAT', 'Trajectory', 'save_trajectory', 'load_trajectory', 'load_configuration']
+__all__ = ["TRAJECTORY_FORMAT", "MAX_TRAJECTORY_BYTES", "MAX_CONFIGURATION_BYTES", "Trajectory",
+           "save_trajectory", "load_trajectory", "load_configuration"]
 
 
 TRAJECTORY_FORMAT = "calfarm-trajectory"
+
+
+MAX_TRAJECTORY_BYTES = 512 * 2**20   # a 1 kHz log of 27 joints for 40 min is ~0.5 GB of floats
+MAX_CONFIGURATION_BYTES = 2**20      # one q is 27 numbers
+
+
+def _check_size(path: Path, limit: int, what: str) -> None:
+    size = path.stat().st_size
+    if size > limit:
+        raise CalfarmError(f"{path.name} is {size} bytes; a {what} file may hold at most "
+                           f"{limit} bytes")
+
+
+def _read_json(path: Path):
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise CalfarmError(f"{path.name} is not valid JSON: {exc}") from None
+
+
+def _load_npz(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """t_s and q of a trajectory .npz, without pickle and without inflating absurd members."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            inflated = sum(i.file_size for i in z.infolist())
+        if inflated > MAX_TRAJECTORY_BYTES:
+            raise CalfarmError(f"{path.name} inflates to {inflated} bytes; a trajectory may hold "
+                               f"at most {MAX_TRAJECTORY_BYTES} bytes")
+        with np.load(path, allow_pickle=False) as data:
+            missing = {"t_s", "q"} - set(data.files)
+            if missing:
+                raise CalfarmError(f"{path.name} lacks array(s) {sorted(missing)}; a trajectory "
+                                   f".npz holds t_s (T,) and q (T, nq)")
+            return data["t_s"], data["q"]
+    except (zipfile.BadZipFile, OSError, EOFError) as exc:
+        raise CalfarmError(f"{path.name} is not a readable .npz archive: {exc}") from None
+    except ValueError as exc:   # object arrays need pickle, which is refused
+        raise CalfarmError(f"{path.name} holds arrays numpy cannot read without pickle ({exc}); "
+                           f"a trajectory .npz holds float arrays t_s (T,) and q (T, nq)") from None
 
 
 @dataclass
@@ -25,8 +66,16 @@ class Trajectory:
     q: np.ndarray
 
     def __post_init__(self) -> None:
-        self.times_s = np.asarray(self.times_s, dtype=float).reshape(-1)
-        self.q = np.atleast_2d(np.asarray(self.q, dtype=float))
+        try:
+            self.times_s = np.asarray(self.times_s, dtype=float).reshape(-1)
+            self.q = np.atleast_2d(np.asarray(self.q, dtype=float))
+        except (TypeError, ValueError):
+            raise CalfarmError("trajectory times_s must be numbers (T,) and q numbers (T, nq)") \
+                from None
+        if self.q.ndim != 2:
+            raise CalfarmError(f"trajectory q must be a (T, nq) table, got shape {self.q.shape}")
+        if self.times_s.size == 0:
+            raise CalfarmError("trajectory is empty (no time stamps)")
         if self.q.shape[0] != self.times_s.shape[0]:
             raise CalfarmError(f"trajectory needs one q per time stamp: {self.times_s.shape[0]} "
                              f"times, {self.q.shape[0]} configurations")
@@ -71,17 +120,11 @@ def load_trajectory(path: str | Path, robot: Robot | None = None) -> Trajectory:
     if not path.is_file():
         raise CalfarmFileNotFoundError(f"trajectory log not found: {path}")
     if path.suffix == ".npz":
-        with np.load(path) as data:
-            missing = {"t_s", "q"} - set(data.files)
-            if missing:
-                raise CalfarmError(f"{path.name} lacks array(s) {sorted(missing)}; a trajectory "
-                                 f".npz holds t_s (T,) and q (T, nq)")
-            traj = Trajectory(data["t_s"], data["q"])
+        _check_size(path, MAX_TRAJECTORY_BYTES, "trajectory")
+        traj = Trajectory(*_load_npz(path))
     elif path.suffix == ".json":
-        try:
-            doc = json.loads(path.read_text())
-        except json.JSONDecodeError as exc:
-            raise CalfarmError(f"{path.name} is not valid JSON: {exc}") from None
+        _check_size(path, MAX_TRAJECTORY_BYTES, "trajectory")
+        doc = _read_json(path)
         if not isinstance(doc, dict) or "t_s" not in doc or "q" not in doc:
             raise CalfarmError(f"{path.name} must be a JSON object with keys 't_s' and 'q'")
         if doc.get("format", TRAJECTORY_FORMAT) != TRAJECTORY_FORMAT:
@@ -98,18 +141,20 @@ def load_configuration(path: str | Path, robot: Robot) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise CalfarmFileNotFoundError(f"configuration file not found: {path}")
+    _check_size(path, MAX_CONFIGURATION_BYTES, "configuration")
     if path.suffix == ".npy":
-        q = np.load(path)
-    elif path.suffix == ".json":
         try:
-            doc = json.loads(path.read_text())
-        except json.JSONDecodeError as exc:
-            raise CalfarmError(f"{path.name} is not valid JSON: {exc}") from None
+            q = np.load(path, allow_pickle=False)
+        except (ValueError, OSError, EOFError) as exc:
+            raise CalfarmError(f"{path.name} is not a numpy .npy array of numbers readable "
+                               f"without pickle: {exc}") from None
+    elif path.suffix == ".json":
+        doc = _read_json(path)
         q = doc["q"] if isinstance(doc, dict) and "q" in doc else doc
     else:
         try:
             q = np.loadtxt(path, dtype=float).reshape(-1)
-        except ValueError as exc:
+        except (ValueError, UnicodeDecodeError) as exc:
             raise CalfarmError(f"{path.name} is not whitespace-separated numbers: {exc}") from None
     try:
         q = np.asarray(q, dtype=float).reshape(-1)

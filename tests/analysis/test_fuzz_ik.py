@@ -5,9 +5,9 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from conftest import load_analysis
 
 from calfarm_kin.kinematics import arm_chain
-from conftest import load_analysis
 
 
 @pytest.fixture(scope="module")

@@ -17,12 +17,12 @@ def test_info_json(capsys):
     data = json.loads(capsys.readouterr().out)
     names = [j["name"] for j in data["joints"]]
     assert "FR_arm_yaw_joint" in names
-    assert abs(data["stance"]["left_arm_base_m"][2] - 0.18) < 0.01
+    assert abs(data["stance"]["left_arm_base_m"][2] - 0.180) <= 0.5e-3  # README: 0.180 m
     assert abs(data["stance"]["lowest_foot_point_m"]) < 1e-3
     assert data["total_mass_kg"] > 15
 
 
 def test_console_entry_point_runs():
     res = subprocess.run([sys.executable, "-m", "calfarm_kin.cli", "info", "--json"],
-                         capture_output=True, text=True, check=True)
+                         capture_output=True, text=True, check=True, timeout=120)
     assert json.loads(res.stdout)["nq"] == 27

@@ -15,6 +15,15 @@ from calfarm_kin.cli import main
 ROOT = Path(__file__).resolve().parents[2]
 
 
+# The README's measured claims ("Simulation"), each with ~10 % headroom for other CPUs' float
+# rounding; a clearly broken controller or contact model lands far outside them.
+STAND_DRIFT_M = 1.8e-3      # README: stand 10 s, base drift 1.6 mm (measured 1.57 mm)
+STAND_SLIP_M = 0.2e-3       # README: foot slip 0.14 mm
+REACH_ERROR_M = 1.15e-3     # README: steady-state pinch error <= 1.0 mm (measured 1.04 mm)
+REACH_DRIFT_M = 3.6e-3      # README: reach base drift 3.3 mm
+REACH_SLIP_M = 0.7e-3       # README: reach slip 0.6 mm
+
+
 @pytest.fixture(scope="module")
 def simulator(robot):
     return sim.Simulator(robot)
@@ -23,8 +32,8 @@ def simulator(robot):
 def test_stand_10s_on_four_feet(robot, simulator):
     res = sim.run_stand(robot, duration_s=10.0, lift_m=0.01, sim=simulator)
     assert res.all_feet_in_contact
-    assert res.base_drift_m < 5e-3
-    assert res.max_foot_slip_m < 2e-3
+    assert res.base_drift_m < STAND_DRIFT_M, res.base_drift_m
+    assert res.max_foot_slip_m < STAND_SLIP_M, res.max_foot_slip_m
     assert res.sim_time_s == pytest.approx(11.0)
 
 
@@ -48,7 +57,18 @@ def test_track_step_is_the_ik_modules_track_mode(robot, q_stand):
 
     q = track_step(robot, target, "left", q_stand)
     assert np.array_equal(q, solve_dls(robot, target, "left", q=q_stand, mode="track").q)
+    # held to an oracle, not only to the call it wraps: on target, only the left arm moved, and
+    # within the limits
     assert np.linalg.norm(robot.pinch_point(q, "left") - target) < 1e-4
+    arm = robot.arm_q_indices("left")
+    rest = np.setdiff1d(np.arange(len(q)), arm)
+    assert np.array_equal(q[rest], q_stand[rest]) and not np.array_equal(q[arm], q_stand[arm])
+    lo, hi = robot.arm_limits("left")
+    assert np.all(q[arm] >= lo) and np.all(q[arm] <= hi)
+    # an unreachable target is a best effort that stays within the limits, not an error
+    far = track_step(robot, target + np.array([0.0, 0.0, 1.0]), "left", q_stand)
+    assert np.all(far[arm] >= lo) and np.all(far[arm] <= hi)
+    assert np.linalg.norm(robot.pinch_point(far, "left") - target - [0, 0, 1.0]) > 0.5
 
 
 def test_reach_set_covers_floor_centreline_and_edges(robot, q_stand):
@@ -65,10 +85,10 @@ def test_reach_set_covers_floor_centreline_and_edges(robot, q_stand):
 def test_reach_tracks_every_target_with_feet_planted(robot, simulator):
     res = sim.run_reach(robot, sim=simulator)
     assert len(res.pinch_errors_m) == 6 + 6 + 10     # left, right, both (no centreline pair)
-    assert res.max_pinch_error_m < 5e-3, res.pinch_errors_m
+    assert res.max_pinch_error_m < REACH_ERROR_M, res.pinch_errors_m
     assert res.all_feet_in_contact
-    assert res.base_drift_m < 5e-3
-    assert res.max_foot_slip_m < 2e-3
+    assert res.base_drift_m < REACH_DRIFT_M, res.base_drift_m
+    assert res.max_foot_slip_m < REACH_SLIP_M, res.max_foot_slip_m
     assert res.other_contacts == []                  # no gripper against a leg on the way
 
 
@@ -190,15 +210,29 @@ class _FakeViewer:
 
 
 def test_viewer_loop_syncs_paces_and_stops_when_closed(robot, simulator, monkeypatch):
-    import time
-
     import mujoco.viewer
+
+    from calfarm_kin.sim import loop
 
     fake = _FakeViewer(n_open=10)
     monkeypatch.setattr(mujoco.viewer, "launch_passive", lambda m, d: fake)
-    t0 = time.perf_counter()
+
+    class _Clock:
+        """A wall clock that only moves when the loop sleeps: pacing checked without timing."""
+
+        now, sleeps = 100.0, []
+
+        def perf_counter(self):
+            return self.now
+
+        def sleep(self, s):
+            self.sleeps.append(s)
+            self.now += s
+
+    clock = _Clock()
+    monkeypatch.setattr(loop, "time", clock)
     res = sim.run_stand(robot, duration_s=5.0, settle_s=0.1, viewer=True, sim=simulator)
-    wall = time.perf_counter() - t0
     assert fake.syncs == 10 and fake.closed       # stopped at the 10th tick, window released
-    assert 0.2 * 0.9 - 0.05 < wall < 2.0          # paced to real time: 10 ticks of 20 ms
+    # paced to real time: with no compute time on this clock, each tick sleeps one 20 ms tick
+    assert clock.sleeps == pytest.approx([1 / sim.CONTROL_HZ] * 10, abs=1e-9), clock.sleeps
     assert res.sim_time_s == pytest.approx(10 / sim.CONTROL_HZ)  # what was simulated, not asked

@@ -70,6 +70,9 @@ def test_placements_are_reachable_and_fixed(robot):
     rng = np.random.default_rng(0)
     for task in ("grasp", "lift", "handover"):
         assert placement_reachable(robot, task, random_placement(task, rng, robot))
+        # the filter is not vacuous: some unfiltered draws from the same box are out of reach
+        draws = [random_placement(task, rng) for _ in range(200)]
+        assert not all(placement_reachable(robot, task, p) for p in draws), task
     assert fixed_placements(robot, "grasp", 3) == fixed_placements(robot, "grasp", 3)
     with pytest.raises(ValueError, match="task must be one of"):
         random_placement("dance", rng)
@@ -95,7 +98,9 @@ def test_depth_noise_study_small(robot):
     lv = {r["sigma_m"]: r for r in res["levels"]}
     assert lv[0.0]["trials"] == lv[0.030]["trials"] == 4
     assert lv[0.0]["rate"] == 1.0                      # noise-free: every fixed placement works
-    assert 0.0 <= lv[0.030]["rate"] <= 1.0
+    noisy = lv[0.030]
+    assert noisy["rate"] == noisy["successes"] / noisy["trials"]
+    assert noisy["ci95"][0] <= noisy["rate"] <= noisy["ci95"][1]
     assert lv[0.030]["median_pg_error_m"] > 3 * lv[0.0]["median_pg_error_m"]
     lo, hi = study.wilson(3, 4)
     assert lo < 0.75 < hi

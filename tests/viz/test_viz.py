@@ -406,6 +406,29 @@ def _spawn_view(*args):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
 
 
+def _lines_until(proc, marker: str, timeout_s: float = 180.0) -> list[str]:
+    """The child's stdout lines up to the first holding `marker`, read with a timeout (a reader
+    thread), so a child that hangs fails the test instead of blocking it."""
+    import queue
+    import threading
+
+    lines: queue.Queue = queue.Queue()
+    threading.Thread(target=lambda: [lines.put(x) for x in proc.stdout] + [lines.put(None)],
+                     daemon=True).start()
+    out = []
+    while True:
+        try:
+            line = lines.get(timeout=timeout_s)
+        except queue.Empty:
+            proc.kill()
+            pytest.fail(f"no {marker!r} within {timeout_s} s; stdout so far: {out}")
+        if line is None:
+            return out
+        out.append(line)
+        if marker in line:
+            return out
+
+
 @pytest.fixture
 def view_process():
     procs = []
@@ -425,11 +448,7 @@ def test_view_command_serves_until_interrupted(view_process, page, tmp_path, rob
     log = save_trajectory(tmp_path / "log.npz", *vars(_arm_trajectory(robot)).values())
     proc = view_process("--workspace", "--samples", "200", "--target", "0.25", "0.05", "0.10",
                         "--side", "left", "--replay", str(log))
-    lines = []
-    for line in proc.stdout:
-        lines.append(line)
-        if "serving" in line:
-            break
+    lines = _lines_until(proc, "serving")
     assert lines and "serving" in lines[-1], (lines, proc.communicate(timeout=10))
     url = lines[-1].split()[1]
     assert url.startswith("http://127.0.0.1:") and url.endswith("/static/"), lines
@@ -465,9 +484,7 @@ def test_view_command_port_taken(view_process):
 
 def test_server_exits_when_its_parent_is_killed(view_process):
     proc = view_process()
-    for line in proc.stdout:
-        if "serving" in line:
-            break
+    assert "serving" in _lines_until(proc, "serving")[-1]
     (srv,) = psutil.Process(proc.pid).children()
     proc.kill()  # no chance to clean up: the server's own watchdog must notice
     proc.wait(timeout=10)

@@ -5,6 +5,7 @@ import pinocchio as pin
 import pytest
 
 from calfarm_kin.design import SIDES
+from calfarm_kin.model import CollisionChecker
 from calfarm_kin.wholebody import FOOT_FRAMES, WholeBodyConfig, WholeBodySolver, com_margin_m, cooperative_lift_targets, handover_targets, solve_wholebody, support_polygon
 
 
@@ -205,7 +206,16 @@ def test_random_far_targets_never_leave_limits_or_move_feet(robot, q_stand, solv
         target = q_stand[:3] + rng.uniform([-0.6, -0.6, -0.3], [0.8, 0.6, 0.6])
         res = solve_wholebody(robot, {side: target}, solver=solver)
         _check_planted(robot, res, q_stand, solver.config.com_margin_m)
-        assert res.success == (not res.failed)
+        # success re-derived from the claims themselves (not from `failed`, its definition):
+        # every target within tolerance, feet planted, CoM margin held, no arm collision
+        cfg = solver.config
+        reached = all(np.linalg.norm(robot.pinch_point(res.q, s) - p) <= cfg.target_tolerance_m
+                      for s, p in res.targets.items())
+        planted = res.max_foot_drift_m <= cfg.foot_drift_tolerance_m
+        com = pin.centerOfMass(robot.model, robot.model.createData(), res.q)
+        held = com_margin_m(support_polygon(robot, res.q), com[:2]) >= cfg.com_margin_m - 1e-6
+        clear = not CollisionChecker(robot).in_collision(res.q)
+        assert res.success == (reached and planted and held and clear), res.report()
 
 
 def test_bad_input_raises_clear_errors(robot, q_stand, solver):

@@ -99,9 +99,11 @@ def test_samplers_seeded_within_limits_and_regular(robot):
 def test_heights_match_the_paper(robot, method, n):
     for side in ("left", "right"):
         m = ws.sample(robot, side, n, method, seed=0).raw
-        assert abs(m.pinch_height_min_m - 0.01) <= 0.01, m
-        assert abs(m.pinch_height_max_m - 0.34) <= 0.01, m
-        assert abs(m.arm_base_height_m - 0.18) <= 0.01, m
+        # README: 0.010 / 0.340 / 0.180 m. A sample's extremes lie inside the true ones (pinned to
+        # 0.5 mm by tests/model/test_pinned_design.py), here within 1 mm of them
+        assert abs(m.pinch_height_min_m - 0.010) <= 1.0e-3, m
+        assert abs(m.pinch_height_max_m - 0.340) <= 1.0e-3, m
+        assert abs(m.arm_base_height_m - 0.180) <= 0.5e-3, m
         assert m.z_min_m == m.pinch_height_min_m and m.x_max_m > m.x_min_m
 
 

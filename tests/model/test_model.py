@@ -135,7 +135,7 @@ def test_rear_legs_and_trunk_unchanged():
 def test_new_parts_are_heavier_and_have_valid_inertia(robot):
     stock = pin.buildModelFromUrdf(str(stock_go2_urdf_path()), pin.JointModelFreeFlyer())
     added = robot.total_mass_kg() - sum(i.mass for i in stock.inertias)
-    assert 0.4 < added < 1.5  # two arms of stepper, two servos, gripper each
+    assert added == pytest.approx(0.6708, abs=1e-9)  # design.py table, summed (two arms)
     for jid in range(1, robot.model.njoints):
         inertia = robot.model.inertias[jid]
         if inertia.mass > 0:
@@ -144,7 +144,7 @@ def test_new_parts_are_heavier_and_have_valid_inertia(robot):
 
 def test_arm_base_height_in_stance(robot, q_stand):
     for side in SIDES:
-        assert robot.arm_base_point(q_stand, side)[2] == pytest.approx(0.18, abs=0.01)
+        assert robot.arm_base_point(q_stand, side)[2] == pytest.approx(0.180, abs=0.5e-3)
 
 
 def test_standing_feet_on_floor_and_base_level(robot, q_stand):

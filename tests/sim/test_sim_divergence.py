@@ -8,7 +8,8 @@ from calfarm_kin.errors import CalfarmError, SimulationError
 
 
 @pytest.fixture
-def simulator(robot, q_stand):
+def simulator(robot, q_stand, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)     # MuJoCo appends its warnings to ./MUJOCO_LOG.TXT
     s = sim.Simulator(robot)
     s.place(q_stand)
     s.step(5)

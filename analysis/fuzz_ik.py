@@ -362,9 +362,9 @@ def one_case(robot, q_scene, chain, pool, side, tally, rng, data, extra):
                    for s in sols)
         reach = dist[None] <= TOL_M
         # the closed form promises exact solutions: empty only for targets out of exact reach.
-        # Known defect (reported, counted apart): a pinch point of a configuration with two or
-        # three joints exactly on their limits is a tangent (double) root, which the closed
-        # form can lose; solve_dls still reaches it.
+        # Counted apart: the pinch point of a configuration with two or three joints exactly on
+        # their limits is a tangent (double) root, which the closed form used to lose (fixed:
+        # ik/analytic._refine finishes with projected Newton).
         missed = constructed is True and not sols
         corner = missed and tkind == "on_limit" and int(np.sum(
             np.isclose(x_gen, lo, atol=1e-12) | np.isclose(x_gen, hi, atol=1e-12))) >= 2
@@ -534,7 +534,7 @@ def run(cases: int, wholebody: int, seed: int, scene_every: int = 20, quiet: boo
 
 
 FAILURE_KEYS = ("unexpected_exception", "limit_violation", "not_untouched", "residual_neq_fk",
-                "wrong_success", "below_oracle", "no_error")
+                "wrong_success", "below_oracle", "no_error", "analytic_corner_miss")
 
 
 def summary(tally: Tally, seconds: float, args) -> dict:
@@ -551,8 +551,8 @@ def summary(tally: Tally, seconds: float, args) -> dict:
         command=" ".join(["python analysis/fuzz_ik.py"] + sys.argv[1:]),
         seed=args.seed, cases=args.cases, seconds=round(seconds, 1),
         tolerance_m=TOL_M, band_m=BAND_M,
-        totals={k: int(tot[k]) for k in ("calls", "documented_error", "band", "local_miss",
-                                         "analytic_corner_miss") + FAILURE_KEYS},
+        totals={k: int(tot[k]) for k in ("calls", "documented_error", "band", "local_miss")
+                + FAILURE_KEYS},
         per_solver={k: dict(v) for k, v in sorted(per_solver.items())},
         per_target_class={k: dict(v) for k, v in sorted(per_target.items())},
         per_start_class={k: dict(v) for k, v in sorted(per_start.items())},
@@ -562,8 +562,7 @@ def summary(tally: Tally, seconds: float, args) -> dict:
 
 
 def markdown(s: dict) -> str:
-    cols = ("calls", "success", "reachable", "local_miss", "band", "documented_error",
-            "analytic_corner_miss")
+    cols = ("calls", "success", "reachable", "local_miss", "band", "documented_error")
     fails = FAILURE_KEYS
     lines = [f"# IK fuzz campaign\n\n`{s['command']}` (seed {s['seed']}, {s['seconds']} s; "
              f"tolerance {s['tolerance_m']} m, band +-{s['band_m']} m)\n",
@@ -582,7 +581,7 @@ def markdown(s: dict) -> str:
                  "documented behaviour. `band`: oracle distance within the band of the "
                  "tolerance, not judged. `analytic_corner_miss`: the closed form returned no "
                  "solution for the pinch point of a configuration with two or three joints exactly "
-                 "on their limits (a double root lost; known defect, solve_dls reaches them). "
+                 "on their limits (a lost double root; fixed, kept as a check). "
                  "Every failure column must be 0.")
     return "\n".join(lines) + "\n"
 

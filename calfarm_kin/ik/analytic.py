@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from calfarm_kin.ik.boundary import _boundary_newton
 from calfarm_kin.ik.checks import _EXACT_M, _clip3, _dist, _prepare, _result
 from calfarm_kin.ik.results import DEFAULT_TOL_M, IKResult
 from calfarm_kin.ik.steps import _dls_step
@@ -117,6 +118,12 @@ def _refine(sc: _ScalarChain, s, g, iters: int = 12):
         q, r = qn, rn
         if r <= 0.1 * _EXACT_M:
             break
+    if r > 0.1 * _EXACT_M:
+        # at a corner of the limits the clipped step stalls; Newton on the free joints finishes
+        # (fuzz_ik: double roots with two or three joints on their limits were lost)
+        qn, rn = _boundary_newton(sc, q, g, sc.lower, sc.upper)
+        if rn < r:
+            q = qn
     return q
 
 

@@ -25,9 +25,6 @@ def test_short_campaign_finds_nothing(fuzz):
     assert {k: tot[k] for k in fuzz.FAILURE_KEYS} == dict.fromkeys(fuzz.FAILURE_KEYS, 0), \
         s["examples"]
     assert tot["documented_error"] >= len(fuzz.BAD_INPUTS) * 2
-    # the one known defect is confined to limit corners (see fuzz_ik.py), never elsewhere
-    assert all(c.get("analytic_corner_miss", 0) == 0 for k, c in s["per_target_class"].items()
-               if k != "on_limit")
     # both outcomes occur, so neither check is vacuous
     solved = s["per_solver"]["dls-reach"]
     assert 0 < solved["success"] < solved["calls"]

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from calfarm_kin.ik.boundary import _boundary_newton
 from calfarm_kin.ik.checks import _EXACT_M, _clip3, _dist, _prepare, _result
 from calfarm_kin.ik.results import DEFAULT_TOL_M, IKResult
 from calfarm_kin.ik.steps import _dls_step
@@ -105,8 +106,11 @@ def _refine(sc: _ScalarChain, s, g, iters: int = 12):
     q, r = s, _dist(sc.fk(*s), g)
     for _ in range(iters):
         p, j1, j2, j3 = sc.fk_jac(*q)
-        d = _dls_step(j1, j2, j3, g[0] - p[0], g[1] - p[1], g[2] - p[2], 1e-16, q, sc.lower,
-                      sc.upper)
+        try:
+            d = _dls_step(j1, j2, j3, g[0] - p[0], g[1] - p[1], g[2] - p[2], 1e-16, q, sc.lower,
+                          sc.upper)
+        except ZeroDivisionError:   # exactly singular J J^T at this candidate (fuzz_ik found it)
+            break
         qn = _clip3((q[0] + d[0], q[1] + d[1], q[2] + d[2]), sc.lower, sc.upper)
         rn = _dist(sc.fk(*qn), g)
         if rn >= r:
@@ -114,6 +118,12 @@ def _refine(sc: _ScalarChain, s, g, iters: int = 12):
         q, r = qn, rn
         if r <= 0.1 * _EXACT_M:
             break
+    if r > 0.1 * _EXACT_M:
+        # at a corner of the limits the clipped step stalls; Newton on the free joints finishes
+        # (fuzz_ik: double roots with two or three joints on their limits were lost)
+        qn, rn = _boundary_newton(sc, q, g, sc.lower, sc.upper)
+        if rn < r:
+            q = qn
     return q
 
 

@@ -59,7 +59,7 @@ def load_walking_robot(kind: str = "calfarm") -> Robot:
     if kind == "stock":
         from calfarm_kin.model.urdf import stock_go2_urdf_path
 
-        return load_robot(stock_go2_urdf_path(), visual=False)
+        return load_robot(stock_go2_urdf_path(), visual=False, require_arms=False)
     raise CalfarmError(f"robot must be one of {list(ROBOT_KINDS)}, got {kind!r}")
 
 

@@ -7,8 +7,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from calfarm_kin.sim.mjcf import TRACKING_CAMERA
 from calfarm_kin.errors import CalfarmError
+from calfarm_kin.sim.mjcf import TRACKING_CAMERA
 from calfarm_kin.sim.simulator import Simulator
 
 __all__ = ['VideoRecorder']

@@ -7,6 +7,7 @@ not errors: the result is the best effort with `success=False`.
 """
 
 from calfarm_kin.ik.analytic import solve_analytic
+from calfarm_kin.ik.analytic_batch import solve_analytic_batch
 from calfarm_kin.ik.batch import solve_dls_batch
 from calfarm_kin.ik.bimanual import solve_bimanual
 from calfarm_kin.ik.checks import check_targets
@@ -27,6 +28,7 @@ __all__ = [
     "BatchIKResult",
     "BimanualResult",
     "solve_analytic",
+    "solve_analytic_batch",
     "solve_dls",
     "track_step",
     "solve_qp",

@@ -53,12 +53,15 @@ class BatchIKResult(Result):
     side: str
     polish: np.ndarray | None = None   # (N,) "" | "closed-form" | "boundary-newton"
     tol_m: float = DEFAULT_TOL_M
+    method: np.ndarray | None = None   # (N,) who answered each row: "analytic" | "dls" | "none"
+                                       # (solve_analytic_batch); None: the batched DLS
 
     def report(self) -> str:
         n = len(self.success)
         ok = int(np.count_nonzero(self.success))
         worst = float(np.max(self.residual_m)) if n else 0.0
-        return (f"batched DLS {self.side}: {ok}/{n} targets reached (tolerance "
+        who = "batched DLS" if self.method is None else "batched closed form"
+        return (f"{who} {self.side}: {ok}/{n} targets reached (tolerance "
                 f"{self.tol_m * 1e3:.3f} mm), largest residual {worst * 1e3:.3f} mm")
 
 

@@ -42,9 +42,11 @@ format: $(STAMP)
 	$(VENV)/bin/ruff check --fix .
 	$(VENV)/bin/ruff format .
 
-# reruns every benchmark script; each writes analysis/results/<name>.json and .md
+# reruns every benchmark script (each writes analysis/results/<name>.json and .md), then
+# regenerates the README's performance section from those files
 bench: $(STAMP)
-	for s in analysis/bench_*.py; do $(PY) $$s || exit 1; done
+	for s in analysis/bench_*.py analysis/wholebody.py; do MUJOCO_GL=egl $(PY) $$s || exit 1; done
+	$(PY) analysis/readme_tables.py
 
 urdf: $(STAMP)
 	$(VENV)/bin/calfarm urdf

@@ -131,7 +131,9 @@ def random_targets(robot, solver, points, args, rng):
         cloud = points[side]["wholebody"]
         p = cloud[int(rng.integers(len(cloud)))]
         key = tuple(np.floor(p / args.voxel).astype(np.int64))
+        c0 = time.process_time()
         res = solve_wholebody(robot, {side: p}, q0, solver=solver)
+        res.cpu_time_s = time.process_time() - c0
         rows.append(res)
         outside.append(key not in points[side]["arm_only_voxels"])
     outside = np.array(outside)
@@ -150,6 +152,11 @@ def random_targets(robot, solver, points, args, rng):
             "median_residual_m": float(np.median([max(r.target_residuals_m.values()) for r in rs])),
             "time_per_solve_ms": {"mean": 1e3 * t.mean(), "median": 1e3 * float(np.median(t)),
                                   "p95": 1e3 * float(np.percentile(t, 95))},
+            # CPU time of this process per solve: what the solve costs when the shared machine's
+            # other jobs preempt it (wall time above then includes their share)
+            "cpu_per_solve_ms": {"median": 1e3 * float(np.median([r.cpu_time_s for r in rs])),
+                                 "p95": 1e3 * float(np.percentile([r.cpu_time_s for r in rs],
+                                                                  95))},
             "iterations_mean": float(it.mean()),
             "placo_qp_us_per_iteration": 1e6 * sum(r.qp_time_s for r in rs) / max(1, it.sum()),
             "total_us_per_iteration": 1e6 * t.sum() / max(1, it.sum()),
@@ -198,12 +205,14 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
     q0 = robot.standing_configuration()
     tracker.reset(q0)
     centre = {s: robot.pinch_point(q0, s) + np.array([0.08, 0.0, -0.02]) for s in SIDES}
-    times, errors, drifts, qps = [], [], [], []
+    times, errors, drifts, qps, cpus = [], [], [], [], []
     for k in range(int(duration_s * rate_hz)):
         phase = 2 * np.pi * k * dt / 2.0  # one turn in 2 s
         targets = {s: c + 0.04 * np.array([0.0, np.cos(phase), np.sin(phase)])
                    for s, c in centre.items()}
+        c0 = time.process_time()
         res = tracker.step(targets)
+        cpus.append(time.process_time() - c0)
         times.append(res.solve_time_s)
         qps.append(res.qp_time_s)
         drifts.append(res.max_foot_drift_m)
@@ -212,6 +221,7 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
     t = np.array(times)
     out = {"rate_hz": rate_hz, "steps": len(t), "step_ms_median": 1e3 * float(np.median(t)),
            "step_ms_p95": 1e3 * float(np.percentile(t, 95)),
+           "step_cpu_ms_median": 1e3 * float(np.median(cpus)),
            "placo_qp_ms_median": 1e3 * float(np.median(qps)),
            "max_tracking_error_m": float(max(errors)), "max_foot_drift_m": float(max(drifts)),
            "realtime_margin": float(dt / np.percentile(t, 95))}
@@ -254,7 +264,7 @@ def mujoco_stance(robot, poses: dict, duration_s: float = 3.0):
             "poses": per_pose}
 
 
-def main(argv=None) -> int:
+def main(argv=None, results_dir=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--arm-samples", type=int, default=20000)
     ap.add_argument("--body-poses", type=int, default=1000)
@@ -343,12 +353,45 @@ def main(argv=None) -> int:
                       f"{1e3 * np.median([r.com_margin_m for r in sel]):.0f} mm, base moved "
                       f"forward median {1e3 * np.median([r.q[0] - q0[0] for r in sel]):.0f} mm")
 
+    data = {"config": vars(c), "reach_gain": gain, "random_targets": stats,
+            "bimanual": bi, "tracking": track, "mujoco": mj}
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"config": vars(c), "reach_gain": gain, "random_targets": stats,
-                       "bimanual": bi, "tracking": track, "mujoco": mj}, f, indent=1, default=str)
+            json.dump(data, f, indent=1, default=str)
+    if results_dir is not None and not args.quick:
+        _write_results(data, argv, results_dir)
     return 0
 
 
+def _write_results(data, argv, results_dir):
+    from _results import headline, write_results
+
+    st, tr = data["random_targets"]["all"], data["tracking"]
+    med, cpu = st["time_per_solve_ms"]["median"], st["cpu_per_solve_ms"]["median"]
+    rows = [headline("random targets: success", 100 * st["success_rate"], "%"),
+            headline("random targets: median time per solve (wall)", med, "ms", "<= 3",
+                     med <= 3),
+            headline("random targets: median CPU time per solve", cpu, "ms", "<= 3", cpu <= 3),
+            headline("random targets: p95 time per solve (wall)", st["time_per_solve_ms"]["p95"],
+                     "ms"),
+            headline("random targets: mean iterations", st["iterations_mean"], ""),
+            headline("random targets: collision retries", st["collision_retries"], ""),
+            headline("random targets: max foot drift", st["max_foot_drift_m"], "m"),
+            headline("tracking step at 100 Hz, median (wall)", tr["step_ms_median"], "ms",
+                     "<= 0.3", tr["step_ms_median"] <= 0.3),
+            headline("tracking step at 100 Hz, median CPU", tr["step_cpu_ms_median"], "ms",
+                     "<= 0.3", tr["step_cpu_ms_median"] <= 0.3)]
+    for side, g in data["reach_gain"]["sides"].items():
+        rows.append(headline(f"reach gain ({side})", g["gain"], "x"))
+    mj = data["mujoco"]
+    if "passed" in mj:
+        rows.append(headline("solved poses held 3 s in MuJoCo", 100 * mj["passed"] / mj["n"], "%"))
+    write_results("wholebody", data, rows, argv=argv, out_dir=results_dir,
+                  title="Whole-body planted-stance kinematics")
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
+    from _results import RESULTS_DIR
+
+    sys.exit(main(sys.argv[1:], results_dir=RESULTS_DIR))

@@ -65,6 +65,17 @@ class WholeBodyConfig:
     max_iterations: int = 400
     refine_scale: float = 1e-2       # posture and base weights are scaled by this in the last phase
     step_tolerance: float = 1e-7     # converged when the step norm falls below this
+    # the first phase (it picks the body pose) ends when the worst target residual improved by
+    # less than `stall_m` over the last `stall_iterations` iterations; the last phase has
+    # converged when that residual changed by less than `settled_m` over two iterations with a
+    # step below `settled_step`: the pinch points no longer move, only the body's posture does
+    stall_iterations: int = 10
+    # offline solve only: the slider may move this far per iteration (its 0.05 m/s velocity
+    # limit at dt_s = 0.02 s allows 1 mm, which made the slider the slowest part of every solve)
+    slider_step_m: float = 0.01
+    stall_m: float = 1e-5
+    settled_m: float = 1e-8
+    settled_step: float = 1e-3
     target_tolerance_m: float = 1e-3
     foot_drift_tolerance_m: float = 1e-6
     hold_untargeted_arms: bool = True  # an arm without a target keeps its joints where q has them
@@ -79,7 +90,8 @@ class WholeBodyConfig:
         """Return self, or raise CalfarmError naming the field that is out of range."""
         for name in ("target_weight", "base_orientation_weight", "posture_weight",
                      "regularization_weight", "base_pose_weight", "dt_s", "refine_scale",
-                     "step_tolerance", "target_tolerance_m", "foot_drift_tolerance_m"):
+                     "step_tolerance", "target_tolerance_m", "foot_drift_tolerance_m",
+                     "stall_m", "settled_m", "settled_step", "slider_step_m"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise CalfarmError(f"WholeBodyConfig.{name} must be a positive finite number, "
@@ -100,6 +112,9 @@ class WholeBodyConfig:
         if not (0 <= self.collision_margin_m < self.collision_trigger_m):
             raise CalfarmError("WholeBodyConfig needs 0 <= collision_margin_m < collision_trigger_m, "
                              f"got {self.collision_margin_m!r}, {self.collision_trigger_m!r}")
+        if not (isinstance(self.stall_iterations, int) and self.stall_iterations >= 1):
+            raise CalfarmError(f"WholeBodyConfig.stall_iterations must be an int >= 1, "
+                               f"got {self.stall_iterations!r}")
         if not (isinstance(self.max_iterations, int) and self.max_iterations >= 1):
             raise CalfarmError(f"WholeBodyConfig.max_iterations must be an int >= 1, "
                              f"got {self.max_iterations!r}")
@@ -113,7 +128,7 @@ class WholeBodyResult(Result):
     q: np.ndarray                          # Pinocchio order, within joint limits
     success: bool
     iterations: int
-    converged: bool                        # the step norm fell below the tolerance
+    converged: bool                        # the step vanished or the pinch points settled
     targets: dict[str, np.ndarray]         # side -> requested pinch point [m]
     target_residuals_m: dict[str, float]   # side -> |pinch point - target|
     foot_drift_m: dict[str, float]         # foot frame -> distance from where it started

@@ -63,11 +63,16 @@ class WholeBodySolver:
                             for j in range(2, robot.model.njoints) if robot.model.joints[j].nq == 1]
         self._posture = robot.standing_configuration()
         self._gripper_joints = [n for n in self.placo_robot.model.names if "gripper" in n]
+        m = robot.model
+        self._slider_speeds = {n: float(m.velocityLimit[m.joints[m.getJointId(n)].idx_v])
+                               for s in SIDES for n in robot.arm_joint_names(s)[:1]}
         self._data = robot.model.createData()
         self._collisions = None
         self._placo_pairs_ready = False
+        self._placo_pairs: list = []     # (placo CollisionPair, geometry name a, b)
         self._avoiding = False
         self._kin = None
+        self._drift = None
         self.reset(robot.standing_configuration())
 
     # -- state ------------------------------------------------------------------------------
@@ -83,7 +88,9 @@ class WholeBodySolver:
         self._q_start = q.copy()
         self.placo_robot.state.q = self.qmap.to_placo(q)
         self.placo_robot.update_kinematics()
+        self._drift = None
         self._feet = {f: self.robot.frame_position(q, f) for f in FOOT_FRAMES}
+        self._feet_xyz = np.array(list(self._feet.values()))
         self._polygon = support_polygon(self.robot, q)
         yaw = _yaw(pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix())
         self._base_rotation = pin.rpy.rpyToMatrix(0.0, 0.0, yaw)
@@ -185,27 +192,38 @@ class WholeBodySolver:
             t.target_world = targets[side]
         state = self.placo_robot.state
         q0 = np.array(state.q)
-        allowed = max(self._placo_foot_drift(), _WORKING_DRIFT_M)
+        allowed = max(self._current_drift(), _WORKING_DRIFT_M)
         t0 = time.perf_counter()
         dq = kin["solver"].solve(False)
         qp_s = time.perf_counter() - t0
         model = self.placo_robot.model
-        alpha = 1.0
+        # start from twice the last accepted fraction: a step that had to be halved k times is
+        # likely to need it again, and each try costs a kinematics update
+        alpha = min(1.0, 2.0 * kin.get("alpha", 1.0))
         for _ in range(16):
             state.q = pin.integrate(model, q0, alpha * dq)
             self.placo_robot.update_kinematics()
-            if self._placo_foot_drift() <= allowed:
+            drift = self._placo_foot_drift()
+            if drift <= allowed:
+                kin["alpha"] = alpha
+                self._drift = drift
                 return float(alpha * np.linalg.norm(dq)), qp_s
             alpha *= 0.5
         state.q = q0
         self.placo_robot.update_kinematics()
         return 0.0, qp_s
 
+    def _current_drift(self) -> float:
+        """Foot drift of placo's current state (kept from the last accepted step)."""
+        if self._drift is None:
+            self._drift = self._placo_foot_drift()
+        return self._drift
+
     def _project(self, kin=None, steps: int = _PROJECTION_STEPS) -> tuple[str | None, float]:
         """Newton steps on the contacts alone until the foot drift is far below the tolerance."""
         qp_total = 0.0
         for _ in range(steps):
-            if self._placo_foot_drift() < 1e-3 * self.config.foot_drift_tolerance_m:
+            if self._current_drift() < 1e-3 * self.config.foot_drift_tolerance_m:
                 break
             kin = kin or self._build((), contacts_only=True)
             try:
@@ -217,9 +235,20 @@ class WholeBodySolver:
                 break
         return None, qp_total
 
+    def _placo_residual(self, targets) -> float:
+        """Worst distance between a pinch point and its target in placo's current state."""
+        get = self.placo_robot.get_T_world_frame
+        worst = 0.0
+        for side, p in targets.items():
+            d = get(self.robot.pinch_frame_name(side))[:3, 3] - p
+            worst = max(worst, float(d.dot(d)))
+        return math.sqrt(worst)
+
     def _placo_foot_drift(self) -> float:
-        return max(float(np.linalg.norm(self.placo_robot.get_T_world_frame(f)[:3, 3] - p))
-                   for f, p in self._feet.items())
+        """Largest distance of a foot frame from where the solve started, in placo's state."""
+        get = self.placo_robot.get_T_world_frame
+        d = np.array([get(f)[:3, 3] for f in self._feet]) - self._feet_xyz
+        return math.sqrt(float(np.max(np.einsum("ij,ij->i", d, d))))
 
     def step(self, targets: dict) -> WholeBodyResult:
         """One control step toward `targets` from the current state (call `reset(q)` first).
@@ -262,18 +291,40 @@ class WholeBodySolver:
         base_pose = _check_pose(base_pose)
         q_start = self.q if q is None else self._check_start(q)
         mode = self.config.collision_avoidance
-        result = self._solve_once(targets, q_start, base_pose, avoid=(mode == "always"))
-        if mode == "retry" and "collision" in result.failed:
-            first = result
-            result = self._solve_once(targets, q_start, base_pose, avoid=True)
-            result.iterations += first.iterations
-            result.qp_time_s += first.qp_time_s
-            result.collision_retry = True
+        self._set_slider_limits(self.config.slider_step_m / self.config.dt_s)
+        try:
+            result = self._solve_once(targets, q_start, base_pose, avoid=(mode == "always"))
+            if mode == "retry" and "collision" in result.failed:
+                # collisions only where needed: first with the pairs of the parts that touched,
+                # then, if something else touches, with every pair
+                first = result
+                parts = {n for pair in self._colliding_pairs(result.q) for n in pair}
+                result = self._solve_once(targets, q_start, base_pose, avoid=True, parts=parts)
+                if "collision" in result.failed:
+                    again = result
+                    result = self._solve_once(targets, q_start, base_pose, avoid=True)
+                    result.iterations += again.iterations
+                    result.qp_time_s += again.qp_time_s
+                result.iterations += first.iterations
+                result.qp_time_s += first.qp_time_s
+                result.collision_retry = True
+        finally:
+            self._set_slider_limits(None)
         result.solve_time_s = time.perf_counter() - t0
         return result
 
-    def _solve_once(self, targets, q_start, base_pose, avoid: bool) -> WholeBodyResult:
+    def _set_slider_limits(self, speed_m_s: float | None) -> None:
+        """Slider velocity limits in placo: at least `speed_m_s` (offline solve), or the model's."""
+        for name, v in self._slider_speeds.items():
+            self.placo_robot.set_velocity_limit(name, v if speed_m_s is None
+                                                else max(v, speed_m_s))
+
+    def _solve_once(self, targets, q_start, base_pose, avoid: bool,
+                    parts: set[str] | None = None) -> WholeBodyResult:
         self.reset(q_start)
+        if avoid:
+            self._prepare_collision_pairs()
+            self._use_pairs(parts)
         self._avoiding = avoid
         sides = tuple(s for s in SIDES if s in targets)
         c = self.config
@@ -282,6 +333,7 @@ class WholeBodySolver:
         for phase, scale in enumerate((1.0, c.refine_scale)):
             kin = self._build(sides, scale=scale, base_pose=base_pose, avoid_collisions=avoid)
             converged = False
+            history: list[float] = []
             while it < phase_budget[phase]:
                 try:
                     norm, qp_s = self._iterate(kin, targets)
@@ -293,13 +345,28 @@ class WholeBodySolver:
                 if norm < c.step_tolerance:
                     converged = True
                     break
+                if not targets:
+                    continue
+                history.append(self._placo_residual(targets))
+                if phase == 0:
+                    k = c.stall_iterations
+                    if len(history) > k and history[-1 - k] - history[-1] < c.stall_m:
+                        break               # the body pose is chosen: refine from here
+                elif (len(history) > 2 and norm < c.settled_step
+                      and abs(history[-3] - history[-1]) < c.settled_m):
+                    converged = True
+                    break
             if qp_error is not None:
                 break
-        if qp_error is None:
-            qp_error, qp_s = self._project()
-            qp_total += qp_s
+        # the feet go back where they were even after an infeasible QP (the failure is reported)
+        proj_error, qp_s = self._project()
+        qp_total += qp_s
+        qp_error = qp_error or proj_error
         self._kin = None
-        return self._result(targets, it, converged, qp_error, 0.0, qp_total, sides)
+        result = self._result(targets, it, converged, qp_error, 0.0, qp_total, sides)
+        if avoid and parts is not None:
+            self._use_pairs(None)
+        return result
 
     # -- checks and the report --------------------------------------------------------------
 
@@ -331,6 +398,7 @@ class WholeBodySolver:
         if failed:  # the clipped q is what we return; resync placo so tracking continues from it
             self.placo_robot.state.q = self.qmap.to_placo(q)
             self.placo_robot.update_kinematics()
+            self._drift = None
 
         binding = []
         held = set(self._gripper_joints)  # joints the solver never moves cannot bind
@@ -417,8 +485,17 @@ class WholeBodySolver:
             # the front arms cannot reach the rear legs (> 0.35 m behind the front knees); the
             # result is still checked against every pair
             if not b.startswith(("RL_", "RR_")):
-                cm.addCollisionPair(pin.CollisionPair(index[a], index[b]))
+                self._placo_pairs.append((pin.CollisionPair(index[a], index[b]), a, b))
+        self._use_pairs(None)
         self._placo_pairs_ready = True
+
+    def _use_pairs(self, parts: set[str] | None) -> None:
+        """placo's collision pairs: those with a geometry in `parts`, or all (None)."""
+        cm = self.placo_robot.collision_model
+        cm.removeAllCollisionPairs()
+        for pair, a, b in self._placo_pairs:
+            if parts is None or a in parts or b in parts:
+                cm.addCollisionPair(pair)
 
     def _checker(self):
         """The robot's arm collision checker, built once per solver."""

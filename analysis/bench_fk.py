@@ -44,12 +44,12 @@ def pinocchio_loop(robot, side, q_base, arm_q) -> np.ndarray:
     return out
 
 
-def main() -> None:
+def main(argv=None, results_dir=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=1_000_000)
     ap.add_argument("--big", type=int, default=10_000_000, help="samples for the memory run")
     ap.add_argument("--repeats", type=int, default=5, help="batched runs (best is reported)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
 
     robot = ck.load_robot(visual=False)
     q = robot.standing_configuration()
@@ -95,7 +95,30 @@ def main() -> None:
     print(f"{big:,} samples: batched FK {t_big:.2f} s; input + output arrays {io_mb:.0f} MB; "
           f"FK working memory beyond its output {working_mb:.2f} MB (chunks of {CHUNK}); "
           f"process peak RSS {rss_mb:.0f} MB")
+    if results_dir is not None:
+        from _results import headline, write_results
+
+        ratio = t_pin / t_batch
+        data = {"samples": n, "batched_s": t_batch, "batched_median_s": float(np.median(times)),
+                "pinocchio_loop_s": t_pin, "ratio": ratio, "max_abs_error_m": err,
+                "big_samples": big, "big_s": t_big, "big_working_mb": working_mb,
+                "peak_rss_mb": rss_mb}
+        rows = [headline("batched FK / Pinocchio per-sample loop", ratio, "x", ">= 30",
+                         ratio >= 30),
+                headline("1e6 samples, batched FK", t_batch * 1e6 / n, "s", "< 1",
+                         t_batch * 1e6 / n < 1),
+                headline("max abs(batched - Pinocchio)", err, "m"),
+                headline(f"{big:.0e} samples, batched FK", t_big, "s"),
+                headline("FK working memory beyond its output", working_mb, "MB")]
+        write_results("bench_fk", data, rows, argv=argv, out_dir=results_dir,
+                      title="Batched pinch-point FK")
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _results import RESULTS_DIR
+
+    main(sys.argv[1:], results_dir=RESULTS_DIR)

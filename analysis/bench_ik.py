@@ -362,16 +362,17 @@ def _timed(fn, targets, starts):
     return arm, times
 
 
-def run(n_reach=1000, n_unreach=200, side="left", seed=0, peers=True, log=print):
+def run(n_reach=1000, n_unreach=200, side="left", seed=0, peers=True, log=print,
+        n_batch=100_000):
     """Measure every solver on the same targets; returns the result dict (see to_markdown)."""
     logging.disable(logging.WARNING)      # pink logs every start it finds a hair outside limits
     try:
-        return _run(n_reach, n_unreach, side, seed, peers, log)
+        return _run(n_reach, n_unreach, side, seed, peers, log, n_batch)
     finally:
         logging.disable(logging.NOTSET)
 
 
-def _run(n_reach, n_unreach, side, seed, peers, log):
+def _run(n_reach, n_unreach, side, seed, peers, log, n_batch=100_000):
     t_start = time.perf_counter()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -499,6 +500,8 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
     if placo_next:
         entry["placo_median_ms_next_to_batch"] = float(np.median(placo_next) * 1e3)
     rows["DLS batch"] = entry
+    rows["closed-form batch"] = _closed_form_batch(robot, side, q, chain, n_batch, seed, placo,
+                                                   start_mid, reach, placo_next, log)
     r = entry["reachable"]
     log(f"  {'DLS batch':18s} reach {100 * r['success_rate']:6.2f} %  "
         f"{r['time_median_ms']:.4f} ms per target  {r['solves_per_s']:.0f} solves/s  "
@@ -511,6 +514,42 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
     return {"tol_m": TOL_M, "side": side, "seed": seed, "n_reachable": n_reach,
             "n_unreachable": n_unreach, "peer_qp_backend": backend, "solvers": rows,
             "ratios": ratios, "wall_time_s": wall}
+
+
+def _closed_form_batch(robot, side, q, chain, n, seed, placo, start_mid, reach, placo_next, log):
+    """The vectorised closed form on n reachable targets: the first call on a freshly loaded
+    robot (nothing cached: the call builds what it needs), then the best of BATCH_RUNS warm runs,
+    each after a placo pass over 200 targets; wall and CPU time."""
+    rng = np.random.default_rng(seed + 7)
+    targets = chain.fk(rng.uniform(chain.lower, chain.upper, (n, 3)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fresh = ck.load_robot(visual=False)
+    t0, c0 = time.perf_counter(), time.process_time()
+    b = ik.solve_analytic_batch(fresh, targets, side, q)
+    first, first_cpu = time.perf_counter() - t0, time.process_time() - c0
+    runs, cpus = [], []
+    for _ in range(BATCH_RUNS):
+        if placo is not None:
+            placo_next += _timed(placo.solve, reach[:200], start_mid[:200])[1]
+        t0, c0 = time.perf_counter(), time.process_time()
+        ik.solve_analytic_batch(robot, targets, side, q)
+        runs.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    sc = _score(b.arm_q, np.full(n, first / n), targets, chain)
+    out = {"n": n, "first_call_s": first, "first_call_cpu_s": first_cpu,
+           "first_call_solves_per_s": n / first, "first_call_solves_per_cpu_s": n / first_cpu,
+           "warm_best_s": float(min(runs)), "warm_solves_per_s": n / float(min(runs)),
+           "warm_solves_per_cpu_s": n / float(min(cpus)),
+           "rows_by_method": {m: int(np.sum(b.method == m)) for m in ("analytic", "dls", "none")},
+           "reachable": sc}
+    if placo_next:
+        out["placo_median_ms_next_to_batch"] = float(np.median(placo_next) * 1e3)
+    log(f"  {'closed-form batch':18s} {n} targets: first call {first * 1e3:.1f} ms "
+        f"({n / first:,.0f} solves/s wall, {n / first_cpu:,.0f} per CPU-second), warm "
+        f"{n / min(runs):,.0f} solves/s; success {100 * sc['success_rate']:.2f} %, "
+        f"violations {sc['limit_violations']}")
+    return out
 
 
 def _with(q, idx, arm):
@@ -547,11 +586,31 @@ def _ratios(rows):
                 out[f"DLS track (warm) time / {ref} time"] = {"value": v, "goal": "<= 1",
                                                               "met": v <= 1}
         v = med(placo) / med("analytic")
-        out["placo time / analytic time"] = {"value": v, "goal": ">= 2", "met": v >= 2}
+        out["placo time / analytic time"] = {"value": v, "goal": ">= 3", "met": v >= 3}
+        v = med("DLS reach") / med(placo)
+        out["DLS reach time / placo time"] = {"value": v, "goal": "<= 1", "met": v <= 1}
+        cf = rows.get("closed-form batch")
+        if cf:
+            ref = cf.get("placo_median_ms_next_to_batch", med(placo))
+            v = cf["first_call_solves_per_s"] / (1e3 / ref)
+            out["closed-form batch solves/s (first call) / placo solves/s"] = {
+                "value": v, "goal": ">= 20", "met": v >= 20}
         ref = rows["DLS batch"].get("placo_median_ms_next_to_batch", med(placo))
         v = rows["DLS batch"]["reachable"]["solves_per_s"] / (1e3 / ref)
         out["batched solves/s / placo solves/s (placo timed next to the batch runs)"] = {
             "value": v, "goal": ">= 10", "met": v >= 10}
+    cf = rows.get("closed-form batch")
+    if cf:
+        v = cf["first_call_solves_per_s"]
+        out[f"closed-form batch solves/s, {cf['n']} targets, first call (wall)"] = {
+            "value": v, "goal": ">= 1e6", "met": v >= 1e6}
+        v = cf["first_call_solves_per_cpu_s"]
+        out[f"closed-form batch solves per CPU-second, {cf['n']} targets, first call"] = {
+            "value": v, "goal": ">= 1e6", "met": v >= 1e6}
+        out["closed-form batch success [%]"] = {
+            "value": 100 * cf["reachable"]["success_rate"], "goal": "100",
+            "met": cf["reachable"]["success_rate"] == 1.0 and
+            cf["reachable"]["limit_violations"] == 0}
     a = rows["analytic"]["reachable"]
     out["analytic success [%]"] = {"value": 100 * a["success_rate"], "goal": "100",
                                    "met": a["success_rate"] == 1.0}
@@ -582,6 +641,8 @@ def to_markdown(result):
              "| limit viol. | unreach.: max abs(res - dist) [mm] | unreach.: within 1 mm |",
              "|---|---|---|---|---|---|---|---|---|"]
     for name, e in result["solvers"].items():
+        if "unreachable" not in e:
+            continue
         r, u = e["reachable"], e["unreachable"]
         gap = u.get("gap_to_true_distance_max_m")
         within = u.get("within_1mm_rate")
@@ -607,24 +668,56 @@ def to_markdown(result):
                 f"| {p['reachable']['boundary-newton']} / {p['unreachable']['boundary-newton']} "
                 f"| {raw['gap_to_true_distance_max_m'] * 1e3:.3f} "
                 f"| {100 * raw['within_1mm_rate']:.1f} % |")
+    cf = result["solvers"].get("closed-form batch")
+    if cf:
+        lines += ["", f"Closed-form batch, {cf['n']} reachable targets: first call on a fresh "
+                      f"robot {cf['first_call_s'] * 1e3:.1f} ms "
+                      f"({cf['first_call_solves_per_s']:,.0f} solves/s wall, {cf['first_call_solves_per_cpu_s']:,.0f} per CPU-second); "
+                      f"warm best {cf['warm_solves_per_s']:,.0f} solves/s; rows answered by "
+                      f"{cf['rows_by_method']}; success "
+                      f"{100 * cf['reachable']['success_rate']:.2f} %, limit violations "
+                      f"{cf['reachable']['limit_violations']}."]
     lines += ["", "| ratio | value | goal | met |", "|---|---|---|---|"]
     for k, v in result["ratios"].items():
         lines.append(f"| {k} | {v['value']:.3g} | {v['goal']} | {'yes' if v['met'] else 'no'} |")
     return "\n".join(lines) + "\n"
 
 
-def main(argv=None):
+def _write_results(result, argv, results_dir):
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _results import headline, write_results
+
+    rows = []
+    sol = result["solvers"]
+    for name in ("analytic", "DLS reach", "DLS track (warm)", "QP (proxqp)", "placo",
+                 "placo (warm)"):
+        if name in sol:
+            r = sol[name]["reachable"]
+            rows.append(headline(f"{name}: median time per solve ({100 * r['success_rate']:.1f} %"
+                                 f" reached)", 1e3 * r["time_median_ms"], "µs"))
+    for k, v in result["ratios"].items():
+        rows.append(headline(k, v["value"], "", v["goal"], v["met"]))
+    write_results("bench_ik", result, rows, to_markdown(result), argv=argv, out_dir=results_dir,
+                  title="Position-IK benchmark")
+
+
+def main(argv=None, results_dir=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reachable", type=int, default=1000)
     ap.add_argument("--unreachable", type=int, default=200)
     ap.add_argument("--side", default="left", choices=list(ck.SIDES))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--no-peers", action="store_true", help="only our solvers")
+    ap.add_argument("--batch", type=int, default=100_000,
+                    help="targets of the closed-form batch run")
     ap.add_argument("--out", default="out", help="folder for ik_benchmark.md / .json")
     args = ap.parse_args(argv)
     if args.reachable < 1 or args.unreachable < 1:
         raise ck.CalfarmError("--reachable and --unreachable must be at least 1")
-    result = run(args.reachable, args.unreachable, args.side, args.seed, not args.no_peers)
+    result = run(args.reachable, args.unreachable, args.side, args.seed, not args.no_peers,
+                 n_batch=max(1, args.batch))
+    if results_dir is not None:
+        _write_results(result, argv, results_dir)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "ik_benchmark.json").write_text(json.dumps(result, indent=2))
@@ -634,4 +727,7 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _results import RESULTS_DIR
+
+    sys.exit(main(sys.argv[1:], results_dir=RESULTS_DIR))

@@ -4,7 +4,11 @@
 
 Measures side by side in one run: bare physics (mj_step of the stance), the full reach scenario
 (physics + 50 Hz IK + bookkeeping), and a shorter reach with offscreen video (rendering cost).
-Goal (issue 6): reach with IK in the loop at least 20x real time.
+A task rollout with perception (the lift skill: head RGB-D at 25 Hz, marker detection and
+tracking in the loop, one compiled scene and one renderer reused across rollouts) is timed the
+same way. Wall-clock factors count the whole process; on a shared machine the CPU-time factors
+(this process's CPU seconds, render threads included) say what the work itself costs.
+Goals (issue 15): reach with IK in the loop >= 40x real time; task rollout with perception >= 4x.
 """
 
 from __future__ import annotations
@@ -23,7 +27,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import calfarm_kin as ck  # noqa: E402
 from calfarm_kin import sim
 
-GOAL_RTF = 20.0
+GOAL_RTF = 40.0
+GOAL_TASK_RTF = 4.0
 
 
 def bare_physics(robot, seconds: float = 10.0) -> float:
@@ -35,15 +40,42 @@ def bare_physics(robot, seconds: float = 10.0) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-def main() -> int:
+def task_rollouts(robot, task: str, repeats: int) -> dict:
+    """Rollouts of one task skill with perception in the loop on one reused TaskScene."""
+    from calfarm_kin.skills import run_task
+    from calfarm_kin.skills.world import TaskScene
+
+    scene = TaskScene(robot, task)
+    try:
+        runs = []
+        for seed in range(repeats):
+            t0, c0 = time.perf_counter(), time.process_time()
+            r = run_task(robot, task, seed=seed, scene=scene)
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            runs.append({"seed": seed, "success": bool(r.success), "sim_s": float(r.sim_time_s),
+                         "wall_s": wall, "cpu_s": cpu, "rtf": r.sim_time_s / wall,
+                         "rtf_cpu": r.sim_time_s / cpu})
+        frames = scene.sensor.frames
+    finally:
+        scene.close()
+    best = max(runs, key=lambda r: r["rtf"])
+    return {"task": task, "runs": runs, "rtf": best["rtf"], "rtf_cpu": max(r["rtf_cpu"]
+                                                                              for r in runs),
+            "frames_rendered": frames, "success_all": all(r["success"] for r in runs)}
+
+
+def main(argv=None, results_dir=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default=None)
     ap.add_argument("--repeats", type=int, default=3, help="reach runs; the best is reported")
-    args = ap.parse_args()
+    ap.add_argument("--task", default="lift", help="task of the perception rollout")
+    args = ap.parse_args(argv)
     robot = ck.load_robot(visual=False)
 
     physics_rtf = max(bare_physics(robot) for _ in range(args.repeats))
+    c0 = time.process_time()
     runs = [sim.run_reach(robot) for _ in range(args.repeats)]
+    reach_cpu_s = (time.process_time() - c0) / args.repeats
     best = max(runs, key=lambda r: r.realtime_factor)
     other = best.wall_time_s - best.time_physics_s - best.time_ik_s - best.time_render_s
     ticks = best.sim_time_s * sim.CONTROL_HZ
@@ -67,9 +99,12 @@ def main() -> int:
         "render_ms_per_frame": 1e3 * vid.time_render_s / frames,
         "share_render_with_video": vid.time_render_s / vid.wall_time_s,
         "max_pinch_error_m": best.max_pinch_error_m,
+        "reach_rtf_cpu": best.sim_time_s / reach_cpu_s,
         "goal_rtf": GOAL_RTF,
         "meets_goal": best.realtime_factor >= GOAL_RTF,
     }
+    task = task_rollouts(robot, args.task, args.repeats)
+    rows["task"] = task
     print(f"bare physics (stance, dt {sim.TIMESTEP_S * 1e3:.0f} ms): {physics_rtf:6.1f}x real time")
     print(f"reach, IK in the loop at {sim.CONTROL_HZ:.0f} Hz:     {best.realtime_factor:6.1f}x "
           f"real time (best of {args.repeats}: "
@@ -81,10 +116,35 @@ def main() -> int:
           f"render {rows['render_ms_per_frame']:.1f} ms/frame "
           f"({rows['share_render_with_video']:.0%} of the wall time)")
     print(f"ratio reach / bare physics: {best.realtime_factor / physics_rtf:.2f}")
+    print(f"{args.task} rollout with perception at 25 Hz: {task['rtf']:.1f}x real time wall, "
+          f"{task['rtf_cpu']:.1f}x per CPU-second (best of {args.repeats}; goal >= "
+          f"{GOAL_TASK_RTF:.0f}x); successes {sum(r['success'] for r in task['runs'])}/"
+          f"{len(task['runs'])}")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
+    if results_dir is not None:
+        from _results import headline, write_results
+
+        heads = [headline("bare physics (stance)", physics_rtf, "x real time"),
+                 headline("reach scenario, IK in the loop (wall)", rows["reach_rtf"],
+                          "x real time", f">= {GOAL_RTF:.0f}", rows["reach_rtf"] >= GOAL_RTF),
+                 headline("reach scenario, IK in the loop (CPU time)", rows["reach_rtf_cpu"],
+                          "x real time", f">= {GOAL_RTF:.0f}", rows["reach_rtf_cpu"] >= GOAL_RTF),
+                 headline("reach: IK per control tick", rows["ik_ms_per_tick"], "ms"),
+                 headline(f"{args.task} rollout with perception at 25 Hz (wall)", task["rtf"],
+                          "x real time", f">= {GOAL_TASK_RTF:.0f}", task["rtf"] >= GOAL_TASK_RTF),
+                 headline(f"{args.task} rollout with perception at 25 Hz (CPU time)",
+                          task["rtf_cpu"], "x real time", f">= {GOAL_TASK_RTF:.0f}",
+                          task["rtf_cpu"] >= GOAL_TASK_RTF),
+                 headline("reach with 640x480 video: render per frame",
+                          rows["render_ms_per_frame"], "ms")]
+        write_results("bench_sim", rows, heads, argv=argv, out_dir=results_dir,
+                      title="Simulation real-time factors")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from _results import RESULTS_DIR
+
+    sys.exit(main(sys.argv[1:], results_dir=RESULTS_DIR))

@@ -86,12 +86,20 @@ class _ScalarChain:
         new.__dict__.update(self.__dict__)
         new.memo = {}
         rot, t = base.rotation, base.translation
-        for name in self._DIRECTIONS:
-            setattr(new, name, rot @ getattr(self, name))
-        for name in self._DIRECTION_TUPLES:
-            setattr(new, name, _v(rot @ np.array(getattr(self, name))))
-        new.o = rot @ self.o + t
-        new.o_t = _v(new.o)
+        cols = self.memo.get("direction-columns")
+        if cols is None:                    # every direction as one column: one product moves all
+            cols = np.column_stack([getattr(self, n) for n in self._DIRECTIONS]
+                                   + [np.array(getattr(self, n)) for n in self._DIRECTION_TUPLES]
+                                   + [self.o])
+            self.memo["direction-columns"] = cols
+        moved = rot @ cols
+        k = len(self._DIRECTIONS)
+        for i, name in enumerate(self._DIRECTIONS):
+            setattr(new, name, moved[:, i])
+        for name, v in zip(self._DIRECTION_TUPLES, moved[:, k:-1].T.tolist(), strict=True):
+            setattr(new, name, tuple(v))
+        new.o = moved[:, -1] + t
+        new.o_t = tuple(new.o.tolist())
         new._chain, new._make_chain = None, make_chain
         new.fk, new.fk_jac = new._compile()
         return new

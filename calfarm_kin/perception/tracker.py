@@ -50,12 +50,19 @@ class MarkerTracker:
         k = int(np.argmin(dist))
         return dets[k] if dist[k] <= self.gate_m else None
 
-    def update(self, rgb, depth_m, camera: PinholeCamera, near=None) -> MarkerDetection | None:
-        """This frame's estimate of p_g (None when the marker is not usable in this frame)."""
+    def update(self, rgb, depth_m, camera: PinholeCamera, near=None,
+               detections: list[MarkerDetection] | None = None) -> MarkerDetection | None:
+        """This frame's estimate of p_g (None when the marker is not usable in this frame).
+
+        `detections`: this frame's `detect_markers(rgb, depth_m, camera, self.min_pixels)` when
+        the caller has it already (several trackers on one frame share one detection pass).
+        """
         if near is None:
             det = detect_marker(rgb, depth_m, camera, self.min_pixels)
         else:
-            det = self._select(detect_markers(rgb, depth_m, camera, self.min_pixels), near)
+            if detections is None:
+                detections = detect_markers(rgb, depth_m, camera, self.min_pixels)
+            det = self._select(detections, near)
         if det is not None and det.partial:
             if self.recent:
                 det = MarkerDetection(np.mean(self.recent, axis=0), det.pixel_a, det.pixel_b,

@@ -29,6 +29,8 @@ from calfarm_kin.skills.scene import (
 
 __all__ = ['TaskScene']
 
+_DETECT_MIN_PIXELS = 3    # red pixels a marker region needs (detect_markers' default)
+
 
 def _ik_reach(robot: Robot, q: np.ndarray, target: np.ndarray, side: str):
     res = solve_dls(robot, target, side, q=q, mode="reach")
@@ -193,9 +195,10 @@ class _World:
             return
         frame = self.sensor.capture(self.d)
         truth = marker_world_positions(self.m, self.d, self.obj)
+        found = detect_markers(frame.rgb, frame.depth_m, frame.camera,    # one pass per frame
+                               _DETECT_MIN_PIXELS)
         if not self.locked:
-            dets = [d for d in detect_markers(frame.rgb, frame.depth_m, frame.camera)
-                    if not d.partial]
+            dets = [d for d in found if not d.partial]
             if len(dets) < len(self.trackers):
                 for tr in self.trackers:
                     tr.frames_since_seen += 1
@@ -206,7 +209,8 @@ class _World:
         else:
             priors = [e for e in self.est]
         for k, tr in enumerate(self.trackers):
-            det = tr.update(frame.rgb, frame.depth_m, frame.camera, near=priors[k])
+            det = tr.update(frame.rgb, frame.depth_m, frame.camera, near=priors[k],
+                            detections=found if tr.min_pixels == _DETECT_MIN_PIXELS else None)
             if det is None:
                 continue
             self.est[k] = det.p_world.copy()

@@ -70,6 +70,9 @@ class WholeBodyConfig:
     # converged when that residual changed by less than `settled_m` over two iterations with a
     # step below `settled_step`: the pinch points no longer move, only the body's posture does
     stall_iterations: int = 10
+    # offline solve only: start each targeted arm at the arm-only DLS answer for its target
+    # (the legs and base as given), so targets the arm reaches alone need a few iterations
+    warm_start: bool = True
     # offline solve only: the slider may move this far per iteration (its 0.05 m/s velocity
     # limit at dt_s = 0.02 s allows 1 mm, which made the slider the slowest part of every solve)
     slider_step_m: float = 0.01

@@ -290,10 +290,14 @@ class WholeBodySolver:
         targets = self._check_targets(targets)
         base_pose = _check_pose(base_pose)
         q_start = self.q if q is None else self._check_start(q)
+        # the warm start serves the first attempt; collision retries start from q itself (the
+        # arm-only answer may be the pose that touched)
+        q_first = self._warm_start(targets, q_start) if self.config.warm_start else q_start
         mode = self.config.collision_avoidance
         self._set_slider_limits(self.config.slider_step_m / self.config.dt_s)
         try:
-            result = self._solve_once(targets, q_start, base_pose, avoid=(mode == "always"))
+            result = self._solve_once(targets, q_start if mode == "always" else q_first,
+                                      base_pose, avoid=(mode == "always"))
             if mode == "retry" and "collision" in result.failed:
                 # collisions only where needed: first with the pairs of the parts that touched,
                 # then, if something else touches, with every pair
@@ -312,6 +316,15 @@ class WholeBodySolver:
             self._set_slider_limits(None)
         result.solve_time_s = time.perf_counter() - t0
         return result
+
+    def _warm_start(self, targets, q) -> np.ndarray:
+        """q with each targeted arm at the arm-only DLS answer (within limits, legs and base
+        as in q): the whole-body iterations then only add what the arm cannot do alone."""
+        from calfarm_kin.ik.dls import solve_dls
+
+        for side, p in targets.items():
+            q = solve_dls(self.robot, p, side, q).q
+        return q
 
     def _set_slider_limits(self, speed_m_s: float | None) -> None:
         """Slider velocity limits in placo: at least `speed_m_s` (offline solve), or the model's."""
@@ -350,7 +363,8 @@ class WholeBodySolver:
                 history.append(self._placo_residual(targets))
                 if phase == 0:
                     k = c.stall_iterations
-                    if len(history) > k and history[-1 - k] - history[-1] < c.stall_m:
+                    if (len(history) > k and history[-1 - k] - history[-1] < c.stall_m) or (
+                            history[-1] <= 0.1 * c.target_tolerance_m and norm < c.settled_step):
                         break               # the body pose is chosen: refine from here
                 elif (len(history) > 2 and norm < c.settled_step
                       and abs(history[-3] - history[-1]) < c.settled_m):

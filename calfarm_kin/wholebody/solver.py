@@ -303,7 +303,9 @@ class WholeBodySolver:
                 # then, if something else touches, with every pair
                 first = result
                 parts = {n for pair in self._colliding_pairs(result.q) for n in pair}
-                result = self._solve_once(targets, q_start, base_pose, avoid=True, parts=parts)
+                q_retry = q_first if q_first is not q_start and not self._colliding_pairs(
+                    q_first) else q_start     # the warm start again when it touches nothing
+                result = self._solve_once(targets, q_retry, base_pose, avoid=True, parts=parts)
                 if "collision" in result.failed:
                     again = result
                     result = self._solve_once(targets, q_start, base_pose, avoid=True)
@@ -320,10 +322,16 @@ class WholeBodySolver:
     def _warm_start(self, targets, q) -> np.ndarray:
         """q with each targeted arm at the arm-only DLS answer (within limits, legs and base
         as in q): the whole-body iterations then only add what the arm cannot do alone."""
+        from calfarm_kin.ik.analytic import solve_analytic
         from calfarm_kin.ik.dls import solve_dls
 
         for side, p in targets.items():
-            q = solve_dls(self.robot, p, side, q).q
+            arm = q[self.robot.arm_q_indices(side)]
+            sols = solve_analytic(self.robot, p, side, q)     # exact when the arm reaches alone
+            if sols:
+                q = min(sols, key=lambda r: float(np.sum((r.arm_q - arm) ** 2))).q
+            else:                   # out of the arm's reach: towards it, from where the arm is
+                q = solve_dls(self.robot, p, side, q, mode="track", max_iterations=30).q
         return q
 
     def _set_slider_limits(self, speed_m_s: float | None) -> None:

@@ -89,8 +89,9 @@ class CollisionChecker:
     def colliding_pairs(self, q) -> list[tuple[str, str]]:
         """Names of every checked pair that is in contact at q (empty when clear)."""
         q = self.robot.check_q(q)
-        pin.computeCollisions(self.robot.model, self.robot.data, self.geometry_model,
-                              self.geometry_data, q, False)
+        if not pin.computeCollisions(self.robot.model, self.robot.data, self.geometry_model,
+                                     self.geometry_data, q, False):
+            return []                       # nothing touches: no need to read every pair
         return [self.pair_names[k] for k, res in enumerate(self.geometry_data.collisionResults)
                 if res.isCollision()]
 

@@ -80,14 +80,18 @@ def write_results(name: str, data: dict, headlines: list[dict], markdown: str = 
     out = Path(out_dir) if out_dir is not None else RESULTS_DIR
     out.mkdir(parents=True, exist_ok=True)
     date = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    meta = {"name": name, "date": date, "command": _command(argv), "machine": machine()}
+    meta = {"name": name, "date": date, "command": _command(argv), "machine": machine(),
+            # the 1-minute load average when the file was written: on a shared machine, wall
+            # times grow with it (a load of 8 on 2 cores leaves this job about a quarter core)
+            "load_avg_1min": round(os.getloadavg()[0], 2)}
     doc = dict(meta, headline=headlines, data=data)
     jp, mp = out / f"{name}.json", out / f"{name}.md"
     jp.write_text(json.dumps(doc, indent=1, default=_jsonable) + "\n")
     m = meta["machine"]
     md = [f"# {title or name}", "",
           f"Measured {date} on {m['cpu']} ({m['cores']} logical cores, {m['memory_gb']} GB, "
-          f"{m['os']}, Python {m['python']}) by `{meta['command']}`.", "",
+          f"{m['os']}, Python {m['python']}; load average {meta['load_avg_1min']}) by "
+          f"`{meta['command']}`.", "",
           headline_table(headlines), ""]
     if markdown:
         md += [markdown.rstrip(), ""]

@@ -46,7 +46,9 @@ def block(results_dir: Path = RESULTS_DIR) -> str:
         m = doc["machine"]
         rel = path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
         out += [f"#### {TITLES.get(doc['name'], doc['name'])}", "",
-                f"Measured {doc['date']} on {m['cpu']} ({m['cores']} logical cores) by "
+                f"Measured {doc['date']} on {m['cpu']} ({m['cores']} logical cores"
+                + (f", load average {doc['load_avg_1min']}" if "load_avg_1min" in doc else "")
+                + ") by "
                 f"`{doc['command']}`; all figures in [`{rel}`]({rel}) and "
                 f"[`{rel.with_suffix('.md')}`]({rel.with_suffix('.md')}).", "",
                 headline_table(doc["headline"]), ""]

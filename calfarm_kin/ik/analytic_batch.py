@@ -157,19 +157,20 @@ def _candidates(sc: _ScalarChain, G: np.ndarray):
 def _pick(arm, r2, row, slot, start, n):
     """Per row: the exact candidate nearest the start; (arm (N,3), r2 (N,), settled (N,))."""
     d = ((arm - start[:, None]) ** 2).sum(axis=0)
-    D = np.full((4, n), np.inf)
-    exact = r2 <= _EXACT_M * _EXACT_M
-    D[slot[exact], row[exact]] = d[exact]
-    k = np.argmin(D, axis=0)
-    cols = np.arange(n)
-    settled = np.isfinite(D[k, cols])
-    where = np.full((4, n), -1)
-    where[slot, row] = np.arange(len(row))
-    pick = where[k, cols][settled]
+    d[r2 > _EXACT_M * _EXACT_M] = np.inf
+    best_d = np.full(n, np.inf)
+    pick = np.zeros(n, dtype=np.intp)
+    for k in range(4):                      # each slot holds a row at most once
+        ks = np.flatnonzero(slot == k)
+        rk = row[ks]
+        better = d[ks] < best_d[rk]
+        best_d[rk[better]] = d[ks[better]]
+        pick[rk[better]] = ks[better]
+    settled = np.isfinite(best_d)
     best = np.full((n, 3), np.nan)
-    best[settled] = arm[:, pick].T
+    best[settled] = arm[:, pick[settled]].T
     best_r2 = np.full(n, np.inf)
-    best_r2[settled] = r2[pick]
+    best_r2[settled] = r2[pick[settled]]
     return best, best_r2, settled
 
 
@@ -237,7 +238,8 @@ def solve_analytic_batch(robot: Robot, targets, side: str, q=None, *,
         best[rest] = start
         p = sc.fk_jac_rows(*best[rest].T)[0]
         best_r[rest] = np.linalg.norm(p.T - t[rest], axis=1)
-    qs = np.tile(q, (n, 1))
+    qs = np.empty((n, len(q)))
+    qs[:] = q
     qs[:, idx] = best
     return BatchIKResult(q=qs, arm_q=best, success=best_r <= tol_m, residual_m=best_r,
                          iterations=iters, side=side, polish=how, tol_m=tol_m, method=method)

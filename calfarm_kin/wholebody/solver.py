@@ -306,7 +306,7 @@ class WholeBodySolver:
                 q_retry = q_first if q_first is not q_start and not self._colliding_pairs(
                     q_first) else q_start     # the warm start again when it touches nothing
                 result = self._solve_once(targets, q_retry, base_pose, avoid=True, parts=parts)
-                if "collision" in result.failed:
+                if result.failed:           # not good enough: every pair, from q itself
                     again = result
                     result = self._solve_once(targets, q_start, base_pose, avoid=True)
                     result.iterations += again.iterations

@@ -27,7 +27,8 @@ def test_readme_names_results_files_that_exist_and_parse():
                 assert key in doc, f"{name} lacks {key!r}"
             assert doc["headline"], f"{name} has no headline figures"
             for row in doc["headline"]:
-                assert isinstance(row["value"], (int, float)) and row["metric"] and row["unit"]
+                assert isinstance(row["value"], (int, float)) and row["metric"]
+                assert isinstance(row["unit"], str) and isinstance(row["goal"], str)
         else:
             assert path.read_text().startswith("# "), f"{name} is not a Markdown report"
 

@@ -672,7 +672,8 @@ def to_markdown(result):
     if cf:
         lines += ["", f"Closed-form batch, {cf['n']} reachable targets: first call on a fresh "
                       f"robot {cf['first_call_s'] * 1e3:.1f} ms "
-                      f"({cf['first_call_solves_per_s']:,.0f} solves/s wall, {cf['first_call_solves_per_cpu_s']:,.0f} per CPU-second); "
+                      f"({cf['first_call_solves_per_s']:,.0f} solves/s wall, "
+                      f"{cf['first_call_solves_per_cpu_s']:,.0f} per CPU-second); "
                       f"warm best {cf['warm_solves_per_s']:,.0f} solves/s; rows answered by "
                       f"{cf['rows_by_method']}; success "
                       f"{100 * cf['reachable']['success_rate']:.2f} %, limit violations "

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -46,12 +47,13 @@ def block(results_dir: Path = RESULTS_DIR) -> str:
         doc = json.loads(path.read_text())
         m = doc["machine"]
         rel = path.relative_to(ROOT) if path.is_relative_to(ROOT) else path
+        link = Path(os.path.relpath(path, README.parent))      # relative to the page itself
         out += [f"#### {TITLES.get(doc['name'], doc['name'])}", "",
                 f"Measured {doc['date']} on {m['cpu']} ({m['cores']} logical cores"
                 + (f", load average {doc['load_avg_1min']}" if "load_avg_1min" in doc else "")
                 + ") by "
-                f"`{doc['command']}`; all figures in [`{rel}`]({rel}) and "
-                f"[`{rel.with_suffix('.md')}`]({rel.with_suffix('.md')}).", "",
+                f"`{doc['command']}`; all figures in [`{rel}`]({link}) and "
+                f"[`{rel.with_suffix('.md')}`]({link.with_suffix('.md')}).", "",
                 headline_table(doc["headline"]), ""]
     out.append(END)
     return "\n".join(out)

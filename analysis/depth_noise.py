@@ -8,80 +8,44 @@ ground truth: the object rose at least delta_lift and the skill reached Done. Pr
 beside the paper's (70-74 % up to 10 mm, 54 % at 30 mm) and writes a plot and JSON.
 
     PYTHONPATH=. python analysis/depth_noise.py [--placements 8 --samples 20] [--out out]
+        [--workers N | --address HOST:PORT] [--resume]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import sys
-import time
-from collections import Counter
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import numpy as np  # noqa: E402
+from calfarm_kin.campaign.studies import DEPTH_NOISE_LEVELS_M as LEVELS_M  # noqa: E402
+from calfarm_kin.campaign.studies import PAPER_DEPTH_NOISE as PAPER
+from calfarm_kin.campaign.studies import depth_noise_jobs, summarise_depth_noise, wilson
+from calfarm_kin.campaign.studies import plot_depth_noise as plot
 
-PAPER = {0.0: (0.70, 0.74), 0.005: (0.70, 0.74), 0.010: (0.70, 0.74), 0.030: (0.54, 0.54)}
-LEVELS_M = (0.0, 0.005, 0.010, 0.020, 0.030)
-
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a success rate k/n."""
-    if n == 0:
-        return (0.0, 1.0)
-    p = k / n
-    den = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / den
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, c - h), min(1.0, c + h))
+__all__ = ["LEVELS_M", "PAPER", "wilson", "run_study", "plot", "main"]
 
 
 def run_study(levels_m=LEVELS_M, placements: int = 8, samples: int = 20, robot=None,
-              progress: bool = True) -> dict:
-    """Success rate, perception error and failure reasons per noise level (measured)."""
-    import calfarm_kin as ck
-    from calfarm_kin.scene import fixed_placements
-    from calfarm_kin.tasks import TaskConfig, TaskScene, run_task
+              progress: bool = True, *, workers: int = 1, address: str | None = None,
+              results_path=None, resume: bool = False) -> dict:
+    """Success rate, perception error and failure reasons per noise level (measured), the
+    rollouts run as one campaign (serial, local Ray with `workers`, or the cluster at
+    `address`); `results_path` keeps every rollout as JSON Lines for `resume`."""
+    from calfarm_kin.campaign import run_campaign
 
-    robot = robot if robot is not None else ck.load_robot(visual=False)
-    places = fixed_placements(robot, "grasp", placements)
-    scene = TaskScene(robot, "grasp", TaskConfig())
-    out = {"protocol": {"placements": [p.as_dict() for p in places], "samples": samples,
-                        "levels_m": list(levels_m), "task": "grasp"}, "levels": []}
-    wall0 = time.perf_counter()
-    try:
-        for li, sigma in enumerate(levels_m):
-            cfg = TaskConfig(depth_noise_m=float(sigma))
-            ok, errs, sim_t, reasons = 0, [], [], Counter()
-            for pi, place in enumerate(places):
-                for s in range(samples):
-                    seed = 100_000 * li + 1_000 * pi + s
-                    r = run_task(robot, "grasp", place, config=cfg, seed=seed, scene=scene)
-                    ok += r.success
-                    if r.perception_error_m.get("n"):
-                        errs.append(r.perception_error_m["median"])
-                    sim_t.append(r.sim_time_s)
-                    for f in r.failures:
-                        reasons[f.split(":")[0]] += 1
-                    if not r.success and not r.failures:
-                        reasons["Done but object not lifted"] += 1
-            n = len(places) * samples
-            lo, hi = wilson(ok, n)
-            row = {"sigma_m": float(sigma), "trials": n, "successes": ok, "rate": ok / n,
-                   "ci95": [lo, hi], "paper": PAPER.get(round(float(sigma), 3)),
-                   "median_pg_error_m": float(np.median(errs)) if errs else None,
-                   "mean_sim_time_s": float(np.mean(sim_t)),
-                   "failure_phases": dict(reasons)}
-            out["levels"].append(row)
-            if progress:
-                print(_row_text(row), f"  [{time.perf_counter() - wall0:.0f} s]", flush=True)
-    finally:
-        scene.close()
-    out["wall_time_s"] = time.perf_counter() - wall0
+    jobs = depth_noise_jobs(levels_m=levels_m, placements=placements, samples=samples,
+                            robot=robot)
+    res = run_campaign(jobs, workers=workers, address=address, results_path=results_path,
+                       resume=resume, progress=progress, desc="depth noise")
+    out = summarise_depth_noise(res)
+    out["failed_jobs"] = res.failed
+    if progress:
+        for row in out["levels"]:
+            print(_row_text(row), flush=True)
     return out
 
 
@@ -96,46 +60,25 @@ def _row_text(row: dict) -> str:
             f"recoveries/failures {row['failure_phases']}")
 
 
-def plot(result: dict, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    lv = result["levels"]
-    x = [r["sigma_m"] * 1e3 for r in lv]
-    y = [r["rate"] * 100 for r in lv]
-    lo = [max(0.0, r["rate"] * 100 - r["ci95"][0] * 100) for r in lv]
-    hi = [max(0.0, r["ci95"][1] * 100 - r["rate"] * 100) for r in lv]
-    fig, ax = plt.subplots(figsize=(5, 3.4))
-    ax.errorbar(x, y, yerr=[lo, hi], fmt="o-", capsize=3,
-                label=f"ours (MuJoCo, {lv[0]['trials']} trials/level, 95 % CI)")
-    px = [s * 1e3 for s in PAPER]
-    ax.vlines(px, [PAPER[s][0] * 100 - 1 for s in PAPER], [PAPER[s][1] * 100 + 1 for s in PAPER],
-              colors="C3", lw=6, alpha=0.6, label="paper (Sec. V-E)")
-    ax.set_xlabel("depth noise std [mm]")
-    ax.set_ylabel("grasp success [%]")
-    ax.set_ylim(0, 105)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="lower left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--placements", type=int, default=8)
     ap.add_argument("--samples", type=int, default=20, help="noise samples per placement and level")
     ap.add_argument("--levels-mm", default="0,5,10,20,30")
     ap.add_argument("--out", default="out", help="folder for depth_noise.json and .png")
+    ap.add_argument("--workers", type=int, default=1, help="1: serial; N: local Ray, N CPUs")
+    ap.add_argument("--address", default=None, help="Ray cluster HOST:PORT (or auto)")
+    ap.add_argument("--resume", action="store_true",
+                    help="continue from --out/depth_noise_runs.jsonl, skipping finished rollouts")
     args = ap.parse_args(argv)
     levels = [float(v) / 1e3 for v in args.levels_mm.split(",")]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"depth-noise study: {args.placements} placements x {args.samples} samples per level")
     print("  noise   success           95 % CI        paper        median p_g error")
-    res = run_study(levels, args.placements, args.samples)
+    res = run_study(levels, args.placements, args.samples, workers=args.workers,
+                    address=args.address, results_path=out / "depth_noise_runs.jsonl",
+                    resume=args.resume)
     (out / "depth_noise.json").write_text(json.dumps(res, indent=2) + "\n")
     plot(res, out / "depth_noise.png")
     print(f"wrote {out / 'depth_noise.json'} and {out / 'depth_noise.png'} "

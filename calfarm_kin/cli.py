@@ -347,8 +347,85 @@ def _cmd_bench_ik(args) -> int:
     return bench_main(argv + (["--no-peers"] if args.no_peers else []))
 
 
+def _add_campaign(sub) -> None:
+    p = sub.add_parser("campaign", help="run a study's rollouts as a campaign, serially or on Ray",
+                       description="Independent rollouts run in this process (--workers 1), on "
+                                   "a local Ray instance (--workers N, 127.0.0.1 only) or on a "
+                                   "running Ray cluster (--address HOST:PORT or auto). Writes "
+                                   "results.jsonl (one line per finished job), summary.json and "
+                                   "the study's JSON and figure into --out.")
+    p.add_argument("kind", choices=["depth-noise", "task-success", "walk"])
+    _campaign_options(p)
+    p.add_argument("--placements", type=int, default=8, help="depth-noise: fixed placements")
+    p.add_argument("--samples", type=int, default=20,
+                   help="depth-noise: noise samples per placement and level")
+    p.add_argument("--levels-mm", default="0,5,10,20,30", help="depth-noise: noise std [mm]")
+    p.add_argument("--trials", type=int, default=20, help="task-success: placements per task")
+    p.add_argument("--tasks", default="grasp,lift,handover", help="task-success: tasks")
+    p.set_defaults(func=_cmd_campaign)
+
+
+def _campaign_options(p) -> None:
+    p.add_argument("--workers", type=int, default=1,
+                   help="1: serial in this process; N: a local Ray instance with N CPUs")
+    p.add_argument("--address", default=None,
+                   help="run on this Ray cluster (HOST:PORT of its head, or auto)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the campaign in --out: jobs in results.jsonl are not redone")
+    p.add_argument("--out", required=True, help="output folder")
+
+
+def _cmd_campaign(args) -> int:
+    from .campaign.studies import run_study
+
+    if args.kind == "depth-noise":
+        try:
+            levels = [float(v) / 1e3 for v in args.levels_mm.split(",")]
+        except ValueError:
+            raise ValueError(f"--levels-mm must be comma-separated numbers, got "
+                             f"{args.levels_mm!r}") from None
+        options = {"levels_m": levels, "placements": args.placements, "samples": args.samples}
+    elif args.kind == "task-success":
+        options = {"tasks": [t for t in args.tasks.split(",") if t], "trials": args.trials}
+    else:
+        options = {}
+    summary = run_study(args.kind, out_dir=args.out, workers=args.workers, address=args.address,
+                        resume=args.resume, **options)
+    print(f"{summary['jobs']} jobs ({summary['resumed']} from an earlier run), "
+          f"{summary['failed']} failed, {summary['wall_time_s']:.1f} s on "
+          f"{summary['workers']} worker(s); wrote {args.out}")
+    return 1 if summary["failed"] else 0
+
+
+def _add_sweep(sub) -> None:
+    p = sub.add_parser("sweep", help="workspace metrics over a grid of design parameters",
+                       description="Vary design.py parameters (--param NAME=LO:HI:N, repeatable)"
+                                   ", generate each variant's URDF in a temporary folder and "
+                                   "compute its workspace metrics; writes sweep.csv, sweep.json, "
+                                   "sweep_maps.png, results.jsonl and summary.json into --out.")
+    p.add_argument("--param", action="append", required=True, metavar="NAME=LO:HI:N",
+                   help="e.g. yaw_to_pinch_reach_m=0.12:0.18:7 (SI units of the design table)")
+    p.add_argument("--samples", type=int, default=5000,
+                   help="collision-checked joint samples per arm and variant (default 5000)")
+    p.add_argument("--seed", type=int, default=0, help="sampler seed (the same for every variant)")
+    _campaign_options(p)
+    p.set_defaults(func=_cmd_sweep)
+
+
+def _cmd_sweep(args) -> int:
+    from .campaign.sweep import parse_param, run_sweep
+
+    ranges = [parse_param(t) for t in args.param]
+    res = run_sweep(ranges, samples=args.samples, seed=args.seed, workers=args.workers,
+                    address=args.address, out_dir=args.out, resume=args.resume)
+    c = res.campaign
+    print(f"{c.jobs} variants, {c.failed} failed, {c.wall_time_s:.1f} s on {c.workers} "
+          f"worker(s); wrote {args.out}/sweep.csv, sweep.json, sweep_maps.png")
+    return 1 if c.failed else 0
+
+
 _COMMANDS = [_add_info, _add_urdf, _add_workspace, _add_view, _add_sim, _add_simulate,
-             _add_wholebody, _add_bench]
+             _add_wholebody, _add_bench, _add_campaign, _add_sweep]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -9,7 +9,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["Param", "PARAMETERS", "param", "parameter_table", "SIDES", "SIDE_PREFIX", "side_prefix"]
+__all__ = ["Param", "PARAMETERS", "param", "param_lookup", "parameter_table", "SIDES", "SIDE_PREFIX",
+           "side_prefix"]
 
 
 @dataclass(frozen=True)
@@ -108,6 +109,25 @@ def param(name: str) -> float:
         return _BY_NAME[name].value
     except KeyError:
         raise KeyError(f"unknown design parameter {name!r}; known: {sorted(_BY_NAME)}") from None
+
+
+def param_lookup(overrides: dict[str, float] | None = None):
+    """A `param`-like getter that reads `overrides` first (design variants), the table otherwise.
+
+    The table itself never changes; unknown names or non-finite values raise CalfarmError.
+    """
+    from .errors import CalfarmError
+
+    over = dict(overrides or {})
+    for name, value in over.items():
+        if name not in _BY_NAME:
+            raise CalfarmError(f"unknown design parameter {name!r}; known: {sorted(_BY_NAME)}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or not math.isfinite(value):
+            raise CalfarmError(f"design parameter {name!r} needs a finite number, got {value!r}")
+    if not over:
+        return param
+    return lambda name: float(over[name]) if name in over else param(name)
 
 
 def side_prefix(side: str) -> str:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .design import SIDES, param, side_prefix
+from .design import SIDES, param, param_lookup, side_prefix
 
 __all__ = [
     "ARM_LINK_SUFFIXES",
@@ -178,7 +178,7 @@ def _joint(robot, name, kind, parent, child, xyz=(0, 0, 0), rpy=(0, 0, 0), axis=
 # the arm
 
 
-def _add_arm(robot: ET.Element, side: str) -> None:
+def _add_arm(robot: ET.Element, side: str, param=param) -> None:
     p = side_prefix(side)
     inboard = -1.0 if side == "left" else 1.0  # toward the body centreline, in the calf frame
     hip = param("stance_hip_rad") * (1.0 if side == "left" else -1.0)
@@ -266,8 +266,13 @@ def _add_arm(robot: ET.Element, side: str) -> None:
            xyz=(reach, 0.0, -drop))
 
 
-def generate_urdf(stock_urdf: Path | None = None) -> str:
-    """The modified Go2 as URDF text (deterministic for a given stock URDF)."""
+def generate_urdf(stock_urdf: Path | None = None, *, overrides: dict[str, float] | None = None
+                  ) -> str:
+    """The modified Go2 as URDF text (deterministic for a given stock URDF).
+
+    `overrides` ({name: value}) replaces design-table values for this call only (design sweeps).
+    """
+    param = param_lookup(overrides)
     src = Path(stock_urdf) if stock_urdf is not None else stock_go2_urdf_path()
     if not src.is_file():
         raise FileNotFoundError(f"stock Go2 URDF not found: {src}")
@@ -284,7 +289,7 @@ def generate_urdf(stock_urdf: Path | None = None) -> str:
     for name, rgba in _COLOURS.items():
         ET.SubElement(ET.SubElement(robot, "material", name=name), "color", rgba=rgba)
     for side in SIDES:
-        _add_arm(robot, side)
+        _add_arm(robot, side, param)
 
     ET.indent(robot, space="  ")
     header = (

@@ -1,0 +1,5 @@
+"""Campaigns: many independent jobs (rollouts, design variants) run serially or on Ray."""
+
+from .runner import DEFAULT_RETRIES, CampaignResult, Job, JobRecord, run_campaign
+
+__all__ = ["DEFAULT_RETRIES", "CampaignResult", "Job", "JobRecord", "run_campaign"]

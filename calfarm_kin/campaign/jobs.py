@@ -1,0 +1,121 @@
+"""Job functions a campaign runs: one task rollout, one design variant's workspace analysis.
+
+Each takes keyword arguments only (its seed among them) and returns a JSON-safe dict; what is
+expensive to build (the robot, a compiled task scene) is cached per worker process, since Ray
+reuses a worker for many jobs.
+"""
+
+from __future__ import annotations
+
+import functools
+import tempfile
+from pathlib import Path
+
+__all__ = ["task_rollout_job", "workspace_variant_job", "robot_for_jobs", "task_outcome",
+           "added_mass_kg"]
+
+
+@functools.lru_cache(maxsize=1)
+def robot_for_jobs():
+    """The shipped robot without visuals, loaded once per process."""
+    from .. import load_robot
+
+    return load_robot(visual=False)
+
+
+_SCENES: dict = {}
+
+
+def _scene(robot, task: str):
+    """One compiled TaskScene per task and process (a rollout resets it fully)."""
+    if task not in _SCENES:
+        from ..tasks import TaskScene
+
+        _SCENES[task] = TaskScene(robot, task)
+    return _SCENES[task]
+
+
+def task_outcome(res) -> dict:
+    """The measured, deterministic part of a TaskResult (no wall time)."""
+    return {"task": res.task, "seed": res.seed, "placement": res.placement,
+            "depth_noise_m": res.depth_noise_m, "success": res.success,
+            "fsm_succeeded": res.fsm_succeeded, "failed_phase": res.failed_phase,
+            "recoveries": res.recoveries, "failures": list(res.failures),
+            "all_feet_in_contact": res.all_feet_in_contact, "base_drift_m": res.base_drift_m,
+            "max_foot_slip_m": res.max_foot_slip_m, "object_lift_m": res.object_lift_m,
+            "perception_error_m": res.perception_error_m, "sim_time_s": res.sim_time_s,
+            "camera_frames": res.camera_frames}
+
+
+def task_rollout_job(*, task: str, seed: int, depth_noise_m: float = 0.0,
+                     placement: dict | None = None, max_time_s: float | None = None) -> dict:
+    """One run of `task` (grasp, lift, handover) with the feet planted: `placement` ({x_m, y_m,
+    yaw_rad}) or one drawn from `seed`, which also seeds the depth noise."""
+    from ..scene import Placement
+    from ..tasks import TaskConfig, run_task
+
+    robot = robot_for_jobs()
+    kw = {"depth_noise_m": float(depth_noise_m)}
+    if max_time_s is not None:
+        kw["max_time_s"] = float(max_time_s)
+    cfg = TaskConfig(**kw)
+    place = Placement(**placement) if placement is not None else None
+    res = run_task(robot, task, place, config=cfg, seed=int(seed), scene=_scene(robot, task))
+    return task_outcome(res)
+
+
+def added_mass_kg(urdf_text: str) -> float:
+    """Mass of the new arm links (both arms) in a generated URDF [kg]."""
+    import xml.etree.ElementTree as ET
+
+    from ..urdf import ARM_LINK_SUFFIXES
+
+    total = 0.0
+    for link in ET.fromstring(urdf_text.split("-->", 1)[1]).iter("link"):
+        name = link.get("name", "")
+        mass = link.find("inertial/mass")
+        if mass is not None and any(name == f"{p}_{s}" for p in ("FL", "FR")
+                                    for s in ARM_LINK_SUFFIXES):
+            total += float(mass.get("value"))
+    return total
+
+
+def workspace_variant_job(*, overrides: dict, samples: int, seed: int = 0,
+                          voxel_size_m: float = 0.01) -> dict:
+    """Workspace metrics of the design with `overrides` ({param: value}) on the design table.
+
+    The variant's URDF is generated into a temporary folder (the table is not touched); both
+    arms are sampled `samples` times (seed, seed + 1) and checked for collisions.
+    """
+    from .. import workspace as ws
+    from ..model import load_robot
+    from ..urdf import generate_urdf
+
+    text = generate_urdf(overrides=overrides)
+    with tempfile.TemporaryDirectory(prefix="calfarm-variant-") as tmp:
+        path = Path(tmp) / "go2_calfarm_variant.urdf"
+        path.write_text(text)
+        robot = load_robot(path, visual=False)
+    rep = ws.analyse(robot, int(samples), "random", int(seed), collision_free=True,
+                     voxel_size_m=float(voxel_size_m))
+    free, raw = rep.collision_free, rep.raw
+    sides = [free.left, free.right]
+    lows = [s.pinch_height_min_m for s in sides if s.pinch_height_min_m is not None]
+    highs = [s.pinch_height_max_m for s in sides if s.pinch_height_max_m is not None]
+    trunk = [t.reach_ratio for t in free.trunk_mount.values() if t is not None]
+    n_free = sum(int(rep.samples[s].collision_free.sum()) for s in ("left", "right"))
+    n_all = sum(int(rep.samples[s].points.shape[0]) for s in ("left", "right"))
+    return {
+        "overrides": dict(overrides),
+        "pinch_height_min_m": min(lows) if lows else None,
+        "pinch_height_max_m": max(highs) if highs else None,
+        "overlap_volume_m3": free.overlap.overlap_volume_m3,
+        "overlap_crosses_centreline": free.overlap.crosses_centreline,
+        "trunk_mount_reach_ratio": min(trunk) if trunk else None,
+        "arm_base_height_m": free.left.arm_base_height_m,
+        "added_mass_kg": added_mass_kg(text),
+        "collision_free_fraction": n_free / n_all,
+        "raw_pinch_height_min_m": min(raw.left.pinch_height_min_m, raw.right.pinch_height_min_m),
+        "raw_pinch_height_max_m": max(raw.left.pinch_height_max_m, raw.right.pinch_height_max_m),
+        "samples_per_arm": int(samples),
+    }

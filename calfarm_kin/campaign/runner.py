@@ -1,0 +1,253 @@
+"""Run a list of independent jobs: in this process, on a local Ray instance, or on a Ray cluster.
+
+A job is a module-level function and its keyword arguments (which carry its seed), so its result
+does not depend on where or in which order it runs. A job that raises is recorded with its error
+and the campaign goes on; a job lost with its worker or node is retried by Ray. Every finished
+job is appended to `results.jsonl` at once, so `resume=True` skips what an interrupted campaign
+already finished.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import CalfarmError
+from .store import ResultsFile, to_jsonable
+
+__all__ = ["Job", "JobRecord", "CampaignResult", "run_campaign", "import_ray", "DEFAULT_RETRIES"]
+
+DEFAULT_RETRIES = 3   # times Ray reruns a job whose worker process or node died
+
+
+@dataclass(frozen=True)
+class Job:
+    """One unit of work: `fn(**params)` returns a JSON-safe dict; `key` names it uniquely."""
+
+    key: str
+    fn: Callable[..., dict]
+    params: dict = field(default_factory=dict)
+
+
+@dataclass
+class JobRecord:
+    """What became of one job: its result, or the error it raised (with the traceback)."""
+
+    key: str
+    ok: bool
+    params: dict
+    result: dict | None
+    error: str | None = None
+    traceback: str | None = None
+    wall_time_s: float = 0.0
+    host: str = ""
+    pid: int = 0
+
+    def to_dict(self) -> dict:
+        return to_jsonable(dict(vars(self)))
+
+    @classmethod
+    def from_dict(cls, d: dict) -> JobRecord:
+        names = cls.__dataclass_fields__
+        return cls(**{k: v for k, v in d.items() if k in names})
+
+
+@dataclass
+class CampaignResult:
+    """All records in job order plus the counts `summary.json` holds."""
+
+    records: list[JobRecord]
+    jobs: int
+    failed: int
+    resumed: int              # finished in an earlier, interrupted run and not redone
+    wall_time_s: float
+    workers: int
+    address: str | None
+
+    def results(self) -> dict[str, dict | None]:
+        return {r.key: r.result for r in self.records}
+
+    def ok_records(self) -> list[JobRecord]:
+        return [r for r in self.records if r.ok]
+
+    def to_dict(self) -> dict:
+        """The summary (no per-job records: those are in results.jsonl)."""
+        return {"jobs": self.jobs, "failed": self.failed, "resumed": self.resumed,
+                "wall_time_s": self.wall_time_s, "workers": self.workers,
+                "address": self.address,
+                "errors": {r.key: r.error for r in self.records if not r.ok}}
+
+
+def _execute(fn: Callable[..., dict], key: str, params: dict) -> dict:
+    """Run one job and return its record as a dict; an exception becomes the record's error."""
+    t0 = time.perf_counter()
+    rec = {"key": key, "params": params, "host": socket.gethostname(), "pid": os.getpid()}
+    try:
+        result = to_jsonable(fn(**params))
+        if not isinstance(result, dict):
+            raise TypeError(f"a job must return a dict, {fn.__name__} returned "
+                            f"{type(result).__name__}")
+        rec.update(ok=True, result=result, error=None, traceback=None)
+    except Exception as exc:  # noqa: BLE001 - recorded, the campaign goes on
+        rec.update(ok=False, result=None, error=f"{type(exc).__name__}: {exc}",
+                   traceback=traceback.format_exc())
+    rec["wall_time_s"] = time.perf_counter() - t0
+    return rec
+
+
+def import_ray():
+    """Import Ray with a local instance bound to 127.0.0.1 only.
+
+    Ray (2.4x-2.6x) rewrites a loopback node address to the machine's outward IP and then listens
+    on every interface, unless RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0; that must be set before Ray is
+    first imported (it is read at import). Connecting to an existing cluster is not affected.
+    """
+    if "ray" not in sys.modules:
+        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    try:
+        import ray
+    except ImportError:
+        raise CalfarmError("--workers > 1 and --address need Ray: pip install 'ray>=2.40'"
+                           ) from None
+    return ray
+
+
+def _check_jobs(jobs: list[Job]) -> None:
+    seen = set()
+    for j in jobs:
+        if not isinstance(j, Job):
+            raise CalfarmError(f"a campaign takes Job objects, got {type(j).__name__}")
+        if j.key in seen:
+            raise CalfarmError(f"job key {j.key!r} appears twice; keys must be unique")
+        seen.add(j.key)
+
+
+def _check_workers(workers) -> int:
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise CalfarmError(f"workers must be a positive integer, got {workers!r}")
+    return workers
+
+
+def _previous(store: ResultsFile | None, jobs: list[Job], resume: bool) -> dict[str, JobRecord]:
+    """Records an earlier run left, checked against this campaign's jobs."""
+    if store is None:
+        return {}
+    old = store.read()
+    if old and not resume:
+        raise CalfarmError(f"{store.path} already holds {len(old)} job records: pass resume=True "
+                           "(--resume) to continue that campaign, or choose another output "
+                           "folder")
+    by_key = {j.key: j for j in jobs}
+    done = {}
+    for rec in old:
+        job = by_key.get(rec["key"])
+        if job is None:
+            raise CalfarmError(f"{store.path} holds job {rec['key']!r}, which this campaign does "
+                               "not have: it belongs to another campaign (choose another folder)")
+        if json.loads(json.dumps(to_jsonable(job.params), sort_keys=True)) != rec.get("params"):
+            raise CalfarmError(f"{store.path} ran job {rec['key']!r} with other parameters "
+                               f"({rec.get('params')}); it belongs to another campaign")
+        done[rec["key"]] = JobRecord.from_dict(rec)
+    return done
+
+
+def run_campaign(jobs: list[Job], *, workers: int = 1, address: str | None = None,
+                 results_path=None, resume: bool = False, progress: bool = True,
+                 max_retries: int = DEFAULT_RETRIES, desc: str = "campaign") -> CampaignResult:
+    """Run every job and return their records in job order.
+
+    workers=1 and no address: serially in this process. workers=N: on a local Ray instance with
+    N CPUs (bound to 127.0.0.1). address="HOST:PORT" or "auto": on that running Ray cluster, with
+    all its CPUs (workers is then ignored). results_path: the JSON Lines file each finished job
+    is appended to; with resume=True, jobs already recorded there are not run again.
+    """
+    jobs = list(jobs)
+    _check_jobs(jobs)
+    workers = _check_workers(workers)
+    if address is not None and not (isinstance(address, str) and address.strip()):
+        raise CalfarmError(f"address must be 'HOST:PORT' or 'auto', got {address!r}")
+    store = ResultsFile(results_path) if results_path is not None else None
+    done = _previous(store, jobs, resume)
+    if store is not None and not done:
+        store.reset()
+    todo = [j for j in jobs if j.key not in done]
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(jobs), initial=len(done), desc=desc, unit="job", disable=not progress,
+               dynamic_ncols=True, file=sys.stderr)
+    failed = sum(not r.ok for r in done.values())
+
+    def finish(rec: dict) -> None:
+        nonlocal failed
+        if store is not None:
+            store.append(rec)
+        record = JobRecord.from_dict(rec)
+        done[record.key] = record
+        failed += not record.ok
+        bar.set_postfix(failed=failed, refresh=False)
+        bar.update(1)
+
+    t0 = time.perf_counter()
+    try:
+        if address is None and workers == 1:
+            for j in todo:
+                finish(_execute(j.fn, j.key, to_jsonable(j.params)))
+            used = 1
+        else:
+            used = _run_ray(todo, workers, address, max_retries, finish)
+    finally:
+        bar.close()
+    wall = time.perf_counter() - t0
+    records = [done[j.key] for j in jobs]
+    return CampaignResult(records=records, jobs=len(jobs), failed=sum(not r.ok for r in records),
+                          resumed=len(jobs) - len(todo), wall_time_s=wall, workers=used,
+                          address=address)
+
+
+def _run_ray(todo: list[Job], workers: int, address: str | None, max_retries: int,
+             finish: Callable[[dict], None]) -> int:
+    """Submit every job to Ray and hand each record to `finish` as it arrives; returns the CPUs
+    used. Starts (and stops) a local instance unless connected already or given an address."""
+    ray = import_ray()
+    started = False
+    if not ray.is_initialized():
+        if address is None:
+            root = str(Path(__file__).resolve().parents[2])   # workers import calfarm_kin too
+            paths = os.environ.get("PYTHONPATH", "").split(os.pathsep)
+            if root not in paths:
+                os.environ["PYTHONPATH"] = os.pathsep.join([root] + [p for p in paths if p])
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
+                     configure_logging=False)
+        else:
+            ray.init(address=address, log_to_driver=False, configure_logging=False)
+        started = True
+    try:
+        used = int(ray.cluster_resources().get("CPU", workers))
+        remote = ray.remote(num_cpus=1, max_retries=max_retries,
+                            retry_exceptions=False)(_execute)
+        pending = {remote.remote(j.fn, j.key, to_jsonable(j.params)): j for j in todo}
+        while pending:
+            ray.wait(list(pending), num_returns=1)
+            ready, _ = ray.wait(list(pending), num_returns=len(pending), timeout=0)
+            for ref in ready:
+                job = pending.pop(ref)
+                try:
+                    rec = ray.get(ref)
+                except ray.exceptions.RayError as exc:   # lost more than max_retries times
+                    rec = {"key": job.key, "params": to_jsonable(job.params), "ok": False,
+                           "result": None, "error": f"{type(exc).__name__}: {exc}"[:2000],
+                           "traceback": None, "wall_time_s": 0.0, "host": "", "pid": 0}
+                finish(rec)
+        return used
+    finally:
+        if started:
+            ray.shutdown()

@@ -1,0 +1,241 @@
+"""The campaign kinds of `calfarm campaign`: their jobs, how their records are summarised, figures.
+
+depth-noise: the paper's Sec. V-E protocol (fixed placements x noise samples x noise levels) on
+the grasp skill. task-success: random placements per task. walk: needs calfarm_kin.locomotion.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import CalfarmError
+from .jobs import robot_for_jobs, task_rollout_job
+from .runner import CampaignResult, Job, run_campaign
+
+__all__ = ["KINDS", "PAPER_DEPTH_NOISE", "DEPTH_NOISE_LEVELS_M", "wilson", "depth_noise_jobs",
+           "summarise_depth_noise", "plot_depth_noise", "task_success_jobs",
+           "summarise_task_success", "plot_task_success", "run_study"]
+
+KINDS = ("depth-noise", "task-success", "walk")
+# paper Sec. V-E: 70-74 % up to 10 mm, 54 % at 30 mm
+PAPER_DEPTH_NOISE = {0.0: (0.70, 0.74), 0.005: (0.70, 0.74), 0.010: (0.70, 0.74),
+                     0.030: (0.54, 0.54)}
+DEPTH_NOISE_LEVELS_M = (0.0, 0.005, 0.010, 0.020, 0.030)
+
+
+def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """95 % Wilson score interval of a success rate k/n."""
+    if n == 0:
+        return (0.0, 1.0)
+    p = k / n
+    den = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / den
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, c - h), min(1.0, c + h))
+
+
+def _positive(name: str, n) -> int:
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise CalfarmError(f"{name} must be a positive integer, got {n!r}")
+    return n
+
+
+# --------------------------------------------------------------------------- depth noise
+
+def depth_noise_jobs(*, levels_m=DEPTH_NOISE_LEVELS_M, placements: int = 8, samples: int = 20,
+                     robot=None, max_time_s: float | None = None) -> list[Job]:
+    """One grasp rollout per (level, fixed placement, noise sample); seed 100000 level + 1000
+    placement + sample, as the serial study always used."""
+    from ..scene import fixed_placements
+
+    _positive("placements", placements)
+    _positive("samples", samples)
+    levels = [float(s) for s in levels_m]
+    if not levels or any(not (math.isfinite(s) and s >= 0) for s in levels):
+        raise CalfarmError(f"noise levels must be finite and >= 0 m, got {list(levels_m)}")
+    robot = robot if robot is not None else robot_for_jobs()
+    places = [p.as_dict() for p in fixed_placements(robot, "grasp", placements)]
+    jobs = []
+    for li, sigma in enumerate(levels):
+        for pi, place in enumerate(places):
+            for s in range(samples):
+                params = {"task": "grasp", "seed": 100_000 * li + 1_000 * pi + s,
+                          "depth_noise_m": sigma, "placement": place}
+                if max_time_s is not None:
+                    params["max_time_s"] = float(max_time_s)
+                jobs.append(Job(f"sigma{sigma * 1e3:g}mm-place{pi}-sample{s}", task_rollout_job,
+                                params))
+    return jobs
+
+
+def summarise_depth_noise(res: CampaignResult) -> dict:
+    """Success rate, Wilson CI, perception error and failure phases per noise level."""
+    by_level: dict[float, list] = {}
+    for rec in res.records:
+        by_level.setdefault(rec.params["depth_noise_m"], []).append(rec)
+    rows = []
+    for sigma in sorted(by_level):
+        recs = by_level[sigma]
+        outs = [r.result for r in recs if r.ok]
+        ok = sum(bool(o["success"]) for o in outs)
+        n = len(outs)
+        errs = [o["perception_error_m"]["median"] for o in outs if o["perception_error_m"].get("n")]
+        reasons: Counter = Counter()
+        for o in outs:
+            for f in o["failures"]:
+                reasons[f.split(":")[0]] += 1
+            if not o["success"] and not o["failures"]:
+                reasons["Done but object not lifted"] += 1
+        lo, hi = wilson(ok, n)
+        rows.append({"sigma_m": sigma, "trials": n, "successes": ok,
+                     "rate": ok / n if n else None, "ci95": [lo, hi],
+                     "paper": PAPER_DEPTH_NOISE.get(round(sigma, 3)),
+                     "median_pg_error_m": float(np.median(errs)) if errs else None,
+                     "mean_sim_time_s": float(np.mean([o["sim_time_s"] for o in outs]))
+                     if outs else None,
+                     "failure_phases": dict(reasons),
+                     "job_errors": sum(not r.ok for r in recs)})
+    places = []
+    for rec in res.records:
+        if rec.params["placement"] not in places:
+            places.append(rec.params["placement"])
+    return {"protocol": {"placements": places, "task": "grasp",
+                         "samples": len(res.records) // max(1, len(rows) * len(places)),
+                         "levels_m": sorted(by_level)},
+            "levels": rows, "wall_time_s": res.wall_time_s, "workers": res.workers}
+
+
+def plot_depth_noise(summary: dict, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    lv = [r for r in summary["levels"] if r["rate"] is not None]
+    x = [r["sigma_m"] * 1e3 for r in lv]
+    y = [r["rate"] * 100 for r in lv]
+    lo = [max(0.0, r["rate"] * 100 - r["ci95"][0] * 100) for r in lv]
+    hi = [max(0.0, r["ci95"][1] * 100 - r["rate"] * 100) for r in lv]
+    fig, ax = plt.subplots(figsize=(5, 3.4))
+    trials = lv[0]["trials"] if lv else 0
+    ax.errorbar(x, y, yerr=[lo, hi], fmt="o-", capsize=3,
+                label=f"ours (MuJoCo, {trials} trials/level, 95 % CI)")
+    px = [s * 1e3 for s in PAPER_DEPTH_NOISE]
+    ax.vlines(px, [v[0] * 100 - 1 for v in PAPER_DEPTH_NOISE.values()],
+              [v[1] * 100 + 1 for v in PAPER_DEPTH_NOISE.values()],
+              colors="C3", lw=6, alpha=0.6, label="paper (Sec. V-E)")
+    ax.set_xlabel("depth noise std [mm]")
+    ax.set_ylabel("grasp success [%]")
+    ax.set_ylim(0, 105)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------- task success
+
+def task_success_jobs(*, tasks=("grasp", "lift", "handover"), trials: int = 20,
+                      seed0: int = 0) -> list[Job]:
+    """`trials` rollouts per task with placements (and noise) seeded seed0 .. seed0 + trials - 1,
+    as `tasks.run_random_trials` draws them."""
+    from ..tasks import TASKS
+
+    _positive("trials", trials)
+    for t in tasks:
+        if t not in TASKS:
+            raise CalfarmError(f"task must be one of {list(TASKS)}, got {t!r}")
+    return [Job(f"{t}-seed{seed0 + i}", task_rollout_job, {"task": t, "seed": seed0 + i})
+            for t in tasks for i in range(trials)]
+
+
+def summarise_task_success(res: CampaignResult) -> list[dict]:
+    """One row per task: rate with Wilson CI, recoveries, stance and perception numbers."""
+    rows = []
+    tasks = list(dict.fromkeys(r.params["task"] for r in res.records))
+    for task in tasks:
+        recs = [r for r in res.records if r.params["task"] == task]
+        outs = [r.result for r in recs if r.ok]
+        n, ok = len(outs), sum(bool(o["success"]) for o in outs)
+        lo, hi = wilson(ok, n)
+        errs = [o["perception_error_m"]["median"] for o in outs if o["perception_error_m"].get("n")]
+        rows.append({
+            "task": task, "trials": n, "successes": ok, "rate": ok / n if n else None,
+            "ci95": [lo, hi], "recoveries": int(sum(o["recoveries"] for o in outs)),
+            "failure_phases": dict(Counter(f.split(":")[0] for o in outs for f in o["failures"])),
+            "all_feet_in_contact": all(o["all_feet_in_contact"] for o in outs),
+            "max_base_drift_m": max((o["base_drift_m"] for o in outs), default=None),
+            "max_foot_slip_m": max((o["max_foot_slip_m"] for o in outs), default=None),
+            "median_pg_error_m": float(np.median(errs)) if errs else None,
+            "mean_sim_time_s": float(np.mean([o["sim_time_s"] for o in outs])) if outs else None,
+            "job_errors": sum(not r.ok for r in recs)})
+    return rows
+
+
+def plot_task_success(rows: list[dict], path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in rows if r["rate"] is not None]
+    fig, ax = plt.subplots(figsize=(5, 3.4))
+    x = np.arange(len(rows))
+    y = [r["rate"] * 100 for r in rows]
+    err = [[r["rate"] * 100 - r["ci95"][0] * 100 for r in rows],
+           [r["ci95"][1] * 100 - r["rate"] * 100 for r in rows]]
+    ax.bar(x, y, yerr=err, capsize=4, color="C0")
+    ax.set_xticks(x, [f"{r['task']}\n({r['successes']}/{r['trials']})" for r in rows])
+    ax.set_ylabel("success [%] (95 % CI)")
+    ax.set_ylim(0, 105)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------- one entry point
+
+def _walk_jobs(**_kw) -> list[Job]:
+    if importlib.util.find_spec("calfarm_kin.locomotion") is None:
+        raise CalfarmError("the walk campaign needs calfarm_kin.locomotion (walking on body-"
+                           "velocity commands), which this installation does not have yet; "
+                           "available now: depth-noise, task-success")
+    raise CalfarmError("calfarm_kin.locomotion exists but the walk campaign has no jobs "
+                       "registered for it yet; available now: depth-noise, task-success")
+
+
+def run_study(kind: str, *, out_dir, workers: int = 1, address: str | None = None,
+              resume: bool = False, progress: bool = True, **options) -> dict:
+    """Run campaign `kind` into out_dir (results.jsonl, summary.json, study JSON, figure) and
+    return the summary. options: depth-noise (levels_m, placements, samples, max_time_s),
+    task-success (tasks, trials, seed0)."""
+    if kind not in KINDS:
+        raise CalfarmError(f"campaign kind must be one of {list(KINDS)}, got {kind!r}")
+    out = Path(out_dir)
+    if kind == "walk":
+        _walk_jobs(**options)
+    jobs = depth_noise_jobs(**options) if kind == "depth-noise" else task_success_jobs(**options)
+    out.mkdir(parents=True, exist_ok=True)
+    res = run_campaign(jobs, workers=workers, address=address,
+                       results_path=out / "results.jsonl", resume=resume, progress=progress,
+                       desc=kind)
+    summary = dict(res.to_dict(), kind=kind)
+    if kind == "depth-noise":
+        study = summarise_depth_noise(res)
+        (out / "depth_noise.json").write_text(json.dumps(study, indent=2) + "\n")
+        plot_depth_noise(study, out / "depth_noise.png")
+    else:
+        study = summarise_task_success(res)
+        (out / "task_success.json").write_text(json.dumps(study, indent=2) + "\n")
+        plot_task_success(study, out / "task_success.png")
+    summary["study"] = study
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary

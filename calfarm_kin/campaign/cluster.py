@@ -8,11 +8,13 @@ users' included). Equivalent shell commands (token auth is on by default in Ray 
     export RAY_AUTH_TOKEN_PATH=$PWD/ray_token; ray get-auth-token --generate
     RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 ray start --head --node-ip-address 127.0.0.1 \\
         --port 6380 --num-cpus 1 --include-dashboard false --disable-usage-stats
-    ray start --address 127.0.0.1:6380 --num-cpus 1 --disable-usage-stats   # a worker node
+    ray start --address "$(hostname):6380" --num-cpus 1 --disable-usage-stats  # a worker node
 
-Ray rewrites a loopback `--node-ip-address` to the machine's outward IP and listens on every
-interface unless RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 is set for the head; a worker node given
-`--address 127.0.0.1:PORT` (and no node address) takes 127.0.0.1 from the route to the head.
+Ray (2.61) rewrites the loopback names (127.0.0.1, localhost) in `--node-ip-address` and
+`--address` to the machine's outward IP, and then listens on every interface, unless
+RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0, which it allows for the head and drivers but not for a
+worker node. A worker node therefore reaches the head through another name of 127.0.0.1 (here
+`hostname`, see `loopback_alias`); it then takes 127.0.0.1 as its own address from the route.
 """
 
 from __future__ import annotations
@@ -30,7 +32,30 @@ from pathlib import Path
 
 from ..errors import CalfarmError
 
-__all__ = ["LocalRayCluster", "ray_executable", "free_port"]
+__all__ = ["LocalRayCluster", "ray_executable", "free_port", "loopback_alias"]
+
+_LOOPBACK_NAMES = {"localhost", "127.0.0.1", "::1", "localhost.localdomain"}
+
+
+def loopback_alias() -> str:
+    """A host name other than 'localhost' that resolves to 127.0.0.1 (this machine's name, or an
+    alias of 127.0.0.1 in /etc/hosts); CalfarmError when there is none."""
+    names = [socket.gethostname()]
+    try:
+        host, aliases, _ = socket.gethostbyaddr("127.0.0.1")
+        names += [host, *aliases]
+    except OSError:
+        pass
+    for name in names:
+        if name and name not in _LOOPBACK_NAMES:
+            try:
+                if socket.gethostbyname(name) == "127.0.0.1":
+                    return name
+            except OSError:
+                continue
+    raise CalfarmError("a Ray worker node on 127.0.0.1 needs a host name other than localhost "
+                       "that resolves to 127.0.0.1 (Ray rewrites 127.0.0.1 and localhost to the "
+                       "outward IP); add one to /etc/hosts, e.g. '127.0.0.1 calfarm-loopback'")
 
 
 def ray_executable() -> str:
@@ -102,7 +127,6 @@ class LocalRayCluster:
         env = dict(self.env(), RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0")
         self._start(["--head", "--node-ip-address", "127.0.0.1", "--port", str(self.port),
                      "--num-cpus", str(self.head_cpus), "--include-dashboard", "false",
-                     "--ray-client-server-port", str(free_port()),
                      "--temp-dir", str(self.root / "ray"), "--disable-usage-stats"],
                     env, "head")
         deadline = time.monotonic() + timeout_s
@@ -117,8 +141,32 @@ class LocalRayCluster:
 
     def add_worker(self, num_cpus: int = 1) -> _Node:
         """Start one worker node joining the head (returns once its process is up)."""
-        return self._start(["--address", self.address, "--num-cpus", str(num_cpus),
-                            "--disable-usage-stats"], self.env(), f"worker{len(self.nodes)}")
+        head = f"{loopback_alias()}:{self.port}"
+        return self._start(["--address", head, "--num-cpus", str(num_cpus),
+                            "--temp-dir", str(self.root / "ray"), "--disable-usage-stats"],
+                           self.env(), f"worker{len(self.nodes)}")
+
+    def alive_nodes(self) -> int:
+        """Nodes the head counts as active (`ray status`), 0 while it cannot tell."""
+        env = dict(self.env(), RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0")
+        try:
+            out = subprocess.run([ray_executable(), "status", "--address", self.address],
+                                 env=env, capture_output=True, text=True, timeout=30).stdout
+        except subprocess.TimeoutExpired:
+            return 0
+        active = out.split("Active:", 1)[-1].split("Pending:", 1)[0] if "Active:" in out else ""
+        return sum(line.strip().startswith("1 node_") for line in active.splitlines())
+
+    def wait_for_nodes(self, n: int, timeout_s: float = 90.0) -> None:
+        """Return once n nodes are active; CalfarmError naming the logs otherwise."""
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if self.alive_nodes() >= n:
+                return
+            time.sleep(0.5)
+        logs = "\n".join(node.log.read_text()[-800:] for node in self.nodes)
+        raise CalfarmError(f"the Ray cluster at {self.address} did not reach {n} nodes in "
+                           f"{timeout_s} s:\n{logs}")
 
     def node_processes(self, node: _Node) -> list:
         """The node's live processes (its `ray start`, raylet, agents and task workers)."""

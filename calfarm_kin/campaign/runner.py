@@ -102,15 +102,31 @@ def _execute(fn: Callable[..., dict], key: str, params: dict) -> dict:
     return rec
 
 
-def import_ray():
-    """Import Ray with a local instance bound to 127.0.0.1 only.
+def _is_loopback(address: str | None) -> bool:
+    """True for no address (a local instance) and for a HOST:PORT whose host is 127.0.0.1."""
+    if address == "auto":
+        address = os.environ.get("RAY_ADDRESS") or None
+        if address is None:
+            return False
+    if address is None:
+        return True
+    host = address.rsplit(":", 1)[0].strip("[]")
+    try:
+        return socket.gethostbyname(host) == "127.0.0.1" or host == "::1"
+    except OSError:
+        return False
 
-    Ray (2.4x-2.6x) rewrites a loopback node address to the machine's outward IP and then listens
-    on every interface, unless RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0; that must be set before Ray is
-    first imported (it is read at import). Connecting to an existing cluster is not affected.
+
+def import_ray(address: str | None = None):
+    """Import Ray; for a local instance or a cluster on 127.0.0.1, bound to 127.0.0.1 only.
+
+    Ray (2.61) rewrites a loopback node address to the machine's outward IP and then listens on
+    every interface, unless RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0, which is read when Ray is first
+    imported. A driver of a remote cluster must not set it (its workers could not reach it).
     """
     if "ray" not in sys.modules:
-        os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
+        if _is_loopback(address):
+            os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
         os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     try:
         import ray
@@ -217,7 +233,7 @@ def _run_ray(todo: list[Job], workers: int, address: str | None, max_retries: in
              finish: Callable[[dict], None]) -> int:
     """Submit every job to Ray and hand each record to `finish` as it arrives; returns the CPUs
     used. Starts (and stops) a local instance unless connected already or given an address."""
-    ray = import_ray()
+    ray = import_ray(address)
     started = False
     if not ray.is_initialized():
         if address is None:

@@ -1,6 +1,6 @@
 """Whole-body planted-stance kinematics, measured: reach gain, 500 random targets, bimanual poses.
 
-    PYTHONPATH=. python analysis/wholebody.py [--quick] [--json OUT]
+    PYTHONPATH=. python analysis/wholebody.py [--quick] [--json OUT] [--workers N | --address A]
 
 1. Reach gain per side: voxels (same size) reached by the pinch point with the arm alone at the
    standing stance, against with whole-body motion (random body poses solved with the feet planted
@@ -16,10 +16,11 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import replace
 import sys
 import time
 import warnings
+from dataclasses import asdict, replace
+from types import SimpleNamespace
 
 import numpy as np
 import pinocchio as pin
@@ -124,18 +125,38 @@ def reach_gain(robot, solver, args, rng):
     return out, points
 
 
+def _campaign(jobs, args, desc):
+    """Run jobs on the campaign runner (serial, local Ray or the cluster at --address)."""
+    from calfarm_kin.campaign import run_campaign
+
+    res = run_campaign(jobs, workers=args.workers, address=args.address, desc=desc)
+    bad = {r.key: r.error for r in res.records if not r.ok}
+    if bad:
+        raise RuntimeError(f"{len(bad)} {desc} jobs raised: {bad}")
+    return [r.result for r in res.records]
+
+
+def _as_result(d: dict) -> SimpleNamespace:
+    return SimpleNamespace(**dict(d, q=np.asarray(d["q"])))
+
+
 def random_targets(robot, solver, points, args, rng):
-    """Solve `args.targets` random reachable single-arm targets from the standing stance."""
-    q0 = robot.standing_configuration()
-    rows, outside = [], []
-    for _ in range(args.targets):
+    """Solve `args.targets` random reachable single-arm targets from the standing stance, one
+    campaign job each (the targets are drawn here, in order, from rng)."""
+    from calfarm_kin.campaign import Job
+    from calfarm_kin.campaign.jobs import wholebody_target_job
+
+    config = asdict(solver.config)
+    jobs, outside = [], []
+    for i in range(args.targets):
         side = SIDES[int(rng.integers(2))]
         cloud = points[side]["wholebody"]
         p = cloud[int(rng.integers(len(cloud)))]
         key = tuple(np.floor(p / args.voxel).astype(np.int64))
-        res = solve_wholebody(robot, {side: p}, q0, solver=solver)
-        rows.append(res)
+        jobs.append(Job(f"target{i:04d}", wholebody_target_job,
+                        {"targets": {side: p.tolist()}, "config": config}))
         outside.append(key not in points[side]["arm_only_voxels"])
+    rows = [_as_result(d) for d in _campaign(jobs, args, "whole-body targets")]
     outside = np.array(outside)
 
     def summary(sel):
@@ -226,15 +247,16 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
     return out
 
 
-def mujoco_stance(robot, poses: dict, duration_s: float = 3.0):
+def mujoco_stance(robot, poses: dict, args, duration_s: float = 3.0):
     """Hold each pose with the position actuators (and stance feed-forward) in MuJoCo."""
-    from calfarm_kin import sim
+    from calfarm_kin.campaign import Job
+    from calfarm_kin.campaign.jobs import hold_pose_job
 
-    per_pose = {}
-    for name, q in poses.items():
-        m = vars(sim.hold_configuration(robot, q, duration_s))
-        per_pose[name] = {k: m.get(k) for k in ("all_feet_in_contact", "base_drift_m",
-                                                "max_foot_slip_m")}
+    jobs = [Job(name, hold_pose_job, {"q": np.asarray(q).tolist(), "duration_s": duration_s})
+            for name, q in poses.items()]
+    per_pose = dict(zip(poses, _campaign(jobs, args, "MuJoCo holds"), strict=True))
+    for name in per_pose:
+        m = per_pose[name]
         per_pose[name]["pass"] = (bool(m.get("all_feet_in_contact"))
                                   and m.get("base_drift_m", 1.0) < 5e-3)
     vals = list(per_pose.values())
@@ -270,6 +292,9 @@ def main(argv=None) -> int:
                     help="override WholeBodyConfig.com_margin_m [m] for the solves")
     ap.add_argument("--quick", action="store_true", help="10x fewer samples (smoke run)")
     ap.add_argument("--json", default=None, help="write the measurements here")
+    ap.add_argument("--workers", type=int, default=1,
+                    help="target solves and MuJoCo holds: 1 serial, N on a local Ray instance")
+    ap.add_argument("--address", default=None, help="... or on this Ray cluster (HOST:PORT)")
     args = ap.parse_args(argv)
     if args.quick:
         args.arm_samples, args.body_poses, args.targets = 2000, 30, 50
@@ -334,7 +359,7 @@ def main(argv=None) -> int:
 
     print("\n== MuJoCo 3 s stance")
     poses.update({f"target_{i}": r.q for i, r in enumerate(rows) if r.success})
-    mj = mujoco_stance(robot, poses)
+    mj = mujoco_stance(robot, poses, args)
     if "poses" in mj:
         q0 = robot.standing_configuration()
         for label, want in (("pass", True), ("fail", False)):

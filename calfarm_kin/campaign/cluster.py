@@ -5,7 +5,8 @@ For trying `--address` without a real cluster, and for the tests. Each node is o
 processes it started (never `ray stop`, which ends every Ray process on the machine, other
 users' included). Equivalent shell commands (token auth is on by default in Ray >= 2.5x):
 
-    export RAY_AUTH_TOKEN_PATH=$PWD/ray_token; ray get-auth-token --generate
+    export RAY_AUTH_TOKEN_PATH=$PWD/ray_token
+    python -c "import secrets; print(secrets.token_hex(32))" > ray_token
     RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0 ray start --head --node-ip-address 127.0.0.1 \\
         --port 6380 --num-cpus 1 --include-dashboard false --disable-usage-stats
     ray start --address "$(hostname):6380" --num-cpus 1 --disable-usage-stats  # a worker node

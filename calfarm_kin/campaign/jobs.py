@@ -11,8 +11,8 @@ import functools
 import tempfile
 from pathlib import Path
 
-__all__ = ["task_rollout_job", "workspace_variant_job", "robot_for_jobs", "task_outcome",
-           "added_mass_kg"]
+__all__ = ["task_rollout_job", "workspace_variant_job", "wholebody_target_job", "hold_pose_job",
+           "robot_for_jobs", "task_outcome", "added_mass_kg"]
 
 
 @functools.lru_cache(maxsize=1)
@@ -119,3 +119,39 @@ def workspace_variant_job(*, overrides: dict, samples: int, seed: int = 0,
         "raw_pinch_height_max_m": max(raw.left.pinch_height_max_m, raw.right.pinch_height_max_m),
         "samples_per_arm": int(samples),
     }
+
+
+_WB_SOLVERS: dict = {}
+
+
+def wholebody_target_job(*, targets: dict, config: dict | None = None) -> dict:
+    """One planted-stance whole-body solve from the standing stance ({side: xyz} targets, the
+    WholeBodyConfig fields in `config`); the solver is built once per process and config."""
+    import json
+
+    import numpy as np
+
+    from ..wholebody import WholeBodyConfig, WholeBodySolver
+
+    robot = robot_for_jobs()
+    key = json.dumps(config or {}, sort_keys=True)
+    if key not in _WB_SOLVERS:
+        _WB_SOLVERS[key] = WholeBodySolver(robot, WholeBodyConfig(**(config or {})).check())
+    res = _WB_SOLVERS[key].solve({s: np.asarray(p, float) for s, p in targets.items()},
+                                 robot.standing_configuration())
+    return {"q": res.q, "success": res.success, "iterations": res.iterations,
+            "converged": res.converged, "target_residuals_m": res.target_residuals_m,
+            "foot_drift_m": res.foot_drift_m, "max_foot_drift_m": res.max_foot_drift_m,
+            "com_margin_m": res.com_margin_m, "failed": res.failed,
+            "collision_retry": res.collision_retry, "solve_time_s": res.solve_time_s,
+            "qp_time_s": res.qp_time_s}
+
+
+def hold_pose_job(*, q: list, duration_s: float = 3.0) -> dict:
+    """Hold configuration q for duration_s in MuJoCo with the position actuators."""
+    import numpy as np
+
+    from .. import sim
+
+    m = vars(sim.hold_configuration(robot_for_jobs(), np.asarray(q, float), float(duration_s)))
+    return {k: m.get(k) for k in ("all_feet_in_contact", "base_drift_m", "max_foot_slip_m")}

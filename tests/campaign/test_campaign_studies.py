@@ -1,0 +1,94 @@
+"""`calfarm campaign` and `calfarm sweep`: output folders, bad input named, walk not yet there."""
+
+import json
+
+import pytest
+
+from calfarm_kin.campaign.studies import depth_noise_jobs, run_study, wilson
+from calfarm_kin.campaign.sweep import SWEEPABLE, parse_param, sweep_jobs
+from calfarm_kin.cli import main
+from calfarm_kin.design import param
+from calfarm_kin.errors import CalfarmError
+from calfarm_kin.urdf import generate_urdf, shipped_urdf_path
+
+
+def test_depth_noise_campaign_writes_its_folder(tmp_path, robot):
+    out = tmp_path / "dn"
+    assert main(["campaign", "depth-noise", "--placements", "1", "--samples", "2",
+                 "--levels-mm", "0,30", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert {"jobs", "failed", "wall_time_s", "workers"} <= set(summary)
+    assert (summary["jobs"], summary["failed"], summary["workers"]) == (4, 0, 1)
+    levels = {row["sigma_m"]: row for row in summary["study"]["levels"]}
+    assert levels[0.0]["trials"] == levels[0.03]["trials"] == 2
+    assert levels[0.0]["rate"] == 1.0                   # noise-free: the fixed placement works
+    assert levels[0.03]["median_pg_error_m"] > 3 * levels[0.0]["median_pg_error_m"]
+    lines = (out / "results.jsonl").read_text().splitlines()
+    assert len(lines) == 4
+    assert (out / "depth_noise.png").stat().st_size > 0
+    # the seeds are the serial study's: 100000 level + 1000 placement + sample
+    jobs = depth_noise_jobs(levels_m=(0.0, 0.03), placements=1, samples=2, robot=robot)
+    assert [j.params["seed"] for j in jobs] == [0, 1, 100_000, 100_001]
+
+
+def test_walk_campaign_says_what_is_missing(tmp_path, capsys):
+    assert main(["campaign", "walk", "--out", str(tmp_path / "w")]) == 2
+    assert "calfarm_kin.locomotion" in capsys.readouterr().err
+    with pytest.raises(CalfarmError, match="campaign kind must be one of"):
+        run_study("swim", out_dir=tmp_path)
+
+
+def test_sweep_parameters_are_checked():
+    r = parse_param("yaw_to_pinch_reach_m=0.12:0.18:7")
+    assert r.values()[0] == 0.12 and r.values()[-1] == 0.18 and len(r.values()) == 7
+    for bad, why in (("yaw_to_pinch_reach_m=0.12:0.18", "NAME=LO:HI:N"),
+                     ("stance_hip_rad=0:1:3", "sweepable"), ("nope=0:1:3", "sweepable"),
+                     ("yaw_to_pinch_reach_m=a:0.18:3", "numbers"),
+                     ("yaw_to_pinch_reach_m=0.1:0.1:3", "LO != HI")):
+        with pytest.raises(CalfarmError, match=why):
+            parse_param(bad)
+    assert "arm_base_inboard_m" in SWEEPABLE and "stance_calf_rad" not in SWEEPABLE
+    jobs = sweep_jobs([r, parse_param("arm_base_inboard_m=0.03:0.04:2")], samples=10)
+    assert len(jobs) == 14 and len({j.key for j in jobs}) == 14
+    with pytest.raises(CalfarmError, match="twice"):
+        sweep_jobs([r, r], samples=10)
+
+
+def test_urdf_overrides_leave_the_table_alone():
+    before = param("yaw_to_pinch_reach_m")
+    text = generate_urdf(overrides={"yaw_to_pinch_reach_m": 0.17})
+    assert param("yaw_to_pinch_reach_m") == before
+    assert 'xyz="0.17 0 -0.035"' in text                        # the pinch frame moved
+    assert generate_urdf() == shipped_urdf_path().read_text()   # the default is untouched
+    with pytest.raises(CalfarmError, match="unknown design parameter"):
+        generate_urdf(overrides={"tube_m": 0.1})
+    with pytest.raises(CalfarmError, match="finite number"):
+        generate_urdf(overrides={"yaw_to_pinch_reach_m": float("nan")})
+
+
+def test_sweep_cli_writes_table_and_maps(tmp_path):
+    out = tmp_path / "sw"
+    assert main(["sweep", "--param", "yaw_to_pinch_reach_m=0.14:0.16:2", "--param",
+                 "arm_base_inboard_m=0.03:0.04:2", "--samples", "200", "--out", str(out)]) == 0
+    table = json.loads((out / "sweep.json").read_text())
+    assert len(table["rows"]) == 4
+    assert table["paper_design"] == {"yaw_to_pinch_reach_m": 0.15, "arm_base_inboard_m": 0.035}
+    # the added mass is the table's new parts, both arms (independent sum of the datasheet rows)
+    parts = ["stepper_mass_kg", "rail_housing_mass_kg", "carriage_mass_kg", "servo_mass_kg",
+             "servo_mass_kg", "gripper_body_mass_kg", "finger_mass_kg", "finger_mass_kg"]
+    assert table["rows"][0]["added_mass_kg"] == pytest.approx(2 * sum(param(p) for p in parts))
+    # housing against the calf at 3 cm inboard: nothing collision-free; at 4 cm most is
+    by = {(r["yaw_to_pinch_reach_m"], r["arm_base_inboard_m"]): r for r in table["rows"]}
+    assert by[(0.14, 0.03)]["collision_free_fraction"] < by[(0.14, 0.04)]["collision_free_fraction"]
+    assert by[(0.16, 0.04)]["pinch_height_max_m"] > by[(0.14, 0.04)]["pinch_height_max_m"]
+    csv_lines = (out / "sweep.csv").read_text().splitlines()
+    assert len(csv_lines) == 5 and csv_lines[0].startswith("yaw_to_pinch_reach_m,")
+    assert (out / "sweep_maps.png").stat().st_size > 0
+    assert json.loads((out / "summary.json").read_text())["jobs"] == 4
+    assert main(["sweep", "--param", "stance_hip_rad=0:1:2", "--out", str(tmp_path / "x")]) == 2
+
+
+def test_wilson_interval():
+    lo, hi = wilson(3, 4)
+    assert lo < 0.75 < hi
+    assert wilson(0, 0) == (0.0, 1.0)

@@ -11,6 +11,8 @@ import functools
 import tempfile
 from pathlib import Path
 
+from .store import to_jsonable
+
 __all__ = ["task_rollout_job", "workspace_variant_job", "wholebody_target_job", "hold_pose_job",
            "robot_for_jobs", "task_outcome", "added_mass_kg"]
 
@@ -139,12 +141,13 @@ def wholebody_target_job(*, targets: dict, config: dict | None = None) -> dict:
         _WB_SOLVERS[key] = WholeBodySolver(robot, WholeBodyConfig(**(config or {})).check())
     res = _WB_SOLVERS[key].solve({s: np.asarray(p, float) for s, p in targets.items()},
                                  robot.standing_configuration())
-    return {"q": res.q, "success": res.success, "iterations": res.iterations,
-            "converged": res.converged, "target_residuals_m": res.target_residuals_m,
-            "foot_drift_m": res.foot_drift_m, "max_foot_drift_m": res.max_foot_drift_m,
-            "com_margin_m": res.com_margin_m, "failed": res.failed,
-            "collision_retry": res.collision_retry, "solve_time_s": res.solve_time_s,
-            "qp_time_s": res.qp_time_s}
+    return to_jsonable({
+        "q": res.q, "success": res.success, "iterations": res.iterations,
+        "converged": res.converged, "target_residuals_m": res.target_residuals_m,
+        "foot_drift_m": res.foot_drift_m, "max_foot_drift_m": res.max_foot_drift_m,
+        "com_margin_m": res.com_margin_m, "failed": res.failed,
+        "collision_retry": res.collision_retry, "solve_time_s": res.solve_time_s,
+        "qp_time_s": res.qp_time_s})
 
 
 def hold_pose_job(*, q: list, duration_s: float = 3.0) -> dict:

@@ -92,3 +92,20 @@ def test_wilson_interval():
     lo, hi = wilson(3, 4)
     assert lo < 0.75 < hi
     assert wilson(0, 0) == (0.0, 1.0)
+
+
+def test_wholebody_job_matches_a_direct_solve(robot):
+    """The job analysis/wholebody.py sends to workers solves exactly what solve_wholebody does."""
+    import numpy as np
+
+    from calfarm_kin.campaign.jobs import wholebody_target_job
+    from calfarm_kin.wholebody import solve_wholebody
+
+    q0 = robot.standing_configuration()
+    target = robot.pinch_point(q0, "left") + np.array([0.03, -0.02, -0.03])
+    direct = solve_wholebody(robot, {"left": target}, q0)
+    job = wholebody_target_job(targets={"left": target.tolist()})
+    assert job["success"] == direct.success
+    assert np.allclose(job["q"], direct.q, atol=1e-12)
+    assert job["target_residuals_m"]["left"] == pytest.approx(direct.target_residuals_m["left"])
+    json.dumps(job)                                          # JSON-safe as a campaign needs

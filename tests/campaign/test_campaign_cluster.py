@@ -13,8 +13,9 @@ pytest.importorskip("ray")
 psutil = pytest.importorskip("psutil")
 
 from calfarm_kin.campaign import run_campaign  # noqa: E402
-from calfarm_kin.campaign.cluster import LocalRayCluster  # noqa: E402
+from calfarm_kin.campaign.cluster import LocalRayCluster, loopback_alias  # noqa: E402
 from calfarm_kin.campaign.sweep import parse_param, sweep_jobs  # noqa: E402
+from calfarm_kin.errors import CalfarmError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 PARAM = "yaw_to_pinch_reach_m=0.13:0.17:10"
@@ -44,6 +45,10 @@ def _running_a_job(cluster, node) -> bool:
 
 @pytest.mark.slow
 def test_cluster_campaign_survives_a_killed_worker_node(tmp_path):
+    try:
+        loopback_alias()
+    except CalfarmError as exc:                     # the worker node could not join on 127.0.0.1
+        pytest.skip(str(exc))
     cluster = LocalRayCluster(head_cpus=1)        # under /tmp: Ray's socket paths must be short
     try:
         cluster.start()

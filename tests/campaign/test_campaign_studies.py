@@ -109,3 +109,16 @@ def test_wholebody_job_matches_a_direct_solve(robot):
     assert np.allclose(job["q"], direct.q, atol=1e-12)
     assert job["target_residuals_m"]["left"] == pytest.approx(direct.target_residuals_m["left"])
     json.dumps(job)                                          # JSON-safe as a campaign needs
+
+
+def test_task_success_campaign_writes_its_folder(tmp_path):
+    out = tmp_path / "ts"
+    assert main(["campaign", "task-success", "--trials", "1", "--tasks", "grasp",
+                 "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    (row,) = summary["study"]
+    assert row["task"] == "grasp" and row["trials"] == 1 and row["successes"] == 1
+    assert row["all_feet_in_contact"] and row["median_pg_error_m"] < 0.01
+    assert (out / "task_success.png").stat().st_size > 0
+    assert main(["campaign", "task-success", "--trials", "1", "--tasks", "dance",
+                 "--out", str(tmp_path / "bad")]) == 2

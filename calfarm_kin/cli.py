@@ -389,12 +389,21 @@ def _cmd_campaign(args) -> int:
         options = {"tasks": [t for t in args.tasks.split(",") if t], "trials": args.trials}
     else:
         options = {}
-    summary = run_study(args.kind, out_dir=args.out, workers=args.workers, address=args.address,
-                        resume=args.resume, **options)
+    try:
+        summary = run_study(args.kind, out_dir=args.out, workers=args.workers,
+                            address=args.address, resume=args.resume, **options)
+    except KeyboardInterrupt:
+        return _interrupted(args)
     print(f"{summary['jobs']} jobs ({summary['resumed']} from an earlier run), "
           f"{summary['failed']} failed, {summary['wall_time_s']:.1f} s on "
           f"{summary['workers']} worker(s); wrote {args.out}")
     return 1 if summary["failed"] else 0
+
+
+def _interrupted(args) -> int:
+    print(f"calfarm {args.command}: interrupted; the finished jobs are in {args.out}/results.jsonl"
+          f", run the same command with --resume to do the rest", file=sys.stderr)
+    return 130
 
 
 def _add_sweep(sub) -> None:
@@ -416,8 +425,11 @@ def _cmd_sweep(args) -> int:
     from .campaign.sweep import parse_param, run_sweep
 
     ranges = [parse_param(t) for t in args.param]
-    res = run_sweep(ranges, samples=args.samples, seed=args.seed, workers=args.workers,
-                    address=args.address, out_dir=args.out, resume=args.resume)
+    try:
+        res = run_sweep(ranges, samples=args.samples, seed=args.seed, workers=args.workers,
+                        address=args.address, out_dir=args.out, resume=args.resume)
+    except KeyboardInterrupt:
+        return _interrupted(args)
     c = res.campaign
     print(f"{c.jobs} variants, {c.failed} failed, {c.wall_time_s:.1f} s on {c.workers} "
           f"worker(s); wrote {args.out}/sweep.csv, sweep.json, sweep_maps.png")

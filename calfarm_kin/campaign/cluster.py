@@ -35,6 +35,7 @@ from ..errors import CalfarmError
 
 __all__ = ["LocalRayCluster", "ray_executable", "free_port", "loopback_alias"]
 
+_OBJECT_STORE_BYTES = 256 * 2**20   # per node; campaign records are small
 _LOOPBACK_NAMES = {"localhost", "127.0.0.1", "::1", "localhost.localdomain"}
 
 
@@ -66,7 +67,7 @@ def ray_executable() -> str:
     here = Path(sys.executable).with_name("ray")
     found = str(here) if here.is_file() else shutil.which("ray")
     if not found:
-        raise CalfarmError("the `ray` command is not installed: pip install 'ray>=2.40'")
+        raise CalfarmError("the `ray` command is not installed: pip install 'ray>=2.61,<3'")
     return found
 
 
@@ -128,6 +129,7 @@ class LocalRayCluster:
         env = dict(self.env(), RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0")
         self._start(["--head", "--node-ip-address", "127.0.0.1", "--port", str(self.port),
                      "--num-cpus", str(self.head_cpus), "--include-dashboard", "false",
+                     "--object-store-memory", str(_OBJECT_STORE_BYTES),
                      "--temp-dir", str(self.root / "ray"), "--disable-usage-stats"],
                     env, "head")
         deadline = time.monotonic() + timeout_s
@@ -144,6 +146,7 @@ class LocalRayCluster:
         """Start one worker node joining the head (returns once its process is up)."""
         head = f"{loopback_alias()}:{self.port}"
         return self._start(["--address", head, "--num-cpus", str(num_cpus),
+                            "--object-store-memory", str(_OBJECT_STORE_BYTES),
                             "--temp-dir", str(self.root / "ray"), "--disable-usage-stats"],
                            self.env(), f"worker{len(self.nodes)}")
 

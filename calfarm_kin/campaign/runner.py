@@ -25,6 +25,8 @@ from .store import ResultsFile, to_jsonable
 __all__ = ["Job", "JobRecord", "CampaignResult", "run_campaign", "import_ray", "DEFAULT_RETRIES"]
 
 DEFAULT_RETRIES = 3   # times Ray reruns a job whose worker process or node died
+# job records are small: keep a local instance's shared-memory store small on a shared machine
+LOCAL_OBJECT_STORE_BYTES = 256 * 2**20
 
 
 @dataclass(frozen=True)
@@ -131,7 +133,7 @@ def import_ray(address: str | None = None):
     try:
         import ray
     except ImportError:
-        raise CalfarmError("--workers > 1 and --address need Ray: pip install 'ray>=2.40'"
+        raise CalfarmError("--workers > 1 and --address need Ray: pip install 'ray>=2.61,<3'"
                            ) from None
     return ray
 
@@ -242,7 +244,7 @@ def _run_ray(todo: list[Job], workers: int, address: str | None, max_retries: in
             if root not in paths:
                 os.environ["PYTHONPATH"] = os.pathsep.join([root] + [p for p in paths if p])
             ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
-                     configure_logging=False)
+                     configure_logging=False, object_store_memory=LOCAL_OBJECT_STORE_BYTES)
         else:
             ray.init(address=address, log_to_driver=False, configure_logging=False)
         started = True

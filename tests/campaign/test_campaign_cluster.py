@@ -18,7 +18,8 @@ from calfarm_kin.campaign.sweep import parse_param, sweep_jobs  # noqa: E402
 from calfarm_kin.errors import CalfarmError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
-PARAM = "yaw_to_pinch_reach_m=0.13:0.17:10"
+PARAM = "yaw_to_pinch_reach_m=0.13:0.17:16"
+N_JOBS = 16
 SAMPLES = 1500
 
 
@@ -79,21 +80,25 @@ def test_cluster_campaign_survives_a_killed_worker_node(tmp_path):
                 killed_at = len(lines())
                 break
             time.sleep(0.02)
-        assert killed_at is not None, "the worker node never ran a job"
+        if killed_at is None:
+            proc.kill()
+            log, _ = proc.communicate(timeout=60)
+            pytest.fail(f"the worker node never ran a job while others were left: {lines()} "
+                        f"{log[-2000:]} {worker.log.read_text()[-2000:]}")
         assert listening and all(a.ip in ("127.0.0.1", "::ffff:127.0.0.1") for a in listening), \
             listening
         log, _ = proc.communicate(timeout=300)
         assert proc.returncode == 0, log[-3000:]
         recs = lines()
-        assert killed_at < len(recs)                        # the campaign went on after the kill
+        assert killed_at < len(recs), log[-2000:]           # the campaign went on after the kill
         keys = [r["key"] for r in recs]
-        assert sorted(keys) == [f"variant-{i:04d}" for i in range(10)]   # none lost, none twice
+        assert sorted(keys) == [f"variant-{i:04d}" for i in range(N_JOBS)], keys  # none lost/twice
         assert all(r["ok"] for r in recs), [r["error"] for r in recs if not r["ok"]]
         # the job running on the killed node was retried on the head
         late = [r for r in recs[killed_at:] if r["pid"] not in worker_pids]
-        assert late
+        assert late, (killed_at, recs, worker_pids)
         summary = json.loads((out / "summary.json").read_text())
-        assert summary["jobs"] == 10 and summary["failed"] == 0 and summary["workers"] == 2
+        assert (summary["jobs"], summary["failed"], summary["workers"]) == (N_JOBS, 0, 2), summary
         assert summary["address"] == cluster.address
     finally:
         procs = [p for n in cluster.nodes for p in n.procs.values()]

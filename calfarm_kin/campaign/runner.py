@@ -123,18 +123,22 @@ def import_ray(address: str | None = None):
     """Import Ray; for a local instance or a cluster on 127.0.0.1, bound to 127.0.0.1 only.
 
     Ray (2.61) rewrites a loopback node address to the machine's outward IP and then listens on
-    every interface, unless RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0, which is read when Ray is first
-    imported. A driver of a remote cluster must not set it (its workers could not reach it).
+    every interface unless its ENABLE_RAY_CLUSTER constant is off (RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER
+    =0, read at import); it is switched off here for loopback addresses only, since a remote
+    cluster's workers could not reach a driver bound to 127.0.0.1.
     """
-    if "ray" not in sys.modules:
-        if _is_loopback(address):
-            os.environ.setdefault("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", "0")
-        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
     try:
         import ray
+        from ray._private import ray_constants
     except ImportError:
         raise CalfarmError("--workers > 1 and --address need Ray: pip install 'ray>=2.61,<3'"
                            ) from None
+    if hasattr(ray_constants, "ENABLE_RAY_CLUSTER") and not ray.is_initialized():
+        user = os.environ.get(ray_constants.ENABLE_RAY_CLUSTERS_ENV_VAR)
+        default = (user.lower() in ("1", "true")) if user is not None \
+            else not ray_constants.IS_WINDOWS_OR_OSX
+        ray_constants.ENABLE_RAY_CLUSTER = False if _is_loopback(address) else default
     return ray
 
 

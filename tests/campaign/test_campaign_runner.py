@@ -5,6 +5,7 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -47,10 +48,33 @@ def test_raising_job_is_recorded_and_the_campaign_goes_on(tmp_path):
     assert res.to_dict()["errors"] == {"broken": bad.error}
 
 
+def _watch_listening(found: set, stop: threading.Event) -> None:
+    """Collect (process, address) of every listening socket of this process's children."""
+    import psutil
+
+    while not stop.is_set():
+        for p in psutil.Process().children(recursive=True):
+            try:
+                found |= {(p.name(), c.laddr.ip) for c in p.net_connections("inet")
+                          if c.status == psutil.CONN_LISTEN}
+            except psutil.Error:
+                pass
+        time.sleep(0.05)
+
+
 def test_serial_and_local_ray_give_identical_results(tmp_path):
     jobs = _jobs()
     serial = run_campaign(jobs, results_path=tmp_path / "s.jsonl", progress=False)
-    para = run_campaign(jobs, workers=2, results_path=tmp_path / "p.jsonl", progress=False)
+    found, stop = set(), threading.Event()
+    watcher = threading.Thread(target=_watch_listening, args=(found, stop), daemon=True)
+    watcher.start()
+    try:
+        para = run_campaign(jobs, workers=2, results_path=tmp_path / "p.jsonl", progress=False)
+    finally:
+        stop.set()
+        watcher.join()
+    # the local Ray instance listened, and only on 127.0.0.1
+    assert found and {ip for _, ip in found} <= {"127.0.0.1", "::ffff:127.0.0.1"}, found
     assert para.workers == 2
     assert para.results() == serial.results()
     assert [r.error for r in para.records] == [r.error for r in serial.records]

@@ -32,6 +32,7 @@ import warnings
 from calfarm_kin._version import __version__
 from calfarm_kin.cli import (
     bench,
+    campaign,
     export,
     info,
     run,
@@ -46,7 +47,7 @@ from calfarm_kin.errors import CalfarmError
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
-COMMANDS = [info, workspace, view, studio, simulate, wholebody, run, export, bench]
+COMMANDS = [info, workspace, view, studio, simulate, wholebody, run, campaign, export, bench]
 
 BROKEN_PIPE_EXIT = 141          # 128 + SIGPIPE, what a shell reports when the reader went away
 

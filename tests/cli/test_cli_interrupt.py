@@ -64,9 +64,9 @@ def test_simulate_stops_and_writes_the_partial_json(tmp_path, sig):
 
 
 def test_task_stops_and_says_so(tmp_path):
-    out = tmp_path / "grasp.json"
-    proc = _start(["simulate", "--scenario", "grasp", "--json", str(out)], tmp_path)
-    _, stderr = _interrupt_after(proc, "stderr", "calfarm simulate: grasp", 2.5, signal.SIGINT)
+    out = tmp_path / "handover.json"          # the longest task (~13 s simulated): still running
+    proc = _start(["simulate", "--scenario", "handover", "--json", str(out)], tmp_path)
+    _, stderr = _interrupt_after(proc, "stderr", "calfarm simulate: handover", 2.5, signal.SIGINT)
     assert proc.returncode == 130 and "Traceback" not in stderr, stderr
     data = json.loads(out.read_text())
     assert data["interrupted"] is True

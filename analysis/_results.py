@@ -37,16 +37,24 @@ def machine() -> dict:
                 mem_gb = round(int(line.split()[1]) / 2**20, 1)
     except OSError:
         pass
-    return {"cpu": cpu, "cores": os.cpu_count(), "memory_gb": mem_gb,
-            "os": f"{platform.system()} {platform.release()}",
-            "python": platform.python_version()}
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "memory_gb": mem_gb,
+        "os": f"{platform.system()} {platform.release()}",
+        "python": platform.python_version(),
+    }
 
 
-def headline(metric: str, value: float, unit: str, goal: str = "", met: bool | None = None
-             ) -> dict:
+def headline(metric: str, value: float, unit: str, goal: str = "", met: bool | None = None) -> dict:
     """One row of the README table: `goal` like '>= 40'; `met` None when there is no goal."""
-    return {"metric": metric, "value": float(value), "unit": unit, "goal": goal,
-            "met": None if met is None else bool(met)}
+    return {
+        "metric": metric,
+        "value": float(value),
+        "unit": unit,
+        "goal": goal,
+        "met": None if met is None else bool(met),
+    }
 
 
 def _command(argv) -> str:
@@ -73,26 +81,42 @@ def headline_table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def write_results(name: str, data: dict, headlines: list[dict], markdown: str = "",
-                  argv=None, out_dir: Path | str | None = None, title: str | None = None
-                  ) -> tuple[Path, Path]:
+def write_results(
+    name: str,
+    data: dict,
+    headlines: list[dict],
+    markdown: str = "",
+    argv=None,
+    out_dir: Path | str | None = None,
+    title: str | None = None,
+) -> tuple[Path, Path]:
     """Write <name>.json (data + headline + machine + date + command) and <name>.md."""
     out = Path(out_dir) if out_dir is not None else RESULTS_DIR
     out.mkdir(parents=True, exist_ok=True)
     date = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    meta = {"name": name, "date": date, "command": _command(argv), "machine": machine(),
-            # the 1-minute load average when the file was written: on a shared machine, wall
-            # times grow with it (a load of 8 on 2 cores leaves this job about a quarter core)
-            "load_avg_1min": round(os.getloadavg()[0], 2)}
+    meta = {
+        "name": name,
+        "date": date,
+        "command": _command(argv),
+        "machine": machine(),
+        # the 1-minute load average when the file was written: on a shared machine, wall
+        # times grow with it (a load of 8 on 2 cores leaves this job about a quarter core)
+        "load_avg_1min": round(os.getloadavg()[0], 2),
+    }
     doc = dict(meta, headline=headlines, data=data)
     jp, mp = out / f"{name}.json", out / f"{name}.md"
     jp.write_text(json.dumps(doc, indent=1, default=_jsonable) + "\n")
     m = meta["machine"]
-    md = [f"# {title or name}", "",
-          f"Measured {date} on {m['cpu']} ({m['cores']} logical cores, {m['memory_gb']} GB, "
-          f"{m['os']}, Python {m['python']}; load average {meta['load_avg_1min']}) by "
-          f"`{meta['command']}`.", "",
-          headline_table(headlines), ""]
+    md = [
+        f"# {title or name}",
+        "",
+        f"Measured {date} on {m['cpu']} ({m['cores']} logical cores, {m['memory_gb']} GB, "
+        f"{m['os']}, Python {m['python']}; load average {meta['load_avg_1min']}) by "
+        f"`{meta['command']}`.",
+        "",
+        headline_table(headlines),
+        "",
+    ]
     if markdown:
         md += [markdown.rstrip(), ""]
     mp.write_text("\n".join(md))

@@ -27,7 +27,7 @@ import pinocchio as pin  # noqa: E402
 warnings.filterwarnings("ignore", message=".*package dir.*")
 
 import calfarm_kin as ck  # noqa: E402
-from calfarm_kin.kinematics import CHUNK, arm_chain
+from calfarm_kin.kinematics import CHUNK, arm_chain  # noqa: E402
 
 
 def pinocchio_loop(robot, side, q_base, arm_q) -> np.ndarray:
@@ -72,8 +72,10 @@ def main(argv=None, results_dir=None) -> None:
 
     n = args.samples
     print(f"samples                      {n:,} (left arm, standing stance, one core)")
-    print(f"batched ArmChain.fk          {t_batch * 1e3:9.1f} ms  {n / t_batch:14,.0f} samples/s"
-          f"  (best of {args.repeats}, median {np.median(times) * 1e3:.1f} ms)")
+    print(
+        f"batched ArmChain.fk          {t_batch * 1e3:9.1f} ms  {n / t_batch:14,.0f} samples/s"
+        f"  (best of {args.repeats}, median {np.median(times) * 1e3:.1f} ms)"
+    )
     print(f"Pinocchio per-sample loop    {t_pin * 1e3:9.1f} ms  {n / t_pin:14,.0f} samples/s")
     print(f"ratio batched / Pinocchio    {t_pin / t_batch:9.1f} x   (goal >= 30 x)")
     print(f"1e6 samples in               {t_batch * 1e6 / n:9.3f} s   (goal < 1 s)")
@@ -86,32 +88,45 @@ def main(argv=None, results_dir=None) -> None:
     t = time.perf_counter()
     chain.fk(arm_q)
     t_big = time.perf_counter() - t
-    tracemalloc.start()                      # a second run, traced, for the allocations
+    tracemalloc.start()  # a second run, traced, for the allocations
     res = chain.fk(arm_q)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     working_mb = (peak - res.nbytes) / 1e6
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
-    print(f"{big:,} samples: batched FK {t_big:.2f} s; input + output arrays {io_mb:.0f} MB; "
-          f"FK working memory beyond its output {working_mb:.2f} MB (chunks of {CHUNK}); "
-          f"process peak RSS {rss_mb:.0f} MB")
+    print(
+        f"{big:,} samples: batched FK {t_big:.2f} s; input + output arrays {io_mb:.0f} MB; "
+        f"FK working memory beyond its output {working_mb:.2f} MB (chunks of {CHUNK}); "
+        f"process peak RSS {rss_mb:.0f} MB"
+    )
     if results_dir is not None:
         from _results import headline, write_results
 
         ratio = t_pin / t_batch
-        data = {"samples": n, "batched_s": t_batch, "batched_median_s": float(np.median(times)),
-                "pinocchio_loop_s": t_pin, "ratio": ratio, "max_abs_error_m": err,
-                "big_samples": big, "big_s": t_big, "big_working_mb": working_mb,
-                "peak_rss_mb": rss_mb}
-        rows = [headline("batched FK / Pinocchio per-sample loop", ratio, "x", ">= 30",
-                         ratio >= 30),
-                headline("1e6 samples, batched FK", t_batch * 1e6 / n, "s", "< 1",
-                         t_batch * 1e6 / n < 1),
-                headline("max abs(batched - Pinocchio)", err, "m"),
-                headline(f"{big:.0e} samples, batched FK", t_big, "s"),
-                headline("FK working memory beyond its output", working_mb, "MB")]
-        write_results("bench_fk", data, rows, argv=argv, out_dir=results_dir,
-                      title="Batched pinch-point FK")
+        data = {
+            "samples": n,
+            "batched_s": t_batch,
+            "batched_median_s": float(np.median(times)),
+            "pinocchio_loop_s": t_pin,
+            "ratio": ratio,
+            "max_abs_error_m": err,
+            "big_samples": big,
+            "big_s": t_big,
+            "big_working_mb": working_mb,
+            "peak_rss_mb": rss_mb,
+        }
+        rows = [
+            headline("batched FK / Pinocchio per-sample loop", ratio, "x", ">= 30", ratio >= 30),
+            headline(
+                "1e6 samples, batched FK", t_batch * 1e6 / n, "s", "< 1", t_batch * 1e6 / n < 1
+            ),
+            headline("max abs(batched - Pinocchio)", err, "m"),
+            headline(f"{big:.0e} samples, batched FK", t_big, "s"),
+            headline("FK working memory beyond its output", working_mb, "MB"),
+        ]
+        write_results(
+            "bench_fk", data, rows, argv=argv, out_dir=results_dir, title="Batched pinch-point FK"
+        )
 
 
 if __name__ == "__main__":

@@ -52,16 +52,29 @@ def task_rollouts(robot, task: str, repeats: int) -> dict:
             t0, c0 = time.perf_counter(), time.process_time()
             r = run_task(robot, task, seed=seed, scene=scene)
             wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-            runs.append({"seed": seed, "success": bool(r.success), "sim_s": float(r.sim_time_s),
-                         "wall_s": wall, "cpu_s": cpu, "rtf": r.sim_time_s / wall,
-                         "rtf_cpu": r.sim_time_s / cpu})
+            runs.append(
+                {
+                    "seed": seed,
+                    "success": bool(r.success),
+                    "sim_s": float(r.sim_time_s),
+                    "wall_s": wall,
+                    "cpu_s": cpu,
+                    "rtf": r.sim_time_s / wall,
+                    "rtf_cpu": r.sim_time_s / cpu,
+                }
+            )
         frames = scene.sensor.frames
     finally:
         scene.close()
     best = max(runs, key=lambda r: r["rtf"])
-    return {"task": task, "runs": runs, "rtf": best["rtf"], "rtf_cpu": max(r["rtf_cpu"]
-                                                                              for r in runs),
-            "frames_rendered": frames, "success_all": all(r["success"] for r in runs)}
+    return {
+        "task": task,
+        "runs": runs,
+        "rtf": best["rtf"],
+        "rtf_cpu": max(r["rtf_cpu"] for r in runs),
+        "frames_rendered": frames,
+        "success_all": all(r["success"] for r in runs),
+    }
 
 
 def main(argv=None, results_dir=None) -> int:
@@ -106,40 +119,77 @@ def main(argv=None, results_dir=None) -> int:
     task = task_rollouts(robot, args.task, args.repeats)
     rows["task"] = task
     print(f"bare physics (stance, dt {sim.TIMESTEP_S * 1e3:.0f} ms): {physics_rtf:6.1f}x real time")
-    print(f"reach, IK in the loop at {sim.CONTROL_HZ:.0f} Hz:     {best.realtime_factor:6.1f}x "
-          f"real time (best of {args.repeats}: "
-          + ", ".join(f"{r.realtime_factor:.1f}" for r in runs) + f"; goal >= {GOAL_RTF:.0f}x)")
-    print(f"  physics {rows['share_physics']:5.1%} ({rows['physics_us_per_step']:.0f} us/step), "
-          f"IK {rows['share_ik']:5.1%} ({rows['ik_ms_per_tick']:.2f} ms/tick), "
-          f"bookkeeping (contact monitor, conversions) {rows['share_other']:5.1%}")
-    print(f"reach with 640x480 video at 30 fps: {vid.realtime_factor:6.1f}x real time, "
-          f"render {rows['render_ms_per_frame']:.1f} ms/frame "
-          f"({rows['share_render_with_video']:.0%} of the wall time)")
+    print(
+        f"reach, IK in the loop at {sim.CONTROL_HZ:.0f} Hz:     {best.realtime_factor:6.1f}x "
+        f"real time (best of {args.repeats}: "
+        + ", ".join(f"{r.realtime_factor:.1f}" for r in runs)
+        + f"; goal >= {GOAL_RTF:.0f}x)"
+    )
+    print(
+        f"  physics {rows['share_physics']:5.1%} ({rows['physics_us_per_step']:.0f} us/step), "
+        f"IK {rows['share_ik']:5.1%} ({rows['ik_ms_per_tick']:.2f} ms/tick), "
+        f"bookkeeping (contact monitor, conversions) {rows['share_other']:5.1%}"
+    )
+    print(
+        f"reach with 640x480 video at 30 fps: {vid.realtime_factor:6.1f}x real time, "
+        f"render {rows['render_ms_per_frame']:.1f} ms/frame "
+        f"({rows['share_render_with_video']:.0%} of the wall time)"
+    )
     print(f"ratio reach / bare physics: {best.realtime_factor / physics_rtf:.2f}")
-    print(f"{args.task} rollout with perception at 25 Hz: {task['rtf']:.1f}x real time wall, "
-          f"{task['rtf_cpu']:.1f}x per CPU-second (best of {args.repeats}; goal >= "
-          f"{GOAL_TASK_RTF:.0f}x); successes {sum(r['success'] for r in task['runs'])}/"
-          f"{len(task['runs'])}")
+    print(
+        f"{args.task} rollout with perception at 25 Hz: {task['rtf']:.1f}x real time wall, "
+        f"{task['rtf_cpu']:.1f}x per CPU-second (best of {args.repeats}; goal >= "
+        f"{GOAL_TASK_RTF:.0f}x); successes {sum(r['success'] for r in task['runs'])}/"
+        f"{len(task['runs'])}"
+    )
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
     if results_dir is not None:
         from _results import headline, write_results
 
-        heads = [headline("bare physics (stance)", physics_rtf, "x real time"),
-                 headline("reach scenario, IK in the loop (wall)", rows["reach_rtf"],
-                          "x real time", f">= {GOAL_RTF:.0f}", rows["reach_rtf"] >= GOAL_RTF),
-                 headline("reach scenario, IK in the loop (CPU time)", rows["reach_rtf_cpu"],
-                          "x real time", f">= {GOAL_RTF:.0f}", rows["reach_rtf_cpu"] >= GOAL_RTF),
-                 headline("reach: IK per control tick", rows["ik_ms_per_tick"], "ms"),
-                 headline(f"{args.task} rollout with perception at 25 Hz (wall)", task["rtf"],
-                          "x real time", f">= {GOAL_TASK_RTF:.0f}", task["rtf"] >= GOAL_TASK_RTF),
-                 headline(f"{args.task} rollout with perception at 25 Hz (CPU time)",
-                          task["rtf_cpu"], "x real time", f">= {GOAL_TASK_RTF:.0f}",
-                          task["rtf_cpu"] >= GOAL_TASK_RTF),
-                 headline("reach with 640x480 video: render per frame",
-                          rows["render_ms_per_frame"], "ms")]
-        write_results("bench_sim", rows, heads, argv=argv, out_dir=results_dir,
-                      title="Simulation real-time factors")
+        heads = [
+            headline("bare physics (stance)", physics_rtf, "x real time"),
+            headline(
+                "reach scenario, IK in the loop (wall)",
+                rows["reach_rtf"],
+                "x real time",
+                f">= {GOAL_RTF:.0f}",
+                rows["reach_rtf"] >= GOAL_RTF,
+            ),
+            headline(
+                "reach scenario, IK in the loop (CPU time)",
+                rows["reach_rtf_cpu"],
+                "x real time",
+                f">= {GOAL_RTF:.0f}",
+                rows["reach_rtf_cpu"] >= GOAL_RTF,
+            ),
+            headline("reach: IK per control tick", rows["ik_ms_per_tick"], "ms"),
+            headline(
+                f"{args.task} rollout with perception at 25 Hz (wall)",
+                task["rtf"],
+                "x real time",
+                f">= {GOAL_TASK_RTF:.0f}",
+                task["rtf"] >= GOAL_TASK_RTF,
+            ),
+            headline(
+                f"{args.task} rollout with perception at 25 Hz (CPU time)",
+                task["rtf_cpu"],
+                "x real time",
+                f">= {GOAL_TASK_RTF:.0f}",
+                task["rtf_cpu"] >= GOAL_TASK_RTF,
+            ),
+            headline(
+                "reach with 640x480 video: render per frame", rows["render_ms_per_frame"], "ms"
+            ),
+        ]
+        write_results(
+            "bench_sim",
+            rows,
+            heads,
+            argv=argv,
+            out_dir=results_dir,
+            title="Simulation real-time factors",
+        )
     return 0
 
 

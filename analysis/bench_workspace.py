@@ -33,21 +33,29 @@ def peak_rss(n: int) -> tuple[float, float]:
     """(peak RSS [MB], wall time [s]) of the workspace job with n samples per arm."""
     with tempfile.TemporaryDirectory() as out:
         code = _CHILD.format(script=str(HERE / "workspace.py"), n=str(n), out=out)
-        env = dict(os.environ, PYTHONPATH=str(HERE.parent) + os.pathsep
-                   + os.environ.get("PYTHONPATH", ""), MPLBACKEND="Agg")
+        env = dict(
+            os.environ,
+            PYTHONPATH=str(HERE.parent) + os.pathsep + os.environ.get("PYTHONPATH", ""),
+            MPLBACKEND="Agg",
+        )
         t0 = time.perf_counter()
-        run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                             env=env, check=True)
+        run = subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+        )
         wall = time.perf_counter() - t0
-    kb = next(int(line.split()[1]) for line in run.stdout.splitlines()
-              if line.startswith("PEAK_RSS_KB"))
+    kb = next(
+        int(line.split()[1]) for line in run.stdout.splitlines() if line.startswith("PEAK_RSS_KB")
+    )
     return kb / 1024.0, wall
 
 
 def main(argv=None, results_dir=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--samples", default="100000,1000000,10000000",
-                    help="comma-separated sample counts per arm (ascending)")
+    ap.add_argument(
+        "--samples",
+        default="100000,1000000,10000000",
+        help="comma-separated sample counts per arm (ascending)",
+    )
     args = ap.parse_args(argv)
     counts = sorted(int(float(v)) for v in args.samples.split(","))
     rows = {}
@@ -61,28 +69,54 @@ def main(argv=None, results_dir=None) -> int:
         r0, r1, r2 = (rows[k]["peak_rss_mb"] for k in (n0, n1, n2))
         slope = (r1 - r0) / (n1 - n0)
         predicted = r1 + slope * (n2 - n1)
-        data.update({"bytes_per_sample": (r2 - r1) * 2**20 / (n2 - n1),
-                     "predicted_largest_mb": predicted,
-                     "linear": abs(r2 - predicted) <= 0.25 * predicted})
-        print(f"  growth {data['bytes_per_sample']:.0f} bytes per sample per arm; largest run "
-              f"{r2:.0f} MB against {predicted:.0f} MB on the line through the smaller runs: "
-              f"{'linear' if data['linear'] else 'NOT linear'}")
+        data.update(
+            {
+                "bytes_per_sample": (r2 - r1) * 2**20 / (n2 - n1),
+                "predicted_largest_mb": predicted,
+                "linear": abs(r2 - predicted) <= 0.25 * predicted,
+            }
+        )
+        print(
+            f"  growth {data['bytes_per_sample']:.0f} bytes per sample per arm; largest run "
+            f"{r2:.0f} MB against {predicted:.0f} MB on the line through the smaller runs: "
+            f"{'linear' if data['linear'] else 'NOT linear'}"
+        )
     if results_dir is not None:
         from _results import headline, write_results
 
         heads = []
         for n, v in rows.items():
             goal = f"< {GOAL_GB * 1024:.0f}" if n == 10_000_000 else ""
-            heads.append(headline(f"workspace job, {n:.0e} samples per arm: peak RSS",
-                                  v["peak_rss_mb"], "MB", goal,
-                                  v["peak_rss_mb"] < GOAL_GB * 1024 if goal else None))
-            heads.append(headline(f"workspace job, {n:.0e} samples per arm: wall time",
-                                  v["wall_s"], "s"))
+            heads.append(
+                headline(
+                    f"workspace job, {n:.0e} samples per arm: peak RSS",
+                    v["peak_rss_mb"],
+                    "MB",
+                    goal,
+                    v["peak_rss_mb"] < GOAL_GB * 1024 if goal else None,
+                )
+            )
+            heads.append(
+                headline(f"workspace job, {n:.0e} samples per arm: wall time", v["wall_s"], "s")
+            )
         if "bytes_per_sample" in data:
-            heads.append(headline("memory growth per sample per arm", data["bytes_per_sample"],
-                                  "B", "linear", data["linear"]))
-        write_results("bench_workspace", data, heads, argv=argv, out_dir=results_dir,
-                      title="Workspace job: peak memory")
+            heads.append(
+                headline(
+                    "memory growth per sample per arm",
+                    data["bytes_per_sample"],
+                    "B",
+                    "linear",
+                    data["linear"],
+                )
+            )
+        write_results(
+            "bench_workspace",
+            data,
+            heads,
+            argv=argv,
+            out_dir=results_dir,
+            title="Workspace job: peak memory",
+        )
     return 0
 
 

@@ -28,14 +28,26 @@ RESULTS = Path(__file__).resolve().parent / "results"
 def _run(workers: int, args, tmp: Path) -> dict:
     load = os.getloadavg()[0]
     t0 = time.perf_counter()
-    summary = run_study("depth-noise", out_dir=tmp / f"w{workers}", workers=workers,
-                        levels_m=args.levels, placements=args.placements, samples=args.samples)
+    summary = run_study(
+        "depth-noise",
+        out_dir=tmp / f"w{workers}",
+        workers=workers,
+        levels_m=args.levels,
+        placements=args.placements,
+        samples=args.samples,
+    )
     wall = time.perf_counter() - t0
     recs = [json.loads(x) for x in (tmp / f"w{workers}" / "results.jsonl").read_text().splitlines()]
-    return {"workers": workers, "wall_time_s": wall, "campaign_wall_time_s": summary["wall_time_s"],
-            "jobs": summary["jobs"], "failed": summary["failed"], "load_avg_1min_before": load,
-            "results": {r["key"]: r["result"] for r in recs},
-            "rates": [row["rate"] for row in summary["study"]["levels"]]}
+    return {
+        "workers": workers,
+        "wall_time_s": wall,
+        "campaign_wall_time_s": summary["wall_time_s"],
+        "jobs": summary["jobs"],
+        "failed": summary["failed"],
+        "load_avg_1min_before": load,
+        "results": {r["key"]: r["result"] for r in recs},
+        "rates": [row["rate"] for row in summary["study"]["levels"]],
+    }
 
 
 def main(argv=None) -> int:
@@ -52,28 +64,37 @@ def main(argv=None) -> int:
     same = serial.pop("results") == para.pop("results")
     ratio = para["wall_time_s"] / serial["wall_time_s"]
     n = serial["jobs"]
-    res = {"study": "depth-noise (paper Sec. V-E protocol, subset)",
-           "placements": args.placements, "samples_per_placement_and_level": args.samples,
-           "levels_m": args.levels, "rollouts": n, "cpus": os.cpu_count(),
-           "serial": serial, "parallel": para, "parallel_over_serial": ratio,
-           "identical_results": same,
-           "full_study_rollouts": 8 * 20 * len(args.levels)}
+    res = {
+        "study": "depth-noise (paper Sec. V-E protocol, subset)",
+        "placements": args.placements,
+        "samples_per_placement_and_level": args.samples,
+        "levels_m": args.levels,
+        "rollouts": n,
+        "cpus": os.cpu_count(),
+        "serial": serial,
+        "parallel": para,
+        "parallel_over_serial": ratio,
+        "identical_results": same,
+        "full_study_rollouts": 8 * 20 * len(args.levels),
+    }
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "campaign_speedup.json").write_text(json.dumps(res, indent=2) + "\n")
-    md = (f"# Campaign speed-up: depth-noise study, {n} rollouts\n\n"
-          f"{args.placements} fixed placements x {args.samples} noise samples x "
-          f"{len(args.levels)} levels (the full study is 8 x 20 x 5 = 800), {os.cpu_count()} "
-          f"CPUs shared with other users (1-min load before: serial "
-          f"{serial['load_avg_1min_before']:.2f}, parallel {para['load_avg_1min_before']:.2f}).\n\n"
-          "| run | wall time [s] | per rollout [s] |\n|---|---|---|\n"
-          f"| serial (`--workers 1`) | {serial['wall_time_s']:.1f} | "
-          f"{serial['wall_time_s'] / n:.2f} |\n"
-          f"| `--workers {args.workers}` (local Ray, start-up included) | "
-          f"{para['wall_time_s']:.1f} | {para['wall_time_s'] / n:.2f} |\n\n"
-          f"parallel / serial = **{ratio:.3f}**; identical results for the same seeds: "
-          f"**{same}**.\n\nProduced by `PYTHONPATH=. python analysis/campaign_speedup.py "
-          f"--placements {args.placements} --samples {args.samples} --workers {args.workers}`.\n")
+    md = (
+        f"# Campaign speed-up: depth-noise study, {n} rollouts\n\n"
+        f"{args.placements} fixed placements x {args.samples} noise samples x "
+        f"{len(args.levels)} levels (the full study is 8 x 20 x 5 = 800), {os.cpu_count()} "
+        f"CPUs shared with other users (1-min load before: serial "
+        f"{serial['load_avg_1min_before']:.2f}, parallel {para['load_avg_1min_before']:.2f}).\n\n"
+        "| run | wall time [s] | per rollout [s] |\n|---|---|---|\n"
+        f"| serial (`--workers 1`) | {serial['wall_time_s']:.1f} | "
+        f"{serial['wall_time_s'] / n:.2f} |\n"
+        f"| `--workers {args.workers}` (local Ray, start-up included) | "
+        f"{para['wall_time_s']:.1f} | {para['wall_time_s'] / n:.2f} |\n\n"
+        f"parallel / serial = **{ratio:.3f}**; identical results for the same seeds: "
+        f"**{same}**.\n\nProduced by `PYTHONPATH=. python analysis/campaign_speedup.py "
+        f"--placements {args.placements} --samples {args.samples} --workers {args.workers}`.\n"
+    )
     (out / "campaign_speedup.md").write_text(md)
     print(md)
     return 0 if same else 1

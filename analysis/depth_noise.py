@@ -29,18 +29,33 @@ from calfarm_kin.campaign.studies import plot_depth_noise as plot
 __all__ = ["LEVELS_M", "PAPER", "wilson", "run_study", "plot", "main"]
 
 
-def run_study(levels_m=LEVELS_M, placements: int = 8, samples: int = 20, robot=None,
-              progress: bool = True, *, workers: int = 1, address: str | None = None,
-              results_path=None, resume: bool = False) -> dict:
+def run_study(
+    levels_m=LEVELS_M,
+    placements: int = 8,
+    samples: int = 20,
+    robot=None,
+    progress: bool = True,
+    *,
+    workers: int = 1,
+    address: str | None = None,
+    results_path=None,
+    resume: bool = False,
+) -> dict:
     """Success rate, perception error and failure reasons per noise level (measured), the
     rollouts run as one campaign (serial, local Ray with `workers`, or the cluster at
     `address`); `results_path` keeps every rollout as JSON Lines for `resume`."""
     from calfarm_kin.campaign import run_campaign
 
-    jobs = depth_noise_jobs(levels_m=levels_m, placements=placements, samples=samples,
-                            robot=robot)
-    res = run_campaign(jobs, workers=workers, address=address, results_path=results_path,
-                       resume=resume, progress=progress, desc="depth noise")
+    jobs = depth_noise_jobs(levels_m=levels_m, placements=placements, samples=samples, robot=robot)
+    res = run_campaign(
+        jobs,
+        workers=workers,
+        address=address,
+        results_path=results_path,
+        resume=resume,
+        progress=progress,
+        desc="depth noise",
+    )
     out = summarise_depth_noise(res)
     out["failed_jobs"] = res.failed
     if progress:
@@ -51,13 +66,22 @@ def run_study(levels_m=LEVELS_M, placements: int = 8, samples: int = 20, robot=N
 
 def _row_text(row: dict) -> str:
     paper = row["paper"]
-    ptxt = "   n/a   " if paper is None else (f"{paper[0]*100:.0f}-{paper[1]*100:.0f} %"
-                                               if paper[0] != paper[1] else f"  {paper[0]*100:.0f} %  ")
+    ptxt = (
+        "   n/a   "
+        if paper is None
+        else (
+            f"{paper[0] * 100:.0f}-{paper[1] * 100:.0f} %"
+            if paper[0] != paper[1]
+            else f"  {paper[0] * 100:.0f} %  "
+        )
+    )
     err = row["median_pg_error_m"]
-    return (f"{row['sigma_m']*1e3:5.0f} mm  {row['successes']:4d}/{row['trials']:<4d} "
-            f"{row['rate']*100:5.1f} % [{row['ci95'][0]*100:4.1f}, {row['ci95'][1]*100:4.1f}]  "
-            f"paper {ptxt}  p_g error {err*1e3 if err is not None else float('nan'):5.1f} mm  "
-            f"recoveries/failures {row['failure_phases']}")
+    return (
+        f"{row['sigma_m'] * 1e3:5.0f} mm  {row['successes']:4d}/{row['trials']:<4d} "
+        f"{row['rate'] * 100:5.1f} % [{row['ci95'][0] * 100:4.1f}, {row['ci95'][1] * 100:4.1f}]  "
+        f"paper {ptxt}  p_g error {err * 1e3 if err is not None else float('nan'):5.1f} mm  "
+        f"recoveries/failures {row['failure_phases']}"
+    )
 
 
 def main(argv=None) -> int:
@@ -68,21 +92,32 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="out", help="folder for depth_noise.json and .png")
     ap.add_argument("--workers", type=int, default=1, help="1: serial; N: local Ray, N CPUs")
     ap.add_argument("--address", default=None, help="Ray cluster HOST:PORT (or auto)")
-    ap.add_argument("--resume", action="store_true",
-                    help="continue from --out/depth_noise_runs.jsonl, skipping finished rollouts")
+    ap.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue from --out/depth_noise_runs.jsonl, skipping finished rollouts",
+    )
     args = ap.parse_args(argv)
     levels = [float(v) / 1e3 for v in args.levels_mm.split(",")]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"depth-noise study: {args.placements} placements x {args.samples} samples per level")
     print("  noise   success           95 % CI        paper        median p_g error")
-    res = run_study(levels, args.placements, args.samples, workers=args.workers,
-                    address=args.address, results_path=out / "depth_noise_runs.jsonl",
-                    resume=args.resume)
+    res = run_study(
+        levels,
+        args.placements,
+        args.samples,
+        workers=args.workers,
+        address=args.address,
+        results_path=out / "depth_noise_runs.jsonl",
+        resume=args.resume,
+    )
     (out / "depth_noise.json").write_text(json.dumps(res, indent=2) + "\n")
     plot(res, out / "depth_noise.png")
-    print(f"wrote {out / 'depth_noise.json'} and {out / 'depth_noise.png'} "
-          f"({res['wall_time_s'] / 60:.1f} min)")
+    print(
+        f"wrote {out / 'depth_noise.json'} and {out / 'depth_noise.png'} "
+        f"({res['wall_time_s'] / 60:.1f} min)"
+    )
     return 0
 
 

@@ -61,11 +61,10 @@ from calfarm_kin.ik.results import DEFAULT_TOL_M  # noqa: E402
 from calfarm_kin.kinematics import arm_chain  # noqa: E402
 
 TOL_M = DEFAULT_TOL_M
-FK_EQ_M = 1e-9          # residual_m vs the FK distance of the returned q
-LIMIT_EPS = 1e-9        # the solvers clip values this close outside a limit
-BAND_M = 1e-6           # oracle distances within this of the tolerance are not judged
-RHO_M = math.hypot(param("yaw_to_pinch_reach_m"),
-                   param("pitch_to_yaw_m") + param("finger_drop_m"))
+FK_EQ_M = 1e-9  # residual_m vs the FK distance of the returned q
+LIMIT_EPS = 1e-9  # the solvers clip values this close outside a limit
+BAND_M = 1e-6  # oracle distances within this of the tolerance are not judged
+RHO_M = math.hypot(param("yaw_to_pinch_reach_m"), param("pitch_to_yaw_m") + param("finger_drop_m"))
 COMPLETE = {"dls-reach", "dls-reach-cap", "batch", "analytic", "bimanual-dls"}
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -127,8 +126,11 @@ def arm_start(lo, hi, kind, rng):
     span = hi - lo
     x = rng.uniform(lo - span, hi + span)
     j = rng.integers(0, 3)
-    x[j] = hi[j] + rng.uniform(1e-6, span[j]) if rng.random() < 0.5 else lo[j] - rng.uniform(
-        1e-6, span[j])
+    x[j] = (
+        hi[j] + rng.uniform(1e-6, span[j])
+        if rng.random() < 0.5
+        else lo[j] - rng.uniform(1e-6, span[j])
+    )
     return x
 
 
@@ -156,7 +158,7 @@ def random_target(chain, kind, rng, pool):
     d /= np.linalg.norm(d)
     if kind == "boundary":
         return g + d * 10 ** rng.uniform(-5, -2), None, x
-    return chain.base_translation + d * rng.uniform(0.4, 5.0), None, x     # far
+    return chain.base_translation + d * rng.uniform(0.4, 5.0), None, x  # far
 
 
 # --- the oracle ------------------------------------------------------------------------------
@@ -185,9 +187,16 @@ def capped_distance(chain, g, lo, hi):
     d = np.linalg.norm(chain.fk(arm) - g, axis=1)
     best = math.inf
     for i in np.argsort(d)[:6]:
-        res = least_squares(lambda x: chain.fk(x[None])[0] - g, arm[i],
-                            jac=lambda x: chain.fk_jacobian(x[None])[1][0],
-                            bounds=(lo, hi), method="trf", xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        res = least_squares(
+            lambda x: chain.fk(x[None])[0] - g,
+            arm[i],
+            jac=lambda x: chain.fk_jacobian(x[None])[1][0],
+            bounds=(lo, hi),
+            method="trf",
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+        )
         x = np.clip(res.x, lo, hi)
         best = min(best, float(np.linalg.norm(chain.fk(x[None])[0] - g)))
     return best
@@ -222,13 +231,16 @@ def check_single(robot, tally, key, res, g, side, q_in, cap, dist, complete, dat
     others = np.ones(m.nq, bool)
     others[idx] = False
     untouched = np.array_equal(q[others], q_in[others])
-    viol = bool(np.any(q[7:] < m.lowerPositionLimit[7:] - LIMIT_EPS)
-                or np.any(q[7:] > m.upperPositionLimit[7:] + LIMIT_EPS))
+    viol = bool(
+        np.any(q[7:] < m.lowerPositionLimit[7:] - LIMIT_EPS)
+        or np.any(q[7:] > m.upperPositionLimit[7:] + LIMIT_EPS)
+    )
     if cap is not None:
         viol |= bool(q[idx[0]] > cap + LIMIT_EPS)
     pin.framesForwardKinematics(m, data, q)
-    fk = float(np.linalg.norm(data.oMf[robot.frame_id(robot.pinch_frame_name(side))].translation
-                              - g))
+    fk = float(
+        np.linalg.norm(data.oMf[robot.frame_id(robot.pinch_frame_name(side))].translation - g)
+    )
     res_ok = abs(fk - res.residual_m) <= FK_EQ_M
     flag_ok = res.success == (res.residual_m <= res.tol_m)
     band = abs(dist - TOL_M) <= BAND_M
@@ -241,25 +253,49 @@ def check_single(robot, tally, key, res, g, side, q_in, cap, dist, complete, dat
         elif reachable and not res.success:
             wrong, missed = complete, not complete
     below_oracle = res.residual_m < dist - 1e-9
-    tally.add(key, success=res.success, limit_violation=viol, not_untouched=not untouched,
-              residual_neq_fk=not res_ok, wrong_success=wrong or not flag_ok, band=band,
-              reachable=reachable and not band, local_miss=missed, below_oracle=below_oracle)
-    for bad, kind in ((viol, "limit_violation"), (not untouched, "not_untouched"),
-                      (not res_ok, "residual_neq_fk"), (wrong or not flag_ok, "wrong_success"),
-                      (below_oracle, "below_oracle")):
+    tally.add(
+        key,
+        success=res.success,
+        limit_violation=viol,
+        not_untouched=not untouched,
+        residual_neq_fk=not res_ok,
+        wrong_success=wrong or not flag_ok,
+        band=band,
+        reachable=reachable and not band,
+        local_miss=missed,
+        below_oracle=below_oracle,
+    )
+    for bad, kind in (
+        (viol, "limit_violation"),
+        (not untouched, "not_untouched"),
+        (not res_ok, "residual_neq_fk"),
+        (wrong or not flag_ok, "wrong_success"),
+        (below_oracle, "below_oracle"),
+    ):
         if bad:
-            tally.fail(kind, dict(key=list(key), target=g.tolist(), residual=res.residual_m,
-                                  fk=fk, oracle=dist, success=bool(res.success)))
+            tally.fail(
+                kind,
+                dict(
+                    key=list(key),
+                    target=g.tolist(),
+                    residual=res.residual_m,
+                    fk=fk,
+                    oracle=dist,
+                    success=bool(res.success),
+                ),
+            )
 
 
 def call(tally, key, fn, *args, **kwargs):
     """fn(*args, **kwargs), or None with the exception counted (all unexpected here)."""
     try:
         return fn(*args, **kwargs)
-    except Exception as e:   # noqa: BLE001 - counting every exception is the point
+    except Exception as e:  # noqa: BLE001 - counting every exception is the point
         tally.add(key, unexpected_exception=True)
-        tally.fail("unexpected_exception", dict(key=list(key), error=repr(e),
-                                                where=traceback.format_exc(limit=-2)))
+        tally.fail(
+            "unexpected_exception",
+            dict(key=list(key), error=repr(e), where=traceback.format_exc(limit=-2)),
+        )
         return None
 
 
@@ -297,7 +333,7 @@ def bad_input_calls(robot, q, tally, rng):
                 tally.fail("no_error", dict(key=list(key)))
             except CalfarmError:
                 tally.add(key, documented_error=True)
-            except Exception as e:   # noqa: BLE001
+            except Exception as e:  # noqa: BLE001
                 tally.add(key, unexpected_exception=True)
                 tally.fail("unexpected_exception", dict(key=list(key), error=repr(e)))
 
@@ -332,17 +368,27 @@ def one_case(robot, q_scene, chain, pool, side, tally, rng, data, extra):
     try:
         dist = {None: oracle(robot, chain, g, side, q_scene, None, constructed is True)[0]}
         dist[cap] = oracle(robot, chain, g, side, q_scene, cap, False)[0]
-    except Exception as e:   # noqa: BLE001 - the oracle calls solve_analytic too
+    except Exception as e:  # noqa: BLE001 - the oracle calls solve_analytic too
         tally.add(("oracle", tkind, "-"), unexpected_exception=True)
-        tally.fail("unexpected_exception", dict(key=["oracle", tkind], error=repr(e),
-                                                target=g.tolist(), q=q_scene.tolist(),
-                                                side=side, where=traceback.format_exc(limit=-3)))
+        tally.fail(
+            "unexpected_exception",
+            dict(
+                key=["oracle", tkind],
+                error=repr(e),
+                target=g.tolist(),
+                q=q_scene.tolist(),
+                side=side,
+                where=traceback.format_exc(limit=-3),
+            ),
+        )
         return g, math.nan, tkind
     for skind in START_KINDS:
         q = q_scene.copy()
         q[idx] = arm_start(lo, hi, skind, rng)
-        runs = [("dls-track", None, dict(mode="track")),
-                ("dls-track-cap", cap, dict(mode="track", slider_cap=cap))]
+        runs = [
+            ("dls-track", None, dict(mode="track")),
+            ("dls-track-cap", cap, dict(mode="track", slider_cap=cap)),
+        ]
         if skind == START_KINDS[rng.integers(3)] or extra:
             runs += [("dls-reach", None, {}), ("dls-reach-cap", cap, dict(slider_cap=cap))]
         if extra:
@@ -356,28 +402,53 @@ def one_case(robot, q_scene, chain, pool, side, tally, rng, data, extra):
     key = ("analytic", tkind, "-")
     sols = call(tally, key, solve_analytic, robot, g, side, q_scene)
     if sols is not None:
-        exact = all(abs(np.linalg.norm(robot.pinch_point(s.q, side) - g) - s.residual_m) <= FK_EQ_M
-                    and s.residual_m <= TOL_M for s in sols)
-        viol = any(np.any(s.arm_q < lo - LIMIT_EPS) or np.any(s.arm_q > hi + LIMIT_EPS)
-                   for s in sols)
+        exact = all(
+            abs(np.linalg.norm(robot.pinch_point(s.q, side) - g) - s.residual_m) <= FK_EQ_M
+            and s.residual_m <= TOL_M
+            for s in sols
+        )
+        viol = any(
+            np.any(s.arm_q < lo - LIMIT_EPS) or np.any(s.arm_q > hi + LIMIT_EPS) for s in sols
+        )
         reach = dist[None] <= TOL_M
         # the closed form promises exact solutions: empty only for targets out of exact reach.
         # Counted apart: the pinch point of a configuration with two or three joints exactly on
         # their limits is a tangent (double) root, which the closed form used to lose (fixed:
         # ik/analytic._refine finishes with projected Newton).
         missed = constructed is True and not sols
-        corner = missed and tkind == "on_limit" and int(np.sum(
-            np.isclose(x_gen, lo, atol=1e-12) | np.isclose(x_gen, hi, atol=1e-12))) >= 2
+        corner = (
+            missed
+            and tkind == "on_limit"
+            and int(np.sum(np.isclose(x_gen, lo, atol=1e-12) | np.isclose(x_gen, hi, atol=1e-12)))
+            >= 2
+        )
         wrong = (bool(sols) and dist[None] > TOL_M + BAND_M) or (missed and not corner)
-        tally.add(key, success=bool(sols), limit_violation=viol, residual_neq_fk=not exact,
-                  wrong_success=wrong, reachable=reach, analytic_corner_miss=corner)
+        tally.add(
+            key,
+            success=bool(sols),
+            limit_violation=viol,
+            residual_neq_fk=not exact,
+            wrong_success=wrong,
+            reachable=reach,
+            analytic_corner_miss=corner,
+        )
         if corner:
-            tally.fail("analytic_corner_miss", dict(target=g.tolist(), from_arm_q=x_gen.tolist(),
-                                                    side=side, q=q_scene.tolist()))
+            tally.fail(
+                "analytic_corner_miss",
+                dict(target=g.tolist(), from_arm_q=x_gen.tolist(), side=side, q=q_scene.tolist()),
+            )
         if wrong or viol or not exact:
-            tally.fail("analytic", dict(target=g.tolist(), n=len(sols), oracle=dist[None],
-                                        kind=tkind, from_arm_q=x_gen.tolist(),
-                                        q=q_scene.tolist()))
+            tally.fail(
+                "analytic",
+                dict(
+                    target=g.tolist(),
+                    n=len(sols),
+                    oracle=dist[None],
+                    kind=tkind,
+                    from_arm_q=x_gen.tolist(),
+                    q=q_scene.tolist(),
+                ),
+            )
     return g, dist[None], tkind
 
 
@@ -390,11 +461,29 @@ def batch_call(robot, q_scene, side, rows, tally, data):
     for i, (g, dist, tkind) in enumerate(rows):
         if math.isnan(dist):
             continue
-        sub = ck.ik.IKResult(q=res.q[i], arm_q=res.arm_q[i], success=bool(res.success[i]),
-                             residual_m=float(res.residual_m[i]), iterations=0, side=side,
-                             method="batch", tol_m=res.tol_m)
-        check_single(robot, tally, ("batch-row", tkind, "scene"), sub, g, side, q_scene, None,
-                     dist, True, data)
+        sub = ck.ik.IKResult(
+            q=res.q[i],
+            arm_q=res.arm_q[i],
+            success=bool(res.success[i]),
+            residual_m=float(res.residual_m[i]),
+            iterations=0,
+            side=side,
+            method="batch",
+            tol_m=res.tol_m,
+        )
+        check_single(
+            robot,
+            tally,
+            ("batch-row", tkind, "scene"),
+            sub,
+            g,
+            side,
+            q_scene,
+            None,
+            dist,
+            True,
+            data,
+        )
 
 
 def bimanual_call(robot, q_scene, chains, pools, tally, rng, data, method):
@@ -406,9 +495,10 @@ def bimanual_call(robot, q_scene, chains, pools, tally, rng, data, method):
         g, constructed, _ = random_target(chains[side], kind, rng, pools[side])
         goals[side], kinds[side] = g, kind
         try:
-            dists[side] = oracle(robot, chains[side], g, side, q_scene, None,
-                                 constructed is True)[0]
-        except Exception as e:   # noqa: BLE001
+            dists[side] = oracle(robot, chains[side], g, side, q_scene, None, constructed is True)[
+                0
+            ]
+        except Exception as e:  # noqa: BLE001
             tally.add(("oracle", kind, "-"), unexpected_exception=True)
             tally.fail("unexpected_exception", dict(key=["oracle", kind], error=repr(e)))
             return
@@ -420,8 +510,10 @@ def bimanual_call(robot, q_scene, chains, pools, tally, rng, data, method):
     if res is None:
         return
     m = robot.model
-    viol = bool(np.any(res.q[7:] < m.lowerPositionLimit[7:] - LIMIT_EPS)
-                or np.any(res.q[7:] > m.upperPositionLimit[7:] + LIMIT_EPS))
+    viol = bool(
+        np.any(res.q[7:] < m.lowerPositionLimit[7:] - LIMIT_EPS)
+        or np.any(res.q[7:] > m.upperPositionLimit[7:] + LIMIT_EPS)
+    )
     each = True
     for side in sides:
         arm = res.arms[side]
@@ -434,12 +526,22 @@ def bimanual_call(robot, q_scene, chains, pools, tally, rng, data, method):
             if method == "dls" and dists[side] <= TOL_M and not arm.success:
                 each = False
     wrong = res.success != all(a.success for a in res.arms.values())
-    tally.add(key, success=res.success, limit_violation=viol, residual_neq_fk=not each,
-              wrong_success=wrong)
+    tally.add(
+        key,
+        success=res.success,
+        limit_violation=viol,
+        residual_neq_fk=not each,
+        wrong_success=wrong,
+    )
     if viol or not each or wrong:
-        tally.fail("bimanual", dict(targets={s: g.tolist() for s, g in goals.items()},
-                                    residuals={s: a.residual_m for s, a in res.arms.items()},
-                                    oracle=dists))
+        tally.fail(
+            "bimanual",
+            dict(
+                targets={s: g.tolist() for s, g in goals.items()},
+                residuals={s: a.residual_m for s, a in res.arms.items()},
+                oracle=dists,
+            ),
+        )
 
 
 def wholebody_calls(robot, n, tally, rng):
@@ -451,7 +553,7 @@ def wholebody_calls(robot, n, tally, rng):
     for k in range(n):
         q = robot.standing_configuration()
         if k % 2:
-            q[0:2] += rng.uniform(-1.0, 1.0, 2)   # planted on the floor: xy and yaw only
+            q[0:2] += rng.uniform(-1.0, 1.0, 2)  # planted on the floor: xy and yaw only
             yaw = rng.uniform(-math.pi, math.pi)
             q[3:7] = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.0, yaw)).coeffs()
         for side in SIDES:
@@ -472,31 +574,46 @@ def wholebody_calls(robot, n, tally, rng):
                 tally.add(key, no_error=True)
             except CalfarmError:
                 tally.add(key, documented_error=True)
-            except Exception as e:   # noqa: BLE001
+            except Exception as e:  # noqa: BLE001
                 tally.add(key, unexpected_exception=True)
                 tally.fail("unexpected_exception", dict(key=list(key), error=repr(e)))
             continue
         res = call(tally, key, solve_wholebody, robot, targets, q)
         if res is None:
             continue
-        viol = bool(np.any(res.q[7:] < m.lowerPositionLimit[7:] - LIMIT_EPS)
-                    or np.any(res.q[7:] > m.upperPositionLimit[7:] + LIMIT_EPS))
-        resid = {s: float(np.linalg.norm(robot.pinch_point(res.q, s) - targets[s]))
-                 for s in sides}
+        viol = bool(
+            np.any(res.q[7:] < m.lowerPositionLimit[7:] - LIMIT_EPS)
+            or np.any(res.q[7:] > m.upperPositionLimit[7:] + LIMIT_EPS)
+        )
+        resid = {s: float(np.linalg.norm(robot.pinch_point(res.q, s) - targets[s])) for s in sides}
         res_ok = all(abs(resid[s] - res.target_residuals_m[s]) <= FK_EQ_M for s in sides)
         drift_claim = res.max_foot_drift_m
         com = pin.centerOfMass(m, m.createData(), res.q)
         margin = com_margin_m(support_polygon(robot, res.q), com[:2])
-        claims = (all(resid[s] <= cfg.target_tolerance_m for s in sides)
-                  and drift_claim <= cfg.foot_drift_tolerance_m
-                  and margin >= res.required_com_margin_m - 1e-9)
+        claims = (
+            all(resid[s] <= cfg.target_tolerance_m for s in sides)
+            and drift_claim <= cfg.foot_drift_tolerance_m
+            and margin >= res.required_com_margin_m - 1e-9
+        )
         wrong = bool(res.success and not claims) or (not res.success and not res.failed)
-        tally.add(key, success=res.success, limit_violation=viol, residual_neq_fk=not res_ok,
-                  wrong_success=wrong)
+        tally.add(
+            key,
+            success=res.success,
+            limit_violation=viol,
+            residual_neq_fk=not res_ok,
+            wrong_success=wrong,
+        )
         if viol or not res_ok or wrong:
-            tally.fail("wholebody", dict(targets={s: t.tolist() for s, t in targets.items()},
-                                         success=res.success, failed=res.failed,
-                                         margin=margin, drift=drift_claim))
+            tally.fail(
+                "wholebody",
+                dict(
+                    targets={s: t.tolist() for s, t in targets.items()},
+                    success=res.success,
+                    failed=res.failed,
+                    margin=margin,
+                    drift=drift_claim,
+                ),
+            )
 
 
 def run(cases: int, wholebody: int, seed: int, scene_every: int = 20, quiet: bool = False):
@@ -518,8 +635,11 @@ def run(cases: int, wholebody: int, seed: int, scene_every: int = 20, quiet: boo
         rows = {side: [] for side in SIDES}
         for c in range(scene_every):
             side = SIDES[c % 2]
-            rows[side].append(one_case(r, q_scene, chains[side], pools[side], side, tally, rng,
-                                       data, extra=(c == 0)))
+            rows[side].append(
+                one_case(
+                    r, q_scene, chains[side], pools[side], side, tally, rng, data, extra=(c == 0)
+                )
+            )
         for side in SIDES:
             batch_call(r, q_scene, side, rows[side], tally, data)
         bimanual_call(r, q_scene, chains, pools, tally, rng, data, "dls")
@@ -527,14 +647,24 @@ def run(cases: int, wholebody: int, seed: int, scene_every: int = 20, quiet: boo
             bimanual_call(r, q_scene, chains, pools, tally, rng, data, "qp")
         if not quiet and s % max(1, scenes // 20) == 0:
             tot = tally.totals()
-            print(f"  scene {s}/{scenes}: {tot['calls']} calls, "
-                  f"{time.perf_counter() - t0:.0f} s", flush=True)
+            print(
+                f"  scene {s}/{scenes}: {tot['calls']} calls, {time.perf_counter() - t0:.0f} s",
+                flush=True,
+            )
     wholebody_calls(robot, wholebody, tally, rng)
     return tally, time.perf_counter() - t0
 
 
-FAILURE_KEYS = ("unexpected_exception", "limit_violation", "not_untouched", "residual_neq_fk",
-                "wrong_success", "below_oracle", "no_error", "analytic_corner_miss")
+FAILURE_KEYS = (
+    "unexpected_exception",
+    "limit_violation",
+    "not_untouched",
+    "residual_neq_fk",
+    "wrong_success",
+    "below_oracle",
+    "no_error",
+    "analytic_corner_miss",
+)
 
 
 def summary(tally: Tally, seconds: float, args) -> dict:
@@ -549,10 +679,15 @@ def summary(tally: Tally, seconds: float, args) -> dict:
     tot = tally.totals()
     return dict(
         command=" ".join(["python analysis/fuzz_ik.py"] + sys.argv[1:]),
-        seed=args.seed, cases=args.cases, seconds=round(seconds, 1),
-        tolerance_m=TOL_M, band_m=BAND_M,
-        totals={k: int(tot[k]) for k in ("calls", "documented_error", "band", "local_miss")
-                + FAILURE_KEYS},
+        seed=args.seed,
+        cases=args.cases,
+        seconds=round(seconds, 1),
+        tolerance_m=TOL_M,
+        band_m=BAND_M,
+        totals={
+            k: int(tot[k])
+            for k in ("calls", "documented_error", "band", "local_miss") + FAILURE_KEYS
+        },
         per_solver={k: dict(v) for k, v in sorted(per_solver.items())},
         per_target_class={k: dict(v) for k, v in sorted(per_target.items())},
         per_start_class={k: dict(v) for k, v in sorted(per_start.items())},
@@ -564,25 +699,34 @@ def summary(tally: Tally, seconds: float, args) -> dict:
 def markdown(s: dict) -> str:
     cols = ("calls", "success", "reachable", "local_miss", "band", "documented_error")
     fails = FAILURE_KEYS
-    lines = [f"# IK fuzz campaign\n\n`{s['command']}` (seed {s['seed']}, {s['seconds']} s; "
-             f"tolerance {s['tolerance_m']} m, band +-{s['band_m']} m)\n",
-             "| totals | " + " | ".join(s["totals"]) + " |",
-             "|---|" + "---|" * len(s["totals"]),
-             "| | " + " | ".join(str(v) for v in s["totals"].values()) + " |", ""]
-    for title, table in (("solver", s["per_solver"]), ("target class", s["per_target_class"]),
-                         ("start class", s["per_start_class"])):
-        lines += [f"| {title} | " + " | ".join(cols + fails) + " |",
-                  "|---|" + "---|" * (len(cols) + len(fails))]
+    lines = [
+        f"# IK fuzz campaign\n\n`{s['command']}` (seed {s['seed']}, {s['seconds']} s; "
+        f"tolerance {s['tolerance_m']} m, band +-{s['band_m']} m)\n",
+        "| totals | " + " | ".join(s["totals"]) + " |",
+        "|---|" + "---|" * len(s["totals"]),
+        "| | " + " | ".join(str(v) for v in s["totals"].values()) + " |",
+        "",
+    ]
+    for title, table in (
+        ("solver", s["per_solver"]),
+        ("target class", s["per_target_class"]),
+        ("start class", s["per_start_class"]),
+    ):
+        lines += [
+            f"| {title} | " + " | ".join(cols + fails) + " |",
+            "|---|" + "---|" * (len(cols) + len(fails)),
+        ]
         for name, c in table.items():
-            lines.append(f"| {name} | " + " | ".join(str(c.get(k, 0)) for k in cols + fails)
-                         + " |")
+            lines.append(f"| {name} | " + " | ".join(str(c.get(k, 0)) for k in cols + fails) + " |")
         lines.append("")
-    lines.append("`local_miss`: a reachable target missed by a local solver (track mode, QP), "
-                 "documented behaviour. `band`: oracle distance within the band of the "
-                 "tolerance, not judged. `analytic_corner_miss`: the closed form returned no "
-                 "solution for the pinch point of a configuration with two or three joints exactly "
-                 "on their limits (a lost double root; fixed, kept as a check). "
-                 "Every failure column must be 0.")
+    lines.append(
+        "`local_miss`: a reachable target missed by a local solver (track mode, QP), "
+        "documented behaviour. `band`: oracle distance within the band of the "
+        "tolerance, not judged. `analytic_corner_miss`: the closed form returned no "
+        "solution for the pinch point of a configuration with two or three joints exactly "
+        "on their limits (a lost double root; fixed, kept as a check). "
+        "Every failure column must be 0."
+    )
     return "\n".join(lines) + "\n"
 
 

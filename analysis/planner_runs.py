@@ -21,9 +21,11 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-INSTRUCTIONS = {"lift": "lift the box with both arms",
-                "handover": "hand the object from the left gripper to the right",
-                "grasp": "pick up the object from the ground"}
+INSTRUCTIONS = {
+    "lift": "lift the box with both arms",
+    "handover": "hand the object from the left gripper to the right",
+    "grasp": "pick up the object from the ground",
+}
 
 
 def _rule_runs(robot, seeds: int, figure_dir: Path) -> dict:
@@ -37,15 +39,26 @@ def _rule_runs(robot, seeds: int, figure_dir: Path) -> dict:
             r = run_instruction(robot, instruction, planner="rule", seed=seed)
             if seed == 0:
                 draw_trace(r, figure_dir / f"planner_trace_{task}.png")
-            runs.append({"seed": seed, "success": r.success, "skills_run": r.skills_run,
-                         "queries": r.queries, "motion_time_s": r.motion_time_s,
-                         "skill_times_s": r.skill_times_s, "fell": r.fell,
-                         "wall_time_s": time.perf_counter() - t0})
+            runs.append(
+                {
+                    "seed": seed,
+                    "success": r.success,
+                    "skills_run": r.skills_run,
+                    "queries": r.queries,
+                    "motion_time_s": r.motion_time_s,
+                    "skill_times_s": r.skill_times_s,
+                    "fell": r.fell,
+                    "wall_time_s": time.perf_counter() - t0,
+                }
+            )
         ok = [x for x in runs if x["success"]]
-        rows[task] = {"instruction": instruction, "runs": runs,
-                      "success_rate": len(ok) / len(runs),
-                      "mean_motion_time_s": sum(x["motion_time_s"] for x in runs) / len(runs),
-                      "mean_wall_time_s": sum(x["wall_time_s"] for x in runs) / len(runs)}
+        rows[task] = {
+            "instruction": instruction,
+            "runs": runs,
+            "success_rate": len(ok) / len(runs),
+            "mean_motion_time_s": sum(x["motion_time_s"] for x in runs) / len(runs),
+            "mean_wall_time_s": sum(x["wall_time_s"] for x in runs) / len(runs),
+        }
     return rows
 
 
@@ -59,13 +72,23 @@ def _drop_runs(robot, seeds: int) -> dict:
         runs = []
         for seed in range(seeds):
             r = run_instruction(robot, instruction, planner="rule", seed=seed, disturb="drop")
-            runs.append({"seed": seed, "success": r.success, "skills_run": r.skills_run,
-                         "dropped": r.details["disturbance"] is not None,
-                         "motion_time_s": r.motion_time_s, "stop_reason": r.stop_reason})
+            runs.append(
+                {
+                    "seed": seed,
+                    "success": r.success,
+                    "skills_run": r.skills_run,
+                    "dropped": r.details["disturbance"] is not None,
+                    "motion_time_s": r.motion_time_s,
+                    "stop_reason": r.stop_reason,
+                }
+            )
         dropped = [x for x in runs if x["dropped"]]
-        rows[task] = {"runs": runs, "dropped": len(dropped),
-                      "recovered": sum(x["success"] for x in dropped),
-                      "aborted": sum(x["stop_reason"].startswith("abort") for x in dropped)}
+        rows[task] = {
+            "runs": runs,
+            "dropped": len(dropped),
+            "recovered": sum(x["success"] for x in dropped),
+            "aborted": sum(x["stop_reason"].startswith("abort") for x in dropped),
+        }
     return rows
 
 
@@ -79,57 +102,103 @@ def _slow_query_run(robot, query_s: float) -> dict:
     def responder(request):
         body = request["json"]
         if body["response_format"]["json_schema"]["name"] == "world_state_schema":
-            flags = [{"name": "box_detected", "description": "both handles seen"},
-                     {"name": "box_held", "description": "both grippers on the handles"},
-                     {"name": "box_lifted", "description": "the box is up"}]
+            flags = [
+                {"name": "box_detected", "description": "both handles seen"},
+                {"name": "box_held", "description": "both grippers on the handles"},
+                {"name": "box_lifted", "description": "the box is up"},
+            ]
             return ScriptedReply(json.dumps({"flags": flags}))
         text = body["messages"][-1]["content"][0]["text"]
         lines = text.split("World-state flags now:\n")[1].split("\n\n")[0].splitlines()
         flags = {ln[2:].split(" = ")[0]: ln.split(" = ")[1].startswith("true") for ln in lines}
         skill = next(order)
-        return ScriptedReply(json.dumps({"flags": flags, "reasoning": f"scripted: {skill}",
-                                         "skill": skill}), delay_s=query_s)
+        return ScriptedReply(
+            json.dumps({"flags": flags, "reasoning": f"scripted: {skill}", "skill": skill}),
+            delay_s=query_s,
+        )
 
     with ScriptedChatServer(responder=responder) as srv:
-        r = run_instruction(robot, INSTRUCTIONS["lift"], planner="chat", seed=0,
-                            planner_options={"base_url": srv.base_url, "model": "scripted-slow",
-                                             "timeout_s": query_s + 30.0, "max_attempts": 1})
-    return {"instruction": r.instruction, "success": r.success, "query_s": query_s,
-            "queries": [{"skill": s["skill"], "latency_s": s["latency_s"],
-                         "stance_sim_s": s["query_sim_s"],
-                         "base_drift_m": s["query_base_drift_m"],
-                         "flags_before": s["flags_before"]} for s in r.trace],
-            "max_query_base_drift_m": r.max_query_base_drift_m, "fell": r.fell,
-            "all_feet_in_contact": r.all_feet_in_contact}
+        r = run_instruction(
+            robot,
+            INSTRUCTIONS["lift"],
+            planner="chat",
+            seed=0,
+            planner_options={
+                "base_url": srv.base_url,
+                "model": "scripted-slow",
+                "timeout_s": query_s + 30.0,
+                "max_attempts": 1,
+            },
+        )
+    return {
+        "instruction": r.instruction,
+        "success": r.success,
+        "query_s": query_s,
+        "queries": [
+            {
+                "skill": s["skill"],
+                "latency_s": s["latency_s"],
+                "stance_sim_s": s["query_sim_s"],
+                "base_drift_m": s["query_base_drift_m"],
+                "flags_before": s["flags_before"],
+            }
+            for s in r.trace
+        ],
+        "max_query_base_drift_m": r.max_query_base_drift_m,
+        "fell": r.fell,
+        "all_feet_in_contact": r.all_feet_in_contact,
+    }
 
 
 def _markdown(res: dict) -> str:
-    lines = ["# Skill planner on today's tasks (`analysis/planner_runs.py`)", "",
-             "## Rule planner, end to end in MuJoCo", "",
-             "| task | success | mean motion time [s] | mean wall time [s] | skills (seed 0) |",
-             "|---|---|---|---|---|"]
+    lines = [
+        "# Skill planner on today's tasks (`analysis/planner_runs.py`)",
+        "",
+        "## Rule planner, end to end in MuJoCo",
+        "",
+        "| task | success | mean motion time [s] | mean wall time [s] | skills (seed 0) |",
+        "|---|---|---|---|---|",
+    ]
     for task, row in res["rule"].items():
         n = len(row["runs"])
-        lines.append(f"| {task} | {round(row['success_rate'] * n)}/{n} | "
-                     f"{row['mean_motion_time_s']:.2f} | {row['mean_wall_time_s']:.2f} | "
-                     f"{', '.join(row['runs'][0]['skills_run'])} |")
-    lines += ["", "## The object dropped after the first skill that held it up (rule planner)",
-              "", "| task | dropped | recovered (grasped again, finished) | aborted |",
-              "|---|---|---|---|"]
+        lines.append(
+            f"| {task} | {round(row['success_rate'] * n)}/{n} | "
+            f"{row['mean_motion_time_s']:.2f} | {row['mean_wall_time_s']:.2f} | "
+            f"{', '.join(row['runs'][0]['skills_run'])} |"
+        )
+    lines += [
+        "",
+        "## The object dropped after the first skill that held it up (rule planner)",
+        "",
+        "| task | dropped | recovered (grasped again, finished) | aborted |",
+        "|---|---|---|---|",
+    ]
     for task, row in res["drops"].items():
-        lines.append(f"| {task} | {row['dropped']}/{len(row['runs'])} | {row['recovered']} | "
-                     f"{row['aborted']} |")
+        lines.append(
+            f"| {task} | {row['dropped']}/{len(row['runs'])} | {row['recovered']} | "
+            f"{row['aborted']} |"
+        )
     s = res["slow_queries"]
-    lines += ["", f"## Stance through {s['query_s']:g} s chat queries (lift task, scripted "
-              "endpoint on 127.0.0.1)", "",
-              "| query | state | latency [s] | stance ticked [s sim] | base drift [mm] |",
-              "|---|---|---|---|---|"]
+    lines += [
+        "",
+        f"## Stance through {s['query_s']:g} s chat queries (lift task, scripted "
+        "endpoint on 127.0.0.1)",
+        "",
+        "| query | state | latency [s] | stance ticked [s sim] | base drift [mm] |",
+        "|---|---|---|---|---|",
+    ]
     for i, q in enumerate(s["queries"]):
         state = ", ".join(k for k, v in q["flags_before"].items() if v) or "-"
-        lines.append(f"| {i + 1} -> {q['skill']} | {state} | {q['latency_s']:.2f} | "
-                     f"{q['stance_sim_s']:.2f} | {q['base_drift_m'] * 1e3:.2f} |")
-    lines += ["", f"Max base drift through a query: {s['max_query_base_drift_m'] * 1e3:.2f} mm "
-              f"(goal <= 5 mm); run success: {s['success']}; fell: {s['fell']}.", ""]
+        lines.append(
+            f"| {i + 1} -> {q['skill']} | {state} | {q['latency_s']:.2f} | "
+            f"{q['stance_sim_s']:.2f} | {q['base_drift_m'] * 1e3:.2f} |"
+        )
+    lines += [
+        "",
+        f"Max base drift through a query: {s['max_query_base_drift_m'] * 1e3:.2f} mm "
+        f"(goal <= 5 mm); run success: {s['success']}; fell: {s['fell']}.",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -144,8 +213,11 @@ def main(argv=None) -> int:
     robot = ck.load_robot(visual=False)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    res = {"rule": _rule_runs(robot, args.seeds, out), "drops": _drop_runs(robot, args.seeds),
-           "slow_queries": _slow_query_run(robot, args.query_s)}
+    res = {
+        "rule": _rule_runs(robot, args.seeds, out),
+        "drops": _drop_runs(robot, args.seeds),
+        "slow_queries": _slow_query_run(robot, args.query_s),
+    }
     (out / "planner_runs.json").write_text(json.dumps(res, indent=2) + "\n")
     md = _markdown(res)
     (out / "planner_runs.md").write_text(md)

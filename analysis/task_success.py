@@ -34,25 +34,38 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default="out")
     ap.add_argument("--workers", type=int, default=1, help="1: serial; N: local Ray, N CPUs")
     ap.add_argument("--address", default=None, help="Ray cluster HOST:PORT (or auto)")
-    ap.add_argument("--resume", action="store_true",
-                    help="continue from --out/task_success_runs.jsonl, skipping finished runs")
+    ap.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue from --out/task_success_runs.jsonl, skipping finished runs",
+    )
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = task_success_jobs(tasks=args.tasks.split(","), trials=args.trials)
-    res = run_campaign(jobs, workers=args.workers, address=args.address,
-                       results_path=out / "task_success_runs.jsonl", resume=args.resume,
-                       desc="task success")
+    res = run_campaign(
+        jobs,
+        workers=args.workers,
+        address=args.address,
+        results_path=out / "task_success_runs.jsonl",
+        resume=args.resume,
+        desc="task success",
+    )
     rows = summarise_task_success(res)
     for row in rows:
         lo, hi = row["ci95"]
-        print(f"{row['task']:9s} {row['successes']:3d}/{row['trials']:<3d} "
-              f"{row['rate']*100:5.1f} % [{lo*100:4.1f}, {hi*100:4.1f}]  feet planted: "
-              f"{row['all_feet_in_contact']}  base drift <= {row['max_base_drift_m']*1e3:.1f} mm  "
-              f"p_g error {row['median_pg_error_m']*1e3:.1f} mm  "
-              f"recoveries {row['recoveries']} {row['failure_phases']}", flush=True)
-    print(f"{res.jobs} rollouts, {res.failed} raised, {res.wall_time_s:.0f} s on "
-          f"{res.workers} worker(s)")
+        print(
+            f"{row['task']:9s} {row['successes']:3d}/{row['trials']:<3d} "
+            f"{row['rate'] * 100:5.1f} % [{lo * 100:4.1f}, {hi * 100:4.1f}]  feet planted: "
+            f"{row['all_feet_in_contact']}  base drift <= {row['max_base_drift_m'] * 1e3:.1f} mm  "
+            f"p_g error {row['median_pg_error_m'] * 1e3:.1f} mm  "
+            f"recoveries {row['recoveries']} {row['failure_phases']}",
+            flush=True,
+        )
+    print(
+        f"{res.jobs} rollouts, {res.failed} raised, {res.wall_time_s:.0f} s on "
+        f"{res.workers} worker(s)"
+    )
     (out / "task_success.json").write_text(json.dumps(rows, indent=2) + "\n")
     return 0
 

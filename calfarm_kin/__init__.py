@@ -1,4 +1,4 @@
-"""calfarm-kin: kinematics, IK, whole-body control and simulation of a Go2 with calf-integrated arms.
+"""calfarm-kin: kinematics, IK, whole-body control and simulation of a Go2 with calf arms.
 
 The subpackages are the architecture, each depending only on those before it:
 `model` (URDF, robot, collisions, statics) <- `kinematics` (arm chain, workspace) <- `ik` <-
@@ -20,16 +20,30 @@ from calfarm_kin.errors import CalfarmError, SimulationError
 from calfarm_kin.model import Robot, load_robot
 
 __all__ = [
-    "PARAMETERS", "SIDES", "Robot", "load_robot", "param", "parameter_table", "CalfarmError",
-    "SimulationError", "__version__",
-    "model", "kinematics", "ik", "wholebody", "sim", "perception", "skills", "viz",
+    "PARAMETERS",
+    "SIDES",
+    "Robot",
+    "load_robot",
+    "param",
+    "parameter_table",
+    "CalfarmError",
+    "SimulationError",
+    "__version__",
+    "model",
+    "kinematics",
+    "ik",
+    "wholebody",
+    "sim",
+    "perception",
+    "skills",
+    "viz",
 ]
 
 _SUBPACKAGES = ("model", "kinematics", "ik", "wholebody", "sim", "perception", "skills", "viz")
 
 
 def __getattr__(name: str):
-    """Subpackages (`ck.ik`, `ck.sim`, ...) load on first use, so `import calfarm_kin` stays light."""
+    """Subpackages (`ck.ik`, `ck.sim`, ...) load on first use: `import calfarm_kin` stays light."""
     import importlib
 
     if name in _SUBPACKAGES:

@@ -1,3 +1,3 @@
-"""The package version, read by pyproject.toml (setuptools dynamic version) and `calfarm --version`."""
+"""The package version: pyproject.toml reads it (dynamic version), so does `calfarm --version`."""
 
 __version__ = "0.2.0"

@@ -13,7 +13,7 @@ __all__ = ["Result", "to_jsonable"]
 
 
 def to_jsonable(value):
-    """`value` as plain JSON types: arrays to lists, numpy scalars to Python, NaN and inf to None."""
+    """`value` in plain JSON types: arrays to lists, numpy scalars to Python, NaN and inf None."""
     if isinstance(value, Result):
         return value.to_dict()
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
@@ -47,5 +47,8 @@ class Result:
     _dict_exclude: tuple[str, ...] = ()
 
     def to_dict(self) -> dict:
-        return {f.name: to_jsonable(getattr(self, f.name)) for f in dataclasses.fields(self)
-                if f.name not in self._dict_exclude and not f.name.startswith("_")}
+        return {
+            f.name: to_jsonable(getattr(self, f.name))
+            for f in dataclasses.fields(self)
+            if f.name not in self._dict_exclude and not f.name.startswith("_")
+        }

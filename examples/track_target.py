@@ -3,7 +3,8 @@
     python examples/track_target.py                      # target orbits for 20 s, arm follows
     python examples/track_target.py --seconds 0          # orbit until Ctrl-C
     python examples/track_target.py --type               # type "x y z" [m] lines; empty line ends
-    python examples/track_target.py --save out/track.json  # then: calfarm view --replay out/track.json
+    python examples/track_target.py --save out/track.json
+    calfarm view --replay out/track.json       # then replay it
 
 Open the printed URL in a browser. Each tick moves the target, runs track-mode IK from the
 previous configuration (so the arm moves continuously), and redraws. At the end it prints the
@@ -37,7 +38,9 @@ def orbit(viewer: Viewer, side: str, seconds: float, rate_hz: float, radius_m: f
     while seconds <= 0 or tick * period < seconds:
         t = tick * period
         phase = 2 * np.pi * 0.25 * t  # one lap every 4 s
-        target = centre + radius_m * np.array([np.cos(phase), np.sin(phase), 0.5 * np.sin(2 * phase)])
+        target = centre + radius_m * np.array(
+            [np.cos(phase), np.sin(phase), 0.5 * np.sin(2 * phase)]
+        )
         c0 = time.perf_counter()
         q = track_step(robot, target, side, q)
         viewer.move_target("goal", target)
@@ -52,10 +55,15 @@ def orbit(viewer: Viewer, side: str, seconds: float, rate_hz: float, radius_m: f
             time.sleep(sleep)
     wall = time.perf_counter() - t0
     err = 1e3 * np.array(errors)
-    print(f"{tick} ticks in {wall:.2f} s: {tick / wall:.1f} Hz kept of {rate_hz:g} Hz asked; "
-          f"IK + redraw {1e3 * np.median(compute_s):.1f} ms median per tick")
-    print(f"tracking error: median {np.median(err):.2f} mm, max {err.max():.2f} mm "
-          f"(max after the first second {err[int(rate_hz):].max() if tick > rate_hz else float('nan'):.2f} mm)")
+    print(
+        f"{tick} ticks in {wall:.2f} s: {tick / wall:.1f} Hz kept of {rate_hz:g} Hz asked; "
+        f"IK + redraw {1e3 * np.median(compute_s):.1f} ms median per tick"
+    )
+    settled = err[int(rate_hz) :].max() if tick > rate_hz else float("nan")
+    print(
+        f"tracking error: median {np.median(err):.2f} mm, max {err.max():.2f} mm "
+        f"(max after the first second {settled:.2f} mm)"
+    )
     return np.array(times), np.array(qs)
 
 

@@ -49,9 +49,14 @@ def python_blocks(page: Path) -> list[dict]:
                     key, _, value = item.partition("=")
                     assert key in ("name", "after") and value, f"{page.name}:{start}: {item!r}"
                     opts[key] = value
-            blocks.append({"line": start + 1, "code": "\n".join(lines[start + 1:j]),
-                           "name": opts.get("name"),
-                           "after": [a for a in opts.get("after", "").split(",") if a]})
+            blocks.append(
+                {
+                    "line": start + 1,
+                    "code": "\n".join(lines[start + 1 : j]),
+                    "name": opts.get("name"),
+                    "after": [a for a in opts.get("after", "").split(",") if a],
+                }
+            )
         i = j + 1
     return blocks
 
@@ -80,28 +85,38 @@ def test_the_pages_have_python_blocks_and_valid_markers():
     assert (ROOT / "README.md") in {p for p, _ in CASES}
     for page in PAGES:
         text = page.read_text()
-        assert text.count("<!-- doc:") == sum(1 for ln in text.splitlines()
-                                              if _MARK.match(ln)), page.name
+        assert text.count("<!-- doc:") == sum(1 for ln in text.splitlines() if _MARK.match(ln)), (
+            page.name
+        )
         for b in python_blocks(page):
-            program(page, b)             # every `after` names a block of the same page
+            program(page, b)  # every `after` names a block of the same page
 
 
-@pytest.mark.parametrize("page, block", CASES,
-                         ids=[f"{p.relative_to(ROOT)}:{b['line']}" for p, b in CASES])
+@pytest.mark.parametrize(
+    "page, block", CASES, ids=[f"{p.relative_to(ROOT)}:{b['line']}" for p, b in CASES]
+)
 def test_block_runs(page, block, tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env.update(PYTHONPATH=str(ROOT), MUJOCO_GL="egl")
-    res = subprocess.run([sys.executable, "-c", program(page, block)], cwd=tmp_path, env=env,
-                         stdin=subprocess.DEVNULL, capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, (f"{page.relative_to(ROOT)} line {block['line']}:\n"
-                                 f"{res.stderr[-3000:]}")
+    res = subprocess.run(
+        [sys.executable, "-c", program(page, block)],
+        cwd=tmp_path,
+        env=env,
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert res.returncode == 0, (
+        f"{page.relative_to(ROOT)} line {block['line']}:\n{res.stderr[-3000:]}"
+    )
 
 
 def calfarm_lines(page: Path) -> list[str]:
     """The `calfarm ...` command lines of the page's sh blocks, comments removed, without the
     ones that show placeholders ([--opt], a|b, X Y Z)."""
     out, inside = [], False
-    text = page.read_text().replace("\\\n", " ")          # join continued lines
+    text = page.read_text().replace("\\\n", " ")  # join continued lines
     for line in text.splitlines():
         if line.startswith("```"):
             inside = line.strip() == "```sh"
@@ -126,9 +141,10 @@ def test_every_calfarm_command_shown_parses():
             args = build_parser().parse_args(shlex.split(cmd)[1:])
         except SystemExit as exc:
             raise AssertionError(f"{page.name}: `{cmd}` does not parse") from exc
-        if args.command == "simulate":          # and takes only options its scenario takes
-            reject_inapplicable(args, args.scenario, simulate._SPECIFIC,
-                                simulate.SCENARIOS[args.scenario])
+        if args.command == "simulate":  # and takes only options its scenario takes
+            reject_inapplicable(
+                args, args.scenario, simulate._SPECIFIC, simulate.SCENARIOS[args.scenario]
+            )
 
 
 def test_relative_links_resolve():

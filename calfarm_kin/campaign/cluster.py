@@ -35,7 +35,7 @@ from calfarm_kin.errors import CalfarmError
 
 __all__ = ["LocalRayCluster", "ray_executable", "free_port", "loopback_alias"]
 
-_OBJECT_STORE_BYTES = 256 * 2**20   # per node; campaign records are small
+_OBJECT_STORE_BYTES = 256 * 2**20  # per node; campaign records are small
 _LOOPBACK_NAMES = {"localhost", "127.0.0.1", "::1", "localhost.localdomain"}
 
 
@@ -55,9 +55,11 @@ def loopback_alias() -> str:
                     return name
             except OSError:
                 continue
-    raise CalfarmError("a Ray worker node on 127.0.0.1 needs a host name other than localhost "
-                       "that resolves to 127.0.0.1 (Ray rewrites 127.0.0.1 and localhost to the "
-                       "outward IP); add one to /etc/hosts, e.g. '127.0.0.1 calfarm-loopback'")
+    raise CalfarmError(
+        "a Ray worker node on 127.0.0.1 needs a host name other than localhost "
+        "that resolves to 127.0.0.1 (Ray rewrites 127.0.0.1 and localhost to the "
+        "outward IP); add one to /etc/hosts, e.g. '127.0.0.1 calfarm-loopback'"
+    )
 
 
 def ray_executable() -> str:
@@ -81,7 +83,7 @@ def free_port() -> int:
 class _Node:
     proc: subprocess.Popen
     log: Path
-    procs: dict = field(default_factory=dict)   # pid -> psutil.Process seen so far
+    procs: dict = field(default_factory=dict)  # pid -> psutil.Process seen so far
 
 
 @dataclass
@@ -95,8 +97,9 @@ class LocalRayCluster:
 
     def __post_init__(self) -> None:
         self._own_root = self.root is None
-        self.root = Path(tempfile.mkdtemp(prefix="calfarm-ray-")) if self.root is None \
-            else Path(self.root)
+        self.root = (
+            Path(tempfile.mkdtemp(prefix="calfarm-ray-")) if self.root is None else Path(self.root)
+        )
         self.root.mkdir(parents=True, exist_ok=True)
         self.token_path = self.root / "auth_token"
         if not self.token_path.is_file():
@@ -110,16 +113,22 @@ class LocalRayCluster:
 
     def env(self) -> dict[str, str]:
         """Environment for a driver (or `calfarm ... --address`) connecting to this cluster."""
-        env = dict(os.environ, RAY_AUTH_TOKEN_PATH=str(self.token_path),
-                   RAY_USAGE_STATS_ENABLED="0")
+        env = dict(
+            os.environ, RAY_AUTH_TOKEN_PATH=str(self.token_path), RAY_USAGE_STATS_ENABLED="0"
+        )
         env.pop("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", None)
         return env
 
     def _start(self, args: list[str], env: dict, name: str) -> _Node:
         log = self.root / f"{name}.log"
         with open(log, "w") as fh:
-            proc = subprocess.Popen([ray_executable(), "start", "--block", *args], env=env,
-                                    stdout=fh, stderr=subprocess.STDOUT, start_new_session=True)
+            proc = subprocess.Popen(
+                [ray_executable(), "start", "--block", *args],
+                env=env,
+                stdout=fh,
+                stderr=subprocess.STDOUT,
+                start_new_session=True,
+            )
         node = _Node(proc, log)
         self.nodes.append(node)
         return node
@@ -127,11 +136,26 @@ class LocalRayCluster:
     def start(self, timeout_s: float = 60.0) -> LocalRayCluster:
         """Start the head and wait until its GCS port accepts connections."""
         env = dict(self.env(), RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0")
-        self._start(["--head", "--node-ip-address", "127.0.0.1", "--port", str(self.port),
-                     "--num-cpus", str(self.head_cpus), "--include-dashboard", "false",
-                     "--object-store-memory", str(_OBJECT_STORE_BYTES),
-                     "--temp-dir", str(self.root / "ray"), "--disable-usage-stats"],
-                    env, "head")
+        self._start(
+            [
+                "--head",
+                "--node-ip-address",
+                "127.0.0.1",
+                "--port",
+                str(self.port),
+                "--num-cpus",
+                str(self.head_cpus),
+                "--include-dashboard",
+                "false",
+                "--object-store-memory",
+                str(_OBJECT_STORE_BYTES),
+                "--temp-dir",
+                str(self.root / "ray"),
+                "--disable-usage-stats",
+            ],
+            env,
+            "head",
+        )
         deadline = time.monotonic() + timeout_s
         while time.monotonic() < deadline:
             if self.nodes[0].proc.poll() is not None:
@@ -145,17 +169,33 @@ class LocalRayCluster:
     def add_worker(self, num_cpus: int = 1) -> _Node:
         """Start one worker node joining the head (returns once its process is up)."""
         head = f"{loopback_alias()}:{self.port}"
-        return self._start(["--address", head, "--num-cpus", str(num_cpus),
-                            "--object-store-memory", str(_OBJECT_STORE_BYTES),
-                            "--temp-dir", str(self.root / "ray"), "--disable-usage-stats"],
-                           self.env(), f"worker{len(self.nodes)}")
+        return self._start(
+            [
+                "--address",
+                head,
+                "--num-cpus",
+                str(num_cpus),
+                "--object-store-memory",
+                str(_OBJECT_STORE_BYTES),
+                "--temp-dir",
+                str(self.root / "ray"),
+                "--disable-usage-stats",
+            ],
+            self.env(),
+            f"worker{len(self.nodes)}",
+        )
 
     def alive_nodes(self) -> int:
         """Nodes the head counts as active (`ray status`), 0 while it cannot tell."""
         env = dict(self.env(), RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0")
         try:
-            out = subprocess.run([ray_executable(), "status", "--address", self.address],
-                                 env=env, capture_output=True, text=True, timeout=30).stdout
+            out = subprocess.run(
+                [ray_executable(), "status", "--address", self.address],
+                env=env,
+                capture_output=True,
+                text=True,
+                timeout=30,
+            ).stdout
         except subprocess.TimeoutExpired:
             return 0
         active = out.split("Active:", 1)[-1].split("Pending:", 1)[0] if "Active:" in out else ""
@@ -169,8 +209,9 @@ class LocalRayCluster:
                 return
             time.sleep(0.5)
         logs = "\n".join(node.log.read_text()[-800:] for node in self.nodes)
-        raise CalfarmError(f"the Ray cluster at {self.address} did not reach {n} nodes in "
-                           f"{timeout_s} s:\n{logs}")
+        raise CalfarmError(
+            f"the Ray cluster at {self.address} did not reach {n} nodes in {timeout_s} s:\n{logs}"
+        )
 
     def node_processes(self, node: _Node) -> list:
         """The node's live processes (its `ray start`, raylet, agents and task workers)."""

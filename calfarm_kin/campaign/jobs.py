@@ -14,8 +14,15 @@ from pathlib import Path
 
 from calfarm_kin.campaign.store import to_jsonable
 
-__all__ = ["task_rollout_job", "workspace_variant_job", "wholebody_target_job", "hold_pose_job",
-           "robot_for_jobs", "task_outcome", "added_mass_kg"]
+__all__ = [
+    "task_rollout_job",
+    "workspace_variant_job",
+    "wholebody_target_job",
+    "hold_pose_job",
+    "robot_for_jobs",
+    "task_outcome",
+    "added_mass_kg",
+]
 
 
 @functools.lru_cache(maxsize=1)
@@ -40,18 +47,34 @@ def _scene(robot, task: str):
 
 def task_outcome(res) -> dict:
     """The measured, deterministic part of a TaskResult (no wall time)."""
-    return {"task": res.task, "seed": res.seed, "placement": res.placement,
-            "depth_noise_m": res.depth_noise_m, "success": res.success,
-            "fsm_succeeded": res.fsm_succeeded, "failed_phase": res.failed_phase,
-            "recoveries": res.recoveries, "failures": list(res.failures),
-            "all_feet_in_contact": res.all_feet_in_contact, "base_drift_m": res.base_drift_m,
-            "max_foot_slip_m": res.max_foot_slip_m, "object_lift_m": res.object_lift_m,
-            "perception_error_m": res.perception_error_m, "sim_time_s": res.sim_time_s,
-            "camera_frames": res.camera_frames}
+    return {
+        "task": res.task,
+        "seed": res.seed,
+        "placement": res.placement,
+        "depth_noise_m": res.depth_noise_m,
+        "success": res.success,
+        "fsm_succeeded": res.fsm_succeeded,
+        "failed_phase": res.failed_phase,
+        "recoveries": res.recoveries,
+        "failures": list(res.failures),
+        "all_feet_in_contact": res.all_feet_in_contact,
+        "base_drift_m": res.base_drift_m,
+        "max_foot_slip_m": res.max_foot_slip_m,
+        "object_lift_m": res.object_lift_m,
+        "perception_error_m": res.perception_error_m,
+        "sim_time_s": res.sim_time_s,
+        "camera_frames": res.camera_frames,
+    }
 
 
-def task_rollout_job(*, task: str, seed: int, depth_noise_m: float = 0.0,
-                     placement: dict | None = None, max_time_s: float | None = None) -> dict:
+def task_rollout_job(
+    *,
+    task: str,
+    seed: int,
+    depth_noise_m: float = 0.0,
+    placement: dict | None = None,
+    max_time_s: float | None = None,
+) -> dict:
     """One run of `task` (grasp, lift, handover) with the feet planted: `placement` ({x_m, y_m,
     yaw_rad}) or one drawn from `seed`, which also seeds the depth noise."""
     from calfarm_kin.skills.config import TaskConfig
@@ -68,16 +91,29 @@ def task_rollout_job(*, task: str, seed: int, depth_noise_m: float = 0.0,
     return task_outcome(res)
 
 
-def walk_job(*, seed: int, friction: float = 0.8, payload_kg: float = 0.0,
-             push_n: float = 0.0, duration_s: float = 20.0, robot: str = "calfarm") -> dict:
+def walk_job(
+    *,
+    seed: int,
+    friction: float = 0.8,
+    payload_kg: float = 0.0,
+    push_n: float = 0.0,
+    duration_s: float = 20.0,
+    robot: str = "calfarm",
+) -> dict:
     """One walking run on random body-velocity commands (changing every 2 s, from `seed`),
     on floor friction `friction`, optionally carrying `payload_kg` left and pushed sideways."""
     from calfarm_kin.locomotion.run import WalkOptions, random_commands, run_walk
 
-    opt = WalkOptions(commands=random_commands(int(seed), float(duration_s)),
-                      duration_s=float(duration_s), robot=robot, payload_kg=float(payload_kg),
-                      friction=float(friction), push_n=float(push_n),
-                      push_at_s=0.5 * float(duration_s), seed=int(seed))
+    opt = WalkOptions(
+        commands=random_commands(int(seed), float(duration_s)),
+        duration_s=float(duration_s),
+        robot=robot,
+        payload_kg=float(payload_kg),
+        friction=float(friction),
+        push_n=float(push_n),
+        push_at_s=0.5 * float(duration_s),
+        seed=int(seed),
+    )
     return run_walk(options=opt).to_dict()
 
 
@@ -91,14 +127,16 @@ def added_mass_kg(urdf_text: str) -> float:
     for link in ET.fromstring(urdf_text.split("-->", 1)[1]).iter("link"):
         name = link.get("name", "")
         mass = link.find("inertial/mass")
-        if mass is not None and any(name == f"{p}_{s}" for p in ("FL", "FR")
-                                    for s in ARM_LINK_SUFFIXES):
+        if mass is not None and any(
+            name == f"{p}_{s}" for p in ("FL", "FR") for s in ARM_LINK_SUFFIXES
+        ):
             total += float(mass.get("value"))
     return total
 
 
-def workspace_variant_job(*, overrides: dict, samples: int, seed: int = 0,
-                          voxel_size_m: float = 0.01) -> dict:
+def workspace_variant_job(
+    *, overrides: dict, samples: int, seed: int = 0, voxel_size_m: float = 0.01
+) -> dict:
     """Workspace metrics of the design with `overrides` ({param: value}) on the design table.
 
     The variant's URDF is generated into a temporary folder (the table is not touched); both
@@ -113,8 +151,14 @@ def workspace_variant_job(*, overrides: dict, samples: int, seed: int = 0,
         path = Path(tmp) / "go2_calfarm_variant.urdf"
         path.write_text(text)
         robot = load_robot(path, visual=False)
-    rep = ws.analyse(robot, int(samples), "random", int(seed), collision_free=True,
-                     voxel_size_m=float(voxel_size_m))
+    rep = ws.analyse(
+        robot,
+        int(samples),
+        "random",
+        int(seed),
+        collision_free=True,
+        voxel_size_m=float(voxel_size_m),
+    )
     free, raw = rep.collision_free, rep.raw
     sides = [free.left, free.right]
     lows = [s.pinch_height_min_m for s in sides if s.pinch_height_min_m is not None]
@@ -156,16 +200,27 @@ def wholebody_target_job(*, targets: dict, config: dict | None = None) -> dict:
     if key not in _WB_SOLVERS:
         _WB_SOLVERS[key] = WholeBodySolver(robot, WholeBodyConfig(**(config or {})).check())
     c0 = time.process_time()
-    res = _WB_SOLVERS[key].solve({s: np.asarray(p, float) for s, p in targets.items()},
-                                 robot.standing_configuration())
+    res = _WB_SOLVERS[key].solve(
+        {s: np.asarray(p, float) for s, p in targets.items()}, robot.standing_configuration()
+    )
     cpu_s = time.process_time() - c0
-    return to_jsonable({
-        "q": res.q, "success": res.success, "iterations": res.iterations,
-        "converged": res.converged, "target_residuals_m": res.target_residuals_m,
-        "foot_drift_m": res.foot_drift_m, "max_foot_drift_m": res.max_foot_drift_m,
-        "com_margin_m": res.com_margin_m, "failed": res.failed,
-        "collision_retry": res.collision_retry, "solve_time_s": res.solve_time_s,
-        "qp_time_s": res.qp_time_s, "cpu_time_s": cpu_s})
+    return to_jsonable(
+        {
+            "q": res.q,
+            "success": res.success,
+            "iterations": res.iterations,
+            "converged": res.converged,
+            "target_residuals_m": res.target_residuals_m,
+            "foot_drift_m": res.foot_drift_m,
+            "max_foot_drift_m": res.max_foot_drift_m,
+            "com_margin_m": res.com_margin_m,
+            "failed": res.failed,
+            "collision_retry": res.collision_retry,
+            "solve_time_s": res.solve_time_s,
+            "qp_time_s": res.qp_time_s,
+            "cpu_time_s": cpu_s,
+        }
+    )
 
 
 def hold_pose_job(*, q: list, duration_s: float = 3.0) -> dict:

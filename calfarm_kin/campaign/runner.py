@@ -24,7 +24,7 @@ from calfarm_kin.errors import CalfarmError
 
 __all__ = ["Job", "JobRecord", "CampaignResult", "run_campaign", "import_ray", "DEFAULT_RETRIES"]
 
-DEFAULT_RETRIES = 3   # times Ray reruns a job whose worker process or node died
+DEFAULT_RETRIES = 3  # times Ray reruns a job whose worker process or node died
 # job records are small: keep a local instance's shared-memory store small on a shared machine
 LOCAL_OBJECT_STORE_BYTES = 256 * 2**20
 
@@ -68,7 +68,7 @@ class CampaignResult:
     records: list[JobRecord]
     jobs: int
     failed: int
-    resumed: int              # finished in an earlier, interrupted run and not redone
+    resumed: int  # finished in an earlier, interrupted run and not redone
     wall_time_s: float
     workers: int
     address: str | None
@@ -81,10 +81,15 @@ class CampaignResult:
 
     def to_dict(self) -> dict:
         """The summary (no per-job records: those are in results.jsonl)."""
-        return {"jobs": self.jobs, "failed": self.failed, "resumed": self.resumed,
-                "wall_time_s": self.wall_time_s, "workers": self.workers,
-                "address": self.address,
-                "errors": {r.key: r.error for r in self.records if not r.ok}}
+        return {
+            "jobs": self.jobs,
+            "failed": self.failed,
+            "resumed": self.resumed,
+            "wall_time_s": self.wall_time_s,
+            "workers": self.workers,
+            "address": self.address,
+            "errors": {r.key: r.error for r in self.records if not r.ok},
+        }
 
 
 def _execute(fn: Callable[..., dict], key: str, params: dict) -> dict:
@@ -94,12 +99,17 @@ def _execute(fn: Callable[..., dict], key: str, params: dict) -> dict:
     try:
         result = to_jsonable(fn(**params))
         if not isinstance(result, dict):
-            raise TypeError(f"a job must return a dict, {fn.__name__} returned "
-                            f"{type(result).__name__}")
+            raise TypeError(
+                f"a job must return a dict, {fn.__name__} returned {type(result).__name__}"
+            )
         rec.update(ok=True, result=result, error=None, traceback=None)
     except Exception as exc:  # noqa: BLE001 - recorded, the campaign goes on
-        rec.update(ok=False, result=None, error=f"{type(exc).__name__}: {exc}",
-                   traceback=traceback.format_exc())
+        rec.update(
+            ok=False,
+            result=None,
+            error=f"{type(exc).__name__}: {exc}",
+            traceback=traceback.format_exc(),
+        )
     rec["wall_time_s"] = time.perf_counter() - t0
     return rec
 
@@ -132,12 +142,16 @@ def import_ray(address: str | None = None):
         import ray
         from ray._private import ray_constants
     except ImportError:
-        raise CalfarmError("--workers > 1 and --address need Ray: pip install 'ray>=2.61,<3'"
-                           ) from None
+        raise CalfarmError(
+            "--workers > 1 and --address need Ray: pip install 'ray>=2.61,<3'"
+        ) from None
     if hasattr(ray_constants, "ENABLE_RAY_CLUSTER") and not ray.is_initialized():
         user = os.environ.get(ray_constants.ENABLE_RAY_CLUSTERS_ENV_VAR)
-        default = (user.lower() in ("1", "true")) if user is not None \
+        default = (
+            (user.lower() in ("1", "true"))
+            if user is not None
             else not ray_constants.IS_WINDOWS_OR_OSX
+        )
         ray_constants.ENABLE_RAY_CLUSTER = False if _is_loopback(address) else default
     return ray
 
@@ -164,26 +178,40 @@ def _previous(store: ResultsFile | None, jobs: list[Job], resume: bool) -> dict[
         return {}
     old = store.read()
     if old and not resume:
-        raise CalfarmError(f"{store.path} already holds {len(old)} job records: pass resume=True "
-                           "(--resume) to continue that campaign, or choose another output "
-                           "folder")
+        raise CalfarmError(
+            f"{store.path} already holds {len(old)} job records: pass resume=True "
+            "(--resume) to continue that campaign, or choose another output "
+            "folder"
+        )
     by_key = {j.key: j for j in jobs}
     done = {}
     for rec in old:
         job = by_key.get(rec["key"])
         if job is None:
-            raise CalfarmError(f"{store.path} holds job {rec['key']!r}, which this campaign does "
-                               "not have: it belongs to another campaign (choose another folder)")
+            raise CalfarmError(
+                f"{store.path} holds job {rec['key']!r}, which this campaign does "
+                "not have: it belongs to another campaign (choose another folder)"
+            )
         if json.loads(json.dumps(to_jsonable(job.params), sort_keys=True)) != rec.get("params"):
-            raise CalfarmError(f"{store.path} ran job {rec['key']!r} with other parameters "
-                               f"({rec.get('params')}); it belongs to another campaign")
+            raise CalfarmError(
+                f"{store.path} ran job {rec['key']!r} with other parameters "
+                f"({rec.get('params')}); it belongs to another campaign"
+            )
         done[rec["key"]] = JobRecord.from_dict(rec)
     return done
 
 
-def run_campaign(jobs: list[Job], *, workers: int = 1, address: str | None = None,
-                 results_path=None, resume: bool = False, progress: bool = True,
-                 max_retries: int = DEFAULT_RETRIES, desc: str = "campaign") -> CampaignResult:
+def run_campaign(
+    jobs: list[Job],
+    *,
+    workers: int = 1,
+    address: str | None = None,
+    results_path=None,
+    resume: bool = False,
+    progress: bool = True,
+    max_retries: int = DEFAULT_RETRIES,
+    desc: str = "campaign",
+) -> CampaignResult:
     """Run every job and return their records in job order.
 
     workers=1 and no address: serially in this process. workers=N: on a local Ray instance with
@@ -204,8 +232,15 @@ def run_campaign(jobs: list[Job], *, workers: int = 1, address: str | None = Non
 
     from tqdm import tqdm
 
-    bar = tqdm(total=len(jobs), initial=len(done), desc=desc, unit="job", disable=not progress,
-               dynamic_ncols=True, file=sys.stderr)
+    bar = tqdm(
+        total=len(jobs),
+        initial=len(done),
+        desc=desc,
+        unit="job",
+        disable=not progress,
+        dynamic_ncols=True,
+        file=sys.stderr,
+    )
     failed = sum(not r.ok for r in done.values())
 
     def finish(rec: dict) -> None:
@@ -230,32 +265,47 @@ def run_campaign(jobs: list[Job], *, workers: int = 1, address: str | None = Non
         bar.close()
     wall = time.perf_counter() - t0
     records = [done[j.key] for j in jobs]
-    return CampaignResult(records=records, jobs=len(jobs), failed=sum(not r.ok for r in records),
-                          resumed=len(jobs) - len(todo), wall_time_s=wall, workers=used,
-                          address=address)
+    return CampaignResult(
+        records=records,
+        jobs=len(jobs),
+        failed=sum(not r.ok for r in records),
+        resumed=len(jobs) - len(todo),
+        wall_time_s=wall,
+        workers=used,
+        address=address,
+    )
 
 
-def _run_ray(todo: list[Job], workers: int, address: str | None, max_retries: int,
-             finish: Callable[[dict], None]) -> int:
+def _run_ray(
+    todo: list[Job],
+    workers: int,
+    address: str | None,
+    max_retries: int,
+    finish: Callable[[dict], None],
+) -> int:
     """Submit every job to Ray and hand each record to `finish` as it arrives; returns the CPUs
     used. Starts (and stops) a local instance unless connected already or given an address."""
     ray = import_ray(address)
     started = False
     if not ray.is_initialized():
         if address is None:
-            root = str(Path(__file__).resolve().parents[2])   # workers import calfarm_kin too
+            root = str(Path(__file__).resolve().parents[2])  # workers import calfarm_kin too
             paths = os.environ.get("PYTHONPATH", "").split(os.pathsep)
             if root not in paths:
                 os.environ["PYTHONPATH"] = os.pathsep.join([root] + [p for p in paths if p])
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False,
-                     configure_logging=False, object_store_memory=LOCAL_OBJECT_STORE_BYTES)
+            ray.init(
+                num_cpus=workers,
+                include_dashboard=False,
+                log_to_driver=False,
+                configure_logging=False,
+                object_store_memory=LOCAL_OBJECT_STORE_BYTES,
+            )
         else:
             ray.init(address=address, log_to_driver=False, configure_logging=False)
         started = True
     try:
         used = int(ray.cluster_resources().get("CPU", workers))
-        remote = ray.remote(num_cpus=1, max_retries=max_retries,
-                            retry_exceptions=False)(_execute)
+        remote = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(_execute)
         pending = {remote.remote(j.fn, j.key, to_jsonable(j.params)): j for j in todo}
         while pending:
             ray.wait(list(pending), num_returns=1)
@@ -264,10 +314,18 @@ def _run_ray(todo: list[Job], workers: int, address: str | None, max_retries: in
                 job = pending.pop(ref)
                 try:
                     rec = ray.get(ref)
-                except ray.exceptions.RayError as exc:   # lost more than max_retries times
-                    rec = {"key": job.key, "params": to_jsonable(job.params), "ok": False,
-                           "result": None, "error": f"{type(exc).__name__}: {exc}"[:2000],
-                           "traceback": None, "wall_time_s": 0.0, "host": "", "pid": 0}
+                except ray.exceptions.RayError as exc:  # lost more than max_retries times
+                    rec = {
+                        "key": job.key,
+                        "params": to_jsonable(job.params),
+                        "ok": False,
+                        "result": None,
+                        "error": f"{type(exc).__name__}: {exc}"[:2000],
+                        "traceback": None,
+                        "wall_time_s": 0.0,
+                        "host": "",
+                        "pid": 0,
+                    }
                 finish(rec)
         return used
     finally:

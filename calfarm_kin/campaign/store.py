@@ -72,8 +72,10 @@ class ResultsFile:
         except json.JSONDecodeError:
             rec = None
         if not isinstance(rec, dict) or "key" not in rec:
-            raise CalfarmError(f"{self.path} line {i + 1} is not a job record; it is not a "
-                               "campaign results file (choose another --out)")
+            raise CalfarmError(
+                f"{self.path} line {i + 1} is not a job record; it is not a "
+                "campaign results file (choose another --out)"
+            )
         return rec
 
     def reset(self) -> None:

@@ -18,14 +18,28 @@ from calfarm_kin.campaign.jobs import robot_for_jobs, task_rollout_job, walk_job
 from calfarm_kin.campaign.runner import CampaignResult, Job, run_campaign
 from calfarm_kin.errors import CalfarmError
 
-__all__ = ["KINDS", "PAPER_DEPTH_NOISE", "DEPTH_NOISE_LEVELS_M", "wilson", "depth_noise_jobs",
-           "summarise_depth_noise", "plot_depth_noise", "task_success_jobs",
-           "summarise_task_success", "plot_task_success", "run_study"]
+__all__ = [
+    "KINDS",
+    "PAPER_DEPTH_NOISE",
+    "DEPTH_NOISE_LEVELS_M",
+    "wilson",
+    "depth_noise_jobs",
+    "summarise_depth_noise",
+    "plot_depth_noise",
+    "task_success_jobs",
+    "summarise_task_success",
+    "plot_task_success",
+    "run_study",
+]
 
 KINDS = ("depth-noise", "task-success", "walk")
 # paper Sec. V-E: 70-74 % up to 10 mm, 54 % at 30 mm
-PAPER_DEPTH_NOISE = {0.0: (0.70, 0.74), 0.005: (0.70, 0.74), 0.010: (0.70, 0.74),
-                     0.030: (0.54, 0.54)}
+PAPER_DEPTH_NOISE = {
+    0.0: (0.70, 0.74),
+    0.005: (0.70, 0.74),
+    0.010: (0.70, 0.74),
+    0.030: (0.54, 0.54),
+}
 DEPTH_NOISE_LEVELS_M = (0.0, 0.005, 0.010, 0.020, 0.030)
 
 
@@ -48,8 +62,15 @@ def _positive(name: str, n) -> int:
 
 # --------------------------------------------------------------------------- depth noise
 
-def depth_noise_jobs(*, levels_m=DEPTH_NOISE_LEVELS_M, placements: int = 8, samples: int = 20,
-                     robot=None, max_time_s: float | None = None) -> list[Job]:
+
+def depth_noise_jobs(
+    *,
+    levels_m=DEPTH_NOISE_LEVELS_M,
+    placements: int = 8,
+    samples: int = 20,
+    robot=None,
+    max_time_s: float | None = None,
+) -> list[Job]:
     """One grasp rollout per (level, fixed placement, noise sample); seed 100000 level + 1000
     placement + sample, as the serial study always used."""
     from calfarm_kin.skills.scene import fixed_placements
@@ -65,12 +86,17 @@ def depth_noise_jobs(*, levels_m=DEPTH_NOISE_LEVELS_M, placements: int = 8, samp
     for li, sigma in enumerate(levels):
         for pi, place in enumerate(places):
             for s in range(samples):
-                params = {"task": "grasp", "seed": 100_000 * li + 1_000 * pi + s,
-                          "depth_noise_m": sigma, "placement": place}
+                params = {
+                    "task": "grasp",
+                    "seed": 100_000 * li + 1_000 * pi + s,
+                    "depth_noise_m": sigma,
+                    "placement": place,
+                }
                 if max_time_s is not None:
                     params["max_time_s"] = float(max_time_s)
-                jobs.append(Job(f"sigma{sigma * 1e3:g}mm-place{pi}-sample{s}", task_rollout_job,
-                                params))
+                jobs.append(
+                    Job(f"sigma{sigma * 1e3:g}mm-place{pi}-sample{s}", task_rollout_job, params)
+                )
     return jobs
 
 
@@ -93,22 +119,37 @@ def summarise_depth_noise(res: CampaignResult) -> dict:
             if not o["success"] and not o["failures"]:
                 reasons["Done but object not lifted"] += 1
         lo, hi = wilson(ok, n)
-        rows.append({"sigma_m": sigma, "trials": n, "successes": ok,
-                     "rate": ok / n if n else None, "ci95": [lo, hi],
-                     "paper": PAPER_DEPTH_NOISE.get(round(sigma, 3)),
-                     "median_pg_error_m": float(np.median(errs)) if errs else None,
-                     "mean_sim_time_s": float(np.mean([o["sim_time_s"] for o in outs]))
-                     if outs else None,
-                     "failure_phases": dict(reasons),
-                     "job_errors": sum(not r.ok for r in recs)})
+        rows.append(
+            {
+                "sigma_m": sigma,
+                "trials": n,
+                "successes": ok,
+                "rate": ok / n if n else None,
+                "ci95": [lo, hi],
+                "paper": PAPER_DEPTH_NOISE.get(round(sigma, 3)),
+                "median_pg_error_m": float(np.median(errs)) if errs else None,
+                "mean_sim_time_s": float(np.mean([o["sim_time_s"] for o in outs]))
+                if outs
+                else None,
+                "failure_phases": dict(reasons),
+                "job_errors": sum(not r.ok for r in recs),
+            }
+        )
     places = []
     for rec in res.records:
         if rec.params["placement"] not in places:
             places.append(rec.params["placement"])
-    return {"protocol": {"placements": places, "task": "grasp",
-                         "samples": len(res.records) // max(1, len(rows) * len(places)),
-                         "levels_m": sorted(by_level)},
-            "levels": rows, "wall_time_s": res.wall_time_s, "workers": res.workers}
+    return {
+        "protocol": {
+            "placements": places,
+            "task": "grasp",
+            "samples": len(res.records) // max(1, len(rows) * len(places)),
+            "levels_m": sorted(by_level),
+        },
+        "levels": rows,
+        "wall_time_s": res.wall_time_s,
+        "workers": res.workers,
+    }
 
 
 def plot_depth_noise(summary: dict, path) -> None:
@@ -124,12 +165,24 @@ def plot_depth_noise(summary: dict, path) -> None:
     hi = [max(0.0, r["ci95"][1] * 100 - r["rate"] * 100) for r in lv]
     fig, ax = plt.subplots(figsize=(5, 3.4))
     trials = lv[0]["trials"] if lv else 0
-    ax.errorbar(x, y, yerr=[lo, hi], fmt="o-", capsize=3,
-                label=f"ours (MuJoCo, {trials} trials/level, 95 % CI)")
+    ax.errorbar(
+        x,
+        y,
+        yerr=[lo, hi],
+        fmt="o-",
+        capsize=3,
+        label=f"ours (MuJoCo, {trials} trials/level, 95 % CI)",
+    )
     px = [s * 1e3 for s in PAPER_DEPTH_NOISE]
-    ax.vlines(px, [v[0] * 100 - 1 for v in PAPER_DEPTH_NOISE.values()],
-              [v[1] * 100 + 1 for v in PAPER_DEPTH_NOISE.values()],
-              colors="C3", lw=6, alpha=0.6, label="paper (Sec. V-E)")
+    ax.vlines(
+        px,
+        [v[0] * 100 - 1 for v in PAPER_DEPTH_NOISE.values()],
+        [v[1] * 100 + 1 for v in PAPER_DEPTH_NOISE.values()],
+        colors="C3",
+        lw=6,
+        alpha=0.6,
+        label="paper (Sec. V-E)",
+    )
     ax.set_xlabel("depth noise std [mm]")
     ax.set_ylabel("grasp success [%]")
     ax.set_ylim(0, 105)
@@ -142,8 +195,10 @@ def plot_depth_noise(summary: dict, path) -> None:
 
 # --------------------------------------------------------------------------- task success
 
-def task_success_jobs(*, tasks=("grasp", "lift", "handover"), trials: int = 20,
-                      seed0: int = 0) -> list[Job]:
+
+def task_success_jobs(
+    *, tasks=("grasp", "lift", "handover"), trials: int = 20, seed0: int = 0
+) -> list[Job]:
     """`trials` rollouts per task with placements (and noise) seeded seed0 .. seed0 + trials - 1,
     as `tasks.run_random_trials` draws them."""
     from calfarm_kin.skills.tasks import TASKS
@@ -152,8 +207,11 @@ def task_success_jobs(*, tasks=("grasp", "lift", "handover"), trials: int = 20,
     for t in tasks:
         if t not in TASKS:
             raise CalfarmError(f"task must be one of {list(TASKS)}, got {t!r}")
-    return [Job(f"{t}-seed{seed0 + i}", task_rollout_job, {"task": t, "seed": seed0 + i})
-            for t in tasks for i in range(trials)]
+    return [
+        Job(f"{t}-seed{seed0 + i}", task_rollout_job, {"task": t, "seed": seed0 + i})
+        for t in tasks
+        for i in range(trials)
+    ]
 
 
 def summarise_task_success(res: CampaignResult) -> list[dict]:
@@ -166,16 +224,27 @@ def summarise_task_success(res: CampaignResult) -> list[dict]:
         n, ok = len(outs), sum(bool(o["success"]) for o in outs)
         lo, hi = wilson(ok, n)
         errs = [o["perception_error_m"]["median"] for o in outs if o["perception_error_m"].get("n")]
-        rows.append({
-            "task": task, "trials": n, "successes": ok, "rate": ok / n if n else None,
-            "ci95": [lo, hi], "recoveries": int(sum(o["recoveries"] for o in outs)),
-            "failure_phases": dict(Counter(f.split(":")[0] for o in outs for f in o["failures"])),
-            "all_feet_in_contact": all(o["all_feet_in_contact"] for o in outs),
-            "max_base_drift_m": max((o["base_drift_m"] for o in outs), default=None),
-            "max_foot_slip_m": max((o["max_foot_slip_m"] for o in outs), default=None),
-            "median_pg_error_m": float(np.median(errs)) if errs else None,
-            "mean_sim_time_s": float(np.mean([o["sim_time_s"] for o in outs])) if outs else None,
-            "job_errors": sum(not r.ok for r in recs)})
+        rows.append(
+            {
+                "task": task,
+                "trials": n,
+                "successes": ok,
+                "rate": ok / n if n else None,
+                "ci95": [lo, hi],
+                "recoveries": int(sum(o["recoveries"] for o in outs)),
+                "failure_phases": dict(
+                    Counter(f.split(":")[0] for o in outs for f in o["failures"])
+                ),
+                "all_feet_in_contact": all(o["all_feet_in_contact"] for o in outs),
+                "max_base_drift_m": max((o["base_drift_m"] for o in outs), default=None),
+                "max_foot_slip_m": max((o["max_foot_slip_m"] for o in outs), default=None),
+                "median_pg_error_m": float(np.median(errs)) if errs else None,
+                "mean_sim_time_s": float(np.mean([o["sim_time_s"] for o in outs]))
+                if outs
+                else None,
+                "job_errors": sum(not r.ok for r in recs),
+            }
+        )
     return rows
 
 
@@ -189,8 +258,10 @@ def plot_task_success(rows: list[dict], path) -> None:
     fig, ax = plt.subplots(figsize=(5, 3.4))
     x = np.arange(len(rows))
     y = [r["rate"] * 100 for r in rows]
-    err = [[r["rate"] * 100 - r["ci95"][0] * 100 for r in rows],
-           [r["ci95"][1] * 100 - r["rate"] * 100 for r in rows]]
+    err = [
+        [r["rate"] * 100 - r["ci95"][0] * 100 for r in rows],
+        [r["ci95"][1] * 100 - r["rate"] * 100 for r in rows],
+    ]
     ax.bar(x, y, yerr=err, capsize=4, color="C0")
     ax.set_xticks(x, [f"{r['task']}\n({r['successes']}/{r['trials']})" for r in rows])
     ax.set_ylabel("success [%] (95 % CI)")
@@ -203,16 +274,36 @@ def plot_task_success(rows: list[dict], path) -> None:
 
 # --------------------------------------------------------------------------- one entry point
 
-def walk_jobs(*, frictions=(0.4, 1.0), payloads_kg=(0.0, 0.5), pushes_n=(0.0, 20.0),
-              seeds: int = 2, duration_s: float = 20.0) -> list[Job]:
+
+def walk_jobs(
+    *,
+    frictions=(0.4, 1.0),
+    payloads_kg=(0.0, 0.5),
+    pushes_n=(0.0, 20.0),
+    seeds: int = 2,
+    duration_s: float = 20.0,
+) -> list[Job]:
     """Walking runs on random commands over friction x payload x push x seed."""
     _positive("seeds", seeds)
     if not (isinstance(duration_s, (int, float)) and math.isfinite(duration_s) and duration_s > 0):
         raise CalfarmError(f"duration_s must be a positive number of seconds, got {duration_s!r}")
-    return [Job(f"walk-mu{mu:g}-m{m:g}-push{f:g}-seed{k}", walk_job,
-                {"seed": k, "friction": mu, "payload_kg": m, "push_n": f,
-                 "duration_s": float(duration_s)})
-            for mu in frictions for m in payloads_kg for f in pushes_n for k in range(seeds)]
+    return [
+        Job(
+            f"walk-mu{mu:g}-m{m:g}-push{f:g}-seed{k}",
+            walk_job,
+            {
+                "seed": k,
+                "friction": mu,
+                "payload_kg": m,
+                "push_n": f,
+                "duration_s": float(duration_s),
+            },
+        )
+        for mu in frictions
+        for m in payloads_kg
+        for f in pushes_n
+        for k in range(seeds)
+    ]
 
 
 def summarise_walk(res: CampaignResult) -> list[dict]:
@@ -224,14 +315,23 @@ def summarise_walk(res: CampaignResult) -> list[dict]:
     rows = []
     for (mu, m, f), recs in groups.items():
         outs = [r.result for r in recs if r.ok]
-        errs = [float(np.mean(v)) for o in outs
-                if (v := [e for e in (o.get("velocity_error") or {}).values() if e is not None])]
-        rows.append({"friction": mu, "payload_kg": m, "push_n": f, "runs": len(outs),
-                     "falls": sum(bool(o["fell"]) for o in outs),
-                     "payload_held": (sum(bool(o.get("payload_held")) for o in outs)
-                                      if m > 0 else None),
-                     "mean_velocity_error": float(np.mean(errs)) if errs else None,
-                     "job_errors": sum(not r.ok for r in recs)})
+        errs = [
+            float(np.mean(v))
+            for o in outs
+            if (v := [e for e in (o.get("velocity_error") or {}).values() if e is not None])
+        ]
+        rows.append(
+            {
+                "friction": mu,
+                "payload_kg": m,
+                "push_n": f,
+                "runs": len(outs),
+                "falls": sum(bool(o["fell"]) for o in outs),
+                "payload_held": (sum(bool(o.get("payload_held")) for o in outs) if m > 0 else None),
+                "mean_velocity_error": float(np.mean(errs)) if errs else None,
+                "job_errors": sum(not r.ok for r in recs),
+            }
+        )
     return rows
 
 
@@ -254,21 +354,36 @@ def plot_walk(rows: list[dict], path) -> None:
     plt.close(fig)
 
 
-def run_study(kind: str, *, out_dir, workers: int = 1, address: str | None = None,
-              resume: bool = False, progress: bool = True, **options) -> dict:
+def run_study(
+    kind: str,
+    *,
+    out_dir,
+    workers: int = 1,
+    address: str | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    **options,
+) -> dict:
     """Run campaign `kind` into out_dir (results.jsonl, summary.json, study JSON, figure) and
     return the summary. options: depth-noise (levels_m, placements, samples, max_time_s),
     task-success (tasks, trials, seed0)."""
     if kind not in KINDS:
         raise CalfarmError(f"campaign kind must be one of {list(KINDS)}, got {kind!r}")
     out = Path(out_dir)
-    make = {"depth-noise": depth_noise_jobs, "task-success": task_success_jobs,
-            "walk": walk_jobs}[kind]
+    make = {"depth-noise": depth_noise_jobs, "task-success": task_success_jobs, "walk": walk_jobs}[
+        kind
+    ]
     jobs = make(**options)
     out.mkdir(parents=True, exist_ok=True)
-    res = run_campaign(jobs, workers=workers, address=address,
-                       results_path=out / "results.jsonl", resume=resume, progress=progress,
-                       desc=kind)
+    res = run_campaign(
+        jobs,
+        workers=workers,
+        address=address,
+        results_path=out / "results.jsonl",
+        resume=resume,
+        progress=progress,
+        desc=kind,
+    )
     summary = dict(res.to_dict(), kind=kind)
     if kind == "depth-noise":
         study = summarise_depth_noise(res)

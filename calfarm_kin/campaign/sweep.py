@@ -21,15 +21,33 @@ from calfarm_kin.campaign.runner import CampaignResult, Job, run_campaign
 from calfarm_kin.design import PARAMETERS, param
 from calfarm_kin.errors import CalfarmError
 
-__all__ = ["SWEEPABLE", "METRICS", "ParamRange", "parse_param", "sweep_jobs", "SweepResult",
-           "run_sweep", "write_sweep"]
+__all__ = [
+    "SWEEPABLE",
+    "METRICS",
+    "ParamRange",
+    "parse_param",
+    "sweep_jobs",
+    "SweepResult",
+    "run_sweep",
+    "write_sweep",
+]
 
 # Parameters that reach the workspace only through the generated URDF. The stance, hold pose and
 # gripper opening are also read by the model itself, so a URDF override would not change them.
-_NOT_SWEEPABLE = {"stance_hip_rad", "stance_thigh_rad", "stance_calf_rad", "hold_pitch_rad",
-                  "hold_yaw_rad", "gripper_opening_max_m", "slide_effort_n",
-                  "slide_velocity_m_s", "servo_effort_nm", "servo_velocity_rad_s",
-                  "gripper_effort_n", "gripper_velocity_m_s"}
+_NOT_SWEEPABLE = {
+    "stance_hip_rad",
+    "stance_thigh_rad",
+    "stance_calf_rad",
+    "hold_pitch_rad",
+    "hold_yaw_rad",
+    "gripper_opening_max_m",
+    "slide_effort_n",
+    "slide_velocity_m_s",
+    "servo_effort_nm",
+    "servo_velocity_rad_s",
+    "gripper_effort_n",
+    "gripper_velocity_m_s",
+}
 SWEEPABLE = tuple(p.name for p in PARAMETERS if p.name not in _NOT_SWEEPABLE)
 
 # metric key -> (label, scale to the plotted unit)
@@ -56,8 +74,13 @@ class ParamRange:
         return [float(v) for v in np.linspace(self.lo, self.hi, self.n)]
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "lo": self.lo, "hi": self.hi, "n": self.n,
-                "paper_value": param(self.name)}
+        return {
+            "name": self.name,
+            "lo": self.lo,
+            "hi": self.hi,
+            "n": self.n,
+            "paper_value": param(self.name),
+        }
 
 
 def parse_param(text: str) -> ParamRange:
@@ -69,13 +92,15 @@ def parse_param(text: str) -> ParamRange:
         raise CalfarmError(f"--param must look like {form}; got {text!r}")
     name = name.strip()
     if name not in SWEEPABLE:
-        raise CalfarmError(f"cannot sweep {name!r}; sweepable design parameters: "
-                           f"{', '.join(SWEEPABLE)}")
+        raise CalfarmError(
+            f"cannot sweep {name!r}; sweepable design parameters: {', '.join(SWEEPABLE)}"
+        )
     try:
         lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
     except ValueError:
-        raise CalfarmError(f"--param {text!r}: LO and HI must be numbers and N an integer "
-                           f"({form})") from None
+        raise CalfarmError(
+            f"--param {text!r}: LO and HI must be numbers and N an integer ({form})"
+        ) from None
     if not (math.isfinite(lo) and math.isfinite(hi)) or n < 1 or (n > 1 and lo == hi):
         raise CalfarmError(f"--param {text!r}: need finite LO != HI and N >= 1 ({form})")
     if n == 1 and lo != hi:
@@ -94,10 +119,14 @@ def sweep_jobs(ranges: list[ParamRange], *, samples: int, seed: int = 0) -> list
     if isinstance(samples, bool) or not isinstance(samples, int) or samples < 1:
         raise CalfarmError(f"samples must be a positive integer, got {samples!r}")
     grid = itertools.product(*(r.values() for r in ranges))
-    return [Job(f"variant-{i:04d}", workspace_variant_job,
-                {"overrides": dict(zip(names, values, strict=True)), "samples": samples,
-                 "seed": seed})
-            for i, values in enumerate(grid)]
+    return [
+        Job(
+            f"variant-{i:04d}",
+            workspace_variant_job,
+            {"overrides": dict(zip(names, values, strict=True)), "samples": samples, "seed": seed},
+        )
+        for i, values in enumerate(grid)
+    ]
 
 
 @dataclass
@@ -110,19 +139,39 @@ class SweepResult:
     samples: int
 
     def to_dict(self) -> dict:
-        return {"ranges": [r.to_dict() for r in self.ranges], "samples_per_arm": self.samples,
-                "paper_design": {r.name: param(r.name) for r in self.ranges},
-                "metrics": list(METRICS), "rows": self.rows, "campaign": self.campaign.to_dict()}
+        return {
+            "ranges": [r.to_dict() for r in self.ranges],
+            "samples_per_arm": self.samples,
+            "paper_design": {r.name: param(r.name) for r in self.ranges},
+            "metrics": list(METRICS),
+            "rows": self.rows,
+            "campaign": self.campaign.to_dict(),
+        }
 
 
-def run_sweep(ranges: list[ParamRange], *, samples: int = 5000, seed: int = 0, workers: int = 1,
-              address: str | None = None, out_dir=None, resume: bool = False,
-              progress: bool = True) -> SweepResult:
+def run_sweep(
+    ranges: list[ParamRange],
+    *,
+    samples: int = 5000,
+    seed: int = 0,
+    workers: int = 1,
+    address: str | None = None,
+    out_dir=None,
+    resume: bool = False,
+    progress: bool = True,
+) -> SweepResult:
     """Run the grid of variants (results appended to out_dir/results.jsonl) and tabulate."""
     jobs = sweep_jobs(ranges, samples=samples, seed=seed)
     path = None if out_dir is None else Path(out_dir) / "results.jsonl"
-    res = run_campaign(jobs, workers=workers, address=address, results_path=path,
-                       resume=resume, progress=progress, desc="sweep")
+    res = run_campaign(
+        jobs,
+        workers=workers,
+        address=address,
+        results_path=path,
+        resume=resume,
+        progress=progress,
+        desc="sweep",
+    )
     rows = []
     for rec in res.records:
         row = dict(rec.params["overrides"])
@@ -145,16 +194,21 @@ def write_sweep(result: SweepResult, out_dir) -> dict[str, Path]:
     """sweep.csv, sweep.json, summary.json and sweep_maps.png in out_dir."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = {"csv": out / "sweep.csv", "json": out / "sweep.json",
-             "summary": out / "summary.json", "figure": out / "sweep_maps.png"}
+    paths = {
+        "csv": out / "sweep.csv",
+        "json": out / "sweep.json",
+        "summary": out / "summary.json",
+        "figure": out / "sweep_maps.png",
+    }
     cols = list(result.rows[0]) if result.rows else []
     with open(paths["csv"], "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=cols)
         w.writeheader()
         w.writerows({k: ("" if v is None else v) for k, v in r.items()} for r in result.rows)
     paths["json"].write_text(json.dumps(result.to_dict(), indent=2) + "\n")
-    summary = dict(result.campaign.to_dict(), kind="sweep",
-                   ranges=[r.to_dict() for r in result.ranges])
+    summary = dict(
+        result.campaign.to_dict(), kind="sweep", ranges=[r.to_dict() for r in result.ranges]
+    )
     paths["summary"].write_text(json.dumps(summary, indent=2) + "\n")
     plot_sweep(result, paths["figure"])
     return paths
@@ -165,15 +219,19 @@ def _grid(result: SweepResult, key: str) -> np.ndarray:
     at the grid value nearest the paper's design."""
     ranges = result.ranges
     vals = [np.array(r.values()) for r in ranges]
-    fixed = {r.name: v[int(np.argmin(np.abs(v - param(r.name))))]
-             for r, v in zip(ranges[2:], vals[2:], strict=True)}
+    fixed = {
+        r.name: v[int(np.argmin(np.abs(v - param(r.name))))]
+        for r, v in zip(ranges[2:], vals[2:], strict=True)
+    }
     shape = (len(vals[0]), len(vals[1]) if len(vals) > 1 else 1)
     grid = np.full(shape, np.nan)
     for row in result.rows:
         if any(not math.isclose(row[n], x) for n, x in fixed.items()):
             continue
-        idx = tuple(int(np.argmin(np.abs(v - row[r.name])))
-                    for r, v in zip(ranges[:2], vals[:2], strict=True))
+        idx = tuple(
+            int(np.argmin(np.abs(v - row[r.name])))
+            for r, v in zip(ranges[:2], vals[:2], strict=True)
+        )
         idx = idx if len(idx) == 2 else (idx[0], 0)
         value = row.get(key)
         grid[idx] = np.nan if value is None else value * METRICS[key][1]
@@ -204,15 +262,25 @@ def plot_sweep(result: SweepResult, path) -> None:
             y = np.array(ranges[1].values())
             im = ax.pcolormesh(x, y, grid.T, shading="nearest", cmap="viridis")
             fig.colorbar(im, ax=ax, label=label)
-            ax.plot(px, param(ranges[1].name), marker="*", ms=16, color="red", mec="white",
-                    label="paper design")
+            ax.plot(
+                px,
+                param(ranges[1].name),
+                marker="*",
+                ms=16,
+                color="red",
+                mec="white",
+                label="paper design",
+            )
             ax.set_ylabel(ranges[1].name)
             ax.legend(fontsize=7, loc="upper right")
         ax.set_xlabel(ranges[0].name)
         ax.set_title(label, fontsize=9)
     extra = ", ".join(f"{r.name} at the grid value nearest {param(r.name):g}" for r in ranges[2:])
-    fig.suptitle(f"design sweep: {len(result.rows)} variants, {result.samples} collision-checked "
-                 f"samples per arm" + (f" ({extra})" if extra else ""), fontsize=10)
+    fig.suptitle(
+        f"design sweep: {len(result.rows)} variants, {result.samples} collision-checked "
+        f"samples per arm" + (f" ({extra})" if extra else ""),
+        fontsize=10,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

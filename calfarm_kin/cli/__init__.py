@@ -49,13 +49,15 @@ __all__ = ["main", "build_parser", "COMMANDS"]
 
 COMMANDS = [info, workspace, view, studio, simulate, wholebody, run, campaign, export, bench]
 
-BROKEN_PIPE_EXIT = 141          # 128 + SIGPIPE, what a shell reports when the reader went away
+BROKEN_PIPE_EXIT = 141  # 128 + SIGPIPE, what a shell reports when the reader went away
 
 
 def build_parser() -> Parser:
     parser = Parser(
-        prog="calfarm", description="calfarm-kin: kinematics, IK, whole-body control and MuJoCo "
-        "tools for a Unitree Go2 with calf-integrated arms. `calfarm COMMAND --help` for each.")
+        prog="calfarm",
+        description="calfarm-kin: kinematics, IK, whole-body control and MuJoCo "
+        "tools for a Unitree Go2 with calf-integrated arms. `calfarm COMMAND --help` for each.",
+    )
     parser.add_argument("--version", action="version", version=f"calfarm {__version__}")
     parser.set_defaults(func=None, _parser=parser)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -77,12 +79,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
-    except SystemExit as exc:       # --help, --version, usage errors (already printed)
+    except SystemExit as exc:  # --help, --version, usage errors (already printed)
         return exc.code if isinstance(exc.code, int) else 0
-    if args.func is None:           # `calfarm` or `calfarm sim` alone: that level's help
+    if args.func is None:  # `calfarm` or `calfarm sim` alone: that level's help
         args._parser.print_help()
         return 0
-    name = args._parser.prog        # "calfarm simulate", "calfarm bench ik", ...
+    name = args._parser.prog  # "calfarm simulate", "calfarm bench ik", ...
     try:
         code = int(args.func(args) or 0)
         sys.stdout.flush()

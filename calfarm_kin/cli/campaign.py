@@ -16,63 +16,94 @@ from calfarm_kin.errors import CalfarmError
 
 __all__ = ["register"]
 
-_STUDY_OPTIONS = {"depth-noise": ("--placements", "--samples", "--levels-mm"),
-                  "task-success": ("--trials", "--tasks"),
-                  "walk": ("--seeds", "--duration")}
+_STUDY_OPTIONS = {
+    "depth-noise": ("--placements", "--samples", "--levels-mm"),
+    "task-success": ("--trials", "--tasks"),
+    "walk": ("--seeds", "--duration"),
+}
 _COMMON = ("--workers", "--address", "--resume", "--out")
 
 
 def register(sub) -> None:
-    p = sub.add_parser("campaign", help="run a study's rollouts as a campaign, serially or on Ray",
-                       description="Independent rollouts run in this process (--workers 1), on "
-                                   "a local Ray instance (--workers N, 127.0.0.1 only) or on a "
-                                   "running Ray cluster (--address HOST:PORT or auto). Writes "
-                                   "results.jsonl (one line per finished job), summary.json and "
-                                   "the study's JSON and figure into --out.")
+    p = sub.add_parser(
+        "campaign",
+        help="run a study's rollouts as a campaign, serially or on Ray",
+        description="Independent rollouts run in this process (--workers 1), on "
+        "a local Ray instance (--workers N, 127.0.0.1 only) or on a "
+        "running Ray cluster (--address HOST:PORT or auto). Writes "
+        "results.jsonl (one line per finished job), summary.json and "
+        "the study's JSON and figure into --out.",
+    )
     p.add_argument("kind", choices=list(_STUDY_OPTIONS))
     _campaign_options(p)
     add_count(p, "--placements", default=8, help="depth-noise: fixed placements")
-    add_count(p, "--samples", default=20,
-              help="depth-noise: noise samples per placement and level")
-    p.add_argument("--levels-mm", default="0,5,10,20,30",
-                   help="depth-noise: noise std per level [mm], comma-separated")
+    add_count(p, "--samples", default=20, help="depth-noise: noise samples per placement and level")
+    p.add_argument(
+        "--levels-mm",
+        default="0,5,10,20,30",
+        help="depth-noise: noise std per level [mm], comma-separated",
+    )
     add_count(p, "--trials", default=20, help="task-success: placements per task")
     p.add_argument("--tasks", default="grasp,lift,handover", help="task-success: tasks")
-    add_count(p, "--seeds", default=2,
-              help="walk: random-command seeds per friction (0.4, 1.0) x payload (0, 0.5 kg) x "
-                   "push (0, 20 N)")
-    p.add_argument("--duration", type=float, default=20.0, metavar="S",
-                   help="walk: seconds walked per run [s]")
+    add_count(
+        p,
+        "--seeds",
+        default=2,
+        help="walk: random-command seeds per friction (0.4, 1.0) x payload (0, 0.5 kg) x "
+        "push (0, 20 N)",
+    )
+    p.add_argument(
+        "--duration", type=float, default=20.0, metavar="S", help="walk: seconds walked per run [s]"
+    )
     p.set_defaults(func=run_campaign_command, _parser=p)
 
-    s = sub.add_parser("sweep", help="workspace metrics over a grid of design parameters",
-                       description="Vary design.py parameters (--param NAME=LO:HI:N, repeatable)"
-                                   ", generate each variant's URDF in a temporary folder and "
-                                   "compute its workspace metrics; writes sweep.csv, sweep.json, "
-                                   "sweep_maps.png, results.jsonl and summary.json into --out.")
-    s.add_argument("--param", action="append", required=True, metavar="NAME=LO:HI:N",
-                   help="e.g. yaw_to_pinch_reach_m=0.12:0.18:7 (SI units of the design table)")
-    add_count(s, "--samples", default=5000,
-              help="collision-checked joint samples per arm and variant")
-    s.add_argument("--seed", type=int, default=0,
-                   help="sampler seed (the same for every variant)")
+    s = sub.add_parser(
+        "sweep",
+        help="workspace metrics over a grid of design parameters",
+        description="Vary design.py parameters (--param NAME=LO:HI:N, repeatable)"
+        ", generate each variant's URDF in a temporary folder and "
+        "compute its workspace metrics; writes sweep.csv, sweep.json, "
+        "sweep_maps.png, results.jsonl and summary.json into --out.",
+    )
+    s.add_argument(
+        "--param",
+        action="append",
+        required=True,
+        metavar="NAME=LO:HI:N",
+        help="e.g. yaw_to_pinch_reach_m=0.12:0.18:7 (SI units of the design table)",
+    )
+    add_count(
+        s, "--samples", default=5000, help="collision-checked joint samples per arm and variant"
+    )
+    s.add_argument("--seed", type=int, default=0, help="sampler seed (the same for every variant)")
     _campaign_options(s)
     s.set_defaults(func=run_sweep_command, _parser=s)
 
 
 def _campaign_options(p) -> None:
-    add_count(p, "--workers", default=1,
-              help="1: serial in this process; N: a local Ray instance with N CPUs")
-    p.add_argument("--address", default=None,
-                   help="run on this Ray cluster (HOST:PORT of its head, or auto)")
-    p.add_argument("--resume", action="store_true",
-                   help="continue the campaign in --out: jobs in results.jsonl are not redone")
+    add_count(
+        p,
+        "--workers",
+        default=1,
+        help="1: serial in this process; N: a local Ray instance with N CPUs",
+    )
+    p.add_argument(
+        "--address", default=None, help="run on this Ray cluster (HOST:PORT of its head, or auto)"
+    )
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue the campaign in --out: jobs in results.jsonl are not redone",
+    )
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
 
 
 def _interrupted(args) -> int:
-    print(f"calfarm {args.command}: interrupted; the finished jobs are in {args.out}/results.jsonl"
-          f", run the same command with --resume to do the rest", file=sys.stderr)
+    print(
+        f"calfarm {args.command}: interrupted; the finished jobs are in {args.out}/results.jsonl"
+        f", run the same command with --resume to do the rest",
+        file=sys.stderr,
+    )
     return INTERRUPTED_EXIT
 
 
@@ -85,8 +116,9 @@ def run_campaign_command(args) -> int:
         try:
             levels = [float(v) / 1e3 for v in args.levels_mm.split(",")]
         except ValueError:
-            raise CalfarmError(f"--levels-mm must be comma-separated numbers, got "
-                               f"{args.levels_mm!r}") from None
+            raise CalfarmError(
+                f"--levels-mm must be comma-separated numbers, got {args.levels_mm!r}"
+            ) from None
         options = {"levels_m": levels, "placements": args.placements, "samples": args.samples}
     elif args.kind == "task-success":
         options = {"tasks": [t for t in args.tasks.split(",") if t], "trials": args.trials}
@@ -95,13 +127,21 @@ def run_campaign_command(args) -> int:
     check_output_dir(args.out, "--out")
     try:
         with Interruption(cooperative=False):
-            summary = run_study(args.kind, out_dir=args.out, workers=args.workers,
-                                address=args.address, resume=args.resume, **options)
+            summary = run_study(
+                args.kind,
+                out_dir=args.out,
+                workers=args.workers,
+                address=args.address,
+                resume=args.resume,
+                **options,
+            )
     except KeyboardInterrupt:
         return _interrupted(args)
-    print(f"{summary['jobs']} jobs ({summary['resumed']} from an earlier run), "
-          f"{summary['failed']} failed, {summary['wall_time_s']:.1f} s on "
-          f"{summary['workers']} worker(s); wrote {args.out}")
+    print(
+        f"{summary['jobs']} jobs ({summary['resumed']} from an earlier run), "
+        f"{summary['failed']} failed, {summary['wall_time_s']:.1f} s on "
+        f"{summary['workers']} worker(s); wrote {args.out}"
+    )
     return 1 if summary["failed"] else 0
 
 
@@ -112,11 +152,20 @@ def run_sweep_command(args) -> int:
     check_output_dir(args.out, "--out")
     try:
         with Interruption(cooperative=False):
-            res = run_sweep(ranges, samples=args.samples, seed=args.seed, workers=args.workers,
-                            address=args.address, out_dir=args.out, resume=args.resume)
+            res = run_sweep(
+                ranges,
+                samples=args.samples,
+                seed=args.seed,
+                workers=args.workers,
+                address=args.address,
+                out_dir=args.out,
+                resume=args.resume,
+            )
     except KeyboardInterrupt:
         return _interrupted(args)
     c = res.campaign
-    print(f"{c.jobs} variants, {c.failed} failed, {c.wall_time_s:.1f} s on {c.workers} "
-          f"worker(s); wrote {args.out}/sweep.csv, sweep.json, sweep_maps.png")
+    print(
+        f"{c.jobs} variants, {c.failed} failed, {c.wall_time_s:.1f} s on {c.workers} "
+        f"worker(s); wrote {args.out}/sweep.csv, sweep.json, sweep_maps.png"
+    )
     return 1 if c.failed else 0

@@ -14,12 +14,24 @@ from pathlib import Path
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.interrupt import clear_stop, request_stop
 
-__all__ = ["Parser", "HelpFormatter", "add_count", "add_json", "emit_json", "text_stream",
-           "check_output_file", "check_output_dir", "record_given", "given", "reject_inapplicable",
-           "require_with",
-           "Interruption", "INTERRUPTED_EXIT"]
+__all__ = [
+    "Parser",
+    "HelpFormatter",
+    "add_count",
+    "add_json",
+    "emit_json",
+    "text_stream",
+    "check_output_file",
+    "check_output_dir",
+    "record_given",
+    "given",
+    "reject_inapplicable",
+    "require_with",
+    "Interruption",
+    "INTERRUPTED_EXIT",
+]
 
-INTERRUPTED_EXIT = 130          # 128 + SIGINT, what a shell reports for a Ctrl-C'd command
+INTERRUPTED_EXIT = 130  # 128 + SIGINT, what a shell reports for a Ctrl-C'd command
 
 
 class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -52,8 +64,10 @@ def parse_count(text: str, option: str, minimum: int = 1) -> int:
         value = math.nan
     if not math.isfinite(value) or value != math.floor(value) or value < minimum:
         what = "a positive integer" if minimum == 1 else f"an integer >= {minimum}"
-        raise CalfarmError(f"{option} must be {what} (at least {minimum}; 1000, 1e5 and 1_000 "
-                           f"are all fine), got {text!r}")
+        raise CalfarmError(
+            f"{option} must be {what} (at least {minimum}; 1000, 1e5 and 1_000 "
+            f"are all fine), got {text!r}"
+        )
     return int(value)
 
 
@@ -76,9 +90,15 @@ def add_count(p: argparse.ArgumentParser, *flags: str, minimum: int = 1, **kwarg
 
 def add_json(p: argparse.ArgumentParser, what: str) -> None:
     """`--json [PATH]`: the result as JSON to PATH, or to stdout when PATH is omitted or '-'."""
-    p.add_argument("--json", nargs="?", const="-", default=None, metavar="PATH",
-                   help=f"write {what} as JSON to PATH; no PATH or '-': to stdout (the text "
-                        "summary then goes to stderr)")
+    p.add_argument(
+        "--json",
+        nargs="?",
+        const="-",
+        default=None,
+        metavar="PATH",
+        help=f"write {what} as JSON to PATH; no PATH or '-': to stdout (the text "
+        "summary then goes to stderr)",
+    )
 
 
 def text_stream(args):
@@ -107,8 +127,9 @@ def _make_folder(folder: Path, option: str, given) -> None:
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise CalfarmError(f"{option} {given}: cannot create the folder {folder} "
-                           f"({exc.strerror or exc})") from None
+        raise CalfarmError(
+            f"{option} {given}: cannot create the folder {folder} ({exc.strerror or exc})"
+        ) from None
 
 
 def check_output_file(path, option: str, suffixes: tuple[str, ...] = ()) -> Path | None:
@@ -152,6 +173,7 @@ _RECORDING: dict[type, type] = {}
 def _recording(cls: type) -> type:
     """`cls` that also notes its option in the namespace's `_given` set when it is used."""
     if cls not in _RECORDING:
+
         def __call__(self, parser, namespace, values, option_string=None):
             given = set(getattr(namespace, "_given", None) or ())
             namespace._given = given | {max(self.option_strings, key=len)}
@@ -169,7 +191,8 @@ def record_given(parser: argparse.ArgumentParser) -> None:
             for sub in action.choices.values():
                 record_given(sub)
         elif action.option_strings and not isinstance(
-                action, (argparse._HelpAction, argparse._VersionAction)):
+            action, (argparse._HelpAction, argparse._VersionAction)
+        ):
             action.__class__ = _recording(type(action))
 
 
@@ -178,15 +201,22 @@ def given(args) -> set[str]:
     return set(getattr(args, "_given", None) or ())
 
 
-def reject_inapplicable(args, choice: str, options: tuple[str, ...],
-                        applicable: tuple[str, ...], common: tuple[str, ...] = ()) -> None:
+def reject_inapplicable(
+    args,
+    choice: str,
+    options: tuple[str, ...],
+    applicable: tuple[str, ...],
+    common: tuple[str, ...] = (),
+) -> None:
     """Of `options`, those given on the command line that `choice` does not take (not in
     `applicable`) are an error naming the options `choice` does take."""
     wrong = [opt for opt in options if opt in given(args) and opt not in applicable]
     if wrong:
         takes = ", ".join(applicable + common) or "no further options"
-        raise CalfarmError(f"{', '.join(wrong)} {'does' if len(wrong) == 1 else 'do'} not apply "
-                           f"to {choice}; {choice} takes {takes}")
+        raise CalfarmError(
+            f"{', '.join(wrong)} {'does' if len(wrong) == 1 else 'do'} not apply "
+            f"to {choice}; {choice} takes {takes}"
+        )
 
 
 def require_with(args, pairs: dict[str, tuple[str, object]]) -> None:

@@ -8,16 +8,23 @@ __all__ = ["register"]
 
 
 def register(sub) -> None:
-    p = sub.add_parser("info", help="joint table, masses and stance heights of the robot",
-                       description="The joint table, link masses and stance heights; --params "
-                       "adds the design table (every number with its unit and source).")
+    p = sub.add_parser(
+        "info",
+        help="joint table, masses and stance heights of the robot",
+        description="The joint table, link masses and stance heights; --params "
+        "adds the design table (every number with its unit and source).",
+    )
     p.add_argument("--params", action="store_true", help="also list the design parameter table")
     add_json(p, "the summary (joints, masses, stance, parameters)")
     p.set_defaults(func=run_info, _parser=p)
 
     u = sub.add_parser("urdf", help="regenerate the shipped URDF from the design table")
-    u.add_argument("--out", default=None, metavar="FILE.urdf",
-                   help="write here instead of models/urdf/go2_calfarm.urdf (the shipped file)")
+    u.add_argument(
+        "--out",
+        default=None,
+        metavar="FILE.urdf",
+        help="write here instead of models/urdf/go2_calfarm.urdf (the shipped file)",
+    )
     u.set_defaults(func=run_urdf, _parser=u)
 
 

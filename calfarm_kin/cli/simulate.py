@@ -22,8 +22,20 @@ __all__ = ["register", "SCENARIOS", "COMMON_OPTIONS", "WALK_OPTIONS"]
 # the options each scenario takes besides COMMON_OPTIONS; an option given to a scenario that does
 # not take it is an error naming these
 _VISUAL = ("--video", "--viewer")
-WALK_OPTIONS = ("--vx", "--vy", "--wz", "--commands", "--payload-kg", "--payload-side",
-                "--friction", "--push-n", "--push-at", "--robot", "--policy", "--mesh-feet")
+WALK_OPTIONS = (
+    "--vx",
+    "--vy",
+    "--wz",
+    "--commands",
+    "--payload-kg",
+    "--payload-side",
+    "--friction",
+    "--push-n",
+    "--push-at",
+    "--robot",
+    "--policy",
+    "--mesh-feet",
+)
 SCENARIOS: dict[str, tuple[str, ...]] = {
     "stand": ("--duration", *_VISUAL),
     "reach": ("--duration", *_VISUAL),
@@ -39,28 +51,49 @@ TASKS = ("grasp", "lift", "handover")
 
 def register(sub) -> None:
     p = sub.add_parser(
-        "simulate", help="run a MuJoCo validation rollout or a task and print its metrics",
+        "simulate",
+        help="run a MuJoCo validation rollout or a task and print its metrics",
         description="stand/reach: validation rollouts of the standing robot (stance drift, foot "
         "slip, pinch-point error with the IK in the loop); grasp/lift/handover: the paper's "
         "tasks as skills with all four feet planted. Ctrl-C or SIGTERM stops the run within a "
-        "second and writes the metrics so far, marked \"interrupted\": true (exit code 130).")
-    p.add_argument("--scenario", choices=tuple(SCENARIOS), default="stand",
-                   help="what to simulate")
-    p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="stand/reach/walk [s]: stand - seconds measured after the 1 s settle "
-                        "(default: 10); reach - seconds per target (default: 3); walk - seconds "
-                        "walked (default: 10)")
-    p.add_argument("--seed", type=int, default=None,
-                   help="grasp/lift/handover: seed of the object placement and the depth noise; "
-                        "walk: of the start perturbation and --commands random (default: 0)")
-    p.add_argument("--depth-noise", type=float, default=None, metavar="M",
-                   help="grasp/lift/handover only: std of Gaussian depth noise [m] (default: 0)")
+        'second and writes the metrics so far, marked "interrupted": true (exit code 130).',
+    )
+    p.add_argument("--scenario", choices=tuple(SCENARIOS), default="stand", help="what to simulate")
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="stand/reach/walk [s]: stand - seconds measured after the 1 s settle "
+        "(default: 10); reach - seconds per target (default: 3); walk - seconds "
+        "walked (default: 10)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="grasp/lift/handover: seed of the object placement and the depth noise; "
+        "walk: of the start perturbation and --commands random (default: 0)",
+    )
+    p.add_argument(
+        "--depth-noise",
+        type=float,
+        default=None,
+        metavar="M",
+        help="grasp/lift/handover only: std of Gaussian depth noise [m] (default: 0)",
+    )
     add_json(p, "the metrics")
-    p.add_argument("--video", default=None, metavar="OUT.mp4",
-                   help="record an mp4 offscreen (640x480, 30 fps; folders created if missing)")
-    p.add_argument("--viewer", action="store_true",
-                   help="show MuJoCo's passive viewer in real time (needs a display; headless: "
-                        "use --video)")
+    p.add_argument(
+        "--video",
+        default=None,
+        metavar="OUT.mp4",
+        help="record an mp4 offscreen (640x480, 30 fps; folders created if missing)",
+    )
+    p.add_argument(
+        "--viewer",
+        action="store_true",
+        help="show MuJoCo's passive viewer in real time (needs a display; headless: use --video)",
+    )
     from calfarm_kin.locomotion.cli_walk import add_walk_arguments
 
     add_walk_arguments(p)
@@ -68,20 +101,27 @@ def register(sub) -> None:
 
 
 def _check(args) -> None:
-    reject_inapplicable(args, f"--scenario {args.scenario}", _SPECIFIC,
-                        SCENARIOS[args.scenario], COMMON_OPTIONS)
+    reject_inapplicable(
+        args, f"--scenario {args.scenario}", _SPECIFIC, SCENARIOS[args.scenario], COMMON_OPTIONS
+    )
     if args.duration is not None and not args.duration > 0:
         raise CalfarmError(f"--duration must be > 0 seconds, got {args.duration}")
     for opt, unit in (("vx", "m/s"), ("vy", "m/s"), ("wz", "rad/s")):
         if not math.isfinite(getattr(args, opt)):
-            raise CalfarmError(f"--{opt} must be a finite number [{unit}], got "
-                               f"{getattr(args, opt)}")
+            raise CalfarmError(
+                f"--{opt} must be a finite number [{unit}], got {getattr(args, opt)}"
+            )
     if args.depth_noise is not None and not args.depth_noise >= 0:
         raise CalfarmError(f"--depth-noise must be >= 0 m, got {args.depth_noise}")
-    if args.viewer and sys.platform.startswith("linux") and not (
-            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        raise CalfarmError("--viewer needs a display and there is none (DISPLAY is not set); "
-                           "record the run headless with --video OUT.mp4 instead")
+    if (
+        args.viewer
+        and sys.platform.startswith("linux")
+        and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    ):
+        raise CalfarmError(
+            "--viewer needs a display and there is none (DISPLAY is not set); "
+            "record the run headless with --video OUT.mp4 instead"
+        )
     check_output_file(args.json, "--json", (".json",))
     check_output_file(args.video, "--video", (".mp4",))
 
@@ -89,8 +129,11 @@ def _check(args) -> None:
 def run(args) -> int:
     _check(args)
     say = text_stream(args)
-    print(f"calfarm simulate: {args.scenario} (Ctrl-C stops it and keeps the metrics so far)",
-          file=sys.stderr, flush=True)
+    print(
+        f"calfarm simulate: {args.scenario} (Ctrl-C stops it and keeps the metrics so far)",
+        file=sys.stderr,
+        flush=True,
+    )
     from calfarm_kin.model.robot import load_robot
 
     with Interruption(cooperative=True) as intr:
@@ -106,8 +149,10 @@ def run(args) -> int:
                 result = _rollout(robot, args)
         except RuntimeError as exc:
             if args.viewer and "glfw" in str(exc).lower():
-                raise CalfarmError(f"--viewer could not open a window ({exc}); record the run "
-                                   "headless with --video OUT.mp4 instead") from None
+                raise CalfarmError(
+                    f"--viewer could not open a window ({exc}); record the run "
+                    "headless with --video OUT.mp4 instead"
+                ) from None
             raise
     if intr.interrupted:
         result["interrupted"] = True
@@ -115,10 +160,13 @@ def run(args) -> int:
     _summary(args.scenario, result, say)
     if intr.interrupted:
         where = "" if args.json in (None, "-") else f"; {args.json} holds them"
-        sim_s = result.get("sim_time_s", result.get("duration_s")) or 0.0   # walk: duration_s
-        print(f"calfarm simulate: interrupted ({intr.signal_name}) after {sim_s:.1f} s "
-              f"simulated: the metrics above cover that part only, marked "
-              f"\"interrupted\": true{where}", file=sys.stderr)
+        sim_s = result.get("sim_time_s", result.get("duration_s")) or 0.0  # walk: duration_s
+        print(
+            f"calfarm simulate: interrupted ({intr.signal_name}) after {sim_s:.1f} s "
+            f"simulated: the metrics above cover that part only, marked "
+            f'"interrupted": true{where}',
+            file=sys.stderr,
+        )
         return INTERRUPTED_EXIT
     return 0
 
@@ -138,8 +186,9 @@ def _task(robot, args) -> dict:
     from calfarm_kin.skills.tasks import run_task
 
     cfg = TaskConfig(depth_noise_m=args.depth_noise or 0.0)
-    res = run_task(robot, args.scenario, seed=args.seed or 0, video=args.video,
-                   viewer=args.viewer, config=cfg)
+    res = run_task(
+        robot, args.scenario, seed=args.seed or 0, video=args.video, viewer=args.viewer, config=cfg
+    )
     return res.to_dict()
 
 
@@ -155,22 +204,35 @@ def _summary(scenario: str, result: dict, say) -> None:
     for k in ("all_feet_in_contact", "base_drift_m", "max_foot_slip_m", "max_pinch_error_m"):
         if result.get(k) is not None:
             print(f"{k}: {result[k]}", file=say)
-    print(f"realtime_factor: {result['realtime_factor']:.1f}x "
-          f"(physics {result['time_physics_s']:.2f} s, IK {result['time_ik_s']:.2f} s, "
-          f"render {result['time_render_s']:.2f} s, sim {result['sim_time_s']:.1f} s)", file=say)
+    print(
+        f"realtime_factor: {result['realtime_factor']:.1f}x "
+        f"(physics {result['time_physics_s']:.2f} s, IK {result['time_ik_s']:.2f} s, "
+        f"render {result['time_render_s']:.2f} s, sim {result['sim_time_s']:.1f} s)",
+        file=say,
+    )
 
 
 def _task_summary(result: dict, say) -> None:
     for tr in result["phase_log"]:
-        print(f"  {tr['t_s']:6.2f} s  {str(tr['from']):>10s} -> {tr['to']:<10s} {tr['reason']}",
-              file=say)
+        print(
+            f"  {tr['t_s']:6.2f} s  {str(tr['from']):>10s} -> {tr['to']:<10s} {tr['reason']}",
+            file=say,
+        )
     pe = result["perception_error_m"]
-    print(f"success: {result['success']} (skill {'Done' if result['fsm_succeeded'] else 'Failed'}, "
-          f"object lift {result['object_lift_m']:.3f} m)", file=say)
-    print(f"all_feet_in_contact: {result['all_feet_in_contact']}  base_drift_m: "
-          f"{result['base_drift_m']:.4f}  max_foot_slip_m: {result['max_foot_slip_m']:.4f}",
-          file=say)
+    print(
+        f"success: {result['success']} (skill {'Done' if result['fsm_succeeded'] else 'Failed'}, "
+        f"object lift {result['object_lift_m']:.3f} m)",
+        file=say,
+    )
+    print(
+        f"all_feet_in_contact: {result['all_feet_in_contact']}  base_drift_m: "
+        f"{result['base_drift_m']:.4f}  max_foot_slip_m: {result['max_foot_slip_m']:.4f}",
+        file=say,
+    )
     if pe.get("n"):
-        print(f"perception error vs ground truth: median {pe['median'] * 1e3:.1f} mm, "
-              f"p95 {pe['p95'] * 1e3:.1f} mm over {pe['n']} detections", file=say)
+        print(
+            f"perception error vs ground truth: median {pe['median'] * 1e3:.1f} mm, "
+            f"p95 {pe['p95'] * 1e3:.1f} mm over {pe['n']} detections",
+            file=say,
+        )
     print(f"sim {result['sim_time_s']:.1f} s in {result['wall_time_s']:.1f} s wall", file=say)

@@ -1,4 +1,4 @@
-"""Position IK of one arm's pinch point over (q1, q2, q3): the paper's DLS, a QP, a closed form, a batch.
+"""Position IK of one arm's pinch point over (q1, q2, q3): the paper's DLS, QP, closed form, batch.
 
 Every solver moves only one side's slider, pitch and yaw, holds legs, base and grippers at the
 given q, never returns a configuration outside the joint limits, and reports an `IKResult` whose

@@ -23,8 +23,8 @@ from calfarm_kin.model.robot import Robot, check_side
 
 __all__ = ["solve_analytic_batch"]
 
-_CHUNK = 8192         # rows per vectorised block (its temporaries stay in the CPU cache)
-_SCALAR_ROWS = 64     # below this many unsettled rows the DLS runs row by row (no batch tables)
+_CHUNK = 8192  # rows per vectorised block (its temporaries stay in the CPU cache)
+_SCALAR_ROWS = 64  # below this many unsettled rows the DLS runs row by row (no batch tables)
 
 
 def _largest_cubic_root(b, c, d):
@@ -86,7 +86,7 @@ def _quartic_roots(c4, c3, c2, c1, c0, t_lo, t_hi):
     t, row, slot = np.concatenate(roots), np.concatenate(rows), np.concatenate(slots)
     a4, a3, a2, a1, a0 = c4[row], c3[row], c2[row], c1[row], c0[row]
     f = (((a4 * t + a3) * t + a2) * t + a1) * t + a0
-    for _ in range(2):                      # Newton, kept only where it helps (double roots)
+    for _ in range(2):  # Newton, kept only where it helps (double roots)
         df = ((4.0 * a4 * t + 3.0 * a3) * t + 2.0 * a2) * t + a1
         tn = t - np.divide(f, df, out=np.zeros_like(f), where=df != 0.0)
         fn = (((a4 * tn + a3) * tn + a2) * tn + a1) * tn + a0
@@ -100,7 +100,7 @@ def _fk_rows(sc: _ScalarChain, q1, q2, q3):
     """Pinch points (3, K) of the rows (q1, q2, q3)."""
     K = sc.memo.get("KT")
     if K is None:
-        sc.fk_jac_rows(np.zeros(1), np.zeros(1), np.zeros(1))   # builds and stores KT
+        sc.fk_jac_rows(np.zeros(1), np.zeros(1), np.zeros(1))  # builds and stores KT
         K = sc.memo["KT"]
     c2, s2, c3, s3 = np.cos(q2), np.sin(q2), np.cos(q3), np.sin(q3)
     p = K @ np.array([c2 * c3, c2 * s3, c2, s2 * c3, s2 * s3, s2, c3, s3, np.ones_like(c2)])
@@ -112,9 +112,15 @@ def _consts(sc: _ScalarChain) -> dict:
     hit = sc.memo.get("analytic-batch")
     if hit is None:
         A, S = np.array(sc.A_t), np.array(sc.S_t)
-        V = np.array([sc.ac_t, sc.bc_t, sc.g0_t]).T                 # v = V @ (cos, sin, 1)
-        hit = {"AS": np.array([A, S]).T, "o": np.array(sc.o_t), "S": S[:, None], "V": V,
-               "AxV": np.cross(A, V.T).T, "Pv": np.array([sc.Pa, sc.Pb, sc.Pg])}
+        V = np.array([sc.ac_t, sc.bc_t, sc.g0_t]).T  # v = V @ (cos, sin, 1)
+        hit = {
+            "AS": np.array([A, S]).T,
+            "o": np.array(sc.o_t),
+            "S": S[:, None],
+            "V": V,
+            "AxV": np.cross(A, V.T).T,
+            "Pv": np.array([sc.Pa, sc.Pb, sc.Pg]),
+        }
         sc.memo["analytic-batch"] = hit
     return hit
 
@@ -132,21 +138,31 @@ def _candidates(sc: _ScalarChain, G: np.ndarray):
     F0 = k0 * (k0 - 2.0 * dS) + dd - (sc.a_sq + sc.g_sq)
     Fc = (2.0 * k1) * u - 2.0 * sc.ag
     Fs = (2.0 * k2) * u - 2.0 * sc.bg
-    t, row, slot, odd = _quartic_roots(F0 - Fc + Fcc, 2.0 * (Fs - Fcs),
-                                       2.0 * (F0 - Fcc) + 4.0 * Fss, 2.0 * (Fs + Fcs),
-                                       F0 + Fc + Fcc, *sc.t_range)
+    t, row, slot, odd = _quartic_roots(
+        F0 - Fc + Fcc,
+        2.0 * (Fs - Fcs),
+        2.0 * (F0 - Fcc) + 4.0 * Fss,
+        2.0 * (Fs + Fcs),
+        F0 + Fc + Fcc,
+        *sc.t_range,
+    )
     w = 1.0 / (1.0 + t * t)
     csp = np.array([(1.0 - t * t) * w, 2.0 * t * w, np.ones_like(t)])
     q1 = k0[row] + k1 * csp[0] + k2 * csp[1]
     v = c["V"] @ csp
     W = D[row].T - c["S"] * q1
-    a_vxw = np.einsum("ij,ij->j", W, c["AxV"] @ csp)      # A . (v x w) = w . (A x v)
+    a_vxw = np.einsum("ij,ij->j", W, c["AxV"] @ csp)  # A . (v x w) = w . (A x v)
     av = c["Pv"] @ csp
     aw = Ad[row] - q1 * sc.m
-    arm = np.stack([q1, np.arctan2(a_vxw, np.einsum("ij,ij->j", v, W) - av * aw),
-                    sc.yaw_mid + 2.0 * np.arctan(t)])
+    arm = np.stack(
+        [
+            q1,
+            np.arctan2(a_vxw, np.einsum("ij,ij->j", v, W) - av * aw),
+            sc.yaw_mid + 2.0 * np.arctan(t),
+        ]
+    )
     lo, hi = np.array(sc.lower)[:, None], np.array(sc.upper)[:, None]
-    eps = 1e-6                              # as the scalar form: a double root's rounding
+    eps = 1e-6  # as the scalar form: a double root's rounding
     inside = np.all((arm >= lo - eps) & (arm <= hi + eps), axis=0)
     arm = np.clip(arm[:, inside], lo, hi)
     row, slot = row[inside], slot[inside]
@@ -160,7 +176,7 @@ def _pick(arm, r2, row, slot, start, n):
     d[r2 > _EXACT_M * _EXACT_M] = np.inf
     best_d = np.full(n, np.inf)
     pick = np.zeros(n, dtype=np.intp)
-    for k in range(4):                      # each slot holds a row at most once
+    for k in range(4):  # each slot holds a row at most once
         ks = np.flatnonzero(slot == k)
         rk = row[ks]
         better = d[ks] < best_d[rk]
@@ -174,8 +190,9 @@ def _pick(arm, r2, row, slot, start, n):
     return best, best_r2, settled
 
 
-def solve_analytic_batch(robot: Robot, targets, side: str, q=None, *,
-                         tol_m: float = DEFAULT_TOL_M, fallback: bool = True) -> BatchIKResult:
+def solve_analytic_batch(
+    robot: Robot, targets, side: str, q=None, *, tol_m: float = DEFAULT_TOL_M, fallback: bool = True
+) -> BatchIKResult:
     """The closed form for N targets (N, 3) at once; for each the exact solution within the limits
     nearest q's arm values. Rows it cannot settle get the scalar closed form, then (with
     `fallback`) `solve_dls`'s reach mode; `BatchIKResult.method` says who answered each row."""
@@ -187,9 +204,11 @@ def solve_analytic_batch(robot: Robot, targets, side: str, q=None, *,
         raise CalfarmError(f"tol_m must be a positive finite number, got {tol_m!r}")
     t = np.asarray(targets, dtype=float)
     if t.ndim != 2 or t.shape[1] != 3 or not np.all(np.isfinite(t)):
-        raise CalfarmError(f"targets must be an (N, 3) array of finite numbers in metres, got "
-                           f"shape {t.shape}" + ("" if t.ndim != 2 or t.shape[1] != 3 else
-                                                " with non-finite entries"))
+        raise CalfarmError(
+            f"targets must be an (N, 3) array of finite numbers in metres, got "
+            f"shape {t.shape}"
+            + ("" if t.ndim != 2 or t.shape[1] != 3 else " with non-finite entries")
+        )
     q = _check_q(robot, q)
     sc = _chain_for(robot, side, q)
     idx = _arm_idx(robot, side)
@@ -201,13 +220,14 @@ def solve_analytic_batch(robot: Robot, targets, side: str, q=None, *,
     if abs(sc.m) > 1e-9 and n:
         best, best_r2 = np.empty((n, 3)), np.empty(n)
         settled = np.empty(n, dtype=bool)
-        for c0 in range(0, n, _CHUNK):      # cache-sized blocks: no page faults per temporary
+        for c0 in range(0, n, _CHUNK):  # cache-sized blocks: no page faults per temporary
             sl = slice(c0, min(n, c0 + _CHUNK))
             arm, r2, row, slot, odd = _candidates(sc, t[sl])
-            best[sl], best_r2[sl], settled[sl] = _pick(arm, r2, row, slot, start,
-                                                       sl.stop - sl.start)
+            best[sl], best_r2[sl], settled[sl] = _pick(
+                arm, r2, row, slot, start, sl.stop - sl.start
+            )
             settled[sl] &= ~odd
-    else:                                   # pitch axis normal to the slider: scalar form only
+    else:  # pitch axis normal to the slider: scalar form only
         best, best_r2, settled = np.tile(start, (n, 1)), np.full(n, np.inf), np.zeros(n, bool)
     best_r = np.sqrt(best_r2)
     for i in np.flatnonzero(~settled).tolist():
@@ -225,14 +245,22 @@ def solve_analytic_batch(robot: Robot, targets, side: str, q=None, *,
         if len(rest) <= _SCALAR_ROWS:
             for i in rest.tolist():
                 res = solve_dls(robot, t[i], side, qs, tol_m=tol_m)
-                best[i], best_r[i], iters[i], how[i] = (res.arm_q, res.residual_m,
-                                                        res.iterations, res.polish)
+                best[i], best_r[i], iters[i], how[i] = (
+                    res.arm_q,
+                    res.residual_m,
+                    res.iterations,
+                    res.polish,
+                )
         else:
             from calfarm_kin.ik.batch import solve_dls_batch
 
             res = solve_dls_batch(robot, t[rest], side, qs, tol_m=tol_m)
-            best[rest], best_r[rest], iters[rest], how[rest] = (res.arm_q, res.residual_m,
-                                                                res.iterations, res.polish)
+            best[rest], best_r[rest], iters[rest], how[rest] = (
+                res.arm_q,
+                res.residual_m,
+                res.iterations,
+                res.polish,
+            )
     elif len(rest):
         method[rest] = "none"
         best[rest] = start
@@ -241,5 +269,14 @@ def solve_analytic_batch(robot: Robot, targets, side: str, q=None, *,
     qs = np.empty((n, len(q)))
     qs[:] = q
     qs[:, idx] = best
-    return BatchIKResult(q=qs, arm_q=best, success=best_r <= tol_m, residual_m=best_r,
-                         iterations=iters, side=side, polish=how, tol_m=tol_m, method=method)
+    return BatchIKResult(
+        q=qs,
+        arm_q=best,
+        success=best_r <= tol_m,
+        residual_m=best_r,
+        iterations=iters,
+        side=side,
+        polish=how,
+        tol_m=tol_m,
+        method=method,
+    )

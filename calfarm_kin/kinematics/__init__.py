@@ -1,4 +1,4 @@
-"""Arm kinematics: the chain read out of the model, its scalar form, workspace sampling and figures."""
+"""Arm kinematics: the chain read out of the model, its scalar form, workspace sampling, figures."""
 
 from calfarm_kin.kinematics.chain import (
     CHUNK,

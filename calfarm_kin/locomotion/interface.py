@@ -33,8 +33,11 @@ class CommandLimits:
     @classmethod
     def carry(cls) -> CommandLimits:
         """The lower limits of the slower trot used while carrying a payload."""
-        return cls(loco_param("carry_vx_max_m_s"), loco_param("carry_vy_max_m_s"),
-                   loco_param("carry_wz_max_rad_s"))
+        return cls(
+            loco_param("carry_vx_max_m_s"),
+            loco_param("carry_vy_max_m_s"),
+            loco_param("carry_wz_max_rad_s"),
+        )
 
 
 @dataclass(frozen=True)
@@ -51,8 +54,13 @@ class VelocityCommand:
         return np.array([self.vx, self.vy, self.wz])
 
     def to_dict(self) -> dict:
-        return {"vx": self.vx, "vy": self.vy, "wz": self.wz,
-                "requested": [float(x) for x in self.requested], "clipped": list(self.clipped)}
+        return {
+            "vx": self.vx,
+            "vy": self.vy,
+            "wz": self.wz,
+            "requested": [float(x) for x in self.requested],
+            "clipped": list(self.clipped),
+        }
 
 
 def check_command(vx, vy, wz, *, limits: CommandLimits | None = None) -> VelocityCommand:
@@ -69,11 +77,14 @@ def check_command(vx, vy, wz, *, limits: CommandLimits | None = None) -> Velocit
         vals.append(xf)
     lim = limits.as_array()
     out = np.clip(vals, -lim, lim)
-    clipped = tuple(f"{n}: {v:g} -> {o:g} (limit +-{li:g})"
-                    for n, v, o, li in zip(("vx", "vy", "wz"), vals, out, lim, strict=True)
-                    if v != o)
-    return VelocityCommand(float(out[0]), float(out[1]), float(out[2]),
-                           requested=tuple(vals), clipped=clipped)
+    clipped = tuple(
+        f"{n}: {v:g} -> {o:g} (limit +-{li:g})"
+        for n, v, o, li in zip(("vx", "vy", "wz"), vals, out, lim, strict=True)
+        if v != o
+    )
+    return VelocityCommand(
+        float(out[0]), float(out[1]), float(out[2]), requested=tuple(vals), clipped=clipped
+    )
 
 
 @dataclass
@@ -82,8 +93,8 @@ class LegCommand:
 
     q_target: np.ndarray
     tau_ff: np.ndarray
-    contact_plan: np.ndarray    # (4,) bools: which feet the controller plans in stance (FL..RR)
-    interpolate: bool = True    # the low-level loop may ramp from the previous command to this
+    contact_plan: np.ndarray  # (4,) bools: which feet the controller plans in stance (FL..RR)
+    interpolate: bool = True  # the low-level loop may ramp from the previous command to this
 
 
 class Locomotion(Protocol):
@@ -91,7 +102,7 @@ class Locomotion(Protocol):
 
     control_hz: float
 
-    def reset(self, sim, *, q_hold=None) -> None: ...   # arms hold q_hold's arm joints
+    def reset(self, sim, *, q_hold=None) -> None: ...  # arms hold q_hold's arm joints
 
     def command(self, vx: float, vy: float, wz: float) -> VelocityCommand: ...
 

@@ -30,7 +30,7 @@ from calfarm_kin.locomotion.world import (
 
 __all__ = ["WalkOptions", "WalkResult", "run_walk", "random_commands", "load_commands"]
 
-PAYLOAD_HELD_M = 0.03   # the box counts as held while its centre is within 3 cm of the pinch point
+PAYLOAD_HELD_M = 0.03  # the box counts as held while its centre is within 3 cm of the pinch point
 
 
 @dataclass(frozen=True)
@@ -54,7 +54,7 @@ class WalkOptions:
     settle_s: float = 0.5
     measure_after_s: float = 1.0
     video: str | None = None
-    policy: str | None = None        # an ONNX file: walk with OnnxPolicy instead
+    policy: str | None = None  # an ONNX file: walk with OnnxPolicy instead
     clearance_m: float | None = None  # swing apex of the model-based walker (default: params)
     gait_period_s: float | None = None  # trot cycle of the model-based walker (default: params)
 
@@ -91,6 +91,7 @@ class WalkResult:
             if isinstance(x, np.bool_):
                 return bool(x)
             return x
+
         return clean(dict(self.__dict__))
 
 
@@ -118,15 +119,18 @@ def _check_schedule(data) -> tuple:
     return tuple(out)
 
 
-def random_commands(seed: int, duration_s: float, *, every_s: float = 2.0,
-                    limits: CommandLimits | None = None) -> tuple:
+def random_commands(
+    seed: int, duration_s: float, *, every_s: float = 2.0, limits: CommandLimits | None = None
+) -> tuple:
     """Uniform random commands within `limits` (default the walker's), changing every `every_s`."""
     rng = np.random.default_rng(seed)
     lim = (limits or CommandLimits()).as_array()
     n = int(math.ceil(duration_s / every_s))
     vals = rng.uniform(-lim, lim, size=(n, 3))
-    return tuple({"t_s": k * every_s, "vx": float(a), "vy": float(b), "wz": float(c)}
-                 for k, (a, b, c) in enumerate(vals))
+    return tuple(
+        {"t_s": k * every_s, "vx": float(a), "vy": float(b), "wz": float(c)}
+        for k, (a, b, c) in enumerate(vals)
+    )
 
 
 def _command_at(schedule, t_s: float) -> dict:
@@ -143,15 +147,20 @@ def _controller(robot, opt: WalkOptions):
 
         return OnnxPolicy(robot, opt.policy)
     extra = {}
-    if opt.payload_kg > 0:   # carrying: the slower, lower trot (see params carry_*)
-        extra = {"gait": carry_trot(), "clearance_m": loco_param("carry_clearance_m"),
-                 "limits": CommandLimits.carry()}
+    if opt.payload_kg > 0:  # carrying: the slower, lower trot (see params carry_*)
+        extra = {
+            "gait": carry_trot(),
+            "clearance_m": loco_param("carry_clearance_m"),
+            "limits": CommandLimits.carry(),
+        }
     if opt.clearance_m is not None:
         extra["clearance_m"] = opt.clearance_m
     if opt.gait_period_s is not None:
         extra["gait"] = trot(period_s=opt.gait_period_s)
-    return ModelBasedWalker(robot, options=WalkerOptions(payload_kg=opt.payload_kg,
-                                                         payload_side=opt.payload_side, **extra))
+    return ModelBasedWalker(
+        robot,
+        options=WalkerOptions(payload_kg=opt.payload_kg, payload_side=opt.payload_side, **extra),
+    )
 
 
 def _checked_schedule(opt: WalkOptions) -> tuple:
@@ -162,8 +171,11 @@ def _checked_schedule(opt: WalkOptions) -> tuple:
         raise CalfarmError(f"duration_s must be within (0, 3600] s, got {opt.duration_s!r}")
     if not math.isfinite(opt.push_n) or abs(opt.push_n) > 500:
         raise CalfarmError(f"push_n must be within [-500, 500] N, got {opt.push_n!r}")
-    schedule = _check_schedule(opt.commands) if opt.commands else (
-        {"t_s": 0.0, "vx": opt.vx, "vy": opt.vy, "wz": opt.wz},)
+    schedule = (
+        _check_schedule(opt.commands)
+        if opt.commands
+        else ({"t_s": 0.0, "vx": opt.vx, "vy": opt.vy, "wz": opt.wz},)
+    )
     for step in schedule:
         check_command(step["vx"], step["vy"], step["wz"])
     return schedule
@@ -174,16 +186,23 @@ def _start(opt: WalkOptions, rng):
     robot = load_walking_robot(opt.robot)
     # a policy runs on the physics rate it was trained at (paper: 200 Hz)
     world = {"timestep_s": 1.0 / loco_param("policy_physics_hz")} if opt.policy else {}
-    sim = walking_simulator(robot, options=WorldOptions(
-        sphere_feet=opt.sphere_feet, friction=opt.friction, payload_kg=opt.payload_kg,
-        payload_side=opt.payload_side, **world))
+    sim = walking_simulator(
+        robot,
+        options=WorldOptions(
+            sphere_feet=opt.sphere_feet,
+            friction=opt.friction,
+            payload_kg=opt.payload_kg,
+            payload_side=opt.payload_side,
+            **world,
+        ),
+    )
     if opt.payload_kg > 0:
         q_hold = grasp_payload(sim, opt.payload_side)
     else:
         q_hold = nominal_stance(robot)
         q0 = q_hold.copy()
         legs = [robot.idx_q(n) for n in robot.leg_joint_names()]
-        q0[legs] += rng.uniform(-0.02, 0.02, len(legs))   # the seed perturbs the start
+        q0[legs] += rng.uniform(-0.02, 0.02, len(legs))  # the seed perturbs the start
         sim.reset(q0)
         sim.command(q_hold, sim.leg_feedforward(q_hold))
     sim.step(int(round(opt.settle_s / sim.model.opt.timestep)))
@@ -201,10 +220,15 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
     dt_phys = sim.model.opt.timestep
     n_sub = int(round(1.0 / (ctrl.control_hz * dt_phys)))
     t0 = sim.time_s
-    period_ticks = int(round(getattr(getattr(ctrl, "gait", None), "period_s", 0.5)
-                             * ctrl.control_hz))
-    metrics = WalkMetrics(sim, foot_radius_m=_radius(ctrl, robot), period_ticks=period_ticks,
-                          start_s=t0 + opt.measure_after_s)
+    period_ticks = int(
+        round(getattr(getattr(ctrl, "gait", None), "period_s", 0.5) * ctrl.control_hz)
+    )
+    metrics = WalkMetrics(
+        sim,
+        foot_radius_m=_radius(ctrl, robot),
+        period_ticks=period_ticks,
+        start_s=t0 + opt.measure_after_s,
+    )
     video = None
     if opt.video:
         from calfarm_kin.sim.video import VideoRecorder
@@ -240,8 +264,11 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
             tv = time.perf_counter()
             video.maybe_capture()
             t_video += time.perf_counter() - tv
-        if (opt.payload_kg > 0 and payload_lost_at is None
-                and payload_offset(sim, opt.payload_side) > PAYLOAD_HELD_M):
+        if (
+            opt.payload_kg > 0
+            and payload_lost_at is None
+            and payload_offset(sim, opt.payload_side) > PAYLOAD_HELD_M
+        ):
             payload_lost_at = sim.time_s - t0
         if not metrics.sample(cmd.as_array(), ~out.contact_plan):
             fell_at = sim.time_s - t0
@@ -253,24 +280,51 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
     s = metrics.summary()
     walked = sim.time_s - t0
     held = (payload_lost_at is None) if opt.payload_kg > 0 else None
-    cmd0 = schedule[0] if len(schedule) == 1 else {"t_s": 0.0, "vx": math.nan, "vy": math.nan,
-                                                   "wz": math.nan}
+    cmd0 = (
+        schedule[0]
+        if len(schedule) == 1
+        else {"t_s": 0.0, "vx": math.nan, "vy": math.nan, "wz": math.nan}
+    )
     return WalkResult(
-        robot=opt.robot, fell=metrics.fell, fall_reason=metrics.fall_reason,
-        fall_time_s=fell_at, duration_s=walked,
-        commanded={k: float(cmd0[k]) for k in ("vx", "vy", "wz")} if len(schedule) == 1
+        robot=opt.robot,
+        fell=metrics.fell,
+        fall_reason=metrics.fall_reason,
+        fall_time_s=fell_at,
+        duration_s=walked,
+        commanded={k: float(cmd0[k]) for k in ("vx", "vy", "wz")}
+        if len(schedule) == 1
         else {"schedule": [dict(x) for x in schedule]},
-        achieved=s["achieved"], velocity_error=s["velocity_error"],
-        min_base_height_m=s["min_base_height_m"], min_knee_margin_deg=s["min_knee_margin_deg"],
-        foot_clearance_m=s["foot_clearance_m"], cost_of_transport=s["cost_of_transport"],
-        realtime_factor=walked / wall if wall > 0 else math.inf, payload_held=held,
+        achieved=s["achieved"],
+        velocity_error=s["velocity_error"],
+        min_base_height_m=s["min_base_height_m"],
+        min_knee_margin_deg=s["min_knee_margin_deg"],
+        foot_clearance_m=s["foot_clearance_m"],
+        cost_of_transport=s["cost_of_transport"],
+        realtime_factor=walked / wall if wall > 0 else math.inf,
+        payload_held=held,
         clipped_commands=clipped,
-        details={k: s[k] for k in ("deepest_front_calf_rad", "knee_stop_rad", "swings_measured",
-                                   "distance_m", "energy_j")}
-        | {"friction": opt.friction, "payload_kg": opt.payload_kg, "push_n": opt.push_n,
-           "push_at_s": opt.push_at_s, "seed": opt.seed, "sphere_feet": opt.sphere_feet,
-           "controller": type(ctrl).__name__, "wall_time_s": wall,
-           "payload_lost_at_s": payload_lost_at})
+        details={
+            k: s[k]
+            for k in (
+                "deepest_front_calf_rad",
+                "knee_stop_rad",
+                "swings_measured",
+                "distance_m",
+                "energy_j",
+            )
+        }
+        | {
+            "friction": opt.friction,
+            "payload_kg": opt.payload_kg,
+            "push_n": opt.push_n,
+            "push_at_s": opt.push_at_s,
+            "seed": opt.seed,
+            "sphere_feet": opt.sphere_feet,
+            "controller": type(ctrl).__name__,
+            "wall_time_s": wall,
+            "payload_lost_at_s": payload_lost_at,
+        },
+    )
 
 
 def _ticks(n: int):
@@ -306,9 +360,9 @@ class _Ramp:
     def set(self, out) -> None:
         d = self.sim.data
         self.c0, self.f0 = d.ctrl.copy(), d.qfrc_applied.copy()
-        self.sim.command(out.q_target, out.tau_ff)     # MuJoCo-side arrays, converted once
+        self.sim.command(out.q_target, out.tau_ff)  # MuJoCo-side arrays, converted once
         self.c1, self.f1 = d.ctrl.copy(), d.qfrc_applied.copy()
-        self.ramped = out.interpolate and self.started   # the first command is applied as is
+        self.ramped = out.interpolate and self.started  # the first command is applied as is
         self.started = True
 
     def apply(self, alpha: float) -> None:

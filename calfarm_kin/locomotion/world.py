@@ -20,9 +20,18 @@ from calfarm_kin.model.robot import Robot, load_robot
 from calfarm_kin.sim.mjcf import TIMESTEP_S, build_spec
 from calfarm_kin.sim.simulator import Simulator
 
-__all__ = ["ROBOT_KINDS", "WorldOptions", "load_walking_robot", "walking_simulator",
-           "grasp_payload", "payload_offset", "PAYLOAD_BODY", "carry_configuration",
-           "grip_squeeze", "restitution_solref"]
+__all__ = [
+    "ROBOT_KINDS",
+    "WorldOptions",
+    "load_walking_robot",
+    "walking_simulator",
+    "grasp_payload",
+    "payload_offset",
+    "PAYLOAD_BODY",
+    "carry_configuration",
+    "grip_squeeze",
+    "restitution_solref",
+]
 
 ROBOT_KINDS = ("calfarm", "stock")
 PAYLOAD_BODY = "payload"
@@ -68,7 +77,7 @@ def restitution_solref(e: float) -> list[float]:
     if e <= 0.0:
         return [0.02, 1.0]
     ln = np.log(e)
-    return [0.02, float(-ln / np.sqrt(np.pi ** 2 + ln ** 2))]
+    return [0.02, float(-ln / np.sqrt(np.pi**2 + ln**2))]
 
 
 def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> Simulator:
@@ -78,8 +87,11 @@ def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> S
     spec = build_spec(robot, timestep_s=opt.timestep_s)
     radius = foot_radius_m(robot)
     for geom in spec.geoms:
-        if geom.parent.name.endswith("_foot") and geom.classname.name != "visual" \
-                and geom.contype != 0:
+        if (
+            geom.parent.name.endswith("_foot")
+            and geom.classname.name != "visual"
+            and geom.contype != 0
+        ):
             if opt.sphere_feet:
                 geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
                 geom.meshname = ""
@@ -96,10 +108,18 @@ def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> S
         # a hard box: its contacts win (priority) and are as stiff as the time step allows
         # (timeconst 2 dt); MuJoCo's default soft contact lets a 20 N squeeze push the light
         # finger pads 8 mm into it
-        body.add_geom(name=f"{PAYLOAD_BODY}_box", type=mujoco.mjtGeom.mjGEOM_BOX,
-                      size=[h * 0.8, h, h], mass=opt.payload_kg, friction=[1.2, 0.02, 0.001],
-                      condim=4, rgba=[0.9, 0.5, 0.1, 1], priority=2,
-                      solref=[2.0 * opt.timestep_s, 1.0], solimp=[0.99, 0.999, 0.001, 0.5, 2.0])
+        body.add_geom(
+            name=f"{PAYLOAD_BODY}_box",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[h * 0.8, h, h],
+            mass=opt.payload_kg,
+            friction=[1.2, 0.02, 0.001],
+            condim=4,
+            rgba=[0.9, 0.5, 0.1, 1],
+            priority=2,
+            solref=[2.0 * opt.timestep_s, 1.0],
+            solimp=[0.99, 0.999, 0.001, 0.5, 2.0],
+        )
         body.gravcomp = 1.0
     return Simulator(robot, spec.compile())
 
@@ -132,9 +152,9 @@ def grasp_payload(sim: Simulator, side: str, *, settle_s: float = 0.3) -> np.nda
     qa, da = m.jnt_qposadr[jnt], m.jnt_dofadr[jnt]
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, d.site_xmat[site])
-    d.qpos[qa:qa + 3] = d.site_xpos[site]
-    d.qpos[qa + 3:qa + 7] = quat
-    d.qvel[da:da + 6] = 0.0
+    d.qpos[qa : qa + 3] = d.site_xpos[site]
+    d.qpos[qa + 3 : qa + 7] = quat
+    d.qvel[da : da + 6] = 0.0
     m.body_gravcomp[body] = 1.0
     mujoco.mj_forward(m, d)
     sim.command(q_closed, sim.leg_feedforward(q_closed))
@@ -147,7 +167,6 @@ def payload_offset(sim: Simulator, side: str) -> float:
     """Distance from the payload box centre to the pinch point [m] (held: ~0)."""
     body = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD_BODY)
     return float(np.linalg.norm(sim.data.xpos[body] - sim.pinch_point(side)))
-
 
 
 def grip_squeeze(sim: Simulator, side: str) -> tuple[int, float]:

@@ -1,4 +1,4 @@
-"""The robot model: the URDF generator, the Pinocchio robot, its geometry, collisions and statics."""
+"""The robot model: URDF generator, Pinocchio robot, geometry, collisions, statics, support."""
 
 from calfarm_kin.model.collision import FLOOR_NAME, CollisionChecker, arm_geometry_names
 from calfarm_kin.model.geometry import geometry_vertices

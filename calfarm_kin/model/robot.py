@@ -18,7 +18,7 @@ from calfarm_kin.errors import CalfarmError, CalfarmFileNotFoundError
 from calfarm_kin.model.geometry import geometry_vertices
 from calfarm_kin.model.urdf import example_robot_data_share, shipped_urdf_path
 
-__all__ = ['LEG_PREFIXES', 'ARM_JOINT_SUFFIXES', 'check_side', 'Robot', 'load_robot']
+__all__ = ["LEG_PREFIXES", "ARM_JOINT_SUFFIXES", "check_side", "Robot", "load_robot"]
 
 
 LEG_PREFIXES = ("FL", "FR", "RL", "RR")
@@ -45,12 +45,13 @@ def _check_mesh_paths(urdf_path: Path, package_dir: Path) -> None:
     for mesh in root.iter("mesh"):
         name = mesh.get("filename", "")
         if name.startswith("package://"):
-            path = package_dir / name[len("package://"):]
+            path = package_dir / name[len("package://") :]
         else:
             path = Path(name) if Path(name).is_absolute() else urdf_path.parent / name
         if not path.is_file():
             raise CalfarmFileNotFoundError(
-                f"mesh {name!r} referenced by {urdf_path} not found (looked for {path})")
+                f"mesh {name!r} referenced by {urdf_path} not found (looked for {path})"
+            )
 
 
 @dataclass
@@ -147,11 +148,14 @@ class Robot:
         try:
             arr = np.asarray(q, dtype=float)
         except (TypeError, ValueError):
-            raise CalfarmError(f"q must be {self.model.nq} numbers in Pinocchio order, got "
-                               f"{q!r:.80}") from None
+            raise CalfarmError(
+                f"q must be {self.model.nq} numbers in Pinocchio order, got {q!r:.80}"
+            ) from None
         if arr.shape != (self.model.nq,):
-            raise CalfarmError(f"q must have shape ({self.model.nq},) in Pinocchio order "
-                             f"(base xyz, quaternion xyzw, joints), got shape {arr.shape}")
+            raise CalfarmError(
+                f"q must have shape ({self.model.nq},) in Pinocchio order "
+                f"(base xyz, quaternion xyzw, joints), got shape {arr.shape}"
+            )
         if not np.all(np.isfinite(arr)):
             raise CalfarmError("q must be finite (found NaN or inf)")
         return arr
@@ -231,8 +235,13 @@ class Robot:
         return float(sum(inertia.mass for inertia in self.model.inertias))
 
 
-def load_robot(urdf_path: str | Path | None = None, package_dir: str | Path | None = None,
-               visual: bool = True, *, require_arms: bool = True) -> Robot:
+def load_robot(
+    urdf_path: str | Path | None = None,
+    package_dir: str | Path | None = None,
+    visual: bool = True,
+    *,
+    require_arms: bool = True,
+) -> Robot:
     """Load the shipped URDF (or another) as a floating-base Pinocchio robot with mimic fingers.
 
     `package_dir` is the folder `package://` resolves against (default: example-robot-data's).
@@ -253,12 +262,19 @@ def load_robot(urdf_path: str | Path | None = None, package_dir: str | Path | No
     names = [f"{side_prefix(side)}_{s}" for side in SIDES for s in ARM_JOINT_SUFFIXES]
     missing = [n for n in names if not model.existJointName(n)]
     if missing and require_arms:
-        raise CalfarmError(f"{path.name} is not a Go2 with calf-integrated arms: it has no "
-                           f"joint(s) {missing}")
+        raise CalfarmError(
+            f"{path.name} is not a Go2 with calf-integrated arms: it has no joint(s) {missing}"
+        )
     collision = _geometry(model, path, pkg, pin.GeometryType.COLLISION)
     visual_model = _geometry(model, path, pkg, pin.GeometryType.VISUAL) if visual else None
-    return Robot(model=model, data=model.createData(), collision_model=collision,
-                 visual_model=visual_model, urdf_path=path, package_dir=pkg)
+    return Robot(
+        model=model,
+        data=model.createData(),
+        collision_model=collision,
+        visual_model=visual_model,
+        urdf_path=path,
+        package_dir=pkg,
+    )
 
 
 def _geometry(model: pin.Model, path: Path, pkg: Path, kind) -> pin.GeometryModel:

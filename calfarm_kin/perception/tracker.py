@@ -14,7 +14,7 @@ from calfarm_kin.perception.markers import (
     detect_markers,
 )
 
-__all__ = ['MarkerTracker']
+__all__ = ["MarkerTracker"]
 
 
 class MarkerTracker:
@@ -50,8 +50,14 @@ class MarkerTracker:
         k = int(np.argmin(dist))
         return dets[k] if dist[k] <= self.gate_m else None
 
-    def update(self, rgb, depth_m, camera: PinholeCamera, near=None,
-               detections: list[MarkerDetection] | None = None) -> MarkerDetection | None:
+    def update(
+        self,
+        rgb,
+        depth_m,
+        camera: PinholeCamera,
+        near=None,
+        detections: list[MarkerDetection] | None = None,
+    ) -> MarkerDetection | None:
         """This frame's estimate of p_g (None when the marker is not usable in this frame).
 
         `detections`: this frame's `detect_markers(rgb, depth_m, camera, self.min_pixels)` when
@@ -65,8 +71,14 @@ class MarkerTracker:
             det = self._select(detections, near)
         if det is not None and det.partial:
             if self.recent:
-                det = MarkerDetection(np.mean(self.recent, axis=0), det.pixel_a, det.pixel_b,
-                                      det.n_pixels, True, from_history=True)
+                det = MarkerDetection(
+                    np.mean(self.recent, axis=0),
+                    det.pixel_a,
+                    det.pixel_b,
+                    det.n_pixels,
+                    True,
+                    from_history=True,
+                )
             else:
                 det = None
         elif det is not None:

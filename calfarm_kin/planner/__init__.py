@@ -12,18 +12,39 @@ from calfarm_kin.planner.executive import RunResult, make_planner, run_instructi
 from calfarm_kin.planner.library import ABORT_SKILL, DONE_SKILL, SkillLibrary, SkillSpec
 from calfarm_kin.planner.rule import RulePlanner
 from calfarm_kin.planner.template import (
-           BoundTask,
-           Rule,
-           TaskTemplate,
-           match_template,
-           register_template,
-           templates,
+    BoundTask,
+    Rule,
+    TaskTemplate,
+    match_template,
+    register_template,
+    templates,
 )
 from calfarm_kin.planner.trace_figure import draw_trace
 from calfarm_kin.planner.world_state import MEASURED, PLANNER, FlagSpec, WorldState
 
-__all__ = ["ABORT_SKILL", "DEFAULT_API_KEY_ENV", "DONE_SKILL", "MEASURED", "PLANNER",
-           "BoundTask", "ChatPlanner", "Decision", "FlagSpec", "Planner", "PlannerUnavailable",
-           "Rule", "RulePlanner", "RunResult", "SkillLibrary", "SkillSpec", "TaskTemplate",
-           "WorldState", "draw_trace", "make_planner", "match_template", "register_template",
-           "run_instruction", "templates"]
+__all__ = [
+    "ABORT_SKILL",
+    "DEFAULT_API_KEY_ENV",
+    "DONE_SKILL",
+    "MEASURED",
+    "PLANNER",
+    "BoundTask",
+    "ChatPlanner",
+    "Decision",
+    "FlagSpec",
+    "Planner",
+    "PlannerUnavailable",
+    "Rule",
+    "RulePlanner",
+    "RunResult",
+    "SkillLibrary",
+    "SkillSpec",
+    "TaskTemplate",
+    "WorldState",
+    "draw_trace",
+    "make_planner",
+    "match_template",
+    "register_template",
+    "run_instruction",
+    "templates",
+]

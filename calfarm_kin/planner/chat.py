@@ -35,7 +35,8 @@ _SYSTEM = (
     "You are the high-level planner of a quadruped robot with two small arms on its front calves. "
     "You choose ONE skill at a time from the skill library; each skill runs to completion before "
     "you are asked again. Judge progress from the head-camera image and the world-state flags "
-    "(the robot measures them from its perception and joints), then answer with JSON only.")
+    "(the robot measures them from its perception and joints), then answer with JSON only."
+)
 
 
 def png_data_url(rgb: np.ndarray) -> str:
@@ -59,11 +60,16 @@ class _SchemaReply(BaseModel):
 
 
 def _decision_model(flag_names: list[str]) -> type[BaseModel]:
-    flags = create_model("Flags", __config__=ConfigDict(extra="forbid"),
-                         **{n: (bool, ...) for n in flag_names})
-    return create_model("PlannerDecision", __config__=ConfigDict(extra="forbid"),
-                        flags=(flags, ...), reasoning=(str, Field(min_length=1, max_length=2000)),
-                        skill=(str, ...))
+    flags = create_model(
+        "Flags", __config__=ConfigDict(extra="forbid"), **{n: (bool, ...) for n in flag_names}
+    )
+    return create_model(
+        "PlannerDecision",
+        __config__=ConfigDict(extra="forbid"),
+        flags=(flags, ...),
+        reasoning=(str, Field(min_length=1, max_length=2000)),
+        skill=(str, ...),
+    )
 
 
 _UNSUPPORTED = ("minLength", "maxLength", "pattern", "minItems", "maxItems", "title")
@@ -74,8 +80,11 @@ def _strict_schema(schema):
     them; pydantic still checks them on the reply)."""
     if isinstance(schema, dict):
         # keywords have scalar values; a property (a flag) of the same name is a dict and stays
-        return {k: _strict_schema(v) for k, v in schema.items()
-                if not (k in _UNSUPPORTED and not isinstance(v, dict))}
+        return {
+            k: _strict_schema(v)
+            for k, v in schema.items()
+            if not (k in _UNSUPPORTED and not isinstance(v, dict))
+        }
     if isinstance(schema, list):
         return [_strict_schema(v) for v in schema]
     return schema
@@ -104,21 +113,35 @@ class ChatPlanner:
 
     name = "chat"
 
-    def __init__(self, library: SkillLibrary, *, base_url: str, model: str,
-                 measured_flags: list[FlagSpec], api_key_env: str = DEFAULT_API_KEY_ENV,
-                 timeout_s: float = 60.0, max_attempts: int = 3, retry_wait_s: float = 1.0,
-                 fallback: Planner | None = None, temperature: float = 0.0,
-                 send_image: bool = True):
+    def __init__(
+        self,
+        library: SkillLibrary,
+        *,
+        base_url: str,
+        model: str,
+        measured_flags: list[FlagSpec],
+        api_key_env: str = DEFAULT_API_KEY_ENV,
+        timeout_s: float = 60.0,
+        max_attempts: int = 3,
+        retry_wait_s: float = 1.0,
+        fallback: Planner | None = None,
+        temperature: float = 0.0,
+        send_image: bool = True,
+    ):
         import openai
 
         if not base_url or not str(base_url).startswith(("http://", "https://")):
-            raise CalfarmError(f"base_url must be an http(s) URL of an OpenAI-compatible API "
-                               f"(e.g. http://127.0.0.1:8000/v1), got {base_url!r}")
+            raise CalfarmError(
+                f"base_url must be an http(s) URL of an OpenAI-compatible API "
+                f"(e.g. http://127.0.0.1:8000/v1), got {base_url!r}"
+            )
         if not model:
             raise CalfarmError("model must name the model to query (e.g. kimi-k2.6)")
         if not timeout_s > 0 or max_attempts < 1 or retry_wait_s < 0:
-            raise CalfarmError(f"need timeout_s > 0, max_attempts >= 1, retry_wait_s >= 0; got "
-                               f"{timeout_s}, {max_attempts}, {retry_wait_s}")
+            raise CalfarmError(
+                f"need timeout_s > 0, max_attempts >= 1, retry_wait_s >= 0; got "
+                f"{timeout_s}, {max_attempts}, {retry_wait_s}"
+            )
         self.library, self.model, self.base_url = library, model, str(base_url)
         self.measured_flags = list(measured_flags)
         self.timeout_s, self.max_attempts = float(timeout_s), int(max_attempts)
@@ -129,8 +152,12 @@ class ChatPlanner:
         self.setup_errors: list[str] = []
         self.has_key = bool(self._key)
         # retries are ours (each attempt is recorded); the client must not retry silently
-        self._client = openai.OpenAI(base_url=self.base_url, api_key=self._key or "no-key",
-                                     timeout=self.timeout_s, max_retries=0)
+        self._client = openai.OpenAI(
+            base_url=self.base_url,
+            api_key=self._key or "no-key",
+            timeout=self.timeout_s,
+            max_retries=0,
+        )
         self._openai = openai
 
     # -- one request ------------------------------------------------------------------------
@@ -142,11 +169,18 @@ class ChatPlanner:
         oa = self._openai
         try:
             resp = self._client.chat.completions.create(
-                model=self.model, messages=messages, temperature=self.temperature,
-                response_format={"type": "json_schema",
-                                 "json_schema": {"name": schema_name,
-                                                 "schema": _strict_schema(schema),
-                                                 "strict": True}})
+                model=self.model,
+                messages=messages,
+                temperature=self.temperature,
+                response_format={
+                    "type": "json_schema",
+                    "json_schema": {
+                        "name": schema_name,
+                        "schema": _strict_schema(schema),
+                        "strict": True,
+                    },
+                },
+            )
         except oa.APITimeoutError:
             raise _AttemptFailed(f"timeout: no reply within {self.timeout_s:g} s") from None
         except oa.APIStatusError as exc:
@@ -162,7 +196,7 @@ class ChatPlanner:
             raise _AttemptFailed(f"connection error: {exc}") from None
         except oa.OpenAIError as exc:
             raise _AttemptFailed(f"{type(exc).__name__}: {exc}") from None
-        except ValueError as exc:       # a 200 whose body is not JSON (json.JSONDecodeError)
+        except ValueError as exc:  # a 200 whose body is not JSON (json.JSONDecodeError)
             raise _AttemptFailed(f"malformed reply body: {exc}") from None
         try:
             content = resp.choices[0].message.content
@@ -186,20 +220,23 @@ class ChatPlanner:
                 errors.append(msg)
                 _log.warning("%s", msg)
                 if attempt < self.max_attempts:
-                    time.sleep(exc.wait_s if exc.wait_s is not None
-                               else self.retry_wait_s * attempt)
+                    time.sleep(
+                        exc.wait_s if exc.wait_s is not None else self.retry_wait_s * attempt
+                    )
         return None, errors
 
     # -- set-up: the flag schema from the instruction -----------------------------------------
 
     def setup(self, instruction: str, image: np.ndarray | None = None) -> list[FlagSpec]:
         measured = "\n".join(f"- {f.name}: {f.description}" for f in self.measured_flags)
-        text = (f"Instruction: {instruction}\n\nSkill library:\n{self.library.describe()}\n\n"
-                f"The robot can measure these binary progress flags:\n{measured}\n\n"
-                f"Set up the world-state schema for this instruction: the binary flags (at most "
-                f"{_MAX_FLAGS}, snake_case names, one-line descriptions) that track progress. "
-                "Reuse the measurable names where they fit. Reply as JSON "
-                '{"flags": [{"name": ..., "description": ...}]}.')
+        text = (
+            f"Instruction: {instruction}\n\nSkill library:\n{self.library.describe()}\n\n"
+            f"The robot can measure these binary progress flags:\n{measured}\n\n"
+            f"Set up the world-state schema for this instruction: the binary flags (at most "
+            f"{_MAX_FLAGS}, snake_case names, one-line descriptions) that track progress. "
+            "Reuse the measurable names where they fit. Reply as JSON "
+            '{"flags": [{"name": ..., "description": ...}]}.'
+        )
         messages = [{"role": "system", "content": _SYSTEM}, self._user(text, image)]
 
         def parse(content: str):
@@ -212,14 +249,16 @@ class ChatPlanner:
             except ValidationError as exc:
                 raise _AttemptFailed(f"reply off the schema: {_short(exc)}") from None
 
-        reply, errors = self._attempts("setup", messages, "world_state_schema",
-                                       _SchemaReply.model_json_schema(), parse)
+        reply, errors = self._attempts(
+            "setup", messages, "world_state_schema", _SchemaReply.model_json_schema(), parse
+        )
         self.setup_errors = errors
         known = {f.name: f for f in self.measured_flags}
         if reply is None:
             if self.fallback is None:
-                raise PlannerUnavailable("the chat planner could not set up the flag schema",
-                                         errors)
+                raise PlannerUnavailable(
+                    "the chat planner could not set up the flag schema", errors
+                )
             return list(self.measured_flags)
         schema, seen = [], set()
         for item in reply.flags:
@@ -237,26 +276,39 @@ class ChatPlanner:
     def _user(self, text: str, image: np.ndarray | None) -> dict:
         if image is None or not self.send_image:
             return {"role": "user", "content": text}
-        return {"role": "user", "content": [
-            {"type": "text", "text": text},
-            {"type": "image_url", "image_url": {"url": png_data_url(image)}}]}
+        return {
+            "role": "user",
+            "content": [
+                {"type": "text", "text": text},
+                {"type": "image_url", "image_url": {"url": png_data_url(image)}},
+            ],
+        }
 
     def plan(self, instruction: str, world_state: WorldState) -> Decision:
         names = world_state.names
         model = _decision_model(names)
         schema = model.model_json_schema()
         schema["properties"]["skill"]["enum"] = self.library.names
-        flags = "\n".join(f"- {f.name} = {str(world_state.flags[f.name]).lower()}  "
-                          f"({f.description}; {f.source})" for f in world_state.schema)
-        history = "\n".join(f"- {h['skill']}: {'succeeded' if h['succeeded'] else 'failed'}"
-                            f"{' (' + h['note'] + ')' if h.get('note') else ''}"
-                            for h in world_state.history) or "- (nothing yet)"
-        text = (f"Instruction: {instruction}\n\nSkill library:\n{self.library.describe()}\n\n"
-                f"World-state flags now:\n{flags}\n\nExecution history:\n{history}\n\n"
-                "Look at the head-camera image, evaluate every flag (true/false), give one line "
-                "of reasoning, and choose the next skill by its exact name ('done' when the "
-                "instruction is satisfied, 'abort' if no skill can help). Reply as JSON "
-                '{"flags": {...}, "reasoning": "...", "skill": "..."}.')
+        flags = "\n".join(
+            f"- {f.name} = {str(world_state.flags[f.name]).lower()}  ({f.description}; {f.source})"
+            for f in world_state.schema
+        )
+        history = (
+            "\n".join(
+                f"- {h['skill']}: {'succeeded' if h['succeeded'] else 'failed'}"
+                f"{' (' + h['note'] + ')' if h.get('note') else ''}"
+                for h in world_state.history
+            )
+            or "- (nothing yet)"
+        )
+        text = (
+            f"Instruction: {instruction}\n\nSkill library:\n{self.library.describe()}\n\n"
+            f"World-state flags now:\n{flags}\n\nExecution history:\n{history}\n\n"
+            "Look at the head-camera image, evaluate every flag (true/false), give one line "
+            "of reasoning, and choose the next skill by its exact name ('done' when the "
+            "instruction is satisfied, 'abort' if no skill can help). Reply as JSON "
+            '{"flags": {...}, "reasoning": "...", "skill": "..."}.'
+        )
         messages = [{"role": "system", "content": _SYSTEM}, self._user(text, world_state.image)]
 
         def parse(content: str):
@@ -269,17 +321,24 @@ class ChatPlanner:
             except ValidationError as exc:
                 raise _AttemptFailed(f"reply off the schema: {_short(exc)}") from None
             if reply.skill not in self.library:
-                raise _AttemptFailed(f"unknown skill {reply.skill[:60]!r}; known: "
-                                     f"{self.library.names}")
+                raise _AttemptFailed(
+                    f"unknown skill {reply.skill[:60]!r}; known: {self.library.names}"
+                )
             return reply
 
         reply, errors = self._attempts("plan", messages, "planner_decision", schema, parse)
         if reply is not None:
-            return Decision(reply.skill, reply.reasoning.strip(), reply.flags.model_dump(),
-                            source=self.name, errors=errors)
+            return Decision(
+                reply.skill,
+                reply.reasoning.strip(),
+                reply.flags.model_dump(),
+                source=self.name,
+                errors=errors,
+            )
         if self.fallback is None:
-            raise PlannerUnavailable(f"the chat planner gave no valid decision in "
-                                     f"{self.max_attempts} attempts", errors)
+            raise PlannerUnavailable(
+                f"the chat planner gave no valid decision in {self.max_attempts} attempts", errors
+            )
         d = self.fallback.plan(instruction, world_state)
         d.source = f"{self.fallback.name} (fallback)"
         d.errors = errors + d.errors
@@ -287,6 +346,7 @@ class ChatPlanner:
 
 
 def _short(exc: ValidationError) -> str:
-    parts = [f"{'.'.join(str(x) for x in e['loc']) or '<root>'}: {e['msg']}"
-             for e in exc.errors()[:3]]
+    parts = [
+        f"{'.'.join(str(x) for x in e['loc']) or '<root>'}: {e['msg']}" for e in exc.errors()[:3]
+    ]
     return "; ".join(parts)

@@ -23,9 +23,13 @@ class Decision:
     errors: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict:
-        return {"skill": self.skill, "reasoning": self.reasoning,
-                "flags": {k: bool(v) for k, v in self.flags.items()}, "source": self.source,
-                "errors": list(self.errors)}
+        return {
+            "skill": self.skill,
+            "reasoning": self.reasoning,
+            "flags": {k: bool(v) for k, v in self.flags.items()},
+            "source": self.source,
+            "errors": list(self.errors),
+        }
 
 
 class PlannerUnavailable(RuntimeError):
@@ -41,8 +45,6 @@ class Planner(Protocol):
 
     name: str
 
-    def setup(self, instruction: str, image=None) -> list[FlagSpec]:
-        ...
+    def setup(self, instruction: str, image=None) -> list[FlagSpec]: ...
 
-    def plan(self, instruction: str, world_state: WorldState) -> Decision:
-        ...
+    def plan(self, instruction: str, world_state: WorldState) -> Decision: ...

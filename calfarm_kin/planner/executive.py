@@ -57,7 +57,7 @@ class RunResult:
     wall_time_s: float
     seed: int | None
     details: dict = field(default_factory=dict)
-    images: list = field(default_factory=list, repr=False)   # head-camera frame per trace step
+    images: list = field(default_factory=list, repr=False)  # head-camera frame per trace step
 
     def to_dict(self) -> dict:
         out = {k: v for k, v in self.__dict__.items() if k != "images"}
@@ -80,8 +80,15 @@ def _json_safe(x):
     return x
 
 
-def make_planner(kind: str, template: TaskTemplate, *, base_url: str | None = None,
-                 model: str | None = None, fallback: bool = True, **chat_options) -> Planner:
+def make_planner(
+    kind: str,
+    template: TaskTemplate,
+    *,
+    base_url: str | None = None,
+    model: str | None = None,
+    fallback: bool = True,
+    **chat_options,
+) -> Planner:
     """'rule' or 'chat' (an OpenAI-compatible endpoint; falls back to the rule planner)."""
     from calfarm_kin.planner.rule import RulePlanner
 
@@ -91,11 +98,17 @@ def make_planner(kind: str, template: TaskTemplate, *, base_url: str | None = No
         from calfarm_kin.planner.chat import ChatPlanner
 
         if not base_url or not model:
-            raise CalfarmError("the chat planner needs base_url (e.g. http://127.0.0.1:8000/v1)"
-                               " and model")
-        return ChatPlanner(template.library(), base_url=base_url, model=model,
-                           measured_flags=list(template.flags),
-                           fallback=RulePlanner(template) if fallback else None, **chat_options)
+            raise CalfarmError(
+                "the chat planner needs base_url (e.g. http://127.0.0.1:8000/v1) and model"
+            )
+        return ChatPlanner(
+            template.library(),
+            base_url=base_url,
+            model=model,
+            measured_flags=list(template.flags),
+            fallback=RulePlanner(template) if fallback else None,
+            **chat_options,
+        )
     raise CalfarmError(f"planner must be 'rule' or 'chat', got {kind!r}")
 
 
@@ -129,7 +142,7 @@ def _query(pool, clock, planner: Planner, instruction: str, ws: WorldState):
         return fut.result(), None, latency, drift, sim_s
     except PlannerUnavailable as exc:
         return None, exc, latency, drift, sim_s
-    except Exception as exc:   # a planner bug must stop the run with its reason, not crash it
+    except Exception as exc:  # a planner bug must stop the run with its reason, not crash it
         why = f"the {planner.name} planner raised {type(exc).__name__}: {exc}"
         return None, PlannerUnavailable(why, [why]), latency, drift, sim_s
 
@@ -150,17 +163,29 @@ def _run_skill(task, library: SkillLibrary, name: str, ws: WorldState, max_s: fl
         w.step()
     note = None
     if not runner.succeeded:
-        note = (f"failed in {runner.failed_phase}" if runner.finished
-                else f"stopped after {max_s:g} s")
+        note = (
+            f"failed in {runner.failed_phase}" if runner.finished else f"stopped after {max_s:g} s"
+        )
     return runner.succeeded, w.t - t0, note
 
 
-def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
-                    seed: int | None = None, video=None, config=None, max_queries: int = 12,
-                    max_skill_s: float | None = None, realtime_queries: bool = True,
-                    planner_options: dict | None = None, after_skill=None,
-                    settle_s: float = SETTLE_S, placement=None,
-                    disturb: str | None = None) -> RunResult:
+def run_instruction(
+    robot,
+    instruction: str,
+    *,
+    planner: str | Planner = "rule",
+    seed: int | None = None,
+    video=None,
+    config=None,
+    max_queries: int = 12,
+    max_skill_s: float | None = None,
+    realtime_queries: bool = True,
+    planner_options: dict | None = None,
+    after_skill=None,
+    settle_s: float = SETTLE_S,
+    placement=None,
+    disturb: str | None = None,
+) -> RunResult:
     """Drive the task an instruction names, end to end, with a rule or chat planner.
 
     `after_skill(task, skill_name, index)` is called after each skill ran, before the robot
@@ -195,8 +220,9 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
     try:
         kinds = tuple(getattr(task, "DISTURBANCES", ()))
         if disturb is not None and disturb not in kinds:
-            raise CalfarmError(f"disturb must be one of {kinds} for task {template.name!r}, "
-                               f"got {disturb!r}")
+            raise CalfarmError(
+                f"disturb must be one of {kinds} for task {template.name!r}, got {disturb!r}"
+            )
         for _ in range(int(round(settle_s / task.world.dt))):
             task.world.step()
         flags0, image0 = task.observe()
@@ -214,25 +240,40 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
             for _ in range(max_queries if not stop_reason.startswith("planner") else 0):
                 flags_before, t_q = ws.snapshot(), task.world.t
                 images.append(ws.image)
-                decision, failure, latency, drift, sim_s = _query(pool, clock, planner_obj,
-                                                                  instruction, ws)
+                decision, failure, latency, drift, sim_s = _query(
+                    pool, clock, planner_obj, instruction, ws
+                )
                 max_drift = max(max_drift, drift)
-                entry = {"t_s": round(t_q, 3), "latency_s": round(latency, 3),
-                         "flags_before": flags_before, "query_base_drift_m": drift,
-                         "query_sim_s": round(sim_s, 3)}
+                entry = {
+                    "t_s": round(t_q, 3),
+                    "latency_s": round(latency, 3),
+                    "flags_before": flags_before,
+                    "query_base_drift_m": drift,
+                    "query_sim_s": round(sim_s, 3),
+                }
                 if decision is None:
                     n_errors += len(failure.errors)
-                    entry.update(flags_after=ws.snapshot(), skill=None, reasoning=None,
-                                 error="; ".join(failure.errors) or failure.reason,
-                                 source=planner_obj.name, planner_flags=None, skill_ok=None)
+                    entry.update(
+                        flags_after=ws.snapshot(),
+                        skill=None,
+                        reasoning=None,
+                        error="; ".join(failure.errors) or failure.reason,
+                        source=planner_obj.name,
+                        planner_flags=None,
+                        skill_ok=None,
+                    )
                     trace.append(entry)
                     stop_reason = f"planner unavailable: {failure.reason}"
                     break
                 n_errors += len(decision.errors)
                 ws.apply_planner_flags(decision.flags)
-                entry.update(skill=decision.skill, reasoning=decision.reasoning,
-                             error="; ".join(decision.errors) or None, source=decision.source,
-                             planner_flags=dict(decision.flags))
+                entry.update(
+                    skill=decision.skill,
+                    reasoning=decision.reasoning,
+                    error="; ".join(decision.errors) or None,
+                    source=decision.source,
+                    planner_flags=dict(decision.flags),
+                )
                 if decision.skill in (DONE_SKILL, ABORT_SKILL):
                     entry.update(flags_after=ws.snapshot(), skill_ok=None)
                     trace.append(entry)
@@ -245,11 +286,17 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
                 ws.record(decision.skill, succeeded=ok, t_s=t_q, duration_s=dur, note=note)
                 if after_skill is not None:
                     after_skill(task, decision.skill, len(skills_run) - 1)
-                if disturb and disturbance is None and task.disturb(disturb, decision.skill,
-                                                                     len(skills_run) - 1):
-                    disturbance = {"kind": disturb, "after_skill": decision.skill,
-                                   "after_run": len(skills_run) - 1,
-                                   "t_s": round(task.world.t, 3)}
+                if (
+                    disturb
+                    and disturbance is None
+                    and task.disturb(disturb, decision.skill, len(skills_run) - 1)
+                ):
+                    disturbance = {
+                        "kind": disturb,
+                        "after_skill": decision.skill,
+                        "after_run": len(skills_run) - 1,
+                        "t_s": round(task.world.t, 3),
+                    }
                 flags, image = task.observe()
                 ws.observe(flags, image, task.world.t)
                 entry.update(flags_after=ws.snapshot(), skill_ok=ok, skill_note=note)
@@ -261,18 +308,35 @@ def run_instruction(robot, instruction: str, *, planner: str | Planner = "rule",
         out = task.outcome()
         stance = task.world.monitor.report(float(task.world.t))
         return RunResult(
-            success=bool(out["success"] and planner_said_done), instruction=instruction,
-            task=template.name, planner=planner_obj.name, queries=len(trace), trace=trace,
-            skills_run=skills_run, motion_time_s=float(sum(skill_times.values())),
-            skill_times_s=skill_times, door_angle_deg=out["door_angle_deg"],
-            basket_in_cabinet=out["basket_in_cabinet"], fell=out["fell"],
-            planner_errors=n_errors, stop_reason=stop_reason,
-            flag_schema=[f.to_dict() for f in schema], setup_errors=setup_errors,
-            max_query_base_drift_m=max_drift, base_drift_m=stance.base_drift_m,
+            success=bool(out["success"] and planner_said_done),
+            instruction=instruction,
+            task=template.name,
+            planner=planner_obj.name,
+            queries=len(trace),
+            trace=trace,
+            skills_run=skills_run,
+            motion_time_s=float(sum(skill_times.values())),
+            skill_times_s=skill_times,
+            door_angle_deg=out["door_angle_deg"],
+            basket_in_cabinet=out["basket_in_cabinet"],
+            fell=out["fell"],
+            planner_errors=n_errors,
+            stop_reason=stop_reason,
+            flag_schema=[f.to_dict() for f in schema],
+            setup_errors=setup_errors,
+            max_query_base_drift_m=max_drift,
+            base_drift_m=stance.base_drift_m,
             all_feet_in_contact=stance.all_feet_in_contact,
-            sim_time_s=float(task.world.t), wall_time_s=time.perf_counter() - wall0, seed=seed,
-            details={**out["details"], "history": ws.history, "disturbance": disturbance,
-                     "ground_truth_goal_met": bool(out["success"])},
-            images=images)
+            sim_time_s=float(task.world.t),
+            wall_time_s=time.perf_counter() - wall0,
+            seed=seed,
+            details={
+                **out["details"],
+                "history": ws.history,
+                "disturbance": disturbance,
+                "ground_truth_goal_met": bool(out["success"]),
+            },
+            images=images,
+        )
     finally:
         task.close()

@@ -38,8 +38,9 @@ class SkillSpec:
 
     def __post_init__(self):
         if not _NAME.match(self.name):
-            raise CalfarmError(f"skill name must be snake_case ([a-z][a-z0-9_]*, <= 48 chars), "
-                               f"got {self.name!r}")
+            raise CalfarmError(
+                f"skill name must be snake_case ([a-z][a-z0-9_]*, <= 48 chars), got {self.name!r}"
+            )
         if not self.description or "\n" in self.description:
             raise CalfarmError(f"skill {self.name!r}: the description must be one non-empty line")
         bad = [a for a in self.arms if a not in _ARMS]
@@ -47,15 +48,20 @@ class SkillSpec:
             raise CalfarmError(f"skill {self.name!r}: arms must be among {_ARMS}, got {bad}")
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "description": self.description, "arms": list(self.arms),
-                "sets_flags": dict(self.sets_flags), "requires": dict(self.requires)}
+        return {
+            "name": self.name,
+            "description": self.description,
+            "arms": list(self.arms),
+            "sets_flags": dict(self.sets_flags),
+            "requires": dict(self.requires),
+        }
 
 
 def _terminal_specs() -> list[SkillSpec]:
-    return [SkillSpec(DONE_SKILL, "The instruction is satisfied: stop and hold the stance.", (),
-                      {}),
-            SkillSpec(ABORT_SKILL, "No skill can make progress from here: stop and say why.", (),
-                      {})]
+    return [
+        SkillSpec(DONE_SKILL, "The instruction is satisfied: stop and hold the stance.", (), {}),
+        SkillSpec(ABORT_SKILL, "No skill can make progress from here: stop and say why.", (), {}),
+    ]
 
 
 class SkillLibrary:
@@ -95,8 +101,7 @@ class SkillLibrary:
             arms = "+".join(s.arms) if s.arms else "none"
             sets = ", ".join(f"{k}={str(v).lower()}" for k, v in s.sets_flags.items()) or "-"
             req = ", ".join(f"{k}={str(v).lower()}" for k, v in s.requires.items()) or "-"
-            lines.append(f"- {s.name}: {s.description} (arms: {arms}; sets: {sets}; "
-                         f"needs: {req})")
+            lines.append(f"- {s.name}: {s.description} (arms: {arms}; sets: {sets}; needs: {req})")
         return "\n".join(lines)
 
     def to_dict(self) -> list[dict]:

@@ -48,10 +48,18 @@ class RulePlanner:
             if rule.matches(flags):
                 failed = _trailing_failures(world_state.history, rule.skill)
                 if failed >= self.max_failures:
-                    return Decision(ABORT_SKILL, f"{rule.skill} failed {failed} times in a row; "
-                                    f"the scene is out of its reach ({_fmt(flags)})", flags,
-                                    source=self.name)
+                    return Decision(
+                        ABORT_SKILL,
+                        f"{rule.skill} failed {failed} times in a row; "
+                        f"the scene is out of its reach ({_fmt(flags)})",
+                        flags,
+                        source=self.name,
+                    )
                 cond = _fmt(rule.when) or "always"
                 return Decision(rule.skill, f"{rule.reason} ({cond})", flags, source=self.name)
-        return Decision(ABORT_SKILL, f"no rule of task {self.template.name!r} applies to "
-                        f"{_fmt(flags)}", flags, source=self.name)
+        return Decision(
+            ABORT_SKILL,
+            f"no rule of task {self.template.name!r} applies to {_fmt(flags)}",
+            flags,
+            source=self.name,
+        )

@@ -29,16 +29,24 @@ from calfarm_kin.skills.world import TaskScene, TaskWorld
 
 __all__ = ["GRASP", "LIFT", "HANDOVER", "StanceTask"]
 
-_FLOOR_TOL_M = 0.015      # a marker within this of its floor height rests on the floor
-_MOVED_RIGHT_M = 0.03     # the handover's object ends at least this far right of its start
-_GRIP_STILL_M_S = 0.005   # finger speed below which a gripper has stopped
+_FLOOR_TOL_M = 0.015  # a marker within this of its floor height rests on the floor
+_MOVED_RIGHT_M = 0.03  # the handover's object ends at least this far right of its start
+_GRIP_STILL_M_S = 0.005  # finger speed below which a gripper has stopped
 
 
 class StanceTask:
     """One of today's tasks set up in MuJoCo with all four feet planted (a `BoundTask`)."""
 
-    def __init__(self, robot, scene_task: str, placement, *, config: TaskConfig,
-                 rng: np.random.Generator, video=None):
+    def __init__(
+        self,
+        robot,
+        scene_task: str,
+        placement,
+        *,
+        config: TaskConfig,
+        rng: np.random.Generator,
+        video=None,
+    ):
         self.robot, self.scene_task, self.cfg = robot, scene_task, config
         self.placement = placement
         self.scene = TaskScene(robot, scene_task, config)
@@ -49,14 +57,20 @@ class StanceTask:
             raise
         w = self.world
         self.n_markers = len(w.obj.markers)
-        self.floor_z: float | None = None     # perceived marker height on the floor
+        self.floor_z: float | None = None  # perceived marker height on the floor
         self.start_xy: np.ndarray | None = None
         self._truth_xy0 = w.object_xy()
         self._base_z0 = float(w.sim.base_position()[2])
         self._pieces = self._cut()
         m = w.m
-        self._grip_dof = {s: int(m.jnt_dofadr[mujoco.mj_name2id(
-            m, mujoco.mjtObj.mjOBJ_JOINT, robot.gripper_joint_name(s))]) for s in ("left", "right")}
+        self._grip_dof = {
+            s: int(
+                m.jnt_dofadr[
+                    mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, robot.gripper_joint_name(s))
+                ]
+            )
+            for s in ("left", "right")
+        }
 
     # -- skills: the task's FSM cut at skill boundaries --------------------------------------
 
@@ -71,19 +85,24 @@ class StanceTask:
         if self.scene_task == "lift":
             full = lift_skill(w)
             ph = {p.name: p for p in full.phases}
-            return {"dual_grasp": (full.phases[:6] + [ph[DONE]], full.recover),
-                    "dual_lift": ([ph["Dual-lift"], ph[DONE]], None)}
+            return {
+                "dual_grasp": (full.phases[:6] + [ph[DONE]], full.recover),
+                "dual_lift": ([ph["Dual-lift"], ph[DONE]], None),
+            }
         full = handover_skill(w)
         self._regrasp = next(p for p in full.phases if p.name == "Re-grasp")
         ph = {p.name: p for p in full.phases}
-        return {"grasp_left": (full.phases[:7] + [ph[DONE]], full.recover),
-                "hand_over_left_to_right": ([ph["Set-down"], ph["Re-grasp"], ph[DONE]], None),
-                "place_right": ([ph["Place"], ph[DONE]], None)}
+        return {
+            "grasp_left": (full.phases[:7] + [ph[DONE]], full.recover),
+            "hand_over_left_to_right": ([ph["Set-down"], ph["Re-grasp"], ph[DONE]], None),
+            "place_right": ([ph["Place"], ph[DONE]], None),
+        }
 
     def build_skill(self, name: str) -> Skill:
         if name not in self._pieces:
-            raise CalfarmError(f"task {self.scene_task!r} has no skill {name!r}; known: "
-                               f"{sorted(self._pieces)}")
+            raise CalfarmError(
+                f"task {self.scene_task!r} has no skill {name!r}; known: {sorted(self._pieces)}"
+            )
         phases, recover = self._pieces[name]
         return Skill(name, list(phases), recover=recover, max_recoveries=self.cfg.max_recoveries)
 
@@ -94,12 +113,11 @@ class StanceTask:
         gripper still closing on nothing is not holding)."""
         w = self.world
         moving = abs(float(w.d.qvel[self._grip_dof[side]])) > _GRIP_STILL_M_S
-        return w.grip_goal[side] == 0.0 and w.opening(side) > self.cfg.hold_opening_m \
-            and not moving
+        return w.grip_goal[side] == 0.0 and w.opening(side) > self.cfg.hold_opening_m and not moving
 
     def _markers(self, frame) -> list[np.ndarray]:
         dets = detect_markers(frame.rgb, frame.depth_m, frame.camera)
-        pts = [d.p_world for d in dets[:self.n_markers]]
+        pts = [d.p_world for d in dets[: self.n_markers]]
         return sorted(pts, key=lambda p: -p[1])
 
     def observe(self) -> tuple[dict[str, bool], np.ndarray]:
@@ -112,28 +130,44 @@ class StanceTask:
             self.floor_z = float(np.mean([p[2] for p in pts]))
             self.start_xy = np.mean([p[:2] for p in pts], axis=0)
         centre = np.mean(pts, axis=0) if pts else None
-        rise = (centre[2] - self.floor_z) if centre is not None and self.floor_z is not None \
-            else 0.0
+        rise = (
+            (centre[2] - self.floor_z) if centre is not None and self.floor_z is not None else 0.0
+        )
         lifted = bool(pts) and rise >= self.cfg.lift_delta_m
         flags: dict[str, bool]
         if self.scene_task == "grasp":
             on_left = centre is not None and centre[1] >= 0.0
-            flags = {"object_detected": bool(pts), "object_on_left": bool(on_left),
-                     "object_held": held["left"] or held["right"],
-                     "object_lifted": lifted and (held["left"] or held["right"])}
+            flags = {
+                "object_detected": bool(pts),
+                "object_on_left": bool(on_left),
+                "object_held": held["left"] or held["right"],
+                "object_lifted": lifted and (held["left"] or held["right"]),
+            }
         elif self.scene_task == "lift":
-            flags = {"box_detected": seen, "box_held": held["left"] and held["right"],
-                     "box_lifted": lifted and held["left"] and held["right"]}
+            flags = {
+                "box_detected": seen,
+                "box_held": held["left"] and held["right"],
+                "box_lifted": lifted and held["left"] and held["right"],
+            }
         else:
             # set down: its lowest marker back at floor height (the Place phase's own test)
-            on_floor = bool(pts) and self.floor_z is not None \
+            on_floor = (
+                bool(pts)
+                and self.floor_z is not None
                 and abs(min(p[2] for p in pts) - self.floor_z) < _FLOOR_TOL_M
-            moved = centre is not None and self.start_xy is not None \
+            )
+            moved = (
+                centre is not None
+                and self.start_xy is not None
                 and centre[1] < self.start_xy[1] - _MOVED_RIGHT_M
-            flags = {"object_detected": bool(pts), "object_in_left": held["left"],
-                     "object_lifted": lifted and (held["left"] or held["right"]),
-                     "object_in_right": held["right"],
-                     "object_placed": bool(on_floor and moved and not any(held.values()))}
+            )
+            flags = {
+                "object_detected": bool(pts),
+                "object_in_left": held["left"],
+                "object_lifted": lifted and (held["left"] or held["right"]),
+                "object_in_right": held["right"],
+                "object_placed": bool(on_floor and moved and not any(held.values())),
+            }
         return flags, frame.rgb.copy()
 
     # -- disturbances the planner must recover from -------------------------------------------
@@ -145,11 +179,15 @@ class StanceTask:
         says so: this is the test harness acting, not the robot knowing), open every gripper and
         let it fall (0.6 s). True when applied, so the executive applies it once."""
         if kind not in self.DISTURBANCES:
-            raise CalfarmError(f"disturbance must be one of {self.DISTURBANCES} for task "
-                               f"{self.scene_task!r}, got {kind!r}")
+            raise CalfarmError(
+                f"disturbance must be one of {self.DISTURBANCES} for task "
+                f"{self.scene_task!r}, got {kind!r}"
+            )
         w = self.world
-        if not any(self.holding(s) for s in ("left", "right")) \
-                or w.object_height_m() < self.cfg.lift_delta_m:
+        if (
+            not any(self.holding(s) for s in ("left", "right"))
+            or w.object_height_m() < self.cfg.lift_delta_m
+        ):
             return False
         for side in ("left", "right"):
             w.grip_goal[side] = 0.04
@@ -176,8 +214,13 @@ class StanceTask:
             ok = held >= cfg.lift_delta_m and moved_y < -_MOVED_RIGHT_M
         else:
             ok = lift_now >= cfg.lift_delta_m
-        return {"success": bool(ok), "door_angle_deg": None, "basket_in_cabinet": None,
-                "fell": self.fell(), "details": details}
+        return {
+            "success": bool(ok),
+            "door_angle_deg": None,
+            "basket_in_cabinet": None,
+            "fell": self.fell(),
+            "details": details,
+        }
 
     def close(self) -> None:
         try:
@@ -189,81 +232,166 @@ class StanceTask:
 def _binder(scene_task: str):
     def bind(robot, placement, *, config: TaskConfig, rng, video=None) -> StanceTask:
         return StanceTask(robot, scene_task, placement, config=config, rng=rng, video=video)
+
     return bind
 
 
 _DETECTED = "the red marker is seen by the head camera"
 
-GRASP = register_template(TaskTemplate(
-    name="grasp", instruction="pick up the object from the ground",
-    keywords=(("pick",), ("grasp",), ("ground",)),
-    flags=(FlagSpec("object_detected", f"the object is in view ({_DETECTED})"),
-           FlagSpec("object_on_left", "the object is on the robot's left (+y) side"),
-           FlagSpec("object_held", "a gripper is closed on the object"),
-           FlagSpec("object_lifted", "the held object is at least 3 cm above where it rested")),
-    skills=(SkillSpec("grasp_left", "Reach down with the left arm, grasp the object at its "
-                      "marker and lift it.", ("left",),
-                      {"object_held": True, "object_lifted": True},
-                      requires={"object_detected": True}),
-            SkillSpec("grasp_right", "Reach down with the right arm, grasp the object at its "
-                      "marker and lift it.", ("right",),
-                      {"object_held": True, "object_lifted": True},
-                      requires={"object_detected": True})),
-    rules=(Rule(DONE_SKILL, {"object_held": True, "object_lifted": True},
-                "the object is held up: the instruction is satisfied"),
-           Rule(ABORT_SKILL, {"object_detected": False}, "the object is not in view"),
-           Rule("grasp_left", {"object_on_left": True},
-                "the object lies on the left and is not held up: grasp it with the left arm"),
-           Rule("grasp_right", {"object_on_left": False},
-                "the object lies on the right and is not held up: grasp it with the right arm")),
-    bind=_binder("grasp")))
+GRASP = register_template(
+    TaskTemplate(
+        name="grasp",
+        instruction="pick up the object from the ground",
+        keywords=(("pick",), ("grasp",), ("ground",)),
+        flags=(
+            FlagSpec("object_detected", f"the object is in view ({_DETECTED})"),
+            FlagSpec("object_on_left", "the object is on the robot's left (+y) side"),
+            FlagSpec("object_held", "a gripper is closed on the object"),
+            FlagSpec("object_lifted", "the held object is at least 3 cm above where it rested"),
+        ),
+        skills=(
+            SkillSpec(
+                "grasp_left",
+                "Reach down with the left arm, grasp the object at its marker and lift it.",
+                ("left",),
+                {"object_held": True, "object_lifted": True},
+                requires={"object_detected": True},
+            ),
+            SkillSpec(
+                "grasp_right",
+                "Reach down with the right arm, grasp the object at its marker and lift it.",
+                ("right",),
+                {"object_held": True, "object_lifted": True},
+                requires={"object_detected": True},
+            ),
+        ),
+        rules=(
+            Rule(
+                DONE_SKILL,
+                {"object_held": True, "object_lifted": True},
+                "the object is held up: the instruction is satisfied",
+            ),
+            Rule(ABORT_SKILL, {"object_detected": False}, "the object is not in view"),
+            Rule(
+                "grasp_left",
+                {"object_on_left": True},
+                "the object lies on the left and is not held up: grasp it with the left arm",
+            ),
+            Rule(
+                "grasp_right",
+                {"object_on_left": False},
+                "the object lies on the right and is not held up: grasp it with the right arm",
+            ),
+        ),
+        bind=_binder("grasp"),
+    )
+)
 
-LIFT = register_template(TaskTemplate(
-    name="lift", instruction="lift the box with both arms",
-    keywords=(("lift", "box"), ("lift", "both")),
-    flags=(FlagSpec("box_detected", "both handle markers of the box are in view"),
-           FlagSpec("box_held", "both grippers are closed on the box handles"),
-           FlagSpec("box_lifted", "the held box is at least 3 cm above where it rested")),
-    skills=(SkillSpec("dual_grasp", "Align both arms with the box's two handles and close both "
-                      "grippers together.", ("left", "right"), {"box_held": True},
-                      requires={"box_detected": True}),
-            SkillSpec("dual_lift", "Raise the held box with both arms together.",
-                      ("left", "right"), {"box_lifted": True}, requires={"box_held": True})),
-    rules=(Rule(DONE_SKILL, {"box_held": True, "box_lifted": True},
-                "both arms hold the box up: the instruction is satisfied"),
-           Rule("dual_lift", {"box_held": True}, "both grippers hold the box: raise it"),
-           Rule("dual_grasp", {"box_detected": True},
-                "the box is in view and not held: grasp both handles"),
-           Rule(ABORT_SKILL, {}, "the box is not in view and not held")),
-    bind=_binder("lift")))
+LIFT = register_template(
+    TaskTemplate(
+        name="lift",
+        instruction="lift the box with both arms",
+        keywords=(("lift", "box"), ("lift", "both")),
+        flags=(
+            FlagSpec("box_detected", "both handle markers of the box are in view"),
+            FlagSpec("box_held", "both grippers are closed on the box handles"),
+            FlagSpec("box_lifted", "the held box is at least 3 cm above where it rested"),
+        ),
+        skills=(
+            SkillSpec(
+                "dual_grasp",
+                "Align both arms with the box's two handles and close both grippers together.",
+                ("left", "right"),
+                {"box_held": True},
+                requires={"box_detected": True},
+            ),
+            SkillSpec(
+                "dual_lift",
+                "Raise the held box with both arms together.",
+                ("left", "right"),
+                {"box_lifted": True},
+                requires={"box_held": True},
+            ),
+        ),
+        rules=(
+            Rule(
+                DONE_SKILL,
+                {"box_held": True, "box_lifted": True},
+                "both arms hold the box up: the instruction is satisfied",
+            ),
+            Rule("dual_lift", {"box_held": True}, "both grippers hold the box: raise it"),
+            Rule(
+                "dual_grasp",
+                {"box_detected": True},
+                "the box is in view and not held: grasp both handles",
+            ),
+            Rule(ABORT_SKILL, {}, "the box is not in view and not held"),
+        ),
+        bind=_binder("lift"),
+    )
+)
 
-HANDOVER = register_template(TaskTemplate(
-    name="handover",
-    instruction="hand the object from the left gripper to the right",
-    keywords=(("hand", "left", "right"), ("handover",), ("hand over",)),
-    flags=(FlagSpec("object_detected", f"the object is in view ({_DETECTED})"),
-           FlagSpec("object_in_left", "the left gripper is closed on the object"),
-           FlagSpec("object_lifted", "the held object is at least 3 cm above where it rested"),
-           FlagSpec("object_in_right", "the right gripper is closed on the object"),
-           FlagSpec("object_placed", "the object rests on the floor, released, right of its "
-                    "start")),
-    skills=(SkillSpec("grasp_left", "Grasp the object with the left arm at its left marker and "
-                      "lift it.", ("left",), {"object_in_left": True, "object_lifted": True},
-                      requires={"object_detected": True}),
-            SkillSpec("hand_over_left_to_right", "Carry the object to the centreline, close the "
-                      "right gripper on it, open and fold the left.", ("left", "right"),
-                      {"object_in_left": False, "object_in_right": True},
-                      requires={"object_in_left": True}),
-            SkillSpec("place_right", "Set the object down on the right side with the right arm "
-                      "and open.", ("right",), {"object_in_right": False, "object_placed": True},
-                      requires={"object_in_right": True})),
-    rules=(Rule(DONE_SKILL, {"object_placed": True},
-                "the object was passed to the right and set down: the instruction is satisfied"),
-           Rule("place_right", {"object_in_right": True, "object_in_left": False},
-                "the right gripper alone holds the object: set it down on the right"),
-           Rule("hand_over_left_to_right", {"object_in_left": True, "object_lifted": True},
-                "the left gripper holds the object up: hand it to the right"),
-           Rule("grasp_left", {"object_detected": True, "object_in_right": False},
-                "the object is in view and the right does not hold it: grasp it with the left"),
-           Rule(ABORT_SKILL, {}, "no skill applies to the observed state")),
-    bind=_binder("handover")))
+HANDOVER = register_template(
+    TaskTemplate(
+        name="handover",
+        instruction="hand the object from the left gripper to the right",
+        keywords=(("hand", "left", "right"), ("handover",), ("hand over",)),
+        flags=(
+            FlagSpec("object_detected", f"the object is in view ({_DETECTED})"),
+            FlagSpec("object_in_left", "the left gripper is closed on the object"),
+            FlagSpec("object_lifted", "the held object is at least 3 cm above where it rested"),
+            FlagSpec("object_in_right", "the right gripper is closed on the object"),
+            FlagSpec(
+                "object_placed", "the object rests on the floor, released, right of its start"
+            ),
+        ),
+        skills=(
+            SkillSpec(
+                "grasp_left",
+                "Grasp the object with the left arm at its left marker and lift it.",
+                ("left",),
+                {"object_in_left": True, "object_lifted": True},
+                requires={"object_detected": True},
+            ),
+            SkillSpec(
+                "hand_over_left_to_right",
+                "Carry the object to the centreline, close the "
+                "right gripper on it, open and fold the left.",
+                ("left", "right"),
+                {"object_in_left": False, "object_in_right": True},
+                requires={"object_in_left": True},
+            ),
+            SkillSpec(
+                "place_right",
+                "Set the object down on the right side with the right arm and open.",
+                ("right",),
+                {"object_in_right": False, "object_placed": True},
+                requires={"object_in_right": True},
+            ),
+        ),
+        rules=(
+            Rule(
+                DONE_SKILL,
+                {"object_placed": True},
+                "the object was passed to the right and set down: the instruction is satisfied",
+            ),
+            Rule(
+                "place_right",
+                {"object_in_right": True, "object_in_left": False},
+                "the right gripper alone holds the object: set it down on the right",
+            ),
+            Rule(
+                "hand_over_left_to_right",
+                {"object_in_left": True, "object_lifted": True},
+                "the left gripper holds the object up: hand it to the right",
+            ),
+            Rule(
+                "grasp_left",
+                {"object_detected": True, "object_in_right": False},
+                "the object is in view and the right does not hold it: grasp it with the left",
+            ),
+            Rule(ABORT_SKILL, {}, "no skill applies to the observed state"),
+        ),
+        bind=_binder("handover"),
+    )
+)

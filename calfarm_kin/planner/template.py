@@ -19,8 +19,7 @@ from calfarm_kin.errors import CalfarmError
 from calfarm_kin.planner.library import SkillLibrary, SkillSpec
 from calfarm_kin.planner.world_state import FlagSpec
 
-__all__ = ["Rule", "TaskTemplate", "BoundTask", "register_template", "match_template",
-           "templates"]
+__all__ = ["Rule", "TaskTemplate", "BoundTask", "register_template", "match_template", "templates"]
 
 
 @dataclass(frozen=True)
@@ -62,8 +61,7 @@ class BoundTask(Protocol):
     def outcome(self) -> dict:
         """Ground truth after the run (success, door_angle_deg, basket_in_cabinet, details)."""
 
-    def close(self) -> None:
-        ...
+    def close(self) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -71,8 +69,8 @@ class TaskTemplate:
     """A task the planner knows: instructions, flags, skills, rules, how to set it up."""
 
     name: str
-    instruction: str                   # the canonical instruction
-    keywords: tuple[tuple[str, ...], ...]   # any group whose words all occur selects the task
+    instruction: str  # the canonical instruction
+    keywords: tuple[tuple[str, ...], ...]  # any group whose words all occur selects the task
     flags: tuple[FlagSpec, ...]
     skills: tuple[SkillSpec, ...]
     rules: tuple[Rule, ...]
@@ -83,17 +81,23 @@ class TaskTemplate:
         names = {f.name for f in self.flags}
         for r in self.rules:
             if r.skill not in lib:
-                raise CalfarmError(f"template {self.name!r}: rule names unknown skill "
-                                   f"{r.skill!r}; known: {lib.names}")
+                raise CalfarmError(
+                    f"template {self.name!r}: rule names unknown skill "
+                    f"{r.skill!r}; known: {lib.names}"
+                )
             unknown = set(r.when) - names
             if unknown:
-                raise CalfarmError(f"template {self.name!r}: rule for {r.skill!r} uses unknown "
-                                   f"flags {sorted(unknown)}; known: {sorted(names)}")
+                raise CalfarmError(
+                    f"template {self.name!r}: rule for {r.skill!r} uses unknown "
+                    f"flags {sorted(unknown)}; known: {sorted(names)}"
+                )
         for s in self.skills:
             unknown = (set(s.sets_flags) | set(s.requires)) - names
             if unknown:
-                raise CalfarmError(f"template {self.name!r}: skill {s.name!r} names unknown "
-                                   f"flags {sorted(unknown)}; known: {sorted(names)}")
+                raise CalfarmError(
+                    f"template {self.name!r}: skill {s.name!r} names unknown "
+                    f"flags {sorted(unknown)}; known: {sorted(names)}"
+                )
 
     def library(self) -> SkillLibrary:
         return SkillLibrary(list(self.skills))
@@ -103,10 +107,13 @@ class TaskTemplate:
         return any(all(k in words for k in group) for group in self.keywords)
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "instruction": self.instruction,
-                "flags": [f.to_dict() for f in self.flags],
-                "skills": [s.to_dict() for s in self.skills],
-                "rules": [r.to_dict() for r in self.rules]}
+        return {
+            "name": self.name,
+            "instruction": self.instruction,
+            "flags": [f.to_dict() for f in self.flags],
+            "skills": [s.to_dict() for s in self.skills],
+            "rules": [r.to_dict() for r in self.rules],
+        }
 
 
 _TEMPLATES: dict[str, TaskTemplate] = {}
@@ -137,8 +144,7 @@ def match_template(instruction: str) -> TaskTemplate:
     found = [t for t in templates().values() if t.matches(instruction)]
     if not found:
         known = "; ".join(f"{t.instruction!r}" for t in templates().values())
-        raise CalfarmError(f"no task template matches the instruction {instruction!r}; "
-                           f"known instructions: {known}")
+        raise CalfarmError(
+            f"no task template matches the instruction {instruction!r}; known instructions: {known}"
+        )
     return found[0]
-
-

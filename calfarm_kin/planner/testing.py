@@ -33,18 +33,33 @@ class ScriptedReply:
 
 
 def completion_body(content: str, model: str = "scripted") -> dict:
-    return {"id": "chatcmpl-scripted", "object": "chat.completion", "created": int(time.time()),
-            "model": model, "choices": [{"index": 0, "finish_reason": "stop",
-                                         "message": {"role": "assistant", "content": content}}],
-            "usage": {"prompt_tokens": 0, "completion_tokens": 0, "total_tokens": 0}}
+    return {
+        "id": "chatcmpl-scripted",
+        "object": "chat.completion",
+        "created": int(time.time()),
+        "model": model,
+        "choices": [
+            {
+                "index": 0,
+                "finish_reason": "stop",
+                "message": {"role": "assistant", "content": content},
+            }
+        ],
+        "usage": {"prompt_tokens": 0, "completion_tokens": 0, "total_tokens": 0},
+    }
 
 
 class ScriptedChatServer:
     """`with ScriptedChatServer([...]) as srv:` then point a planner at `srv.base_url`."""
 
-    def __init__(self, replies: list[ScriptedReply] | None = None, *,
-                 responder: Callable[[dict], ScriptedReply] | None = None,
-                 host: str = "127.0.0.1", port: int = 0):
+    def __init__(
+        self,
+        replies: list[ScriptedReply] | None = None,
+        *,
+        responder: Callable[[dict], ScriptedReply] | None = None,
+        host: str = "127.0.0.1",
+        port: int = 0,
+    ):
         if not replies and responder is None:
             raise ValueError("give scripted replies or a responder")
         self.replies = list(replies or [])
@@ -53,8 +68,9 @@ class ScriptedChatServer:
         self._lock = threading.Lock()
         self._httpd = ThreadingHTTPServer((host, port), self._handler())
         self._httpd.daemon_threads = True
-        self._thread = threading.Thread(target=self._httpd.serve_forever, daemon=True,
-                                        name="scripted-chat-server")
+        self._thread = threading.Thread(
+            target=self._httpd.serve_forever, daemon=True, name="scripted-chat-server"
+        )
 
     @property
     def base_url(self) -> str:
@@ -72,7 +88,7 @@ class ScriptedChatServer:
         server = self
 
         class Handler(BaseHTTPRequestHandler):
-            def log_message(self, *_args):   # quiet: tests read server.requests instead
+            def log_message(self, *_args):  # quiet: tests read server.requests instead
                 return
 
             def do_POST(self):  # noqa: N802 (http.server's naming)
@@ -82,20 +98,33 @@ class ScriptedChatServer:
                     body = json.loads(raw)
                 except json.JSONDecodeError:
                     body = {"_raw": raw}
-                req = {"path": self.path, "json": body,
-                       "headers": {k.lower(): v for k, v in self.headers.items()}}
+                req = {
+                    "path": self.path,
+                    "json": body,
+                    "headers": {k.lower(): v for k, v in self.headers.items()},
+                }
                 reply = server._next(req)
                 if reply.delay_s:
                     time.sleep(reply.delay_s)
                 if reply.status == 200 and reply.body is None:
-                    payload = json.dumps(completion_body(reply.content or "",
-                                                         body.get("model", "scripted")))
+                    payload = json.dumps(
+                        completion_body(reply.content or "", body.get("model", "scripted"))
+                    )
                 else:
-                    payload = reply.body if reply.body is not None else \
-                        json.dumps({"error": {"message": f"scripted {reply.status}"}})
+                    payload = (
+                        reply.body
+                        if reply.body is not None
+                        else json.dumps({"error": {"message": f"scripted {reply.status}"}})
+                    )
                 if reply.echo_auth:
-                    payload = json.dumps({"error": {"message": "bad request from "
-                                                    + self.headers.get("authorization", "")}})
+                    payload = json.dumps(
+                        {
+                            "error": {
+                                "message": "bad request from "
+                                + self.headers.get("authorization", "")
+                            }
+                        }
+                    )
                 data = payload.encode()
                 try:
                     self.send_response(reply.status)
@@ -106,7 +135,7 @@ class ScriptedChatServer:
                     self.end_headers()
                     self.wfile.write(data)
                 except (BrokenPipeError, ConnectionResetError):
-                    pass   # the client gave up (timeout): nothing to deliver
+                    pass  # the client gave up (timeout): nothing to deliver
 
         return Handler
 

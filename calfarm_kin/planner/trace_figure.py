@@ -21,12 +21,20 @@ def draw_trace(result, path, *, wrap: int = 34):
     images = getattr(result, "images", []) or []
     n = max(len(trace), 1)
     n_flags = max((len(s["flags_before"]) for s in trace), default=0)
-    rows = n_flags + 9                      # flag lines, the skill, up to 6 reasoning lines
-    fig, axes = plt.subplots(2, n, figsize=(3.3 * n, 2.7 + 0.2 * rows), squeeze=False,
-                             gridspec_kw={"height_ratios": [2.5, 0.2 * rows]})
+    rows = n_flags + 9  # flag lines, the skill, up to 6 reasoning lines
+    fig, axes = plt.subplots(
+        2,
+        n,
+        figsize=(3.3 * n, 2.7 + 0.2 * rows),
+        squeeze=False,
+        gridspec_kw={"height_ratios": [2.5, 0.2 * rows]},
+    )
     instruction = getattr(result, "instruction", "")
-    fig.suptitle(f"\u201c{instruction}\u201d  ({getattr(result, 'planner', '')} planner, "
-                 f"success: {getattr(result, 'success', '')})", fontsize=11)
+    fig.suptitle(
+        f"\u201c{instruction}\u201d  ({getattr(result, 'planner', '')} planner, "
+        f"success: {getattr(result, 'success', '')})",
+        fontsize=11,
+    )
     for i in range(n):
         top, bottom = axes[0, i], axes[1, i]
         top.set_axis_off()
@@ -36,22 +44,51 @@ def draw_trace(result, path, *, wrap: int = 34):
         step = trace[i]
         if i < len(images) and images[i] is not None:
             top.imshow(images[i])
-        top.set_title(f"step {i + 1}  t = {step['t_s']:.1f} s  ({step['latency_s']:.1f} s query)",
-                      fontsize=8)
+        top.set_title(
+            f"step {i + 1}  t = {step['t_s']:.1f} s  ({step['latency_s']:.1f} s query)", fontsize=8
+        )
         line, y = 1.0 / rows, 1.0
         for name, value in step["flags_before"].items():
-            bottom.text(0.02, y, ("\u25cf " if value else "\u25cb ") + name, fontsize=8,
-                        color=_GREEN if value else _RED, transform=bottom.transAxes, va="top")
+            bottom.text(
+                0.02,
+                y,
+                ("\u25cf " if value else "\u25cb ") + name,
+                fontsize=8,
+                color=_GREEN if value else _RED,
+                transform=bottom.transAxes,
+                va="top",
+            )
             y -= line
         skill = step.get("skill") or "(no decision)"
-        bottom.text(0.02, y - 0.3 * line, f"skill: {skill}", fontsize=9, weight="bold",
-                    transform=bottom.transAxes, va="top")
+        bottom.text(
+            0.02,
+            y - 0.3 * line,
+            f"skill: {skill}",
+            fontsize=9,
+            weight="bold",
+            transform=bottom.transAxes,
+            va="top",
+        )
         why = step.get("reasoning") or step.get("error") or ""
-        bottom.text(0.02, y - 1.4 * line, "\n".join(textwrap.wrap(why, wrap)[:6]), fontsize=7,
-                    style="italic", transform=bottom.transAxes, va="top")
+        bottom.text(
+            0.02,
+            y - 1.4 * line,
+            "\n".join(textwrap.wrap(why, wrap)[:6]),
+            fontsize=7,
+            style="italic",
+            transform=bottom.transAxes,
+            va="top",
+        )
         if step.get("error"):
-            bottom.text(0.02, 0.02, "planner error (see trace)", fontsize=7, color=_RED,
-                        transform=bottom.transAxes, va="bottom")
+            bottom.text(
+                0.02,
+                0.02,
+                "planner error (see trace)",
+                fontsize=7,
+                color=_RED,
+                transform=bottom.transAxes,
+                va="bottom",
+            )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

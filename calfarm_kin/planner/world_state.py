@@ -32,11 +32,14 @@ class FlagSpec:
 
     def __post_init__(self):
         if not _NAME.match(self.name):
-            raise CalfarmError(f"flag name must be snake_case ([a-z][a-z0-9_]*, <= 48 chars), "
-                               f"got {self.name!r}")
+            raise CalfarmError(
+                f"flag name must be snake_case ([a-z][a-z0-9_]*, <= 48 chars), got {self.name!r}"
+            )
         if self.source not in (MEASURED, PLANNER):
-            raise CalfarmError(f"flag {self.name!r}: source must be {MEASURED!r} or "
-                               f"{PLANNER!r}, got {self.source!r}")
+            raise CalfarmError(
+                f"flag {self.name!r}: source must be {MEASURED!r} or "
+                f"{PLANNER!r}, got {self.source!r}"
+            )
 
     def to_dict(self) -> dict:
         return {"name": self.name, "description": self.description, "source": self.source}
@@ -84,16 +87,27 @@ class WorldState:
             if name in self.flags and self.source(name) == PLANNER:
                 self.flags[name] = bool(value)
 
-    def record(self, skill: str, *, succeeded: bool, t_s: float, duration_s: float,
-               note: str | None = None) -> None:
-        self.history.append({"skill": skill, "succeeded": bool(succeeded),
-                             "t_s": round(float(t_s), 3), "duration_s": round(float(duration_s), 3),
-                             "note": note})
+    def record(
+        self, skill: str, *, succeeded: bool, t_s: float, duration_s: float, note: str | None = None
+    ) -> None:
+        self.history.append(
+            {
+                "skill": skill,
+                "succeeded": bool(succeeded),
+                "t_s": round(float(t_s), 3),
+                "duration_s": round(float(duration_s), 3),
+                "note": note,
+            }
+        )
 
     def snapshot(self) -> dict[str, bool]:
         return dict(self.flags)
 
     def to_dict(self) -> dict:
-        return {"schema": [f.to_dict() for f in self.schema], "flags": self.snapshot(),
-                "history": [dict(h) for h in self.history], "t_s": self.t_s,
-                "image_shape": None if self.image is None else list(self.image.shape)}
+        return {
+            "schema": [f.to_dict() for f in self.schema],
+            "flags": self.snapshot(),
+            "history": [dict(h) for h in self.history],
+            "t_s": self.t_s,
+            "image_shape": None if self.image is None else list(self.image.shape),
+        }

@@ -20,13 +20,18 @@ from calfarm_kin.model.robot import LEG_PREFIXES, Robot
 from calfarm_kin.sim.conventions import ConventionMap
 from calfarm_kin.sim.mjcf import FLOOR, build_model
 
-__all__ = ['Simulator']
+__all__ = ["Simulator"]
 
-_DIVERGENCE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQPOS, mujoco.mjtWarning.mjWARN_BADQVEL,
-                        mujoco.mjtWarning.mjWARN_BADQACC)
-_WARNING_NAMES = {mujoco.mjtWarning.mjWARN_BADQPOS: "qpos",
-                  mujoco.mjtWarning.mjWARN_BADQVEL: "qvel",
-                  mujoco.mjtWarning.mjWARN_BADQACC: "qacc"}
+_DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
+_WARNING_NAMES = {
+    mujoco.mjtWarning.mjWARN_BADQPOS: "qpos",
+    mujoco.mjtWarning.mjWARN_BADQVEL: "qvel",
+    mujoco.mjtWarning.mjWARN_BADQACC: "qacc",
+}
 _MAX_DISTANCE_M = param("sim_max_distance_m")
 _MAX_SPEED_M_S = param("sim_max_body_speed_m_s")
 _SQRT3 = math.sqrt(3.0)
@@ -45,10 +50,14 @@ class Simulator:
         self._foot_index = np.full(self.model.nbody, -1)
         self._foot_index[self.foot_bodies] = np.arange(len(self.foot_bodies))
         self.base_body = self._body("base")
-        self.pinch_sites = {s: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE,
-                                                 f"{side_prefix(s)}_pinch_site") for s in SIDES}
+        self.pinch_sites = {
+            s: mujoco.mj_name2id(
+                self.model, mujoco.mjtObj.mjOBJ_SITE, f"{side_prefix(s)}_pinch_site"
+            )
+            for s in SIDES
+        }
         self._warnings_seen = (0,) * len(_DIVERGENCE_WARNINGS)
-        self._max_kinetic_j = 0.5 * float(self.model.body_mass.sum()) * _MAX_SPEED_M_S ** 2
+        self._max_kinetic_j = 0.5 * float(self.model.body_mass.sum()) * _MAX_SPEED_M_S**2
 
     def _body(self, name: str) -> int:
         bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
@@ -91,8 +100,10 @@ class Simulator:
         if tau_ff is not None:
             tau_ff = np.asarray(tau_ff, dtype=float)
             if tau_ff.shape != (self.robot.model.nv,) or not np.all(np.isfinite(tau_ff)):
-                raise CalfarmError(f"tau_ff must be {self.robot.model.nv} finite joint torques "
-                                   f"(Pinocchio v order), got shape {tau_ff.shape}")
+                raise CalfarmError(
+                    f"tau_ff must be {self.robot.model.nv} finite joint torques "
+                    f"(Pinocchio v order), got shape {tau_ff.shape}"
+                )
             tau = np.clip(tau_ff, -self.robot.model.effortLimit, self.robot.model.effortLimit)
             self.data.qfrc_applied[:] = self.conv.joint_torque_to_qfrc(tau)
 
@@ -133,7 +144,7 @@ class Simulator:
         grown = [k for k, c0, c1 in zip(_DIVERGENCE_WARNINGS, prev, counts, strict=True) if c1 > c0]
         if grown:
             k = grown[0]
-            if t0 is not None:   # the state was reset: the step that failed started in here
+            if t0 is not None:  # the state was reset: the step that failed started in here
                 last = t0 + (n - 1) * m.opt.timestep
                 when = f"t = {t0:.4f} s" if n <= 1 else f"t in [{t0:.4f}, {last:.4f}] s"
             dof = int(d.warning[k].lastinfo)
@@ -141,32 +152,41 @@ class Simulator:
             raise SimulationError(
                 f"simulation diverged at {when}: MuJoCo found a NaN, inf or huge value in "
                 f"{_WARNING_NAMES[k]} at DOF {dof} (body {body!r}) and reset the state"
-                f"{self._bad_inputs()}")
+                f"{self._bad_inputs()}"
+            )
         if not math.isfinite(d.qpos.dot(d.qpos) + d.qvel.dot(d.qvel)):
             bad = np.flatnonzero(~np.isfinite(d.qvel))
             body = m.body(int(m.dof_bodyid[bad[0]])).name if len(bad) else "base"
-            raise SimulationError(f"simulation diverged at {when}: non-finite state at body "
-                                  f"{body!r}{self._bad_inputs()}")
+            raise SimulationError(
+                f"simulation diverged at {when}: non-finite state at body "
+                f"{body!r}{self._bad_inputs()}"
+            )
         # cheap screens first (the largest component bounds the norm), the exact test after
         if np.abs(d.xpos).max() > _MAX_DISTANCE_M / _SQRT3:
             far = np.linalg.norm(d.xpos, axis=1)
             b = int(np.argmax(far))
             if far[b] > _MAX_DISTANCE_M:
-                raise SimulationError(f"simulation diverged at {when}: body {m.body(b).name!r} "
-                                      f"is {far[b]:.3g} m from the origin (limit "
-                                      f"{_MAX_DISTANCE_M} m)")
+                raise SimulationError(
+                    f"simulation diverged at {when}: body {m.body(b).name!r} "
+                    f"is {far[b]:.3g} m from the origin (limit "
+                    f"{_MAX_DISTANCE_M} m)"
+                )
         if np.abs(d.cvel[:, 3:]).max() > _MAX_SPEED_M_S / _SQRT3:
             speed = np.linalg.norm(d.cvel[:, 3:], axis=1)
             b = int(np.argmax(speed))
             if speed[b] > _MAX_SPEED_M_S:
-                raise SimulationError(f"simulation diverged at {when}: body {m.body(b).name!r} "
-                                      f"moves at {speed[b]:.3g} m/s (limit {_MAX_SPEED_M_S} m/s)")
+                raise SimulationError(
+                    f"simulation diverged at {when}: body {m.body(b).name!r} "
+                    f"moves at {speed[b]:.3g} m/s (limit {_MAX_SPEED_M_S} m/s)"
+                )
         mujoco.mj_energyVel(m, d)
         if d.energy[1] > self._max_kinetic_j:
             spin = np.linalg.norm(d.cvel, axis=1) * m.body_mass
-            raise SimulationError(f"simulation diverged at {when}: kinetic energy "
-                                  f"{d.energy[1]:.3g} J (limit {self._max_kinetic_j:.3g} J), "
-                                  f"largest in body {m.body(int(np.argmax(spin))).name!r}")
+            raise SimulationError(
+                f"simulation diverged at {when}: kinetic energy "
+                f"{d.energy[1]:.3g} J (limit {self._max_kinetic_j:.3g} J), "
+                f"largest in body {m.body(int(np.argmax(spin))).name!r}"
+            )
 
     def _bad_inputs(self) -> str:
         """'; ctrl of actuator X is nan' when a command or applied force is what went wrong."""
@@ -207,11 +227,17 @@ class Simulator:
         b1 = self.model.geom_bodyid[self.data.contact.geom1[:n]]
         b2 = self.model.geom_bodyid[self.data.contact.geom2[:n]]
         f1, f2 = self._foot_index[b1], self._foot_index[b2]
-        on1 = (b2 == 0) & (f1 >= 0)   # body 0 is the world, which holds the floor
+        on1 = (b2 == 0) & (f1 >= 0)  # body 0 is the world, which holds the floor
         on2 = (b1 == 0) & (f2 >= 0)
         touching[f1[on1]] = True
         touching[f2[on2]] = True
         rest = ~(on1 | on2)
-        others = [(self.model.body(a).name, self.model.body(b).name)
-                  for a, b in zip(b1[rest], b2[rest])] if rest.any() else []
+        others = (
+            [
+                (self.model.body(a).name, self.model.body(b).name)
+                for a, b in zip(b1[rest], b2[rest], strict=False)
+            ]
+            if rest.any()
+            else []
+        )
         return touching, others

@@ -11,7 +11,7 @@ from calfarm_kin.errors import CalfarmError
 from calfarm_kin.sim.mjcf import TRACKING_CAMERA
 from calfarm_kin.sim.simulator import Simulator
 
-__all__ = ['VideoRecorder']
+__all__ = ["VideoRecorder"]
 
 
 class VideoRecorder:
@@ -21,27 +21,38 @@ class VideoRecorder:
     and a walking robot stays in the picture.
     """
 
-    def __init__(self, sim: Simulator, path, fps: int = 30, width: int = 640, height: int = 480,
-                 camera: str = TRACKING_CAMERA):
+    def __init__(
+        self,
+        sim: Simulator,
+        path,
+        fps: int = 30,
+        width: int = 640,
+        height: int = 480,
+        camera: str = TRACKING_CAMERA,
+    ):
         import imageio_ffmpeg
 
         path = Path(path)
         if not path.parent.is_dir():
-            raise CalfarmError(f"cannot record the video {path}: the folder {path.parent} does "
-                               "not exist")
-        try:                # ffmpeg would only fail at the end, with its whole command line
+            raise CalfarmError(
+                f"cannot record the video {path}: the folder {path.parent} does not exist"
+            )
+        try:  # ffmpeg would only fail at the end, with its whole command line
             with open(path, "ab"):
                 pass
         except OSError as exc:
             raise CalfarmError(f"cannot record the video {path}: {exc.strerror}") from None
         self.sim, self.camera, self.fps = sim, camera, fps
-        self.writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps,
-                                                  macro_block_size=8, quality=6)
+        self.writer = imageio_ffmpeg.write_frames(
+            str(path), (width, height), fps=fps, macro_block_size=8, quality=6
+        )
         try:
             self.writer.send(None)
-        except (OSError, RuntimeError) as exc:   # ffmpeg could not start: say why, not its argv
-            raise CalfarmError(f"cannot record the video {path}: ffmpeg failed to start "
-                               f"({str(exc).splitlines()[0][:120]})") from None
+        except (OSError, RuntimeError) as exc:  # ffmpeg could not start: say why, not its argv
+            raise CalfarmError(
+                f"cannot record the video {path}: ffmpeg failed to start "
+                f"({str(exc).splitlines()[0][:120]})"
+            ) from None
         self.renderer = mujoco.Renderer(sim.model, height=height, width=width)
         self.next_t = 0.0
         self.frames = 0

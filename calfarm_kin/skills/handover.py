@@ -29,7 +29,7 @@ from calfarm_kin.skills.phases import (
 )
 from calfarm_kin.skills.world import TaskWorld
 
-__all__ = ['SetDown', 'ReGrasp', 'Place', 'handover_skill', 'judge']
+__all__ = ["SetDown", "ReGrasp", "Place", "handover_skill", "judge"]
 
 
 class SetDown(WorldPhase):
@@ -45,12 +45,13 @@ class SetDown(WorldPhase):
 
     def on_enter(self, t: float) -> None:
         w = self.w
-        if self.floor_z is None:             # both markers rest at the same height
+        if self.floor_z is None:  # both markers rest at the same height
             self.floor_z = self.close.rest_z[0]
         half = 0.5 * (w.est_mean(0) - w.est_mean(1))  # left marker relative to the centre
         self.start = w.pinch("left").copy()
-        self.goal = np.array([param("handover_transfer_x_m"), half[1],
-                              param("handover_transfer_z_m")])
+        self.goal = np.array(
+            [param("handover_transfer_x_m"), half[1], param("handover_transfer_z_m")]
+        )
 
     def on_tick(self, t: float) -> None:
         self.w.perceive()
@@ -59,15 +60,18 @@ class SetDown(WorldPhase):
 
     def success(self, t: float) -> bool:
         w = self.w
-        return t >= self.carry_s and np.linalg.norm(w.pinch("left") - self.goal) < self.tol_m \
+        return (
+            t >= self.carry_s
+            and np.linalg.norm(w.pinch("left") - self.goal) < self.tol_m
             and w.opening("left") > self.cfg.hold_opening_m
+        )
 
 
 class _Stage(IntEnum):
-    EXTEND = 0     # the right arm extends above its marker
-    SERVO = 1      # ... descends on it and closes
-    CLOSE = 2      # ... waits for its fingers
-    RELEASE = 3    # the left opens, rises off the object, folds to its hold pose
+    EXTEND = 0  # the right arm extends above its marker
+    SERVO = 1  # ... descends on it and closes
+    CLOSE = 2  # ... waits for its fingers
+    RELEASE = 3  # the left opens, rises off the object, folds to its hold pose
 
 
 class ReGrasp(WorldPhase):
@@ -76,7 +80,7 @@ class ReGrasp(WorldPhase):
     seen at least delta_lift above where it rested). `held_by_right_m` is the ground-truth lift
     at that moment."""
 
-    let_go_s, lift_off_s, fold_s, check_s = 0.8, 0.5, 1.0, 2.3   # from the RELEASE stage
+    let_go_s, lift_off_s, fold_s, check_s = 0.8, 0.5, 1.0, 2.3  # from the RELEASE stage
 
     def __init__(self, w: TaskWorld, setdown: SetDown):
         super().__init__(w, "Re-grasp", w.cfg.extend_s + 4.0)
@@ -148,8 +152,10 @@ class ReGrasp(WorldPhase):
         w, cfg = self.w, self.cfg
         if self.stage != _Stage.RELEASE or t - self.t_stage < self.check_s:
             return False
-        ok = w.opening("right") > cfg.hold_opening_m and \
-            w.est_mean(1)[2] - self.setdown.floor_z >= cfg.lift_delta_m
+        ok = (
+            w.opening("right") > cfg.hold_opening_m
+            and w.est_mean(1)[2] - self.setdown.floor_z >= cfg.lift_delta_m
+        )
         if ok:
             self.held_by_right_m = w.object_height_m()
         return ok
@@ -173,8 +179,13 @@ class Place(WorldPhase):
     def on_enter(self, t: float) -> None:
         p = self.w.pinch("right")
         self.start = p.copy()
-        self.goal = np.array([p[0], p[1] - param("handover_place_dy_m"),
-                              self.setdown.floor_z + param("handover_place_clearance_m")])
+        self.goal = np.array(
+            [
+                p[0],
+                p[1] - param("handover_place_dy_m"),
+                self.setdown.floor_z + param("handover_place_clearance_m"),
+            ]
+        )
 
     def on_tick(self, t: float) -> None:
         w = self.w
@@ -186,8 +197,11 @@ class Place(WorldPhase):
 
     def success(self, t: float) -> bool:
         w = self.w
-        return t >= self.check_s and abs(w.est_mean(1)[2] - self.setdown.floor_z) < self.tol_m \
+        return (
+            t >= self.check_s
+            and abs(w.est_mean(1)[2] - self.setdown.floor_z) < self.tol_m
             and w.opening("right") > self.open_m
+        )
 
 
 def handover_skill(w: TaskWorld) -> Skill:
@@ -197,15 +211,27 @@ def handover_skill(w: TaskWorld) -> Skill:
     prealign = Reach(w, left, cfg.pregrasp_height_m, "Pre-align")
     close = Close(w, ["left"])
     setdown = SetDown(w, close)
-    phases = [Search(w), Reach(w, left, 0.0, "Approach"), prealign, Extend(w, left, prealign),
-              Servo(w, left), close, Raise(w, left, close, "Lift-test", cfg.lift_height_m),
-              setdown, ReGrasp(w, setdown), Place(w, setdown), Done(w)]
-    return Skill("handover", phases, recover=Recover(w, list(SIDES)),
-                 max_recoveries=cfg.max_recoveries)
+    phases = [
+        Search(w),
+        Reach(w, left, 0.0, "Approach"),
+        prealign,
+        Extend(w, left, prealign),
+        Servo(w, left),
+        close,
+        Raise(w, left, close, "Lift-test", cfg.lift_height_m),
+        setdown,
+        ReGrasp(w, setdown),
+        Place(w, setdown),
+        Done(w),
+    ]
+    return Skill(
+        "handover", phases, recover=Recover(w, list(SIDES)), max_recoveries=cfg.max_recoveries
+    )
 
 
-def judge(w: TaskWorld, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
-          ) -> tuple[bool, float, dict]:
+def judge(
+    w: TaskWorld, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
+) -> tuple[bool, float, dict]:
     """Ground truth: the right gripper alone held the object at least delta_lift up and the
     object ended at least 3 cm to the right of where it started, skill Done."""
     details = {}

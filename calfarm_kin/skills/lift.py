@@ -8,7 +8,7 @@ from calfarm_kin.skills.grasp import judge
 from calfarm_kin.skills.phases import Close, Done, Extend, Raise, Reach, Recover, Search, Servo
 from calfarm_kin.skills.world import TaskWorld
 
-__all__ = ['lift_skill', 'judge']
+__all__ = ["lift_skill", "judge"]
 
 
 def lift_skill(w: TaskWorld) -> Skill:
@@ -17,8 +17,14 @@ def lift_skill(w: TaskWorld) -> Skill:
     sm = [("left", 0), ("right", 1)]
     prealign = Reach(w, sm, cfg.pregrasp_height_m, "Pre-align")
     close = Close(w, list(SIDES), name="Dual-close")
-    phases = [Search(w), Reach(w, sm, 0.0, "Approach"), prealign, Extend(w, sm, prealign),
-              Servo(w, sm, name="Dual-align"), close,
-              Raise(w, sm, close, "Dual-lift", cfg.lift_height_m), Done(w)]
-    return Skill("lift", phases, recover=Recover(w, list(SIDES)),
-                 max_recoveries=cfg.max_recoveries)
+    phases = [
+        Search(w),
+        Reach(w, sm, 0.0, "Approach"),
+        prealign,
+        Extend(w, sm, prealign),
+        Servo(w, sm, name="Dual-align"),
+        close,
+        Raise(w, sm, close, "Dual-lift", cfg.lift_height_m),
+        Done(w),
+    ]
+    return Skill("lift", phases, recover=Recover(w, list(SIDES)), max_recoveries=cfg.max_recoveries)

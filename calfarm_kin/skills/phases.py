@@ -17,8 +17,19 @@ from calfarm_kin.skills.config import _INF
 from calfarm_kin.skills.fsm import DONE, RECOVER, BasePhase
 from calfarm_kin.skills.world import TaskWorld
 
-__all__ = ['smoothstep', 'Held', 'WorldPhase', 'Search', 'Reach', 'Extend', 'Servo', 'Close',
-           'Raise', 'Recover', 'Done']
+__all__ = [
+    "smoothstep",
+    "Held",
+    "WorldPhase",
+    "Search",
+    "Reach",
+    "Extend",
+    "Servo",
+    "Close",
+    "Raise",
+    "Recover",
+    "Done",
+]
 
 SidesMarkers = list[tuple[str, int]]
 
@@ -80,8 +91,15 @@ class Reach(WorldPhase):
     point `height_m` above its marker from the planted stance (IK reach residual under
     `tol_m`); `arm_q[side]` keeps the reach solution."""
 
-    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, height_m: float, name: str,
-                 tol_m: float = 0.005, timeout_s: float = 0.2):
+    def __init__(
+        self,
+        w: TaskWorld,
+        sides_markers: SidesMarkers,
+        height_m: float,
+        name: str,
+        tol_m: float = 0.005,
+        timeout_s: float = 0.2,
+    ):
         super().__init__(w, name, timeout_s)
         self.sides_markers, self.height_m, self.tol_m = sides_markers, height_m, tol_m
         self.arm_q: dict[str, np.ndarray] = {}
@@ -101,8 +119,14 @@ class Reach(WorldPhase):
 class Extend(WorldPhase):
     """Open the gripper(s) and move smoothly from the current arm pose to Pre-align's pose."""
 
-    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, prealign: Reach,
-                 name: str = "Extend", tol_m: float = 0.02):
+    def __init__(
+        self,
+        w: TaskWorld,
+        sides_markers: SidesMarkers,
+        prealign: Reach,
+        name: str = "Extend",
+        tol_m: float = 0.02,
+    ):
         super().__init__(w, name, w.cfg.extend_s + 1.5)
         self.sides_markers, self.prealign, self.tol_m = sides_markers, prealign, tol_m
         self.start: dict[str, np.ndarray] = {}
@@ -123,8 +147,10 @@ class Extend(WorldPhase):
         if t < self.cfg.extend_s:
             return False
         up = [0, 0, self.cfg.pregrasp_height_m]
-        return all(np.linalg.norm(self.w.pinch(side) - self.w.est_mean(k) - up) < self.tol_m
-                   for side, k in self.sides_markers)
+        return all(
+            np.linalg.norm(self.w.pinch(side) - self.w.est_mean(k) - up) < self.tol_m
+            for side, k in self.sides_markers
+        )
 
 
 class Servo(WorldPhase):
@@ -150,8 +176,12 @@ class Servo(WorldPhase):
     def success(self, t: float) -> bool:
         if t < self.cfg.descend_s:
             return False
-        return self.held(all(np.linalg.norm(self.w.pinch(side) - self.w.est_mean(k))
-                             < self.cfg.servo_tol_m for side, k in self.sides_markers))
+        return self.held(
+            all(
+                np.linalg.norm(self.w.pinch(side) - self.w.est_mean(k)) < self.cfg.servo_tol_m
+                for side, k in self.sides_markers
+            )
+        )
 
     def lost(self, t: float) -> bool:
         return any(self.w.lost(k) for _s, k in self.sides_markers)
@@ -162,8 +192,9 @@ class Close(WorldPhase):
     every gripper stopped on something (opening above hold_opening_m). On exit it records where
     the object rests: `rest_z[k]` (marker k's height) and `rest_pinch[side]`."""
 
-    def __init__(self, w: TaskWorld, sides: list[str], name: str = "Close",
-                 close_s: float | None = None):
+    def __init__(
+        self, w: TaskWorld, sides: list[str], name: str = "Close", close_s: float | None = None
+    ):
         close_s = param("grip_close_s") if close_s is None else close_s
         super().__init__(w, name, close_s + 0.3)
         self.sides, self.close_s = sides, close_s
@@ -188,8 +219,9 @@ class Close(WorldPhase):
             self.rest_pinch[side] = w.pinch(side).copy()
 
     def success(self, t: float) -> bool:
-        return t >= self.close_s and all(self.w.opening(s) > self.cfg.hold_opening_m
-                                         for s in self.sides)
+        return t >= self.close_s and all(
+            self.w.opening(s) > self.cfg.hold_opening_m for s in self.sides
+        )
 
 
 class Raise(WorldPhase):
@@ -199,8 +231,9 @@ class Raise(WorldPhase):
     the sliders alone would also lift, but moves the object ~4 cm back along the calves, out of
     the head camera's view.)"""
 
-    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, close: Close, name: str,
-                 height_m: float):
+    def __init__(
+        self, w: TaskWorld, sides_markers: SidesMarkers, close: Close, name: str, height_m: float
+    ):
         self.duration_s = param("raise_duration_s")
         super().__init__(w, name, self.duration_s + 1.5)
         self.sides_markers, self.close, self.height_m = sides_markers, close, height_m
@@ -220,8 +253,9 @@ class Raise(WorldPhase):
         # judged once the raise is complete (mid-raise the object is not yet delta_lift up and a
         # noisy estimate could pass early), on three consecutive ticks
         w, rest_z = self.w, self.close.rest_z
-        if t < self.duration_s or not all(w.opening(side) > self.cfg.hold_opening_m
-                                          for side, _k in self.sides_markers):
+        if t < self.duration_s or not all(
+            w.opening(side) > self.cfg.hold_opening_m for side, _k in self.sides_markers
+        ):
             return self.held(False)
         rises = [w.est_mean(k)[2] - rest_z[k] for _s, k in self.sides_markers if k in rest_z]
         return self.held(bool(rises) and min(rises) >= self.cfg.lift_delta_m)

@@ -34,18 +34,23 @@ from calfarm_kin.skills.scene import (
 )
 from calfarm_kin.skills.world import TaskScene, TaskWorld
 
-__all__ = ['run_task', 'run_random_trials']
+__all__ = ["run_task", "run_random_trials"]
 
 
 def _error_stats(errors: list[float]) -> dict:
     if not errors:
         return {"n": 0}
     e = np.asarray(errors)
-    return {"n": int(e.size), "mean": float(e.mean()), "median": float(np.median(e)),
-            "p95": float(np.percentile(e, 95)), "max": float(e.max())}
+    return {
+        "n": int(e.size),
+        "mean": float(e.mean()),
+        "median": float(np.median(e)),
+        "p95": float(np.percentile(e, 95)),
+        "max": float(e.max()),
+    }
 
 
-_MODULES = {"grasp": grasp, "lift": lift, "handover": handover}   # one file per task
+_MODULES = {"grasp": grasp, "lift": lift, "handover": handover}  # one file per task
 
 
 def _skill(w: TaskWorld, task: str, placement: Placement) -> tuple[Skill, dict]:
@@ -62,8 +67,12 @@ def _run(w: TaskWorld, runner: SkillRunner) -> float:
     """Tick the skill to Done / Failed (or max_time_s, a closed viewer, a stop request); hold
     Done briefly so a slipping object shows up. Returns the peak ground-truth object lift [m]."""
     peak_lift = 0.0
-    while (not runner.finished and w.t < w.cfg.max_time_s and not w.viewer_closed()
-           and not stop_requested()):          # a stop request: Ctrl-C in `calfarm simulate`
+    while (
+        not runner.finished
+        and w.t < w.cfg.max_time_s
+        and not w.viewer_closed()
+        and not stop_requested()
+    ):  # a stop request: Ctrl-C in `calfarm simulate`
         runner.tick(w.t)
         w.step()
         peak_lift = max(peak_lift, w.object_height_m())
@@ -74,9 +83,17 @@ def _run(w: TaskWorld, runner: SkillRunner) -> float:
     return peak_lift
 
 
-def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
-             config: TaskConfig | None = None, seed: int | None = None, video=None,
-             viewer: bool = False, scene: TaskScene | None = None) -> TaskResult:
+def run_task(
+    robot: Robot,
+    task: str,
+    placement: Placement | None = None,
+    *,
+    config: TaskConfig | None = None,
+    seed: int | None = None,
+    video=None,
+    viewer: bool = False,
+    scene: TaskScene | None = None,
+) -> TaskResult:
     """Run one task's skill to Done or Failed on the simulated robot and report what happened.
 
     `placement` defaults to `random_placement(task, default_rng(seed), robot)` (reachable from the
@@ -105,33 +122,48 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
         report.update(more)
         report["peak_object_lift_m"] = peak_lift
         if not runner.finished:
-            report["stopped"] = ("interrupted" if stop_requested() else "viewer closed"
-                                 if w.viewer_closed() else "max_time_s reached")
+            report["stopped"] = (
+                "interrupted"
+                if stop_requested()
+                else "viewer closed"
+                if w.viewer_closed()
+                else "max_time_s reached"
+            )
         stance = w.monitor.report(float(w.t))
         return TaskResult(
-            task=task, placement=placement.as_dict(), depth_noise_m=cfg.depth_noise_m,
-            success=bool(success), fsm_succeeded=runner.succeeded,
+            task=task,
+            placement=placement.as_dict(),
+            depth_noise_m=cfg.depth_noise_m,
+            success=bool(success),
+            fsm_succeeded=runner.succeeded,
             failed_phase=None if runner.succeeded else runner.failed_phase,
-            recoveries=runner.recoveries, phase_log=runner.phase_log(),
+            recoveries=runner.recoveries,
+            phase_log=runner.phase_log(),
             failures=[tr.reason for tr in runner.log if tr.dst in (RECOVER, FAILED)],
             all_feet_in_contact=stance.all_feet_in_contact,
             foot_contact_fraction=stance.foot_contact_fraction,
-            base_drift_m=stance.base_drift_m, max_foot_slip_m=stance.max_foot_slip_m,
-            object_lift_m=float(lift_value), perception_error_m=_error_stats(w.errors),
-            sim_time_s=float(w.sim.time_s), wall_time_s=time.perf_counter() - wall0,
-            camera_frames=w.sensor.frames, seed=seed, details=report)
+            base_drift_m=stance.base_drift_m,
+            max_foot_slip_m=stance.max_foot_slip_m,
+            object_lift_m=float(lift_value),
+            perception_error_m=_error_stats(w.errors),
+            sim_time_s=float(w.sim.time_s),
+            wall_time_s=time.perf_counter() - wall0,
+            camera_frames=w.sensor.frames,
+            seed=seed,
+            details=report,
+        )
     finally:
         w.close()
         if own_scene:
             scene.close()
 
 
-def run_random_trials(robot: Robot, task: str, n: int, *, seed0: int = 0,
-                      config: TaskConfig | None = None) -> list[TaskResult]:
+def run_random_trials(
+    robot: Robot, task: str, n: int, *, seed0: int = 0, config: TaskConfig | None = None
+) -> list[TaskResult]:
     """n runs of `task` with placements (and noise) seeded seed0 .. seed0 + n - 1."""
     scene = TaskScene(robot, task, config)
     try:
-        return [run_task(robot, task, seed=seed0 + i, config=config, scene=scene)
-                for i in range(n)]
+        return [run_task(robot, task, seed=seed0 + i, config=config, scene=scene) for i in range(n)]
     finally:
         scene.close()

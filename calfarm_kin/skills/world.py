@@ -25,9 +25,9 @@ from calfarm_kin.skills.scene import (
     random_placement,
 )
 
-__all__ = ['TaskScene', 'TaskWorld']
+__all__ = ["TaskScene", "TaskWorld"]
 
-_DETECT_MIN_PIXELS = 3    # red pixels a marker region needs (detect_markers' default)
+_DETECT_MIN_PIXELS = 3  # red pixels a marker region needs (detect_markers' default)
 
 
 class TaskScene:
@@ -44,33 +44,43 @@ class TaskScene:
         self.robot, self.task = robot, task
         self.camera_pitch_rad, self.size = cfg.camera_pitch_rad, (cfg.width, cfg.height)
         spec = build_spec(robot, head_camera_pitch_rad=cfg.camera_pitch_rad)
-        spec.visual.quality.offsamples = 0   # see rgbd.py: colour and depth of the same fragment
-        default = random_placement(task, np.random.default_rng(0))   # moved by `reset`
+        spec.visual.quality.offsamples = 0  # see rgbd.py: colour and depth of the same fragment
+        default = random_placement(task, np.random.default_rng(0))  # moved by `reset`
         self.obj: SceneObject = add_task_object(spec, task, default)
         self.sim = Simulator(robot, spec.compile())
         self.sensor = RGBDSensor(self.sim.model, HEAD_CAMERA, cfg.width, cfg.height)
         m = self.sim.model
         self.obj_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, self.obj.body)
-        self.obj_qpos = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
-                                                            f"{self.obj.body}_joint")])
+        self.obj_qpos = int(
+            m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{self.obj.body}_joint")]
+        )
 
     def reset(self, q, placement: Placement) -> None:
         """Robot at Pinocchio q, the object at rest on the floor at `placement`."""
         self.sim.reset(q)
         d = self.sim.data
         a = self.obj_qpos
-        d.qpos[a:a + 3] = (placement.x_m, placement.y_m, 0.0)
-        d.qpos[a + 3:a + 7] = (math.cos(placement.yaw_rad / 2), 0.0, 0.0,
-                               math.sin(placement.yaw_rad / 2))
+        d.qpos[a : a + 3] = (placement.x_m, placement.y_m, 0.0)
+        d.qpos[a + 3 : a + 7] = (
+            math.cos(placement.yaw_rad / 2),
+            0.0,
+            0.0,
+            math.sin(placement.yaw_rad / 2),
+        )
         d.qvel[:] = 0.0
         mujoco.mj_forward(self.sim.model, d)
 
     def check(self, task: str, cfg: TaskConfig) -> None:
-        if task != self.task or cfg.camera_pitch_rad != self.camera_pitch_rad \
-                or (cfg.width, cfg.height) != self.size:
-            raise CalfarmError(f"this TaskScene was built for task {self.task!r} at "
-                             f"{self.size[0]}x{self.size[1]}, camera pitch "
-                             f"{self.camera_pitch_rad} rad")
+        if (
+            task != self.task
+            or cfg.camera_pitch_rad != self.camera_pitch_rad
+            or (cfg.width, cfg.height) != self.size
+        ):
+            raise CalfarmError(
+                f"this TaskScene was built for task {self.task!r} at "
+                f"{self.size[0]}x{self.size[1]}, camera pitch "
+                f"{self.camera_pitch_rad} rad"
+            )
 
     def close(self) -> None:
         self.sensor.close()
@@ -84,8 +94,16 @@ class TaskWorld:
     and feeds the video and viewer.
     """
 
-    def __init__(self, robot: Robot, scene: TaskScene, placement: Placement, cfg: TaskConfig,
-                 rng: np.random.Generator, video=None, viewer: bool = False):
+    def __init__(
+        self,
+        robot: Robot,
+        scene: TaskScene,
+        placement: Placement,
+        cfg: TaskConfig,
+        rng: np.random.Generator,
+        video=None,
+        viewer: bool = False,
+    ):
         self.robot, self.task, self.cfg, self.scene = robot, scene.task, cfg, scene
         self.obj = scene.obj
         self.sim = scene.sim
@@ -104,13 +122,27 @@ class TaskWorld:
         self.max_delta = {s: vlim[robot.arm_v_indices(s)] * self.dt for s in SIDES}
         self.grip_delta = param("gripper_velocity_m_s") / 2.0 * self.dt
         self.arm_goal = {s: robot.hold_arm_q() for s in SIDES}
-        kp = {s: float(self.m.actuator_gainprm[mujoco.mj_name2id(
-            self.m, mujoco.mjtObj.mjOBJ_ACTUATOR,
-            robot.gripper_joint_name(s).removesuffix("_joint")), 0]) for s in SIDES}
+        kp = {
+            s: float(
+                self.m.actuator_gainprm[
+                    mujoco.mj_name2id(
+                        self.m,
+                        mujoco.mjtObj.mjOBJ_ACTUATOR,
+                        robot.gripper_joint_name(s).removesuffix("_joint"),
+                    ),
+                    0,
+                ]
+            )
+            for s in SIDES
+        }
         self._squeeze_q = {s: cfg.grip_force_n / kp[s] for s in SIDES}
-        self._grip_qpos = {s: self.m.jnt_qposadr[mujoco.mj_name2id(
-            self.m, mujoco.mjtObj.mjOBJ_JOINT, robot.gripper_joint_name(s))] for s in SIDES}
-        self.grip_goal = {s: 0.0 for s in SIDES}        # opening [m]
+        self._grip_qpos = {
+            s: self.m.jnt_qposadr[
+                mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_JOINT, robot.gripper_joint_name(s))
+            ]
+            for s in SIDES
+        }
+        self.grip_goal = {s: 0.0 for s in SIDES}  # opening [m]
 
         n_markers = len(self.obj.markers)
         self.trackers = [MarkerTracker(history=5, gate_m=0.05) for _ in range(n_markers)]
@@ -121,7 +153,7 @@ class TaskWorld:
 
         scene.reset(self.q_stand, placement)
         self.obj_z0 = float(self.d.xpos[self.obj_body][2])
-        self.loop.settle(cfg.settle_s)       # stance monitoring starts after the settle
+        self.loop.settle(cfg.settle_s)  # stance monitoring starts after the settle
         self.monitor = self.loop.monitor
         self.t0 = self.sim.time_s
 
@@ -160,8 +192,12 @@ class TaskWorld:
             return
         frame = self.sensor.capture(self.d)
         truth = marker_world_positions(self.m, self.d, self.obj)
-        found = detect_markers(frame.rgb, frame.depth_m, frame.camera,    # one pass per frame
-                               _DETECT_MIN_PIXELS)
+        found = detect_markers(
+            frame.rgb,
+            frame.depth_m,
+            frame.camera,  # one pass per frame
+            _DETECT_MIN_PIXELS,
+        )
         if not self.locked:
             dets = [d for d in found if not d.partial]
             if len(dets) < len(self.trackers):
@@ -169,13 +205,18 @@ class TaskWorld:
                     tr.frames_since_seen += 1
                 return
             # several markers: left (+y) first, as the object's marker list
-            dets = sorted(dets[:len(self.trackers)], key=lambda d: -d.p_world[1])
+            dets = sorted(dets[: len(self.trackers)], key=lambda d: -d.p_world[1])
             priors = [d.p_world for d in dets]
         else:
             priors = [e for e in self.est]
         for k, tr in enumerate(self.trackers):
-            det = tr.update(frame.rgb, frame.depth_m, frame.camera, near=priors[k],
-                            detections=found if tr.min_pixels == _DETECT_MIN_PIXELS else None)
+            det = tr.update(
+                frame.rgb,
+                frame.depth_m,
+                frame.camera,
+                near=priors[k],
+                detections=found if tr.min_pixels == _DETECT_MIN_PIXELS else None,
+            )
             if det is None:
                 continue
             self.est[k] = det.p_world.copy()
@@ -217,8 +258,7 @@ class TaskWorld:
 
     def track(self, side: str, target) -> None:
         """One tick of closed-loop tracking: track-mode DLS from the arm's last command."""
-        res = solve_dls(self.robot, np.asarray(target, float), side, self._ik_q(side),
-                        mode="track")
+        res = solve_dls(self.robot, np.asarray(target, float), side, self._ik_q(side), mode="track")
         self.arm_goal[side] = res.q[self.arm_idx[side]].copy()
 
     def reach(self, side: str, target) -> tuple[np.ndarray, float]:

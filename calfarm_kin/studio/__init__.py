@@ -20,9 +20,14 @@ __all__ = [
 ]
 
 _HOME = {
-    "DEFAULT_HOST": "app", "CONFIGURATION_FORMAT": "app", "Studio": "app",
-    "RobotScene": "robot_scene", "Scrubber": "scrub",
-    "METHODS": "solvers", "StudioSolve": "solvers", "joints_on_limits": "solvers",
+    "DEFAULT_HOST": "app",
+    "CONFIGURATION_FORMAT": "app",
+    "Studio": "app",
+    "RobotScene": "robot_scene",
+    "Scrubber": "scrub",
+    "METHODS": "solvers",
+    "StudioSolve": "solvers",
+    "joints_on_limits": "solvers",
     "solve_targets": "solvers",
 }
 

@@ -41,9 +41,18 @@ class Studio:
     frame cheaper where WebGL runs in software.
     """
 
-    def __init__(self, robot: Robot | None = None, *, host: str = DEFAULT_HOST, port: int = 8080,
-                 q=None, trajectory: str | Path | None = None, method: str = "dls-track",
-                 shadows: bool = True, verbose: bool = False):
+    def __init__(
+        self,
+        robot: Robot | None = None,
+        *,
+        host: str = DEFAULT_HOST,
+        port: int = 8080,
+        q=None,
+        trajectory: str | Path | None = None,
+        method: str = "dls-track",
+        shadows: bool = True,
+        verbose: bool = False,
+    ):
         if method not in METHODS:
             raise CalfarmError(f"solver method must be one of {list(METHODS)}, got {method!r}")
         self.robot = robot if robot is not None else load_robot()
@@ -63,11 +72,16 @@ class Studio:
         self.server = viser.ViserServer(host=host, port=port, verbose=verbose)
         try:
             self._setup_scene(shadows)
-            self.robot_view = RobotScene(self.server, self.robot, self.robot.visual_model,
-                                         "/robot")
-            self.collision_view = RobotScene(self.server, self.robot, self.robot.collision_model,
-                                             "/collision", colour=(1.0, 0.55, 0.0), opacity=0.45,
-                                             visible=False)
+            self.robot_view = RobotScene(self.server, self.robot, self.robot.visual_model, "/robot")
+            self.collision_view = RobotScene(
+                self.server,
+                self.robot,
+                self.robot.collision_model,
+                "/collision",
+                colour=(1.0, 0.55, 0.0),
+                opacity=0.45,
+                visible=False,
+            )
             self.overlays = Overlays(self.server, self.robot)
             self.targets = {side: self._add_gizmo(side) for side in SIDES}
             self.widgets = Widgets(self)
@@ -75,7 +89,7 @@ class Studio:
             if scrubber is not None:
                 self._show_trajectory(scrubber)
         except BaseException:
-            self.server.stop()   # bad input found late must not leave a server running
+            self.server.stop()  # bad input found late must not leave a server running
             raise
         self._worker = threading.Thread(target=self._work, name="studio-solver", daemon=True)
         self._worker.start()
@@ -114,10 +128,19 @@ class Studio:
         scene.set_up_direction("+z")
         scene.configure_default_lights(enabled=True, cast_shadow=shadows)
         scene.configure_environment_map("studio", environment_intensity=0.25)
-        scene.add_grid("/floor", width=3.0, height=3.0, plane="xy", cell_size=0.1,
-                       section_size=0.5, cell_color=(185, 190, 198), section_color=(140, 146, 156),
-                       plane_color=(226, 229, 234), plane_opacity=1.0,
-                       shadow_opacity=0.3 if shadows else 0.0)
+        scene.add_grid(
+            "/floor",
+            width=3.0,
+            height=3.0,
+            plane="xy",
+            cell_size=0.1,
+            section_size=0.5,
+            cell_color=(185, 190, 198),
+            section_color=(140, 146, 156),
+            plane_color=(226, 229, 234),
+            plane_opacity=1.0,
+            shadow_opacity=0.3 if shadows else 0.0,
+        )
         cam = self.server.initial_camera
         cam.position = CAMERA_EYE_M
         cam.look_at = CAMERA_LOOK_AT_M
@@ -126,18 +149,24 @@ class Studio:
 
     def _add_gizmo(self, side: str) -> viser.TransformControlsHandle:
         gizmo = self.server.scene.add_transform_controls(
-            f"/targets/{side}", scale=0.12, line_width=3.0, disable_rotations=True,
-            depth_test=False, position=self.robot.pinch_point(self.q, side))
+            f"/targets/{side}",
+            scale=0.12,
+            line_width=3.0,
+            disable_rotations=True,
+            depth_test=False,
+            position=self.robot.pinch_point(self.q, side),
+        )
 
         @gizmo.on_update
         def _(event) -> None:
-            if event.client is not None:       # a person dragged it (not our own snap)
+            if event.client is not None:  # a person dragged it (not our own snap)
                 self.drag(side, np.asarray(event.target.position, dtype=float))
 
         return gizmo
 
-    def set_q(self, q, *, snap_targets: bool = True, sync_widgets: bool = True,
-              check_limits: bool = True) -> None:
+    def set_q(
+        self, q, *, snap_targets: bool = True, sync_widgets: bool = True, check_limits: bool = True
+    ) -> None:
         """Show q: the robot by Pinocchio FK, the overlays, the sliders, the gizmos.
 
         A recorded trajectory is shown as logged (`check_limits=False`); anything else must lie
@@ -145,10 +174,14 @@ class Studio:
         """
         q = self.robot.check_q(q)
         m = self.robot.model
-        if check_limits and (np.any(q[7:] < m.lowerPositionLimit[7:] - 1e-9)
-                             or np.any(q[7:] > m.upperPositionLimit[7:] + 1e-9)):
-            raise CalfarmError("q is outside the joint limits; the studio shows only "
-                               "configurations the robot can take")
+        if check_limits and (
+            np.any(q[7:] < m.lowerPositionLimit[7:] - 1e-9)
+            or np.any(q[7:] > m.upperPositionLimit[7:] + 1e-9)
+        ):
+            raise CalfarmError(
+                "q is outside the joint limits; the studio shows only "
+                "configurations the robot can take"
+            )
         with self._lock:
             self.q = q.copy()
             with self.server.atomic():
@@ -173,7 +206,7 @@ class Studio:
         if method not in METHODS:
             raise CalfarmError(f"solver method must be one of {list(METHODS)}, got {method!r}")
         self.method = method
-        self.set_q(self.q)   # targets start from where the pinch points are
+        self.set_q(self.q)  # targets start from where the pinch points are
 
     def drag(self, side: str, target) -> None:
         """Post a new target for one arm; the worker solves for the newest one."""
@@ -216,8 +249,14 @@ class Studio:
             self._wholebody = WholeBodySolver(self.robot)
         with self._lock:
             q = self.q.copy()
-        res = solve_targets(self.robot, self.method, targets, q, moved=tuple(moved),
-                            wholebody_solver=self._wholebody)
+        res = solve_targets(
+            self.robot,
+            self.method,
+            targets,
+            q,
+            moved=tuple(moved),
+            wholebody_solver=self._wholebody,
+        )
         self.last = res
         self.set_q(res.q, snap_targets=False)
         self.widgets.show_status(res.report())
@@ -230,8 +269,11 @@ class Studio:
         if path.suffix != ".json":
             raise CalfarmError(f"a configuration is saved as .json, got {path.name!r}")
         path.parent.mkdir(parents=True, exist_ok=True)
-        doc = {"format": CONFIGURATION_FORMAT, "q_order": "pinocchio",
-               "q": [float(x) for x in self.q]}
+        doc = {
+            "format": CONFIGURATION_FORMAT,
+            "q_order": "pinocchio",
+            "q": [float(x) for x in self.q],
+        }
         path.write_text(json.dumps(doc, indent=1))
         return path
 

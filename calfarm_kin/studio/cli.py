@@ -12,18 +12,28 @@ __all__ = ["add_studio"]
 def add_studio(sub):
     from calfarm_kin.studio.solvers import METHODS
 
-    p = sub.add_parser("studio", help="drag arm targets in the browser; serves on 127.0.0.1 "
-                                      "until Ctrl-C",
-                       description="Serve the interactive studio (viser) on 127.0.0.1: drag a "
-                                   "gizmo per arm target and the chosen solver moves the robot; "
-                                   "joint sliders, overlays, trajectory scrubbing, save q.")
-    p.add_argument("--q", metavar="FILE", help="starting configuration (.npy, .json or text; "
-                                               "Pinocchio order); default: standing")
+    p = sub.add_parser(
+        "studio",
+        help="drag arm targets in the browser; serves on 127.0.0.1 until Ctrl-C",
+        description="Serve the interactive studio (viser) on 127.0.0.1: drag a "
+        "gizmo per arm target and the chosen solver moves the robot; "
+        "joint sliders, overlays, trajectory scrubbing, save q.",
+    )
+    p.add_argument(
+        "--q",
+        metavar="FILE",
+        help="starting configuration (.npy, .json or text; Pinocchio order); default: standing",
+    )
     p.add_argument("--replay", metavar="LOG", help="trajectory log (.json or .npz) to scrub")
-    p.add_argument("--method", choices=list(METHODS), default="dls-track",
-                   help="solver the gizmos start with")
-    p.add_argument("--port", type=int, default=8080,
-                   help="web port (the next free one if taken; 0 = any free port)")
+    p.add_argument(
+        "--method", choices=list(METHODS), default="dls-track", help="solver the gizmos start with"
+    )
+    p.add_argument(
+        "--port",
+        type=int,
+        default=8080,
+        help="web port (the next free one if taken; 0 = any free port)",
+    )
     p.set_defaults(func=_cmd_studio, _parser=p)
     return p
 

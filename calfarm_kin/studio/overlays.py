@@ -28,11 +28,14 @@ class Overlays:
     def __init__(self, server: viser.ViserServer, robot: Robot):
         self.server, self.robot = server, robot
         scene = server.scene
-        self.pinch = {side: scene.add_icosphere(f"/overlays/pinch/{side}", radius=0.009,
-                                                color=side_rgb(side)) for side in SIDES}
+        self.pinch = {
+            side: scene.add_icosphere(f"/overlays/pinch/{side}", radius=0.009, color=side_rgb(side))
+            for side in SIDES
+        }
         self.com = scene.add_icosphere("/overlays/com/point", radius=0.014, color=_COM_RGB)
-        self.com_floor = scene.add_cylinder("/overlays/com/floor", radius=0.012, height=0.002,
-                                            color=_COM_RGB)
+        self.com_floor = scene.add_cylinder(
+            "/overlays/com/floor", radius=0.012, height=0.002, color=_COM_RGB
+        )
         self.support = None
         self.clouds: dict[tuple[str, bool], viser.PointCloudHandle] = {}
 
@@ -50,12 +53,14 @@ class Overlays:
             segs = np.concatenate([segs, np.full(segs.shape[:2] + (1,), 0.002)], axis=2)
             if self.support is None:
                 self.support = self.server.scene.add_line_segments(
-                    "/overlays/support_polygon", segs, colors=_SUPPORT_RGB, thickness=0.006)
+                    "/overlays/support_polygon", segs, colors=_SUPPORT_RGB, thickness=0.006
+                )
             else:
                 self.support.points = segs
 
-    def show_workspace(self, side: str, collision_free: bool, visible: bool, q, *,
-                       n: int = 2500) -> None:
+    def show_workspace(
+        self, side: str, collision_free: bool, visible: bool, q, *, n: int = 2500
+    ) -> None:
         """Show or hide one arm's reachable pinch points (sampled once per kind, at q's stance)."""
         key = (side, collision_free)
         if key not in self.clouds:
@@ -65,6 +70,10 @@ class Overlays:
             pts = s.points_of("collision_free" if collision_free else "raw")
             name = f"/overlays/workspace/{side}_{'free' if collision_free else 'raw'}"
             self.clouds[key] = self.server.scene.add_point_cloud(
-                name, pts.astype(np.float32), colors=side_rgb(side), point_size=0.003,
-                point_shape="circle")
+                name,
+                pts.astype(np.float32),
+                colors=side_rgb(side),
+                point_size=0.003,
+                point_shape="circle",
+            )
         self.clouds[key].visible = bool(visible)

@@ -43,8 +43,17 @@ class RobotScene:
     `colour`/`opacity` override every geometry's colour (the collision view draws translucent).
     """
 
-    def __init__(self, server: viser.ViserServer, robot: Robot, geometry: pin.GeometryModel,
-                 root: str, *, colour=None, opacity: float = 1.0, visible: bool = True):
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        robot: Robot,
+        geometry: pin.GeometryModel,
+        root: str,
+        *,
+        colour=None,
+        opacity: float = 1.0,
+        visible: bool = True,
+    ):
         self.server, self.robot, self.geometry, self.root = server, robot, geometry, root
         self._data = robot.model.createData()
         self._gdata = pin.GeometryData(geometry)
@@ -62,17 +71,26 @@ class RobotScene:
         if kind == "Box":
             scene.add_box(name, dimensions=tuple(2 * shape.halfSide), color=rgb, opacity=opacity)
         elif kind == "Cylinder":
-            scene.add_cylinder(name, radius=float(shape.radius), height=2 * float(shape.halfLength),
-                               color=rgb, opacity=opacity)
+            scene.add_cylinder(
+                name,
+                radius=float(shape.radius),
+                height=2 * float(shape.halfLength),
+                color=rgb,
+                opacity=opacity,
+            )
         elif kind == "Sphere":
             scene.add_icosphere(name, radius=float(shape.radius), color=rgb, opacity=opacity)
-        elif colour is None and go.meshPath.lower().endswith(".dae") \
-                and np.allclose(go.meshColor, 1.0):
+        elif (
+            colour is None
+            and go.meshPath.lower().endswith(".dae")
+            and np.allclose(go.meshColor, 1.0)
+        ):
             scene.add_glb(name, _mesh_glb(go.meshPath), scale=tuple(go.meshScale))
         else:
             vertices, faces = _triangles(go)
-            scene.add_mesh_simple(name, vertices, faces, color=rgb, opacity=opacity,
-                                  flat_shading=False)
+            scene.add_mesh_simple(
+                name, vertices, faces, color=rgb, opacity=opacity, flat_shading=False
+            )
 
     @property
     def visible(self) -> bool:
@@ -102,8 +120,10 @@ def _triangles(go: pin.GeometryObject) -> tuple[np.ndarray, np.ndarray]:
     shape = go.geometry
     if hasattr(shape, "num_tris") and shape.num_tris > 0:
         v = np.array([shape.vertex(i) for i in range(shape.num_vertices)], dtype=float)
-        f = np.array([[t[0], t[1], t[2]] for t in
-                      (shape.tri_indices(i) for i in range(shape.num_tris))], dtype=np.int32)
-        return v, f   # coal holds the mesh already scaled
+        f = np.array(
+            [[t[0], t[1], t[2]] for t in (shape.tri_indices(i) for i in range(shape.num_tris))],
+            dtype=np.int32,
+        )
+        return v, f  # coal holds the mesh already scaled
     hull = trimesh.convex.convex_hull(geometry_vertices(go))
     return np.asarray(hull.vertices), np.asarray(hull.faces, dtype=np.int32)

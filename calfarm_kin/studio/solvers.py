@@ -33,7 +33,7 @@ METHODS = {
     "analytic": "closed form",
     "wholebody": "whole body, feet planted (placo)",
 }
-_TRACK_TICKS = 30          # track-mode control ticks per update (converges a drag of a few cm)
+_TRACK_TICKS = 30  # track-mode control ticks per update (converges a drag of a few cm)
 _LIMIT_EPS = 1e-6
 
 
@@ -102,14 +102,21 @@ def _arm_solve(robot: Robot, method: str, target, side: str, q) -> np.ndarray:
     if method == "qp":
         return solve_qp(robot, target, side, q).q
     solutions = solve_analytic(robot, target, side, q)
-    if not solutions:   # unreachable: the closed form has nothing, DLS reach gives the nearest
+    if not solutions:  # unreachable: the closed form has nothing, DLS reach gives the nearest
         return solve_dls(robot, target, side, q, mode="reach").q
     here = q[robot.arm_q_indices(side)]
     return min(solutions, key=lambda r: float(np.linalg.norm(r.arm_q - here))).q
 
 
-def solve_targets(robot: Robot, method: str, targets: dict, q, *, moved: tuple[str, ...] = SIDES,
-                  wholebody_solver=None) -> StudioSolve:
+def solve_targets(
+    robot: Robot,
+    method: str,
+    targets: dict,
+    q,
+    *,
+    moved: tuple[str, ...] = SIDES,
+    wholebody_solver=None,
+) -> StudioSolve:
     """q moved toward `targets` {side: xyz} by `method`; the arms in `moved` are solved for.
 
     The whole-body method solves every target at once (feet planted), with `wholebody_solver`
@@ -128,16 +135,27 @@ def solve_targets(robot: Robot, method: str, targets: dict, q, *, moved: tuple[s
             wholebody_solver = WholeBodySolver(robot)
         res = wholebody_solver.solve(targets, q)
         q, binding, failed = res.q.copy(), list(res.binding), dict(res.failed)
-        joints = [n for n in (robot.model.names[j] for j in range(2, robot.model.njoints))
-                  if "gripper" not in n]   # the solver holds the grippers
+        joints = [
+            n
+            for n in (robot.model.names[j] for j in range(2, robot.model.njoints))
+            if "gripper" not in n
+        ]  # the solver holds the grippers
     else:
         for side in moved:
             if side in targets:
                 q = _arm_solve(robot, method, targets[side], side, q)
         joints = [n for s in SIDES for n in robot.arm_joint_names(s)]
-    residual = {side: float(np.linalg.norm(robot.pinch_point(q, side) - xyz))
-                for side, xyz in targets.items()}
+    residual = {
+        side: float(np.linalg.norm(robot.pinch_point(q, side) - xyz))
+        for side, xyz in targets.items()
+    }
     margin = com_margin_m(support_polygon(robot, q), com_xy(robot, q)[:2])
-    return StudioSolve(q=q, method=method, residual_m=residual,
-                       on_limits=joints_on_limits(robot, q, joints), com_margin_m=float(margin),
-                       binding=binding, failed=failed)
+    return StudioSolve(
+        q=q,
+        method=method,
+        residual_m=residual,
+        on_limits=joints_on_limits(robot, q, joints),
+        com_margin_m=float(margin),
+        binding=binding,
+        failed=failed,
+    )

@@ -33,8 +33,12 @@ class Widgets:
         self.joint_sliders: dict[str, object] = {}
         with gui.add_folder("Solver"):
             labels = list(METHODS)
-            self.method = gui.add_dropdown("method", labels, initial_value=studio.method,
-                                           hint="; ".join(f"{k}: {v}" for k, v in METHODS.items()))
+            self.method = gui.add_dropdown(
+                "method",
+                labels,
+                initial_value=studio.method,
+                hint="; ".join(f"{k}: {v}" for k, v in METHODS.items()),
+            )
             self.status = gui.add_markdown("drag a target gizmo (blue: left, red: right)")
         self.method.on_update(self._on_method)
         for side in SIDES:
@@ -50,28 +54,45 @@ class Widgets:
         with gui.add_folder("Show", expand_by_default=False):
             self.show_robot = gui.add_checkbox("robot meshes", True)
             self.show_collision = gui.add_checkbox("collision geometry", False)
-            self.clouds = {(side, free): gui.add_checkbox(
-                f"{side} workspace ({'collision-free' if free else 'raw'})", False)
-                for side in SIDES for free in (False, True)}
+            self.clouds = {
+                (side, free): gui.add_checkbox(
+                    f"{side} workspace ({'collision-free' if free else 'raw'})", False
+                )
+                for side in SIDES
+                for free in (False, True)
+            }
         self.show_robot.on_update(lambda e: setattr(studio.robot_view, "visible", e.target.value))
         self.show_collision.on_update(lambda e: studio.show_collision(e.target.value))
         for (side, free), box in self.clouds.items():
-            box.on_update(lambda e, s=side, f=free: studio.overlays.show_workspace(
-                s, f, e.target.value, studio.q))
+            box.on_update(
+                lambda e, s=side, f=free: studio.overlays.show_workspace(
+                    s, f, e.target.value, studio.q
+                )
+            )
         with gui.add_folder("Trajectory", expand_by_default=False):
             self.log_path = gui.add_text("log (.json/.npz)", "")
             self.load_log = gui.add_button("load log")
-            self.time = gui.add_slider("time [s]", min=0.0, max=1.0, step=0.01, initial_value=0.0,
-                                       disabled=True)
-        self.load_log.on_click(lambda e: self._guard(lambda: studio.load_trajectory(
-            self.log_path.value.strip())))
-        self.time.on_update(lambda e: _from_client(e) and studio.scrubber is not None
-                            and studio.scrub(e.target.value))
+            self.time = gui.add_slider(
+                "time [s]", min=0.0, max=1.0, step=0.01, initial_value=0.0, disabled=True
+            )
+        self.load_log.on_click(
+            lambda e: self._guard(lambda: studio.load_trajectory(self.log_path.value.strip()))
+        )
+        self.time.on_update(
+            lambda e: (
+                _from_client(e) and studio.scrubber is not None and studio.scrub(e.target.value)
+            )
+        )
         with gui.add_folder("Save"):
             self.save_path = gui.add_text("configuration (.json)", "studio_q.json")
             self.save = gui.add_button("save q")
-        self.save.on_click(lambda e: self._guard(lambda: self.show_status(
-            f"saved {studio.save_configuration(self.save_path.value.strip())}")))
+        self.save.on_click(
+            lambda e: self._guard(
+                lambda: self.show_status(
+                    f"saved {studio.save_configuration(self.save_path.value.strip())}"
+                )
+            )
+        )
 
     def _slider(self, joint: str, label: str, disabled: bool = False) -> None:
         robot = self.studio.robot
@@ -79,8 +100,13 @@ class Widgets:
         lo, hi = float(robot.model.lowerPositionLimit[i]), float(robot.model.upperPositionLimit[i])
         step = 1e-4 if hi - lo < 0.5 else 1e-3
         slider = self.studio.server.gui.add_slider(
-            label, min=lo, max=hi, step=step,
-            initial_value=float(np.clip(self.studio.q[i], lo, hi)), disabled=disabled)
+            label,
+            min=lo,
+            max=hi,
+            step=step,
+            initial_value=float(np.clip(self.studio.q[i], lo, hi)),
+            disabled=disabled,
+        )
         slider.on_update(lambda e, j=i: _from_client(e) and self._on_slider(j, e.target.value))
         self.joint_sliders[joint] = slider
 
@@ -123,5 +149,6 @@ class Widgets:
         self.time.disabled = False
         self.log_path.value = scrubber.source
         n = len(scrubber.trajectory.times_s)
-        self.show_status(f"trajectory {scrubber.source}: {n} samples, "
-                         f"{scrubber.trajectory.duration_s:.2f} s")
+        self.show_status(
+            f"trajectory {scrubber.source}: {n} samples, {scrubber.trajectory.duration_s:.2f} s"
+        )

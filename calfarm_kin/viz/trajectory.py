@@ -12,22 +12,30 @@ import numpy as np
 from calfarm_kin.errors import CalfarmError, CalfarmFileNotFoundError
 from calfarm_kin.model.robot import Robot
 
-__all__ = ["TRAJECTORY_FORMAT", "MAX_TRAJECTORY_BYTES", "MAX_CONFIGURATION_BYTES", "Trajectory",
-           "save_trajectory", "load_trajectory", "load_configuration"]
+__all__ = [
+    "TRAJECTORY_FORMAT",
+    "MAX_TRAJECTORY_BYTES",
+    "MAX_CONFIGURATION_BYTES",
+    "Trajectory",
+    "save_trajectory",
+    "load_trajectory",
+    "load_configuration",
+]
 
 
 TRAJECTORY_FORMAT = "calfarm-trajectory"
 
 
-MAX_TRAJECTORY_BYTES = 512 * 2**20   # a 1 kHz log of 27 joints for 40 min is ~0.5 GB of floats
-MAX_CONFIGURATION_BYTES = 2**20      # one q is 27 numbers
+MAX_TRAJECTORY_BYTES = 512 * 2**20  # a 1 kHz log of 27 joints for 40 min is ~0.5 GB of floats
+MAX_CONFIGURATION_BYTES = 2**20  # one q is 27 numbers
 
 
 def _check_size(path: Path, limit: int, what: str) -> None:
     size = path.stat().st_size
     if size > limit:
-        raise CalfarmError(f"{path.name} is {size} bytes; a {what} file may hold at most "
-                           f"{limit} bytes")
+        raise CalfarmError(
+            f"{path.name} is {size} bytes; a {what} file may hold at most {limit} bytes"
+        )
 
 
 def _read_json(path: Path):
@@ -43,19 +51,25 @@ def _load_npz(path: Path) -> tuple[np.ndarray, np.ndarray]:
         with zipfile.ZipFile(path) as z:
             inflated = sum(i.file_size for i in z.infolist())
         if inflated > MAX_TRAJECTORY_BYTES:
-            raise CalfarmError(f"{path.name} inflates to {inflated} bytes; a trajectory may hold "
-                               f"at most {MAX_TRAJECTORY_BYTES} bytes")
+            raise CalfarmError(
+                f"{path.name} inflates to {inflated} bytes; a trajectory may hold "
+                f"at most {MAX_TRAJECTORY_BYTES} bytes"
+            )
         with np.load(path, allow_pickle=False) as data:
             missing = {"t_s", "q"} - set(data.files)
             if missing:
-                raise CalfarmError(f"{path.name} lacks array(s) {sorted(missing)}; a trajectory "
-                                   f".npz holds t_s (T,) and q (T, nq)")
+                raise CalfarmError(
+                    f"{path.name} lacks array(s) {sorted(missing)}; a trajectory "
+                    f".npz holds t_s (T,) and q (T, nq)"
+                )
             return data["t_s"], data["q"]
     except (zipfile.BadZipFile, OSError, EOFError) as exc:
         raise CalfarmError(f"{path.name} is not a readable .npz archive: {exc}") from None
-    except ValueError as exc:   # object arrays need pickle, which is refused
-        raise CalfarmError(f"{path.name} holds arrays numpy cannot read without pickle ({exc}); "
-                           f"a trajectory .npz holds float arrays t_s (T,) and q (T, nq)") from None
+    except ValueError as exc:  # object arrays need pickle, which is refused
+        raise CalfarmError(
+            f"{path.name} holds arrays numpy cannot read without pickle ({exc}); "
+            f"a trajectory .npz holds float arrays t_s (T,) and q (T, nq)"
+        ) from None
 
 
 @dataclass
@@ -70,15 +84,18 @@ class Trajectory:
             self.times_s = np.asarray(self.times_s, dtype=float).reshape(-1)
             self.q = np.atleast_2d(np.asarray(self.q, dtype=float))
         except (TypeError, ValueError):
-            raise CalfarmError("trajectory times_s must be numbers (T,) and q numbers (T, nq)") \
-                from None
+            raise CalfarmError(
+                "trajectory times_s must be numbers (T,) and q numbers (T, nq)"
+            ) from None
         if self.q.ndim != 2:
             raise CalfarmError(f"trajectory q must be a (T, nq) table, got shape {self.q.shape}")
         if self.times_s.size == 0:
             raise CalfarmError("trajectory is empty (no time stamps)")
         if self.q.shape[0] != self.times_s.shape[0]:
-            raise CalfarmError(f"trajectory needs one q per time stamp: {self.times_s.shape[0]} "
-                             f"times, {self.q.shape[0]} configurations")
+            raise CalfarmError(
+                f"trajectory needs one q per time stamp: {self.times_s.shape[0]} "
+                f"times, {self.q.shape[0]} configurations"
+            )
         if self.times_s.size == 0:
             raise CalfarmError("trajectory is empty (no time stamps)")
         if not (np.all(np.isfinite(self.times_s)) and np.all(np.isfinite(self.q))):
@@ -90,10 +107,12 @@ class Trajectory:
     def duration_s(self) -> float:
         return float(self.times_s[-1] - self.times_s[0])
 
-    def check(self, robot: Robot) -> "Trajectory":
+    def check(self, robot: Robot) -> Trajectory:
         if self.q.shape[1] != robot.model.nq:
-            raise CalfarmError(f"trajectory q has {self.q.shape[1]} columns, the robot has "
-                             f"nq = {robot.model.nq} (Pinocchio order)")
+            raise CalfarmError(
+                f"trajectory q has {self.q.shape[1]} columns, the robot has "
+                f"nq = {robot.model.nq} (Pinocchio order)"
+            )
         return self
 
 
@@ -102,8 +121,13 @@ def save_trajectory(path: str | Path, times_s, q, joint_names: list[str] | None 
     traj = Trajectory(times_s, q)
     path = Path(path)
     if path.suffix == ".json":
-        doc = {"format": TRAJECTORY_FORMAT, "version": 1, "q_order": "pinocchio",
-               "t_s": traj.times_s.tolist(), "q": traj.q.tolist()}
+        doc = {
+            "format": TRAJECTORY_FORMAT,
+            "version": 1,
+            "q_order": "pinocchio",
+            "t_s": traj.times_s.tolist(),
+            "q": traj.q.tolist(),
+        }
         if joint_names is not None:
             doc["joint_names"] = list(joint_names)
         path.write_text(json.dumps(doc))
@@ -115,7 +139,7 @@ def save_trajectory(path: str | Path, times_s, q, joint_names: list[str] | None 
 
 
 def load_trajectory(path: str | Path, robot: Robot | None = None) -> Trajectory:
-    """Read a `.json` or `.npz` trajectory log (see `save_trajectory`); checks nq if given a robot."""
+    """Read a `.json` or `.npz` trajectory log (see `save_trajectory`); checks nq given a robot."""
     path = Path(path)
     if not path.is_file():
         raise CalfarmFileNotFoundError(f"trajectory log not found: {path}")
@@ -128,8 +152,9 @@ def load_trajectory(path: str | Path, robot: Robot | None = None) -> Trajectory:
         if not isinstance(doc, dict) or "t_s" not in doc or "q" not in doc:
             raise CalfarmError(f"{path.name} must be a JSON object with keys 't_s' and 'q'")
         if doc.get("format", TRAJECTORY_FORMAT) != TRAJECTORY_FORMAT:
-            raise CalfarmError(f"{path.name} has format {doc['format']!r}, expected "
-                             f"{TRAJECTORY_FORMAT!r}")
+            raise CalfarmError(
+                f"{path.name} has format {doc['format']!r}, expected {TRAJECTORY_FORMAT!r}"
+            )
         traj = Trajectory(doc["t_s"], doc["q"])
     else:
         raise CalfarmError(f"trajectory log must end in .json or .npz, got {path.name!r}")
@@ -146,8 +171,9 @@ def load_configuration(path: str | Path, robot: Robot) -> np.ndarray:
         try:
             q = np.load(path, allow_pickle=False)
         except (ValueError, OSError, EOFError) as exc:
-            raise CalfarmError(f"{path.name} is not a numpy .npy array of numbers readable "
-                               f"without pickle: {exc}") from None
+            raise CalfarmError(
+                f"{path.name} is not a numpy .npy array of numbers readable without pickle: {exc}"
+            ) from None
     elif path.suffix == ".json":
         doc = _read_json(path)
         q = doc["q"] if isinstance(doc, dict) and "q" in doc else doc

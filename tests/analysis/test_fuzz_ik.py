@@ -20,10 +20,21 @@ def test_short_campaign_finds_nothing(fuzz):
     s = fuzz.summary(tally, seconds, SimpleNamespace(seed=3, cases=60))
     tot = s["totals"]
     assert tot["calls"] > 600
-    assert {"dls-track", "dls-track-cap", "dls-reach", "dls-reach-cap", "qp-reach", "qp-track",
-            "analytic", "batch", "bimanual-dls", "wholebody"} <= set(s["per_solver"])
-    assert {k: tot[k] for k in fuzz.FAILURE_KEYS} == dict.fromkeys(fuzz.FAILURE_KEYS, 0), \
-        s["examples"]
+    assert {
+        "dls-track",
+        "dls-track-cap",
+        "dls-reach",
+        "dls-reach-cap",
+        "qp-reach",
+        "qp-track",
+        "analytic",
+        "batch",
+        "bimanual-dls",
+        "wholebody",
+    } <= set(s["per_solver"])
+    assert {k: tot[k] for k in fuzz.FAILURE_KEYS} == dict.fromkeys(fuzz.FAILURE_KEYS, 0), s[
+        "examples"
+    ]
     assert tot["documented_error"] >= len(fuzz.BAD_INPUTS) * 2
     # both outcomes occur, so neither check is vacuous
     solved = s["per_solver"]["dls-reach"]
@@ -41,8 +52,19 @@ def case(robot, q_stand, fuzz):
 
 def _check(fuzz, robot, q_stand, res, g, dist, cap=None):
     tally = fuzz.Tally()
-    fuzz.check_single(robot, tally, ("dls-reach", "t", "s"), res, g, "left", q_stand, cap, dist,
-                      True, robot.model.createData())
+    fuzz.check_single(
+        robot,
+        tally,
+        ("dls-reach", "t", "s"),
+        res,
+        g,
+        "left",
+        q_stand,
+        cap,
+        dist,
+        True,
+        robot.model.createData(),
+    )
     return tally.totals()
 
 
@@ -52,24 +74,33 @@ def test_the_checks_catch_broken_answers(robot, q_stand, fuzz, case):
     ok = _check(fuzz, robot, q_stand, res, g, 0.0)
     assert all(ok[k] == 0 for k in fuzz.FAILURE_KEYS)
     # a residual that is not the FK distance
-    assert _check(fuzz, robot, q_stand, dataclasses.replace(res, residual_m=res.residual_m + 1e-6),
-                  g, 0.0)["residual_neq_fk"] == 1
+    assert (
+        _check(
+            fuzz, robot, q_stand, dataclasses.replace(res, residual_m=res.residual_m + 1e-6), g, 0.0
+        )["residual_neq_fk"]
+        == 1
+    )
     # a slider beyond its limit, or beyond the cap
     q = res.q.copy()
     q[robot.arm_q_indices("left")[0]] = 0.2
-    assert _check(fuzz, robot, q_stand, dataclasses.replace(res, q=q), g, 0.0)[
-        "limit_violation"] == 1
-    assert _check(fuzz, robot, q_stand, res, g, 0.0, cap=res.arm_q[0] - 0.01)[
-        "limit_violation"] == 1
+    assert (
+        _check(fuzz, robot, q_stand, dataclasses.replace(res, q=q), g, 0.0)["limit_violation"] == 1
+    )
+    assert (
+        _check(fuzz, robot, q_stand, res, g, 0.0, cap=res.arm_q[0] - 0.01)["limit_violation"] == 1
+    )
     # a leg moved by a single-arm solver
     q = res.q.copy()
     q[robot.idx_q("RL_calf_joint")] += 0.01
-    assert _check(fuzz, robot, q_stand, dataclasses.replace(res, q=q), g, 0.0)[
-        "not_untouched"] == 1
+    assert _check(fuzz, robot, q_stand, dataclasses.replace(res, q=q), g, 0.0)["not_untouched"] == 1
     # success on a target the oracle calls unreachable, failure on a reachable one
     assert _check(fuzz, robot, q_stand, res, g, 0.01)["wrong_success"] == 1
-    assert _check(fuzz, robot, q_stand, dataclasses.replace(res, success=False), g, 0.0)[
-        "wrong_success"] == 1
+    assert (
+        _check(fuzz, robot, q_stand, dataclasses.replace(res, success=False), g, 0.0)[
+            "wrong_success"
+        ]
+        == 1
+    )
 
 
 def test_the_oracle_bound_is_a_lower_bound(robot, q_stand, fuzz):

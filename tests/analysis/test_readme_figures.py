@@ -1,4 +1,5 @@
-"""Every figure file the README and docs/ name exists, parses and says when, where and how it was measured;
+"""Every figure file the README and docs/ name exists, parses and says when, where and how it
+was measured;
 the generated performance page is exactly what those files give."""
 
 import json
@@ -14,7 +15,9 @@ PAGE = ROOT / "docs" / "performance.md"
 
 
 def _named_files():
-    text = "\n".join(p.read_text() for p in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))])
+    text = "\n".join(
+        p.read_text() for p in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+    )
     return sorted(set(re.findall(r"analysis/results/[\w.-]+\.(?:json|md)", text)))
 
 
@@ -46,8 +49,14 @@ def test_readme_performance_block_is_generated_from_the_files():
 
 def test_every_benchmark_is_rerun_by_make_bench():
     make = (ROOT / "Makefile").read_text()
-    bench = make[make.index("\nbench:"):]
-    bench = bench[:bench.index("\n\n")]
-    for script in ("bench_ik.py", "bench_fk.py", "bench_sim.py", "bench_workspace.py",
-                   "wholebody.py", "readme_tables.py"):
+    bench = make[make.index("\nbench:") :]
+    bench = bench[: bench.index("\n\n")]
+    for script in (
+        "bench_ik.py",
+        "bench_fk.py",
+        "bench_sim.py",
+        "bench_workspace.py",
+        "wholebody.py",
+        "readme_tables.py",
+    ):
         assert script in bench or ("bench_*.py" in bench and script.startswith("bench_")), script

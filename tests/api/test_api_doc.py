@@ -11,8 +11,14 @@ import pytest
 import calfarm_kin
 
 API = Path(__file__).resolve().parents[2] / "docs" / "api.md"
-MODULES = ["calfarm_kin", *(f"calfarm_kin.{s}" for s in calfarm_kin._SUBPACKAGES),
-           "calfarm_kin.export", "calfarm_kin.locomotion", "calfarm_kin.planner", "calfarm_kin.cli"]
+MODULES = [
+    "calfarm_kin",
+    *(f"calfarm_kin.{s}" for s in calfarm_kin._SUBPACKAGES),
+    "calfarm_kin.export",
+    "calfarm_kin.locomotion",
+    "calfarm_kin.planner",
+    "calfarm_kin.cli",
+]
 
 
 def documented() -> dict[str, list[str]]:
@@ -34,7 +40,7 @@ def documented() -> dict[str, list[str]]:
 def public(module_name: str) -> set[str]:
     module = importlib.import_module(module_name)
     names = set(module.__all__)
-    if module_name == "calfarm_kin":        # the subpackages have sections of their own
+    if module_name == "calfarm_kin":  # the subpackages have sections of their own
         names -= set(calfarm_kin._SUBPACKAGES)
     return names
 

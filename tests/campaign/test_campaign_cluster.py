@@ -27,8 +27,9 @@ def _listening(procs):
     out = []
     for p in procs:
         try:
-            out += [c.laddr for c in p.net_connections(kind="inet")
-                    if c.status == psutil.CONN_LISTEN]
+            out += [
+                c.laddr for c in p.net_connections(kind="inet") if c.status == psutil.CONN_LISTEN
+            ]
         except psutil.NoSuchProcess:
             pass
     return out
@@ -48,9 +49,9 @@ def _running_a_job(cluster, node) -> bool:
 def test_cluster_campaign_survives_a_killed_worker_node(tmp_path):
     try:
         loopback_alias()
-    except CalfarmError as exc:                     # the worker node could not join on 127.0.0.1
+    except CalfarmError as exc:  # the worker node could not join on 127.0.0.1
         pytest.skip(str(exc))
-    cluster = LocalRayCluster(head_cpus=1)        # under /tmp: Ray's socket paths must be short
+    cluster = LocalRayCluster(head_cpus=1)  # under /tmp: Ray's socket paths must be short
     try:
         cluster.start()
         worker = cluster.add_worker(num_cpus=1)
@@ -58,9 +59,25 @@ def test_cluster_campaign_survives_a_killed_worker_node(tmp_path):
         out = tmp_path / "out"
         env = dict(cluster.env(), PYTHONPATH=str(ROOT))
         proc = subprocess.Popen(
-            [sys.executable, "-m", "calfarm_kin.cli", "sweep", "--param", PARAM, "--samples",
-             str(SAMPLES), "--address", cluster.address, "--out", str(out)],
-            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            [
+                sys.executable,
+                "-m",
+                "calfarm_kin.cli",
+                "sweep",
+                "--param",
+                PARAM,
+                "--samples",
+                str(SAMPLES),
+                "--address",
+                cluster.address,
+                "--out",
+                str(out),
+            ],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+        )
         results = out / "results.jsonl"
 
         def lines():
@@ -74,8 +91,9 @@ def test_cluster_campaign_survives_a_killed_worker_node(tmp_path):
             worker_pids |= {p.pid for p in cluster.node_processes(worker)}
             done_on_worker = [r for r in lines() if r["pid"] in worker_pids]
             if done_on_worker and _running_a_job(cluster, worker):
-                listening = _listening(cluster.node_processes(worker)
-                                       + cluster.node_processes(cluster.nodes[0]))
+                listening = _listening(
+                    cluster.node_processes(worker) + cluster.node_processes(cluster.nodes[0])
+                )
                 cluster.kill_node(worker)
                 killed_at = len(lines())
                 break
@@ -83,14 +101,17 @@ def test_cluster_campaign_survives_a_killed_worker_node(tmp_path):
         if killed_at is None:
             proc.kill()
             log, _ = proc.communicate(timeout=60)
-            pytest.fail(f"the worker node never ran a job while others were left: {lines()} "
-                        f"{log[-2000:]} {worker.log.read_text()[-2000:]}")
-        assert listening and all(a.ip in ("127.0.0.1", "::ffff:127.0.0.1") for a in listening), \
+            pytest.fail(
+                f"the worker node never ran a job while others were left: {lines()} "
+                f"{log[-2000:]} {worker.log.read_text()[-2000:]}"
+            )
+        assert listening and all(a.ip in ("127.0.0.1", "::ffff:127.0.0.1") for a in listening), (
             listening
+        )
         log, _ = proc.communicate(timeout=300)
         assert proc.returncode == 0, log[-3000:]
         recs = lines()
-        assert killed_at < len(recs), log[-2000:]           # the campaign went on after the kill
+        assert killed_at < len(recs), log[-2000:]  # the campaign went on after the kill
         keys = [r["key"] for r in recs]
         assert sorted(keys) == [f"variant-{i:04d}" for i in range(N_JOBS)], keys  # none lost/twice
         assert all(r["ok"] for r in recs), [r["error"] for r in recs if not r["ok"]]

@@ -21,9 +21,14 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def _jobs(n=4, samples=40):
     """Tiny design variants, and one that raises (no samples) in the middle."""
-    jobs = [Job(f"reach{i}", workspace_variant_job,
-                {"overrides": {"yaw_to_pinch_reach_m": 0.14 + 0.01 * i}, "samples": samples,
-                 "seed": 0}) for i in range(n)]
+    jobs = [
+        Job(
+            f"reach{i}",
+            workspace_variant_job,
+            {"overrides": {"yaw_to_pinch_reach_m": 0.14 + 0.01 * i}, "samples": samples, "seed": 0},
+        )
+        for i in range(n)
+    ]
     jobs.insert(2, Job("broken", workspace_variant_job, {"overrides": {}, "samples": 0}))
     return jobs
 
@@ -55,8 +60,11 @@ def _watch_listening(found: set, stop: threading.Event) -> None:
     while not stop.is_set():
         for p in psutil.Process().children(recursive=True):
             try:
-                found |= {(p.name(), c.laddr.ip) for c in p.net_connections("inet")
-                          if c.status == psutil.CONN_LISTEN}
+                found |= {
+                    (p.name(), c.laddr.ip)
+                    for c in p.net_connections("inet")
+                    if c.status == psutil.CONN_LISTEN
+                }
             except psutil.Error:
                 pass
         time.sleep(0.05)
@@ -87,8 +95,18 @@ def test_resume_after_an_interrupted_run(tmp_path):
     """Interrupt `calfarm sweep` after two variants, tear its last line, resume: the finished
     variants are kept as they were, the rest run once, nothing is duplicated."""
     out = tmp_path / "sweep"
-    args = [sys.executable, "-m", "calfarm_kin.cli", "sweep", "--param",
-            "yaw_to_pinch_reach_m=0.13:0.17:6", "--samples", "300", "--out", str(out)]
+    args = [
+        sys.executable,
+        "-m",
+        "calfarm_kin.cli",
+        "sweep",
+        "--param",
+        "yaw_to_pinch_reach_m=0.13:0.17:6",
+        "--samples",
+        "300",
+        "--out",
+        str(out),
+    ]
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     results = out / "results.jsonl"
@@ -98,18 +116,17 @@ def test_resume_after_an_interrupted_run(tmp_path):
             break
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
-    assert proc.wait(timeout=60) != 0                  # interrupted, not finished
+    assert proc.wait(timeout=60) != 0  # interrupted, not finished
     before = _lines(results)
     assert 2 <= len(before) < 6
-    with open(results, "a") as fh:                     # a write cut short by the interruption
+    with open(results, "a") as fh:  # a write cut short by the interruption
         fh.write('{"key": "variant-00')
-    done = subprocess.run(args + ["--resume"], env=env, capture_output=True, text=True,
-                          timeout=300)
+    done = subprocess.run(args + ["--resume"], env=env, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     after = _lines(results)
-    assert after[:len(before)] == before               # untouched, not redone
+    assert after[: len(before)] == before  # untouched, not redone
     keys = [r["key"] for r in after]
-    assert sorted(keys) == [f"variant-{i:04d}" for i in range(6)]   # none lost or twice
+    assert sorted(keys) == [f"variant-{i:04d}" for i in range(6)]  # none lost or twice
     summary = json.loads((out / "summary.json").read_text())
     assert summary["jobs"] == 6 and summary["resumed"] == len(before)
     assert summary["failed"] == 0 and summary["workers"] == 1 and summary["wall_time_s"] > 0
@@ -146,7 +163,7 @@ def test_torn_last_line_is_dropped_and_a_complete_one_kept(tmp_path):
         fh.write('{"key": "b", "o')
     assert [r["key"] for r in f.read()] == ["a"]
     with open(f.path, "a") as fh:
-        fh.write('{"key": "c"}')                       # complete, only the newline missing
+        fh.write('{"key": "c"}')  # complete, only the newline missing
     assert [r["key"] for r in f.read()] == ["a", "c"]
     f.append({"key": "d"})
     assert [r["key"] for r in f.read()] == ["a", "c", "d"]

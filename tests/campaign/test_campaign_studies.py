@@ -14,14 +14,29 @@ from calfarm_kin.model import generate_urdf, shipped_urdf_path
 
 def test_depth_noise_campaign_writes_its_folder(tmp_path, robot):
     out = tmp_path / "dn"
-    assert main(["campaign", "depth-noise", "--placements", "1", "--samples", "2",
-                 "--levels-mm", "0,30", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "campaign",
+                "depth-noise",
+                "--placements",
+                "1",
+                "--samples",
+                "2",
+                "--levels-mm",
+                "0,30",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert {"jobs", "failed", "wall_time_s", "workers"} <= set(summary)
     assert (summary["jobs"], summary["failed"], summary["workers"]) == (4, 0, 1)
     levels = {row["sigma_m"]: row for row in summary["study"]["levels"]}
     assert levels[0.0]["trials"] == levels[0.03]["trials"] == 2
-    assert levels[0.0]["rate"] == 1.0                   # noise-free: the fixed placement works
+    assert levels[0.0]["rate"] == 1.0  # noise-free: the fixed placement works
     assert levels[0.03]["median_pg_error_m"] > 3 * levels[0.0]["median_pg_error_m"]
     lines = (out / "results.jsonl").read_text().splitlines()
     assert len(lines) == 4
@@ -34,8 +49,9 @@ def test_depth_noise_campaign_writes_its_folder(tmp_path, robot):
 def test_walk_campaign_runs_the_grid_and_counts_falls(tmp_path):
     from calfarm_kin.campaign.studies import walk_jobs
 
-    jobs = walk_jobs(frictions=(0.4,), payloads_kg=(0.0,), pushes_n=(0.0, 20.0), seeds=1,
-                     duration_s=2.5)
+    jobs = walk_jobs(
+        frictions=(0.4,), payloads_kg=(0.0,), pushes_n=(0.0, 20.0), seeds=1, duration_s=2.5
+    )
     assert [j.params["push_n"] for j in jobs] == [0.0, 20.0]
     out = tmp_path / "w"
     assert main(["campaign", "walk", "--seeds", "1", "--duration", "2.5", "--out", str(out)]) == 0
@@ -51,10 +67,13 @@ def test_walk_campaign_runs_the_grid_and_counts_falls(tmp_path):
 def test_sweep_parameters_are_checked():
     r = parse_param("yaw_to_pinch_reach_m=0.12:0.18:7")
     assert r.values()[0] == 0.12 and r.values()[-1] == 0.18 and len(r.values()) == 7
-    for bad, why in (("yaw_to_pinch_reach_m=0.12:0.18", "NAME=LO:HI:N"),
-                     ("stance_hip_rad=0:1:3", "sweepable"), ("nope=0:1:3", "sweepable"),
-                     ("yaw_to_pinch_reach_m=a:0.18:3", "numbers"),
-                     ("yaw_to_pinch_reach_m=0.1:0.1:3", "LO != HI")):
+    for bad, why in (
+        ("yaw_to_pinch_reach_m=0.12:0.18", "NAME=LO:HI:N"),
+        ("stance_hip_rad=0:1:3", "sweepable"),
+        ("nope=0:1:3", "sweepable"),
+        ("yaw_to_pinch_reach_m=a:0.18:3", "numbers"),
+        ("yaw_to_pinch_reach_m=0.1:0.1:3", "LO != HI"),
+    ):
         with pytest.raises(CalfarmError, match=why):
             parse_param(bad)
     assert "arm_base_inboard_m" in SWEEPABLE and "stance_calf_rad" not in SWEEPABLE
@@ -68,8 +87,8 @@ def test_urdf_overrides_leave_the_table_alone():
     before = param("yaw_to_pinch_reach_m")
     text = generate_urdf(overrides={"yaw_to_pinch_reach_m": 0.17})
     assert param("yaw_to_pinch_reach_m") == before
-    assert 'xyz="0.17 0 -0.035"' in text                        # the pinch frame moved
-    assert generate_urdf() == shipped_urdf_path().read_text()   # the default is untouched
+    assert 'xyz="0.17 0 -0.035"' in text  # the pinch frame moved
+    assert generate_urdf() == shipped_urdf_path().read_text()  # the default is untouched
     with pytest.raises(CalfarmError, match="unknown design parameter"):
         generate_urdf(overrides={"tube_m": 0.1})
     with pytest.raises(CalfarmError, match="finite number"):
@@ -78,14 +97,36 @@ def test_urdf_overrides_leave_the_table_alone():
 
 def test_sweep_cli_writes_table_and_maps(tmp_path):
     out = tmp_path / "sw"
-    assert main(["sweep", "--param", "yaw_to_pinch_reach_m=0.14:0.16:2", "--param",
-                 "arm_base_inboard_m=0.03:0.04:2", "--samples", "200", "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "sweep",
+                "--param",
+                "yaw_to_pinch_reach_m=0.14:0.16:2",
+                "--param",
+                "arm_base_inboard_m=0.03:0.04:2",
+                "--samples",
+                "200",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     table = json.loads((out / "sweep.json").read_text())
     assert len(table["rows"]) == 4
     assert table["paper_design"] == {"yaw_to_pinch_reach_m": 0.15, "arm_base_inboard_m": 0.035}
     # the added mass is the table's new parts, both arms (independent sum of the datasheet rows)
-    parts = ["stepper_mass_kg", "rail_housing_mass_kg", "carriage_mass_kg", "servo_mass_kg",
-             "servo_mass_kg", "gripper_body_mass_kg", "finger_mass_kg", "finger_mass_kg"]
+    parts = [
+        "stepper_mass_kg",
+        "rail_housing_mass_kg",
+        "carriage_mass_kg",
+        "servo_mass_kg",
+        "servo_mass_kg",
+        "gripper_body_mass_kg",
+        "finger_mass_kg",
+        "finger_mass_kg",
+    ]
     assert table["rows"][0]["added_mass_kg"] == pytest.approx(2 * sum(param(p) for p in parts))
     # housing against the calf at 3 cm inboard: nothing collision-free; at 4 cm most is
     by = {(r["yaw_to_pinch_reach_m"], r["arm_base_inboard_m"]): r for r in table["rows"]}
@@ -118,17 +159,32 @@ def test_wholebody_job_matches_a_direct_solve(robot):
     assert job["success"] == direct.success
     assert np.allclose(job["q"], direct.q, atol=1e-12)
     assert job["target_residuals_m"]["left"] == pytest.approx(direct.target_residuals_m["left"])
-    json.dumps(job)                                          # JSON-safe as a campaign needs
+    json.dumps(job)  # JSON-safe as a campaign needs
 
 
 def test_task_success_campaign_writes_its_folder(tmp_path):
     out = tmp_path / "ts"
-    assert main(["campaign", "task-success", "--trials", "1", "--tasks", "grasp",
-                 "--out", str(out)]) == 0
+    assert (
+        main(["campaign", "task-success", "--trials", "1", "--tasks", "grasp", "--out", str(out)])
+        == 0
+    )
     summary = json.loads((out / "summary.json").read_text())
     (row,) = summary["study"]
     assert row["task"] == "grasp" and row["trials"] == 1 and row["successes"] == 1
     assert row["all_feet_in_contact"] and row["median_pg_error_m"] < 0.01
     assert (out / "task_success.png").stat().st_size > 0
-    assert main(["campaign", "task-success", "--trials", "1", "--tasks", "dance",
-                 "--out", str(tmp_path / "bad")]) == 2
+    assert (
+        main(
+            [
+                "campaign",
+                "task-success",
+                "--trials",
+                "1",
+                "--tasks",
+                "dance",
+                "--out",
+                str(tmp_path / "bad"),
+            ]
+        )
+        == 2
+    )

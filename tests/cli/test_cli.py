@@ -23,6 +23,11 @@ def test_info_json(capsys):
 
 
 def test_console_entry_point_runs():
-    res = subprocess.run([sys.executable, "-m", "calfarm_kin.cli", "info", "--json"],
-                         capture_output=True, text=True, check=True, timeout=120)
+    res = subprocess.run(
+        [sys.executable, "-m", "calfarm_kin.cli", "info", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    )
     assert json.loads(res.stdout)["nq"] == 27

@@ -15,7 +15,7 @@ def test_reachable_rows_are_exact_within_limits(robot, q_stand, side):
     res = ik.solve_analytic_batch(robot, targets, side, q_stand)
     assert res.success.all()
     assert np.all(res.arm_q >= chain.lower) and np.all(res.arm_q <= chain.upper)
-    true = np.linalg.norm(chain.fk(res.arm_q) - targets, axis=1)     # ArmChain: an oracle
+    true = np.linalg.norm(chain.fk(res.arm_q) - targets, axis=1)  # ArmChain: an oracle
     np.testing.assert_allclose(res.residual_m, true, atol=1e-12)
     assert np.count_nonzero(res.method == "analytic") >= 2990
     # the row's answer is one of the scalar closed form's solutions (the one nearest the start)

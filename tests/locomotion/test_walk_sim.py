@@ -8,9 +8,18 @@ import pytest
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.locomotion.run import WalkOptions, load_commands, run_walk
 
-KEYS = {"fell", "commanded", "achieved", "velocity_error", "min_base_height_m",
-        "min_knee_margin_deg", "foot_clearance_m", "cost_of_transport", "payload_held",
-        "realtime_factor"}
+KEYS = {
+    "fell",
+    "commanded",
+    "achieved",
+    "velocity_error",
+    "min_base_height_m",
+    "min_knee_margin_deg",
+    "foot_clearance_m",
+    "cost_of_transport",
+    "payload_held",
+    "realtime_factor",
+}
 
 
 def test_forward_walk_moves_forward_without_falling():
@@ -18,7 +27,7 @@ def test_forward_walk_moves_forward_without_falling():
     d = res.to_dict()
     assert KEYS <= set(d)
     assert not res.fell
-    assert res.details["distance_m"] > 0.4          # 2 s measured at 0.3 m/s = 0.6 m
+    assert res.details["distance_m"] > 0.4  # 2 s measured at 0.3 m/s = 0.6 m
     assert abs(res.achieved["vx"] - 0.3) < 0.06
     assert abs(res.achieved["vy"]) < 0.05
     assert res.min_base_height_m > 0.28
@@ -55,12 +64,13 @@ def test_arms_follow_new_targets_while_walking():
         sim.step(5)
     got = sim.q()[robot.arm_q_indices("right")]
     assert np.allclose(got, (0.03, -0.3, 0.2), atol=0.03)
-    assert sim.q()[0] > 0.15      # and it walked
+    assert sim.q()[0] > 0.15  # and it walked
 
 
 def test_a_fall_ends_the_run_with_fell_true():
-    res = run_walk(options=WalkOptions(vx=0.3, duration_s=4.0, friction=0.05, push_n=200,
-                                       push_at_s=1.0))
+    res = run_walk(
+        options=WalkOptions(vx=0.3, duration_s=4.0, friction=0.05, push_n=200, push_at_s=1.0)
+    )
     assert res.fell and res.fall_time_s is not None and res.fall_time_s < 4.0
     assert res.to_dict()["fell"] is True
 
@@ -87,11 +97,28 @@ def test_cli_walk_writes_the_issue_json(tmp_path):
     from calfarm_kin.cli import main
 
     cmds = tmp_path / "cmds.json"
-    cmds.write_text(json.dumps([{"t_s": 0, "vx": 0.2, "vy": 0, "wz": 0},
-                                {"t_s": 1.0, "vx": 0.0, "vy": 0.1, "wz": 0}]))
+    cmds.write_text(
+        json.dumps(
+            [{"t_s": 0, "vx": 0.2, "vy": 0, "wz": 0}, {"t_s": 1.0, "vx": 0.0, "vy": 0.1, "wz": 0}]
+        )
+    )
     out = tmp_path / "walk.json"
-    assert main(["simulate", "--scenario", "walk", "--commands", str(cmds), "--duration", "2",
-                 "--json", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--scenario",
+                "walk",
+                "--commands",
+                str(cmds),
+                "--duration",
+                "2",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     d = json.loads(out.read_text())
     assert KEYS <= set(d) and d["fell"] is False
     assert main(["simulate", "--scenario", "walk", "--vx", "nan", "--duration", "1"]) == 2
@@ -106,8 +133,9 @@ def test_stock_and_payload_walks():
     assert carry.details["payload_lost_at_s"] is None
     assert np.isfinite(carry.cost_of_transport)
     # carrying walks the carry trot, whose limits are lower: 0.5 m/s is clipped and reported
-    fast = run_walk(options=WalkOptions(vx=0.5, duration_s=1.0, payload_kg=0.5,
-                                        measure_after_s=0.5))
+    fast = run_walk(
+        options=WalkOptions(vx=0.5, duration_s=1.0, payload_kg=0.5, measure_after_s=0.5)
+    )
     assert fast.clipped_commands and fast.achieved["vx"] < 0.45
 
 
@@ -128,5 +156,5 @@ def test_grip_squeeze_closes_at_the_rated_force():
     vi, tau = grip_squeeze(sim, "left")
     q4 = sim.q()[robot.idx_q(robot.gripper_joint_name("left"))]
     assert vi == robot.idx_v(robot.gripper_joint_name("left"))
-    assert tau < 0    # towards closed
+    assert tau < 0  # towards closed
     assert -tau + GRIPPER_KP * q4 == pytest.approx(param("gripper_effort_n"))

@@ -17,8 +17,8 @@ from calfarm_kin.design import SIDES, param, side_prefix
 from calfarm_kin.kinematics import arm_chain
 from calfarm_kin.model.urdf import shipped_urdf_path, stock_go2_urdf_path
 
-HEIGHT_TOL_M = 0.5e-3   # README "Workspace": 0.010 / 0.180 / 0.340 m, stated to the millimetre
-URDF_TOL = 1e-8        # the URDF writes 9 significant digits
+HEIGHT_TOL_M = 0.5e-3  # README "Workspace": 0.010 / 0.180 / 0.340 m, stated to the millimetre
+URDF_TOL = 1e-8  # the URDF writes 9 significant digits
 
 # paper Sec. III "Joint configuration" and "Locomotion trade-off"
 PAPER_STROKE_M = 0.105
@@ -34,8 +34,14 @@ PITCH_UP_DEG, PITCH_DOWN_DEG, YAW_DEG = -115.0, 13.0, 90.0
 # + gripper body 45 g + two fingers (8 g each) = 335.4 g; two arms
 ADDED_MASS_KG = 2 * (0.060 + 0.080 + 0.020 + 2 * 0.0572 + 0.045 + 2 * 0.008)
 # README "The robot model" link table
-LINK_MASS_KG = {"arm_base": 0.140, "arm_carriage": 0.077, "arm_pitch_link": 0.0572,
-                "gripper_base": 0.045, "finger_a": 0.008, "finger_b": 0.008}
+LINK_MASS_KG = {
+    "arm_base": 0.140,
+    "arm_carriage": 0.077,
+    "arm_pitch_link": 0.0572,
+    "gripper_base": 0.045,
+    "finger_a": 0.008,
+    "finger_b": 0.008,
+}
 
 
 def _urdf_joint(root, name):
@@ -73,10 +79,12 @@ def test_arm_joint_limits_are_the_papers_and_the_designs(robot, urdf, side):
 def test_gripper_opens_to_4_cm_between_the_pads(robot, q_stand, side):
     q = q_stand.copy()
     q[robot.idx_q(robot.gripper_joint_name(side))] = robot.model.upperPositionLimit[
-        robot.idx_q(robot.gripper_joint_name(side))]
+        robot.idx_q(robot.gripper_joint_name(side))
+    ]
     closed = robot.gripper_opening_m(q_stand, side)
-    assert robot.gripper_opening_m(q, side) - closed == pytest.approx(PAPER_GRIPPER_OPENING_M,
-                                                                        abs=1e-9)
+    assert robot.gripper_opening_m(q, side) - closed == pytest.approx(
+        PAPER_GRIPPER_OPENING_M, abs=1e-9
+    )
 
 
 def test_knee_stop_is_8_degrees_on_the_front_calves_only(robot, urdf):
@@ -103,8 +111,12 @@ def _height_extremes(chain):
     for sign in (1.0, -1.0):
         best = math.inf
         for x0 in itertools.product(*[np.linspace(a, b, 3) for a, b in zip(lo, hi, strict=True)]):
-            res = minimize(lambda x, s=sign: s * chain.fk(x[None])[0, 2], np.array(x0),
-                           bounds=list(zip(lo, hi, strict=True)), method="L-BFGS-B")
+            res = minimize(
+                lambda x, s=sign: s * chain.fk(x[None])[0, 2],
+                np.array(x0),
+                bounds=list(zip(lo, hi, strict=True)),
+                method="L-BFGS-B",
+            )
             best = min(best, res.fun)
         out.append(sign * best)
     return tuple(out)
@@ -159,10 +171,15 @@ def design_pinch_in_calf(side, q1, q2, q3):
     inboard = -1.0 if side == "left" else 1.0
     hip = param("stance_hip_rad") * (1.0 if side == "left" else -1.0)
     tilt = -(param("stance_thigh_rad") + param("stance_calf_rad"))
-    base = np.array([param("arm_base_forward_m"), inboard * param("arm_base_inboard_m"),
-                     -param("arm_base_along_calf_m")])
+    base = np.array(
+        [
+            param("arm_base_forward_m"),
+            inboard * param("arm_base_inboard_m"),
+            -param("arm_base_along_calf_m"),
+        ]
+    )
     carriage = base + np.array([0.0, 0.0, -q1])
-    level = _ry(tilt) @ _rx(-hip)           # URDF rpy (r, p, 0) = Ry(p) Rx(r)
+    level = _ry(tilt) @ _rx(-hip)  # URDF rpy (r, p, 0) = Ry(p) Rx(r)
     pitch = level @ _ry(q2)
     yaw_axis = np.array([0.0, 0.0, -param("pitch_to_yaw_m")])
     tip = _rz(q3) @ np.array([param("yaw_to_pinch_reach_m"), 0.0, -param("finger_drop_m")])
@@ -172,10 +189,11 @@ def design_pinch_in_calf(side, q1, q2, q3):
 @pytest.mark.parametrize("side", SIDES)
 def test_design_table_fk_matches_the_model_over_the_full_ranges(robot, q_stand, side):
     p = side_prefix(side)
-    grid = itertools.product(np.linspace(0.0, PAPER_STROKE_M, 8),
-                             np.linspace(math.radians(PITCH_UP_DEG),
-                                         math.radians(PITCH_DOWN_DEG), 15),
-                             np.linspace(-math.radians(YAW_DEG), math.radians(YAW_DEG), 15))
+    grid = itertools.product(
+        np.linspace(0.0, PAPER_STROKE_M, 8),
+        np.linspace(math.radians(PITCH_UP_DEG), math.radians(PITCH_DOWN_DEG), 15),
+        np.linspace(-math.radians(YAW_DEG), math.radians(YAW_DEG), 15),
+    )
     data = robot.model.createData()
     calf, pinch = robot.frame_id(f"{p}_calf"), robot.frame_id(robot.pinch_frame_name(side))
     idx = robot.arm_q_indices(side)

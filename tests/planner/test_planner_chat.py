@@ -24,16 +24,22 @@ LIFT = templates()["lift"]
 
 def _decision(skill="dual_grasp", **flags):
     f = {"box_detected": True, "box_held": False, "box_lifted": False, **flags}
-    return ScriptedReply(json.dumps({"flags": f, "reasoning": f"the box calls for {skill}",
-                                     "skill": skill}))
+    return ScriptedReply(
+        json.dumps({"flags": f, "reasoning": f"the box calls for {skill}", "skill": skill})
+    )
 
 
 def _planner(srv, fallback=False, **kw):
     opts = dict(max_attempts=3, retry_wait_s=0.01, timeout_s=5.0)
     opts.update(kw)
-    return ChatPlanner(LIFT.library(), base_url=srv.base_url, model="scripted-vlm",
-                       measured_flags=list(LIFT.flags),
-                       fallback=RulePlanner(LIFT) if fallback else None, **opts)
+    return ChatPlanner(
+        LIFT.library(),
+        base_url=srv.base_url,
+        model="scripted-vlm",
+        measured_flags=list(LIFT.flags),
+        fallback=RulePlanner(LIFT) if fallback else None,
+        **opts,
+    )
 
 
 def _state():
@@ -68,22 +74,48 @@ def test_valid_reply_sends_image_schema_and_key_and_returns_the_decision():
     assert "box_detected = true" in parts[0]["text"]
 
 
-@pytest.mark.parametrize("bad, expect", [
-    (ScriptedReply("{'skill': dual_grasp"), "malformed JSON"),
-    (ScriptedReply("not json at all"), "malformed JSON"),
-    (ScriptedReply(json.dumps({"skill": "dual_grasp"})), "off the schema"),
-    (ScriptedReply(json.dumps({"flags": {"box_detected": True, "box_held": False,
-                                         "box_lifted": False, "door_open": True},
-                               "reasoning": "x", "skill": "dual_grasp"})), "off the schema"),
-    (ScriptedReply(json.dumps({"flags": {"box_detected": True, "box_held": False,
-                                         "box_lifted": False},
-                               "reasoning": "x", "skill": "open_the_fridge"})), "unknown skill"),
-    (ScriptedReply(body="<html>gateway says hi</html>"), "malformed reply"),
-    (ScriptedReply(body=json.dumps({"choices": []})), "malformed reply"),
-    (ScriptedReply(status=429, headers={"retry-after": "0.05"}), "HTTP 429"),
-    (ScriptedReply(status=500), "HTTP 500"),
-    (ScriptedReply(_decision().content, delay_s=1.5), "timeout"),
-])
+@pytest.mark.parametrize(
+    "bad, expect",
+    [
+        (ScriptedReply("{'skill': dual_grasp"), "malformed JSON"),
+        (ScriptedReply("not json at all"), "malformed JSON"),
+        (ScriptedReply(json.dumps({"skill": "dual_grasp"})), "off the schema"),
+        (
+            ScriptedReply(
+                json.dumps(
+                    {
+                        "flags": {
+                            "box_detected": True,
+                            "box_held": False,
+                            "box_lifted": False,
+                            "door_open": True,
+                        },
+                        "reasoning": "x",
+                        "skill": "dual_grasp",
+                    }
+                )
+            ),
+            "off the schema",
+        ),
+        (
+            ScriptedReply(
+                json.dumps(
+                    {
+                        "flags": {"box_detected": True, "box_held": False, "box_lifted": False},
+                        "reasoning": "x",
+                        "skill": "open_the_fridge",
+                    }
+                )
+            ),
+            "unknown skill",
+        ),
+        (ScriptedReply(body="<html>gateway says hi</html>"), "malformed reply"),
+        (ScriptedReply(body=json.dumps({"choices": []})), "malformed reply"),
+        (ScriptedReply(status=429, headers={"retry-after": "0.05"}), "HTTP 429"),
+        (ScriptedReply(status=500), "HTTP 500"),
+        (ScriptedReply(_decision().content, delay_s=1.5), "timeout"),
+    ],
+)
 def test_a_bad_attempt_is_recorded_and_retried(bad, expect):
     with ScriptedChatServer([bad, _decision("dual_lift")]) as srv:
         d = _planner(srv, timeout_s=0.5).plan("lift the box with both arms", _state())
@@ -92,9 +124,15 @@ def test_a_bad_attempt_is_recorded_and_retried(bad, expect):
 
 
 def test_unknown_skill_is_never_returned_and_retries_are_bounded():
-    bad = ScriptedReply(json.dumps({"flags": {"box_detected": True, "box_held": False,
-                                              "box_lifted": False},
-                                    "reasoning": "x", "skill": "fly"}))
+    bad = ScriptedReply(
+        json.dumps(
+            {
+                "flags": {"box_detected": True, "box_held": False, "box_lifted": False},
+                "reasoning": "x",
+                "skill": "fly",
+            }
+        )
+    )
     with ScriptedChatServer([bad]) as srv:
         with pytest.raises(PlannerUnavailable) as exc:
             _planner(srv, max_attempts=3).plan("lift the box with both arms", _state())
@@ -115,26 +153,33 @@ def test_after_the_bounded_retries_the_rule_planner_decides():
 def test_the_key_never_reaches_errors_decisions_or_logs(caplog):
     caplog.set_level(logging.DEBUG)
     leaky = ScriptedReply(status=400, echo_auth=True)
-    with ScriptedChatServer([leaky, ScriptedReply(status=401, echo_auth=True), _decision()]) \
-            as srv:
+    with ScriptedChatServer([leaky, ScriptedReply(status=401, echo_auth=True), _decision()]) as srv:
         p = _planner(srv, max_attempts=3)
         d = p.plan("lift the box with both arms", _state())
-        assert KEY in srv.requests[0]["headers"]["authorization"]   # it was sent ...
+        assert KEY in srv.requests[0]["headers"]["authorization"]  # it was sent ...
     assert len(d.errors) == 2 and "Bearer ***" in d.errors[0]
     text = json.dumps(d.to_dict()) + caplog.text + repr(p.__dict__.get("setup_errors"))
-    assert KEY not in text                                            # ... and never recorded
+    assert KEY not in text  # ... and never recorded
 
 
 def test_setup_asks_for_the_flag_schema_and_keeps_the_measured_flags():
-    reply = {"flags": [{"name": "box_detected", "description": "box seen"},
-                       {"name": "box_lifted", "description": "box up"},
-                       {"name": "box_tilted", "description": "the box hangs tilted"}]}
+    reply = {
+        "flags": [
+            {"name": "box_detected", "description": "box seen"},
+            {"name": "box_lifted", "description": "box up"},
+            {"name": "box_tilted", "description": "the box hangs tilted"},
+        ]
+    }
     with ScriptedChatServer([ScriptedReply("```json\n" + json.dumps(reply) + "\n```")]) as srv:
         schema = _planner(srv).setup("lift the box with both arms", None)
         sent = srv.requests[0]["json"]
     src = {f.name: f.source for f in schema}
-    assert src == {"box_detected": MEASURED, "box_lifted": MEASURED, "box_tilted": PLANNER,
-                   "box_held": MEASURED}
+    assert src == {
+        "box_detected": MEASURED,
+        "box_lifted": MEASURED,
+        "box_tilted": PLANNER,
+        "box_held": MEASURED,
+    }
     assert sent["response_format"]["json_schema"]["name"] == "world_state_schema"
     ws = WorldState(schema)
     ws.apply_planner_flags({"box_tilted": True, "box_held": True})
@@ -152,8 +197,14 @@ def test_setup_failure_falls_back_to_the_template_flags_or_stops():
 
 def test_bad_options_are_clear_errors():
     with pytest.raises(CalfarmError, match="base_url"):
-        ChatPlanner(LIFT.library(), base_url="127.0.0.1:8000", model="m",
-                    measured_flags=list(LIFT.flags))
+        ChatPlanner(
+            LIFT.library(), base_url="127.0.0.1:8000", model="m", measured_flags=list(LIFT.flags)
+        )
     with pytest.raises(CalfarmError, match="max_attempts"):
-        ChatPlanner(LIFT.library(), base_url="http://127.0.0.1:1/v1", model="m",
-                    measured_flags=list(LIFT.flags), max_attempts=0)
+        ChatPlanner(
+            LIFT.library(),
+            base_url="http://127.0.0.1:1/v1",
+            model="m",
+            measured_flags=list(LIFT.flags),
+            max_attempts=0,
+        )

@@ -37,11 +37,13 @@ def test_a_flag_that_flips_back_makes_the_planner_pick_the_skill_again():
     planner, ws = RulePlanner(t), WorldState(list(t.flags))
     picked = []
     # the box is grasped, lifted, then slips out of both grippers: grasp again, lift again
-    for flags in ({"box_detected": True},
-                  {"box_detected": True, "box_held": True},
-                  {"box_detected": True, "box_held": False, "box_lifted": False},
-                  {"box_detected": True, "box_held": True},
-                  {"box_detected": True, "box_held": True, "box_lifted": True}):
+    for flags in (
+        {"box_detected": True},
+        {"box_detected": True, "box_held": True},
+        {"box_detected": True, "box_held": False, "box_lifted": False},
+        {"box_detected": True, "box_held": True},
+        {"box_detected": True, "box_held": True, "box_lifted": True},
+    ):
         ws.observe(flags, None, 0.0)
         picked.append(planner.plan(t.instruction, ws).skill)
     assert picked == ["dual_grasp", "dual_lift", "dual_grasp", "dual_lift", DONE_SKILL]
@@ -49,10 +51,14 @@ def test_a_flag_that_flips_back_makes_the_planner_pick_the_skill_again():
 
 def test_handover_reorders_when_the_object_is_lost_midway():
     assert _decide("handover", object_detected=True).skill == "grasp_left"
-    assert _decide("handover", object_detected=True, object_in_left=True,
-                   object_lifted=True).skill == "hand_over_left_to_right"
-    assert _decide("handover", object_detected=True, object_in_right=True,
-                   object_lifted=True).skill == "place_right"
+    assert (
+        _decide("handover", object_detected=True, object_in_left=True, object_lifted=True).skill
+        == "hand_over_left_to_right"
+    )
+    assert (
+        _decide("handover", object_detected=True, object_in_right=True, object_lifted=True).skill
+        == "place_right"
+    )
     # dropped during the transfer: back to the left grasp, not on to place
     assert _decide("handover", object_detected=True).skill == "grasp_left"
     assert _decide("handover", object_detected=True, object_placed=True).skill == DONE_SKILL
@@ -62,8 +68,10 @@ def test_ground_grasp_picks_the_arm_on_the_object_side_and_retries():
     assert _decide("grasp", object_detected=True, object_on_left=True).skill == "grasp_left"
     assert _decide("grasp", object_detected=True).skill == "grasp_right"
     assert _decide("grasp", object_detected=True, object_held=True).skill == "grasp_right"
-    assert _decide("grasp", object_detected=True, object_held=True,
-                   object_lifted=True).skill == DONE_SKILL
+    assert (
+        _decide("grasp", object_detected=True, object_held=True, object_lifted=True).skill
+        == DONE_SKILL
+    )
     d = _decide("grasp")
     assert d.skill == ABORT_SKILL and "not in view" in d.reasoning
 
@@ -78,8 +86,7 @@ def test_decision_to_dict_is_json_safe():
 
 def test_instructions_select_templates():
     assert match_template("Lift the box with both arms.").name == "lift"
-    assert match_template("hand the object from the left gripper to the right").name == \
-        "handover"
+    assert match_template("hand the object from the left gripper to the right").name == "handover"
     assert match_template("pick up the object from the ground").name == "grasp"
     with pytest.raises(CalfarmError, match="known instructions"):
         match_template("make me a sandwich")
@@ -103,11 +110,25 @@ def test_library_and_template_reject_bad_definitions():
     flags = (FlagSpec("waved", "the arm waved"),)
     skills = (SkillSpec("wave", "Wave.", ("left",), {"waved": True}),)
     with pytest.raises(CalfarmError, match="unknown skill"):
-        TaskTemplate("t", "wave", (("wave",),), flags, skills,
-                     (Rule("dance", {}, "x"),), bind=lambda *a, **k: None)
+        TaskTemplate(
+            "t",
+            "wave",
+            (("wave",),),
+            flags,
+            skills,
+            (Rule("dance", {}, "x"),),
+            bind=lambda *a, **k: None,
+        )
     with pytest.raises(CalfarmError, match="unknown flags"):
-        TaskTemplate("t", "wave", (("wave",),), flags, skills,
-                     (Rule("wave", {"door_open": False}, "x"),), bind=lambda *a, **k: None)
+        TaskTemplate(
+            "t",
+            "wave",
+            (("wave",),),
+            flags,
+            skills,
+            (Rule("wave", {"door_open": False}, "x"),),
+            bind=lambda *a, **k: None,
+        )
 
 
 def test_world_state_measured_flags_are_not_overridden_by_the_planner():
@@ -134,5 +155,5 @@ def test_a_skill_that_keeps_failing_from_the_same_state_ends_in_abort():
             ws.record("grasp_left", succeeded=False, t_s=0.0, duration_s=4.0, note="Approach")
     assert picks == ["grasp_left"] * 3 + [ABORT_SKILL]
     assert "failed 3 times in a row" in d.reasoning
-    ws.record("grasp_left", succeeded=True, t_s=0.0, duration_s=4.0)   # a success resets it
+    ws.record("grasp_left", succeeded=True, t_s=0.0, duration_s=4.0)  # a success resets it
     assert planner.plan(t.instruction, ws).skill == "grasp_left"

@@ -11,16 +11,39 @@ from calfarm_kin.planner.testing import ScriptedChatServer, ScriptedReply
 
 KEY = "sk-run-test-secret-987654321"
 TRACE_KEYS = {"t_s", "latency_s", "flags_before", "flags_after", "skill", "reasoning", "error"}
-RUN_KEYS = {"success", "instruction", "queries", "trace", "skills_run", "motion_time_s",
-            "skill_times_s", "door_angle_deg", "basket_in_cabinet", "fell", "planner_errors"}
+RUN_KEYS = {
+    "success",
+    "instruction",
+    "queries",
+    "trace",
+    "skills_run",
+    "motion_time_s",
+    "skill_times_s",
+    "door_angle_deg",
+    "basket_in_cabinet",
+    "fell",
+    "planner_errors",
+}
 
 
 def test_calfarm_run_lift_with_the_rule_planner(tmp_path):
     from calfarm_kin.cli import main
 
     out, fig = tmp_path / "run.json", tmp_path / "trace.png"
-    rc = main(["run", "lift the box with both arms", "--planner", "rule", "--seed", "1",
-               "--json", str(out), "--trace-figure", str(fig)])
+    rc = main(
+        [
+            "run",
+            "lift the box with both arms",
+            "--planner",
+            "rule",
+            "--seed",
+            "1",
+            "--json",
+            str(out),
+            "--trace-figure",
+            str(fig),
+        ]
+    )
     res = json.loads(out.read_text())
     assert rc == 0 and res["success"] is True
     assert RUN_KEYS <= set(res)
@@ -28,8 +51,11 @@ def test_calfarm_run_lift_with_the_rule_planner(tmp_path):
     assert res["queries"] == 3 and [s["skill"] for s in res["trace"]][-1] == "done"
     for step in res["trace"]:
         assert TRACE_KEYS <= set(step)
-    assert res["trace"][0]["flags_before"] == {"box_detected": True, "box_held": False,
-                                               "box_lifted": False}
+    assert res["trace"][0]["flags_before"] == {
+        "box_detected": True,
+        "box_held": False,
+        "box_lifted": False,
+    }
     assert res["trace"][1]["flags_after"]["box_lifted"] is True
     assert res["door_angle_deg"] is None and res["basket_in_cabinet"] is None
     assert res["fell"] is False and res["planner_errors"] == 0
@@ -44,16 +70,32 @@ def _flags_reply(request, skill):
     for line in text.split("World-state flags now:\n")[1].split("\n\n")[0].splitlines():
         name, value = line[2:].split(" = ")
         flags[name] = value.split()[0] == "true"
-    return ScriptedReply(json.dumps({"flags": flags, "reasoning": f"next: {skill}",
-                                     "skill": skill}))
+    return ScriptedReply(
+        json.dumps({"flags": flags, "reasoning": f"next: {skill}", "skill": skill})
+    )
 
 
 def test_chat_planner_drives_the_handover_and_survives_bad_replies(monkeypatch):
     monkeypatch.setenv("CALFARM_PLANNER_API_KEY", KEY)
-    script = iter([None, "grasp_left", "!malformed", "hand_over_left_to_right", "teleport",
-                   "place_right", "done"])
-    schema = json.dumps({"flags": [{"name": "object_in_left", "description": "left holds it"},
-                                   {"name": "object_placed", "description": "set down"}]})
+    script = iter(
+        [
+            None,
+            "grasp_left",
+            "!malformed",
+            "hand_over_left_to_right",
+            "teleport",
+            "place_right",
+            "done",
+        ]
+    )
+    schema = json.dumps(
+        {
+            "flags": [
+                {"name": "object_in_left", "description": "left holds it"},
+                {"name": "object_placed", "description": "set down"},
+            ]
+        }
+    )
 
     def responder(request):
         step = next(script)
@@ -64,10 +106,13 @@ def test_chat_planner_drives_the_handover_and_survives_bad_replies(monkeypatch):
         return _flags_reply(request, step)
 
     with ScriptedChatServer(responder=responder) as srv:
-        res = run_instruction(_robot(), "hand the object from the left gripper to the "
-                              "right", planner="chat", seed=0, planner_options={
-                                  "base_url": srv.base_url, "model": "scripted",
-                                  "retry_wait_s": 0.01})
+        res = run_instruction(
+            _robot(),
+            "hand the object from the left gripper to the right",
+            planner="chat",
+            seed=0,
+            planner_options={"base_url": srv.base_url, "model": "scripted", "retry_wait_s": 0.01},
+        )
     d = res.to_dict()
     assert d["success"] is True, d["stop_reason"]
     assert d["skills_run"] == ["grasp_left", "hand_over_left_to_right", "place_right"]
@@ -92,7 +137,7 @@ def test_the_right_arm_grasps_an_object_on_the_right():
     from calfarm_kin.skills import Placement, random_placement
 
     left = random_placement("grasp", np.random.default_rng(4), _robot())
-    mirrored = Placement(left.x_m, -left.y_m, -left.yaw_rad)   # the stance is symmetric
+    mirrored = Placement(left.x_m, -left.y_m, -left.yaw_rad)  # the stance is symmetric
     res = run_instruction(_robot(), "pick up the object from the ground", placement=mirrored)
     assert res.trace[0]["flags_before"]["object_on_left"] is False
     assert res.skills_run == ["grasp_right"] and res.success is True
@@ -104,9 +149,23 @@ def test_calfarm_run_chat_without_fallback_stops_with_the_reason(tmp_path, monke
     monkeypatch.setenv("CALFARM_PLANNER_API_KEY", KEY)
     out = tmp_path / "run.json"
     with ScriptedChatServer([ScriptedReply(status=500)]) as srv:
-        rc = main(["run", "lift the box with both arms", "--planner", "chat", "--base-url",
-                   srv.base_url, "--model", "down", "--attempts", "2", "--no-fallback",
-                   "--json", str(out)])
+        rc = main(
+            [
+                "run",
+                "lift the box with both arms",
+                "--planner",
+                "chat",
+                "--base-url",
+                srv.base_url,
+                "--model",
+                "down",
+                "--attempts",
+                "2",
+                "--no-fallback",
+                "--json",
+                str(out),
+            ]
+        )
         n_requests = len(srv.requests)
     res = json.loads(out.read_text())
     assert rc == 1 and res["success"] is False and res["skills_run"] == []
@@ -146,7 +205,7 @@ def _robot():
 
 def test_a_dropped_box_is_grasped_and_lifted_again():
     def drop_once(task, skill, index):
-        if skill == "dual_lift" and index == 1:       # open both grippers: the box falls
+        if skill == "dual_lift" and index == 1:  # open both grippers: the box falls
             w = task.world
             for side in ("left", "right"):
                 w.grip_goal[side] = 0.04
@@ -155,7 +214,7 @@ def test_a_dropped_box_is_grasped_and_lifted_again():
 
     res = run_instruction(_robot(), "lift the box with both arms", seed=2, after_skill=drop_once)
     assert res.skills_run == ["dual_grasp", "dual_lift", "dual_grasp", "dual_lift"]
-    assert res.trace[1]["flags_after"]["box_held"] is False      # the flag flipped back
+    assert res.trace[1]["flags_after"]["box_held"] is False  # the flag flipped back
     assert res.success is True and res.queries == 5
 
 
@@ -168,20 +227,29 @@ def test_the_stance_holds_through_a_20_s_query(monkeypatch):
     def responder(request):
         step = next(replies)
         if step == "setup":
-            return ScriptedReply(status=503)          # set-up falls back to the template flags
+            return ScriptedReply(status=503)  # set-up falls back to the template flags
         reply = _flags_reply(request, "dual_lift" if step == "slow" else step)
         reply.delay_s = 20.0 if step == "slow" else 0.0
         return reply
 
     with ScriptedChatServer(responder=responder) as srv:
-        res = run_instruction(_robot(), "lift the box with both arms", planner="chat", seed=0,
-                              planner_options={"base_url": srv.base_url, "model": "slow",
-                                               "timeout_s": 40.0, "max_attempts": 1})
+        res = run_instruction(
+            _robot(),
+            "lift the box with both arms",
+            planner="chat",
+            seed=0,
+            planner_options={
+                "base_url": srv.base_url,
+                "model": "slow",
+                "timeout_s": 40.0,
+                "max_attempts": 1,
+            },
+        )
     slow = res.trace[1]
     assert slow["skill"] == "dual_lift" and slow["error"] is None
     assert slow["flags_before"]["box_held"] is True
     assert slow["latency_s"] >= 20.0
-    assert slow["query_sim_s"] >= 19.5            # the control loop kept ticking in real time
+    assert slow["query_sim_s"] >= 19.5  # the control loop kept ticking in real time
     assert slow["query_base_drift_m"] <= 0.005
     assert res.setup_errors and "HTTP 503" in res.setup_errors[0]
     assert res.skills_run == ["dual_grasp", "dual_lift"] and res.success and not res.fell

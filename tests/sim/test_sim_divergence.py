@@ -9,7 +9,7 @@ from calfarm_kin.errors import CalfarmError, SimulationError
 
 @pytest.fixture
 def simulator(robot, q_stand, tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)     # MuJoCo appends its warnings to ./MUJOCO_LOG.TXT
+    monkeypatch.chdir(tmp_path)  # MuJoCo appends its warnings to ./MUJOCO_LOG.TXT
     s = sim.Simulator(robot)
     s.place(q_stand)
     s.step(5)
@@ -24,8 +24,9 @@ def test_a_quiet_stance_steps_without_complaint(simulator):
 def test_nan_force_is_caught_although_mujoco_resets_the_state(simulator):
     t0 = simulator.time_s
     simulator.data.qfrc_applied[8] = np.nan
-    with pytest.raises(SimulationError, match=r"t in \[(\d|\.)+, (\d|\.)+\] s.*qacc.*body 'base'") \
-            as err:
+    with pytest.raises(
+        SimulationError, match=r"t in \[(\d|\.)+, (\d|\.)+\] s.*qacc.*body 'base'"
+    ) as err:
         simulator.step(3)
     assert f"{t0:.4f}" in str(err.value)
 
@@ -38,7 +39,7 @@ def test_a_single_step_names_the_exact_time(simulator):
 
 
 def test_a_body_flying_off_is_named(simulator):
-    simulator.data.qvel[0] = 200.0      # the base shot along x at 200 m/s
+    simulator.data.qvel[0] = 200.0  # the base shot along x at 200 m/s
     with pytest.raises(SimulationError, match=r"body '(base|\w+)' moves at .* m/s"):
         simulator.step()
 
@@ -52,7 +53,7 @@ def test_a_body_far_away_is_named(simulator, robot, q_stand):
 
 
 def test_growing_energy_is_named(simulator):
-    simulator._max_kinetic_j = 1e-12     # any motion at all now counts as runaway energy
+    simulator._max_kinetic_j = 1e-12  # any motion at all now counts as runaway energy
     simulator.data.qvel[6] = 1.0
     with pytest.raises(SimulationError, match=r"kinetic energy .* J .*largest in body"):
         simulator.step()

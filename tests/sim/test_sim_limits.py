@@ -14,7 +14,7 @@ import pytest
 from calfarm_kin import sim
 from calfarm_kin.model.urdf import shipped_urdf_path
 
-URDF_TOL = 1e-8   # the URDF writes 9 significant digits
+URDF_TOL = 1e-8  # the URDF writes 9 significant digits
 
 
 @pytest.fixture(scope="module")
@@ -29,8 +29,11 @@ def urdf_limits():
     for j in root.iter("joint"):
         if j.get("type") in ("revolute", "prismatic"):
             lim = j.find("limit")
-            out[j.get("name")] = (float(lim.get("lower")), float(lim.get("upper")),
-                                  float(lim.get("effort")))
+            out[j.get("name")] = (
+                float(lim.get("lower")),
+                float(lim.get("upper")),
+                float(lim.get("effort")),
+            )
     return out
 
 
@@ -85,8 +88,10 @@ def test_pinocchio_and_mujoco_agree_over_the_full_joint_ranges(robot, simulator)
     m, d = simulator.model, simulator.data
     pm, pd = robot.model, robot.model.createData()
     pairs = [(i, pm.getFrameId(m.body(i).name, pin.FrameType.BODY)) for i in range(1, m.nbody)]
-    sites = [(simulator.pinch_sites[s], pm.getFrameId(robot.pinch_frame_name(s)))
-             for s in ("left", "right")]
+    sites = [
+        (simulator.pinch_sites[s], pm.getFrameId(robot.pinch_frame_name(s)))
+        for s in ("left", "right")
+    ]
     pitch = robot.idx_q("FL_arm_pitch_joint")
     visited_low_pitch = False
     worst = 0.0
@@ -97,8 +102,11 @@ def test_pinocchio_and_mujoco_agree_over_the_full_joint_ranges(robot, simulator)
         mujoco.mj_kinematics(m, d)
         pin.framesForwardKinematics(pm, pd, q)
         for b, f in pairs:
-            worst = max(worst, np.abs(d.xpos[b] - pd.oMf[f].translation).max(),
-                        np.abs(d.xmat[b].reshape(3, 3) - pd.oMf[f].rotation).max())
+            worst = max(
+                worst,
+                np.abs(d.xpos[b] - pd.oMf[f].translation).max(),
+                np.abs(d.xmat[b].reshape(3, 3) - pd.oMf[f].rotation).max(),
+            )
         for s, f in sites:
             worst = max(worst, np.abs(d.site_xpos[s] - pd.oMf[f].translation).max())
     assert visited_low_pitch

@@ -47,8 +47,16 @@ def test_cli_grasp_writes_the_phase_log(tmp_path, capsys):
 def test_cooperative_lift(robot):
     res = run_task(robot, "lift", seed=5)
     assert res.success, res.failures
-    assert _visited(res.phase_log) == ["Search", "Approach", "Pre-align", "Extend", "Dual-align",
-                                       "Dual-close", "Dual-lift", DONE]
+    assert _visited(res.phase_log) == [
+        "Search",
+        "Approach",
+        "Pre-align",
+        "Extend",
+        "Dual-align",
+        "Dual-close",
+        "Dual-lift",
+        DONE,
+    ]
     assert res.all_feet_in_contact and res.object_lift_m >= 0.03
 
 
@@ -57,8 +65,8 @@ def test_handover_left_to_right(robot):
     assert res.success, res.failures
     v = _visited(res.phase_log)
     assert v[-4:] == ["Set-down", "Re-grasp", "Place", DONE]
-    assert res.details["lift_held_by_right_m"] >= 0.03        # the right gripper alone held it
-    assert res.details["object_moved_y_m"] < -0.05             # and put it down on its side
+    assert res.details["lift_held_by_right_m"] >= 0.03  # the right gripper alone held it
+    assert res.details["object_moved_y_m"] < -0.05  # and put it down on its side
     assert res.all_feet_in_contact
 
 
@@ -105,7 +113,7 @@ def test_depth_noise_study_small(robot):
     res = study.run_study((0.0, 0.030), placements=2, samples=2, robot=robot, progress=False)
     lv = {r["sigma_m"]: r for r in res["levels"]}
     assert lv[0.0]["trials"] == lv[0.030]["trials"] == 4
-    assert lv[0.0]["rate"] == 1.0                      # noise-free: every fixed placement works
+    assert lv[0.0]["rate"] == 1.0  # noise-free: every fixed placement works
     noisy = lv[0.030]
     assert noisy["rate"] == noisy["successes"] / noisy["trials"]
     assert noisy["ci95"][0] <= noisy["rate"] <= noisy["ci95"][1]

@@ -11,8 +11,12 @@ from playwright.sync_api import sync_playwright
 
 from calfarm_kin.studio import Studio
 
-ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--disable-background-networking",
-        "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1"]
+ARGS = [
+    "--no-sandbox",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1",
+]
 
 
 def main(out: str) -> None:
@@ -30,7 +34,7 @@ def main(out: str) -> None:
             page = browser.new_page(viewport={"width": 1280, "height": 800})
             page.goto(studio.url)
             page.add_style_tag(content=".mantine-Notifications-root { display: none; }")
-            time.sleep(12)   # software WebGL: meshes decoded and drawn
+            time.sleep(12)  # software WebGL: meshes decoded and drawn
             page.screenshot(path=out)
             browser.close()
         print(studio.last.report())

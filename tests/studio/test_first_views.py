@@ -37,15 +37,15 @@ def test_viewer_opens_on_the_robot_from_the_front_left(browser, robot):
         page.wait_for_function(f"() => {MESHES_JS} >= {n_meshes}", timeout=90_000)
         page.wait_for_timeout(500)
         view = page.evaluate(VIEW_JS)
-        if os.environ.get("CALFARM_VIEW_SHOT"):     # to look at the view by eye
+        if os.environ.get("CALFARM_VIEW_SHOT"):  # to look at the view by eye
             page.screenshot(path=os.environ["CALFARM_VIEW_SHOT"])
         page.close()
     x, y, z = view["eye"]
-    assert x > 0.3 and y > 0.3 and z > 0.2, view      # in front, on the left, above
-    assert not view["grid"] and view["floor"], view   # meshcat's grid off, ours on the floor
+    assert x > 0.3 and y > 0.3 and z > 0.2, view  # in front, on the left, above
+    assert not view["grid"] and view["floor"], view  # meshcat's grid off, ours on the floor
     x0, y0, x1, y1 = view["box"]
-    assert 0 <= x0 and x1 <= 800 and 0 <= y0 and y1 <= 600, view   # the whole robot in view
-    assert x1 - x0 > 0.35 * 800, view                               # and not small
+    assert 0 <= x0 and x1 <= 800 and 0 <= y0 and y1 <= 600, view  # the whole robot in view
+    assert x1 - x0 > 0.35 * 800, view  # and not small
 
 
 def _frame_and_camera(sim, robot, q):
@@ -63,11 +63,11 @@ def test_video_camera_follows_the_robot_under_a_sky(robot, q_stand):
     sim = Simulator(robot)
     img0, offset0 = _frame_and_camera(sim, robot, q_stand)
     q = q_stand.copy()
-    q[:2] += [1.5, -0.4]                       # walked away
+    q[:2] += [1.5, -0.4]  # walked away
     img1, offset1 = _frame_and_camera(sim, robot, q)
-    assert np.allclose(offset0, offset1, atol=1e-9)            # same framing wherever it is
-    assert offset0[0] > 0 and offset0[1] > 0 and offset0[2] > 0   # front left, above
+    assert np.allclose(offset0, offset1, atol=1e-9)  # same framing wherever it is
+    assert offset0[0] > 0 and offset0[1] > 0 and offset0[2] > 0  # front left, above
     for img in (img0, img1):
         top = img[: img.shape[0] // 3].astype(float)
-        assert top.mean() > 120, top.mean()                    # sky, not a black upper third
-    assert np.abs(img0.astype(int) - img1.astype(int)).mean() < 25   # the robot stays put
+        assert top.mean() > 120, top.mean()  # sky, not a black upper third
+    assert np.abs(img0.astype(int) - img1.astype(int)).mean() < 25  # the robot stays put

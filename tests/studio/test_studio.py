@@ -24,8 +24,7 @@ from calfarm_kin.studio.robot_scene import rotation_wxyz
 from calfarm_kin.viz import load_configuration, save_trajectory
 
 ROOT = Path(__file__).resolve().parents[2]
-VIEWPORT = {"width": 800, "height": 600}   # software WebGL: every frame costs CPU
-
+VIEWPORT = {"width": 800, "height": 600}  # software WebGL: every frame costs CPU
 
 
 @pytest.fixture(scope="module")
@@ -52,11 +51,11 @@ def page(browser, studio):
     ctx.route("**/*", guard)
     pg = ctx.new_page()
     pg.goto(studio.url)
-    t0 = time.time()                      # the page applied the studio's first view
+    t0 = time.time()  # the page applied the studio's first view
     while not np.allclose(_camera(studio).position, CAMERA_EYE_M, atol=1e-6):
         assert time.time() - t0 < 90, "the page never took the studio's initial camera"
         time.sleep(0.5)
-    pg.wait_for_timeout(2000)             # meshes decoded and drawn (software WebGL is slow)
+    pg.wait_for_timeout(2000)  # meshes decoded and drawn (software WebGL is slow)
     yield pg
     ctx.close()
     assert refused == [], f"the page tried to reach non-loopback URLs: {refused}"
@@ -81,11 +80,15 @@ def _project(camera, points) -> np.ndarray:
     """Pixels (N, 2) of world points in the client's camera (OpenCV frame, vertical fov)."""
     w, x, y, z = camera.wxyz
     R = pin.Quaternion(w, x, y, z).toRotationMatrix()
-    pc = (np.atleast_2d(points) - camera.position) @ R   # R^T (p - t), row-wise
+    pc = (np.atleast_2d(points) - camera.position) @ R  # R^T (p - t), row-wise
     assert np.all(pc[:, 2] > 0), "point behind the camera"
     f = 0.5 * camera.image_height / np.tan(0.5 * camera.fov)
-    return np.column_stack([f * pc[:, 0] / pc[:, 2] + 0.5 * camera.image_width,
-                            f * pc[:, 1] / pc[:, 2] + 0.5 * camera.image_height])
+    return np.column_stack(
+        [
+            f * pc[:, 0] / pc[:, 2] + 0.5 * camera.image_width,
+            f * pc[:, 1] / pc[:, 2] + 0.5 * camera.image_height,
+        ]
+    )
 
 
 def _drag(page, a, b, steps: int = 6) -> None:
@@ -101,15 +104,15 @@ def _drag(page, a, b, steps: int = 6) -> None:
 
 
 def test_dragging_a_gizmo_moves_the_arm(studio, page, robot):
-    side, scale = "left", 0.12                       # the gizmo's size in app.py
+    side, scale = "left", 0.12  # the gizmo's size in app.py
     studio.set_method("dls-track")
     start = np.asarray(studio.targets[side].position, dtype=float).copy()
     assert np.allclose(start, robot.pinch_point(studio.q, side))
     z = np.array([0.0, 0.0, 1.0])
-    grab = start + 0.6 * scale * z                   # on the blue (z) arrow
-    drop = grab - 0.03 * z                           # 3 cm down: inside the workspace
+    grab = start + 0.6 * scale * z  # on the blue (z) arrow
+    drop = grab - 0.03 * z  # 3 cm down: inside the workspace
     moved = None
-    for _ in range(3):                               # a miss orbits the view: project again
+    for _ in range(3):  # a miss orbits the view: project again
         a, b = _project(_camera(studio), np.stack([grab, drop]))
         _drag(page, a, b)
         studio.wait_idle(30)
@@ -118,7 +121,7 @@ def test_dragging_a_gizmo_moves_the_arm(studio, page, robot):
             break
         page.wait_for_timeout(1000)
     assert np.linalg.norm(moved) > 0.01, f"the gizmo did not follow the mouse: moved {moved}"
-    assert abs(moved[2]) > 0.9 * np.linalg.norm(moved), moved   # along the grabbed axis
+    assert abs(moved[2]) > 0.9 * np.linalg.norm(moved), moved  # along the grabbed axis
     time.sleep(0.3)
     assert studio.wait_idle(30)
     target = np.asarray(studio.targets[side].position, dtype=float)
@@ -126,15 +129,16 @@ def test_dragging_a_gizmo_moves_the_arm(studio, page, robot):
     assert np.linalg.norm(pinch - target) <= DEFAULT_TOL_M, (pinch, target)
     assert studio.last is not None and studio.last.residual_m[side] <= DEFAULT_TOL_M
     # the drawn robot is where Pinocchio puts it at the studio's q
-    for frame, m in zip(studio.robot_view.frames, studio.robot_view.placements(studio.q),
-                        strict=True):
+    for frame, m in zip(
+        studio.robot_view.frames, studio.robot_view.placements(studio.q), strict=True
+    ):
         assert np.allclose(frame.position, m.translation, atol=1e-9)
         assert np.allclose(np.abs(frame.wxyz @ rotation_wxyz(m.rotation)), 1.0, atol=1e-9)
     assert np.allclose(studio.overlays.pinch[side].position, pinch)
 
 
 def test_slider_moves_its_joint(studio, page, robot):
-    name = robot.arm_joint_names("right")[2]              # right yaw q3
+    name = robot.arm_joint_names("right")[2]  # right yaw q3
     i = robot.idx_q(name)
     before = studio.q.copy()
     box = page.get_by_role("textbox").nth(_slider_input_index(page, studio, name))
@@ -153,7 +157,7 @@ def test_slider_moves_its_joint(studio, page, robot):
 
 
 def test_dragging_a_slider_thumb_moves_its_joint(studio, page, robot):
-    name = robot.arm_joint_names("left")[2]               # left yaw q3, range +-pi/2
+    name = robot.arm_joint_names("left")[2]  # left yaw q3, range +-pi/2
     i = robot.idx_q(name)
     before = studio.q.copy()
     thumb = page.get_by_role("slider").nth(_slider_input_index(page, studio, name))
@@ -169,7 +173,7 @@ def test_dragging_a_slider_thumb_moves_its_joint(studio, page, robot):
         time.sleep(0.1)
     time.sleep(0.5)
     shown = float(thumb.get_attribute("aria-valuenow"))
-    assert studio.q[i] > before[i] + 0.1, (studio.q[i], before[i])   # moved right = larger
+    assert studio.q[i] > before[i] + 0.1, (studio.q[i], before[i])  # moved right = larger
     assert studio.q[i] == pytest.approx(shown, abs=1e-6)
     others = np.delete(np.arange(robot.model.nq), i)
     assert np.allclose(studio.q[others], before[others])
@@ -177,13 +181,14 @@ def test_dragging_a_slider_thumb_moves_its_joint(studio, page, robot):
 
 def _slider_input_index(page, studio, joint) -> int:
     """Index among the page's text boxes of a joint slider's number field (panel order)."""
-    order = list(studio.widgets.joint_sliders)     # left arm (4), right arm (4), then legs
+    order = list(studio.widgets.joint_sliders)  # left arm (4), right arm (4), then legs
     return order.index(joint)
 
 
 def test_studio_listens_on_loopback_only(studio, page):
-    listening = [c for c in psutil.Process().net_connections("inet")
-                 if c.status == psutil.CONN_LISTEN]
+    listening = [
+        c for c in psutil.Process().net_connections("inet") if c.status == psutil.CONN_LISTEN
+    ]
     assert listening, "the studio should be listening"
     assert {c.laddr.ip for c in listening} == {"127.0.0.1"}, listening
     assert studio.port in {c.laddr.port for c in listening}
@@ -215,13 +220,13 @@ def test_pose_mode_moves_a_leg_and_the_support_polygon(studio, robot, q_stand):
     studio.set_q(q_stand)
     before = studio.overlays.support.points.copy()
     calf = robot.idx_q("FL_calf_joint")
-    assert studio.widgets.joint_sliders["FL_calf_joint"].disabled      # until pose mode is on
+    assert studio.widgets.joint_sliders["FL_calf_joint"].disabled  # until pose mode is on
     studio.widgets.pose_mode.value = True
     assert not studio.widgets.joint_sliders["FL_calf_joint"].disabled
     studio.widgets._on_slider(calf, q_stand[calf] + 0.3)
     assert studio.q[calf] == pytest.approx(q_stand[calf] + 0.3)
-    assert not np.allclose(studio.overlays.support.points, before)   # the FL corner moved
-    studio.widgets._on_slider(calf, 99.0)                             # clamped to the limit
+    assert not np.allclose(studio.overlays.support.points, before)  # the FL corner moved
+    studio.widgets._on_slider(calf, 99.0)  # clamped to the limit
     assert studio.q[calf] == robot.model.upperPositionLimit[calf]
     studio.widgets.pose_mode.value = False
     studio.set_q(q_stand)
@@ -230,8 +235,9 @@ def test_pose_mode_moves_a_leg_and_the_support_polygon(studio, robot, q_stand):
 def test_collision_view_and_workspace_clouds_toggle(studio, robot):
     studio.widgets.show_collision.value = True
     assert studio.collision_view.visible
-    for frame, m in zip(studio.collision_view.frames,
-                        studio.collision_view.placements(studio.q), strict=True):
+    for frame, m in zip(
+        studio.collision_view.frames, studio.collision_view.placements(studio.q), strict=True
+    ):
         assert np.allclose(frame.position, m.translation, atol=1e-9)
     studio.widgets.show_collision.value = False
     assert not studio.collision_view.visible
@@ -243,8 +249,11 @@ def test_collision_view_and_workspace_clouds_toggle(studio, robot):
 
 
 def _listening_ports() -> set[int]:
-    return {c.laddr.port for c in psutil.Process().net_connections("inet")
-            if c.status == psutil.CONN_LISTEN}
+    return {
+        c.laddr.port
+        for c in psutil.Process().net_connections("inet")
+        if c.status == psutil.CONN_LISTEN
+    }
 
 
 def test_bad_input_is_a_clear_error_and_leaves_no_server(robot, q_stand, tmp_path):
@@ -252,7 +261,7 @@ def test_bad_input_is_a_clear_error_and_leaves_no_server(robot, q_stand, tmp_pat
 
     before = _listening_ports()
     q = q_stand.copy()
-    q[robot.idx_q("FL_arm_slide_joint")] = 0.5           # past the 0.105 m stroke
+    q[robot.idx_q("FL_arm_slide_joint")] = 0.5  # past the 0.105 m stroke
     with pytest.raises(CalfarmError, match="outside the joint limits"):
         Studio(robot, port=0, q=q)
     with pytest.raises(CalfarmError, match="not found"):
@@ -283,16 +292,24 @@ def test_trajectory_scrubbing(studio, robot, q_stand, tmp_path):
 
 def test_cli_studio_serves_on_loopback_until_interrupted():
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen([sys.executable, "-m", "calfarm_kin.cli", "studio", "--port", "0"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "calfarm_kin.cli", "studio", "--port", "0"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
     try:
         line = ""
         for line in proc.stdout:
             if "studio at" in line:
                 break
         assert "studio at http://127.0.0.1:" in line, (line, proc.poll())
-        listening = [c for c in psutil.Process(proc.pid).net_connections("inet")
-                     if c.status == psutil.CONN_LISTEN]
+        listening = [
+            c
+            for c in psutil.Process(proc.pid).net_connections("inet")
+            if c.status == psutil.CONN_LISTEN
+        ]
         assert listening and {c.laddr.ip for c in listening} == {"127.0.0.1"}, listening
         proc.send_signal(signal.SIGINT)
         out, err = proc.communicate(timeout=30)

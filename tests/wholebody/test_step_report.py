@@ -14,4 +14,4 @@ def test_a_step_reports_its_progress_not_a_failure(robot):
     assert "FAILED" not in text and "iterations" not in text
     assert first.start_residuals_m["left"] > first.target_residuals_m["left"]
     assert first.to_dict()["incremental"] is True
-    assert not solver.solve(target).incremental          # a solve is still reported as a solve
+    assert not solver.solve(target).incremental  # a solve is still reported as a solve

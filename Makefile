@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[test,peers]"
+	$(PY) -m pip install --quiet -e ".[test,peers,train]"
 	$(PY) -c "import pinocchio, placo, qpsolvers, proxsuite, mujoco, meshcat, numpy; import calfarm_kin.urdf as u; u.example_robot_data_share()"
 	touch $(STAMP)
 

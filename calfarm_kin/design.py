@@ -116,6 +116,58 @@ PARAMETERS: tuple[Param, ...] = (
     Param("handover_place_clearance_m", 0.008, "m",
           "design: Place lowers the pinch point to this height above the marker's floor rest, "
           "then opens"),
+    # --- the head camera's tilt and the walking phases of the skills (issue 13)
+    Param("head_tilt_near_rad", 90.0 * _DEG, "rad",
+          "design: head camera straight down for manipulation: at the stance it sees the floor "
+          "0.15-0.51 m ahead of the base centre, the arms' grasp band (x 0.20-0.26 m) included"),
+    Param("head_tilt_far_rad", 42.0 * _DEG, "rad",
+          "design: head camera 42 deg down while searching and walking: with the 58 deg vertical "
+          "field of view (13-71 deg below the horizon, camera 0.33 m above a marker) it sees "
+          "markers 0.44-1.8 m ahead of the base centre, the far placements 0.6-1.5 m from an "
+          "arm base; the near look (90 deg) covers 0.15-0.51 m, so the two overlap"),
+    Param("head_tilt_velocity_rad_s", 3.0, "rad/s",
+          "assumption: a small servo (XL330 class, ~6 rad/s no-load) tilting the camera at half "
+          "speed; 90 -> 42 deg in 0.28 s"),
+    Param("search_yaw_rate_rad_s", 0.6, "rad/s",
+          "design: Search yaws in place at 0.6 rad/s (walker limit 1 rad/s): 15 deg of turn per "
+          "camera lock of 3 frames at 25 Hz stays well inside the 73 deg horizontal view"),
+    Param("search_sweep_rad", 0.6, "rad",
+          "design: Search sweeps +-0.6 rad about its start heading (then +-1.2): with the "
+          "+-36.5 deg horizontal half-view this covers bearings up to +-71 deg (placements "
+          "within +-60 deg)"),
+    Param("approach_speed_m_s", 0.4, "m/s",
+          "design: Approach walks at up to 0.4 m/s forward (walker limit 0.6 m/s)"),
+    Param("approach_lateral_m_s", 0.2, "m/s",
+          "design: Approach side-steps at up to 0.2 m/s (walker limit 0.3 m/s)"),
+    Param("approach_gain_1_s", 1.2, "1/s",
+          "design: Approach / Pre-align body velocity per metre of standoff error"),
+    Param("approach_done_m", 0.08, "m",
+          "design: Approach hands over to Pre-align within 8 cm of the standoff"),
+    Param("prealign_speed_m_s", 0.12, "m/s",
+          "design: Pre-align's fine positioning speed limit"),
+    Param("prealign_tol_m", 0.008, "m",
+          "design: Pre-align stops walking within 8 mm of the standoff (the grasp band at marker "
+          "height is 1.5-2.5 cm deep in x)"),
+    Param("prealign_yaw_tol_rad", 0.04, "rad",
+          "design: Pre-align stops walking within 0.04 rad of the yaw the next phase needs"),
+    Param("plant_settle_s", 0.5, "s",
+          "design: after the last swing lands the legs hold the stance this long before the arms "
+          "move (the trot's body sway dies out in ~0.3 s)"),
+    Param("standoff_grasp_x_m", 0.240, "m",
+          "design: Approach's body-frame standoff for the grasp: the marker 0.240 m ahead of the "
+          "base centre, the middle of the band x 0.228-0.252 m where grasp and pre-grasp points "
+          "(+-6 mm) are reachable with the feet planted (placement_reachable map, 4 mm grid)"),
+    Param("standoff_grasp_y_m", 0.13, "m",
+          "design: ... and 0.13 m to the grasping arm's side (band y 0.085-0.175 m at x 0.240)"),
+    Param("standoff_lift_x_m", 0.220, "m",
+          "design: the box centre 0.220 m ahead, on the centreline: middle of the band x "
+          "0.208-0.236 m where both handles are reachable (placement_reachable map)"),
+    Param("standoff_handover_x_m", 0.238, "m",
+          "design: the handover bar's centre 0.238 m ahead (band x 0.228-0.248 m) ..."),
+    Param("standoff_handover_y_m", 0.11, "m",
+          "design: ... and 0.11 m to the left (band y 0.06-0.16 m), the left arm on its left end"),
+    Param("recover_backup_m", 0.15, "m",
+          "design: Recover backs up this far (at 0.2 m/s) before re-acquiring the marker"),
 )
 
 _BY_NAME = {p.name: p for p in PARAMETERS}

@@ -20,7 +20,7 @@ from calfarm_kin.model.robot import Robot, load_robot
 from calfarm_kin.sim.mjcf import TIMESTEP_S, build_spec
 from calfarm_kin.sim.simulator import Simulator
 
-__all__ = ["ROBOT_KINDS", "WorldOptions", "load_walking_robot", "walking_simulator",
+__all__ = ["ROBOT_KINDS", "WorldOptions", "load_walking_robot", "set_feet", "walking_simulator",
            "grasp_payload", "payload_offset", "PAYLOAD_BODY", "carry_configuration"]
 
 ROBOT_KINDS = ("calfarm", "stock")
@@ -72,11 +72,9 @@ def _restitution_solref(e: float) -> list[float]:
     return [0.02, float(-ln / np.sqrt(np.pi ** 2 + ln ** 2))]
 
 
-def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> Simulator:
-    """A Simulator for walking: `build_spec` plus sphere feet, friction and the payload box."""
-    opt = options or WorldOptions()
-    opt.check()
-    spec = build_spec(robot, timestep_s=opt.timestep_s)
+def set_feet(spec: mujoco.MjSpec, robot: Robot, opt: WorldOptions) -> None:
+    """The feet of a `build_spec` spec as the walker expects them: spheres (with
+    `opt.sphere_feet`), the floor friction and restitution of `opt`."""
     radius = foot_radius_m(robot)
     for geom in spec.geoms:
         if geom.parent.name.endswith("_foot") and geom.classname.name != "visual" \
@@ -88,6 +86,14 @@ def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> S
                 geom.pos = [0.0, 0.0, 0.0]
             geom.friction = [opt.friction, 0.02, 0.01]
             geom.solref = _restitution_solref(opt.restitution)
+
+
+def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> Simulator:
+    """A Simulator for walking: `build_spec` plus sphere feet, friction and the payload box."""
+    opt = options or WorldOptions()
+    opt.check()
+    spec = build_spec(robot, timestep_s=opt.timestep_s)
+    set_feet(spec, robot, opt)
     if opt.payload_kg > 0:
         if not robot.model.existJointName(f"{side_prefix(opt.payload_side)}_gripper_joint"):
             raise CalfarmError("a payload needs a gripper: use robot 'calfarm'")

@@ -16,6 +16,8 @@ from calfarm_kin.skills.fsm import (
 )
 from calfarm_kin.skills.scene import (
     BOX_MARKER_HEIGHT_M,
+    FAR_BEARING_RAD,
+    FAR_DISTANCE_M,
     MARKER_HEIGHT_M,
     MARKER_RADIUS_M,
     PREGRASP_HEIGHT_M,
@@ -24,10 +26,12 @@ from calfarm_kin.skills.scene import (
     Placement,
     SceneObject,
     add_task_object,
+    far_placement,
     fixed_placements,
     marker_world_positions,
     placement_reachable,
     random_placement,
+    start_distance_m,
 )
 from calfarm_kin.skills.tasks import run_random_trials, run_task
 from calfarm_kin.skills.world import TaskScene
@@ -53,6 +57,10 @@ __all__ = [
     "Placement",
     "SceneObject",
     "add_task_object",
+    "FAR_DISTANCE_M",
+    "FAR_BEARING_RAD",
+    "far_placement",
+    "start_distance_m",
     "placement_reachable",
     "random_placement",
     "fixed_placements",

@@ -14,19 +14,19 @@ from enum import IntEnum
 import numpy as np
 
 from calfarm_kin.design import SIDES, param
+from calfarm_kin.skills.body import body_vector, to_world
 from calfarm_kin.skills.fsm import Skill, SkillRunner
 from calfarm_kin.skills.phases import (
     Close,
     Done,
     Extend,
     Raise,
-    Reach,
     Recover,
-    Search,
     Servo,
     WorldPhase,
     smoothstep,
 )
+from calfarm_kin.skills.walking import Approach, PreAlign, ReachCheck, Search, Standoff
 from calfarm_kin.skills.world import TaskWorld
 
 __all__ = ['SetDown', 'ReGrasp', 'Place', 'handover_skill', 'judge']
@@ -47,10 +47,11 @@ class SetDown(WorldPhase):
         w = self.w
         if self.floor_z is None:             # both markers rest at the same height
             self.floor_z = self.close.rest_z[0]
-        half = 0.5 * (w.est_mean(0) - w.est_mean(1))  # left marker relative to the centre
+        half = body_vector(w.sim, 0.5 * (w.est_mean(0) - w.est_mean(1)))  # left marker - centre
         self.start = w.pinch("left").copy()
-        self.goal = np.array([param("handover_transfer_x_m"), half[1],
-                              param("handover_transfer_z_m")])
+        # the transfer pose is in the frame of the planted base (x forward, y left)
+        xy = to_world(w.sim, (param("handover_transfer_x_m"), half[1]))
+        self.goal = np.array([xy[0], xy[1], param("handover_transfer_z_m")])
 
     def on_tick(self, t: float) -> None:
         self.w.perceive()
@@ -171,9 +172,11 @@ class Place(WorldPhase):
         self.start = self.goal = np.zeros(3)
 
     def on_enter(self, t: float) -> None:
-        p = self.w.pinch("right")
+        w = self.w
+        p = w.pinch("right")
         self.start = p.copy()
-        self.goal = np.array([p[0], p[1] - param("handover_place_dy_m"),
+        side = to_world(w.sim, (0.0, -param("handover_place_dy_m"))) - to_world(w.sim, (0, 0))
+        self.goal = np.array([p[0] + side[0], p[1] + side[1],
                               self.setdown.floor_z + param("handover_place_clearance_m")])
 
     def on_tick(self, t: float) -> None:
@@ -194,10 +197,13 @@ def handover_skill(w: TaskWorld) -> Skill:
     """The grasp phases with the left arm, then Set-down, Re-grasp, Place, Done."""
     cfg = w.cfg
     left = [("left", 0)]
-    prealign = Reach(w, left, cfg.pregrasp_height_m, "Pre-align")
+    standoff = Standoff([0, 1], (param("standoff_handover_x_m"), param("standoff_handover_y_m")),
+                        axis=True)
+    check = ReachCheck(w, left)
+    prealign = PreAlign(w, standoff, check)
     close = Close(w, ["left"])
     setdown = SetDown(w, close)
-    phases = [Search(w), Reach(w, left, 0.0, "Approach"), prealign, Extend(w, left, prealign),
+    phases = [Search(w), Approach(w, standoff, check), prealign, Extend(w, left, prealign),
               Servo(w, left), close, Raise(w, left, close, "Lift-test", cfg.lift_height_m),
               setdown, ReGrasp(w, setdown), Place(w, setdown), Done(w)]
     return Skill("handover", phases, recover=Recover(w, list(SIDES)),
@@ -207,12 +213,13 @@ def handover_skill(w: TaskWorld) -> Skill:
 def judge(w: TaskWorld, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
           ) -> tuple[bool, float, dict]:
     """Ground truth: the right gripper alone held the object at least delta_lift up and the
-    object ended at least 3 cm to the right of where it started, skill Done."""
+    object ended at least 3 cm to the robot's right (base frame at the end) of where it
+    started, skill Done."""
     details = {}
     held_m = skill.phase("Re-grasp").held_by_right_m
     if held_m is not None:
         details["lift_held_by_right_m"] = held_m
-    moved_y = float(w.object_xy()[1] - start_xy[1])
+    moved_y = float(body_vector(w.sim, w.object_xy() - start_xy)[1])
     details["object_moved_y_m"] = moved_y
     held_m = held_m if held_m is not None else 0.0
     return runner.succeeded and held_m >= w.cfg.lift_delta_m and moved_y < -0.03, held_m, details

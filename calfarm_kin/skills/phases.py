@@ -1,9 +1,10 @@
-"""The phases of the paper's Table II as small objects acting on one task world.
+"""The arm phases of the paper's Table II as small objects acting on one task world.
 
 Each phase keeps its own state on the instance; a phase that needs what an earlier one found
 holds a reference to it (Extend reads Pre-align's reach solution, Lift-test reads where Close
-left the object). `sides_markers` pairs each acting arm with the marker it grasps:
-`[("left", 0)]` for a one-arm grasp, `[("left", 0), ("right", 1)]` for the cooperative lift.
+left the object). The phases that move the body (Search, Approach, Pre-align) are in
+`calfarm_kin.skills.walking`; from Extend to Done the feet stay planted. `sides_markers` pairs
+each acting arm with the marker it grasps: `[("left", 0)]` for a one-arm grasp, `[("left", 0), ("right", 1)]` for the cooperative lift.
 """
 
 from __future__ import annotations
@@ -17,8 +18,8 @@ from calfarm_kin.skills.config import _INF
 from calfarm_kin.skills.fsm import DONE, RECOVER, BasePhase
 from calfarm_kin.skills.world import TaskWorld
 
-__all__ = ['smoothstep', 'Held', 'WorldPhase', 'Search', 'Reach', 'Extend', 'Servo', 'Close',
-           'Raise', 'Recover', 'Done']
+__all__ = ['smoothstep', 'Held', 'WorldPhase', 'Extend', 'Servo', 'Close', 'Raise', 'Recover',
+           'Done']
 
 SidesMarkers = list[tuple[str, int]]
 
@@ -58,56 +59,19 @@ class WorldPhase(BasePhase):
         self.w.arm_goal[side] = self.w.q_cmd[self.w.arm_idx[side]].copy()
 
 
-class Search(WorldPhase):
-    """Lock the marker(s): every tracker has `n_lock` recent detections."""
-
-    def __init__(self, w: TaskWorld, n_lock: int = 3, timeout_s: float = 1.5):
-        super().__init__(w, "Search", timeout_s)
-        self.n_lock = n_lock
-
-    def on_enter(self, t: float) -> None:
-        self.w.reset_perception()
-
-    def success(self, t: float) -> bool:
-        if self.w.lock_count() >= self.n_lock:
-            self.w.locked = True
-            return True
-        return False
-
-
-class Reach(WorldPhase):
-    """Approach / Pre-align without locomotion: succeed when each arm reaches its (pre-)grasp
-    point `height_m` above its marker from the planted stance (IK reach residual under
-    `tol_m`); `arm_q[side]` keeps the reach solution."""
-
-    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, height_m: float, name: str,
-                 tol_m: float = 0.005, timeout_s: float = 0.2):
-        super().__init__(w, name, timeout_s)
-        self.sides_markers, self.height_m, self.tol_m = sides_markers, height_m, tol_m
-        self.arm_q: dict[str, np.ndarray] = {}
-        self.ok = False
-
-    def on_enter(self, t: float) -> None:
-        self.ok = True
-        for side, k in self.sides_markers:
-            target = self.w.est_mean(k) + np.array([0.0, 0.0, self.height_m])
-            self.arm_q[side], res = self.w.reach(side, target)
-            self.ok &= res < self.tol_m
-
-    def success(self, t: float) -> bool:
-        return self.ok
-
-
 class Extend(WorldPhase):
-    """Open the gripper(s) and move smoothly from the current arm pose to Pre-align's pose."""
+    """Open the gripper(s) and move smoothly from the current arm pose to Pre-align's pose
+    (`prealign.arm_q[side]`); the manipulation, feet planted, starts here."""
 
-    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, prealign: Reach,
+    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, prealign,
                  name: str = "Extend", tol_m: float = 0.02):
         super().__init__(w, name, w.cfg.extend_s + 1.5)
         self.sides_markers, self.prealign, self.tol_m = sides_markers, prealign, tol_m
         self.start: dict[str, np.ndarray] = {}
 
     def on_enter(self, t: float) -> None:
+        self.w.begin_manipulation()
+        self.w.head.look(param("head_tilt_near_rad"))
         for side, _k in self.sides_markers:
             self.start[side] = self.w.q_cmd[self.w.arm_idx[side]].copy()
             self.w.grip_goal[side] = param("gripper_opening_max_m")
@@ -228,23 +192,50 @@ class Raise(WorldPhase):
 
 
 class Recover(WorldPhase):
-    """Back off: open, rise above where the pinch is, fold to the hold pose, reacquire; then
-    resume at `resume_to`."""
+    """Back off: open, rise above where the pinch is and fold to the hold pose (when an arm is
+    out), back up recover_backup_m on the walker, then resume at `resume_to` to re-acquire."""
 
-    rise_s, fold_s, done_s = 0.5, 0.8, 1.5
+    rise_s, fold_s = 0.5, 0.8
 
     def __init__(self, w: TaskWorld, sides: list[str], resume_to: str = "Search"):
-        super().__init__(w, RECOVER, 3.0)
+        super().__init__(w, RECOVER, 6.0)
         self.sides, self.resume_to = sides, resume_to
         self.start: dict[str, np.ndarray] = {}
         self.top: dict[str, np.ndarray] = {}
+        self.fold_end_s = 0.0
+        self.backup_from_s: float | None = None
 
     def on_enter(self, t: float) -> None:
+        w = self.w
+        w.manipulating = False
+        folded = w.legs.arms_home()
+        self.fold_end_s = 0.0 if folded else self.rise_s + self.fold_s
+        self.backup_from_s = None
         for side in self.sides:
-            self.w.grip_goal[side] = param("gripper_opening_max_m")
-            self.top[side] = self.w.pinch(side) + np.array([0.0, 0.0, param("recover_rise_m")])
+            if not folded:
+                w.grip_goal[side] = param("gripper_opening_max_m")
+            self.top[side] = w.pinch(side) + np.array([0.0, 0.0, param("recover_rise_m")])
+            self.start[side] = w.q_cmd[w.arm_idx[side]].copy()
 
     def on_tick(self, t: float) -> None:
+        w = self.w
+        w.perceive()
+        if t < self.fold_end_s:
+            self._fold(t)
+            return
+        if self.backup_from_s is None:
+            if not w.legs.arms_home():       # the rate-limited arms are still on their way
+                return
+            for side in self.sides:
+                w.grip_goal[side] = 0.0
+            self.backup_from_s = t
+        speed = 0.2
+        if t - self.backup_from_s < param("recover_backup_m") / speed:
+            w.legs.walk(-speed, 0.0, 0.0)
+        else:
+            w.legs.walk(0.0, 0.0, 0.0)
+
+    def _fold(self, t: float) -> None:
         w = self.w
         for side in self.sides:
             if t < self.rise_s:
@@ -254,14 +245,13 @@ class Recover(WorldPhase):
                 s = smoothstep((t - self.rise_s) / self.fold_s)
                 a = self.start[side]
                 w.arm_goal[side] = a + s * (w.robot.hold_arm_q() - a)
-                if s >= 1.0:
-                    w.grip_goal[side] = 0.0
 
     def on_exit(self, t: float) -> None:
         self.w.reset_perception()
 
     def success(self, t: float) -> bool:
-        return t >= self.done_s
+        return self.backup_from_s is not None and \
+            t - self.backup_from_s >= param("recover_backup_m") / 0.2 + 0.3
 
     def resume(self) -> str:
         return self.resume_to

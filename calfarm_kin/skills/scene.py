@@ -8,7 +8,9 @@ Each object is a free body added to the robot's `MjSpec` (from `calfarm_kin.sim.
 Marker spheres are 22 mm across (the gripper opens to 40 mm) and sit 45 mm above the floor, so the
 45 mm fingers, whose tips are 16 mm below the pinch point, clear the floor and the base parts.
 Placements are in the world frame of the robot's standing stance (base above the origin, x
-forward, y left); `random_placement` draws them inside the arms' reach at marker height.
+forward, y left). `random_placement` draws them from afar by default (0.6-1.5 m from the nearer
+arm base, bearing within +-60 deg of the robot's heading: the skills walk to them) or, with
+`near=True`, inside the arms' reach at marker height (no walking needed).
 """
 
 from __future__ import annotations
@@ -23,8 +25,8 @@ from calfarm_kin.errors import CalfarmError
 
 __all__ = ['TASKS', 'MARKER_RADIUS_M', 'MARKER_HEIGHT_M', 'BOX_MARKER_HEIGHT_M', 'REACH_MARGIN_M',
            'PREGRASP_HEIGHT_M', 'Placement', 'SceneObject', 'add_task_object',
-           'placement_reachable', 'random_placement', 'fixed_placements',
-           'marker_world_positions']
+           'FAR_DISTANCE_M', 'FAR_BEARING_RAD', 'placement_reachable', 'random_placement',
+           'far_placement', 'fixed_placements', 'start_distance_m', 'marker_world_positions']
 
 
 TASKS = ("grasp", "lift", "handover")
@@ -197,10 +199,50 @@ def placement_reachable(robot, task: str, p: Placement, q=None) -> bool:
     return True
 
 
+# Far placements (issue 13): the object 0.6-1.5 m from the nearer arm base, bearing within
+# +-60 deg of the robot's heading (seen from the base centre), any yaw.
+FAR_DISTANCE_M = (0.6, 1.5)
+
+
+FAR_BEARING_RAD = math.radians(60.0)
+
+
+# the arm bases (slider origins) at the standing stance, base frame [m]; checked in the tests
+# against Robot.arm_base_point
+_ARM_BASES_XY = ((0.0497, 0.1177), (0.0497, -0.1177))
+
+
+def start_distance_m(p: Placement, robot=None) -> float:
+    """Floor distance from the object to the nearer arm base of the robot at its start."""
+    if robot is not None:
+        q = robot.standing_configuration()
+        bases = [robot.arm_base_point(q, s)[:2] for s in ("left", "right")]
+    else:
+        bases = [np.array(b) for b in _ARM_BASES_XY]
+    xy = np.array([p.x_m, p.y_m])
+    return float(min(np.linalg.norm(xy - b) for b in bases))
+
+
+def far_placement(task: str, rng: np.random.Generator, max_draws: int = 1000) -> Placement:
+    """A placement FAR_DISTANCE_M from the nearer arm base at a bearing within
+    +-FAR_BEARING_RAD, object yaw uniform (the box and bar are symmetric under a half turn)."""
+    _check_task(task)
+    lo, hi = FAR_DISTANCE_M
+    for _ in range(max_draws):
+        b = float(rng.uniform(-FAR_BEARING_RAD, FAR_BEARING_RAD))
+        r = float(rng.uniform(lo, hi + 0.15))
+        p = Placement(r * math.cos(b), r * math.sin(b), float(rng.uniform(-math.pi, math.pi)))
+        if lo <= start_distance_m(p) <= hi:
+            return p
+    raise RuntimeError(f"no far {task} placement in {max_draws} draws")
+
+
 def random_placement(task: str, rng: np.random.Generator, robot=None,
-                     max_draws: int = 2000) -> Placement:
-    """A placement drawn uniformly from the task's box; with `robot`, redrawn until
-    `placement_reachable` (no locomotion exists to walk to an object out of reach)."""
+                     max_draws: int = 2000, *, near: bool = False) -> Placement:
+    """A far placement (`far_placement`) or, with `near=True`, one drawn uniformly from the
+    task's box within reach; with `robot`, near draws are redrawn until `placement_reachable`."""
+    if not near:
+        return far_placement(task, rng)
     rg = _RANGES[_check_task(task)]
     q = robot.standing_configuration() if robot is not None else None
     for _ in range(max_draws):
@@ -211,13 +253,14 @@ def random_placement(task: str, rng: np.random.Generator, robot=None,
     raise RuntimeError(f"no reachable {task} placement in {max_draws} draws from {rg}")
 
 
-def fixed_placements(robot, task: str, n: int = 8, seed: int = 2024) -> list[Placement]:
-    """n reachable placements from a fixed seed: the "fixed basket placements" of the paper's
-    depth-noise protocol."""
+def fixed_placements(robot, task: str, n: int = 8, seed: int = 2024, *,
+                     near: bool = False) -> list[Placement]:
+    """n placements (far, or reachable with `near`) from a fixed seed: the "fixed basket
+    placements" of the paper's depth-noise protocol."""
     if n < 1:
         raise CalfarmError(f"n must be >= 1, got {n}")
     rng = np.random.default_rng(seed)
-    return [random_placement(task, rng, robot) for _ in range(n)]
+    return [random_placement(task, rng, robot, near=near) for _ in range(n)]
 
 
 def marker_world_positions(model: mujoco.MjModel, data: mujoco.MjData, obj: SceneObject

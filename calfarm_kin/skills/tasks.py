@@ -8,11 +8,14 @@ close with their force limit, and every success test reads only what the robot c
 (perception, its own joints). The simulator's ground truth is used afterwards, for the
 reported `success` and for the perception error statistics.
 
-There is no locomotion controller in this project: the legs hold the standing stance, the object
-is placed within reach, Approach and Pre-align only check that the grasp and pre-grasp points are
-reachable from the planted stance (they move nothing), and Search is the camera locking the
-marker(s) (no yawing in place). The head camera is tilted straight down (Go2's forward-looking
-camera cannot see the floor within the arms' reach, 7-16 cm behind and 35 cm below it).
+By default the object starts afar (0.6-1.5 m from the nearer arm base, bearing within +-60 deg):
+Search yaws in place on the walker until the marker(s) are locked, Approach walks to a
+body-relative standoff, Pre-align turns to the yaw the grasp needs, plants the feet and checks
+the reach; from Extend to Done all four feet stay planted (`feet_planted_while_manipulating`).
+`TaskConfig(near=True)` places the object within reach instead (nothing to walk to). The head
+camera sits on a tilt: 42 deg down to search and walk (sees 0.44-1.8 m ahead), gazing at the
+marker as the robot comes close, straight down to manipulate (Go2's forward-looking camera
+cannot see the floor within the arms' reach, 7-16 cm behind and 35 cm below it).
 """
 
 from __future__ import annotations
@@ -25,11 +28,12 @@ from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.skills import grasp, handover, lift
 from calfarm_kin.skills.config import TaskConfig, TaskResult
-from calfarm_kin.skills.fsm import FAILED, RECOVER, Skill, SkillRunner
+from calfarm_kin.skills.fsm import DONE, FAILED, RECOVER, Skill, SkillRunner
 from calfarm_kin.skills.scene import (
     TASKS,
     Placement,
     random_placement,
+    start_distance_m,
 )
 from calfarm_kin.skills.world import TaskScene, TaskWorld
 
@@ -57,6 +61,25 @@ def _skill(w: TaskWorld, task: str, placement: Placement) -> tuple[Skill, dict]:
     return handover.handover_skill(w), {}
 
 
+def _phase_times(log: list[dict], t_end: float) -> dict:
+    """Seconds spent in each phase over all its visits, from the transition log."""
+    out: dict[str, float] = {}
+    for a, b in zip(log, log[1:] + [{"t_s": t_end}], strict=False):
+        if a["to"] != FAILED:
+            out[a["to"]] = round(out.get(a["to"], 0.0) + b["t_s"] - a["t_s"], 4)
+    return out
+
+
+def _failures(runner: SkillRunner, success: bool, stopped: str | None) -> list[str]:
+    """Every timeout / loss as "Phase: reason", and why a run that ended otherwise failed."""
+    out = [tr.reason for tr in runner.log if tr.dst in (RECOVER, FAILED)]
+    if stopped:
+        out.append(f"{runner.state}: {stopped}")
+    elif not success and runner.state == DONE:
+        out.append("Done: the skill's own tests passed but the ground-truth goal was not met")
+    return out
+
+
 def _run(w: TaskWorld, runner: SkillRunner) -> float:
     """Tick the skill to Done / Failed (or max_time_s, or a closed viewer); hold Done briefly so
     a slipping object shows up. Returns the peak ground-truth object lift [m]."""
@@ -77,8 +100,8 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
              viewer: bool = False, scene: TaskScene | None = None) -> TaskResult:
     """Run one task's skill to Done or Failed on the simulated robot and report what happened.
 
-    `placement` defaults to `random_placement(task, default_rng(seed), robot)` (reachable from the
-    planted stance); `seed` also seeds the
+    `placement` defaults to `random_placement(task, default_rng(seed), robot, near=config.near)`
+    (afar, or reachable from the planted stance with `near`); `seed` also seeds the
     depth noise; `scene` reuses a compiled `TaskScene` (batches). The reported `success` is
     ground truth: grasp and lift - the object rose at least
     delta_lift and the skill reached Done; handover - the right gripper alone held the object at
@@ -88,7 +111,8 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
         raise CalfarmError(f"task must be one of {list(TASKS)}, got {task!r}")
     cfg = config if config is not None else TaskConfig()
     rng = np.random.default_rng(seed)
-    placement = placement if placement is not None else random_placement(task, rng, robot)
+    placement = placement if placement is not None else \
+        random_placement(task, rng, robot, near=cfg.near)
     wall0 = time.perf_counter()
     own_scene = scene is None
     scene = TaskScene(robot, task, cfg) if own_scene else scene
@@ -102,18 +126,25 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
         success, lift_value, more = _MODULES[task].judge(w, skill, runner, xy0)
         report.update(more)
         report["peak_object_lift_m"] = peak_lift
+        stopped = None
         if not runner.finished:
-            report["stopped"] = "viewer closed" if w.viewer_closed() else "max_time_s reached"
+            stopped = "viewer closed" if w.viewer_closed() else "max_time_s reached"
+            report["stopped"] = stopped
         stance = w.monitor.report(float(w.t))
+        log = runner.phase_log()
         return TaskResult(
             task=task, placement=placement.as_dict(), depth_noise_m=cfg.depth_noise_m,
             success=bool(success), fsm_succeeded=runner.succeeded,
             failed_phase=None if runner.succeeded else runner.failed_phase,
-            recoveries=runner.recoveries, phase_log=runner.phase_log(),
-            failures=[tr.reason for tr in runner.log if tr.dst in (RECOVER, FAILED)],
+            recoveries=runner.recoveries, phase_log=log,
+            failures=_failures(runner, bool(success), stopped),
             all_feet_in_contact=stance.all_feet_in_contact,
             foot_contact_fraction=stance.foot_contact_fraction,
             base_drift_m=stance.base_drift_m, max_foot_slip_m=stance.max_foot_slip_m,
+            start_distance_m=start_distance_m(placement, robot), walked_m=w.legs.walked_m,
+            phase_times_s=_phase_times(log, float(w.t)),
+            feet_planted_while_manipulating=bool(
+                w.manip_ticks > 0 and w.manip_planted_ticks == w.manip_ticks),
             object_lift_m=float(lift_value), perception_error_m=_error_stats(w.errors),
             sim_time_s=float(w.sim.time_s), wall_time_s=time.perf_counter() - wall0,
             camera_frames=w.sensor.frames, seed=seed, details=report)

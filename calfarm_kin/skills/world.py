@@ -1,4 +1,5 @@
-"""The world a task's skills act on: the MuJoCo scene, perception and the arms' IK."""
+"""The world a task's skills act on: the MuJoCo scene, perception, the arms' IK, the legs
+(walking or planted) and the head camera's tilt."""
 
 from __future__ import annotations
 
@@ -14,7 +15,9 @@ from calfarm_kin.model.robot import Robot
 from calfarm_kin.perception.markers import detect_markers
 from calfarm_kin.perception.tracker import MarkerTracker
 from calfarm_kin.sim.loop import ControlLoop, rate_limit
+from calfarm_kin.sim.monitor import StanceMonitor
 from calfarm_kin.sim.rgbd import RGBDSensor
+from calfarm_kin.skills.body import HOLD, HeadTilt, Legs, to_body
 from calfarm_kin.skills.config import TaskConfig
 from calfarm_kin.skills.scene import (
     TASKS,
@@ -29,10 +32,13 @@ __all__ = ['TaskScene', 'TaskWorld']
 
 
 class TaskScene:
-    """The compiled scene of one task (robot, object, head camera), reusable across placements:
-    compiling and creating the GL context cost about a second, a trial a few."""
+    """The compiled scene of one task (robot with sphere feet, object, head camera) and its
+    walking controller, reusable across placements: compiling and creating the GL context cost
+    about a second, a trial a few."""
 
     def __init__(self, robot: Robot, task: str, config: TaskConfig | None = None):
+        from calfarm_kin.locomotion.controller import ModelBasedWalker
+        from calfarm_kin.locomotion.world import WorldOptions, set_feet
         from calfarm_kin.sim.mjcf import HEAD_CAMERA, build_spec
         from calfarm_kin.sim.simulator import Simulator
 
@@ -42,19 +48,24 @@ class TaskScene:
         self.robot, self.task = robot, task
         self.camera_pitch_rad, self.size = cfg.camera_pitch_rad, (cfg.width, cfg.height)
         spec = build_spec(robot, head_camera_pitch_rad=cfg.camera_pitch_rad)
+        set_feet(spec, robot, WorldOptions())    # the walker's sphere feet and floor friction
         spec.visual.quality.offsamples = 0   # see rgbd.py: colour and depth of the same fragment
         default = random_placement(task, np.random.default_rng(0))   # moved by `reset`
         self.obj: SceneObject = add_task_object(spec, task, default)
         self.sim = Simulator(robot, spec.compile())
         self.sensor = RGBDSensor(self.sim.model, HEAD_CAMERA, cfg.width, cfg.height)
+        self.head = HeadTilt(self.sim, HEAD_CAMERA, cfg.camera_pitch_rad)
+        self.walker = ModelBasedWalker(robot)
         m = self.sim.model
         self.obj_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, self.obj.body)
         self.obj_qpos = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
                                                             f"{self.obj.body}_joint")])
 
     def reset(self, q, placement: Placement) -> None:
-        """Robot at Pinocchio q, the object at rest on the floor at `placement`."""
+        """Robot at Pinocchio q, the object at rest on the floor at `placement`, head tilted
+        to the manipulation pitch."""
         self.sim.reset(q)
+        self.head.reset(self.camera_pitch_rad)
         d = self.sim.data
         a = self.obj_qpos
         d.qpos[a:a + 3] = (placement.x_m, placement.y_m, 0.0)
@@ -96,6 +107,7 @@ class TaskWorld:
 
         self.q_stand = robot.standing_configuration()
         self.q_cmd = self.q_stand.copy()
+        self._walked = False
         self.arm_idx = {s: robot.arm_q_indices(s) for s in SIDES}
         self.grip_idx = {s: robot.idx_q(robot.gripper_joint_name(s)) for s in SIDES}
         vlim = robot.model.velocityLimit
@@ -110,6 +122,12 @@ class TaskWorld:
             self.m, mujoco.mjtObj.mjOBJ_JOINT, robot.gripper_joint_name(s))] for s in SIDES}
         self.grip_goal = {s: 0.0 for s in SIDES}        # opening [m]
 
+        self.head = scene.head
+        self.legs = Legs(self, scene.walker)
+        self.manip_ticks = 0              # ticks from Extend to Done (manipulation) ...
+        self.manip_planted_ticks = 0      # ... of them with all four feet on the floor, held
+        self.manipulating = False
+
         n_markers = len(self.obj.markers)
         self.trackers = [MarkerTracker(history=5, gate_m=0.05) for _ in range(n_markers)]
         self.est: list[np.ndarray | None] = [None] * n_markers
@@ -119,16 +137,33 @@ class TaskWorld:
 
         scene.reset(self.q_stand, placement)
         self.obj_z0 = float(self.d.xpos[self.obj_body][2])
-        self.loop.settle(cfg.settle_s)       # stance monitoring starts after the settle
-        self.monitor = self.loop.monitor
         self.t0 = self.sim.time_s
+        self.loop.settle(cfg.settle_s)       # stance monitoring starts after the settle
+        self.t0 = self.sim.time_s
+        self.legs.held_since_s = 0.0
+        self.legs.walked_m = 0.0
+        self.legs.after_tick(False)
 
     @property
     def t(self) -> float:
         return self.sim.time_s - self.t0
 
+    @property
+    def monitor(self) -> StanceMonitor:
+        return self.loop.monitor
+
+    def begin_manipulation(self) -> None:
+        """The arms leave the hold pose: measure the stance (contact, drift, slip) from here."""
+        if self.legs.mode != HOLD:
+            raise RuntimeError("manipulation starts only on planted feet")
+        if self.legs.walk_ticks or self.loop.monitor is None:
+            self.loop.monitor = StanceMonitor(self.sim)
+            self.legs.walk_ticks = 0
+        self.manipulating = True
+
     def _command(self) -> None:
-        """Arm and gripper commands one tick closer to their goals (URDF velocity limits)."""
+        """Arm and gripper commands one tick closer to their goals (URDF velocity limits), the
+        legs' targets from the walker or the stance hold, the head tilt one step on."""
         for s in SIDES:
             a = self.arm_idx[s]
             self.q_cmd[a] = rate_limit(self.q_cmd[a], self.arm_goal[s], self.max_delta[s])
@@ -140,12 +175,20 @@ class TaskWorld:
             if g_new < g and self.q_meas_grip(s) - g_new > self._squeeze_q[s]:
                 g_new = g
             self.q_cmd[self.grip_idx[s]] = g_new
-        self.sim.command(self.q_cmd)
+        self._walked = self.legs.mode != HOLD
+        q, tau = self.legs.targets(self.q_cmd)
+        self.sim.command(q, tau)
+        self.head.step()
 
     def step(self) -> None:
         """One control tick: commands, physics, monitoring, video / viewer."""
         self.loop.tick()
         self.ticks += 1
+        self.legs.after_tick(self._walked)
+        if self.manipulating:
+            self.manip_ticks += 1
+            if self.legs.mode == HOLD and self.sim.feet_in_contact().all():
+                self.manip_planted_ticks += 1
 
     def viewer_closed(self) -> bool:
         return not self.loop.alive()
@@ -165,8 +208,9 @@ class TaskWorld:
                 for tr in self.trackers:
                     tr.frames_since_seen += 1
                 return
-            # several markers: left (+y) first, as the object's marker list
-            dets = sorted(dets[:len(self.trackers)], key=lambda d: -d.p_world[1])
+            # several markers: the robot's left (+y of the base) first, as the object's list
+            dets = sorted(dets[:len(self.trackers)],
+                          key=lambda d: -to_body(self.sim, d.p_world)[1])
             priors = [d.p_world for d in dets]
         else:
             priors = [e for e in self.est]

@@ -1,0 +1,189 @@
+"""What the skills drive besides the arms: the legs (walking or planted) and the head tilt.
+
+`Legs` hands the 12 leg joints either to the walking controller (`ModelBasedWalker` on body
+velocity commands [vx, vy, wz]) or to the stance hold (joint targets of the planted stance plus
+its static torques). Walking is refused unless both arms are in the hold pose (or the task says it
+carries something), and a stop lands the feet cleanly: zero command, wait for the end of a swing
+(every foot on the floor), then hold that stance and let it settle.
+
+`HeadTilt` is the head camera on a pitch servo: it looks at a fixed pitch (the far look while
+searching, straight down for manipulation) or gazes at a world point, within the two.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from calfarm_kin.design import param
+from calfarm_kin.errors import CalfarmError
+from calfarm_kin.sim.mjcf import CONTROL_HZ, _camera_quat
+
+__all__ = ['HeadTilt', 'Legs', 'base_pose', 'to_body', 'body_vector', 'to_world', 'wrap_angle']
+
+
+def wrap_angle(a: float) -> float:
+    """a wrapped to (-pi, pi]."""
+    return float(math.atan2(math.sin(a), math.cos(a)))
+
+
+def base_pose(sim) -> tuple[np.ndarray, float]:
+    """Measured base (x, y) [m, world] and yaw [rad] (the robot's odometry: simulator truth)."""
+    rot = sim.data.xmat[sim.base_body].reshape(3, 3)
+    return sim.data.xpos[sim.base_body][:2].copy(), float(math.atan2(rot[1, 0], rot[0, 0]))
+
+
+def to_body(sim, p_world) -> np.ndarray:
+    """A world point in the base's yaw frame (x forward, y left, z up), origin at the base."""
+    xy, yaw = base_pose(sim)
+    c, s = math.cos(yaw), math.sin(yaw)
+    d = np.asarray(p_world, float)[:2] - xy
+    return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+
+
+def body_vector(sim, v_world) -> np.ndarray:
+    """A world floor vector (x, y) in the base's yaw frame."""
+    _xy, yaw = base_pose(sim)
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([c * v_world[0] + s * v_world[1], -s * v_world[0] + c * v_world[1]])
+
+
+def to_world(sim, p_body) -> np.ndarray:
+    """A base-frame floor point (x forward, y left) in world (x, y)."""
+    xy, yaw = base_pose(sim)
+    c, s = math.cos(yaw), math.sin(yaw)
+    return xy + np.array([c * p_body[0] - s * p_body[1], s * p_body[0] + c * p_body[1]])
+
+
+class HeadTilt:
+    """The head RGB-D camera on a pitch servo (rate-limited), written into the MuJoCo model."""
+
+    def __init__(self, sim, camera: str, pitch_rad: float):
+        self.sim = sim
+        self.cam_id = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        if self.cam_id < 0:
+            raise CalfarmError(f"no camera {camera!r} in the model")
+        self.lo, self.hi = param("head_tilt_far_rad"), param("head_tilt_near_rad")
+        self.max_step = param("head_tilt_velocity_rad_s") / CONTROL_HZ
+        self.reset(pitch_rad)
+
+    def reset(self, pitch_rad: float) -> None:
+        self.pitch = self.target = float(pitch_rad)
+        self.gaze_point: np.ndarray | None = None
+        self._apply()
+
+    def look(self, pitch_rad: float) -> None:
+        """Tilt to a fixed pitch below the horizon [rad]."""
+        self.target, self.gaze_point = float(pitch_rad), None
+
+    def gaze(self, p_world) -> None:
+        """Keep the world point vertically centred, within [far, near] pitch."""
+        self.gaze_point = None if p_world is None else np.asarray(p_world, float).copy()
+
+    def _gaze_pitch(self) -> float:
+        d = self.sim.data
+        cam = d.cam_xpos[self.cam_id]
+        rot = d.xmat[self.sim.base_body].reshape(3, 3)
+        rel = rot.T @ (self.gaze_point - cam)
+        return float(np.clip(math.atan2(-rel[2], rel[0]), self.lo, self.hi))
+
+    def step(self) -> None:
+        if self.gaze_point is not None:
+            self.target = self._gaze_pitch()
+        self.pitch += float(np.clip(self.target - self.pitch, -self.max_step, self.max_step))
+        self._apply()
+
+    def settled(self, tol_rad: float = 0.02) -> bool:
+        return abs(self.target - self.pitch) < tol_rad
+
+    def _apply(self) -> None:
+        self.sim.model.cam_quat[self.cam_id] = _camera_quat(self.pitch)
+
+
+HOLD, WALK, STOPPING = "hold", "walk", "stopping"
+
+
+class Legs:
+    """The leg joints' owner: the stance hold or the walker (see the module docstring)."""
+
+    def __init__(self, world, walker):
+        self.w, self.walker = world, walker
+        self.sim, self.robot = world.sim, world.robot
+        self.leg_q = np.array([self.robot.idx_q(n) for n in self.robot.leg_joint_names()])
+        self.mode = HOLD
+        self.hold_q = world.q_stand[self.leg_q].copy()
+        self.hold_tau = np.zeros(self.robot.model.nv)   # the initial stance: PD alone, as before
+        self.held_since_s = -math.inf
+        self.carrying = False
+        self.cmd = np.zeros(3)
+        self.walked_m = 0.0
+        self.walk_ticks = 0
+        self._last_xy = base_pose(self.sim)[0]
+
+    # -- requests from the phases ----------------------------------------------------------
+
+    def arms_home(self, tol: float = 1e-3) -> bool:
+        w, hold = self.w, self.robot.hold_arm_q()
+        return all(np.max(np.abs(w.q_cmd[w.arm_idx[s]] - hold)) < tol
+                   and np.max(np.abs(w.arm_goal[s] - hold)) < tol for s in w.arm_idx)
+
+    def walk(self, vx: float, vy: float, wz: float) -> None:
+        """Walk on a body velocity command (starting the walker from the planted stance)."""
+        if not (self.carrying or self.arms_home()):
+            raise CalfarmError("the legs walk only with both arms in the hold pose (or carrying);"
+                               " fold the arms first")
+        if self.mode == HOLD:
+            self.walker.reset(self.sim, q_hold=self.w.q_cmd)
+        self.mode = WALK
+        self.cmd = np.array([vx, vy, wz], float)
+        self.walker.command(*self.cmd)
+
+    def stop(self) -> None:
+        """Zero command, then plant at the end of the next swing (see `planted`)."""
+        if self.mode == WALK:
+            self.mode = STOPPING
+            self.cmd = np.zeros(3)
+            self.walker.command(0.0, 0.0, 0.0)
+
+    def planted(self) -> bool:
+        """All feet held in the stance for at least plant_settle_s."""
+        return self.mode == HOLD and self.w.t - self.held_since_s >= param("plant_settle_s")
+
+    # -- the control tick --------------------------------------------------------------------
+
+    def targets(self, q_cmd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Full q targets (arms from q_cmd) and feed-forward torques for this tick."""
+        q = q_cmd.copy()
+        if self.mode == HOLD:
+            q[self.leg_q] = self.hold_q
+            return q, self.hold_tau
+        out = self.walker.step(self.sim)
+        q[self.leg_q] = out.q_target[self.leg_q]
+        self.walk_ticks += 1
+        if self.mode == STOPPING and self._at_touchdown():
+            self._plant(q)
+        return q, out.tau_ff
+
+    def _at_touchdown(self) -> bool:
+        """The command has run down and a swing just ended (every foot planned on the floor)."""
+        wk = self.walker
+        half = wk.gait.period_s * wk.gait.duty
+        ph = wk.t_s % half
+        return float(np.max(np.abs(wk.v_ref))) < 1e-3 and min(ph, half - ph) < 0.5 * wk.dt
+
+    def _plant(self, q_target: np.ndarray) -> None:
+        self.mode = HOLD
+        self.hold_q = q_target[self.leg_q].copy()
+        q = self.sim.q()
+        q[self.leg_q] = self.hold_q
+        self.hold_tau = self.sim.leg_feedforward(q)
+        self.held_since_s = self.w.t
+
+    def after_tick(self, walked: bool) -> None:
+        """Add the base's floor travel of a tick the walker drove to `walked_m`."""
+        xy = base_pose(self.sim)[0]
+        if walked:
+            self.walked_m += float(np.linalg.norm(xy - self._last_xy))
+        self._last_xy = xy

@@ -7,7 +7,10 @@ noise samples per level (160 trials per level); zero-mean Gaussian noise of 0, 5
 ground truth: the object rose at least delta_lift and the skill reached Done. Prints our rate
 beside the paper's (70-74 % up to 10 mm, 54 % at 30 mm) and writes a plot and JSON.
 
-    PYTHONPATH=. python analysis/depth_noise.py [--placements 8 --samples 20] [--out out]
+Placements are far by default (the robot walks to the object first: Search, Approach and
+Pre-align run under the same noise); `--near` keeps them within the arms' reach.
+
+    PYTHONPATH=. python analysis/depth_noise.py [--placements 8 --samples 20] [--near] [--out out]
 """
 
 from __future__ import annotations
@@ -41,21 +44,22 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 
 
 def run_study(levels_m=LEVELS_M, placements: int = 8, samples: int = 20, robot=None,
-              progress: bool = True) -> dict:
+              progress: bool = True, near: bool = False) -> dict:
     """Success rate, perception error and failure reasons per noise level (measured)."""
     import calfarm_kin as ck
     from calfarm_kin.skills import TaskConfig, TaskScene, fixed_placements, run_task
 
     robot = robot if robot is not None else ck.load_robot(visual=False)
-    places = fixed_placements(robot, "grasp", placements)
+    places = fixed_placements(robot, "grasp", placements, near=near)
     scene = TaskScene(robot, "grasp", TaskConfig())
     out = {"protocol": {"placements": [p.as_dict() for p in places], "samples": samples,
-                        "levels_m": list(levels_m), "task": "grasp"}, "levels": []}
+                        "levels_m": list(levels_m), "task": "grasp",
+                        "near": near}, "levels": []}
     wall0 = time.perf_counter()
     try:
         for li, sigma in enumerate(levels_m):
-            cfg = TaskConfig(depth_noise_m=float(sigma))
-            ok, errs, sim_t, reasons = 0, [], [], Counter()
+            cfg = TaskConfig(depth_noise_m=float(sigma), near=near)
+            ok, errs, sim_t, reasons, walked = 0, [], [], Counter(), []
             for pi, place in enumerate(places):
                 for s in range(samples):
                     seed = 100_000 * li + 1_000 * pi + s
@@ -64,16 +68,16 @@ def run_study(levels_m=LEVELS_M, placements: int = 8, samples: int = 20, robot=N
                     if r.perception_error_m.get("n"):
                         errs.append(r.perception_error_m["median"])
                     sim_t.append(r.sim_time_s)
+                    walked.append(r.walked_m)
                     for f in r.failures:
-                        reasons[f.split(":")[0]] += 1
-                    if not r.success and not r.failures:
-                        reasons["Done but object not lifted"] += 1
+                        reasons[f.split(" after")[0]] += 1
             n = len(places) * samples
             lo, hi = wilson(ok, n)
             row = {"sigma_m": float(sigma), "trials": n, "successes": ok, "rate": ok / n,
                    "ci95": [lo, hi], "paper": PAPER.get(round(float(sigma), 3)),
                    "median_pg_error_m": float(np.median(errs)) if errs else None,
                    "mean_sim_time_s": float(np.mean(sim_t)),
+                   "mean_walked_m": float(np.mean(walked)),
                    "failure_phases": dict(reasons)}
             out["levels"].append(row)
             if progress:
@@ -127,6 +131,8 @@ def main(argv=None) -> int:
     ap.add_argument("--placements", type=int, default=8)
     ap.add_argument("--samples", type=int, default=20, help="noise samples per placement and level")
     ap.add_argument("--levels-mm", default="0,5,10,20,30")
+    ap.add_argument("--near", action="store_true",
+                    help="placements within the arms' reach (no walking) instead of afar")
     ap.add_argument("--out", default="out", help="folder for depth_noise.json and .png")
     args = ap.parse_args(argv)
     levels = [float(v) / 1e3 for v in args.levels_mm.split(",")]
@@ -134,7 +140,7 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     print(f"depth-noise study: {args.placements} placements x {args.samples} samples per level")
     print("  noise   success           95 % CI        paper        median p_g error")
-    res = run_study(levels, args.placements, args.samples)
+    res = run_study(levels, args.placements, args.samples, near=args.near)
     (out / "depth_noise.json").write_text(json.dumps(res, indent=2) + "\n")
     plot(res, out / "depth_noise.png")
     print(f"wrote {out / 'depth_noise.json'} and {out / 'depth_noise.png'} "

@@ -103,11 +103,14 @@ PARAMETERS: tuple[Param, ...] = (
           "design: Lift-test / Dual-lift raise the pinch points over this time (smoothstep)"),
     Param("recover_rise_m", 0.05, "m",
           "design: Recover lifts the open gripper this far before folding to the hold pose"),
-    Param("handover_transfer_x_m", 0.215, "m",
+    Param("handover_transfer_x_m", 0.19, "m",
           "design: handover transfer pose, object centre on the centreline this far ahead of "
-          "the base, where both arms' workspaces overlap"),
-    Param("handover_transfer_z_m", 0.12, "m",
-          "design: handover transfer pose, object centre this high above the floor"),
+          "the midpoint of the two arm bases, where both arms' workspaces overlap (tuned as "
+          "0.215 m ahead of the stance origin with the arm bases 0.025 m ahead of it, the "
+          "stance hold's sag; measured from the arm bases it holds for any planted stance)"),
+    Param("handover_transfer_z_m", -0.035, "m",
+          "design: handover transfer pose, object centre this far above the arm bases' midpoint "
+          "(0.12 m above the floor with the arm bases 0.155 m up in the sagged stance hold)"),
     Param("handover_carry_s", 1.5, "s",
           "design: Set-down carries the object to the transfer pose, and Place to its side, "
           "over this time (smoothstep)"),
@@ -142,7 +145,12 @@ PARAMETERS: tuple[Param, ...] = (
     Param("approach_gain_1_s", 1.2, "1/s",
           "design: Approach / Pre-align body velocity per metre of standoff error"),
     Param("approach_done_m", 0.08, "m",
-          "design: Approach hands over to Pre-align within 8 cm of the standoff"),
+          "design: Approach hands over to Pre-align within 8 cm of its goal"),
+    Param("approach_back_m", 0.2, "m",
+          "design: Approach's goal is 0.2 m behind the standoff along the final heading; it walks "
+          "there facing the object (which stays in view), and Pre-align walks straight in: a "
+          "turn of up to 90 deg at the standoff itself would swing the object, 0.25 m from the "
+          "base, out of the down-looking view"),
     Param("prealign_speed_m_s", 0.12, "m/s",
           "design: Pre-align's fine positioning speed limit"),
     Param("prealign_tol_m", 0.008, "m",
@@ -162,10 +170,12 @@ PARAMETERS: tuple[Param, ...] = (
     Param("standoff_lift_x_m", 0.220, "m",
           "design: the box centre 0.220 m ahead, on the centreline: middle of the band x "
           "0.208-0.236 m where both handles are reachable (placement_reachable map)"),
-    Param("standoff_handover_x_m", 0.238, "m",
-          "design: the handover bar's centre 0.238 m ahead (band x 0.228-0.248 m) ..."),
-    Param("standoff_handover_y_m", 0.11, "m",
-          "design: ... and 0.11 m to the left (band y 0.06-0.16 m), the left arm on its left end"),
+    Param("standoff_handover_x_m", 0.240, "m",
+          "design: the handover bar's centre 0.240 m ahead (band x 0.228-0.256 m at y 0.065) ..."),
+    Param("standoff_handover_y_m", 0.065, "m",
+          "design: ... and 0.065 m to the left, the middle of the near placements' y 0.03-0.10 m "
+          "(reach band y 0.06-0.16 m): further out the left gripper's yaw closes the pads across "
+          "the bar and the bar pivots down between them when lifted (seen at y = 0.11 m)"),
     Param("recover_backup_m", 0.15, "m",
           "design: Recover backs up this far (at 0.2 m/s) before re-acquiring the marker"),
 )

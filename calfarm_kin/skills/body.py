@@ -114,9 +114,11 @@ class Legs:
         self.leg_q = np.array([self.robot.idx_q(n) for n in self.robot.leg_joint_names()])
         self.mode = HOLD
         self.hold_q = world.q_stand[self.leg_q].copy()
-        self.hold_tau = np.zeros(self.robot.model.nv)   # the initial stance: PD alone, as before
+        self.landed_q = self.hold_q.copy()
+        self.hold_tau = np.zeros(self.robot.model.nv)   # the stance hold: PD alone, as before
         self.held_since_s = -math.inf
         self.carrying = False
+        self.stop_swings = 0
         self.cmd = np.zeros(3)
         self.walked_m = 0.0
         self.walk_ticks = 0
@@ -144,6 +146,7 @@ class Legs:
         """Zero command, then plant at the end of the next swing (see `planted`)."""
         if self.mode == WALK:
             self.mode = STOPPING
+            self.stop_swings = 0
             self.cmd = np.zeros(3)
             self.walker.command(0.0, 0.0, 0.0)
 
@@ -157,14 +160,22 @@ class Legs:
         """Full q targets (arms from q_cmd) and feed-forward torques for this tick."""
         q = q_cmd.copy()
         if self.mode == HOLD:
-            q[self.leg_q] = self.hold_q
-            return q, self.hold_tau
+            # after a walk the legs ease from where they landed into the stance hold's joints
+            s = min((self.w.t - self.held_since_s) / self.EASE_S, 1.0)
+            q[self.leg_q] = self.landed_q + (3 * s * s - 2 * s ** 3) * (self.hold_q - self.landed_q)
+            return q, self.hold_tau * (1.0 - s)
         out = self.walker.step(self.sim)
         q[self.leg_q] = out.q_target[self.leg_q]
         self.walk_ticks += 1
         if self.mode == STOPPING and self._at_touchdown():
-            self._plant(q)
+            self.stop_swings += 1
+            if self.stop_swings >= self.STOP_SWINGS:
+                self._plant(q)
         return q, out.tau_ff
+
+    # swings on the spot before planting: each foot once more, placed at its nominal spot under
+    # its hip (the footholds of a turn or a side-step leave the legs splayed)
+    STOP_SWINGS = 2
 
     def _at_touchdown(self) -> bool:
         """The command has run down and a swing just ended (every foot planned on the floor)."""
@@ -173,11 +184,17 @@ class Legs:
         ph = wk.t_s % half
         return float(np.max(np.abs(wk.v_ref))) < 1e-3 and min(ph, half - ph) < 0.5 * wk.dt
 
+    # seconds the legs take from the landed joints (and their static torques) to the stance
+    # hold's: the same stance (nominal joints, PD alone) as at the start, so every arm motion
+    # tuned on it holds after a walk
+    EASE_S = 0.3
+
     def _plant(self, q_target: np.ndarray) -> None:
         self.mode = HOLD
-        self.hold_q = q_target[self.leg_q].copy()
+        self.landed_q = q_target[self.leg_q].copy()
+        self.hold_q = self.w.q_stand[self.leg_q].copy()
         q = self.sim.q()
-        q[self.leg_q] = self.hold_q
+        q[self.leg_q] = self.landed_q
         self.hold_tau = self.sim.leg_feedforward(q)
         self.held_since_s = self.w.t
 

@@ -9,6 +9,7 @@ Table II).
 
 from __future__ import annotations
 
+import math
 from enum import IntEnum
 
 import numpy as np
@@ -49,9 +50,33 @@ class SetDown(WorldPhase):
             self.floor_z = self.close.rest_z[0]
         half = body_vector(w.sim, 0.5 * (w.est_mean(0) - w.est_mean(1)))  # left marker - centre
         self.start = w.pinch("left").copy()
-        # the transfer pose is in the frame of the planted base (x forward, y left)
-        xy = to_world(w.sim, (param("handover_transfer_x_m"), half[1]))
-        self.goal = np.array([xy[0], xy[1], param("handover_transfer_z_m")])
+        # the transfer pose is set from the arm bases (the calves of the planted stance), in the
+        # base's yaw frame (x forward, y left)
+        q = w.sim.q()
+        mid = 0.5 * (w.robot.arm_base_point(q, "left") + w.robot.arm_base_point(q, "right"))
+        off = to_world(w.sim, (param("handover_transfer_x_m"), half[1])) - to_world(w.sim, (0, 0))
+        nominal = np.array([mid[0] + off[0], mid[1] + off[1],
+                            mid[2] + param("handover_transfer_z_m")])
+        self.goal = self._reachable_goal(nominal)
+
+    # transfer-pose shifts tried, nearest first, when a stance after a walk (its calves, hence
+    # the arm bases, a centimetre or two off the nominal stance) does not reach the nominal one
+    _SHIFTS_M = sorted(((dx, dz) for dx in (0.0, -0.01, 0.01, -0.02, 0.02, -0.03)
+                        for dz in (0.0, 0.01, -0.01, 0.02, -0.02)),
+                       key=lambda d: math.hypot(*d))
+
+    def _reachable_goal(self, nominal: np.ndarray) -> np.ndarray:
+        """The transfer pose nearest the nominal one where the left pinch point and the right
+        arm's pre-grasp point above the right marker (as the object hangs now) both reach."""
+        w = self.w
+        rel = w.est_mean(1) - w.est_mean(0)
+        fwd = to_world(w.sim, (1.0, 0.0)) - to_world(w.sim, (0.0, 0.0))
+        above = np.array([0.0, 0.0, self.cfg.pregrasp_height_m])
+        for dx, dz in self._SHIFTS_M:
+            goal = nominal + np.array([dx * fwd[0], dx * fwd[1], dz])
+            if w.reach("left", goal)[1] < 0.005 and w.reach("right", goal + rel + above)[1] < 0.005:
+                return goal
+        return nominal
 
     def on_tick(self, t: float) -> None:
         self.w.perceive()
@@ -80,7 +105,7 @@ class ReGrasp(WorldPhase):
     let_go_s, lift_off_s, fold_s, check_s = 0.8, 0.5, 1.0, 2.3   # from the RELEASE stage
 
     def __init__(self, w: TaskWorld, setdown: SetDown):
-        super().__init__(w, "Re-grasp", w.cfg.extend_s + 4.0)
+        super().__init__(w, "Re-grasp", w.cfg.extend_s + 6.0)   # its stages need 4.6 s
         self.setdown = setdown
         self.stage, self.t_stage = _Stage.EXTEND, 0.0
         self.close_s = param("grip_close_s")

@@ -4,7 +4,8 @@ Each phase keeps its own state on the instance; a phase that needs what an earli
 holds a reference to it (Extend reads Pre-align's reach solution, Lift-test reads where Close
 left the object). The phases that move the body (Search, Approach, Pre-align) are in
 `calfarm_kin.skills.walking`; from Extend to Done the feet stay planted. `sides_markers` pairs
-each acting arm with the marker it grasps: `[("left", 0)]` for a one-arm grasp, `[("left", 0), ("right", 1)]` for the cooperative lift.
+each acting arm with the marker it grasps: `[("left", 0)]` for a one-arm grasp,
+`[("left", 0), ("right", 1)]` for the cooperative lift.
 """
 
 from __future__ import annotations
@@ -224,6 +225,8 @@ class Recover(WorldPhase):
             self._fold(t)
             return
         if self.backup_from_s is None:
+            for side in self.sides:
+                w.arm_goal[side] = w.robot.hold_arm_q()
             if not w.legs.arms_home():       # the rate-limited arms are still on their way
                 return
             for side in self.sides:

@@ -64,15 +64,24 @@ class Standoff:
         cp, sp = math.cos(psi), math.sin(psi)
         return c[:2] - np.array([cp * ox - sp * oy, sp * ox + cp * oy]), wrap_angle(psi)
 
-    def error(self, w: TaskWorld) -> tuple[np.ndarray, float] | None:
-        """Body-frame (x, y) position error [m] and yaw error [rad] to the goal."""
+    def error(self, w: TaskWorld, back_m: float = 0.0, face_beyond_m: float | None = None
+              ) -> tuple[np.ndarray, float] | None:
+        """Body-frame (x, y) position error [m] and yaw error [rad] to the goal moved `back_m`
+        behind the standoff along its heading; farther than `face_beyond_m` from it the yaw
+        error is to the heading that faces the markers' centre (keeping them in view)."""
         g = self.goal(w)
         if g is None:
             return None
         xy, yaw = base_pose(w.sim)
-        d = g[0] - xy
+        goal = g[0] - back_m * np.array([math.cos(g[1]), math.sin(g[1])])
+        d = goal - xy
         c, s = math.cos(yaw), math.sin(yaw)
-        return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]]), wrap_angle(g[1] - yaw)
+        e = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+        psi = g[1]
+        if face_beyond_m is not None and float(np.linalg.norm(d)) > face_beyond_m:
+            ctr = self.centre(w)
+            psi = math.atan2(ctr[1] - xy[1], ctr[0] - xy[0])
+        return e, wrap_angle(psi - yaw)
 
 
 class ReachCheck:
@@ -183,8 +192,9 @@ class _Walks(WorldPhase):
 
 
 class Approach(_Walks):
-    """Walk to within approach_done_m of the standoff; nothing to do when the arms already
-    reach from the planted stance."""
+    """Walk, facing the object, to within approach_done_m of a point approach_back_m behind
+    the standoff (turning to the standoff's heading over the last 0.3 m); nothing to do when
+    the arms already reach from the planted stance."""
 
     def __init__(self, w: TaskWorld, standoff: Standoff, check: ReachCheck,
                  timeout_s: float = 15.0):
@@ -203,11 +213,11 @@ class Approach(_Walks):
         super().on_tick(t)
         if self.reachable:
             return
-        self.err = self.standoff.error(self.w)
+        self.err = self.standoff.error(self.w, param("approach_back_m"), face_beyond_m=0.3)
         if self.err is None:
             return
         e, ey = self.err
-        # turn first when the goal heading is far off, so the walk is mostly forward
+        # turn first when the heading is far off, so the walk is mostly forward
         v_max = param("approach_speed_m_s") if abs(ey) < 0.5 else 0.1
         self.w.legs.walk(*_velocity(e, ey, v_max, param("approach_lateral_m_s"), 0.6))
 

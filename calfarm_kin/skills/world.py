@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import mujoco
@@ -213,14 +214,32 @@ class TaskWorld:
                           key=lambda d: -to_body(self.sim, d.p_world)[1])
             priors = [d.p_world for d in dets]
         else:
-            priors = [e for e in self.est]
+            priors = self._assign(detect_markers(frame.rgb, frame.depth_m, frame.camera))
         for k, tr in enumerate(self.trackers):
             det = tr.update(frame.rgb, frame.depth_m, frame.camera, near=priors[k])
             if det is None:
                 continue
             self.est[k] = det.p_world.copy()
             if not det.from_history:
-                self.errors.append(float(np.linalg.norm(det.p_world - truth[k])))
+                # the object may face either way: the error to the nearest true marker
+                self.errors.append(float(np.min(np.linalg.norm(truth - det.p_world, axis=1))))
+
+    def _assign(self, dets) -> list:
+        """Each tracker's detection this frame, no detection for two trackers (two markers 6 cm
+        apart, seen from a metre with noisy depth, can both lie within one tracker's gate):
+        the pairing with the least total distance to the last estimates, else the estimate."""
+        priors = list(self.est)
+        if len(self.trackers) < 2 or len(dets) < 2 or any(e is None for e in priors):
+            return priors
+        best, best_cost = None, np.inf
+        for pair in itertools.permutations(range(len(dets)), len(self.trackers)):
+            cost = sum(float(np.linalg.norm(dets[i].p_world - e))
+                       for i, e in zip(pair, priors, strict=True))
+            if cost < best_cost:
+                best, best_cost = pair, cost
+        gate = self.trackers[0].gate_m
+        return [dets[i].p_world if np.linalg.norm(dets[i].p_world - e) <= gate else e
+                for i, e in zip(best, priors, strict=True)]
 
     def lock_count(self) -> int:
         return min(len(tr.recent) for tr in self.trackers)

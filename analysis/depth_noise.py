@@ -126,6 +126,29 @@ def plot(result: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def markdown(result: dict, argv=None) -> str:
+    """The measured table beside the paper's, as Markdown, with the command."""
+    cmd = " ".join(["python analysis/depth_noise.py", *(argv or sys.argv[1:])])
+    pr = result["protocol"]
+    lines = [f"Measured by `{cmd}`: {len(pr['placements'])} fixed "
+             f"{'near' if pr.get('near') else 'far'} placements x {pr['samples']} noise samples "
+             "per level.", "",
+             "| depth noise std | success (ours) | 95 % CI | paper | median p_g error [mm] "
+             "| walked [m] | failures (phase: reason: count) |", "|---|---|---|---|---|---|---|"]
+    for r in result["levels"]:
+        p = r["paper"]
+        ptxt = "n/a" if p is None else (f"{p[0] * 100:.0f}-{p[1] * 100:.0f} %" if p[0] != p[1]
+                                        else f"{p[0] * 100:.0f} %")
+        err = r["median_pg_error_m"]
+        fails = ", ".join(f"{k}: {v}" for k, v in r["failure_phases"].items()) or "none"
+        lines.append(f"| {r['sigma_m'] * 1e3:.0f} mm | {r['successes']}/{r['trials']} "
+                     f"({r['rate'] * 100:.0f} %) | {r['ci95'][0] * 100:.0f}-"
+                     f"{r['ci95'][1] * 100:.0f} % | {ptxt} | "
+                     f"{err * 1e3 if err is not None else float('nan'):.1f} | "
+                     f"{r['mean_walked_m']:.2f} | {fails} |")
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--placements", type=int, default=8)
@@ -142,6 +165,7 @@ def main(argv=None) -> int:
     print("  noise   success           95 % CI        paper        median p_g error")
     res = run_study(levels, args.placements, args.samples, near=args.near)
     (out / "depth_noise.json").write_text(json.dumps(res, indent=2) + "\n")
+    (out / "depth_noise.md").write_text(markdown(res, argv))
     plot(res, out / "depth_noise.png")
     print(f"wrote {out / 'depth_noise.json'} and {out / 'depth_noise.png'} "
           f"({res['wall_time_s'] / 60:.1f} min)")

@@ -78,7 +78,24 @@ def main(argv=None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "task_success.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (out / "task_success.md").write_text(markdown(rows, argv))
     return 0
+
+
+def markdown(rows: list[dict], argv=None) -> str:
+    """The measured table as Markdown, with the command that produced it."""
+    cmd = " ".join(["python analysis/task_success.py", *(argv or sys.argv[1:])])
+    lines = [f"Measured by `{cmd}`.", "",
+             "| task | placements | success | 95 % CI | feet planted Extend..Done | walked [m] "
+             "| median p_g error [mm] | failures (phase: reason, per seed) |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        fails = "; ".join(f"{k}: {', '.join(v)}" for k, v in r["failures"].items()) or "none"
+        lines.append(f"| {r['task']} | {r['placements']} | {r['successes']}/{r['trials']} "
+                     f"({r['rate'] * 100:.0f} %) | {r['ci95'][0] * 100:.0f}-"
+                     f"{r['ci95'][1] * 100:.0f} % | {r['feet_planted_while_manipulating']} | "
+                     f"{r['mean_walked_m']:.2f} | {r['median_pg_error_m'] * 1e3:.1f} | {fails} |")
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

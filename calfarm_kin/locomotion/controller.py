@@ -105,6 +105,9 @@ class ModelBasedWalker:
         self.anchor = np.zeros((4, 3))      # world spot each stance foot holds
         self.q_legs_target = None
         self.last_forces = np.zeros((4, 3))
+        # scale of the capture-point feedback of the footholds; a caller stopping in place sets
+        # it to 0 so the last steps land on the nominal spots instead of following the sway
+        self.foothold_feedback = 1.0
 
     # -- interface ---------------------------------------------------------------------------
 
@@ -241,7 +244,8 @@ class ModelBasedWalker:
                 continue
             hip = q[:3] + yaw_r @ np.array([*self.feet_base0[i, :2], 0.0])
             land = raibert_foothold(hip[:2], v_world[:2], v_cmd_w, self.v_ref[2],
-                                    self.gait.stance_s, swing_left[i], base_xy_world=q[:2])
+                                    self.gait.stance_s, swing_left[i], base_xy_world=q[:2],
+                                    gain_s=loco_param("raibert_gain_s") * self.foothold_feedback)
             end = np.array([land[0], land[1], self.legs.radius_m])
             out[i] = swing_position(self.liftoff[i], end, min(s_next[i], 1.0),
                                     clearance_m=self.options.clearance_m)

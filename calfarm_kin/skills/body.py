@@ -138,6 +138,7 @@ class Legs:
                                " fold the arms first")
         if self.mode == HOLD:
             self.walker.reset(self.sim, q_hold=self.w.q_cmd)
+        self.walker.foothold_feedback = 1.0
         self.mode = WALK
         self.cmd = np.array([vx, vy, wz], float)
         self.walker.command(*self.cmd)
@@ -147,6 +148,7 @@ class Legs:
         if self.mode == WALK:
             self.mode = STOPPING
             self.stop_swings = 0
+            self.walker.foothold_feedback = 0.0   # the last steps land on the nominal spots
             self.cmd = np.zeros(3)
             self.walker.command(0.0, 0.0, 0.0)
 

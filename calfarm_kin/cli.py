@@ -236,11 +236,15 @@ def _add_simulate(sub) -> None:
     p = sub.add_parser("simulate", help="run a MuJoCo validation rollout and print its metrics")
     p.add_argument("--scenario", choices=("stand", "reach", "grasp", "lift", "handover", "walk"),
                    default="stand", help="stand/reach: validation rollouts; grasp/lift/handover: "
-                   "the paper's tasks as skills with the feet planted; walk: velocity commands")
+                   "the paper's tasks as skills (walk to the object, manipulate with the feet "
+                   "planted); walk: velocity commands")
     p.add_argument("--seed", type=int, default=0,
                    help="grasp/lift/handover: seed of the object placement and depth noise")
     p.add_argument("--depth-noise", type=float, default=0.0, metavar="M",
                    help="grasp/lift/handover: std of Gaussian depth noise [m] (default 0)")
+    p.add_argument("--near", action="store_true",
+                   help="grasp/lift/handover: place the object within the arms' reach (default: "
+                        "0.6-1.5 m away, the robot walks to it)")
     p.add_argument("--json", default=None, metavar="OUT", help="write the metrics JSON here")
     p.add_argument("--video", default=None, metavar="OUT.mp4", help="record an mp4 (offscreen)")
     p.add_argument("--viewer", action="store_true", help="show MuJoCo's passive viewer")
@@ -301,7 +305,7 @@ def _simulate_task(robot, args) -> int:
     if not args.depth_noise >= 0:
         raise CalfarmError(f"--depth-noise must be >= 0 m, got {args.depth_noise}")
     res = run_task(robot, args.scenario, seed=args.seed, video=args.video, viewer=args.viewer,
-                   config=TaskConfig(depth_noise_m=args.depth_noise))
+                   config=TaskConfig(depth_noise_m=args.depth_noise, near=args.near))
     result = res.to_dict()
     if args.json:
         with open(args.json, "w") as fh:
@@ -311,6 +315,9 @@ def _simulate_task(robot, args) -> int:
     pe = result["perception_error_m"]
     print(f"success: {result['success']} (skill {'Done' if result['fsm_succeeded'] else 'Failed'}, "
           f"object lift {result['object_lift_m']:.3f} m)")
+    print(f"start_distance_m: {result['start_distance_m']:.2f}  walked_m: "
+          f"{result['walked_m']:.2f}  feet_planted_while_manipulating: "
+          f"{result['feet_planted_while_manipulating']}")
     print(f"all_feet_in_contact: {result['all_feet_in_contact']}  base_drift_m: "
           f"{result['base_drift_m']:.4f}  max_foot_slip_m: {result['max_foot_slip_m']:.4f}")
     if pe.get("n"):

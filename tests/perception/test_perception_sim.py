@@ -23,7 +23,7 @@ def lift_scene(robot):
 def test_one_pass_sensor_equals_mujoco_renderer(lift_scene, q_stand):
     """Colour and depth read from one render equal mujoco.Renderer's two separate passes."""
     sc = lift_scene
-    sc.reset(q_stand, fixed_placements(sc.robot, "lift", 1)[0])
+    sc.reset(q_stand, fixed_placements(sc.robot, "lift", 1, near=True)[0])
     frame = sc.sensor.capture(sc.sim.data)
     m, d = sc.sim.model, sc.sim.data
     with mujoco.Renderer(m, sc.sensor.height, sc.sensor.width) as r:
@@ -48,7 +48,7 @@ def test_grasp_point_error_statistics(lift_scene, q_stand):
     """Over 10 placements (20 markers) the estimated p_g is within a few mm of the simulator's
     marker centre; the error grows with depth noise (the paper's noise model on every pixel)."""
     sc = lift_scene
-    places = fixed_placements(sc.robot, "lift", 10, seed=7)
+    places = fixed_placements(sc.robot, "lift", 10, seed=7, near=True)
 
     def errors(sigma, seed):
         sc.sensor.depth_noise_m, sc.sensor.rng = sigma, np.random.default_rng(seed)
@@ -75,7 +75,7 @@ def test_grasp_point_error_statistics(lift_scene, q_stand):
 
 def test_head_camera_looks_down_at_the_reach_area(lift_scene, q_stand):
     sc = lift_scene
-    sc.reset(q_stand, fixed_placements(sc.robot, "lift", 1)[0])
+    sc.reset(q_stand, fixed_placements(sc.robot, "lift", 1, near=True)[0])
     cam = sc.sensor.capture(sc.sim.data).camera
     view_dir = -cam.rot[:, 2]
     assert math.degrees(math.acos(-view_dir[2])) < 1.0      # straight down

@@ -1,4 +1,5 @@
-"""The paper's three tasks as skills in MuJoCo with the feet planted, the CLI, the noise study."""
+"""The paper's three tasks as skills in MuJoCo, objects within reach (`near`): the feet planted
+throughout, the CLI, the noise study. The walking versions are in test_skills_walking.py."""
 
 import importlib.util
 import json
@@ -24,6 +25,7 @@ from calfarm_kin.skills import (
 )
 
 GRASP_ORDER = ["Search", "Approach", "Pre-align", "Extend", "Servo", "Close", "Lift-test", DONE]
+NEAR = TaskConfig(near=True)
 
 
 def _visited(log):
@@ -32,7 +34,8 @@ def _visited(log):
 
 def test_cli_grasp_writes_the_phase_log(tmp_path, capsys):
     out = tmp_path / "grasp.json"
-    assert main(["simulate", "--scenario", "grasp", "--seed", "3", "--json", str(out)]) == 0
+    assert main(["simulate", "--scenario", "grasp", "--near", "--seed", "3", "--json",
+                 str(out)]) == 0
     res = json.loads(out.read_text())
     assert res["success"] and res["fsm_succeeded"]
     assert res["all_feet_in_contact"] and res["base_drift_m"] < 0.005
@@ -45,7 +48,7 @@ def test_cli_grasp_writes_the_phase_log(tmp_path, capsys):
 
 
 def test_cooperative_lift(robot):
-    res = run_task(robot, "lift", seed=5)
+    res = run_task(robot, "lift", seed=5, config=NEAR)
     assert res.success, res.failures
     assert _visited(res.phase_log) == ["Search", "Approach", "Pre-align", "Extend", "Dual-align",
                                        "Dual-close", "Dual-lift", DONE]
@@ -53,7 +56,7 @@ def test_cooperative_lift(robot):
 
 
 def test_handover_left_to_right(robot):
-    res = run_task(robot, "handover", seed=4)
+    res = run_task(robot, "handover", seed=4, config=NEAR)
     assert res.success, res.failures
     v = _visited(res.phase_log)
     assert v[-4:] == ["Set-down", "Re-grasp", "Place", DONE]
@@ -62,23 +65,26 @@ def test_handover_left_to_right(robot):
     assert res.all_feet_in_contact
 
 
-def test_object_out_of_reach_fails_through_recover(robot):
-    """No locomotion: an object in view but beyond the arms' reach ends in Failed after the
-    retry budget, each attempt logged, the robot still on its four feet."""
-    far = Placement(0.30, 0.0, 0.0)
-    assert not placement_reachable(robot, "grasp", far)
-    res = run_task(robot, "grasp", far, config=TaskConfig(max_recoveries=1))
-    assert not res.success and res.failed_phase == "Approach"
+def test_object_never_seen_fails_through_recover(robot):
+    """An object behind the robot is never seen: Search (near look, then yawing +-0.6 and
+    +-1.2 rad) times out, Recover backs up and searches again, then Failed after the retry
+    budget, each attempt named by phase and reason, the robot on its feet."""
+    behind = Placement(-1.2, 0.0, 0.0)
+    assert not placement_reachable(robot, "grasp", behind)
+    res = run_task(robot, "grasp", behind, config=TaskConfig(max_recoveries=1))
+    assert not res.success and res.failed_phase == "Search"
     assert _visited(res.phase_log).count(RECOVER) == 1 and res.phase_log[-1]["to"] == FAILED
-    assert res.failures == ["Approach: timeout after 0.2 s"] * 2
-    assert res.all_feet_in_contact and abs(res.object_lift_m) < 1e-3
+    assert res.failures == ["Search: timeout after 14 s"] * 2
+    assert res.walked_m > 0.1                       # yawing in place and backing up
+    assert abs(res.object_lift_m) < 1e-3 and not res.feet_planted_while_manipulating
 
 
 def test_placements_are_reachable_and_fixed(robot):
     rng = np.random.default_rng(0)
     for task in ("grasp", "lift", "handover"):
-        assert placement_reachable(robot, task, random_placement(task, rng, robot))
-    assert fixed_placements(robot, "grasp", 3) == fixed_placements(robot, "grasp", 3)
+        assert placement_reachable(robot, task, random_placement(task, rng, robot, near=True))
+    assert fixed_placements(robot, "grasp", 3, near=True) == \
+        fixed_placements(robot, "grasp", 3, near=True)
     with pytest.raises(ValueError, match="task must be one of"):
         random_placement("dance", rng)
     with pytest.raises(ValueError, match="task must be one of"):
@@ -99,7 +105,8 @@ def _load_study():
 def test_depth_noise_study_small(robot):
     """The paper's protocol, shrunk: 2 placements x 2 noise samples at 0 and 30 mm."""
     study = _load_study()
-    res = study.run_study((0.0, 0.030), placements=2, samples=2, robot=robot, progress=False)
+    res = study.run_study((0.0, 0.030), placements=2, samples=2, robot=robot, progress=False,
+                          near=True)
     lv = {r["sigma_m"]: r for r in res["levels"]}
     assert lv[0.0]["trials"] == lv[0.030]["trials"] == 4
     assert lv[0.0]["rate"] == 1.0                      # noise-free: every fixed placement works

@@ -65,7 +65,6 @@ def test_handover_left_to_right(robot):
     assert res.all_feet_in_contact
 
 
-@pytest.mark.slow
 def test_object_never_seen_fails_through_recover(robot):
     """An object behind the robot is never seen: Search (near look, then yawing +-0.6 and
     +-1.2 rad) times out, Recover backs up and searches again, then Failed after the retry

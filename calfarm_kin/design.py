@@ -165,8 +165,10 @@ PARAMETERS: tuple[Param, ...] = (
           "design: Approach's body-frame standoff for the grasp: the marker 0.240 m ahead of the "
           "base centre, the middle of the band x 0.228-0.252 m where grasp and pre-grasp points "
           "(+-6 mm) are reachable with the feet planted (placement_reachable map, 4 mm grid)"),
-    Param("standoff_grasp_y_m", 0.13, "m",
-          "design: ... and 0.13 m to the grasping arm's side (band y 0.085-0.175 m at x 0.240)"),
+    Param("standoff_grasp_y_m", 0.10, "m",
+          "design: ... and 0.10 m to the grasping arm's side (band y 0.085-0.175 m at x 0.240): "
+          "near the camera's axis the descending gripper hides less of the marker (20 mm depth "
+          "noise, 8 far placements: 0.13 m lost the marker in Servo 2 times, 0.09 m never)"),
     Param("standoff_lift_x_m", 0.220, "m",
           "design: the box centre 0.220 m ahead, on the centreline: middle of the band x "
           "0.208-0.236 m where both handles are reachable (placement_reachable map)"),

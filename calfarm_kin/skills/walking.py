@@ -54,7 +54,9 @@ class Standoff:
             return None
         _xy, yaw = base_pose(w.sim)
         psi = self.yaw0 if self.yaw0 is not None else yaw
-        if self.axis and len(self.markers) == 2:
+        d = w.est_mean(self.markers[-1]) - w.est_mean(self.markers[0])
+        # the markers' line is known once they are seen apart (end-on they merge into one)
+        if self.axis and len(self.markers) == 2 and float(np.linalg.norm(d[:2])) > 0.02:
             d = w.est_mean(self.markers[0]) - w.est_mean(self.markers[1])   # right -> left
             psi = math.atan2(d[1], d[0]) - math.pi / 2
             # the two ends look alike: of the two yaws, take the one nearer the current heading

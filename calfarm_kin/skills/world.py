@@ -205,6 +205,10 @@ class TaskWorld:
         if not self.locked:
             dets = [d for d in detect_markers(frame.rgb, frame.depth_m, frame.camera)
                     if not d.partial]
+            if len(dets) == 1 and len(self.trackers) == 2:
+                # two markers seen end-on merge into one region: start both trackers on it;
+                # `_assign` separates them once the view splits the region in two
+                dets = dets * 2
             if len(dets) < len(self.trackers):
                 for tr in self.trackers:
                     tr.frames_since_seen += 1
@@ -238,6 +242,8 @@ class TaskWorld:
             if cost < best_cost:
                 best, best_cost = pair, cost
         gate = self.trackers[0].gate_m
+        if np.linalg.norm(priors[0] - priors[1]) < 0.02:   # still merged: the split is new
+            gate *= 2.0
         return [dets[i].p_world if np.linalg.norm(dets[i].p_world - e) <= gate else e
                 for i, e in zip(best, priors, strict=True)]
 

@@ -72,8 +72,10 @@ def main() -> None:
 
     n = args.samples
     print(f"samples                      {n:,} (left arm, standing stance, one core)")
-    print(f"batched ArmChain.fk          {t_batch * 1e3:9.1f} ms  {n / t_batch:14,.0f} samples/s"
-          f"  (best of {args.repeats}, median {np.median(times) * 1e3:.1f} ms)")
+    print(
+        f"batched ArmChain.fk          {t_batch * 1e3:9.1f} ms  {n / t_batch:14,.0f} samples/s"
+        f"  (best of {args.repeats}, median {np.median(times) * 1e3:.1f} ms)"
+    )
     print(f"Pinocchio per-sample loop    {t_pin * 1e3:9.1f} ms  {n / t_pin:14,.0f} samples/s")
     print(f"ratio batched / Pinocchio    {t_pin / t_batch:9.1f} x   (goal >= 30 x)")
     print(f"1e6 samples in               {t_batch * 1e6 / n:9.3f} s   (goal < 1 s)")
@@ -86,15 +88,17 @@ def main() -> None:
     t = time.perf_counter()
     chain.fk(arm_q)
     t_big = time.perf_counter() - t
-    tracemalloc.start()                      # a second run, traced, for the allocations
+    tracemalloc.start()  # a second run, traced, for the allocations
     res = chain.fk(arm_q)
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     working_mb = (peak - res.nbytes) / 1e6
     rss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
-    print(f"{big:,} samples: batched FK {t_big:.2f} s; input + output arrays {io_mb:.0f} MB; "
-          f"FK working memory beyond its output {working_mb:.2f} MB (chunks of {CHUNK}); "
-          f"process peak RSS {rss_mb:.0f} MB")
+    print(
+        f"{big:,} samples: batched FK {t_big:.2f} s; input + output arrays {io_mb:.0f} MB; "
+        f"FK working memory beyond its output {working_mb:.2f} MB (chunks of {CHUNK}); "
+        f"process peak RSS {rss_mb:.0f} MB"
+    )
 
 
 if __name__ == "__main__":

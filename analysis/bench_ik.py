@@ -40,14 +40,15 @@ __all__ = ["make_targets", "build_peers", "run", "to_markdown", "main"]
 
 TOL_M = 1e-4
 PEER_MAX_ITERS = 100
-BLOCK = 50                 # targets per round-robin block
-WARMUP = 5                 # untimed solves per solver before each block
-BATCH_RUNS = 7             # whole-batch runs, each after a placo pass; the fastest counts
+BLOCK = 50  # targets per round-robin block
+WARMUP = 5  # untimed solves per solver before each block
+BATCH_RUNS = 7  # whole-batch runs, each after a placo pass; the fastest counts
 _VIOLATION_EPS = 1e-9
 
 
 # --------------------------------------------------------------------------------------------
 # Targets
+
 
 def make_targets(robot, side, q, n_reach, n_unreach, seed=0):
     """(reachable targets, their generating arm q, unreachable targets, their true distances,
@@ -62,7 +63,7 @@ def make_targets(robot, side, q, n_reach, n_unreach, seed=0):
     while len(un) < n_unreach:
         t = rng.uniform(lo, hi)
         if np.min(np.linalg.norm(dense - t, axis=1)) < 2e-3:
-            continue                      # certainly within ~2 mm: skip without the slow check
+            continue  # certainly within ~2 mm: skip without the slow check
         d, a = ik.workspace_distance(robot, t, side, q)
         if 1e-3 < d < 0.05:
             un.append(t)
@@ -74,11 +75,14 @@ def make_targets(robot, side, q, n_reach, n_unreach, seed=0):
 # --------------------------------------------------------------------------------------------
 # Peers. Each: name, solve(target, start_arm_q) -> arm_q, built once outside the timing.
 
+
 def _arm_path(urdf_text, tip_link):
     """Alternating [link, joint, link, ...] from the URDF root to tip_link."""
     root = ET.fromstring(urdf_text)
-    parent_of = {j.find("child").get("link"): (j.get("name"), j.find("parent").get("link"))
-                 for j in root.iter("joint")}
+    parent_of = {
+        j.find("child").get("link"): (j.get("name"), j.find("parent").get("link"))
+        for j in root.iter("joint")
+    }
     path = [tip_link]
     while path[-1] in parent_of:
         joint, parent = parent_of[path[-1]]
@@ -100,8 +104,7 @@ class PinkPeer:
         self.model = pin.buildReducedModel(robot.model, lock, q)
         self.data = self.model.createData()
         self.frame = robot.pinch_frame_name(side)
-        self.task = FrameTask(self.frame, position_cost=1.0, orientation_cost=0.0,
-                              lm_damping=1e-6)
+        self.task = FrameTask(self.frame, position_cost=1.0, orientation_cost=0.0, lm_damping=1e-6)
         self.limits = [ConfigurationLimit(self.model)]
         self.pin, self.pink, self.backend = pin, pink, backend
         self.name = f"pink ({backend})"
@@ -114,8 +117,9 @@ class PinkPeer:
         for _ in range(PEER_MAX_ITERS):
             if np.linalg.norm(conf.data.oMf[fid].translation - target) <= TOL_M:
                 break
-            v = pink.solve_ik(conf, [self.task], 1.0, solver=self.backend, limits=self.limits,
-                              safety_break=False)
+            v = pink.solve_ik(
+                conf, [self.task], 1.0, solver=self.backend, limits=self.limits, safety_break=False
+            )
             conf.integrate_inplace(v, 1.0)
         return np.array(conf.q)
 
@@ -143,6 +147,7 @@ class PlacoPeer:
         T = np.eye(4)
         T[:3, 3] = q[:3]
         import pinocchio as pin
+
         T[:3, :3] = pin.Quaternion(np.array(q[3:7])).toRotationMatrix()
         self.robot.set_T_world_fbase(T)
         self.robot.update_kinematics()
@@ -158,7 +163,7 @@ class PlacoPeer:
         self.name = "placo (warm)" if warm else "placo"
 
     def solve(self, target, start):
-        for n, v in zip(self.arm, start):
+        for n, v in zip(self.arm, start, strict=False):
             self.robot.set_joint(n, float(v))
         self.robot.update_kinematics()
         self.task.target_world = np.asarray(target, dtype=float)
@@ -185,7 +190,7 @@ class MinkPeer:
         m = self.model
         if not np.allclose(q[3:7], [0, 0, 0, 1]):
             raise ck.CalfarmError("mink peer: the MuJoCo model has a fixed base; use a level base")
-        self.offset = np.array(q[:3])          # MuJoCo's root sits at the origin
+        self.offset = np.array(q[:3])  # MuJoCo's root sits at the origin
         self.arm = robot.arm_joint_names(side)
         self.arm_adr = [m.jnt_qposadr[m.joint(n).id] for n in self.arm]
         q0 = np.zeros(m.nq)
@@ -196,8 +201,13 @@ class MinkPeer:
         self.q0 = q0
         frozen = [m.jnt_dofadr[j] for j in range(m.njnt) if m.joint(j).name not in self.arm]
         self.conf = mink.Configuration(m, q0)
-        self.task = mink.FrameTask(robot.pinch_frame_name(side), "body", position_cost=1.0,
-                                   orientation_cost=0.0, lm_damping=1e-6)
+        self.task = mink.FrameTask(
+            robot.pinch_frame_name(side),
+            "body",
+            position_cost=1.0,
+            orientation_cost=0.0,
+            lm_damping=1e-6,
+        )
         self.freeze = mink.DofFreezingTask(m, dof_indices=frozen)
         self.limits = [mink.ConfigurationLimit(m)]
         self.body = m.body(robot.pinch_frame_name(side)).id
@@ -214,8 +224,14 @@ class MinkPeer:
         for _ in range(PEER_MAX_ITERS):
             if np.linalg.norm(self.conf.data.xpos[self.body] - goal) <= TOL_M:
                 break
-            v = mink.solve_ik(self.conf, [self.task], 1.0, self.backend, limits=self.limits,
-                              constraints=[self.freeze])
+            v = mink.solve_ik(
+                self.conf,
+                [self.task],
+                1.0,
+                self.backend,
+                limits=self.limits,
+                constraints=[self.freeze],
+            )
             self.conf.integrate_inplace(v, 1.0)
         return np.array(self.conf.q[self.arm_adr])
 
@@ -248,8 +264,9 @@ class IkpyPeer:
             with os.fdopen(fd, "w") as fh:
                 fh.write(text)
             try:
-                self.chain = Chain.from_urdf_file(path, base_elements=path_el,
-                                                  active_links_mask=mask, symbolic=False)
+                self.chain = Chain.from_urdf_file(
+                    path, base_elements=path_el, active_links_mask=mask, symbolic=False
+                )
             finally:
                 os.unlink(path)
         self.init = np.zeros(len(names))
@@ -265,8 +282,7 @@ class IkpyPeer:
     def solve(self, target, start):
         init = self.init.copy()
         init[self.arm_pos] = start
-        sol = self.chain.inverse_kinematics(np.asarray(target) - self.offset,
-                                            initial_position=init)
+        sol = self.chain.inverse_kinematics(np.asarray(target) - self.offset, initial_position=init)
         return np.array(sol[self.arm_pos])
 
 
@@ -287,7 +303,7 @@ def _fastest_pink_backend(robot, side, q, log):
         except Exception as exc:  # a backend that cannot run this problem is simply not chosen
             log(f"  QP backend {name} not usable with pink: {type(exc).__name__}: {exc}")
             peers.pop(name, None)
-    for _ in range(3):                       # alternate the backends; keep each one's best pass
+    for _ in range(3):  # alternate the backends; keep each one's best pass
         for name, peer in peers.items():
             t0 = time.perf_counter()
             for t in targets:
@@ -303,11 +319,13 @@ def build_peers(robot, side, q, log=print):
         backend = _fastest_pink_backend(robot, side, q, log)
     except ImportError as exc:
         log(f"  peer pink skipped: not installed ({exc}); pip install '.[peers]'")
-    builders = [("pink", lambda: PinkPeer(robot, side, q, backend)),
-                ("placo", lambda: PlacoPeer(robot, side, q)),
-                ("placo", lambda: PlacoPeer(robot, side, q, warm=True)),
-                ("mink", lambda: MinkPeer(robot, side, q, backend or "daqp")),
-                ("ikpy", lambda: IkpyPeer(robot, side, q))]
+    builders = [
+        ("pink", lambda: PinkPeer(robot, side, q, backend)),
+        ("placo", lambda: PlacoPeer(robot, side, q)),
+        ("placo", lambda: PlacoPeer(robot, side, q, warm=True)),
+        ("mink", lambda: MinkPeer(robot, side, q, backend or "daqp")),
+        ("ikpy", lambda: IkpyPeer(robot, side, q)),
+    ]
     for name, make in builders:
         if name == "pink" and backend is None:
             continue
@@ -323,14 +341,20 @@ def build_peers(robot, side, q, log=print):
 # --------------------------------------------------------------------------------------------
 # Running and scoring
 
+
 def _score(arm_qs, times_s, targets, chain, true_dist=None):
     arm_qs = np.asarray(arm_qs, dtype=float).reshape(-1, 3)
     finite = np.all(np.isfinite(arm_qs), axis=1)
     safe = np.where(finite[:, None], arm_qs, chain.lower)
     res = np.linalg.norm(chain.fk(safe) - targets, axis=1)
     res[~finite] = np.inf
-    viol = np.any((arm_qs < chain.lower - _VIOLATION_EPS) | (arm_qs > chain.upper + _VIOLATION_EPS),
-                  axis=1) | ~finite
+    viol = (
+        np.any(
+            (arm_qs < chain.lower - _VIOLATION_EPS) | (arm_qs > chain.upper + _VIOLATION_EPS),
+            axis=1,
+        )
+        | ~finite
+    )
     t = np.asarray(times_s) * 1e3
     out = {
         "n": int(len(targets)),
@@ -343,18 +367,20 @@ def _score(arm_qs, times_s, targets, chain, true_dist=None):
     }
     if true_dist is not None:
         gap = res - true_dist
-        out.update({
-            "gap_to_true_distance_median_m": float(np.median(np.abs(gap))),
-            "gap_to_true_distance_max_m": float(np.max(np.abs(gap))),
-            "below_true_distance_m": float(max(0.0, -np.min(gap))),
-            "within_1mm_rate": float(np.mean(np.abs(gap) <= 1e-3)),
-        })
+        out.update(
+            {
+                "gap_to_true_distance_median_m": float(np.median(np.abs(gap))),
+                "gap_to_true_distance_max_m": float(np.max(np.abs(gap))),
+                "below_true_distance_m": float(max(0.0, -np.min(gap))),
+                "within_1mm_rate": float(np.mean(np.abs(gap) <= 1e-3)),
+            }
+        )
     return out
 
 
 def _timed(fn, targets, starts):
     arm, times = [], []
-    for t, s in zip(targets, starts):
+    for t, s in zip(targets, starts, strict=False):
         t0 = time.perf_counter()
         a = fn(t, s)
         times.append(time.perf_counter() - t0)
@@ -364,7 +390,7 @@ def _timed(fn, targets, starts):
 
 def run(n_reach=1000, n_unreach=200, side="left", seed=0, peers=True, log=print):
     """Measure every solver on the same targets; returns the result dict (see to_markdown)."""
-    logging.disable(logging.WARNING)      # pink logs every start it finds a hair outside limits
+    logging.disable(logging.WARNING)  # pink logs every start it finds a hair outside limits
     try:
         return _run(n_reach, n_unreach, side, seed, peers, log)
     finally:
@@ -392,21 +418,26 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
             qq = q.copy()
             qq[idx] = s
             return fn(t, qq)
+
         return solve
 
     solvers = [
         ("DLS reach", ours(lambda t, qq: ik.solve_dls(robot, t, side, qq).arm_q), "mid"),
-        ("DLS track (warm)", ours(lambda t, qq: ik.solve_dls(robot, t, side, qq, mode="track"
-                                                              ).arm_q), "warm"),
+        (
+            "DLS track (warm)",
+            ours(lambda t, qq: ik.solve_dls(robot, t, side, qq, mode="track").arm_q),
+            "warm",
+        ),
         ("QP (proxqp)", ours(lambda t, qq: ik.solve_qp(robot, t, side, qq).arm_q), "mid"),
         ("analytic", ours(_analytic_first(robot, side)), "mid"),
     ]
     polished = {}
     rows = {}
-    peer_list, backend = (build_peers(robot, side, q, log) if peers else ([], None))
+    peer_list, backend = build_peers(robot, side, q, log) if peers else ([], None)
     for p in peer_list:
-        solvers.append((p.name, lambda t, s, p=p: p.solve(t, s),
-                        "warm" if "warm" in p.name else "mid"))
+        solvers.append(
+            (p.name, lambda t, s, p=p: p.solve(t, s), "warm" if "warm" in p.name else "mid")
+        )
     # round robin in blocks: every solver in turn over the same BLOCK targets, so load drift on
     # a shared machine hits all of them alike while each still runs warm, as in a control loop
     timed = {}
@@ -416,68 +447,94 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
         for b0 in range(0, len(targets), BLOCK):
             sl = slice(b0, b0 + BLOCK)
             for name, fn, start_kind in solvers:
-                starts = warm[sl] if start_kind == "warm" else start_mid[:len(targets)][sl]
-                _timed(fn, targets[sl][:WARMUP], starts[:WARMUP])   # untimed: warm the caches
+                starts = warm[sl] if start_kind == "warm" else start_mid[: len(targets)][sl]
+                _timed(fn, targets[sl][:WARMUP], starts[:WARMUP])  # untimed: warm the caches
                 a, t = _timed(fn, targets[sl], starts)
                 arms[name] += a
                 times[name] += t
         timed[label] = (arms, times)
     for name, fn, start_kind in solvers:
         entry = {}
-        for label, targets, true_d, warm in (("reachable", reach, None, warm_r),
-                                             ("unreachable", unreach, dist, warm_u)):
+        for label, targets, true_d, warm in (
+            ("reachable", reach, None, warm_r),
+            ("unreachable", unreach, dist, warm_u),
+        ):
             arm, times = timed[label][0][name], timed[label][1][name]
             if name == "analytic":
                 ok = np.array([a is not None for a in arm], dtype=bool)
                 found = np.array([a for a in arm if a is not None]).reshape(-1, 3)
                 res = np.linalg.norm(chain.fk(found) - targets[ok], axis=1) if ok.any() else None
                 t_ms = np.asarray(times) * 1e3
-                sc = {"n": int(len(targets)), "found_solution_rate": float(ok.mean()),
-                      "success_rate": float(ok.mean()) if label == "reachable" else 0.0,
-                      "residual_median_m": float(np.median(res)) if res is not None else None,
-                      "residual_p95_m": float(np.percentile(res, 95)) if res is not None else None,
-                      "time_median_ms": float(np.median(t_ms)),
-                      "time_p95_ms": float(np.percentile(t_ms, 95)),
-                      "limit_violations": int(np.sum(np.any(
-                          (found < chain.lower - _VIOLATION_EPS)
-                          | (found > chain.upper + _VIOLATION_EPS), axis=1)))}
+                sc = {
+                    "n": int(len(targets)),
+                    "found_solution_rate": float(ok.mean()),
+                    "success_rate": float(ok.mean()) if label == "reachable" else 0.0,
+                    "residual_median_m": float(np.median(res)) if res is not None else None,
+                    "residual_p95_m": float(np.percentile(res, 95)) if res is not None else None,
+                    "time_median_ms": float(np.median(t_ms)),
+                    "time_p95_ms": float(np.percentile(t_ms, 95)),
+                    "limit_violations": int(
+                        np.sum(
+                            np.any(
+                                (found < chain.lower - _VIOLATION_EPS)
+                                | (found > chain.upper + _VIOLATION_EPS),
+                                axis=1,
+                            )
+                        )
+                    ),
+                }
             else:
                 sc = _score(arm, times, targets, chain, true_d)
             entry[label] = sc
         rows[name] = entry
         r, u = entry["reachable"], entry["unreachable"]
-        log(f"  {name:18s} reach {100 * r['success_rate']:6.2f} %  "
+        log(
+            f"  {name:18s} reach {100 * r['success_rate']:6.2f} %  "
             f"median {r['time_median_ms']:.4f} ms  p95 {r['time_p95_ms']:.4f} ms  "
             f"viol {r['limit_violations'] + u['limit_violations']}"
-            + (f"  unreach gap max {u['gap_to_true_distance_max_m'] * 1e3:.3f} mm"
-               if "gap_to_true_distance_max_m" in u else ""))
+            + (
+                f"  unreach gap max {u['gap_to_true_distance_max_m'] * 1e3:.3f} mm"
+                if "gap_to_true_distance_max_m" in u
+                else ""
+            )
+        )
     # polish usage of DLS reach (how often the closed form had to supply the answer)
     for label, targets in (("reachable", reach), ("unreachable", unreach)):
         for fn, key in ((ik.solve_dls, "DLS reach"), (ik.solve_qp, "QP (proxqp)")):
             hows = [fn(robot, t, side, _with(q, idx, mid)).polish for t in targets]
-            polished.setdefault(key, {})[label] = {h: hows.count(h) for h in
-                                                   ("closed-form", "boundary-newton")}
+            polished.setdefault(key, {})[label] = {
+                h: hows.count(h) for h in ("closed-form", "boundary-newton")
+            }
     for key, v in polished.items():
         rows[key]["polish_counts"] = v
     # what the iterations alone give on unreachable targets (the polish switched off)
-    raw = {"DLS reach": [ik.solve_dls(robot, t, side, _with(q, idx, mid), polish=False).arm_q
-                         for t in unreach],
-           "QP (proxqp)": [ik.solve_qp(robot, t, side, _with(q, idx, mid), polish=False).arm_q
-                           for t in unreach]}
+    raw = {
+        "DLS reach": [
+            ik.solve_dls(robot, t, side, _with(q, idx, mid), polish=False).arm_q for t in unreach
+        ],
+        "QP (proxqp)": [
+            ik.solve_qp(robot, t, side, _with(q, idx, mid), polish=False).arm_q for t in unreach
+        ],
+    }
     for key, arm in raw.items():
         sc = _score(arm, np.zeros(len(unreach)), unreach, chain, dist)
         rows[key]["unreachable_without_polish"] = {
-            k: sc[k] for k in ("gap_to_true_distance_median_m", "gap_to_true_distance_max_m",
-                               "within_1mm_rate")}
+            k: sc[k]
+            for k in (
+                "gap_to_true_distance_median_m",
+                "gap_to_true_distance_max_m",
+                "within_1mm_rate",
+            )
+        }
     # batched
     entry = {}
-    ik.solve_dls_batch(robot, reach[:2], side, q)     # builds the cached start table (setup)
+    ik.solve_dls_batch(robot, reach[:2], side, q)  # builds the cached start table (setup)
     placo = next((p for p in peer_list if p.name == "placo"), None)
     placo_next = []
     for label, targets, true_d in (("reachable", reach, None), ("unreachable", unreach, dist)):
         runs = []
         for _ in range(BATCH_RUNS):
-            if placo is not None and label == "reachable":   # placo again, right next to it
+            if placo is not None and label == "reachable":  # placo again, right next to it
                 placo_next += _timed(placo.solve, targets[:200], start_mid[:200])[1]
             t0 = time.perf_counter()
             b = ik.solve_dls_batch(robot, targets, side, q)
@@ -492,25 +549,41 @@ def _run(n_reach, n_unreach, side, seed, peers, log):
             nb = ik.solve_dls_batch(robot, targets, side, q, polish=False)
             raw_sc = _score(nb.arm_q, np.zeros(len(targets)), targets, chain, true_d)
             entry["unreachable_without_polish"] = {
-                k: raw_sc[k] for k in ("gap_to_true_distance_median_m",
-                                       "gap_to_true_distance_max_m", "within_1mm_rate")}
+                k: raw_sc[k]
+                for k in (
+                    "gap_to_true_distance_median_m",
+                    "gap_to_true_distance_max_m",
+                    "within_1mm_rate",
+                )
+            }
         entry.setdefault("polish_counts", {})[label] = {
-            h: int(np.sum(b.polish == h)) for h in ("closed-form", "boundary-newton")}
+            h: int(np.sum(b.polish == h)) for h in ("closed-form", "boundary-newton")
+        }
     if placo_next:
         entry["placo_median_ms_next_to_batch"] = float(np.median(placo_next) * 1e3)
     rows["DLS batch"] = entry
     r = entry["reachable"]
-    log(f"  {'DLS batch':18s} reach {100 * r['success_rate']:6.2f} %  "
+    log(
+        f"  {'DLS batch':18s} reach {100 * r['success_rate']:6.2f} %  "
         f"{r['time_median_ms']:.4f} ms per target  {r['solves_per_s']:.0f} solves/s  "
-        f"unreach gap max {entry['unreachable']['gap_to_true_distance_max_m'] * 1e3:.3f} mm")
+        f"unreach gap max {entry['unreachable']['gap_to_true_distance_max_m'] * 1e3:.3f} mm"
+    )
     ratios = _ratios(rows)
     for k, v in ratios.items():
         log(f"  {k}: {v['value']:.3g} (goal {v['goal']}) {'OK' if v['met'] else 'NOT MET'}")
     wall = time.perf_counter() - t_start
     log(f"  benchmark wall time {wall:.1f} s")
-    return {"tol_m": TOL_M, "side": side, "seed": seed, "n_reachable": n_reach,
-            "n_unreachable": n_unreach, "peer_qp_backend": backend, "solvers": rows,
-            "ratios": ratios, "wall_time_s": wall}
+    return {
+        "tol_m": TOL_M,
+        "side": side,
+        "seed": seed,
+        "n_reachable": n_reach,
+        "n_unreachable": n_unreach,
+        "peer_qp_backend": backend,
+        "solvers": rows,
+        "ratios": ratios,
+        "wall_time_s": wall,
+    }
 
 
 def _with(q, idx, arm):
@@ -523,6 +596,7 @@ def _analytic_first(robot, side):
     def solve(t, qq):
         sols = ik.solve_analytic(robot, t, side, qq)
         return sols[0].arm_q if sols else None
+
     return solve
 
 
@@ -535,8 +609,11 @@ def _ratios(rows):
     pink = next((n for n in rows if n.startswith("pink")), None)
     placo = "placo" if "placo" in rows else None
     d = rows["DLS reach"]["reachable"]
-    out["DLS reach success [%]"] = {"value": 100 * d["success_rate"], "goal": "100",
-                                    "met": d["success_rate"] == 1.0}
+    out["DLS reach success [%]"] = {
+        "value": 100 * d["success_rate"],
+        "goal": "100",
+        "met": d["success_rate"] == 1.0,
+    }
     if pink:
         v = med("DLS reach") / med(pink)
         out[f"DLS reach time / {pink} time"] = {"value": v, "goal": "<= 1", "met": v <= 1}
@@ -544,26 +621,43 @@ def _ratios(rows):
         for ref in ("placo", "placo (warm)"):
             if ref in rows:
                 v = med("DLS track (warm)") / med(ref)
-                out[f"DLS track (warm) time / {ref} time"] = {"value": v, "goal": "<= 1",
-                                                              "met": v <= 1}
+                out[f"DLS track (warm) time / {ref} time"] = {
+                    "value": v,
+                    "goal": "<= 1",
+                    "met": v <= 1,
+                }
         v = med(placo) / med("analytic")
         out["placo time / analytic time"] = {"value": v, "goal": ">= 2", "met": v >= 2}
         ref = rows["DLS batch"].get("placo_median_ms_next_to_batch", med(placo))
         v = rows["DLS batch"]["reachable"]["solves_per_s"] / (1e3 / ref)
         out["batched solves/s / placo solves/s (placo timed next to the batch runs)"] = {
-            "value": v, "goal": ">= 10", "met": v >= 10}
+            "value": v,
+            "goal": ">= 10",
+            "met": v >= 10,
+        }
     a = rows["analytic"]["reachable"]
-    out["analytic success [%]"] = {"value": 100 * a["success_rate"], "goal": "100",
-                                   "met": a["success_rate"] == 1.0}
+    out["analytic success [%]"] = {
+        "value": 100 * a["success_rate"],
+        "goal": "100",
+        "met": a["success_rate"] == 1.0,
+    }
     qp = rows["QP (proxqp)"]
-    out["QP success [%]"] = {"value": 100 * qp["reachable"]["success_rate"], "goal": "100",
-                             "met": qp["reachable"]["success_rate"] == 1.0}
+    out["QP success [%]"] = {
+        "value": 100 * qp["reachable"]["success_rate"],
+        "goal": "100",
+        "met": qp["reachable"]["success_rate"] == 1.0,
+    }
     nv = qp["reachable"]["limit_violations"] + qp["unreachable"]["limit_violations"]
     out["QP limit violations"] = {"value": nv, "goal": "0", "met": nv == 0}
-    g = max(rows[n]["unreachable"]["gap_to_true_distance_max_m"]
-            for n in ("DLS reach", "QP (proxqp)", "DLS batch"))
+    g = max(
+        rows[n]["unreachable"]["gap_to_true_distance_max_m"]
+        for n in ("DLS reach", "QP (proxqp)", "DLS batch")
+    )
     out["unreachable: max abs(residual - true distance) [mm] (DLS reach, QP, batch)"] = {
-        "value": g * 1e3, "goal": "<= 1", "met": g <= 1e-3}
+        "value": g * 1e3,
+        "goal": "<= 1",
+        "met": g <= 1e-3,
+    }
     return out
 
 
@@ -572,15 +666,19 @@ def _mm(v):
 
 
 def to_markdown(result):
-    lines = [f"# Position-IK benchmark ({result['side']} arm)", "",
-             f"{result['n_reachable']} reachable targets (FK of random configurations), "
-             f"{result['n_unreachable']} unreachable (1-50 mm outside the workspace), "
-             f"tolerance {result['tol_m'] * 1e3:g} mm, seed {result['seed']}. Times per solve, "
-             f"one process, solvers in turn over blocks of {BLOCK} targets. Peer QP backend: "
-             f"{result['peer_qp_backend']}.", "",
-             "| solver | success | median res [mm] | p95 res [mm] | median t [ms] | p95 t [ms] "
-             "| limit viol. | unreach.: max abs(res - dist) [mm] | unreach.: within 1 mm |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        f"# Position-IK benchmark ({result['side']} arm)",
+        "",
+        f"{result['n_reachable']} reachable targets (FK of random configurations), "
+        f"{result['n_unreachable']} unreachable (1-50 mm outside the workspace), "
+        f"tolerance {result['tol_m'] * 1e3:g} mm, seed {result['seed']}. Times per solve, "
+        f"one process, solvers in turn over blocks of {BLOCK} targets. Peer QP backend: "
+        f"{result['peer_qp_backend']}.",
+        "",
+        "| solver | success | median res [mm] | p95 res [mm] | median t [ms] | p95 t [ms] "
+        "| limit viol. | unreach.: max abs(res - dist) [mm] | unreach.: within 1 mm |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for name, e in result["solvers"].items():
         r, u = e["reachable"], e["unreachable"]
         gap = u.get("gap_to_true_distance_max_m")
@@ -590,14 +688,21 @@ def to_markdown(result):
             f"{_mm(r['residual_p95_m'])}"
             + f" | {r['time_median_ms']:.4f} | {r['time_p95_ms']:.4f} | "
             f"{r['limit_violations'] + u['limit_violations']} | "
-            + (f"{gap * 1e3:.3f}" if gap is not None else "n/a") + " | "
-            + (f"{100 * within:.1f} %" if within is not None else "n/a") + " |")
-    lines += ["", "Final polish (closed-form: the exact solution replaced a reachable miss; "
-                  "boundary-newton: projected Newton refined an unreachable target's nearest "
-                  "point) and the unreachable gap with the polish switched off:", "",
-              "| solver | closed-form (reach./unreach.) | boundary-newton (reach./unreach.) "
-              "| unreach. max gap without polish [mm] | within 1 mm without polish |",
-              "|---|---|---|---|---|"]
+            + (f"{gap * 1e3:.3f}" if gap is not None else "n/a")
+            + " | "
+            + (f"{100 * within:.1f} %" if within is not None else "n/a")
+            + " |"
+        )
+    lines += [
+        "",
+        "Final polish (closed-form: the exact solution replaced a reachable miss; "
+        "boundary-newton: projected Newton refined an unreachable target's nearest "
+        "point) and the unreachable gap with the polish switched off:",
+        "",
+        "| solver | closed-form (reach./unreach.) | boundary-newton (reach./unreach.) "
+        "| unreach. max gap without polish [mm] | within 1 mm without polish |",
+        "|---|---|---|---|---|",
+    ]
     for key in ("DLS reach", "QP (proxqp)", "DLS batch"):
         e = result["solvers"].get(key, {})
         p, raw = e.get("polish_counts"), e.get("unreachable_without_polish")
@@ -606,7 +711,8 @@ def to_markdown(result):
                 f"| {key} | {p['reachable']['closed-form']} / {p['unreachable']['closed-form']} "
                 f"| {p['reachable']['boundary-newton']} / {p['unreachable']['boundary-newton']} "
                 f"| {raw['gap_to_true_distance_max_m'] * 1e3:.3f} "
-                f"| {100 * raw['within_1mm_rate']:.1f} % |")
+                f"| {100 * raw['within_1mm_rate']:.1f} % |"
+            )
     lines += ["", "| ratio | value | goal | met |", "|---|---|---|---|"]
     for k, v in result["ratios"].items():
         lines.append(f"| {k} | {v['value']:.3g} | {v['goal']} | {'yes' if v['met'] else 'no'} |")

@@ -71,15 +71,22 @@ def main() -> int:
         "meets_goal": best.realtime_factor >= GOAL_RTF,
     }
     print(f"bare physics (stance, dt {sim.TIMESTEP_S * 1e3:.0f} ms): {physics_rtf:6.1f}x real time")
-    print(f"reach, IK in the loop at {sim.CONTROL_HZ:.0f} Hz:     {best.realtime_factor:6.1f}x "
-          f"real time (best of {args.repeats}: "
-          + ", ".join(f"{r.realtime_factor:.1f}" for r in runs) + f"; goal >= {GOAL_RTF:.0f}x)")
-    print(f"  physics {rows['share_physics']:5.1%} ({rows['physics_us_per_step']:.0f} us/step), "
-          f"IK {rows['share_ik']:5.1%} ({rows['ik_ms_per_tick']:.2f} ms/tick), "
-          f"bookkeeping (contact monitor, conversions) {rows['share_other']:5.1%}")
-    print(f"reach with 640x480 video at 30 fps: {vid.realtime_factor:6.1f}x real time, "
-          f"render {rows['render_ms_per_frame']:.1f} ms/frame "
-          f"({rows['share_render_with_video']:.0%} of the wall time)")
+    print(
+        f"reach, IK in the loop at {sim.CONTROL_HZ:.0f} Hz:     {best.realtime_factor:6.1f}x "
+        f"real time (best of {args.repeats}: "
+        + ", ".join(f"{r.realtime_factor:.1f}" for r in runs)
+        + f"; goal >= {GOAL_RTF:.0f}x)"
+    )
+    print(
+        f"  physics {rows['share_physics']:5.1%} ({rows['physics_us_per_step']:.0f} us/step), "
+        f"IK {rows['share_ik']:5.1%} ({rows['ik_ms_per_tick']:.2f} ms/tick), "
+        f"bookkeeping (contact monitor, conversions) {rows['share_other']:5.1%}"
+    )
+    print(
+        f"reach with 640x480 video at 30 fps: {vid.realtime_factor:6.1f}x real time, "
+        f"render {rows['render_ms_per_frame']:.1f} ms/frame "
+        f"({rows['share_render_with_video']:.0%} of the wall time)"
+    )
     print(f"ratio reach / bare physics: {best.realtime_factor / physics_rtf:.2f}")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")

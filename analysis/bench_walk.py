@@ -45,13 +45,18 @@ def tracking(robot: str, duration: float) -> dict:
     for comp, val in TRACK.items():
         r = _walk(robot=robot, duration_s=duration + 1.0, **{comp: val})
         err = r["velocity_error"][comp]
-        out[comp] = {"command": val, "achieved": r["achieved"][comp], "mean_abs_error": err,
-                     "relative_error": err / abs(val), "fell": r["fell"],
-                     "cost_of_transport": r["cost_of_transport"],
-                     "min_knee_margin_deg": r["min_knee_margin_deg"],
-                     "foot_clearance_m": r["foot_clearance_m"],
-                     "realtime_factor": r["realtime_factor"],
-                     "cross_errors": r["velocity_error"]}
+        out[comp] = {
+            "command": val,
+            "achieved": r["achieved"][comp],
+            "mean_abs_error": err,
+            "relative_error": err / abs(val),
+            "fell": r["fell"],
+            "cost_of_transport": r["cost_of_transport"],
+            "min_knee_margin_deg": r["min_knee_margin_deg"],
+            "foot_clearance_m": r["foot_clearance_m"],
+            "realtime_factor": r["realtime_factor"],
+            "cross_errors": r["velocity_error"],
+        }
     return out
 
 
@@ -60,25 +65,43 @@ def random_runs(duration: float, seeds) -> list:
     for friction in (0.4, 1.0):
         for payload in (0.0, 0.5):
             for seed in seeds:
-                r = _walk(commands=random_commands(seed, duration), duration_s=duration,
-                          friction=friction, payload_kg=payload, seed=seed)
-                rows.append({"friction": friction, "payload_kg": payload, "seed": seed,
-                             "fell": r["fell"], "fall_time_s": r["fall_time_s"],
-                             "payload_held": r["payload_held"],
-                             "velocity_error": r["velocity_error"],
-                             "min_base_height_m": r["min_base_height_m"],
-                             "min_knee_margin_deg": r["min_knee_margin_deg"],
-                             "realtime_factor": r["realtime_factor"]})
+                r = _walk(
+                    commands=random_commands(seed, duration),
+                    duration_s=duration,
+                    friction=friction,
+                    payload_kg=payload,
+                    seed=seed,
+                )
+                rows.append(
+                    {
+                        "friction": friction,
+                        "payload_kg": payload,
+                        "seed": seed,
+                        "fell": r["fell"],
+                        "fall_time_s": r["fall_time_s"],
+                        "payload_held": r["payload_held"],
+                        "velocity_error": r["velocity_error"],
+                        "min_base_height_m": r["min_base_height_m"],
+                        "min_knee_margin_deg": r["min_knee_margin_deg"],
+                        "realtime_factor": r["realtime_factor"],
+                    }
+                )
     return rows
 
 
 def pushes(forces) -> list:
     rows = []
     for f in forces:
-        for seed in (0, 1):   # the seed picks the push direction (left or right)
+        for seed in (0, 1):  # the seed picks the push direction (left or right)
             r = _walk(vx=0.3, duration_s=8.0, push_n=f, push_at_s=4.0, seed=seed)
-            rows.append({"push_n": f, "seed": seed, "fell": r["fell"],
-                         "min_base_height_m": r["min_base_height_m"]})
+            rows.append(
+                {
+                    "push_n": f,
+                    "seed": seed,
+                    "fell": r["fell"],
+                    "min_base_height_m": r["min_base_height_m"],
+                }
+            )
     return rows
 
 
@@ -97,63 +120,109 @@ def clearance_sweep(clearances, duration: float) -> list:
     rows = []
     for h in clearances:
         r = _walk(vx=0.3, duration_s=duration, clearance_m=h)
-        rows.append({"clearance_cmd_m": h, "foot_clearance_m": r["foot_clearance_m"],
-                     "min_knee_margin_deg": r["min_knee_margin_deg"], "fell": r["fell"],
-                     "cost_of_transport": r["cost_of_transport"]})
+        rows.append(
+            {
+                "clearance_cmd_m": h,
+                "foot_clearance_m": r["foot_clearance_m"],
+                "min_knee_margin_deg": r["min_knee_margin_deg"],
+                "fell": r["fell"],
+                "cost_of_transport": r["cost_of_transport"],
+            }
+        )
     return rows
 
 
 def _md(res: dict) -> str:
     g = res["goals"]
-    lines = ["# Walking benchmark (issue 12)", "",
-             f"Command: `{res['command']}`, {res['date']}. Model-based trot "
-             "(balance QP + Raibert footholds), MuJoCo, sphere feet, 4 ms physics, 50 Hz control.",
-             "", "## Goals", "", "| goal | measured | pass |", "|---|---|---|"]
+    lines = [
+        "# Walking benchmark (issue 12)",
+        "",
+        f"Command: `{res['command']}`, {res['date']}. Model-based trot "
+        "(balance QP + Raibert footholds), MuJoCo, sphere feet, 4 ms physics, 50 Hz control.",
+        "",
+        "## Goals",
+        "",
+        "| goal | measured | pass |",
+        "|---|---|---|",
+    ]
     for comp, row in res["tracking"]["calfarm"].items():
         ok = row["relative_error"] <= GOAL_REL_ERROR and not row["fell"]
-        lines.append(f"| {comp} {row['command']} tracked within 15 % over 10 s | "
-                     f"{100 * row['relative_error']:.1f} % (achieved {row['achieved']:.3f}) | "
-                     f"{'yes' if ok else 'NO'} |")
+        lines.append(
+            f"| {comp} {row['command']} tracked within 15 % over 10 s | "
+            f"{100 * row['relative_error']:.1f} % (achieved {row['achieved']:.3f}) | "
+            f"{'yes' if ok else 'NO'} |"
+        )
     for row in res["random"]:
         held = "" if row["payload_held"] is None else f", box held: {row['payload_held']}"
-        lines.append(f"| 60 s random commands, friction {row['friction']}, payload "
-                     f"{row['payload_kg']} kg, seed {row['seed']}: no fall | fell: {row['fell']}"
-                     f"{held} | {'yes' if not row['fell'] else 'NO'} |")
+        lines.append(
+            f"| 60 s random commands, friction {row['friction']}, payload "
+            f"{row['payload_kg']} kg, seed {row['seed']}: no fall | fell: {row['fell']}"
+            f"{held} | {'yes' if not row['fell'] else 'NO'} |"
+        )
     carried = [r for r in res["random"] if r["payload_kg"] > 0]
-    lines.append(f"| the 0.5 kg box stays in the gripper | held in "
-                 f"{sum(bool(r['payload_held']) for r in carried)}/{len(carried)} runs | "
-                 f"{'yes' if g['payload_held'] else 'NO'} |")
+    lines.append(
+        f"| the 0.5 kg box stays in the gripper | held in "
+        f"{sum(bool(r['payload_held']) for r in carried)}/{len(carried)} runs | "
+        f"{'yes' if g['payload_held'] else 'NO'} |"
+    )
     p20 = [r for r in res["pushes"] if r["push_n"] == 20]
-    lines.append(f"| 20 N lateral push survived | falls: {sum(r['fell'] for r in p20)}/{len(p20)} "
-                 f"| {'yes' if g['push_20n'] else 'NO'} |")
-    lines.append(f"| real-time factor >= 5x | {g['realtime_factor']:.1f}x (bare physics "
-                 f"{res['bare_physics_rtf']:.1f}x) | {'yes' if g['rtf'] else 'NO'} |")
-    lines += ["", "Pushes at 0.3 m/s (0.1 s, lateral):", "",
-              "| push [N] | falls / runs |", "|---|---|"]
+    lines.append(
+        f"| 20 N lateral push survived | falls: {sum(r['fell'] for r in p20)}/{len(p20)} "
+        f"| {'yes' if g['push_20n'] else 'NO'} |"
+    )
+    lines.append(
+        f"| real-time factor >= 5x | {g['realtime_factor']:.1f}x (bare physics "
+        f"{res['bare_physics_rtf']:.1f}x) | {'yes' if g['rtf'] else 'NO'} |"
+    )
+    lines += [
+        "",
+        "Pushes at 0.3 m/s (0.1 s, lateral):",
+        "",
+        "| push [N] | falls / runs |",
+        "|---|---|",
+    ]
     for f in sorted({r["push_n"] for r in res["pushes"]}):
         rr = [r for r in res["pushes"] if r["push_n"] == f]
         lines.append(f"| {f} | {sum(r['fell'] for r in rr)}/{len(rr)} |")
-    lines += ["", "## Locomotion trade-off: stock Go2 vs ours (same controller, same commands)", "",
-              "| command | robot | velocity error | cost of transport | min knee margin to the "
-              "8 deg stop [deg] | swing clearance [m] |", "|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## Locomotion trade-off: stock Go2 vs ours (same controller, same commands)",
+        "",
+        "| command | robot | velocity error | cost of transport | min knee margin to the "
+        "8 deg stop [deg] | swing clearance [m] |",
+        "|---|---|---|---|---|---|",
+    ]
     for comp in TRACK:
         for rb in ("stock", "calfarm"):
             row = res["tracking"][rb][comp]
-            lines.append(f"| {comp} {row['command']} | {rb} | {row['mean_abs_error']:.4f} | "
-                         f"{row['cost_of_transport']:.2f} | {row['min_knee_margin_deg']:.1f} | "
-                         f"{row['foot_clearance_m']:.3f} |")
-    lines += ["", "Swing apex against the knee stop (ours, 0.3 m/s):", "",
-              "| commanded apex [m] | measured clearance [m] | min knee margin [deg] | fell |",
-              "|---|---|---|---|"]
+            lines.append(
+                f"| {comp} {row['command']} | {rb} | {row['mean_abs_error']:.4f} | "
+                f"{row['cost_of_transport']:.2f} | {row['min_knee_margin_deg']:.1f} | "
+                f"{row['foot_clearance_m']:.3f} |"
+            )
+    lines += [
+        "",
+        "Swing apex against the knee stop (ours, 0.3 m/s):",
+        "",
+        "| commanded apex [m] | measured clearance [m] | min knee margin [deg] | fell |",
+        "|---|---|---|---|",
+    ]
     for row in res["clearance_sweep"]:
-        lines.append(f"| {row['clearance_cmd_m']:.2f} | {row['foot_clearance_m']:.3f} | "
-                     f"{row['min_knee_margin_deg']:.1f} | {row['fell']} |")
-    lines += ["", res["verdict"], "",
-              "Definitions: velocity error = mean over gait cycles (after the first second) of "
-              "|cycle-mean body velocity - command|; cost of transport = sum over leg joints of "
-              "|tau * qdot| dt (no regeneration) / (m g distance); knee margin = deepest front "
-              "calf angle minus the knee stop (stock fold limit + 8 deg), the same angle for both "
-              "robots; clearance = mean swing apex of the foot sphere's lowest point.", ""]
+        lines.append(
+            f"| {row['clearance_cmd_m']:.2f} | {row['foot_clearance_m']:.3f} | "
+            f"{row['min_knee_margin_deg']:.1f} | {row['fell']} |"
+        )
+    lines += [
+        "",
+        res["verdict"],
+        "",
+        "Definitions: velocity error = mean over gait cycles (after the first second) of "
+        "|cycle-mean body velocity - command|; cost of transport = sum over leg joints of "
+        "|tau * qdot| dt (no regeneration) / (m g distance); knee margin = deepest front "
+        "calf angle minus the knee stop (stock fold limit + 8 deg), the same angle for both "
+        "robots; clearance = mean swing apex of the foot sphere's lowest point.",
+        "",
+    ]
     return "\n".join(lines)
 
 
@@ -166,23 +235,24 @@ def main(argv=None) -> int:
     rdur = 6.0 if args.quick else 60.0
     seeds = (0,) if args.quick else (0, 1)
     t0 = time.perf_counter()
-    res = {"command": "PYTHONPATH=. python analysis/bench_walk.py" + (" --quick" * args.quick),
-           "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
+    res = {
+        "command": "PYTHONPATH=. python analysis/bench_walk.py" + (" --quick" * args.quick),
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+    }
     res["tracking"] = {rb: tracking(rb, dur) for rb in ("calfarm", "stock")}
     res["random"] = random_runs(rdur, seeds)
     res["pushes"] = pushes((20.0, 40.0, 80.0, 120.0, 160.0) if not args.quick else (20.0,))
     res["bare_physics_rtf"] = bare_physics_rtf()
-    res["clearance_sweep"] = clearance_sweep((0.07, 0.10, 0.13) if not args.quick else (0.07,),
-                                             dur)
+    res["clearance_sweep"] = clearance_sweep((0.07, 0.10, 0.13) if not args.quick else (0.07,), dur)
     rtfs = [row["realtime_factor"] for row in res["tracking"]["calfarm"].values()]
     rtfs += [row["realtime_factor"] for row in res["random"]]
     tr = res["tracking"]["calfarm"]
     res["goals"] = {
-        "tracking": all(r["relative_error"] <= GOAL_REL_ERROR and not r["fell"]
-                        for r in tr.values()),
+        "tracking": all(
+            r["relative_error"] <= GOAL_REL_ERROR and not r["fell"] for r in tr.values()
+        ),
         "random_no_fall": not any(r["fell"] for r in res["random"]),
-        "payload_held": all(bool(r["payload_held"]) for r in res["random"]
-                            if r["payload_kg"] > 0),
+        "payload_held": all(bool(r["payload_held"]) for r in res["random"] if r["payload_kg"] > 0),
         "push_20n": not any(r["fell"] for r in res["pushes"] if r["push_n"] == 20.0),
         "realtime_factor": float(np.median(rtfs)),
         "rtf": float(np.median(rtfs)) >= GOAL_RTF,
@@ -199,7 +269,8 @@ def main(argv=None) -> int:
         f"{np.mean([r['cost_of_transport'] for r in ca.values()]):.2f} vs "
         f"{np.mean([r['cost_of_transport'] for r in st.values()]):.2f} (ours vs stock, mean of "
         "the three commands). The paper's claim that the stop leaves walking unaffected holds "
-        f"if the margin stays > 0: {'CONFIRMED' if margin_c > 0 else 'REFUTED'} for this gait.")
+        f"if the margin stays > 0: {'CONFIRMED' if margin_c > 0 else 'REFUTED'} for this gait."
+    )
     res["wall_time_s"] = time.perf_counter() - t0
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

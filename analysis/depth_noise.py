@@ -43,8 +43,14 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     return (max(0.0, c - h), min(1.0, c + h))
 
 
-def run_study(levels_m=LEVELS_M, placements: int = 8, samples: int = 20, robot=None,
-              progress: bool = True, near: bool = False) -> dict:
+def run_study(
+    levels_m=LEVELS_M,
+    placements: int = 8,
+    samples: int = 20,
+    robot=None,
+    progress: bool = True,
+    near: bool = False,
+) -> dict:
     """Success rate, perception error and failure reasons per noise level (measured)."""
     import calfarm_kin as ck
     from calfarm_kin.skills import TaskConfig, TaskScene, fixed_placements, run_task
@@ -52,9 +58,16 @@ def run_study(levels_m=LEVELS_M, placements: int = 8, samples: int = 20, robot=N
     robot = robot if robot is not None else ck.load_robot(visual=False)
     places = fixed_placements(robot, "grasp", placements, near=near)
     scene = TaskScene(robot, "grasp", TaskConfig())
-    out = {"protocol": {"placements": [p.as_dict() for p in places], "samples": samples,
-                        "levels_m": list(levels_m), "task": "grasp",
-                        "near": near}, "levels": []}
+    out = {
+        "protocol": {
+            "placements": [p.as_dict() for p in places],
+            "samples": samples,
+            "levels_m": list(levels_m),
+            "task": "grasp",
+            "near": near,
+        },
+        "levels": [],
+    }
     wall0 = time.perf_counter()
     try:
         for li, sigma in enumerate(levels_m):
@@ -73,12 +86,18 @@ def run_study(levels_m=LEVELS_M, placements: int = 8, samples: int = 20, robot=N
                         reasons[f.split(" after")[0]] += 1
             n = len(places) * samples
             lo, hi = wilson(ok, n)
-            row = {"sigma_m": float(sigma), "trials": n, "successes": ok, "rate": ok / n,
-                   "ci95": [lo, hi], "paper": PAPER.get(round(float(sigma), 3)),
-                   "median_pg_error_m": float(np.median(errs)) if errs else None,
-                   "mean_sim_time_s": float(np.mean(sim_t)),
-                   "mean_walked_m": float(np.mean(walked)),
-                   "failure_phases": dict(reasons)}
+            row = {
+                "sigma_m": float(sigma),
+                "trials": n,
+                "successes": ok,
+                "rate": ok / n,
+                "ci95": [lo, hi],
+                "paper": PAPER.get(round(float(sigma), 3)),
+                "median_pg_error_m": float(np.median(errs)) if errs else None,
+                "mean_sim_time_s": float(np.mean(sim_t)),
+                "mean_walked_m": float(np.mean(walked)),
+                "failure_phases": dict(reasons),
+            }
             out["levels"].append(row)
             if progress:
                 print(_row_text(row), f"  [{time.perf_counter() - wall0:.0f} s]", flush=True)
@@ -90,13 +109,22 @@ def run_study(levels_m=LEVELS_M, placements: int = 8, samples: int = 20, robot=N
 
 def _row_text(row: dict) -> str:
     paper = row["paper"]
-    ptxt = "   n/a   " if paper is None else (f"{paper[0]*100:.0f}-{paper[1]*100:.0f} %"
-                                               if paper[0] != paper[1] else f"  {paper[0]*100:.0f} %  ")
+    ptxt = (
+        "   n/a   "
+        if paper is None
+        else (
+            f"{paper[0] * 100:.0f}-{paper[1] * 100:.0f} %"
+            if paper[0] != paper[1]
+            else f"  {paper[0] * 100:.0f} %  "
+        )
+    )
     err = row["median_pg_error_m"]
-    return (f"{row['sigma_m']*1e3:5.0f} mm  {row['successes']:4d}/{row['trials']:<4d} "
-            f"{row['rate']*100:5.1f} % [{row['ci95'][0]*100:4.1f}, {row['ci95'][1]*100:4.1f}]  "
-            f"paper {ptxt}  p_g error {err*1e3 if err is not None else float('nan'):5.1f} mm  "
-            f"recoveries/failures {row['failure_phases']}")
+    return (
+        f"{row['sigma_m'] * 1e3:5.0f} mm  {row['successes']:4d}/{row['trials']:<4d} "
+        f"{row['rate'] * 100:5.1f} % [{row['ci95'][0] * 100:4.1f}, {row['ci95'][1] * 100:4.1f}]  "
+        f"paper {ptxt}  p_g error {err * 1e3 if err is not None else float('nan'):5.1f} mm  "
+        f"recoveries/failures {row['failure_phases']}"
+    )
 
 
 def plot(result: dict, path: Path) -> None:
@@ -111,11 +139,24 @@ def plot(result: dict, path: Path) -> None:
     lo = [max(0.0, r["rate"] * 100 - r["ci95"][0] * 100) for r in lv]
     hi = [max(0.0, r["ci95"][1] * 100 - r["rate"] * 100) for r in lv]
     fig, ax = plt.subplots(figsize=(5, 3.4))
-    ax.errorbar(x, y, yerr=[lo, hi], fmt="o-", capsize=3,
-                label=f"ours (MuJoCo, {lv[0]['trials']} trials/level, 95 % CI)")
+    ax.errorbar(
+        x,
+        y,
+        yerr=[lo, hi],
+        fmt="o-",
+        capsize=3,
+        label=f"ours (MuJoCo, {lv[0]['trials']} trials/level, 95 % CI)",
+    )
     px = [s * 1e3 for s in PAPER]
-    ax.vlines(px, [PAPER[s][0] * 100 - 1 for s in PAPER], [PAPER[s][1] * 100 + 1 for s in PAPER],
-              colors="C3", lw=6, alpha=0.6, label="paper (Sec. V-E)")
+    ax.vlines(
+        px,
+        [PAPER[s][0] * 100 - 1 for s in PAPER],
+        [PAPER[s][1] * 100 + 1 for s in PAPER],
+        colors="C3",
+        lw=6,
+        alpha=0.6,
+        label="paper (Sec. V-E)",
+    )
     ax.set_xlabel("depth noise std [mm]")
     ax.set_ylabel("grasp success [%]")
     ax.set_ylim(0, 105)
@@ -130,22 +171,31 @@ def markdown(result: dict, argv=None) -> str:
     """The measured table beside the paper's, as Markdown, with the command."""
     cmd = " ".join(["python analysis/depth_noise.py", *(argv or sys.argv[1:])])
     pr = result["protocol"]
-    lines = [f"Measured by `{cmd}`: {len(pr['placements'])} fixed "
-             f"{'near' if pr.get('near') else 'far'} placements x {pr['samples']} noise samples "
-             "per level.", "",
-             "| depth noise std | success (ours) | 95 % CI | paper | median p_g error [mm] "
-             "| walked [m] | failures (phase: reason: count) |", "|---|---|---|---|---|---|---|"]
+    lines = [
+        f"Measured by `{cmd}`: {len(pr['placements'])} fixed "
+        f"{'near' if pr.get('near') else 'far'} placements x {pr['samples']} noise samples "
+        "per level.",
+        "",
+        "| depth noise std | success (ours) | 95 % CI | paper | median p_g error [mm] "
+        "| walked [m] | failures (phase: reason: count) |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for r in result["levels"]:
         p = r["paper"]
-        ptxt = "n/a" if p is None else (f"{p[0] * 100:.0f}-{p[1] * 100:.0f} %" if p[0] != p[1]
-                                        else f"{p[0] * 100:.0f} %")
+        ptxt = (
+            "n/a"
+            if p is None
+            else (f"{p[0] * 100:.0f}-{p[1] * 100:.0f} %" if p[0] != p[1] else f"{p[0] * 100:.0f} %")
+        )
         err = r["median_pg_error_m"]
         fails = ", ".join(f"{k}: {v}" for k, v in r["failure_phases"].items()) or "none"
-        lines.append(f"| {r['sigma_m'] * 1e3:.0f} mm | {r['successes']}/{r['trials']} "
-                     f"({r['rate'] * 100:.0f} %) | {r['ci95'][0] * 100:.0f}-"
-                     f"{r['ci95'][1] * 100:.0f} % | {ptxt} | "
-                     f"{err * 1e3 if err is not None else float('nan'):.1f} | "
-                     f"{r['mean_walked_m']:.2f} | {fails} |")
+        lines.append(
+            f"| {r['sigma_m'] * 1e3:.0f} mm | {r['successes']}/{r['trials']} "
+            f"({r['rate'] * 100:.0f} %) | {r['ci95'][0] * 100:.0f}-"
+            f"{r['ci95'][1] * 100:.0f} % | {ptxt} | "
+            f"{err * 1e3 if err is not None else float('nan'):.1f} | "
+            f"{r['mean_walked_m']:.2f} | {fails} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -154,8 +204,11 @@ def main(argv=None) -> int:
     ap.add_argument("--placements", type=int, default=8)
     ap.add_argument("--samples", type=int, default=20, help="noise samples per placement and level")
     ap.add_argument("--levels-mm", default="0,5,10,20,30")
-    ap.add_argument("--near", action="store_true",
-                    help="placements within the arms' reach (no walking) instead of afar")
+    ap.add_argument(
+        "--near",
+        action="store_true",
+        help="placements within the arms' reach (no walking) instead of afar",
+    )
     ap.add_argument("--out", default="out", help="folder for depth_noise.json and .png")
     args = ap.parse_args(argv)
     levels = [float(v) / 1e3 for v in args.levels_mm.split(",")]
@@ -167,8 +220,10 @@ def main(argv=None) -> int:
     (out / "depth_noise.json").write_text(json.dumps(res, indent=2) + "\n")
     (out / "depth_noise.md").write_text(markdown(res, argv))
     plot(res, out / "depth_noise.png")
-    print(f"wrote {out / 'depth_noise.json'} and {out / 'depth_noise.png'} "
-          f"({res['wall_time_s'] / 60:.1f} min)")
+    print(
+        f"wrote {out / 'depth_noise.json'} and {out / 'depth_noise.png'} "
+        f"({res['wall_time_s'] / 60:.1f} min)"
+    )
     return 0
 
 

@@ -110,23 +110,32 @@ def reach_gain(robot, solver, args, rng):
             if i < len(bodies) // 2:
                 half[s].append(pts[s])
     t_total = time.perf_counter() - t0 + t_arm
-    v3 = args.voxel ** 3
-    out = {"voxel_m": args.voxel, "arm_samples": args.arm_samples, "body_poses": len(bodies),
-           "body_pose_attempts": tried, "arm_per_pose": args.arm_per_pose,
-           "time_s": {"arm_only": t_arm, "body_poses": t_body, "total": t_total}, "sides": {}}
+    v3 = args.voxel**3
+    out = {
+        "voxel_m": args.voxel,
+        "arm_samples": args.arm_samples,
+        "body_poses": len(bodies),
+        "body_pose_attempts": tried,
+        "arm_per_pose": args.arm_per_pose,
+        "time_s": {"arm_only": t_arm, "body_poses": t_body, "total": t_total},
+        "sides": {},
+    }
     points = {}
     for s in SIDES:
         wb_pts, half_pts = np.vstack(wb[s]), np.vstack(half[s])
         va, vw, vh = (voxel_keys(p, args.voxel) for p in (arm_only[s], wb_pts, half_pts))
         out["sides"][s] = {
-            "arm_only_points": len(arm_only[s]), "wholebody_points": len(wb_pts),
-            "arm_only_m3": len(va) * v3, "wholebody_m3": len(vw) * v3,
-            "wholebody_half_samples_m3": len(vh) * v3, "gain": len(vw) / max(1, len(va)),
+            "arm_only_points": len(arm_only[s]),
+            "wholebody_points": len(wb_pts),
+            "arm_only_m3": len(va) * v3,
+            "wholebody_m3": len(vw) * v3,
+            "wholebody_half_samples_m3": len(vh) * v3,
+            "gain": len(vw) / max(1, len(va)),
             "gain_half_samples": len(vh) / max(1, len(va)),
             "arm_only_z_range_m": [float(arm_only[s][:, 2].min()), float(arm_only[s][:, 2].max())],
             "wholebody_z_range_m": [float(wb_pts[:, 2].min()), float(wb_pts[:, 2].max())],
         }
-        points[s] = {"arm_only_voxels": va, "wholebody": wb_pts[len(arm_only[s]):]}
+        points[s] = {"arm_only_voxels": va, "wholebody": wb_pts[len(arm_only[s]) :]}
     return out, points
 
 
@@ -145,31 +154,38 @@ def random_targets(robot, solver, points, args, rng):
     outside = np.array(outside)
 
     def summary(sel):
-        rs = [r for r, keep in zip(rows, sel) if keep]
+        rs = [r for r, keep in zip(rows, sel, strict=False) if keep]
         if not rs:
             return {"n": 0}
         t = np.array([r.solve_time_s for r in rs])
         it = np.array([r.iterations for r in rs])
         ok = np.array([r.success for r in rs])
         return {
-            "n": len(rs), "success_rate": float(ok.mean()),
+            "n": len(rs),
+            "success_rate": float(ok.mean()),
             "max_foot_drift_m": float(max(r.max_foot_drift_m for r in rs)),
             "min_com_margin_m": float(min(r.com_margin_m for r in rs)),
             "median_residual_m": float(np.median([max(r.target_residuals_m.values()) for r in rs])),
-            "time_per_solve_ms": {"mean": 1e3 * t.mean(), "median": 1e3 * float(np.median(t)),
-                                  "p95": 1e3 * float(np.percentile(t, 95))},
+            "time_per_solve_ms": {
+                "mean": 1e3 * t.mean(),
+                "median": 1e3 * float(np.median(t)),
+                "p95": 1e3 * float(np.percentile(t, 95)),
+            },
             "iterations_mean": float(it.mean()),
             "placo_qp_us_per_iteration": 1e6 * sum(r.qp_time_s for r in rs) / max(1, it.sum()),
             "total_us_per_iteration": 1e6 * t.sum() / max(1, it.sum()),
             "collision_retries": int(sum(r.collision_retry for r in rs)),
-            "no_retry_placo_qp_us_per_iteration": 1e6 * sum(
-                r.qp_time_s for r in rs if not r.collision_retry) / max(1, sum(
-                    r.iterations for r in rs if not r.collision_retry)),
+            "no_retry_placo_qp_us_per_iteration": 1e6
+            * sum(r.qp_time_s for r in rs if not r.collision_retry)
+            / max(1, sum(r.iterations for r in rs if not r.collision_retry)),
             "failures": _count_failures(rs),
         }
 
-    return {"all": summary(np.ones(len(rows), bool)), "outside_arm_only": summary(outside),
-            "inside_arm_only": summary(~outside)}, rows
+    return {
+        "all": summary(np.ones(len(rows), bool)),
+        "outside_arm_only": summary(outside),
+        "inside_arm_only": summary(~outside),
+    }, rows
 
 
 def _count_failures(rows) -> dict[str, int]:
@@ -184,17 +200,27 @@ def _count_failures(rows) -> dict[str, int]:
 def bimanual(robot, solver, points, voxel):
     q0 = robot.standing_configuration()
     out, poses = {}, {}
-    for name, targets in (("cooperative_lift", cooperative_lift_targets(robot, q0)),
-                          ("handover", handover_targets(robot, q0))):
+    for name, targets in (
+        ("cooperative_lift", cooperative_lift_targets(robot, q0)),
+        ("handover", handover_targets(robot, q0)),
+    ):
         res = solve_wholebody(robot, targets, q0, solver=solver)
-        inside = {s: tuple(np.floor(p / voxel).astype(np.int64)) in points[s]["arm_only_voxels"]
-                  for s, p in targets.items()}
-        out[name] = {"success": res.success, "targets": {s: p.tolist() for s, p in targets.items()},
-                     "residuals_m": res.target_residuals_m,
-                     "max_foot_drift_m": res.max_foot_drift_m,
-                     "com_margin_m": res.com_margin_m, "iterations": res.iterations,
-                     "time_ms": 1e3 * res.solve_time_s, "in_arm_only_workspace": inside,
-                     "base_z_drop_m": float(q0[2] - res.q[2]), "failed": res.failed}
+        inside = {
+            s: tuple(np.floor(p / voxel).astype(np.int64)) in points[s]["arm_only_voxels"]
+            for s, p in targets.items()
+        }
+        out[name] = {
+            "success": res.success,
+            "targets": {s: p.tolist() for s, p in targets.items()},
+            "residuals_m": res.target_residuals_m,
+            "max_foot_drift_m": res.max_foot_drift_m,
+            "com_margin_m": res.com_margin_m,
+            "iterations": res.iterations,
+            "time_ms": 1e3 * res.solve_time_s,
+            "in_arm_only_workspace": inside,
+            "base_z_drop_m": float(q0[2] - res.q[2]),
+            "failed": res.failed,
+        }
         poses[name] = res.q
     return out, poses
 
@@ -209,8 +235,9 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
     times, errors, drifts, qps = [], [], [], []
     for k in range(int(duration_s * rate_hz)):
         phase = 2 * np.pi * k * dt / 2.0  # one turn in 2 s
-        targets = {s: c + 0.04 * np.array([0.0, np.cos(phase), np.sin(phase)])
-                   for s, c in centre.items()}
+        targets = {
+            s: c + 0.04 * np.array([0.0, np.cos(phase), np.sin(phase)]) for s, c in centre.items()
+        }
         res = tracker.step(targets)
         times.append(res.solve_time_s)
         qps.append(res.qp_time_s)
@@ -218,17 +245,24 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
         if k * dt >= 1.0:  # after the first second of catching up
             errors.append(max(res.target_residuals_m.values()))
     t = np.array(times)
-    out = {"rate_hz": rate_hz, "steps": len(t), "step_ms_median": 1e3 * float(np.median(t)),
-           "step_ms_p95": 1e3 * float(np.percentile(t, 95)),
-           "placo_qp_ms_median": 1e3 * float(np.median(qps)),
-           "max_tracking_error_m": float(max(errors)), "max_foot_drift_m": float(max(drifts)),
-           "realtime_margin": float(dt / np.percentile(t, 95))}
-    print(f"  {rate_hz:.0f} Hz, {len(t)} steps: {out['step_ms_median']:.2f} ms median / "
-          f"{out['step_ms_p95']:.2f} ms p95 per step "
-          f"(placo QP {out['placo_qp_ms_median']:.2f} ms), "
-          f"{out['realtime_margin']:.1f}x faster than the control period at p95; tracking error "
-          f"after 1 s <= {out['max_tracking_error_m'] * 1e3:.2f} mm; max foot drift "
-          f"{out['max_foot_drift_m']:.1e} m")
+    out = {
+        "rate_hz": rate_hz,
+        "steps": len(t),
+        "step_ms_median": 1e3 * float(np.median(t)),
+        "step_ms_p95": 1e3 * float(np.percentile(t, 95)),
+        "placo_qp_ms_median": 1e3 * float(np.median(qps)),
+        "max_tracking_error_m": float(max(errors)),
+        "max_foot_drift_m": float(max(drifts)),
+        "realtime_margin": float(dt / np.percentile(t, 95)),
+    }
+    print(
+        f"  {rate_hz:.0f} Hz, {len(t)} steps: {out['step_ms_median']:.2f} ms median / "
+        f"{out['step_ms_p95']:.2f} ms p95 per step "
+        f"(placo QP {out['placo_qp_ms_median']:.2f} ms), "
+        f"{out['realtime_margin']:.1f}x faster than the control period at p95; tracking error "
+        f"after 1 s <= {out['max_tracking_error_m'] * 1e3:.2f} mm; max foot drift "
+        f"{out['max_foot_drift_m']:.1e} m"
+    )
     return out
 
 
@@ -239,27 +273,38 @@ def mujoco_stance(robot, poses: dict, duration_s: float = 3.0):
     per_pose = {}
     for name, q in poses.items():
         m = vars(sim.hold_configuration(robot, q, duration_s))
-        per_pose[name] = {k: m.get(k) for k in ("all_feet_in_contact", "base_drift_m",
-                                                "max_foot_slip_m")}
-        per_pose[name]["pass"] = (bool(m.get("all_feet_in_contact"))
-                                  and m.get("base_drift_m", 1.0) < 5e-3)
+        per_pose[name] = {
+            k: m.get(k) for k in ("all_feet_in_contact", "base_drift_m", "max_foot_slip_m")
+        }
+        per_pose[name]["pass"] = (
+            bool(m.get("all_feet_in_contact")) and m.get("base_drift_m", 1.0) < 5e-3
+        )
     vals = list(per_pose.values())
     passed = sum(v["pass"] for v in vals)
     lifted = sum(not v["all_feet_in_contact"] for v in vals)
     drifted = sum(v["all_feet_in_contact"] and v["base_drift_m"] >= 5e-3 for v in vals)
     drift = np.array([v["base_drift_m"] for v in vals])
-    print(f"  {passed}/{len(vals)} poses stay on four feet with base drift < 5 mm for "
-          f"{duration_s} s ({lifted} lift a foot, {drifted} drift >= 5 mm on four feet); base "
-          f"drift median {1e3 * np.median(drift):.2f} mm, "
-          f"p95 {1e3 * np.percentile(drift, 95):.1f} mm")
+    print(
+        f"  {passed}/{len(vals)} poses stay on four feet with base drift < 5 mm for "
+        f"{duration_s} s ({lifted} lift a foot, {drifted} drift >= 5 mm on four feet); base "
+        f"drift median {1e3 * np.median(drift):.2f} mm, "
+        f"p95 {1e3 * np.percentile(drift, 95):.1f} mm"
+    )
     for name in ("cooperative_lift", "handover"):
         if name in per_pose:
             v = per_pose[name]
-            print(f"  {name}: four feet {v['all_feet_in_contact']}, base drift "
-                  f"{v['base_drift_m'] * 1e3:.2f} mm, "
-                  f"foot slip {v['max_foot_slip_m'] * 1e3:.2f} mm")
-    return {"passed": passed, "n": len(vals), "lifted_a_foot": lifted, "drifted": drifted,
-            "poses": per_pose}
+            print(
+                f"  {name}: four feet {v['all_feet_in_contact']}, base drift "
+                f"{v['base_drift_m'] * 1e3:.2f} mm, "
+                f"foot slip {v['max_foot_slip_m'] * 1e3:.2f} mm"
+            )
+    return {
+        "passed": passed,
+        "n": len(vals),
+        "lifted_a_foot": lifted,
+        "drifted": drifted,
+        "poses": per_pose,
+    }
 
 
 def main(argv=None) -> int:
@@ -270,10 +315,18 @@ def main(argv=None) -> int:
     ap.add_argument("--targets", type=int, default=500)
     ap.add_argument("--voxel", type=float, default=0.02, help="voxel edge [m]")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--com-centering", type=float, default=None,
-                    help="override WholeBodyConfig.com_centering_weight for the solves")
-    ap.add_argument("--margin", type=float, default=None,
-                    help="override WholeBodyConfig.com_margin_m [m] for the solves")
+    ap.add_argument(
+        "--com-centering",
+        type=float,
+        default=None,
+        help="override WholeBodyConfig.com_centering_weight for the solves",
+    )
+    ap.add_argument(
+        "--margin",
+        type=float,
+        default=None,
+        help="override WholeBodyConfig.com_margin_m [m] for the solves",
+    )
     ap.add_argument("--quick", action="store_true", help="10x fewer samples (smoke run)")
     ap.add_argument("--json", default=None, help="write the measurements here")
     args = ap.parse_args(argv)
@@ -288,39 +341,48 @@ def main(argv=None) -> int:
         cfg = replace(cfg, com_margin_m=args.margin).check()
     solver = WholeBodySolver(robot, cfg)
     c = solver.config
-    print(f"config: CoM margin {c.com_margin_m * 1e3:.0f} mm, CoM centring weight "
-          f"{c.com_centering_weight}, dt {c.dt_s} s, max "
-          f"{c.max_iterations} iterations, target tolerance {c.target_tolerance_m * 1e3:.1f} mm")
+    print(
+        f"config: CoM margin {c.com_margin_m * 1e3:.0f} mm, CoM centring weight "
+        f"{c.com_centering_weight}, dt {c.dt_s} s, max "
+        f"{c.max_iterations} iterations, target tolerance {c.target_tolerance_m * 1e3:.1f} mm"
+    )
 
     # the reach is the kinematic set (feet planted, CoM margin, limits, no collision): sample it
     # without the CoM-centring preference, which only picks among poses reaching a target
     reach_solver = WholeBodySolver(robot, WholeBodyConfig(com_centering_weight=0.0))
     gain, points = reach_gain(robot, reach_solver, args, rng)
-    print(f"\n== reach gain (voxel {args.voxel * 100:.0f} cm; {gain['body_poses']} body poses "
-          f"x {args.arm_per_pose} arm samples vs {args.arm_samples} arm-only samples)")
+    print(
+        f"\n== reach gain (voxel {args.voxel * 100:.0f} cm; {gain['body_poses']} body poses "
+        f"x {args.arm_per_pose} arm samples vs {args.arm_samples} arm-only samples)"
+    )
     for s, g in gain["sides"].items():
-        print(f"  {s:5s}: arm-only {g['arm_only_m3'] * 1e3:7.2f} L, whole-body "
-              f"{g['wholebody_m3'] * 1e3:7.2f} L -> gain x{g['gain']:.2f} (half the body poses: "
-              f"x{g['gain_half_samples']:.2f}); pinch z arm-only "
-              f"{g['arm_only_z_range_m'][0]:.3f}..{g['arm_only_z_range_m'][1]:.3f} m, whole-body "
-              f"{g['wholebody_z_range_m'][0]:.3f}..{g['wholebody_z_range_m'][1]:.3f} m")
+        print(
+            f"  {s:5s}: arm-only {g['arm_only_m3'] * 1e3:7.2f} L, whole-body "
+            f"{g['wholebody_m3'] * 1e3:7.2f} L -> gain x{g['gain']:.2f} (half the body poses: "
+            f"x{g['gain_half_samples']:.2f}); pinch z arm-only "
+            f"{g['arm_only_z_range_m'][0]:.3f}..{g['arm_only_z_range_m'][1]:.3f} m, whole-body "
+            f"{g['wholebody_z_range_m'][0]:.3f}..{g['wholebody_z_range_m'][1]:.3f} m"
+        )
 
     stats, rows = random_targets(robot, solver, points, args, rng)
-    print(f"\n== {args.targets} random targets inside the whole-body reach, "
-          "from the standing stance")
+    print(
+        f"\n== {args.targets} random targets inside the whole-body reach, from the standing stance"
+    )
     for key, st in stats.items():
         if st["n"] == 0:
             continue
-        print(f"  {key:17s} n={st['n']:3d} success {100 * st['success_rate']:5.1f}%  "
-              f"max foot drift {st['max_foot_drift_m']:.1e} m  "
-              f"min CoM margin {st['min_com_margin_m'] * 1e3:.1f} mm  "
-              f"solve {st['time_per_solve_ms']['median']:.1f} ms median / "
-              f"{st['time_per_solve_ms']['p95']:.1f} ms p95, {st['iterations_mean']:.0f} it; "
-              f"placo QP {st['placo_qp_us_per_iteration']:.0f} us/it of "
-              f"{st['total_us_per_iteration']:.0f} us/it "
-              f"({st['no_retry_placo_qp_us_per_iteration']:.0f} us/it without collision "
-              f"constraints); {st['collision_retries']} collision "
-              f"retries; failures {st['failures']}")
+        print(
+            f"  {key:17s} n={st['n']:3d} success {100 * st['success_rate']:5.1f}%  "
+            f"max foot drift {st['max_foot_drift_m']:.1e} m  "
+            f"min CoM margin {st['min_com_margin_m'] * 1e3:.1f} mm  "
+            f"solve {st['time_per_solve_ms']['median']:.1f} ms median / "
+            f"{st['time_per_solve_ms']['p95']:.1f} ms p95, {st['iterations_mean']:.0f} it; "
+            f"placo QP {st['placo_qp_us_per_iteration']:.0f} us/it of "
+            f"{st['total_us_per_iteration']:.0f} us/it "
+            f"({st['no_retry_placo_qp_us_per_iteration']:.0f} us/it without collision "
+            f"constraints); {st['collision_retries']} collision "
+            f"retries; failures {st['failures']}"
+        )
 
     for i, r in enumerate(rows):
         if not r.success:
@@ -329,11 +391,13 @@ def main(argv=None) -> int:
     bi, poses = bimanual(robot, solver, points, args.voxel)
     print("\n== bimanual poses")
     for name, b in bi.items():
-        print(f"  {name:16s} success={b['success']} residuals "
-              f"{ {s: round(r * 1e3, 3) for s, r in b['residuals_m'].items()} } mm, foot drift "
-              f"{b['max_foot_drift_m']:.1e} m, CoM margin {b['com_margin_m'] * 1e3:.1f} mm, base "
-              f"lowered {b['base_z_drop_m'] * 1e3:.0f} mm, in arm-only workspace "
-              f"{b['in_arm_only_workspace']}")
+        print(
+            f"  {name:16s} success={b['success']} residuals "
+            f"{ {s: round(r * 1e3, 3) for s, r in b['residuals_m'].items()} } mm, foot drift "
+            f"{b['max_foot_drift_m']:.1e} m, CoM margin {b['com_margin_m'] * 1e3:.1f} mm, base "
+            f"lowered {b['base_z_drop_m'] * 1e3:.0f} mm, in arm-only workspace "
+            f"{b['in_arm_only_workspace']}"
+        )
 
     print("\n== tracking (incremental form, velocity limits at the control period)")
     track = tracking(robot)
@@ -344,17 +408,33 @@ def main(argv=None) -> int:
     if "poses" in mj:
         q0 = robot.standing_configuration()
         for label, want in (("pass", True), ("fail", False)):
-            sel = [rows[int(n.split("_")[1])] for n, v in mj["poses"].items()
-                   if n.startswith("target_") and v["pass"] == want]
+            sel = [
+                rows[int(n.split("_")[1])]
+                for n, v in mj["poses"].items()
+                if n.startswith("target_") and v["pass"] == want
+            ]
             if sel:
-                print(f"  {label}: {len(sel)} random-target poses, CoM margin median "
-                      f"{1e3 * np.median([r.com_margin_m for r in sel]):.0f} mm, base moved "
-                      f"forward median {1e3 * np.median([r.q[0] - q0[0] for r in sel]):.0f} mm")
+                print(
+                    f"  {label}: {len(sel)} random-target poses, CoM margin median "
+                    f"{1e3 * np.median([r.com_margin_m for r in sel]):.0f} mm, base moved "
+                    f"forward median {1e3 * np.median([r.q[0] - q0[0] for r in sel]):.0f} mm"
+                )
 
     if args.json:
         with open(args.json, "w") as f:
-            json.dump({"config": vars(c), "reach_gain": gain, "random_targets": stats,
-                       "bimanual": bi, "tracking": track, "mujoco": mj}, f, indent=1, default=str)
+            json.dump(
+                {
+                    "config": vars(c),
+                    "reach_gain": gain,
+                    "random_targets": stats,
+                    "bimanual": bi,
+                    "tracking": track,
+                    "mujoco": mj,
+                },
+                f,
+                indent=1,
+                default=str,
+            )
     return 0
 
 

@@ -31,18 +31,28 @@ def main() -> None:
     args = ap.parse_args()
 
     robot = ck.load_robot(visual=False)
-    report = ws.analyse(robot, args.samples, args.method, args.seed,
-                        collision_free=args.collision_free, voxel_size_m=args.voxel,
-                        progress=True)
+    report = ws.analyse(
+        robot,
+        args.samples,
+        args.method,
+        args.seed,
+        collision_free=args.collision_free,
+        voxel_size_m=args.voxel,
+        progress=True,
+    )
     paths = ws.write_report(report, robot, args.out)
     print(ws.format_headline(report))
     print("\nagainst the paper (measured - paper):")
-    sets = [("raw", report.raw)] + ([("collision-free", report.collision_free)]
-                                    if report.collision_free is not None else [])
+    sets = [("raw", report.raw)] + (
+        [("collision-free", report.collision_free)] if report.collision_free is not None else []
+    )
     for name, m in sets:
         for sm in (m.left, m.right):
-            diffs = ", ".join(f"{k} {getattr(sm, k):.4f} ({getattr(sm, k) - v:+.4f})"
-                              for k, v in PAPER.items() if getattr(sm, k) is not None)
+            diffs = ", ".join(
+                f"{k} {getattr(sm, k):.4f} ({getattr(sm, k) - v:+.4f})"
+                for k, v in PAPER.items()
+                if getattr(sm, k) is not None
+            )
             print(f"  {name:14s} {sm.side:5s} {diffs}")
     for p in paths.values():
         print(f"wrote {p}")

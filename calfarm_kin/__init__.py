@@ -20,9 +20,23 @@ from calfarm_kin.errors import CalfarmError, SimulationError
 from calfarm_kin.model import Robot, load_robot
 
 __all__ = [
-    "PARAMETERS", "SIDES", "Robot", "load_robot", "param", "parameter_table", "CalfarmError",
-    "SimulationError", "__version__",
-    "model", "kinematics", "ik", "wholebody", "sim", "perception", "skills", "viz",
+    "PARAMETERS",
+    "SIDES",
+    "Robot",
+    "load_robot",
+    "param",
+    "parameter_table",
+    "CalfarmError",
+    "SimulationError",
+    "__version__",
+    "model",
+    "kinematics",
+    "ik",
+    "wholebody",
+    "sim",
+    "perception",
+    "skills",
+    "viz",
 ]
 
 _SUBPACKAGES = ("model", "kinematics", "ik", "wholebody", "sim", "perception", "skills", "viz")

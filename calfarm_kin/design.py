@@ -29,61 +29,121 @@ _DEG = math.pi / 180.0
 PARAMETERS: tuple[Param, ...] = (
     # --- joints named by the paper (Section III, "Joint configuration")
     Param("slide_stroke_m", 0.105, "m", "paper Sec. III: q1 prismatic slider, 0.105 m stroke"),
-    Param("gripper_opening_max_m", 0.04, "m",
-          "paper Sec. III: parallel-jaw gripper q4 opens to 4 cm (two fingers, 0.02 m travel each)"),
-    Param("knee_stop_deg", 8.0, "deg",
-          "paper Sec. III 'Locomotion trade-off': knee stops 8 deg short of full fold"),
+    Param(
+        "gripper_opening_max_m",
+        0.04,
+        "m",
+        "paper Sec. III: parallel-jaw gripper q4 opens to 4 cm (two fingers, 0.02 m travel each)",
+    ),
+    Param(
+        "knee_stop_deg",
+        8.0,
+        "deg",
+        "paper Sec. III 'Locomotion trade-off': knee stops 8 deg short of full fold",
+    ),
     # --- the standing stance the arm is designed around (stock Go2 SRDF 'standing' state)
     Param("stance_hip_rad", 0.068, "rad", "example-robot-data go2.srdf, group_state 'standing'"),
     Param("stance_thigh_rad", 0.785, "rad", "example-robot-data go2.srdf, group_state 'standing'"),
     Param("stance_calf_rad", -1.44, "rad", "example-robot-data go2.srdf, group_state 'standing'"),
     # --- where the arm sits on the calf (calf frame: z from foot to knee, y lateral)
-    Param("arm_base_along_calf_m", 0.0112, "m",
-          "design: slider origin this far below the knee along the calf so the arm base is "
-          "0.18 m above the floor in stance (paper Sec. III: 0.18 m vs 0.36 m for a trunk mount)"),
-    Param("arm_base_inboard_m", 0.035, "m",
-          "design: rail on the calf's inner face (calf half-width 0.017 m + housing); moves the "
-          "yaw axis toward the centreline so left and right workspaces overlap at y = 0"),
+    Param(
+        "arm_base_along_calf_m",
+        0.0112,
+        "m",
+        "design: slider origin this far below the knee along the calf so the arm base is "
+        "0.18 m above the floor in stance (paper Sec. III: 0.18 m vs 0.36 m for a trunk mount)",
+    ),
+    Param(
+        "arm_base_inboard_m",
+        0.035,
+        "m",
+        "design: rail on the calf's inner face (calf half-width 0.017 m + housing); moves the "
+        "yaw axis toward the centreline so left and right workspaces overlap at y = 0",
+    ),
     Param("arm_base_forward_m", 0.0, "m", "design: rail on the calf axis in the sagittal plane"),
     # --- link offsets from the pitch axis to the pinch point
-    Param("pitch_to_yaw_m", 0.020, "m",
-          "design: yaw servo hangs 20 mm below the pitch axis (servo horn to horn, XL430 size)"),
-    Param("yaw_to_pinch_reach_m", 0.150, "m",
-          "design: horizontal distance yaw axis -> pinch point; >= 0.153 m - inboard offset so the "
-          "pinch point crosses y = 0 (geometry.md), and sqrt(reach^2 + drop^2) = 0.16 m gives the "
-          "paper's 0.34 m top (0.18 m base + 0.16 m)"),
-    Param("finger_drop_m", 0.035, "m",
-          "design: pinch point 35 mm below the gripper body axis (finger length 45 mm, pinch at "
-          "the pad centre); with pitch_to_yaw sets the drop of 0.055 m"),
+    Param(
+        "pitch_to_yaw_m",
+        0.020,
+        "m",
+        "design: yaw servo hangs 20 mm below the pitch axis (servo horn to horn, XL430 size)",
+    ),
+    Param(
+        "yaw_to_pinch_reach_m",
+        0.150,
+        "m",
+        "design: horizontal distance yaw axis -> pinch point; >= 0.153 m - inboard offset so the "
+        "pinch point crosses y = 0 (geometry.md), and sqrt(reach^2 + drop^2) = 0.16 m gives the "
+        "paper's 0.34 m top (0.18 m base + 0.16 m)",
+    ),
+    Param(
+        "finger_drop_m",
+        0.035,
+        "m",
+        "design: pinch point 35 mm below the gripper body axis (finger length 45 mm, pinch at "
+        "the pad centre); with pitch_to_yaw sets the drop of 0.055 m",
+    ),
     # --- joint ranges chosen for the paper's Fig. 3 band (0.01 m .. 0.34 m)
-    Param("pitch_up_limit_rad", -115.0 * _DEG, "rad",
-          "design: pitch up to 115 deg so the pinch point can stand straight above the pitch axis "
-          "(needs 90 deg + atan(0.055/0.150) = 110.1 deg)"),
-    Param("pitch_down_limit_rad", 13.0 * _DEG, "rad",
-          "design: 13 deg down at full stroke puts the pinch point 0.01 m above the floor"),
-    Param("yaw_limit_rad", 90.0 * _DEG, "rad",
-          "design: +-90 deg; more would swing the pitched-up arm backwards below the floor"),
-    Param("hold_pitch_rad", 0.0, "rad",
-          "design: hold pose, slider retracted, gripper level (yaw axis vertical), clear of leg "
-          "and floor"),
+    Param(
+        "pitch_up_limit_rad",
+        -115.0 * _DEG,
+        "rad",
+        "design: pitch up to 115 deg so the pinch point can stand straight above the pitch axis "
+        "(needs 90 deg + atan(0.055/0.150) = 110.1 deg)",
+    ),
+    Param(
+        "pitch_down_limit_rad",
+        13.0 * _DEG,
+        "rad",
+        "design: 13 deg down at full stroke puts the pinch point 0.01 m above the floor",
+    ),
+    Param(
+        "yaw_limit_rad",
+        90.0 * _DEG,
+        "rad",
+        "design: +-90 deg; more would swing the pitched-up arm backwards below the floor",
+    ),
+    Param(
+        "hold_pitch_rad",
+        0.0,
+        "rad",
+        "design: hold pose, slider retracted, gripper level (yaw axis vertical), clear of leg "
+        "and floor",
+    ),
     Param("hold_yaw_rad", 0.0, "rad", "design: hold pose, gripper pointing forward"),
     # --- actuator limits (datasheets)
-    Param("slide_effort_n", 60.0, "N",
-          "NEMA 8 lead-screw stepper, 2 mm lead: ~0.02 N m holding torque -> ~60 N thrust"),
+    Param(
+        "slide_effort_n",
+        60.0,
+        "N",
+        "NEMA 8 lead-screw stepper, 2 mm lead: ~0.02 N m holding torque -> ~60 N thrust",
+    ),
     Param("slide_velocity_m_s", 0.05, "m/s", "NEMA 8, 2 mm lead at 1500 rpm"),
     Param("servo_effort_nm", 1.5, "N m", "ROBOTIS XL430-W250 stall torque 1.5 N m at 12 V"),
     Param("servo_velocity_rad_s", 6.1, "rad/s", "ROBOTIS XL430-W250 no-load 57 rpm"),
     Param("gripper_effort_n", 20.0, "N", "XL330 servo on a rack, ~20 N pinch (assumption)"),
     Param("gripper_velocity_m_s", 0.05, "m/s", "assumption: 0.4 s full open/close"),
     # --- masses of the new parts (datasheets or stated assumptions)
-    Param("stepper_mass_kg", 0.080, "kg",
-          "NEMA 8 (20 x 20 x 38 mm) stepper with integrated lead screw, typical datasheet 60-90 g"),
-    Param("rail_housing_mass_kg", 0.060, "kg",
-          "assumption: MGN7 rail 130 mm (~30 g) + printed/CF housing (~30 g)"),
+    Param(
+        "stepper_mass_kg",
+        0.080,
+        "kg",
+        "NEMA 8 (20 x 20 x 38 mm) stepper with integrated lead screw, typical datasheet 60-90 g",
+    ),
+    Param(
+        "rail_housing_mass_kg",
+        0.060,
+        "kg",
+        "assumption: MGN7 rail 130 mm (~30 g) + printed/CF housing (~30 g)",
+    ),
     Param("carriage_mass_kg", 0.020, "kg", "MGN7H carriage ~15 g + lead nut"),
     Param("servo_mass_kg", 0.0572, "kg", "ROBOTIS XL430-W250 datasheet: 57.2 g"),
-    Param("gripper_body_mass_kg", 0.045, "kg",
-          "assumption: XL330-M288 servo (18 g) + rack + 150 mm CF arm tube and bracket"),
+    Param(
+        "gripper_body_mass_kg",
+        0.045,
+        "kg",
+        "assumption: XL330-M288 servo (18 g) + rack + 150 mm CF arm tube and bracket",
+    ),
     Param("finger_mass_kg", 0.008, "kg", "assumption: printed finger with rubber pad, 8 g"),
     # --- primitive sizes used for inertia, visual and collision geometry
     Param("housing_x_m", 0.026, "m", "design: housing 26 mm deep (stepper 20 mm + wall)"),
@@ -92,94 +152,203 @@ PARAMETERS: tuple[Param, ...] = (
     Param("servo_x_m", 0.0285, "m", "ROBOTIS XL430-W250 datasheet: 28.5 x 34 x 46.5 mm"),
     Param("servo_y_m", 0.034, "m", "ROBOTIS XL430-W250 datasheet"),
     Param("servo_z_m", 0.0465, "m", "ROBOTIS XL430-W250 datasheet"),
-    Param("gripper_tube_radius_m", 0.008, "m", "design: 16 mm CF tube from yaw axis to the fingers"),
+    Param(
+        "gripper_tube_radius_m", 0.008, "m", "design: 16 mm CF tube from yaw axis to the fingers"
+    ),
     Param("finger_x_m", 0.012, "m", "design: finger 12 mm deep"),
     Param("finger_y_m", 0.006, "m", "design: finger 6 mm thick"),
     Param("finger_z_m", 0.045, "m", "design: finger 45 mm long"),
     # --- task geometry and motion timings of the skills (calfarm_kin.skills)
-    Param("grip_close_s", 0.5, "s",
-          "design: Close waits this long for the fingers (0.4 s full travel at 0.05 m/s) to stop"),
-    Param("raise_duration_s", 1.2, "s",
-          "design: Lift-test / Dual-lift raise the pinch points over this time (smoothstep)"),
-    Param("recover_rise_m", 0.05, "m",
-          "design: Recover lifts the open gripper this far before folding to the hold pose"),
-    Param("handover_transfer_x_m", 0.19, "m",
-          "design: handover transfer pose, object centre on the centreline this far ahead of "
-          "the midpoint of the two arm bases, where both arms' workspaces overlap (tuned as "
-          "0.215 m ahead of the stance origin with the arm bases 0.025 m ahead of it, the "
-          "stance hold's sag; measured from the arm bases it holds for any planted stance)"),
-    Param("handover_transfer_z_m", -0.035, "m",
-          "design: handover transfer pose, object centre this far above the arm bases' midpoint "
-          "(0.12 m above the floor with the arm bases 0.155 m up in the sagged stance hold)"),
-    Param("handover_carry_s", 1.5, "s",
-          "design: Set-down carries the object to the transfer pose, and Place to its side, "
-          "over this time (smoothstep)"),
-    Param("handover_place_dy_m", 0.06, "m",
-          "design: Place moves the object this far to the right arm's side before releasing it"),
-    Param("handover_place_clearance_m", 0.008, "m",
-          "design: Place lowers the pinch point to this height above the marker's floor rest, "
-          "then opens"),
+    Param(
+        "grip_close_s",
+        0.5,
+        "s",
+        "design: Close waits this long for the fingers (0.4 s full travel at 0.05 m/s) to stop",
+    ),
+    Param(
+        "raise_duration_s",
+        1.2,
+        "s",
+        "design: Lift-test / Dual-lift raise the pinch points over this time (smoothstep)",
+    ),
+    Param(
+        "recover_rise_m",
+        0.05,
+        "m",
+        "design: Recover lifts the open gripper this far before folding to the hold pose",
+    ),
+    Param(
+        "handover_transfer_x_m",
+        0.19,
+        "m",
+        "design: handover transfer pose, object centre on the centreline this far ahead of "
+        "the midpoint of the two arm bases, where both arms' workspaces overlap (tuned as "
+        "0.215 m ahead of the stance origin with the arm bases 0.025 m ahead of it, the "
+        "stance hold's sag; measured from the arm bases it holds for any planted stance)",
+    ),
+    Param(
+        "handover_transfer_z_m",
+        -0.035,
+        "m",
+        "design: handover transfer pose, object centre this far above the arm bases' midpoint "
+        "(0.12 m above the floor with the arm bases 0.155 m up in the sagged stance hold)",
+    ),
+    Param(
+        "handover_carry_s",
+        1.5,
+        "s",
+        "design: Set-down carries the object to the transfer pose, and Place to its side, "
+        "over this time (smoothstep)",
+    ),
+    Param(
+        "handover_place_dy_m",
+        0.06,
+        "m",
+        "design: Place moves the object this far to the right arm's side before releasing it",
+    ),
+    Param(
+        "handover_place_clearance_m",
+        0.008,
+        "m",
+        "design: Place lowers the pinch point to this height above the marker's floor rest, "
+        "then opens",
+    ),
     # --- the head camera's tilt and the walking phases of the skills (issue 13)
-    Param("head_tilt_near_rad", 90.0 * _DEG, "rad",
-          "design: head camera straight down for manipulation: at the stance it sees the floor "
-          "0.15-0.51 m ahead of the base centre, the arms' grasp band (x 0.20-0.26 m) included"),
-    Param("head_tilt_far_rad", 42.0 * _DEG, "rad",
-          "design: head camera 42 deg down while searching and walking: with the 58 deg vertical "
-          "field of view (13-71 deg below the horizon, camera 0.33 m above a marker) it sees "
-          "markers 0.44-1.8 m ahead of the base centre, the far placements 0.6-1.5 m from an "
-          "arm base; the near look (90 deg) covers 0.15-0.51 m, so the two overlap"),
-    Param("head_tilt_velocity_rad_s", 3.0, "rad/s",
-          "assumption: a small servo (XL330 class, ~6 rad/s no-load) tilting the camera at half "
-          "speed; 90 -> 42 deg in 0.28 s"),
-    Param("search_yaw_rate_rad_s", 0.6, "rad/s",
-          "design: Search yaws in place at 0.6 rad/s (walker limit 1 rad/s): 15 deg of turn per "
-          "camera lock of 3 frames at 25 Hz stays well inside the 73 deg horizontal view"),
-    Param("search_sweep_rad", 0.6, "rad",
-          "design: Search sweeps +-0.6 rad about its start heading (then +-1.2): with the "
-          "+-36.5 deg horizontal half-view this covers bearings up to +-71 deg (placements "
-          "within +-60 deg)"),
-    Param("approach_speed_m_s", 0.4, "m/s",
-          "design: Approach walks at up to 0.4 m/s forward (walker limit 0.6 m/s)"),
-    Param("approach_lateral_m_s", 0.2, "m/s",
-          "design: Approach side-steps at up to 0.2 m/s (walker limit 0.3 m/s)"),
-    Param("approach_gain_1_s", 1.2, "1/s",
-          "design: Approach / Pre-align body velocity per metre of standoff error"),
-    Param("approach_done_m", 0.08, "m",
-          "design: Approach hands over to Pre-align within 8 cm of its goal"),
-    Param("approach_back_m", 0.2, "m",
-          "design: Approach's goal is 0.2 m behind the standoff along the final heading; it walks "
-          "there facing the object (which stays in view), and Pre-align walks straight in: a "
-          "turn of up to 90 deg at the standoff itself would swing the object, 0.25 m from the "
-          "base, out of the down-looking view"),
-    Param("prealign_speed_m_s", 0.12, "m/s",
-          "design: Pre-align's fine positioning speed limit"),
-    Param("prealign_tol_m", 0.008, "m",
-          "design: Pre-align stops walking within 8 mm of the standoff (the grasp band at marker "
-          "height is 1.5-2.5 cm deep in x)"),
-    Param("prealign_yaw_tol_rad", 0.04, "rad",
-          "design: Pre-align stops walking within 0.04 rad of the yaw the next phase needs"),
-    Param("plant_settle_s", 0.5, "s",
-          "design: after the last swing lands the legs hold the stance this long before the arms "
-          "move (the trot's body sway dies out in ~0.3 s)"),
-    Param("standoff_grasp_x_m", 0.240, "m",
-          "design: Approach's body-frame standoff for the grasp: the marker 0.240 m ahead of the "
-          "base centre, the middle of the band x 0.228-0.252 m where grasp and pre-grasp points "
-          "(+-6 mm) are reachable with the feet planted (placement_reachable map, 4 mm grid)"),
-    Param("standoff_grasp_y_m", 0.10, "m",
-          "design: ... and 0.10 m to the grasping arm's side (band y 0.085-0.175 m at x 0.240): "
-          "near the camera's axis the descending gripper hides less of the marker (20 mm depth "
-          "noise, 8 far placements: 0.13 m lost the marker in Servo 2 times, 0.09 m never)"),
-    Param("standoff_lift_x_m", 0.220, "m",
-          "design: the box centre 0.220 m ahead, on the centreline: middle of the band x "
-          "0.208-0.236 m where both handles are reachable (placement_reachable map)"),
-    Param("standoff_handover_x_m", 0.240, "m",
-          "design: the handover bar's centre 0.240 m ahead (band x 0.228-0.256 m at y 0.065) ..."),
-    Param("standoff_handover_y_m", 0.065, "m",
-          "design: ... and 0.065 m to the left, the middle of the near placements' y 0.03-0.10 m "
-          "(reach band y 0.06-0.16 m): further out the left gripper's yaw closes the pads across "
-          "the bar and the bar pivots down between them when lifted (seen at y = 0.11 m)"),
-    Param("recover_backup_m", 0.15, "m",
-          "design: Recover backs up this far (at 0.2 m/s) before re-acquiring the marker"),
+    Param(
+        "head_tilt_near_rad",
+        90.0 * _DEG,
+        "rad",
+        "design: head camera straight down for manipulation: at the stance it sees the floor "
+        "0.15-0.51 m ahead of the base centre, the arms' grasp band (x 0.20-0.26 m) included",
+    ),
+    Param(
+        "head_tilt_far_rad",
+        42.0 * _DEG,
+        "rad",
+        "design: head camera 42 deg down while searching and walking: with the 58 deg vertical "
+        "field of view (13-71 deg below the horizon, camera 0.33 m above a marker) it sees "
+        "markers 0.44-1.8 m ahead of the base centre, the far placements 0.6-1.5 m from an "
+        "arm base; the near look (90 deg) covers 0.15-0.51 m, so the two overlap",
+    ),
+    Param(
+        "head_tilt_velocity_rad_s",
+        3.0,
+        "rad/s",
+        "assumption: a small servo (XL330 class, ~6 rad/s no-load) tilting the camera at half "
+        "speed; 90 -> 42 deg in 0.28 s",
+    ),
+    Param(
+        "search_yaw_rate_rad_s",
+        0.6,
+        "rad/s",
+        "design: Search yaws in place at 0.6 rad/s (walker limit 1 rad/s): 15 deg of turn per "
+        "camera lock of 3 frames at 25 Hz stays well inside the 73 deg horizontal view",
+    ),
+    Param(
+        "search_sweep_rad",
+        0.6,
+        "rad",
+        "design: Search sweeps +-0.6 rad about its start heading (then +-1.2): with the "
+        "+-36.5 deg horizontal half-view this covers bearings up to +-71 deg (placements "
+        "within +-60 deg)",
+    ),
+    Param(
+        "approach_speed_m_s",
+        0.4,
+        "m/s",
+        "design: Approach walks at up to 0.4 m/s forward (walker limit 0.6 m/s)",
+    ),
+    Param(
+        "approach_lateral_m_s",
+        0.2,
+        "m/s",
+        "design: Approach side-steps at up to 0.2 m/s (walker limit 0.3 m/s)",
+    ),
+    Param(
+        "approach_gain_1_s",
+        1.2,
+        "1/s",
+        "design: Approach / Pre-align body velocity per metre of standoff error",
+    ),
+    Param(
+        "approach_done_m",
+        0.08,
+        "m",
+        "design: Approach hands over to Pre-align within 8 cm of its goal",
+    ),
+    Param(
+        "approach_back_m",
+        0.2,
+        "m",
+        "design: Approach's goal is 0.2 m behind the standoff along the final heading; it walks "
+        "there facing the object (which stays in view), and Pre-align walks straight in: a "
+        "turn of up to 90 deg at the standoff itself would swing the object, 0.25 m from the "
+        "base, out of the down-looking view",
+    ),
+    Param("prealign_speed_m_s", 0.12, "m/s", "design: Pre-align's fine positioning speed limit"),
+    Param(
+        "prealign_tol_m",
+        0.008,
+        "m",
+        "design: Pre-align stops walking within 8 mm of the standoff (the grasp band at marker "
+        "height is 1.5-2.5 cm deep in x)",
+    ),
+    Param(
+        "prealign_yaw_tol_rad",
+        0.04,
+        "rad",
+        "design: Pre-align stops walking within 0.04 rad of the yaw the next phase needs",
+    ),
+    Param(
+        "plant_settle_s",
+        0.5,
+        "s",
+        "design: after the last swing lands the legs hold the stance this long before the arms "
+        "move (the trot's body sway dies out in ~0.3 s)",
+    ),
+    Param(
+        "standoff_grasp_x_m",
+        0.240,
+        "m",
+        "design: Approach's body-frame standoff for the grasp: the marker 0.240 m ahead of the "
+        "base centre, the middle of the band x 0.228-0.252 m where grasp and pre-grasp points "
+        "(+-6 mm) are reachable with the feet planted (placement_reachable map, 4 mm grid)",
+    ),
+    Param(
+        "standoff_grasp_y_m",
+        0.10,
+        "m",
+        "design: ... and 0.10 m to the grasping arm's side (band y 0.085-0.175 m at x 0.240): "
+        "near the camera's axis the descending gripper hides less of the marker (20 mm depth "
+        "noise, 8 far placements: 0.13 m lost the marker in Servo 2 times, 0.09 m never)",
+    ),
+    Param(
+        "standoff_lift_x_m",
+        0.220,
+        "m",
+        "design: the box centre 0.220 m ahead, on the centreline: middle of the band x "
+        "0.208-0.236 m where both handles are reachable (placement_reachable map)",
+    ),
+    Param(
+        "standoff_handover_x_m",
+        0.240,
+        "m",
+        "design: the handover bar's centre 0.240 m ahead (band x 0.228-0.256 m at y 0.065) ...",
+    ),
+    Param(
+        "standoff_handover_y_m",
+        0.065,
+        "m",
+        "design: ... and 0.065 m to the left, the middle of the near placements' y 0.03-0.10 m "
+        "(reach band y 0.06-0.16 m): further out the left gripper's yaw closes the pads across "
+        "the bar and the bar pivots down between them when lifted (seen at y = 0.11 m)",
+    ),
+    Param(
+        "recover_backup_m",
+        0.15,
+        "m",
+        "design: Recover backs up this far (at 0.2 m/s) before re-acquiring the marker",
+    ),
 )
 
 _BY_NAME = {p.name: p for p in PARAMETERS}

@@ -47,5 +47,8 @@ class Result:
     _dict_exclude: tuple[str, ...] = ()
 
     def to_dict(self) -> dict:
-        return {f.name: to_jsonable(getattr(self, f.name)) for f in dataclasses.fields(self)
-                if f.name not in self._dict_exclude and not f.name.startswith("_")}
+        return {
+            f.name: to_jsonable(getattr(self, f.name))
+            for f in dataclasses.fields(self)
+            if f.name not in self._dict_exclude and not f.name.startswith("_")
+        }

@@ -37,7 +37,9 @@ def orbit(viewer: Viewer, side: str, seconds: float, rate_hz: float, radius_m: f
     while seconds <= 0 or tick * period < seconds:
         t = tick * period
         phase = 2 * np.pi * 0.25 * t  # one lap every 4 s
-        target = centre + radius_m * np.array([np.cos(phase), np.sin(phase), 0.5 * np.sin(2 * phase)])
+        target = centre + radius_m * np.array(
+            [np.cos(phase), np.sin(phase), 0.5 * np.sin(2 * phase)]
+        )
         c0 = time.perf_counter()
         q = track_step(robot, target, side, q)
         viewer.move_target("goal", target)
@@ -52,10 +54,14 @@ def orbit(viewer: Viewer, side: str, seconds: float, rate_hz: float, radius_m: f
             time.sleep(sleep)
     wall = time.perf_counter() - t0
     err = 1e3 * np.array(errors)
-    print(f"{tick} ticks in {wall:.2f} s: {tick / wall:.1f} Hz kept of {rate_hz:g} Hz asked; "
-          f"IK + redraw {1e3 * np.median(compute_s):.1f} ms median per tick")
-    print(f"tracking error: median {np.median(err):.2f} mm, max {err.max():.2f} mm "
-          f"(max after the first second {err[int(rate_hz):].max() if tick > rate_hz else float('nan'):.2f} mm)")
+    print(
+        f"{tick} ticks in {wall:.2f} s: {tick / wall:.1f} Hz kept of {rate_hz:g} Hz asked; "
+        f"IK + redraw {1e3 * np.median(compute_s):.1f} ms median per tick"
+    )
+    print(
+        f"tracking error: median {np.median(err):.2f} mm, max {err.max():.2f} mm "
+        f"(max after the first second {err[int(rate_hz) :].max() if tick > rate_hz else float('nan'):.2f} mm)"
+    )
     return np.array(times), np.array(qs)
 
 

@@ -16,7 +16,9 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def load_analysis(name: str):
     """A script of analysis/ as a module (the benchmarks live outside the library)."""
-    spec = importlib.util.spec_from_file_location(f"analysis_{name}", ROOT / "analysis" / f"{name}.py")
+    spec = importlib.util.spec_from_file_location(
+        f"analysis_{name}", ROOT / "analysis" / f"{name}.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

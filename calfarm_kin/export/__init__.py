@@ -10,6 +10,17 @@ from calfarm_kin.export.mjcf import portable_mjcf
 from calfarm_kin.export.srdf import disabled_collision_pairs, generate_srdf
 from calfarm_kin.export.urdf import portable_urdf
 
-__all__ = ["ExportResult", "export_folder", "write_mjcf_file", "license_notices", "portable_urdf",
-           "portable_mjcf", "generate_srdf", "disabled_collision_pairs", "URDF_FILE", "MJCF_FILE",
-           "SRDF_FILE", "ROBOT_NAME"]
+__all__ = [
+    "ExportResult",
+    "export_folder",
+    "write_mjcf_file",
+    "license_notices",
+    "portable_urdf",
+    "portable_mjcf",
+    "generate_srdf",
+    "disabled_collision_pairs",
+    "URDF_FILE",
+    "MJCF_FILE",
+    "SRDF_FILE",
+    "ROBOT_NAME",
+]

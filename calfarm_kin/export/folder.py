@@ -51,13 +51,20 @@ class ExportResult:
     notes: list[str] = field(default_factory=list)
 
     def to_dict(self) -> dict:
-        return {"folder": str(self.folder), "files": list(self.files), "meshes": list(self.meshes),
-                "disabled_pairs": int(self.disabled_pairs), "ros": bool(self.ros),
-                "notes": list(self.notes)}
+        return {
+            "folder": str(self.folder),
+            "files": list(self.files),
+            "meshes": list(self.meshes),
+            "disabled_pairs": int(self.disabled_pairs),
+            "ros": bool(self.ros),
+            "notes": list(self.notes),
+        }
 
     def report(self) -> str:
-        lines = [f"exported {ROBOT_NAME} to {self.folder} ({len(self.files)} files, "
-                 f"{len(self.meshes)} meshes{', ROS package' if self.ros else ''})"]
+        lines = [
+            f"exported {ROBOT_NAME} to {self.folder} ({len(self.files)} files, "
+            f"{len(self.meshes)} meshes{', ROS package' if self.ros else ''})"
+        ]
         lines += [f"  {f}" for f in self.files if not f.startswith(MESH_DIR + "/")]
         lines.append(f"  {MESH_DIR}/ ({len(self.meshes)} meshes + license notices)")
         lines += self.notes
@@ -73,17 +80,21 @@ def _dist_license_file() -> tuple[str, bytes]:
     try:
         files = importlib.metadata.files(_DIST) or []
     except importlib.metadata.PackageNotFoundError:
-        raise FileNotFoundError(f"{_DIST} is not installed; it provides the stock Go2 meshes"
-                                ) from None
+        raise FileNotFoundError(
+            f"{_DIST} is not installed; it provides the stock Go2 meshes"
+        ) from None
     for f in files:
         parts = PurePosixPath(str(f).replace("\\", "/")).parts
-        if any(p.endswith(".dist-info") for p in parts) and \
-                parts[-1].upper().startswith(("LICENSE", "LICENCE", "COPYING")):
+        if any(p.endswith(".dist-info") for p in parts) and parts[-1].upper().startswith(
+            ("LICENSE", "LICENCE", "COPYING")
+        ):
             path = Path(f.locate())
             if path.is_file():
                 return parts[-1], path.read_bytes()
-    raise FileNotFoundError(f"the installed {_DIST} distribution lists no LICENSE file in its "
-                            "metadata; cannot copy its terms next to its meshes")
+    raise FileNotFoundError(
+        f"the installed {_DIST} distribution lists no LICENSE file in its "
+        "metadata; cannot copy its terms next to its meshes"
+    )
 
 
 def license_notices(meshes: list[str], share: Path) -> dict[str, bytes]:
@@ -97,7 +108,8 @@ def license_notices(meshes: list[str], share: Path) -> dict[str, bytes]:
         if src.is_file():
             out[f"{MESH_DIR}/{d}/README.md"] = src.read_bytes()
     out[f"{MESH_DIR}/NOTICE.md"] = readme.notice(
-        _DIST, importlib.metadata.version(_DIST), f"{name}.{_DIST}", descriptions).encode()
+        _DIST, importlib.metadata.version(_DIST), f"{name}.{_DIST}", descriptions
+    ).encode()
     return out
 
 
@@ -112,9 +124,11 @@ def _check_target(out: Path, force: bool) -> None:
         if parent.exists() and not parent.is_dir():
             raise CalfarmError(f"--out {out}: {parent} is a file, not a folder")
     if out.is_dir() and any(out.iterdir()) and not force:
-        raise CalfarmError(f"--out {out} exists and is not empty; pass --force to replace the "
-                           f"export's own entries there ({', '.join(ENTRIES)}), or choose an "
-                           "empty or new folder")
+        raise CalfarmError(
+            f"--out {out} exists and is not empty; pass --force to replace the "
+            f"export's own entries there ({', '.join(ENTRIES)}), or choose an "
+            "empty or new folder"
+        )
 
 
 def _write(out: Path, contents: dict[str, bytes], meshes: dict[str, Path]) -> None:
@@ -146,8 +160,14 @@ def _mesh_sources(meshes: list[str], share: Path) -> dict[str, Path]:
     return sources
 
 
-def export_folder(robot: Robot, out, *, force: bool = False, ros: bool = False,
-                  maintainer: str = DEFAULT_MAINTAINER) -> ExportResult:
+def export_folder(
+    robot: Robot,
+    out,
+    *,
+    force: bool = False,
+    ros: bool = False,
+    maintainer: str = DEFAULT_MAINTAINER,
+) -> ExportResult:
     """Write the URDF, MJCF, SRDF, referenced meshes, licences and a README into folder `out`.
 
     `ros`: meshes as `package://go2_calfarm/...`, plus `package.xml` and an ament `CMakeLists.txt`
@@ -165,15 +185,19 @@ def export_folder(robot: Robot, out, *, force: bool = False, ros: bool = False,
     srdf = generate_srdf(robot, pairs)
     meshes = urdf.meshes + [m for m in mjcf.meshes if m not in urdf.meshes]
     sources = _mesh_sources(meshes, share)
-    contents = {URDF_FILE: urdf.text.encode(), MJCF_FILE: mjcf.text.encode(),
-                SRDF_FILE: srdf.encode()}
+    contents = {
+        URDF_FILE: urdf.text.encode(),
+        MJCF_FILE: mjcf.text.encode(),
+        SRDF_FILE: srdf.encode(),
+    }
     contents.update(license_notices(meshes, share))
     if ros:
         contents[PACKAGE_XML] = readme.package_xml(__version__, *owner).encode()
         contents[CMAKE_LISTS] = readme.cmake_lists().encode()
     files = sorted(list(contents) + list(sources) + [README_FILE])
-    contents[README_FILE] = readme.folder_readme(__version__, files, len(meshes), len(pairs),
-                                                 ros).encode()
+    contents[README_FILE] = readme.folder_readme(
+        __version__, files, len(meshes), len(pairs), ros
+    ).encode()
     _write(out, contents, sources)
     return ExportResult(out, files, sorted(sources), len(pairs), ros)
 

@@ -6,10 +6,21 @@ from pathlib import PurePosixPath
 
 from calfarm_kin.errors import CalfarmError
 
-__all__ = ["ROBOT_NAME", "URDF_FILE", "MJCF_FILE", "SRDF_FILE", "MESH_DIR", "README_FILE",
-           "PACKAGE_XML", "CMAKE_LISTS", "ENTRIES", "STOCK_PREFIX", "mesh_destination"]
+__all__ = [
+    "ROBOT_NAME",
+    "URDF_FILE",
+    "MJCF_FILE",
+    "SRDF_FILE",
+    "MESH_DIR",
+    "README_FILE",
+    "PACKAGE_XML",
+    "CMAKE_LISTS",
+    "ENTRIES",
+    "STOCK_PREFIX",
+    "mesh_destination",
+]
 
-ROBOT_NAME = "go2_calfarm"            # also the ROS package name of `--ros`
+ROBOT_NAME = "go2_calfarm"  # also the ROS package name of `--ros`
 URDF_FILE = f"urdf/{ROBOT_NAME}.urdf"
 MJCF_FILE = f"mjcf/{ROBOT_NAME}.xml"
 SRDF_FILE = f"srdf/{ROBOT_NAME}.srdf"
@@ -31,11 +42,15 @@ def mesh_destination(share_relative: str) -> PurePosixPath:
     """
     rel = PurePosixPath(share_relative)
     if ".." in rel.parts or rel.is_absolute():
-        raise CalfarmError(f"mesh path {share_relative!r} must be relative to example-robot-data's "
-                           "share folder, without '..'")
+        raise CalfarmError(
+            f"mesh path {share_relative!r} must be relative to example-robot-data's "
+            "share folder, without '..'"
+        )
     try:
         inner = rel.relative_to(STOCK_PREFIX)
     except ValueError:
-        raise CalfarmError(f"mesh {share_relative!r} is not one of example-robot-data's robot "
-                           f"meshes (expected a path under {STOCK_PREFIX}/)") from None
+        raise CalfarmError(
+            f"mesh {share_relative!r} is not one of example-robot-data's robot "
+            f"meshes (expected a path under {STOCK_PREFIX}/)"
+        ) from None
     return PurePosixPath(MESH_DIR) / inner

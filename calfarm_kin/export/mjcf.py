@@ -38,9 +38,11 @@ class PortableMJCF:
 
 
 def _mujoco_library():
-    found = glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*")) + \
-        glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*.dylib")) + \
-        glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "mujoco.dll"))
+    found = (
+        glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco.so*"))
+        + glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "libmujoco*.dylib"))
+        + glob.glob(os.path.join(os.path.dirname(mujoco.__file__), "mujoco.dll"))
+    )
     return ctypes.CDLL(found[0]) if found else None
 
 
@@ -51,9 +53,11 @@ def _full_precision():
     setter = getattr(lib, "_mjPRIVATE__set_xml_precision", None) if lib is not None else None
     getter = getattr(lib, "_mjPRIVATE__get_xml_precision", None) if lib is not None else None
     if setter is None or getter is None:
-        warnings.warn("this MuJoCo build cannot write full-precision XML; the MJCF keeps 6 "
-                      "significant digits (poses about 1e-7 m off the in-memory model)",
-                      stacklevel=3)
+        warnings.warn(
+            "this MuJoCo build cannot write full-precision XML; the MJCF keeps 6 "
+            "significant digits (poses about 1e-7 m off the in-memory model)",
+            stacklevel=3,
+        )
         yield
         return
     setter.argtypes = [ctypes.c_int]
@@ -65,8 +69,9 @@ def _full_precision():
         setter(previous)
 
 
-def portable_mjcf(robot: Robot, share: Path, mesh_dir: PurePosixPath, **spec_options
-                  ) -> PortableMJCF:
+def portable_mjcf(
+    robot: Robot, share: Path, mesh_dir: PurePosixPath, **spec_options
+) -> PortableMJCF:
     """The simulator's model as MJCF; mesh `x` of the folder is referenced as `mesh_dir/x`.
 
     `mesh_dir` is where the folder's `meshes/` is seen from the MJCF file (`../meshes` in an
@@ -84,8 +89,10 @@ def portable_mjcf(robot: Robot, share: Path, mesh_dir: PurePosixPath, **spec_opt
         try:
             rel = path.resolve().relative_to(share).as_posix()
         except ValueError:
-            raise CalfarmError(f"the MuJoCo model reads {path}, outside example-robot-data "
-                               f"({share}); only the stock meshes can be exported") from None
+            raise CalfarmError(
+                f"the MuJoCo model reads {path}, outside example-robot-data "
+                f"({share}); only the stock meshes can be exported"
+            ) from None
         if rel not in meshes:
             meshes.append(rel)
         return f' file="{mesh_dir / mesh_destination(rel).relative_to(MESH_DIR)}"'

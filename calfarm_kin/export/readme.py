@@ -9,7 +9,8 @@ __all__ = ["folder_readme", "notice", "package_xml", "cmake_lists"]
 _MPL_EXHIBIT_A = (
     "This Source Code Form is subject to the terms of the Mozilla Public License, v. 2.0. If a "
     "copy of the MPL was not distributed with this file, You can obtain one at "
-    "https://mozilla.org/MPL/2.0/.")
+    "https://mozilla.org/MPL/2.0/."
+)
 
 
 def notice(dist: str, version: str, license_file: str, descriptions: list[str]) -> str:
@@ -32,7 +33,8 @@ For the MPL-2.0 files: {_MPL_EXHIBIT_A}
 def folder_readme(version: str, files: list[str], n_meshes: int, n_pairs: int, ros: bool) -> str:
     """The folder's README.md: what each file is and how each tool loads it."""
     listing = "\n".join(f"- `{f}`" for f in files if not f.startswith("meshes/go2_description/"))
-    ros_note = (f"""
+    ros_note = (
+        f"""
 ## ROS 2
 
 This folder is the ROS 2 package `{ROBOT_NAME}` (`package.xml`, an ament `CMakeLists.txt` that
@@ -41,12 +43,18 @@ name must be the package name for `package://` to resolve), `colcon build`, sour
 then e.g. `robot_state_publisher` with the URDF text and RViz. Mesh references are
 `package://{ROBOT_NAME}/meshes/...`; Pinocchio resolves them with the folder's *parent* as the
 package directory.
-""" if ros else "")
-    mesh_form = (f"`package://{ROBOT_NAME}/meshes/...`" if ros
-                 else "mesh paths relative to the URDF file")
+"""
+        if ros
+        else ""
+    )
+    mesh_form = (
+        f"`package://{ROBOT_NAME}/meshes/...`" if ros else "mesh paths relative to the URDF file"
+    )
     pin_dirs, pin_note = (
         ("[str(folder.resolve().parent)]", "package:// resolves in the folder's parent")
-        if ros else ('[str(folder / "urdf")]', "mesh paths are relative to the URDF's folder"))
+        if ros
+        else ('[str(folder / "urdf")]', "mesh paths are relative to the URDF's folder")
+    )
     return f"""# {ROBOT_NAME}: Unitree Go2 with calf-integrated arms
 
 The modified Go2 of "Calf-Integrated Arms for Bimanual Quadruped Loco-Manipulation": each front
@@ -101,8 +109,10 @@ calfarm-kin's generated files: BSD-3-Clause. The meshes keep their own terms; se
 """
 
 
-_SCHEMA = ('<?xml-model href="http://download.ros.org/schema/package_format3.xsd" '
-           'schematypens="http://www.w3.org/2001/XMLSchema"?>')
+_SCHEMA = (
+    '<?xml-model href="http://download.ros.org/schema/package_format3.xsd" '
+    'schematypens="http://www.w3.org/2001/XMLSchema"?>'
+)
 
 
 def package_xml(version: str, maintainer: str, email: str) -> str:

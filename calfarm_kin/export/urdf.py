@@ -41,15 +41,17 @@ def package_reference(destination: PurePosixPath) -> str:
 
 def _share_relative(name: str, share: Path) -> str:
     if name.startswith(_PACKAGE):
-        return name[len(_PACKAGE):]
+        return name[len(_PACKAGE) :]
     path = Path(name)
     if path.is_absolute():
         try:
             return path.resolve().relative_to(share.resolve()).as_posix()
         except ValueError:
             pass
-    raise CalfarmError(f"mesh {name!r} is neither a package:// reference nor a file inside "
-                       f"example-robot-data ({share}); only the stock Go2 meshes can be exported")
+    raise CalfarmError(
+        f"mesh {name!r} is neither a package:// reference nor a file inside "
+        f"example-robot-data ({share}); only the stock Go2 meshes can be exported"
+    )
 
 
 def portable_urdf(urdf_path: Path, share: Path, *, ros: bool = False) -> PortableURDF:

@@ -12,7 +12,7 @@ from calfarm_kin.ik.steps import _dls_step
 from calfarm_kin.kinematics.scalar import _ScalarChain
 from calfarm_kin.model.robot import Robot
 
-__all__ = ['solve_analytic']
+__all__ = ["solve_analytic"]
 
 
 def _largest_cubic_root(b: float, c: float, d: float) -> float:
@@ -32,8 +32,7 @@ def _largest_cubic_root(b: float, c: float, d: float) -> float:
     else:
         rad = math.sqrt(-p3)
         arg = -h / (rad * rad * rad)
-        z = 2.0 * rad * math.cos(math.acos(1.0 if arg > 1.0 else -1.0 if arg < -1.0 else arg)
-                                 / 3.0)
+        z = 2.0 * rad * math.cos(math.acos(1.0 if arg > 1.0 else -1.0 if arg < -1.0 else arg) / 3.0)
     m = z - b3
     df = (3.0 * m + 2.0 * b) * m + c
     if df != 0.0:
@@ -47,7 +46,7 @@ def _real_quartic_roots(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> li
     scale = abs(c4) + abs(c3) + abs(c2) + abs(c1) + abs(c0)
     if scale == 0:
         return []
-    if abs(c4) < 1e-13 * scale:           # a root at infinity: the remaining cubic
+    if abs(c4) < 1e-13 * scale:  # a root at infinity: the remaining cubic
         r = np.roots([c3, c2, c1, c0])
         return [float(v.real) for v in r if abs(v.imag) < 1e-7 and t_lo <= v.real <= t_hi]
     inv = 1.0 / c4
@@ -57,7 +56,7 @@ def _real_quartic_roots(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> li
     qq = d - 0.5 * b * c + 0.125 * bb * b
     r = e - 0.25 * b * d + 0.0625 * bb * c - 0.01171875 * bb * bb
     if abs(qq) < 1e-14 * max(1.0, abs(p), abs(r)) ** 1.5:
-        pairs = []                          # (linear, constant) of monic quadratics in y
+        pairs = []  # (linear, constant) of monic quadratics in y
         disc = p * p - 4.0 * r
         if disc >= -1e-10 * max(1.0, p * p, abs(r)):
             sq = math.sqrt(max(disc, 0.0))
@@ -86,7 +85,7 @@ def _real_quartic_roots(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> li
             if not t_lo <= t <= t_hi:
                 continue
             f = (((c4 * t + c3) * t + c2) * t + c1) * t + c0
-            for _ in range(2):              # Newton, kept only while it helps (double roots)
+            for _ in range(2):  # Newton, kept only while it helps (double roots)
                 df = ((4.0 * c4 * t + 3.0 * c3) * t + 2.0 * c2) * t + c1
                 if df == 0.0:
                     break
@@ -105,8 +104,9 @@ def _refine(sc: _ScalarChain, s, g, iters: int = 12):
     q, r = s, _dist(sc.fk(*s), g)
     for _ in range(iters):
         p, j1, j2, j3 = sc.fk_jac(*q)
-        d = _dls_step(j1, j2, j3, g[0] - p[0], g[1] - p[1], g[2] - p[2], 1e-16, q, sc.lower,
-                      sc.upper)
+        d = _dls_step(
+            j1, j2, j3, g[0] - p[0], g[1] - p[1], g[2] - p[2], 1e-16, q, sc.lower, sc.upper
+        )
         qn = _clip3((q[0] + d[0], q[1] + d[1], q[2] + d[2]), sc.lower, sc.upper)
         rn = _dist(sc.fk(*qn), g)
         if rn >= r:
@@ -130,7 +130,7 @@ def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[tuple[float, float, float],
     dd = d0 * d0 + d1 * d1 + d2 * d2
     Ad = A0 * d0 + A1 * d1 + A2 * d2
     Pa, Pb, Pg, ag, bg, aa, gg = sc.Pa, sc.Pb, sc.Pg, sc.ag, sc.bg, sc.a_sq, sc.g_sq
-    cands = []                              # (phi, cos phi, sin phi, q1)
+    cands = []  # (phi, cos phi, sin phi, q1)
     if abs(m) > 1e-9:
         k1, k2, Fcc, Fss, Fcs = sc.quartic_consts
         k0 = (Ad - Pg) / m
@@ -138,12 +138,18 @@ def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[tuple[float, float, float],
         F0 = k0 * k0 - 2.0 * k0 * dS + dd - aa - gg
         Fc = 2.0 * (k1 * u - ag)
         Fs = 2.0 * (k2 * u - bg)
-        for t in _real_quartic_roots(F0 - Fc + Fcc, 2.0 * (Fs - Fcs), 2.0 * (F0 - Fcc) + 4.0 * Fss,
-                                     2.0 * (Fs + Fcs), F0 + Fc + Fcc, *sc.t_range):
+        for t in _real_quartic_roots(
+            F0 - Fc + Fcc,
+            2.0 * (Fs - Fcs),
+            2.0 * (F0 - Fcc) + 4.0 * Fss,
+            2.0 * (Fs + Fcs),
+            F0 + Fc + Fcc,
+            *sc.t_range,
+        ):
             w = 1.0 / (1.0 + t * t)
             cp, sp = (1.0 - t * t) * w, 2.0 * t * w
             cands.append((2.0 * math.atan(t), cp, sp, k0 + k1 * cp + k2 * sp))
-    else:                                   # pitch axis normal to the slider: q3 first, then q1
+    else:  # pitch axis normal to the slider: q3 first, then q1
         R = math.hypot(Pa, Pb)
         if R < 1e-12:
             return []
@@ -159,7 +165,7 @@ def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[tuple[float, float, float],
             sq = math.sqrt(max(disc, 0.0))
             cands += [(phi, cp, sp, dS + sq), (phi, cp, sp, dS - sq)]
     lo, hi = sc.lower, sc.upper
-    eps = 1e-6                  # candidates this far out may be a double root's rounding
+    eps = 1e-6  # candidates this far out may be a double root's rounding
     lo1, hi1 = lo[0] - eps, hi[0] + eps
     lo2, hi2 = lo[1] - eps, hi[1] + eps
     lo3, hi3 = lo[2] - eps, hi[2] + eps
@@ -190,7 +196,7 @@ def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[tuple[float, float, float],
                 x, y, z = fk(*s)
                 r2 = (x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2
                 if r2 > tol2:
-                    s = _refine(sc, s, g)       # near a double root (a singular configuration)
+                    s = _refine(sc, s, g)  # near a double root (a singular configuration)
                     r2 = _dist(fk(*s), g) ** 2
                     if r2 > tol2:
                         continue
@@ -211,5 +217,7 @@ def solve_analytic(robot: Robot, target, side: str, q=None) -> list[IKResult]:
     tan(q3/2), then q1 and q2 follow directly.
     """
     g, q, sc, idx = _prepare(robot, target, side, q)
-    return [_result(q, idx, s, r, DEFAULT_TOL_M, 0, side, "analytic", math.nan, 0, "")
-            for s, r in _analytic_arm(sc, g)]
+    return [
+        _result(q, idx, s, r, DEFAULT_TOL_M, 0, side, "analytic", math.nan, 0, "")
+        for s, r in _analytic_arm(sc, g)
+    ]

@@ -18,13 +18,13 @@ from calfarm_kin.ik.steps import _solve_sym3
 from calfarm_kin.kinematics.scalar import _ScalarChain
 from calfarm_kin.model.robot import Robot, check_side
 
-__all__ = ['solve_dls_batch']
+__all__ = ["solve_dls_batch"]
 
 
-_BATCH_STALL = 1            # batched rows stop after this many iterations without progress
+_BATCH_STALL = 1  # batched rows stop after this many iterations without progress
 
 
-_BATCH_GRID = (6, 14, 14)   # batched DLS start table: slider x pitch x yaw samples
+_BATCH_GRID = (6, 14, 14)  # batched DLS start table: slider x pitch x yaw samples
 
 
 class _SeedTable:
@@ -43,9 +43,16 @@ class _SeedTable:
         self.origin = pts.min(axis=0) - 0.05
         self.cell = cell_m
         self.shape = np.ceil((pts.max(axis=0) + 0.05 - self.origin) / cell_m).astype(int) + 1
-        centres = self.origin + (np.stack(np.meshgrid(*[np.arange(k) for k in self.shape],
-                                                      indexing="ij"), axis=-1).reshape(-1, 3)
-                                 + 0.5) * cell_m
+        centres = (
+            self.origin
+            + (
+                np.stack(
+                    np.meshgrid(*[np.arange(k) for k in self.shape], indexing="ij"), axis=-1
+                ).reshape(-1, 3)
+                + 0.5
+            )
+            * cell_m
+        )
         self.lut = self.tree.query(centres)[1].reshape(tuple(self.shape))
 
     def first(self, targets: np.ndarray) -> np.ndarray:
@@ -87,8 +94,17 @@ def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iterations, ta
             lo_t, hi_t = sc.lower, sc.upper
             for j, row in enumerate(act.tolist()):
                 gj = (float(gt[0, row]), float(gt[1, row]), float(gt[2, row]))
-                qj, rj, nj = _dls_run(sc, (float(q[0, j]), float(q[1, j]), float(q[2, j])), gj,
-                                      lam2, max_step, tol, max_iterations - it, lo_t, hi_t)
+                qj, rj, nj = _dls_run(
+                    sc,
+                    (float(q[0, j]), float(q[1, j]), float(q[2, j])),
+                    gj,
+                    lam2,
+                    max_step,
+                    tol,
+                    max_iterations - it,
+                    lo_t,
+                    hi_t,
+                )
                 iters[row] += nj
                 if rj < best_r[row]:
                     best[:, row] = qj
@@ -112,14 +128,22 @@ def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iterations, ta
         iters[act] += 1
         b0, b1, b2 = j2
         c0, c1, c2 = j3
-        y0, y1, y2 = _solve_sym3(SS[0] + b0 * b0 + c0 * c0, SS[1] + b0 * b1 + c0 * c1,
-                                 SS[2] + b0 * b2 + c0 * c2, SS[3] + b1 * b1 + c1 * c1,
-                                 SS[4] + b1 * b2 + c1 * c2, SS[5] + b2 * b2 + c2 * c2,
-                                 e[0], e[1], e[2])
-        dq = np.array([S0 * y0 + S1 * y1 + S2 * y2, b0 * y0 + b1 * y1 + b2 * y2,
-                       c0 * y0 + c1 * y1 + c2 * y2])
+        y0, y1, y2 = _solve_sym3(
+            SS[0] + b0 * b0 + c0 * c0,
+            SS[1] + b0 * b1 + c0 * c1,
+            SS[2] + b0 * b2 + c0 * c2,
+            SS[3] + b1 * b1 + c1 * c1,
+            SS[4] + b1 * b2 + c1 * c2,
+            SS[5] + b2 * b2 + c2 * c2,
+            e[0],
+            e[1],
+            e[2],
+        )
+        dq = np.array(
+            [S0 * y0 + S1 * y1 + S2 * y2, b0 * y0 + b1 * y1 + b2 * y2, c0 * y0 + c1 * y1 + c2 * y2]
+        )
         push = ((dq < 0) & (q <= lo)) | ((dq > 0) & (q >= hi))
-        if push.any():                      # rare: redo those rows with the active set
+        if push.any():  # rare: redo those rows with the active set
             rows = np.flatnonzero(push.any(axis=0))
             f = np.ones((3, len(rows)))
             qr, er, jr2, jr3 = q[:, rows], e[:, rows], j2[:, rows], j3[:, rows]
@@ -128,13 +152,24 @@ def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iterations, ta
                 a0, a1, a2 = f1 * S0, f1 * S1, f1 * S2
                 b0, b1, b2 = f2 * jr2[0], f2 * jr2[1], f2 * jr2[2]
                 c0, c1, c2 = f3 * jr3[0], f3 * jr3[1], f3 * jr3[2]
-                y0, y1, y2 = _solve_sym3(a0 * a0 + b0 * b0 + c0 * c0 + lam2,
-                                         a0 * a1 + b0 * b1 + c0 * c1, a0 * a2 + b0 * b2 + c0 * c2,
-                                         a1 * a1 + b1 * b1 + c1 * c1 + lam2,
-                                         a1 * a2 + b1 * b2 + c1 * c2,
-                                         a2 * a2 + b2 * b2 + c2 * c2 + lam2, er[0], er[1], er[2])
-                dr = np.array([a0 * y0 + a1 * y1 + a2 * y2, b0 * y0 + b1 * y1 + b2 * y2,
-                               c0 * y0 + c1 * y1 + c2 * y2])
+                y0, y1, y2 = _solve_sym3(
+                    a0 * a0 + b0 * b0 + c0 * c0 + lam2,
+                    a0 * a1 + b0 * b1 + c0 * c1,
+                    a0 * a2 + b0 * b2 + c0 * c2,
+                    a1 * a1 + b1 * b1 + c1 * c1 + lam2,
+                    a1 * a2 + b1 * b2 + c1 * c2,
+                    a2 * a2 + b2 * b2 + c2 * c2 + lam2,
+                    er[0],
+                    er[1],
+                    er[2],
+                )
+                dr = np.array(
+                    [
+                        a0 * y0 + a1 * y1 + a2 * y2,
+                        b0 * y0 + b1 * y1 + b2 * y2,
+                        c0 * y0 + c1 * y1 + c2 * y2,
+                    ]
+                )
                 pr = (f > 0) & (((dr < 0) & (qr <= lo)) | ((dr > 0) & (qr >= hi)))
                 if not pr.any():
                     break
@@ -145,9 +180,19 @@ def _batch_run(sc: _ScalarChain, arm, g, lam2, max_step, tol, max_iterations, ta
     return best.T, best_r, iters
 
 
-def solve_dls_batch(robot: Robot, targets, side: str, q=None, *, damping: float = 0.003,
-                    max_step: float = 0.3, tol_m: float = DEFAULT_TOL_M, max_iterations: int = 40,
-                    starts: int = 4, polish: bool = True) -> BatchIKResult:
+def solve_dls_batch(
+    robot: Robot,
+    targets,
+    side: str,
+    q=None,
+    *,
+    damping: float = 0.003,
+    max_step: float = 0.3,
+    tol_m: float = DEFAULT_TOL_M,
+    max_iterations: int = 40,
+    starts: int = 4,
+    polish: bool = True,
+) -> BatchIKResult:
     """Eq. (1) for N targets at once (numpy over all rows). Each target starts from the table
     entry nearest its voxel (a fixed table of configurations, by pinch point); rows still above
     `tol_m` restart together from the `starts` nearest entries, then from the spread starts of
@@ -160,9 +205,11 @@ def solve_dls_batch(robot: Robot, targets, side: str, q=None, *, damping: float 
     _check_params(damping, max_step, tol_m, max_iterations)
     t = np.asarray(targets, dtype=float)
     if t.ndim != 2 or t.shape[1] != 3 or not np.all(np.isfinite(t)):
-        raise CalfarmError(f"targets must be an (N, 3) array of finite numbers in metres, got "
-                         f"shape {t.shape}" + ("" if t.ndim != 2 or t.shape[1] != 3 else
-                                              " with non-finite entries"))
+        raise CalfarmError(
+            f"targets must be an (N, 3) array of finite numbers in metres, got "
+            f"shape {t.shape}"
+            + ("" if t.ndim != 2 or t.shape[1] != 3 else " with non-finite entries")
+        )
     if not (isinstance(starts, (int, np.integer)) and starts >= 1):
         raise CalfarmError(f"starts must be a positive integer, got {starts!r}")
     q = _check_q(robot, q)
@@ -175,8 +222,9 @@ def solve_dls_batch(robot: Robot, targets, side: str, q=None, *, damping: float 
     lam2 = damping * damping
     if n:
         table = _batch_seeds(sc)
-        best, best_r, iters = _batch_run(sc, table.arm[table.first(t)], t, lam2, max_step,
-                                         tol_m, max_iterations)
+        best, best_r, iters = _batch_run(
+            sc, table.arm[table.first(t)], t, lam2, max_step, tol_m, max_iterations
+        )
         spread = np.array(_seed_table(sc, sc.upper)[0])
 
         def nearest(rows):
@@ -193,8 +241,9 @@ def solve_dls_batch(robot: Robot, targets, side: str, q=None, *, damping: float 
             if extra == 0:
                 continue
             rows = np.repeat(todo, extra)
-            a, r, its = _batch_run(sc, init.reshape(-1, 3), t[rows], lam2, max_step, tol_m,
-                                   max_iterations)
+            a, r, its = _batch_run(
+                sc, init.reshape(-1, 3), t[rows], lam2, max_step, tol_m, max_iterations
+            )
             np.add.at(iters, rows, its)
             r = r.reshape(len(todo), extra)
             k = np.argmin(r, axis=1)
@@ -212,5 +261,13 @@ def solve_dls_batch(robot: Robot, targets, side: str, q=None, *, damping: float 
             best[i], best_r[i] = qi, ri
     qs = np.tile(q, (n, 1))
     qs[:, idx] = best
-    return BatchIKResult(q=qs, arm_q=best, success=best_r <= tol_m, residual_m=best_r,
-                         iterations=iters, side=side, polish=how, tol_m=tol_m)
+    return BatchIKResult(
+        q=qs,
+        arm_q=best,
+        success=best_r <= tol_m,
+        residual_m=best_r,
+        iterations=iters,
+        side=side,
+        polish=how,
+        tol_m=tol_m,
+    )

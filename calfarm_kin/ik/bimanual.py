@@ -15,8 +15,9 @@ __all__ = ["solve_bimanual"]
 _METHODS = {"dls": solve_dls, "qp": solve_qp}
 
 
-def solve_bimanual(robot: Robot, targets: dict, q=None, *, method: str = "dls",
-                   **options) -> BimanualResult:
+def solve_bimanual(
+    robot: Robot, targets: dict, q=None, *, method: str = "dls", **options
+) -> BimanualResult:
     """Every arm of `targets` ({side: xyz}) on one configuration, each solved with the answers of
     the arms before it (left first) carried into q.
 

@@ -14,8 +14,14 @@ def _grad(sc, q, g):
     """Gradient of ½|x(q) − g|², i.e. Jᵀ(x − g), and the residual."""
     p, j1, j2, j3 = sc.fk_jac(*q)
     e0, e1, e2 = p[0] - g[0], p[1] - g[1], p[2] - g[2]
-    return ((j1[0] * e0 + j1[1] * e1 + j1[2] * e2, j2[0] * e0 + j2[1] * e1 + j2[2] * e2,
-             j3[0] * e0 + j3[1] * e1 + j3[2] * e2), math.sqrt(e0 * e0 + e1 * e1 + e2 * e2))
+    return (
+        (
+            j1[0] * e0 + j1[1] * e1 + j1[2] * e2,
+            j2[0] * e0 + j2[1] * e1 + j2[2] * e2,
+            j3[0] * e0 + j3[1] * e1 + j3[2] * e2,
+        ),
+        math.sqrt(e0 * e0 + e1 * e1 + e2 * e2),
+    )
 
 
 def _boundary_newton(sc, q, g, lo, hi, iters: int = 40):
@@ -26,8 +32,9 @@ def _boundary_newton(sc, q, g, lo, hi, iters: int = 40):
     h = 1e-7
     gr, r = _grad(sc, q, g)
     for _ in range(iters):
-        free = [not ((q[i] <= lo[i] and gr[i] > 0) or (q[i] >= hi[i] and gr[i] < 0))
-                for i in range(3)]
+        free = [
+            not ((q[i] <= lo[i] and gr[i] > 0) or (q[i] >= hi[i] and gr[i] < 0)) for i in range(3)
+        ]
         gf = [gr[i] if free[i] else 0.0 for i in range(3)]
         if max(abs(v) for v in gf) < 1e-15:
             break
@@ -45,13 +52,21 @@ def _boundary_newton(sc, q, g, lo, hi, iters: int = 40):
         mu = 0.0
         scale = abs(H[0][0]) + abs(H[1][1]) + abs(H[2][2]) + 1e-12
         d = None
-        for _ in range(12):                 # Levenberg shift until the Hessian is positive
+        for _ in range(12):  # Levenberg shift until the Hessian is positive
             m00, m11, m22 = H[0][0] + mu, H[1][1] + mu, H[2][2] + mu
-            m01, m02, m12 = 0.5 * (H[0][1] + H[1][0]), 0.5 * (H[0][2] + H[2][0]), \
-                0.5 * (H[1][2] + H[2][1])
-            if m00 > 0 and m00 * m11 - m01 * m01 > 0 and \
-                    m00 * (m11 * m22 - m12 * m12) - m01 * (m01 * m22 - m12 * m02) \
-                    + m02 * (m01 * m12 - m11 * m02) > 0:
+            m01, m02, m12 = (
+                0.5 * (H[0][1] + H[1][0]),
+                0.5 * (H[0][2] + H[2][0]),
+                0.5 * (H[1][2] + H[2][1]),
+            )
+            if (
+                m00 > 0
+                and m00 * m11 - m01 * m01 > 0
+                and m00 * (m11 * m22 - m12 * m12)
+                - m01 * (m01 * m22 - m12 * m02)
+                + m02 * (m01 * m12 - m11 * m02)
+                > 0
+            ):
                 y = _solve_sym3(m00, m01, m02, m11, m12, m22, -gf[0], -gf[1], -gf[2])
                 d = [y[i] if free[i] else 0.0 for i in range(3)]
                 break
@@ -59,7 +74,7 @@ def _boundary_newton(sc, q, g, lo, hi, iters: int = 40):
         if d is None:
             d = [-v for v in gf]
         a, improved = 1.0, False
-        for _ in range(30):                 # backtracking on the projected step
+        for _ in range(30):  # backtracking on the projected step
             qn = _clip3((q[0] + a * d[0], q[1] + a * d[1], q[2] + a * d[2]), lo, hi)
             gn, rn = _grad(sc, qn, g)
             if rn < r:

@@ -17,16 +17,16 @@ from calfarm_kin.model.robot import Robot, check_side
 __all__ = ["check_targets"]
 
 
-_LIMIT_EPS = 1e-9        # joint values this close outside a limit count as on it (then clipped)
+_LIMIT_EPS = 1e-9  # joint values this close outside a limit count as on it (then clipped)
 
 
-_STALL_M = 1e-10         # less residual progress than this for 3 iterations: stationary
+_STALL_M = 1e-10  # less residual progress than this for 3 iterations: stationary
 
 
-_EXACT_M = 1e-8          # residual below which a closed-form candidate counts as exact
+_EXACT_M = 1e-8  # residual below which a closed-form candidate counts as exact
 
 
-_FROZEN_MAX = 64   # chains kept per arm for distinct leg/base configurations (oldest dropped)
+_FROZEN_MAX = 64  # chains kept per arm for distinct leg/base configurations (oldest dropped)
 
 
 def _chain_for(robot: Robot, side: str, q: np.ndarray) -> _ScalarChain:
@@ -39,7 +39,7 @@ def _chain_idx(robot: Robot, side: str, q: np.ndarray, idx=None):
     if idx is None:
         idx = _arm_idx(robot, side)
     if isinstance(idx, slice):
-        frozen_key = q[:idx.start].tobytes() + q[idx.stop:].tobytes()
+        frozen_key = q[: idx.start].tobytes() + q[idx.stop :].tobytes()
     else:
         frozen = q.copy()
         frozen[idx] = 0.0
@@ -50,7 +50,8 @@ def _chain_idx(robot: Robot, side: str, q: np.ndarray, idx=None):
         frozen = q.copy()
         frozen[idx] = 0.0
         sc = _local_chain(robot, side).moved(
-            arm_base_placement(robot, side, frozen), lambda: arm_chain(robot, side, frozen))
+            arm_base_placement(robot, side, frozen), lambda: arm_chain(robot, side, frozen)
+        )
         if len(chains) >= _FROZEN_MAX:
             chains.pop(next(iter(chains)))
         chains[frozen_key] = sc
@@ -62,8 +63,9 @@ def _local_chain(robot: Robot, side: str) -> _ScalarChain:
 
     def build():
         chain = arm_chain(robot, side)
-        return _ScalarChain(dataclasses.replace(chain, base_rotation=np.eye(3),
-                                                base_translation=np.zeros(3)))
+        return _ScalarChain(
+            dataclasses.replace(chain, base_rotation=np.eye(3), base_translation=np.zeros(3))
+        )
 
     return robot.cached(("ik-local-chain", side), build)
 
@@ -102,8 +104,10 @@ def _check_target(target) -> tuple[float, float, float]:
 def check_targets(targets) -> dict[str, tuple[float, float, float]]:
     """{side: (x, y, z)} of a multi-arm call, checked; CalfarmError naming the bad entry."""
     if not isinstance(targets, dict) or not targets:
-        raise CalfarmError(f"targets must be a non-empty dict {{side: (x, y, z)}} with sides from "
-                           f"{list(SIDES)}, got {targets!r}")
+        raise CalfarmError(
+            f"targets must be a non-empty dict {{side: (x, y, z)}} with sides from "
+            f"{list(SIDES)}, got {targets!r}"
+        )
     out = {}
     for side, target in targets.items():
         if side not in SIDES:
@@ -115,15 +119,19 @@ def check_targets(targets) -> dict[str, tuple[float, float, float]]:
 def _check_q(robot: Robot, q) -> np.ndarray:
     if q is None:
         return robot.standing_configuration()
-    if (type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (robot.model.nq,)
-            and math.isfinite(q.dot(q))):
+    if (
+        type(q) is np.ndarray
+        and q.dtype == np.float64
+        and q.shape == (robot.model.nq,)
+        and math.isfinite(q.dot(q))
+    ):
         return q
     return robot.check_q(q)
 
 
 def _prepare(robot: Robot, target, side: str, q):
     """(target floats, q, scalar chain, arm index); ValueError on a bad side, target or q."""
-    idx = _arm_idx(robot, side)             # checks the side first
+    idx = _arm_idx(robot, side)  # checks the side first
     g = _check_target(target)
     q = _check_q(robot, q)
     return g, q, _chain_idx(robot, side, q, idx)[0], idx
@@ -150,8 +158,10 @@ def _upper_with_cap(sc: _ScalarChain, slider_cap) -> tuple[float, float, float]:
         return sc.upper
     cap = float(slider_cap)
     if not (math.isfinite(cap) and sc.lower[0] <= cap <= sc.upper[0]):
-        raise CalfarmError(f"slider_cap must be within the slider range [{sc.lower[0]}, "
-                         f"{sc.upper[0]}] m, got {slider_cap!r}")
+        raise CalfarmError(
+            f"slider_cap must be within the slider range [{sc.lower[0]}, "
+            f"{sc.upper[0]}] m, got {slider_cap!r}"
+        )
     return cap, sc.upper[1], sc.upper[2]
 
 
@@ -166,7 +176,16 @@ def _dist(p, g) -> float:
 def _result(q, idx, arm, res, tol, iters, side, method, start_res, starts, polish) -> IKResult:
     out = q.copy()
     out[idx] = arm
-    return IKResult(q=out, arm_q=np.array(arm), success=bool(res <= tol), residual_m=float(res),
-                    iterations=int(iters), side=side, method=method,
-                    start_residual_m=float(start_res), starts=starts, polish=polish,
-                    tol_m=tol)
+    return IKResult(
+        q=out,
+        arm_q=np.array(arm),
+        success=bool(res <= tol),
+        residual_m=float(res),
+        iterations=int(iters),
+        side=side,
+        method=method,
+        start_residual_m=float(start_res),
+        starts=starts,
+        polish=polish,
+        tol_m=tol,
+    )

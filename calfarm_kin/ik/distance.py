@@ -11,7 +11,7 @@ from calfarm_kin.ik.checks import _dist, _prepare
 from calfarm_kin.kinematics.scalar import _ScalarChain
 from calfarm_kin.model.robot import Robot
 
-__all__ = ['workspace_distance']
+__all__ = ["workspace_distance"]
 
 
 def _grid(sc: _ScalarChain):
@@ -52,10 +52,16 @@ def workspace_distance(robot: Robot, target, side: str, q=None) -> tuple[float, 
             break
     best_r, best_x = math.inf, None
     for x0 in starts:
-        res = least_squares(lambda x: chain.fk(x)[0] - ga, x0,
-                            jac=lambda x: chain.fk_jacobian(x)[1][0],
-                            bounds=(chain.lower, chain.upper), method="trf",
-                            xtol=1e-15, ftol=1e-15, gtol=1e-15)
+        res = least_squares(
+            lambda x: chain.fk(x)[0] - ga,
+            x0,
+            jac=lambda x: chain.fk_jacobian(x)[1][0],
+            bounds=(chain.lower, chain.upper),
+            method="trf",
+            xtol=1e-15,
+            ftol=1e-15,
+            gtol=1e-15,
+        )
         x = np.clip(res.x, chain.lower, chain.upper)
         r = _dist(sc.fk(*x), g)
         if r < best_r:

@@ -36,11 +36,7 @@ from calfarm_kin.ik.steps import _dls_step
 from calfarm_kin.kinematics.scalar import _ScalarChain
 from calfarm_kin.model.robot import Robot
 
-__all__ = ['solve_dls', 'track_step']
-
-
-
-
+__all__ = ["solve_dls", "track_step"]
 
 
 def _dls_run(sc, q0, g, lam2, max_step, tol, max_iterations, lo, hi):
@@ -60,7 +56,7 @@ def _dls_run(sc, q0, g, lam2, max_step, tol, max_iterations, lo, hi):
             stall = 0
         else:
             stall += 1
-            if stall >= 3:                  # a stationary point (limit or workspace boundary)
+            if stall >= 3:  # a stationary point (limit or workspace boundary)
                 break
         if r < best_r:
             best_q, best_r = (q1, q2, q3), r
@@ -89,8 +85,11 @@ def _seed_table(sc: _ScalarChain, upper) -> tuple[list, np.ndarray]:
     if hit is not None:
         return hit
     lo = sc.lower
-    q1s = (upper[0],) if upper[0] < sc.upper[0] else tuple(lo[0] + f * (upper[0] - lo[0])
-                                                            for f in (0.2, 0.8))
+    q1s = (
+        (upper[0],)
+        if upper[0] < sc.upper[0]
+        else tuple(lo[0] + f * (upper[0] - lo[0]) for f in (0.2, 0.8))
+    )
     q2s = tuple(lo[1] + f * (upper[1] - lo[1]) for f in (0.15, 0.5, 0.85))
     q3s = tuple(lo[2] + f * (upper[2] - lo[2]) for f in (0.15, 0.5, 0.85))
     seeds = [(a, b, c) for a in q1s for b in q2s for c in q3s]
@@ -129,10 +128,20 @@ def _multi_start(run, sc, start, start_r, g, upper, args, tol):
     return best_q, best_r, iters, n
 
 
-def solve_dls(robot: Robot, target, side: str, q=None, *, mode: str = "reach",
-              damping: float = 0.003, max_step: float = 0.3, tol_m: float = DEFAULT_TOL_M,
-              max_iterations: int = 60, slider_cap: float | None = None,
-              polish: bool = True) -> IKResult:
+def solve_dls(
+    robot: Robot,
+    target,
+    side: str,
+    q=None,
+    *,
+    mode: str = "reach",
+    damping: float = 0.003,
+    max_step: float = 0.3,
+    tol_m: float = DEFAULT_TOL_M,
+    max_iterations: int = 60,
+    slider_cap: float | None = None,
+    polish: bool = True,
+) -> IKResult:
     """Damped least squares on the pinch point, eq. (1) of the paper.
 
     `damping` is λ [m]; `max_step` caps each iteration's largest joint change (m or rad);
@@ -157,16 +166,24 @@ def solve_dls(robot: Robot, target, side: str, q=None, *, mode: str = "reach",
     lam2 = damping * damping
     how = ""
     if mode == "track":
-        best_q, best_r, iters = _dls_run(sc, start, g, lam2, max_step, tol_m, max_iterations,
-                                         lo, hi)
+        best_q, best_r, iters = _dls_run(
+            sc, start, g, lam2, max_step, tol_m, max_iterations, lo, hi
+        )
         starts = 1
     else:
-        best_q, best_r, iters, starts = _multi_start(_dls_run, sc, start, start_r, g, hi, (
-            g, lam2, max_step, tol_m, max_iterations, lo, hi), tol_m)
+        best_q, best_r, iters, starts = _multi_start(
+            _dls_run,
+            sc,
+            start,
+            start_r,
+            g,
+            hi,
+            (g, lam2, max_step, tol_m, max_iterations, lo, hi),
+            tol_m,
+        )
         if best_r > tol_m and polish:
             best_q, best_r, how = _final_polish(sc, g, start, best_q, best_r, lo, hi)
-    return _result(q, idx, best_q, best_r, tol_m, iters, side, "dls-" + mode, start_r, starts,
-                   how)
+    return _result(q, idx, best_q, best_r, tol_m, iters, side, "dls-" + mode, start_r, starts, how)
 
 
 def track_step(robot: Robot, target, side: str, q) -> np.ndarray:

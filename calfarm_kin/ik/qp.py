@@ -21,7 +21,7 @@ from calfarm_kin.ik.dls import _multi_start, _polish
 from calfarm_kin.ik.results import DEFAULT_TOL_M, IKResult
 from calfarm_kin.model.robot import Robot
 
-__all__ = ['solve_qp']
+__all__ = ["solve_qp"]
 
 
 def _qp_run(sc, q0, g, qp_solver, lam2, w_post, q_post, max_step, tol, max_iterations, lo, hi):
@@ -62,11 +62,22 @@ def _qp_run(sc, q0, g, qp_solver, lam2, w_post, q_post, max_step, tol, max_itera
     return tuple(float(v) for v in best_q), best_r, it
 
 
-def solve_qp(robot: Robot, target, side: str, q=None, *, mode: str = "reach",
-             qp_solver: str = "proxqp", damping: float = 0.003, max_step: float = 0.3,
-             tol_m: float = DEFAULT_TOL_M, max_iterations: int = 60,
-             slider_cap: float | None = None, posture_weight: float = 1e-7,
-             polish: bool = True) -> IKResult:
+def solve_qp(
+    robot: Robot,
+    target,
+    side: str,
+    q=None,
+    *,
+    mode: str = "reach",
+    qp_solver: str = "proxqp",
+    damping: float = 0.003,
+    max_step: float = 0.3,
+    tol_m: float = DEFAULT_TOL_M,
+    max_iterations: int = 60,
+    slider_cap: float | None = None,
+    posture_weight: float = 1e-7,
+    polish: bool = True,
+) -> IKResult:
     """Differential IK as a QP per iteration: min |J Δq - e|² + λ²|Δq|² + w|q + Δq - q_start|²
     subject to the joint limits and |Δq_i| <= max_step, solved by qpsolvers' backend `qp_solver`.
 
@@ -80,8 +91,9 @@ def solve_qp(robot: Robot, target, side: str, q=None, *, mode: str = "reach",
     if mode not in ("reach", "track"):
         raise CalfarmError(f"mode must be 'reach' or 'track', got {mode!r}")
     if qp_solver not in available_solvers:
-        raise CalfarmError(f"QP solver {qp_solver!r} is not installed; available: "
-                         f"{sorted(available_solvers)}")
+        raise CalfarmError(
+            f"QP solver {qp_solver!r} is not installed; available: {sorted(available_solvers)}"
+        )
     _check_params(damping, max_step, tol_m, max_iterations)
     if not (math.isfinite(posture_weight) and posture_weight >= 0):
         raise CalfarmError(f"posture_weight must be >= 0, got {posture_weight!r}")
@@ -90,19 +102,28 @@ def solve_qp(robot: Robot, target, side: str, q=None, *, mode: str = "reach",
     start = _clip3(tuple(float(v) for v in q[idx]), lo, hi)
     start_r = _dist(sc.fk(*start), g)
     q_post = np.array(start)
-    args = (g, qp_solver, damping * damping, posture_weight, q_post, max_step, tol_m,
-            max_iterations,
-            lo, hi)
+    args = (
+        g,
+        qp_solver,
+        damping * damping,
+        posture_weight,
+        q_post,
+        max_step,
+        tol_m,
+        max_iterations,
+        lo,
+        hi,
+    )
     if mode == "track":
         best_q, best_r, iters = _qp_run(sc, start, *args)
         starts = 1
     else:
-        best_q, best_r, iters, starts = _multi_start(_qp_run, sc, start, start_r, g, hi, args,
-                                                     tol_m)
+        best_q, best_r, iters, starts = _multi_start(
+            _qp_run, sc, start, start_r, g, hi, args, tol_m
+        )
     how = ""
     if mode == "reach" and polish and best_r > tol_m and _polish(sc, g, start, hi) is None:
         qn, rn = _boundary_newton(sc, best_q, g, lo, hi)
         if rn < best_r:
             best_q, best_r, how = qn, rn, "boundary-newton"
-    return _result(q, idx, best_q, best_r, tol_m, iters, side, f"qp-{mode}", start_r,
-                   starts, how)
+    return _result(q, idx, best_q, best_r, tol_m, iters, side, f"qp-{mode}", start_r, starts, how)

@@ -14,8 +14,11 @@ def _solve_sym3(m00, m01, m02, m11, m12, m22, e0, e1, e2):
     c12 = m01 * m02 - m00 * m12
     c22 = m00 * m11 - m01 * m01
     inv = 1.0 / (m00 * c00 + m01 * c01 + m02 * c02)
-    return ((c00 * e0 + c01 * e1 + c02 * e2) * inv, (c01 * e0 + c11 * e1 + c12 * e2) * inv,
-            (c02 * e0 + c12 * e1 + c22 * e2) * inv)
+    return (
+        (c00 * e0 + c01 * e1 + c02 * e2) * inv,
+        (c01 * e0 + c11 * e1 + c12 * e2) * inv,
+        (c02 * e0 + c12 * e1 + c22 * e2) * inv,
+    )
 
 
 def _dls_step(j1, j2, j3, e0, e1, e2, lam2, q, lo, hi):
@@ -25,10 +28,17 @@ def _dls_step(j1, j2, j3, e0, e1, e2, lam2, q, lo, hi):
         a0, a1, a2 = j1[0] * f1, j1[1] * f1, j1[2] * f1
         b0, b1, b2 = j2[0] * f2, j2[1] * f2, j2[2] * f2
         c0, c1, c2 = j3[0] * f3, j3[1] * f3, j3[2] * f3
-        y0, y1, y2 = _solve_sym3(a0 * a0 + b0 * b0 + c0 * c0 + lam2, a0 * a1 + b0 * b1 + c0 * c1,
-                                 a0 * a2 + b0 * b2 + c0 * c2, a1 * a1 + b1 * b1 + c1 * c1 + lam2,
-                                 a1 * a2 + b1 * b2 + c1 * c2, a2 * a2 + b2 * b2 + c2 * c2 + lam2,
-                                 e0, e1, e2)
+        y0, y1, y2 = _solve_sym3(
+            a0 * a0 + b0 * b0 + c0 * c0 + lam2,
+            a0 * a1 + b0 * b1 + c0 * c1,
+            a0 * a2 + b0 * b2 + c0 * c2,
+            a1 * a1 + b1 * b1 + c1 * c1 + lam2,
+            a1 * a2 + b1 * b2 + c1 * c2,
+            a2 * a2 + b2 * b2 + c2 * c2 + lam2,
+            e0,
+            e1,
+            e2,
+        )
         d1 = a0 * y0 + a1 * y1 + a2 * y2
         d2 = b0 * y0 + b1 * y1 + b2 * y2
         d3 = c0 * y0 + c1 * y1 + c2 * y2

@@ -16,11 +16,14 @@ import pinocchio as pin
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
 
-__all__ = ['joint_axis', 'CHUNK', 'ArmChain', 'arm_chain', 'arm_base_placement']
+__all__ = ["joint_axis", "CHUNK", "ArmChain", "arm_chain", "arm_base_placement"]
 
 
-_AXES = {"X": np.array([1.0, 0.0, 0.0]), "Y": np.array([0.0, 1.0, 0.0]),
-         "Z": np.array([0.0, 0.0, 1.0])}
+_AXES = {
+    "X": np.array([1.0, 0.0, 0.0]),
+    "Y": np.array([0.0, 1.0, 0.0]),
+    "Z": np.array([0.0, 0.0, 1.0]),
+}
 
 
 def joint_axis(joint: pin.JointModel) -> tuple[str, np.ndarray]:
@@ -30,8 +33,8 @@ def joint_axis(joint: pin.JointModel) -> tuple[str, np.ndarray]:
         kind = "revolute" if "Revolute" in short else "prismatic"
         return kind, np.asarray(joint.extract().axis, dtype=float).copy()
     for kind, tag in (("revolute", "JointModelR"), ("prismatic", "JointModelP")):
-        if short.startswith(tag) and short[len(tag):] in _AXES:
-            return kind, _AXES[short[len(tag):]].copy()
+        if short.startswith(tag) and short[len(tag) :] in _AXES:
+            return kind, _AXES[short[len(tag) :]].copy()
     raise CalfarmError(f"joint {short} is not a 1-DoF revolute or prismatic joint")
 
 
@@ -81,17 +84,17 @@ class ArmChain:
     """
 
     side: str
-    base_rotation: np.ndarray     # world rotation of the slider joint frame (q1 = 0)
+    base_rotation: np.ndarray  # world rotation of the slider joint frame (q1 = 0)
     base_translation: np.ndarray  # world position of the slider origin = the arm base [m]
-    slide_axis: np.ndarray        # in the slider joint frame
-    pitch_rotation: np.ndarray    # fixed placement of the pitch joint in the slider child frame
+    slide_axis: np.ndarray  # in the slider joint frame
+    pitch_rotation: np.ndarray  # fixed placement of the pitch joint in the slider child frame
     pitch_translation: np.ndarray
-    pitch_axis: np.ndarray        # in the pitch joint frame
-    yaw_rotation: np.ndarray      # fixed placement of the yaw joint in the pitch child frame
+    pitch_axis: np.ndarray  # in the pitch joint frame
+    yaw_rotation: np.ndarray  # fixed placement of the yaw joint in the pitch child frame
     yaw_translation: np.ndarray
-    yaw_axis: np.ndarray          # in the yaw joint frame
-    pinch_local: np.ndarray       # pinch point in the yaw joint frame [m]
-    lower: np.ndarray             # (q1 [m], q2 [rad], q3 [rad]) limits
+    yaw_axis: np.ndarray  # in the yaw joint frame
+    pinch_local: np.ndarray  # pinch point in the yaw joint frame [m]
+    lower: np.ndarray  # (q1 [m], q2 [rad], q3 [rad]) limits
     upper: np.ndarray
     pinch_coefficients: np.ndarray = field(init=False, repr=False, compare=False)  # (10, 3)
 
@@ -102,13 +105,13 @@ class ArmChain:
     def coefficients(self, local_points) -> np.ndarray:
         """(10, 3, V) map from the features to the world position of V points given (V, 3) or
         (3,) in the yaw joint's child frame [m]."""
-        x = np.asarray(local_points, dtype=float).reshape(-1, 3).T            # (3, V)
-        v3 = _axis_parts(self.yaw_axis, x)                                    # (j, 3, V)
+        x = np.asarray(local_points, dtype=float).reshape(-1, 3).T  # (3, V)
+        v3 = _axis_parts(self.yaw_axis, x)  # (j, 3, V)
         u = np.einsum("ab,jbv->jav", self.yaw_rotation, v3)
         u[0] += self.yaw_translation[:, None]
         parts = np.stack([_axis_parts(self.pitch_axis, u[j]) for j in range(3)], axis=1)
         r_pitch_world = self.base_rotation @ self.pitch_rotation
-        world = np.einsum("ab,ijbv->ijav", r_pitch_world, parts)              # (i, j, 3, V)
+        world = np.einsum("ab,ijbv->ijav", r_pitch_world, parts)  # (i, j, 3, V)
         coef = np.empty((10, 3, x.shape[1]))
         coef[:9] = world.reshape(9, 3, -1)
         coef[0] += (self.base_rotation @ self.pitch_translation + self.base_translation)[:, None]
@@ -124,8 +127,9 @@ class ArmChain:
         return a
 
     @staticmethod
-    def _features(a: np.ndarray, f: np.ndarray, qt: np.ndarray | None = None,
-                  tmp: np.ndarray | None = None) -> np.ndarray:
+    def _features(
+        a: np.ndarray, f: np.ndarray, qt: np.ndarray | None = None, tmp: np.ndarray | None = None
+    ) -> np.ndarray:
         """Fill f (10, >= n) with the features of the n samples a (n, 3); returns f[:, :n].
 
         qt (3, >= n) and tmp (>= n) are optional scratch buffers.
@@ -156,8 +160,9 @@ class ArmChain:
         if out is None:
             out = np.empty((n, 3))
         elif out.shape != (n, 3) or out.dtype != np.float64:
-            raise CalfarmError(f"out must be a float64 array of shape ({n}, 3), got "
-                             f"{out.dtype} {out.shape}")
+            raise CalfarmError(
+                f"out must be a float64 array of shape ({n}, 3), got {out.dtype} {out.shape}"
+            )
         if chunk < 1:
             raise CalfarmError(f"chunk must be a positive number of samples, got {chunk}")
         m = max(1, min(n, chunk))
@@ -180,7 +185,7 @@ class ArmChain:
         """(N,) lowest world z [m] over V points (V, 3) fixed in the yaw joint's child frame."""
         a = self._check(arm_q)
         n = a.shape[0]
-        coef_z = np.ascontiguousarray(self.coefficients(local_points)[:, 2, :])   # (10, V)
+        coef_z = np.ascontiguousarray(self.coefficients(local_points)[:, 2, :])  # (10, V)
         out = np.empty(n)
         m = max(1, min(n, chunk))
         f, qt, tmp = np.empty((10, m)), np.empty((3, m)), np.empty(m)
@@ -194,12 +199,36 @@ class ArmChain:
         a = self._check(arm_q)
         n = a.shape[0]
         f = self._features(a, np.empty((10, n)))
-        c = self.pinch_coefficients                                 # (10, 3)
+        c = self.pinch_coefficients  # (10, 3)
         c3, s3, c2, s2 = f[1], f[2], f[3], f[6]
-        d2 = np.stack([np.zeros(n), np.zeros(n), np.zeros(n), -s2, -s2 * c3, -s2 * s3,
-                       c2, c2 * c3, c2 * s3, np.zeros(n)])
-        d3 = np.stack([np.zeros(n), -s3, c3, np.zeros(n), -c2 * s3, c2 * c3,
-                       np.zeros(n), -s2 * s3, s2 * c3, np.zeros(n)])
+        d2 = np.stack(
+            [
+                np.zeros(n),
+                np.zeros(n),
+                np.zeros(n),
+                -s2,
+                -s2 * c3,
+                -s2 * s3,
+                c2,
+                c2 * c3,
+                c2 * s3,
+                np.zeros(n),
+            ]
+        )
+        d3 = np.stack(
+            [
+                np.zeros(n),
+                -s3,
+                c3,
+                np.zeros(n),
+                -c2 * s3,
+                c2 * c3,
+                np.zeros(n),
+                -s2 * s3,
+                s2 * c3,
+                np.zeros(n),
+            ]
+        )
         jac = np.empty((n, 3, 3))
         jac[:, :, 0] = c[9]
         jac[:, :, 1] = d2.T @ c
@@ -217,13 +246,17 @@ def arm_chain(robot: Robot, side: str, q=None) -> ArmChain:
     m = robot.model
     ids = [robot.joint_id(n) for n in names]
     pinch = m.frames[robot.frame_id(robot.pinch_frame_name(side))]
-    if not (m.parents[ids[1]] == ids[0] and m.parents[ids[2]] == ids[1]
-            and pinch.parentJoint == ids[2]):
-        raise CalfarmError(f"{side} arm is not a slider -> pitch -> yaw -> pinch chain in "
-                         f"{robot.urdf_path}")
+    if not (
+        m.parents[ids[1]] == ids[0] and m.parents[ids[2]] == ids[1] and pinch.parentJoint == ids[2]
+    ):
+        raise CalfarmError(
+            f"{side} arm is not a slider -> pitch -> yaw -> pinch chain in {robot.urdf_path}"
+        )
     kinds_axes = [joint_axis(m.joints[i]) for i in ids]
     if [k for k, _ in kinds_axes] != ["prismatic", "revolute", "revolute"]:
-        raise CalfarmError(f"{side} arm joints are {kinds_axes}, expected prismatic, revolute, revolute")
+        raise CalfarmError(
+            f"{side} arm joints are {kinds_axes}, expected prismatic, revolute, revolute"
+        )
     slide_frame = arm_base_placement(robot, side, q)
     lower, upper = robot.arm_limits(side)
     return ArmChain(

@@ -16,7 +16,7 @@ from calfarm_kin.model.robot import Robot
 if TYPE_CHECKING:
     from calfarm_kin.kinematics.report import WorkspaceReport
 
-__all__ = ['stance_outline', 'plot_views']
+__all__ = ["stance_outline", "plot_views"]
 
 
 def stance_outline(robot: Robot, q, plane: str) -> list[np.ndarray]:
@@ -44,8 +44,13 @@ def stance_outline(robot: Robot, q, plane: str) -> list[np.ndarray]:
 _COLOURS = {"left": "tab:blue", "right": "tab:red"}
 
 
-def plot_views(report: WorkspaceReport, robot: Robot, out_dir, which: str | None = None,
-               max_points: int = 100_000) -> dict[str, Path]:
+def plot_views(
+    report: WorkspaceReport,
+    robot: Robot,
+    out_dir,
+    which: str | None = None,
+    max_points: int = 100_000,
+) -> dict[str, Path]:
     """Write workspace_side.png (x-z) and workspace_front.png (y-z); returns their paths.
 
     Draws the `which` set (default: collision-free if computed, else raw), at most max_points
@@ -65,19 +70,38 @@ def plot_views(report: WorkspaceReport, robot: Robot, out_dir, which: str | None
     metrics = report.raw if which == "raw" else report.collision_free
     rng = np.random.default_rng(0)
     paths = {}
-    for view, plane, (c0, label0) in (("side", "xz", (0, "x (forward) [m]")),
-                                      ("front", "yz", (1, "y (left) [m]"))):
+    for view, plane, (c0, label0) in (
+        ("side", "xz", (0, "x (forward) [m]")),
+        ("front", "yz", (1, "y (left) [m]")),
+    ):
         fig, ax = plt.subplots(figsize=(7, 5), dpi=130)
         for poly in stance_outline(robot, report.q, plane):
-            ax.add_patch(Polygon(poly, closed=True, facecolor="0.85", edgecolor="0.4",
-                                 linewidth=0.5, alpha=0.7, zorder=1))
+            ax.add_patch(
+                Polygon(
+                    poly,
+                    closed=True,
+                    facecolor="0.85",
+                    edgecolor="0.4",
+                    linewidth=0.5,
+                    alpha=0.7,
+                    zorder=1,
+                )
+            )
         for s in SIDES:
             pts = report.samples[s].points_of(which)
             if pts.shape[0] > max_points:
                 pts = pts[rng.choice(pts.shape[0], max_points, replace=False)]
-            alpha = float(np.clip(8000 / max(pts.shape[0], 1), 0.06, 0.6))   # dense but not solid
-            ax.scatter(pts[:, c0], pts[:, 2], s=0.4, c=_COLOURS[s], alpha=alpha, linewidths=0,
-                       rasterized=True, zorder=2)
+            alpha = float(np.clip(8000 / max(pts.shape[0], 1), 0.06, 0.6))  # dense but not solid
+            ax.scatter(
+                pts[:, c0],
+                pts[:, 2],
+                s=0.4,
+                c=_COLOURS[s],
+                alpha=alpha,
+                linewidths=0,
+                rasterized=True,
+                zorder=2,
+            )
             base = report.samples[s].arm_base_m
             ax.plot(base[c0], base[2], marker="x", color="k", ms=7, zorder=4)
         ax.axhline(0.0, color="k", lw=1.2, zorder=3)
@@ -85,19 +109,36 @@ def plot_views(report: WorkspaceReport, robot: Robot, out_dir, which: str | None
         if view == "front":
             ax.axvline(0.0, color="k", lw=0.6, ls="--", zorder=3)
         lm, rm = metrics.left, metrics.right
-        zs = [v for v in (lm.pinch_height_min_m, rm.pinch_height_min_m,
-                          lm.pinch_height_max_m, rm.pinch_height_max_m) if v is not None]
+        zs = [
+            v
+            for v in (
+                lm.pinch_height_min_m,
+                rm.pinch_height_min_m,
+                lm.pinch_height_max_m,
+                rm.pinch_height_max_m,
+            )
+            if v is not None
+        ]
         span = f"pinch points {min(zs):.3f}-{max(zs):.3f} m above the floor" if zs else "no points"
-        handles = [Line2D([], [], ls="", marker="o", color=_COLOURS["left"], label="left arm"),
-                   Line2D([], [], ls="", marker="o", color=_COLOURS["right"], label="right arm"),
-                   Line2D([], [], ls="", marker="x", color="k",
-                          label=f"arm base ({lm.arm_base_height_m:.3f} m)"),
-                   Line2D([], [], color="k", label="floor")]
+        handles = [
+            Line2D([], [], ls="", marker="o", color=_COLOURS["left"], label="left arm"),
+            Line2D([], [], ls="", marker="o", color=_COLOURS["right"], label="right arm"),
+            Line2D(
+                [],
+                [],
+                ls="",
+                marker="x",
+                color="k",
+                label=f"arm base ({lm.arm_base_height_m:.3f} m)",
+            ),
+            Line2D([], [], color="k", label="floor"),
+        ]
         ax.legend(handles=handles, loc="upper right", fontsize=8)
         title = "(a) side view" if view == "side" else "(b) front view"
-        ax.set_title(f"{title}: {span} "
-                     f"({which.replace('_', '-')}, {lm.n_samples + rm.n_samples:,} samples)",
-                     fontsize=9)
+        ax.set_title(
+            f"{title}: {span} ({which.replace('_', '-')}, {lm.n_samples + rm.n_samples:,} samples)",
+            fontsize=9,
+        )
         ax.set_xlabel(label0)
         ax.set_ylabel("z (up) [m]")
         ax.set_aspect("equal")

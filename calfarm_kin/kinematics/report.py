@@ -25,7 +25,7 @@ from calfarm_kin.kinematics.workspace import (
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.results import Result
 
-__all__ = ['WorkspaceReport', 'analyse', 'write_report', 'format_headline']
+__all__ = ["WorkspaceReport", "analyse", "write_report", "format_headline"]
 
 
 @dataclass
@@ -58,17 +58,25 @@ class WorkspaceReport(Result):
         }
 
 
-
-def analyse(robot: Robot, n: int, method: str = "random", seed: int = 0, q=None,
-            collision_free: bool = False, voxel_size_m: float = VOXEL_SIZE_M,
-            progress: bool = False) -> WorkspaceReport:
+def analyse(
+    robot: Robot,
+    n: int,
+    method: str = "random",
+    seed: int = 0,
+    q=None,
+    collision_free: bool = False,
+    voxel_size_m: float = VOXEL_SIZE_M,
+    progress: bool = False,
+) -> WorkspaceReport:
     """Sample both arms (the right with seed + 1) and compute every metric."""
     _check_n(n)
     if not np.isfinite(voxel_size_m) or voxel_size_m <= 0:
         raise CalfarmError(f"voxel size must be a positive length in metres, got {voxel_size_m!r}")
     q = robot.standing_configuration() if q is None else robot.check_q(q)
-    samples = {s: sample(robot, s, n, method, seed + k, q, collision_free, progress)
-               for k, s in enumerate(SIDES)}
+    samples = {
+        s: sample(robot, s, n, method, seed + k, q, collision_free, progress)
+        for k, s in enumerate(SIDES)
+    }
     raw = set_metrics(samples, "raw", voxel_size_m)
     free = set_metrics(samples, "collision_free", voxel_size_m) if collision_free else None
     return WorkspaceReport(samples, raw, free, q, method, int(seed), int(n), float(voxel_size_m))
@@ -104,18 +112,25 @@ def format_headline(report: WorkspaceReport) -> str:
             lines.append(
                 f"  {sm.side:5s} n={sm.n_samples:,}  pinch z {sm.pinch_height_min_m:.4f}.."
                 f"{sm.pinch_height_max_m:.4f} m  arm base z {sm.arm_base_height_m:.4f} m  "
-                f"y {sm.y_min_m:+.3f}..{sm.y_max_m:+.3f} m  hull {_litres(sm)}")
+                f"y {sm.y_min_m:+.3f}..{sm.y_max_m:+.3f} m  hull {_litres(sm)}"
+            )
         o = m.overlap
-        span = (f"y {o.overlap_y_min_m:+.2f}..{o.overlap_y_max_m:+.2f} m"
-                if o.overlap_voxels else "empty")
-        lines.append(f"  overlap {o.overlap_volume_m3 * 1e6:.0f} cm^3 ({o.overlap_voxels} voxels "
-                     f"of {o.voxel_size_m * 100:g} cm), {span}, "
-                     f"crosses y = 0: {o.crosses_centreline}")
+        span = (
+            f"y {o.overlap_y_min_m:+.2f}..{o.overlap_y_max_m:+.2f} m"
+            if o.overlap_voxels
+            else "empty"
+        )
+        lines.append(
+            f"  overlap {o.overlap_volume_m3 * 1e6:.0f} cm^3 ({o.overlap_voxels} voxels "
+            f"of {o.voxel_size_m * 100:g} cm), {span}, "
+            f"crosses y = 0: {o.crosses_centreline}"
+        )
         t = m.trunk_mount["left"]
         if t is not None:
             lines.append(
                 f"  trunk mount: base {t.calf_base_height_m:.3f} m vs {t.trunk_base_height_m} m; "
                 f"reach to the floor point {t.calf_reach_m:.3f} m vs {t.trunk_reach_m:.3f} m "
                 f"(x{t.reach_ratio:.2f}; same offset x{t.reach_ratio_same_offset:.2f}; "
-                f"vertical drop x{t.vertical_drop_ratio:.2f})")
+                f"vertical drop x{t.vertical_drop_ratio:.2f})"
+            )
     return "\n".join(lines)

@@ -21,14 +21,14 @@ class _ScalarChain:
 
     def __init__(self, chain: ArmChain):
         rb, tb = chain.base_rotation, chain.base_translation
-        w = rb @ chain.pitch_rotation                       # pitch joint frame in world (q2 = 0)
+        w = rb @ chain.pitch_rotation  # pitch joint frame in world (q2 = 0)
         ry, ay, pl = chain.yaw_rotation, chain.yaw_axis, chain.pinch_local
         pl_par = ay * float(ay @ pl)
         self._chain = chain
-        self.o = tb + rb @ chain.pitch_translation          # pitch joint origin at q1 = 0
+        self.o = tb + rb @ chain.pitch_translation  # pitch joint origin at q1 = 0
         self.S = rb @ chain.slide_axis
         self.A = w @ chain.pitch_axis
-        self.a = w @ ry @ (pl - pl_par)                     # yaw circle: cos q3 a + sin q3 b + g0
+        self.a = w @ ry @ (pl - pl_par)  # yaw circle: cos q3 a + sin q3 b + g0
         self.b = w @ ry @ np.cross(ay, pl)
         self.g0 = w @ (ry @ pl_par + chain.yaw_translation)
         A = self.A
@@ -41,19 +41,24 @@ class _ScalarChain:
         self.o_t, self.S_t, self.A_t = _v(self.o), _v(self.S), _v(self.A)
         self.lower = tuple(float(v) for v in chain.lower)
         self.upper = tuple(float(v) for v in chain.upper)
-        self.m = float(A @ self.S)                          # pitch axis . slide axis
+        self.m = float(A @ self.S)  # pitch axis . slide axis
         self.yaw_mid = 0.5 * (self.lower[2] + self.upper[2])
-        half = 0.5 * (self.upper[2] - self.lower[2]) + 1e-6   # yaw half-range, rad
-        self.t_range = ((-math.tan(0.5 * half) - 1e-6, math.tan(0.5 * half) + 1e-6)
-                        if half < 0.99 * math.pi else (-math.inf, math.inf))
-        two_pi = 2.0 * math.pi                # angle offsets that can land inside the limits
-        self.wraps3 = (0.0,) + ((-two_pi, two_pi) if self.upper[2] - self.lower[2] > two_pi
-                                 else ())
-        self.wraps2 = (0.0,) + ((-two_pi,) if self.lower[1] < -math.pi else ()) + \
-            ((two_pi,) if self.upper[1] > math.pi else ())
+        half = 0.5 * (self.upper[2] - self.lower[2]) + 1e-6  # yaw half-range, rad
+        self.t_range = (
+            (-math.tan(0.5 * half) - 1e-6, math.tan(0.5 * half) + 1e-6)
+            if half < 0.99 * math.pi
+            else (-math.inf, math.inf)
+        )
+        two_pi = 2.0 * math.pi  # angle offsets that can land inside the limits
+        self.wraps3 = (0.0,) + ((-two_pi, two_pi) if self.upper[2] - self.lower[2] > two_pi else ())
+        self.wraps2 = (
+            (0.0,)
+            + ((-two_pi,) if self.lower[1] < -math.pi else ())
+            + ((two_pi,) if self.upper[1] > math.pi else ())
+        )
 
         th = self.yaw_mid
-        ac = math.cos(th) * self.a + math.sin(th) * self.b     # yaw circle re-centred on mid-range
+        ac = math.cos(th) * self.a + math.sin(th) * self.b  # yaw circle re-centred on mid-range
         bc = -math.sin(th) * self.a + math.cos(th) * self.b
         self.ac_t, self.bc_t, self.g0_t = _v(ac), _v(bc), _v(self.g0)
         self.Pa, self.Pb, self.Pg = float(A @ ac), float(A @ bc), float(A @ self.g0)
@@ -63,11 +68,25 @@ class _ScalarChain:
         k1, k2 = -self.Pa / m, -self.Pb / m
         self.quartic_consts = (k1, k2, k1 * k1, k2 * k2, 2.0 * k1 * k2)
         self.fk, self.fk_jac = self._compile()
-        self.memo: dict = {}      # tables derived from this chain (seeds, grids), dropped with it
+        self.memo: dict = {}  # tables derived from this chain (seeds, grids), dropped with it
 
     _DIRECTIONS = ("S", "A", "a", "b", "g0")
-    _DIRECTION_TUPLES = ("ap", "ax", "aa", "bp", "bx", "ba", "gp", "gx", "ga", "S_t", "A_t",
-                         "ac_t", "bc_t", "g0_t")
+    _DIRECTION_TUPLES = (
+        "ap",
+        "ax",
+        "aa",
+        "bp",
+        "bx",
+        "ba",
+        "gp",
+        "gx",
+        "ga",
+        "S_t",
+        "A_t",
+        "ac_t",
+        "bc_t",
+        "g0_t",
+    )
 
     @property
     def chain(self) -> ArmChain:
@@ -107,26 +126,53 @@ class _ScalarChain:
 
         def fk(q1, q2, q3):
             c2, s2, c3, s3 = cos(q2), sin(q2), cos(q3), sin(q3)
-            return (o0 + q1 * S0 + c2 * (c3 * ap0 + s3 * bp0 + gp0)
-                    + s2 * (c3 * ax0 + s3 * bx0 + gx0) + c3 * aa0 + s3 * ba0 + ga0,
-                    o1 + q1 * S1 + c2 * (c3 * ap1 + s3 * bp1 + gp1)
-                    + s2 * (c3 * ax1 + s3 * bx1 + gx1) + c3 * aa1 + s3 * ba1 + ga1,
-                    o2 + q1 * S2 + c2 * (c3 * ap2 + s3 * bp2 + gp2)
-                    + s2 * (c3 * ax2 + s3 * bx2 + gx2) + c3 * aa2 + s3 * ba2 + ga2)
+            return (
+                o0
+                + q1 * S0
+                + c2 * (c3 * ap0 + s3 * bp0 + gp0)
+                + s2 * (c3 * ax0 + s3 * bx0 + gx0)
+                + c3 * aa0
+                + s3 * ba0
+                + ga0,
+                o1
+                + q1 * S1
+                + c2 * (c3 * ap1 + s3 * bp1 + gp1)
+                + s2 * (c3 * ax1 + s3 * bx1 + gx1)
+                + c3 * aa1
+                + s3 * ba1
+                + ga1,
+                o2
+                + q1 * S2
+                + c2 * (c3 * ap2 + s3 * bp2 + gp2)
+                + s2 * (c3 * ax2 + s3 * bx2 + gx2)
+                + c3 * aa2
+                + s3 * ba2
+                + ga2,
+            )
 
         def fk_jac(q1, q2, q3):
             c2, s2, c3, s3 = cos(q2), sin(q2), cos(q3), sin(q3)
-            pp0, pp1, pp2 = c3 * ap0 + s3 * bp0 + gp0, c3 * ap1 + s3 * bp1 + gp1, \
-                c3 * ap2 + s3 * bp2 + gp2
-            px0, px1, px2 = c3 * ax0 + s3 * bx0 + gx0, c3 * ax1 + s3 * bx1 + gx1, \
-                c3 * ax2 + s3 * bx2 + gx2
-            p = (o0 + q1 * S0 + c2 * pp0 + s2 * px0 + c3 * aa0 + s3 * ba0 + ga0,
-                 o1 + q1 * S1 + c2 * pp1 + s2 * px1 + c3 * aa1 + s3 * ba1 + ga1,
-                 o2 + q1 * S2 + c2 * pp2 + s2 * px2 + c3 * aa2 + s3 * ba2 + ga2)
+            pp0, pp1, pp2 = (
+                c3 * ap0 + s3 * bp0 + gp0,
+                c3 * ap1 + s3 * bp1 + gp1,
+                c3 * ap2 + s3 * bp2 + gp2,
+            )
+            px0, px1, px2 = (
+                c3 * ax0 + s3 * bx0 + gx0,
+                c3 * ax1 + s3 * bx1 + gx1,
+                c3 * ax2 + s3 * bx2 + gx2,
+            )
+            p = (
+                o0 + q1 * S0 + c2 * pp0 + s2 * px0 + c3 * aa0 + s3 * ba0 + ga0,
+                o1 + q1 * S1 + c2 * pp1 + s2 * px1 + c3 * aa1 + s3 * ba1 + ga1,
+                o2 + q1 * S2 + c2 * pp2 + s2 * px2 + c3 * aa2 + s3 * ba2 + ga2,
+            )
             j2 = (c2 * px0 - s2 * pp0, c2 * px1 - s2 * pp1, c2 * px2 - s2 * pp2)
-            j3 = (c2 * (c3 * bp0 - s3 * ap0) + s2 * (c3 * bx0 - s3 * ax0) + c3 * ba0 - s3 * aa0,
-                  c2 * (c3 * bp1 - s3 * ap1) + s2 * (c3 * bx1 - s3 * ax1) + c3 * ba1 - s3 * aa1,
-                  c2 * (c3 * bp2 - s3 * ap2) + s2 * (c3 * bx2 - s3 * ax2) + c3 * ba2 - s3 * aa2)
+            j3 = (
+                c2 * (c3 * bp0 - s3 * ap0) + s2 * (c3 * bx0 - s3 * ax0) + c3 * ba0 - s3 * aa0,
+                c2 * (c3 * bp1 - s3 * ap1) + s2 * (c3 * bx1 - s3 * ax1) + c3 * ba1 - s3 * aa1,
+                c2 * (c3 * bp2 - s3 * ap2) + s2 * (c3 * bx2 - s3 * ax2) + c3 * ba2 - s3 * aa2,
+            )
             return p, S, j2, j3
 
         return fk, fk_jac
@@ -136,8 +182,9 @@ class _ScalarChain:
         rows q1, q2, q3 (J1 is the constant slide axis S)."""
         K = self.memo.get("KT")
         if K is None:
-            K = np.array([self.ap, self.bp, self.gp, self.ax, self.bx, self.gx,
-                          self.aa, self.ba, self.ga]).T.copy()
+            K = np.array(
+                [self.ap, self.bp, self.gp, self.ax, self.bx, self.gx, self.aa, self.ba, self.ga]
+            ).T.copy()
             self.memo["KT"] = K
         c2, s2, c3, s3 = np.cos(q2), np.sin(q2), np.cos(q3), np.sin(q3)
         c2c3, c2s3, s2c3, s2s3 = c2 * c3, c2 * s3, s2 * c3, s2 * s3

@@ -22,7 +22,25 @@ from calfarm_kin.model.geometry import geometry_vertices
 from calfarm_kin.model.robot import Robot, check_side
 from calfarm_kin.results import Result
 
-__all__ = ['SCHEMA', 'VOXEL_SIZE_M', 'TRUNK_MOUNT_HEIGHT_M', 'METHODS', 'pinch_points', 'sample_arm_q', 'distal_floor_contact', 'SideMetrics', 'side_metrics', 'OverlapMetrics', 'voxel_overlap', 'TrunkMountComparison', 'trunk_mount_comparison', 'SetMetrics', 'set_metrics', 'SideSample', 'sample']
+__all__ = [
+    "SCHEMA",
+    "VOXEL_SIZE_M",
+    "TRUNK_MOUNT_HEIGHT_M",
+    "METHODS",
+    "pinch_points",
+    "sample_arm_q",
+    "distal_floor_contact",
+    "SideMetrics",
+    "side_metrics",
+    "OverlapMetrics",
+    "voxel_overlap",
+    "TrunkMountComparison",
+    "trunk_mount_comparison",
+    "SetMetrics",
+    "set_metrics",
+    "SideSample",
+    "sample",
+]
 
 
 SCHEMA = "calfarm.workspace/1"
@@ -66,10 +84,12 @@ def sample_arm_q(lower, upper, n: int, method: str = "random", seed: int = 0) ->
         return np.random.default_rng(seed).uniform(lower, upper, (n, 3))
     if method == "grid":
         k = int(np.ceil(round(n ** (1.0 / 3.0), 9)))
-        while k ** 3 < n:
+        while k**3 < n:
             k += 1
-        axes = [np.linspace(lo, hi, k) if k > 1 else np.array([(lo + hi) / 2])
-                for lo, hi in zip(lower, upper)]
+        axes = [
+            np.linspace(lo, hi, k) if k > 1 else np.array([(lo + hi) / 2])
+            for lo, hi in zip(lower, upper, strict=False)
+        ]
         return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
     raise CalfarmError(f"sampling method must be one of {list(METHODS)}, got {method!r}")
 
@@ -117,7 +137,7 @@ class SideMetrics(Result):
     z_max_m: float | None
     convex_hull_volume_m3: float | None
     lowest_point_m: list[float] | None
-    lowest_point_arm_q: list[float] | None   # (q1 [m], q2 [rad], q3 [rad]) of the lowest point
+    lowest_point_arm_q: list[float] | None  # (q1 [m], q2 [rad], q3 [rad]) of the lowest point
     highest_point_arm_q: list[float] | None
 
 
@@ -131,7 +151,7 @@ def _hull_volume_m3(points: np.ndarray, chunk: int = 1 << 18) -> float | None:
     try:
         keep = points[:0]
         for s in range(0, points.shape[0], chunk):
-            cand = np.vstack([keep, points[s:s + chunk]])
+            cand = np.vstack([keep, points[s : s + chunk]])
             if cand.shape[0] >= 4:
                 keep = cand[ConvexHull(cand).vertices]
             else:
@@ -141,24 +161,50 @@ def _hull_volume_m3(points: np.ndarray, chunk: int = 1 << 18) -> float | None:
         return None
 
 
-def side_metrics(side: str, arm_q: np.ndarray, points: np.ndarray,
-                 arm_base_m: np.ndarray) -> SideMetrics:
+def side_metrics(
+    side: str, arm_q: np.ndarray, points: np.ndarray, arm_base_m: np.ndarray
+) -> SideMetrics:
     """Heights, extents, hull volume and extreme samples of one arm's pinch points."""
     base = [float(v) for v in arm_base_m]
     if points.shape[0] == 0:
-        return SideMetrics(side, 0, None, None, base[2], base, None, None, None, None, None, None,
-                           None, None, None, None)
+        return SideMetrics(
+            side,
+            0,
+            None,
+            None,
+            base[2],
+            base,
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+        )
     lo, hi = points.min(axis=0), points.max(axis=0)
     k_lo, k_hi = int(np.argmin(points[:, 2])), int(np.argmax(points[:, 2]))
     return SideMetrics(
-        side=side, n_samples=int(points.shape[0]),
-        pinch_height_min_m=float(lo[2]), pinch_height_max_m=float(hi[2]),
-        arm_base_height_m=base[2], arm_base_m=base,
-        x_min_m=float(lo[0]), x_max_m=float(hi[0]), y_min_m=float(lo[1]), y_max_m=float(hi[1]),
-        z_min_m=float(lo[2]), z_max_m=float(hi[2]),
+        side=side,
+        n_samples=int(points.shape[0]),
+        pinch_height_min_m=float(lo[2]),
+        pinch_height_max_m=float(hi[2]),
+        arm_base_height_m=base[2],
+        arm_base_m=base,
+        x_min_m=float(lo[0]),
+        x_max_m=float(hi[0]),
+        y_min_m=float(lo[1]),
+        y_max_m=float(hi[1]),
+        z_min_m=float(lo[2]),
+        z_max_m=float(hi[2]),
         convex_hull_volume_m3=_hull_volume_m3(points),
-        lowest_point_m=points[k_lo].tolist(), lowest_point_arm_q=arm_q[k_lo].tolist(),
-        highest_point_arm_q=arm_q[k_hi].tolist())
+        lowest_point_m=points[k_lo].tolist(),
+        lowest_point_arm_q=arm_q[k_lo].tolist(),
+        highest_point_arm_q=arm_q[k_hi].tolist(),
+    )
 
 
 @dataclass
@@ -170,14 +216,14 @@ class OverlapMetrics(Result):
     right_voxels: int
     overlap_voxels: int
     overlap_volume_m3: float
-    overlap_y_min_m: float | None     # outer faces of the overlapping voxels
+    overlap_y_min_m: float | None  # outer faces of the overlapping voxels
     overlap_y_max_m: float | None
     overlap_z_min_m: float | None
     overlap_z_max_m: float | None
-    crosses_centreline: bool          # overlapping voxels on both sides of y = 0
+    crosses_centreline: bool  # overlapping voxels on both sides of y = 0
 
 
-_KEY_BITS = 21                        # per axis: +-2^20 voxels (+-10 km at 1 cm)
+_KEY_BITS = 21  # per axis: +-2^20 voxels (+-10 km at 1 cm)
 
 
 _KEY_OFFSET = 1 << (_KEY_BITS - 1)
@@ -187,22 +233,28 @@ def _voxel_keys(points: np.ndarray, voxel: float, chunk: int = 1 << 20) -> np.nd
     """Sorted unique int64 codes of the voxels holding the points (3 x 21-bit indices)."""
     keys = []
     for s in range(0, points.shape[0], chunk):
-        idx = np.floor(points[s:s + chunk] / voxel).astype(np.int64) + _KEY_OFFSET
+        idx = np.floor(points[s : s + chunk] / voxel).astype(np.int64) + _KEY_OFFSET
         if idx.size and (idx.min() < 0 or idx.max() >= 1 << _KEY_BITS):
             raise CalfarmError(f"points too far from the origin for {voxel} m voxels")
-        keys.append(np.unique((idx[:, 0] << (2 * _KEY_BITS)) | (idx[:, 1] << _KEY_BITS)
-                              | idx[:, 2]))
+        keys.append(
+            np.unique((idx[:, 0] << (2 * _KEY_BITS)) | (idx[:, 1] << _KEY_BITS) | idx[:, 2])
+        )
     return np.unique(np.concatenate(keys)) if keys else np.empty(0, dtype=np.int64)
 
 
 def _decode(keys: np.ndarray) -> np.ndarray:
     mask = (1 << _KEY_BITS) - 1
-    return np.stack([(keys >> (2 * _KEY_BITS)) & mask, (keys >> _KEY_BITS) & mask,
-                     keys & mask], axis=1) - _KEY_OFFSET
+    return (
+        np.stack(
+            [(keys >> (2 * _KEY_BITS)) & mask, (keys >> _KEY_BITS) & mask, keys & mask], axis=1
+        )
+        - _KEY_OFFSET
+    )
 
 
-def voxel_overlap(left: np.ndarray, right: np.ndarray,
-                  voxel_size_m: float = VOXEL_SIZE_M) -> OverlapMetrics:
+def voxel_overlap(
+    left: np.ndarray, right: np.ndarray, voxel_size_m: float = VOXEL_SIZE_M
+) -> OverlapMetrics:
     """Intersection of the two arms' occupied voxels at the given size."""
     if not np.isfinite(voxel_size_m) or voxel_size_m <= 0:
         raise CalfarmError(f"voxel size must be a positive length in metres, got {voxel_size_m!r}")
@@ -210,16 +262,19 @@ def voxel_overlap(left: np.ndarray, right: np.ndarray,
     both = _decode(np.intersect1d(kl, kr, assume_unique=True))
     n = len(both)
     if n == 0:
-        return OverlapMetrics(voxel_size_m, len(kl), len(kr), 0, 0.0, None, None, None, None,
-                              False)
+        return OverlapMetrics(voxel_size_m, len(kl), len(kr), 0, 0.0, None, None, None, None, False)
     return OverlapMetrics(
-        voxel_size_m=voxel_size_m, left_voxels=len(kl), right_voxels=len(kr), overlap_voxels=n,
-        overlap_volume_m3=n * voxel_size_m ** 3,
+        voxel_size_m=voxel_size_m,
+        left_voxels=len(kl),
+        right_voxels=len(kr),
+        overlap_voxels=n,
+        overlap_volume_m3=n * voxel_size_m**3,
         overlap_y_min_m=float(both[:, 1].min() * voxel_size_m),
         overlap_y_max_m=float((both[:, 1].max() + 1) * voxel_size_m),
         overlap_z_min_m=float(both[:, 2].min() * voxel_size_m),
         overlap_z_max_m=float((both[:, 2].max() + 1) * voxel_size_m),
-        crosses_centreline=bool((both[:, 1] < 0).any() and (both[:, 1] >= 0).any()))
+        crosses_centreline=bool((both[:, 1] < 0).any() and (both[:, 1] >= 0).any()),
+    )
 
 
 @dataclass
@@ -245,9 +300,12 @@ class TrunkMountComparison(Result):
     base_height_ratio: float
 
 
-def trunk_mount_comparison(side: str, points: np.ndarray, arm_base_m: np.ndarray,
-                           trunk_height_m: float = TRUNK_MOUNT_HEIGHT_M
-                           ) -> TrunkMountComparison | None:
+def trunk_mount_comparison(
+    side: str,
+    points: np.ndarray,
+    arm_base_m: np.ndarray,
+    trunk_height_m: float = TRUNK_MOUNT_HEIGHT_M,
+) -> TrunkMountComparison | None:
     """Compare reaches for the lowest of `points`; None for an empty set."""
     if points.shape[0] == 0:
         return None
@@ -258,13 +316,20 @@ def trunk_mount_comparison(side: str, points: np.ndarray, arm_base_m: np.ndarray
     trunk_same = float(np.linalg.norm(p - np.array([base[0], base[1], trunk_height_m])))
     drop_calf = float(base[2] - p[2])
     return TrunkMountComparison(
-        side=side, floor_point_m=p.tolist(), calf_base_height_m=float(base[2]),
-        trunk_base_height_m=float(trunk_height_m), calf_reach_m=calf,
-        trunk_reach_m=trunk_above, reach_ratio=trunk_above / calf,
-        trunk_reach_same_offset_m=trunk_same, reach_ratio_same_offset=trunk_same / calf,
-        calf_vertical_drop_m=drop_calf, trunk_vertical_drop_m=trunk_above,
+        side=side,
+        floor_point_m=p.tolist(),
+        calf_base_height_m=float(base[2]),
+        trunk_base_height_m=float(trunk_height_m),
+        calf_reach_m=calf,
+        trunk_reach_m=trunk_above,
+        reach_ratio=trunk_above / calf,
+        trunk_reach_same_offset_m=trunk_same,
+        reach_ratio_same_offset=trunk_same / calf,
+        calf_vertical_drop_m=drop_calf,
+        trunk_vertical_drop_m=trunk_above,
         vertical_drop_ratio=trunk_above / drop_calf,
-        base_height_ratio=float(trunk_height_m / base[2]))
+        base_height_ratio=float(trunk_height_m / base[2]),
+    )
 
 
 @dataclass
@@ -277,14 +342,17 @@ class SetMetrics(Result):
     trunk_mount: dict[str, TrunkMountComparison | None]
 
 
-def set_metrics(samples: dict[str, "SideSample"], which: str,
-                voxel_size_m: float = VOXEL_SIZE_M) -> SetMetrics:
+def set_metrics(
+    samples: dict[str, "SideSample"], which: str, voxel_size_m: float = VOXEL_SIZE_M
+) -> SetMetrics:
     """Metrics of the 'raw' or 'collision_free' points of a left and a right sample."""
     pts = {s: samples[s].points_of(which) for s in SIDES}
     return SetMetrics(
-        left=samples["left"].metrics_of(which), right=samples["right"].metrics_of(which),
+        left=samples["left"].metrics_of(which),
+        right=samples["right"].metrics_of(which),
         overlap=voxel_overlap(pts["left"], pts["right"], voxel_size_m),
-        trunk_mount={s: trunk_mount_comparison(s, pts[s], samples[s].arm_base_m) for s in SIDES})
+        trunk_mount={s: trunk_mount_comparison(s, pts[s], samples[s].arm_base_m) for s in SIDES},
+    )
 
 
 @dataclass
@@ -294,12 +362,12 @@ class SideSample:
     side: str
     method: str
     seed: int
-    arm_q: np.ndarray                         # (N, 3) (q1 [m], q2 [rad], q3 [rad])
-    points: np.ndarray                        # (N, 3) world pinch points [m]
-    arm_base_m: np.ndarray                    # (3,)
-    collision_free: np.ndarray | None         # (N,) bool, None when not checked
+    arm_q: np.ndarray  # (N, 3) (q1 [m], q2 [rad], q3 [rad])
+    points: np.ndarray  # (N, 3) world pinch points [m]
+    arm_base_m: np.ndarray  # (3,)
+    collision_free: np.ndarray | None  # (N,) bool, None when not checked
     raw: SideMetrics
-    filtered: SideMetrics | None              # metrics of the collision-free subset
+    filtered: SideMetrics | None  # metrics of the collision-free subset
     timings_s: dict[str, float] = field(default_factory=dict)
 
     def points_of(self, which: str) -> np.ndarray:
@@ -316,8 +384,15 @@ class SideSample:
         return self.raw if which == "raw" else self.filtered
 
 
-def _collision_free_mask(robot: Robot, side: str, q: np.ndarray, chain: ArmChain,
-                         arm_q: np.ndarray, points: np.ndarray, progress: bool) -> np.ndarray:
+def _collision_free_mask(
+    robot: Robot,
+    side: str,
+    q: np.ndarray,
+    chain: ArmChain,
+    arm_q: np.ndarray,
+    points: np.ndarray,
+    progress: bool,
+) -> np.ndarray:
     """Samples whose pinch point is above the floor and whose arm parts touch neither the robot
     (own calf included) nor the floor (coal); certain floor contacts are found vectorised and
     skip coal."""
@@ -346,8 +421,16 @@ def _collision_free_mask(robot: Robot, side: str, q: np.ndarray, chain: ArmChain
     return free
 
 
-def sample(robot: Robot, side: str, n: int, method: str = "random", seed: int = 0, q=None,
-           collision_free: bool = False, progress: bool = False) -> SideSample:
+def sample(
+    robot: Robot,
+    side: str,
+    n: int,
+    method: str = "random",
+    seed: int = 0,
+    q=None,
+    collision_free: bool = False,
+    progress: bool = False,
+) -> SideSample:
     """Sample one arm's joints over their limits, legs/base at q (default: standing stance).
 
     Returns the joint samples, pinch points and metrics; with collision_free=True also the mask

@@ -9,13 +9,26 @@
 import importlib
 
 _WHERE = {
-    "ModelBasedWalker": "controller", "WalkerOptions": "controller",
-    "GaitSchedule": "gait", "trot": "gait", "stand": "gait",
-    "CommandLimits": "interface", "LegCommand": "interface", "Locomotion": "interface",
-    "VelocityCommand": "interface", "check_command": "interface",
-    "WalkOptions": "run", "WalkResult": "run", "run_walk": "run", "random_commands": "run",
-    "WorldOptions": "world", "load_walking_robot": "world", "walking_simulator": "world",
-    "OnnxPolicy": "onnx_policy", "WalkEnv": "env", "build_observation": "observation",
+    "ModelBasedWalker": "controller",
+    "WalkerOptions": "controller",
+    "GaitSchedule": "gait",
+    "trot": "gait",
+    "stand": "gait",
+    "CommandLimits": "interface",
+    "LegCommand": "interface",
+    "Locomotion": "interface",
+    "VelocityCommand": "interface",
+    "check_command": "interface",
+    "WalkOptions": "run",
+    "WalkResult": "run",
+    "run_walk": "run",
+    "random_commands": "run",
+    "WorldOptions": "world",
+    "load_walking_robot": "world",
+    "walking_simulator": "world",
+    "OnnxPolicy": "onnx_policy",
+    "WalkEnv": "env",
+    "build_observation": "observation",
 }
 
 __all__ = sorted(_WHERE)

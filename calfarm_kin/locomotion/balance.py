@@ -16,12 +16,12 @@ from calfarm_kin.locomotion.params import loco_param
 
 __all__ = ["BalanceResult", "balance_qp", "wrench_matrix"]
 
-_WEIGHTS = np.array([1.0, 1.0, 10.0, 20.0, 20.0, 10.0])   # z force and roll/pitch moments first
+_WEIGHTS = np.array([1.0, 1.0, 10.0, 20.0, 20.0, 10.0])  # z force and roll/pitch moments first
 
 
 @dataclass
 class BalanceResult:
-    forces_n: np.ndarray    # (4, 3) world-frame ground reaction force on each foot (0 in swing)
+    forces_n: np.ndarray  # (4, 3) world-frame ground reaction force on each foot (0 in swing)
     wrench_error: np.ndarray  # (6,) A f - w
     solved: bool
 
@@ -49,9 +49,16 @@ def _solve_daqp(p, q, g, lb, ub):
     return np.asarray(x) if flag >= 1 else None
 
 
-def balance_qp(r_feet, stance, wrench, *, mu: float | None = None,
-               fz_min_n: float | None = None, fz_max_n: float | None = None,
-               solver: str = "daqp") -> BalanceResult:
+def balance_qp(
+    r_feet,
+    stance,
+    wrench,
+    *,
+    mu: float | None = None,
+    fz_min_n: float | None = None,
+    fz_max_n: float | None = None,
+    solver: str = "daqp",
+) -> BalanceResult:
     """Forces for the stance feet (bools `stance` (4,)) given foot positions relative to the CoM.
 
     `wrench` (6,) is the desired [force; moment about the CoM] the feet must apply to the body,
@@ -82,10 +89,11 @@ def balance_qp(r_feet, stance, wrench, *, mu: float | None = None,
     if solver == "daqp":
         f = _solve_daqp(p, q, g, lb, ub)
     if f is None:
-        f = qpsolvers.solve_qp(p, q, g, np.zeros(4 * k), lb=lb, ub=ub,
-                               solver="proxqp" if solver == "daqp" else solver)
+        f = qpsolvers.solve_qp(
+            p, q, g, np.zeros(4 * k), lb=lb, ub=ub, solver="proxqp" if solver == "daqp" else solver
+        )
     solved = f is not None
-    if not solved:   # fall back to an even vertical split of the weight
+    if not solved:  # fall back to an even vertical split of the weight
         f = np.tile([0.0, 0.0, max(w[2], 0.0) / k], k)
     forces[idx] = f.reshape(k, 3)
     return BalanceResult(forces, a @ f - w, solved)

@@ -12,23 +12,48 @@ def add_walk_arguments(p) -> None:
     g.add_argument("--vx", type=float, default=0.0, help="walk: forward speed [m/s]")
     g.add_argument("--vy", type=float, default=0.0, help="walk: lateral speed [m/s]")
     g.add_argument("--wz", type=float, default=0.0, help="walk: yaw rate [rad/s]")
-    g.add_argument("--commands", default=None, metavar="FILE.json",
-                   help="walk: a JSON list of {t_s, vx, vy, wz} steps, or 'random' (new random "
-                        "command every 2 s from --seed)")
-    g.add_argument("--payload-kg", type=float, default=0.0,
-                   help="walk: a box of this mass held in one gripper, slider out (default 0)")
+    g.add_argument(
+        "--commands",
+        default=None,
+        metavar="FILE.json",
+        help="walk: a JSON list of {t_s, vx, vy, wz} steps, or 'random' (new random "
+        "command every 2 s from --seed)",
+    )
+    g.add_argument(
+        "--payload-kg",
+        type=float,
+        default=0.0,
+        help="walk: a box of this mass held in one gripper, slider out (default 0)",
+    )
     g.add_argument("--payload-side", choices=("left", "right"), default="left")
     g.add_argument("--friction", type=float, default=0.8, help="walk: foot-floor friction")
-    g.add_argument("--push-n", type=float, default=0.0,
-                   help="walk: a 0.1 s lateral push on the trunk [N]")
-    g.add_argument("--push-at", type=float, default=5.0, metavar="S",
-                   help="walk: when the push starts [s after walking starts]")
-    g.add_argument("--robot", choices=("calfarm", "stock"), default="calfarm",
-                   help="walk: our modified Go2 or the stock Go2 (example-robot-data)")
-    g.add_argument("--policy", default=None, metavar="POLICY.onnx",
-                   help="walk: a trained ONNX policy instead of the model-based controller")
-    g.add_argument("--mesh-feet", action="store_true",
-                   help="walk: collide the feet as their meshes (default: spheres)")
+    g.add_argument(
+        "--push-n", type=float, default=0.0, help="walk: a 0.1 s lateral push on the trunk [N]"
+    )
+    g.add_argument(
+        "--push-at",
+        type=float,
+        default=5.0,
+        metavar="S",
+        help="walk: when the push starts [s after walking starts]",
+    )
+    g.add_argument(
+        "--robot",
+        choices=("calfarm", "stock"),
+        default="calfarm",
+        help="walk: our modified Go2 or the stock Go2 (example-robot-data)",
+    )
+    g.add_argument(
+        "--policy",
+        default=None,
+        metavar="POLICY.onnx",
+        help="walk: a trained ONNX policy instead of the model-based controller",
+    )
+    g.add_argument(
+        "--mesh-feet",
+        action="store_true",
+        help="walk: collide the feet as their meshes (default: spheres)",
+    )
 
 
 def simulate_walk(args) -> int:
@@ -40,24 +65,50 @@ def simulate_walk(args) -> int:
         commands = random_commands(args.seed, duration)
     elif args.commands:
         commands = load_commands(args.commands)
-    res = run_walk(options=WalkOptions(
-        vx=args.vx, vy=args.vy, wz=args.wz, duration_s=duration, commands=commands,
-        robot=args.robot, payload_kg=args.payload_kg, payload_side=args.payload_side,
-        friction=args.friction, push_n=args.push_n, push_at_s=args.push_at, seed=args.seed,
-        sphere_feet=not args.mesh_feet, video=args.video, policy=args.policy))
+    res = run_walk(
+        options=WalkOptions(
+            vx=args.vx,
+            vy=args.vy,
+            wz=args.wz,
+            duration_s=duration,
+            commands=commands,
+            robot=args.robot,
+            payload_kg=args.payload_kg,
+            payload_side=args.payload_side,
+            friction=args.friction,
+            push_n=args.push_n,
+            push_at_s=args.push_at,
+            seed=args.seed,
+            sphere_feet=not args.mesh_feet,
+            video=args.video,
+            policy=args.policy,
+        )
+    )
     result = res.to_dict()
     if args.json:
         with open(args.json, "w") as fh:
             fh.write(json.dumps(result, indent=2) + "\n")
     for c in result["clipped_commands"]:
         print(f"clipped: {c}")
-    print(f"fell: {result['fell']}" + (f" ({result['fall_reason']} at "
-                                       f"{result['fall_time_s']:.2f} s)" if result["fell"] else ""))
+    print(
+        f"fell: {result['fell']}"
+        + (f" ({result['fall_reason']} at {result['fall_time_s']:.2f} s)" if result["fell"] else "")
+    )
     for k in ("achieved", "velocity_error"):
-        print(f"{k}: " + "  ".join(f"{a} {b:+.3f}" if b is not None else f"{a} -"
-                                  for a, b in result[k].items()))
-    for k in ("min_base_height_m", "min_knee_margin_deg", "foot_clearance_m",
-              "cost_of_transport", "payload_held", "realtime_factor"):
+        print(
+            f"{k}: "
+            + "  ".join(
+                f"{a} {b:+.3f}" if b is not None else f"{a} -" for a, b in result[k].items()
+            )
+        )
+    for k in (
+        "min_base_height_m",
+        "min_knee_margin_deg",
+        "foot_clearance_m",
+        "cost_of_transport",
+        "payload_held",
+        "realtime_factor",
+    ):
         if result.get(k) is not None:
             v = result[k]
             print(f"{k}: {v:.3f}" if isinstance(v, float) else f"{k}: {v}")

@@ -35,7 +35,7 @@ from calfarm_kin.sim.mjcf import LEG_DAMPING, LEG_KV
 
 __all__ = ["WalkerOptions", "ModelBasedWalker"]
 
-_JOINT_DAMPING = LEG_KV + LEG_DAMPING   # N m s/rad acting on the leg joint velocities in MuJoCo
+_JOINT_DAMPING = LEG_KV + LEG_DAMPING  # N m s/rad acting on the leg joint velocities in MuJoCo
 
 
 @dataclass(frozen=True)
@@ -45,7 +45,7 @@ class WalkerOptions:
     clearance_m: float = loco_param("swing_clearance_m")
     limits: CommandLimits = CommandLimits()
     qp_solver: str = "daqp"
-    payload_kg: float = 0.0          # a held object the model adds at the pinch point
+    payload_kg: float = 0.0  # a held object the model adds at the pinch point
     payload_side: str = "left"
 
 
@@ -67,8 +67,14 @@ def _with_payload(robot: Robot, kg: float, side: str) -> Robot:
     frame = model.frames[fid]
     extra = pin.Inertia.FromSphere(kg, 0.01)
     model.appendBodyToJoint(frame.parentJoint, extra, frame.placement)
-    return Robot(model=model, data=model.createData(), collision_model=robot.collision_model,
-                 visual_model=None, urdf_path=robot.urdf_path, package_dir=robot.package_dir)
+    return Robot(
+        model=model,
+        data=model.createData(),
+        collision_model=robot.collision_model,
+        visual_model=None,
+        urdf_path=robot.urdf_path,
+        package_dir=robot.package_dir,
+    )
 
 
 class ModelBasedWalker:
@@ -85,14 +91,19 @@ class ModelBasedWalker:
         self.mass_kg = float(sum(i.mass for i in self.model_robot.model.inertias))
         q0 = nominal_stance(robot)
         self.height_m = float(q0[2])
-        self.feet_base0 = self.legs.feet_in_base(q0)       # nominal foot spots, base frame
+        self.feet_base0 = self.legs.feet_in_base(q0)  # nominal foot spots, base frame
         self.cmd = check_command(0.0, 0.0, 0.0, limits=self.options.limits)
         self.last_clipped: tuple[str, ...] = ()
         self.q_hold = q0
         leg_v = set(self.legs.v_idx.ravel())
-        self.arm_v = np.array([robot.idx_v(n) for n in robot.model.names[2:]
-                               if robot.idx_v(n) not in leg_v
-                               and robot.model.joints[robot.joint_id(n)].nv == 1], dtype=int)
+        self.arm_v = np.array(
+            [
+                robot.idx_v(n)
+                for n in robot.model.names[2:]
+                if robot.idx_v(n) not in leg_v and robot.model.joints[robot.joint_id(n)].nv == 1
+            ],
+            dtype=int,
+        )
         self._reset_state()
 
     def _reset_state(self) -> None:
@@ -102,7 +113,7 @@ class ModelBasedWalker:
         self.yaw_des = 0.0
         self.was_stance = np.ones(4, bool)
         self.liftoff = np.zeros((4, 3))
-        self.anchor = np.zeros((4, 3))      # world spot each stance foot holds
+        self.anchor = np.zeros((4, 3))  # world spot each stance foot holds
         self.q_legs_target = None
         self.last_forces = np.zeros((4, 3))
         # scale of the capture-point feedback of the footholds; a caller stopping in place sets
@@ -216,17 +227,21 @@ class ModelBasedWalker:
         vcom = lk.data.vcom[0]
         v_des = self.v_ref_world()
         acc = np.zeros(3)
-        acc[:2] = (loco_param("kp_xy_1_s2") * (self.p_des[:2] - q[:2])
-                   + loco_param("kd_xy_1_s") * (v_des[:2] - vcom[:2]))
-        acc[2] = (loco_param("kp_height_1_s2") * (self.height_m - q[2])
-                  - loco_param("kd_height_1_s") * vcom[2])
+        acc[:2] = loco_param("kp_xy_1_s2") * (self.p_des[:2] - q[:2]) + loco_param("kd_xy_1_s") * (
+            v_des[:2] - vcom[:2]
+        )
+        acc[2] = (
+            loco_param("kp_height_1_s2") * (self.height_m - q[2])
+            - loco_param("kd_height_1_s") * vcom[2]
+        )
         r_des = _rz(self.yaw_des)
         e_rot = pin.log3(r_des @ rot.T)
         w_des = np.array([0.0, 0.0, self.v_ref[2]])
         alpha = loco_param("kp_att_1_s2") * e_rot + loco_param("kd_att_1_s") * (w_des - w_world)
         inertia = lk.data.Ig.inertia
-        wrench = np.concatenate([self.mass_kg * (acc + np.array([0.0, 0.0, 9.81])),
-                                 inertia @ alpha])
+        wrench = np.concatenate(
+            [self.mass_kg * (acc + np.array([0.0, 0.0, 9.81])), inertia @ alpha]
+        )
         contact = feet.copy()
         contact[:, 2] -= lk.radius_m
         res = balance_qp(contact - com, stance, wrench, solver=self.options.qp_solver)
@@ -243,10 +258,18 @@ class ModelBasedWalker:
             if stance[i]:
                 continue
             hip = q[:3] + yaw_r @ np.array([*self.feet_base0[i, :2], 0.0])
-            land = raibert_foothold(hip[:2], v_world[:2], v_cmd_w, self.v_ref[2],
-                                    self.gait.stance_s, swing_left[i], base_xy_world=q[:2],
-                                    gain_s=loco_param("raibert_gain_s") * self.foothold_feedback)
+            land = raibert_foothold(
+                hip[:2],
+                v_world[:2],
+                v_cmd_w,
+                self.v_ref[2],
+                self.gait.stance_s,
+                swing_left[i],
+                base_xy_world=q[:2],
+                gain_s=loco_param("raibert_gain_s") * self.foothold_feedback,
+            )
             end = np.array([land[0], land[1], self.legs.radius_m])
-            out[i] = swing_position(self.liftoff[i], end, min(s_next[i], 1.0),
-                                    clearance_m=self.options.clearance_m)
+            out[i] = swing_position(
+                self.liftoff[i], end, min(s_next[i], 1.0), clearance_m=self.options.clearance_m
+            )
         return out

@@ -29,9 +29,13 @@ from calfarm_kin.locomotion.world import (
 
 __all__ = ["WalkEnv", "REWARD_WEIGHTS"]
 
-REWARD_WEIGHTS = {   # Isaac Lab UnitreeGo2 flat velocity task (locomotion velocity_env_cfg)
-    "track_lin_vel_xy": 1.0, "track_ang_vel_z": 0.5, "lin_vel_z": -2.0, "ang_vel_xy": -0.05,
-    "action_rate": -0.01, "torques": -2e-4,
+REWARD_WEIGHTS = {  # Isaac Lab UnitreeGo2 flat velocity task (locomotion velocity_env_cfg)
+    "track_lin_vel_xy": 1.0,
+    "track_ang_vel_z": 0.5,
+    "lin_vel_z": -2.0,
+    "ang_vel_xy": -0.05,
+    "action_rate": -0.01,
+    "torques": -2e-4,
 }
 _TRACK_SIGMA2 = 0.25
 
@@ -41,9 +45,14 @@ class WalkEnv(gym.Env):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, *, robot: str = "calfarm", randomise: bool = True,
-                 command: tuple[float, float, float] | None = None,
-                 episode_s: float | None = None):
+    def __init__(
+        self,
+        *,
+        robot: str = "calfarm",
+        randomise: bool = True,
+        command: tuple[float, float, float] | None = None,
+        episode_s: float | None = None,
+    ):
         self.robot = load_walking_robot(robot)
         dt_phys = 1.0 / loco_param("policy_physics_hz")
         self.sim = walking_simulator(self.robot, options=WorldOptions(timestep_s=dt_phys))
@@ -56,17 +65,24 @@ class WalkEnv(gym.Env):
         self.randomise = randomise
         self.fixed_command = command
         self.limits = CommandLimits().as_array()
-        self.max_steps = int(round((episode_s or loco_param("policy_episode_s"))
-                                   / self.control_dt))
+        self.max_steps = int(round((episode_s or loco_param("policy_episode_s")) / self.control_dt))
         self.observation_space = spaces.Box(-np.inf, np.inf, (OBS_DIM,), np.float32)
         self.action_space = spaces.Box(-10.0, 10.0, (ACTION_DIM,), np.float32)
         m = self.sim.model
-        self.foot_geoms = np.array([g for g in range(m.ngeom)
-                                    if m.body(m.geom_bodyid[g]).name.endswith("_foot")
-                                    and m.geom_contype[g] != 0])
+        self.foot_geoms = np.array(
+            [
+                g
+                for g in range(m.ngeom)
+                if m.body(m.geom_bodyid[g]).name.endswith("_foot") and m.geom_contype[g] != 0
+            ]
+        )
         self.base_mass0 = float(m.body_mass[self.sim.base_body])
-        self.leg_dofs = np.array([m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]
-                                  for n in self.robot.leg_joint_names()])
+        self.leg_dofs = np.array(
+            [
+                m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]
+                for n in self.robot.leg_joint_names()
+            ]
+        )
         self.world_params: dict = {}
         self._last_action = np.zeros(ACTION_DIM)
         self._steps = 0
@@ -81,15 +97,19 @@ class WalkEnv(gym.Env):
         if self.randomise:
             mu = rng.uniform(loco_param("rand_friction_min"), loco_param("rand_friction_max"))
             e = rng.uniform(loco_param("rand_restitution_min"), loco_param("rand_restitution_max"))
-            dm = rng.uniform(loco_param("rand_base_mass_min_kg"),
-                             loco_param("rand_base_mass_max_kg"))
+            dm = rng.uniform(
+                loco_param("rand_base_mass_min_kg"), loco_param("rand_base_mass_max_kg")
+            )
         else:
             mu, e, dm = 0.8, 0.0, 0.0
         m.geom_friction[self.foot_geoms, 0] = mu
         m.geom_solref[self.foot_geoms] = _restitution_solref(e)
         m.body_mass[self.sim.base_body] = self.base_mass0 + dm
-        self.world_params = {"friction": float(mu), "restitution": float(e),
-                             "added_base_mass_kg": float(dm)}
+        self.world_params = {
+            "friction": float(mu),
+            "restitution": float(e),
+            "added_base_mass_kg": float(dm),
+        }
         if self.fixed_command is not None:
             self.command = np.asarray(self.fixed_command, float)
         else:
@@ -112,8 +132,9 @@ class WalkEnv(gym.Env):
         q, v = self.sim.q(), self.sim.v()
         terms = {
             "track_lin_vel_xy": np.exp(-np.sum((v[:2] - self.command[:2]) ** 2) / _TRACK_SIGMA2),
-            "track_ang_vel_z": np.exp(-(v[5] - self.command[2]) ** 2 / _TRACK_SIGMA2),
-            "lin_vel_z": v[2] ** 2, "ang_vel_xy": float(np.sum(v[3:5] ** 2)),
+            "track_ang_vel_z": np.exp(-((v[5] - self.command[2]) ** 2) / _TRACK_SIGMA2),
+            "lin_vel_z": v[2] ** 2,
+            "ang_vel_xy": float(np.sum(v[3:5] ** 2)),
             "action_rate": float(np.sum((a - self._last_action) ** 2)),
             "torques": torque_sq / self.decimation,
         }
@@ -121,11 +142,19 @@ class WalkEnv(gym.Env):
         self._last_action = a
         self._steps += 1
         up_z = 1.0 - 2.0 * (q[3] ** 2 + q[4] ** 2)
-        terminated = bool(q[2] < loco_param("fall_height_m")
-                          or up_z < np.cos(loco_param("fall_tilt_rad")))
+        terminated = bool(
+            q[2] < loco_param("fall_height_m") or up_z < np.cos(loco_param("fall_tilt_rad"))
+        )
         truncated = self._steps >= self.max_steps
         return self._obs(), float(reward), terminated, truncated, {"reward_terms": terms}
 
     def _obs(self) -> np.ndarray:
-        return build_observation(self.sim.q(), self.sim.v(), self.legs.q_idx, self.legs.v_idx,
-                                 self.q_nom_legs, self.command, self._last_action)
+        return build_observation(
+            self.sim.q(),
+            self.sim.v(),
+            self.legs.q_idx,
+            self.legs.v_idx,
+            self.q_nom_legs,
+            self.command,
+            self._last_action,
+        )

@@ -9,9 +9,18 @@ from calfarm_kin.locomotion.params import loco_param
 __all__ = ["raibert_foothold"]
 
 
-def raibert_foothold(hip_xy_world, v_world_xy, v_cmd_world_xy, wz_cmd: float, stance_s: float,
-                     swing_left_s: float, *, gain_s: float | None = None,
-                     max_offset_m: float | None = None, base_xy_world=None) -> np.ndarray:
+def raibert_foothold(
+    hip_xy_world,
+    v_world_xy,
+    v_cmd_world_xy,
+    wz_cmd: float,
+    stance_s: float,
+    swing_left_s: float,
+    *,
+    gain_s: float | None = None,
+    max_offset_m: float | None = None,
+    base_xy_world=None,
+) -> np.ndarray:
     """(2,) world xy where a swing foot lands.
 
     The hip's nominal foot spot is carried forward by the commanded velocity to touchdown

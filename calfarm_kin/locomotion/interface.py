@@ -45,8 +45,13 @@ class VelocityCommand:
         return np.array([self.vx, self.vy, self.wz])
 
     def to_dict(self) -> dict:
-        return {"vx": self.vx, "vy": self.vy, "wz": self.wz,
-                "requested": [float(x) for x in self.requested], "clipped": list(self.clipped)}
+        return {
+            "vx": self.vx,
+            "vy": self.vy,
+            "wz": self.wz,
+            "requested": [float(x) for x in self.requested],
+            "clipped": list(self.clipped),
+        }
 
 
 def check_command(vx, vy, wz, *, limits: CommandLimits | None = None) -> VelocityCommand:
@@ -63,11 +68,14 @@ def check_command(vx, vy, wz, *, limits: CommandLimits | None = None) -> Velocit
         vals.append(xf)
     lim = limits.as_array()
     out = np.clip(vals, -lim, lim)
-    clipped = tuple(f"{n}: {v:g} -> {o:g} (limit +-{li:g})"
-                    for n, v, o, li in zip(("vx", "vy", "wz"), vals, out, lim, strict=True)
-                    if v != o)
-    return VelocityCommand(float(out[0]), float(out[1]), float(out[2]),
-                           requested=tuple(vals), clipped=clipped)
+    clipped = tuple(
+        f"{n}: {v:g} -> {o:g} (limit +-{li:g})"
+        for n, v, o, li in zip(("vx", "vy", "wz"), vals, out, lim, strict=True)
+        if v != o
+    )
+    return VelocityCommand(
+        float(out[0]), float(out[1]), float(out[2]), requested=tuple(vals), clipped=clipped
+    )
 
 
 @dataclass
@@ -76,8 +84,8 @@ class LegCommand:
 
     q_target: np.ndarray
     tau_ff: np.ndarray
-    contact_plan: np.ndarray    # (4,) bools: which feet the controller plans in stance (FL..RR)
-    interpolate: bool = True    # the low-level loop may ramp from the previous command to this
+    contact_plan: np.ndarray  # (4,) bools: which feet the controller plans in stance (FL..RR)
+    interpolate: bool = True  # the low-level loop may ramp from the previous command to this
 
 
 class Locomotion(Protocol):

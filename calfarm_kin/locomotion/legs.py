@@ -39,8 +39,10 @@ def nominal_stance(robot: Robot) -> np.ndarray:
         q[robot.idx_q(f"{leg}_thigh_joint")] = param("stance_thigh_rad")
         q[robot.idx_q(f"{leg}_calf_joint")] = param("stance_calf_rad")
     for side in ("left", "right"):
-        names = [f"{'FL' if side == 'left' else 'FR'}_{s}" for s in
-                 ("arm_slide_joint", "arm_pitch_joint", "arm_yaw_joint")]
+        names = [
+            f"{'FL' if side == 'left' else 'FR'}_{s}"
+            for s in ("arm_slide_joint", "arm_pitch_joint", "arm_yaw_joint")
+        ]
         if all(robot.model.existJointName(n) for n in names):
             q[robot.arm_q_indices(side)] = robot.hold_arm_q()
     q[2] = 0.0
@@ -53,8 +55,11 @@ def foot_radius_m(robot: Robot) -> float:
     q = nominal_stance(robot)
     pin.forwardKinematics(robot.model, robot.data, q)
     pin.updateFramePlacements(robot.model, robot.data)
-    return float(np.mean([robot.data.oMf[robot.frame_id(f"{leg}_foot")].translation[2]
-                          for leg in LEG_PREFIXES]))
+    return float(
+        np.mean(
+            [robot.data.oMf[robot.frame_id(f"{leg}_foot")].translation[2] for leg in LEG_PREFIXES]
+        )
+    )
 
 
 class LegKinematics:
@@ -67,8 +72,8 @@ class LegKinematics:
         self.ik_data = robot.model.createData()
         self.foot_frames = [robot.frame_id(f"{leg}_foot") for leg in LEG_PREFIXES]
         names = [[f"{leg}_{j}_joint" for j in ("hip", "thigh", "calf")] for leg in LEG_PREFIXES]
-        self.q_idx = np.array([[robot.idx_q(n) for n in row] for row in names])   # (4, 3)
-        self.v_idx = np.array([[robot.idx_v(n) for n in row] for row in names])   # (4, 3)
+        self.q_idx = np.array([[robot.idx_q(n) for n in row] for row in names])  # (4, 3)
+        self.v_idx = np.array([[robot.idx_v(n) for n in row] for row in names])  # (4, 3)
         self.lower = self.model.lowerPositionLimit[self.q_idx]
         self.upper = self.model.upperPositionLimit[self.q_idx]
         self.radius_m = foot_radius_m(robot)
@@ -99,12 +104,16 @@ class LegKinematics:
 
     def foot_velocities(self) -> np.ndarray:
         """(4, 3) world foot-frame velocities (after `update`)."""
-        return np.array([pin.getFrameVelocity(self.model, self.data, f,
-                                              pin.LOCAL_WORLD_ALIGNED).linear
-                         for f in self.foot_frames])
+        return np.array(
+            [
+                pin.getFrameVelocity(self.model, self.data, f, pin.LOCAL_WORLD_ALIGNED).linear
+                for f in self.foot_frames
+            ]
+        )
 
-    def ik_base_frame(self, q_guess, targets_base, *, iters: int = 3,
-                      tol_m: float = 1e-4) -> np.ndarray:
+    def ik_base_frame(
+        self, q_guess, targets_base, *, iters: int = 3, tol_m: float = 1e-4
+    ) -> np.ndarray:
         """Leg joints (4, 3) putting each foot frame at targets_base (4, 3) in the base frame.
 
         Damped Newton from `q_guess` (full q; its leg joints are the warm start), the four legs
@@ -123,8 +132,9 @@ class LegKinematics:
             if np.max(np.abs(err)) < tol_m:
                 break
             for leg, f in enumerate(self.foot_frames):
-                jac[leg] = pin.getFrameJacobian(m, d, f, pin.LOCAL_WORLD_ALIGNED)[:3,
-                                                                                  self.v_idx[leg]]
+                jac[leg] = pin.getFrameJacobian(m, d, f, pin.LOCAL_WORLD_ALIGNED)[
+                    :3, self.v_idx[leg]
+                ]
             jt = np.transpose(jac, (0, 2, 1))
             dq = np.linalg.solve(jt @ jac + 1e-4 * np.eye(3), (jt @ err[:, :, None]))[..., 0]
             q[self.q_idx] = np.clip(q[self.q_idx] + dq, self.lower, self.upper)

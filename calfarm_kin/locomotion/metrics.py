@@ -33,8 +33,9 @@ class WalkMetrics:
         self.front_calf_q = [robot.idx_q(f"{leg}_calf_joint") for leg in ("FL", "FR")]
         self.knee_stop = knee_stop_rad(robot)
         legs = [f"{leg}_{j}_joint" for leg in LEG_PREFIXES for j in ("hip", "thigh", "calf")]
-        self.leg_dofs = np.array([m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)]
-                                  for n in legs])
+        self.leg_dofs = np.array(
+            [m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in legs]
+        )
         self.mass_kg = float(np.sum(m.body_mass))
         self.energy_j = 0.0
         self.distance_m = 0.0
@@ -88,7 +89,7 @@ class WalkMetrics:
         bv = np.array(self.body_v) if self.body_v else np.zeros((0, 3))
         cv = np.array(self.cmd_v) if self.cmd_v else np.zeros((0, 3))
         n = len(bv) // self.period_ticks * self.period_ticks
-        if n:   # one value per gait cycle: the trot's in-cycle sway is not a tracking error
+        if n:  # one value per gait cycle: the trot's in-cycle sway is not a tracking error
             wb = bv[:n].reshape(-1, self.period_ticks, 3).mean(axis=1)
             wc = cv[:n].reshape(-1, self.period_ticks, 3).mean(axis=1)
             err = np.abs(wb - wc).mean(axis=0)

@@ -15,8 +15,14 @@ from calfarm_kin.errors import CalfarmError
 
 __all__ = ["OBS_LAYOUT", "OBS_DIM", "ACTION_DIM", "build_observation", "obs_slices"]
 
-OBS_LAYOUT = (("base_ang_vel", 3), ("projected_gravity", 3), ("velocity_command", 3),
-              ("joint_pos", 12), ("joint_vel", 12), ("last_action", 12))
+OBS_LAYOUT = (
+    ("base_ang_vel", 3),
+    ("projected_gravity", 3),
+    ("velocity_command", 3),
+    ("joint_pos", 12),
+    ("joint_vel", 12),
+    ("last_action", 12),
+)
 OBS_DIM = sum(n for _, n in OBS_LAYOUT)
 ACTION_DIM = 12
 
@@ -30,17 +36,25 @@ def obs_slices() -> dict:
     return out
 
 
-def build_observation(q, v, leg_q_idx, leg_v_idx, q_nominal_legs, command, last_action
-                      ) -> np.ndarray:
+def build_observation(
+    q, v, leg_q_idx, leg_v_idx, q_nominal_legs, command, last_action
+) -> np.ndarray:
     """(45,) float32 observation from Pinocchio q, v (free-flyer velocity in the body frame)."""
     command = np.asarray(command, float)
     last_action = np.asarray(last_action, float)
     if command.shape != (3,) or last_action.shape != (ACTION_DIM,):
-        raise CalfarmError(f"command must have shape (3,) and last_action ({ACTION_DIM},), got "
-                           f"{command.shape} and {last_action.shape}")
+        raise CalfarmError(
+            f"command must have shape (3,) and last_action ({ACTION_DIM},), got "
+            f"{command.shape} and {last_action.shape}"
+        )
     rot = pin.Quaternion(np.asarray(q[3:7], float)).toRotationMatrix()
     gravity_b = rot.T @ np.array([0.0, 0.0, -1.0])
-    parts = [v[3:6], gravity_b, command,
-             np.asarray(q)[np.ravel(leg_q_idx)] - np.ravel(q_nominal_legs),
-             np.asarray(v)[np.ravel(leg_v_idx)], last_action]
+    parts = [
+        v[3:6],
+        gravity_b,
+        command,
+        np.asarray(q)[np.ravel(leg_q_idx)] - np.ravel(q_nominal_legs),
+        np.asarray(v)[np.ravel(leg_v_idx)],
+        last_action,
+    ]
     return np.concatenate(parts).astype(np.float32)

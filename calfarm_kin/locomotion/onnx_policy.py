@@ -42,17 +42,23 @@ def mlp_onnx(weights, biases, path, *, activation: str = "Elu") -> Path:
         w, b = np.asarray(w, np.float32), np.asarray(b, np.float32)
         inits += [numpy_helper.from_array(w, f"W{i}"), numpy_helper.from_array(b, f"B{i}")]
         y = "action" if i == len(weights) - 1 else f"h{i}"
-        nodes.append(helper.make_node("Gemm", [x, f"W{i}", f"B{i}"], [y + ("_lin" if y != "action"
-                                                                         else "")], transB=1))
+        nodes.append(
+            helper.make_node(
+                "Gemm", [x, f"W{i}", f"B{i}"], [y + ("_lin" if y != "action" else "")], transB=1
+            )
+        )
         if y != "action":
             nodes.append(helper.make_node(activation, [y + "_lin"], [y]))
         x = y
     if np.asarray(weights[0]).shape[1] != OBS_DIM or np.asarray(weights[-1]).shape[0] != ACTION_DIM:
         raise CalfarmError(f"the network must map {OBS_DIM} inputs to {ACTION_DIM} outputs")
     graph = helper.make_graph(
-        nodes, "calfarm_locomotion_policy",
+        nodes,
+        "calfarm_locomotion_policy",
         [helper.make_tensor_value_info("obs", TensorProto.FLOAT, ["N", OBS_DIM])],
-        [helper.make_tensor_value_info("action", TensorProto.FLOAT, ["N", ACTION_DIM])], inits)
+        [helper.make_tensor_value_info("action", TensorProto.FLOAT, ["N", ACTION_DIM])],
+        inits,
+    )
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
     model.ir_version = 8
     onnx.checker.check_model(model)
@@ -72,8 +78,9 @@ class OnnxPolicy:
             raise CalfarmError(f"policy file not found: {path}")
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = 1
-        self.session = ort.InferenceSession(str(path), sess_options=opts,
-                                            providers=["CPUExecutionProvider"])
+        self.session = ort.InferenceSession(
+            str(path), sess_options=opts, providers=["CPUExecutionProvider"]
+        )
         inp = self.session.get_inputs()[0]
         if inp.shape[-1] != OBS_DIM:
             raise CalfarmError(f"policy input must be {OBS_DIM}-D, {path.name} takes {inp.shape}")
@@ -102,11 +109,22 @@ class OnnxPolicy:
         return np.asarray(out[0], float).reshape(ACTION_DIM)
 
     def step(self, sim) -> LegCommand:
-        obs = build_observation(sim.q(), sim.v(), self.legs.q_idx, self.legs.v_idx,
-                                self.q_nom_legs, self.cmd.as_array(), self.last_action)
+        obs = build_observation(
+            sim.q(),
+            sim.v(),
+            self.legs.q_idx,
+            self.legs.v_idx,
+            self.q_nom_legs,
+            self.cmd.as_array(),
+            self.last_action,
+        )
         a = np.clip(self.act(obs), -10.0, 10.0)
         self.last_action = a
         q_target = self.q_hold.copy()
         q_target[self.legs.q_idx.ravel()] = self.q_nom_legs + self.scale * a
-        return LegCommand(q_target=q_target, tau_ff=np.zeros(self.robot.model.nv),
-                          contact_plan=np.ones(4, bool), interpolate=False)
+        return LegCommand(
+            q_target=q_target,
+            tau_ff=np.zeros(self.robot.model.nv),
+            contact_plan=np.ones(4, bool),
+            interpolate=False,
+        )

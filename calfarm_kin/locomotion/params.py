@@ -20,16 +20,32 @@ class LocoParam:
 
 LOCO_PARAMETERS: tuple[LocoParam, ...] = (
     # --- gait
-    LocoParam("gait_period_s", 0.5, "s",
-              "choice: trot cycle 0.5 s (two 0.25 s swings, 12.5 control ticks each at 50 Hz); "
-              "Go2's own trot runs 0.4-0.5 s"),
+    LocoParam(
+        "gait_period_s",
+        0.5,
+        "s",
+        "choice: trot cycle 0.5 s (two 0.25 s swings, 12.5 control ticks each at 50 Hz); "
+        "Go2's own trot runs 0.4-0.5 s",
+    ),
     LocoParam("duty_factor", 0.5, "1", "trot: each diagonal pair in stance half the cycle"),
-    LocoParam("swing_clearance_m", 0.07, "m",
-              "choice: swing apex 7 cm above the floor (Go2 default trot foot raise 0.08 m)"),
-    LocoParam("raibert_gain_s", 0.18, "s",
-              "capture-point gain sqrt(h/g) at h = 0.31 m (Raibert 1986; MIT Cheetah 3 footholds)"),
-    LocoParam("foothold_max_offset_m", 0.12, "m",
-              "choice: footholds kept within 12 cm of the hip's nominal spot (leg workspace)"),
+    LocoParam(
+        "swing_clearance_m",
+        0.07,
+        "m",
+        "choice: swing apex 7 cm above the floor (Go2 default trot foot raise 0.08 m)",
+    ),
+    LocoParam(
+        "raibert_gain_s",
+        0.18,
+        "s",
+        "capture-point gain sqrt(h/g) at h = 0.31 m (Raibert 1986; MIT Cheetah 3 footholds)",
+    ),
+    LocoParam(
+        "foothold_max_offset_m",
+        0.12,
+        "m",
+        "choice: footholds kept within 12 cm of the hip's nominal spot (leg workspace)",
+    ),
     # --- body feedback of the balance QP (accelerations per unit error)
     LocoParam("kp_height_1_s2", 120.0, "1/s^2", "choice: base height loop, ~1.7 Hz"),
     LocoParam("kd_height_1_s", 20.0, "1/s", "choice: ~critically damped height loop"),
@@ -40,8 +56,12 @@ LOCO_PARAMETERS: tuple[LocoParam, ...] = (
     LocoParam("max_pos_error_m", 0.05, "m", "choice: the desired base never runs ahead > 5 cm"),
     LocoParam("max_yaw_error_rad", 0.2, "rad", "choice: the desired yaw never runs ahead > 0.2"),
     # --- contact forces
-    LocoParam("qp_friction", 0.3, "1",
-              "choice: friction pyramid of the QP below the lowest floor friction walked (0.4)"),
+    LocoParam(
+        "qp_friction",
+        0.3,
+        "1",
+        "choice: friction pyramid of the QP below the lowest floor friction walked (0.4)",
+    ),
     LocoParam("fz_min_n", 3.0, "N", "choice: stance feet keep pressing (no unloading)"),
     LocoParam("fz_max_n", 160.0, "N", "choice: ~ the calf torque limit 45 N m over 0.28 m"),
     LocoParam("qp_regularisation", 1e-4, "1", "choice: small force-norm penalty of the QP"),
@@ -59,8 +79,12 @@ LOCO_PARAMETERS: tuple[LocoParam, ...] = (
     LocoParam("policy_hz", 50.0, "Hz", "paper Sec. IV-B: actions applied at 50 Hz"),
     LocoParam("policy_physics_hz", 200.0, "Hz", "paper Sec. V-A: 200 Hz physics, decimation 4"),
     LocoParam("policy_episode_s", 20.0, "s", "paper Sec. V-A: 20 s episodes"),
-    LocoParam("action_scale_rad", 0.25, "rad",
-              "assumption: residual scale of Isaac Lab's velocity task (not stated in the paper)"),
+    LocoParam(
+        "action_scale_rad",
+        0.25,
+        "rad",
+        "assumption: residual scale of Isaac Lab's velocity task (not stated in the paper)",
+    ),
     LocoParam("rand_friction_min", 0.3, "1", "paper Sec. V-A: friction randomised in [0.3, 1.2]"),
     LocoParam("rand_friction_max", 1.2, "1", "paper Sec. V-A"),
     LocoParam("rand_restitution_min", 0.0, "1", "paper Sec. V-A: restitution in [0, 0.15]"),
@@ -82,5 +106,4 @@ def loco_param(name: str) -> float:
 
 
 def loco_parameter_table() -> list[dict]:
-    return [dict(name=p.name, value=p.value, unit=p.unit, source=p.source)
-            for p in LOCO_PARAMETERS]
+    return [dict(name=p.name, value=p.value, unit=p.unit, source=p.source) for p in LOCO_PARAMETERS]

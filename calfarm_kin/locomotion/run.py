@@ -50,7 +50,7 @@ class WalkOptions:
     settle_s: float = 0.5
     measure_after_s: float = 1.0
     video: str | None = None
-    policy: str | None = None        # an ONNX file: walk with OnnxPolicy instead
+    policy: str | None = None  # an ONNX file: walk with OnnxPolicy instead
     clearance_m: float | None = None  # swing apex of the model-based walker (default: params)
     gait_period_s: float | None = None  # trot cycle of the model-based walker (default: params)
 
@@ -87,6 +87,7 @@ class WalkResult:
             if isinstance(x, np.bool_):
                 return bool(x)
             return x
+
         return clean(dict(self.__dict__))
 
 
@@ -122,8 +123,10 @@ def random_commands(seed: int, duration_s: float, *, every_s: float = 2.0) -> tu
     lim = CommandLimits().as_array()
     n = int(math.ceil(duration_s / every_s))
     vals = rng.uniform(-lim, lim, size=(n, 3))
-    return tuple({"t_s": k * every_s, "vx": float(a), "vy": float(b), "wz": float(c)}
-                 for k, (a, b, c) in enumerate(vals))
+    return tuple(
+        {"t_s": k * every_s, "vx": float(a), "vy": float(b), "wz": float(c)}
+        for k, (a, b, c) in enumerate(vals)
+    )
 
 
 def _command_at(schedule, t_s: float) -> dict:
@@ -142,8 +145,10 @@ def _controller(robot, opt: WalkOptions):
     extra = {} if opt.clearance_m is None else {"clearance_m": opt.clearance_m}
     if opt.gait_period_s is not None:
         extra["gait"] = trot(period_s=opt.gait_period_s)
-    return ModelBasedWalker(robot, options=WalkerOptions(payload_kg=opt.payload_kg,
-                                                         payload_side=opt.payload_side, **extra))
+    return ModelBasedWalker(
+        robot,
+        options=WalkerOptions(payload_kg=opt.payload_kg, payload_side=opt.payload_side, **extra),
+    )
 
 
 def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
@@ -155,16 +160,26 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
         raise CalfarmError(f"duration_s must be within (0, 3600] s, got {opt.duration_s!r}")
     if not math.isfinite(opt.push_n) or abs(opt.push_n) > 500:
         raise CalfarmError(f"push_n must be within [-500, 500] N, got {opt.push_n!r}")
-    schedule = _check_schedule(opt.commands) if opt.commands else (
-        {"t_s": 0.0, "vx": opt.vx, "vy": opt.vy, "wz": opt.wz},)
-    for step in schedule:       # NaN / non-numbers raise here, before anything runs
+    schedule = (
+        _check_schedule(opt.commands)
+        if opt.commands
+        else ({"t_s": 0.0, "vx": opt.vx, "vy": opt.vy, "wz": opt.wz},)
+    )
+    for step in schedule:  # NaN / non-numbers raise here, before anything runs
         check_command(step["vx"], step["vy"], step["wz"])
     robot = load_walking_robot(opt.robot)
     # a policy runs on the physics rate it was trained at (paper: 200 Hz)
     world = {"timestep_s": 1.0 / loco_param("policy_physics_hz")} if opt.policy else {}
-    sim = walking_simulator(robot, options=WorldOptions(
-        sphere_feet=opt.sphere_feet, friction=opt.friction, payload_kg=opt.payload_kg,
-        payload_side=opt.payload_side, **world))
+    sim = walking_simulator(
+        robot,
+        options=WorldOptions(
+            sphere_feet=opt.sphere_feet,
+            friction=opt.friction,
+            payload_kg=opt.payload_kg,
+            payload_side=opt.payload_side,
+            **world,
+        ),
+    )
     rng = np.random.default_rng(opt.seed)
     if opt.payload_kg > 0:
         q_hold = grasp_payload(sim, opt.payload_side)
@@ -172,7 +187,7 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
         q_hold = nominal_stance(robot)
         q0 = q_hold.copy()
         legs = [robot.idx_q(n) for n in robot.leg_joint_names()]
-        q0[legs] += rng.uniform(-0.02, 0.02, len(legs))   # the seed perturbs the start
+        q0[legs] += rng.uniform(-0.02, 0.02, len(legs))  # the seed perturbs the start
         sim.reset(q0)
         sim.command(q_hold, sim.leg_feedforward(q_hold))
     sim.step(int(round(opt.settle_s / sim.model.opt.timestep)))
@@ -181,10 +196,15 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
     dt_phys = sim.model.opt.timestep
     n_sub = int(round(1.0 / (ctrl.control_hz * dt_phys)))
     t0 = sim.time_s
-    period_ticks = int(round(getattr(getattr(ctrl, "gait", None), "period_s", 0.5)
-                             * ctrl.control_hz))
-    metrics = WalkMetrics(sim, foot_radius_m=_radius(ctrl, robot), period_ticks=period_ticks,
-                          start_s=t0 + opt.measure_after_s)
+    period_ticks = int(
+        round(getattr(getattr(ctrl, "gait", None), "period_s", 0.5) * ctrl.control_hz)
+    )
+    metrics = WalkMetrics(
+        sim,
+        foot_radius_m=_radius(ctrl, robot),
+        period_ticks=period_ticks,
+        start_s=t0 + opt.measure_after_s,
+    )
     video = None
     if opt.video:
         from calfarm_kin.sim.video import VideoRecorder
@@ -229,23 +249,50 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
     held = None
     if opt.payload_kg > 0:
         held = bool(payload_offset(sim, opt.payload_side) < 0.03)
-    cmd0 = schedule[0] if len(schedule) == 1 else {"t_s": 0.0, "vx": math.nan, "vy": math.nan,
-                                                   "wz": math.nan}
+    cmd0 = (
+        schedule[0]
+        if len(schedule) == 1
+        else {"t_s": 0.0, "vx": math.nan, "vy": math.nan, "wz": math.nan}
+    )
     return WalkResult(
-        robot=opt.robot, fell=metrics.fell, fall_reason=metrics.fall_reason,
-        fall_time_s=fell_at, duration_s=walked,
-        commanded={k: float(cmd0[k]) for k in ("vx", "vy", "wz")} if len(schedule) == 1
+        robot=opt.robot,
+        fell=metrics.fell,
+        fall_reason=metrics.fall_reason,
+        fall_time_s=fell_at,
+        duration_s=walked,
+        commanded={k: float(cmd0[k]) for k in ("vx", "vy", "wz")}
+        if len(schedule) == 1
         else {"schedule": [dict(x) for x in schedule]},
-        achieved=s["achieved"], velocity_error=s["velocity_error"],
-        min_base_height_m=s["min_base_height_m"], min_knee_margin_deg=s["min_knee_margin_deg"],
-        foot_clearance_m=s["foot_clearance_m"], cost_of_transport=s["cost_of_transport"],
-        realtime_factor=walked / wall if wall > 0 else math.inf, payload_held=held,
+        achieved=s["achieved"],
+        velocity_error=s["velocity_error"],
+        min_base_height_m=s["min_base_height_m"],
+        min_knee_margin_deg=s["min_knee_margin_deg"],
+        foot_clearance_m=s["foot_clearance_m"],
+        cost_of_transport=s["cost_of_transport"],
+        realtime_factor=walked / wall if wall > 0 else math.inf,
+        payload_held=held,
         clipped_commands=clipped,
-        details={k: s[k] for k in ("deepest_front_calf_rad", "knee_stop_rad", "swings_measured",
-                                   "distance_m", "energy_j")}
-        | {"friction": opt.friction, "payload_kg": opt.payload_kg, "push_n": opt.push_n,
-           "push_at_s": opt.push_at_s, "seed": opt.seed, "sphere_feet": opt.sphere_feet,
-           "controller": type(ctrl).__name__, "wall_time_s": wall})
+        details={
+            k: s[k]
+            for k in (
+                "deepest_front_calf_rad",
+                "knee_stop_rad",
+                "swings_measured",
+                "distance_m",
+                "energy_j",
+            )
+        }
+        | {
+            "friction": opt.friction,
+            "payload_kg": opt.payload_kg,
+            "push_n": opt.push_n,
+            "push_at_s": opt.push_at_s,
+            "seed": opt.seed,
+            "sphere_feet": opt.sphere_feet,
+            "controller": type(ctrl).__name__,
+            "wall_time_s": wall,
+        },
+    )
 
 
 def _radius(ctrl, robot) -> float:
@@ -273,9 +320,9 @@ class _Ramp:
     def set(self, out) -> None:
         d = self.sim.data
         self.c0, self.f0 = d.ctrl.copy(), d.qfrc_applied.copy()
-        self.sim.command(out.q_target, out.tau_ff)     # MuJoCo-side arrays, converted once
+        self.sim.command(out.q_target, out.tau_ff)  # MuJoCo-side arrays, converted once
         self.c1, self.f1 = d.ctrl.copy(), d.qfrc_applied.copy()
-        self.ramped = out.interpolate and self.started   # the first command is applied as is
+        self.ramped = out.interpolate and self.started  # the first command is applied as is
         self.started = True
 
     def apply(self, alpha: float) -> None:

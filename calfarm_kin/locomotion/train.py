@@ -19,7 +19,7 @@ from pathlib import Path
 
 __all__ = ["train", "export_actor", "main"]
 
-NET_ARCH = [512, 256, 128]   # paper Sec. IV-B: actor and critic
+NET_ARCH = [512, 256, 128]  # paper Sec. IV-B: actor and critic
 
 
 def export_actor(model, path) -> Path:
@@ -35,8 +35,17 @@ def export_actor(model, path) -> Path:
     return mlp_onnx(weights, biases, path, activation="Elu")
 
 
-def train(*, timesteps: int, out, n_envs: int = 1, seed: int = 0, n_steps: int = 1024,
-          batch_size: int = 256, net_arch=None, robot: str = "calfarm") -> dict:
+def train(
+    *,
+    timesteps: int,
+    out,
+    n_envs: int = 1,
+    seed: int = 0,
+    n_steps: int = 1024,
+    batch_size: int = 256,
+    net_arch=None,
+    robot: str = "calfarm",
+) -> dict:
     """PPO for `timesteps` env steps, then export; returns a JSON-safe summary."""
     import torch
     from stable_baselines3 import PPO
@@ -47,15 +56,31 @@ def train(*, timesteps: int, out, n_envs: int = 1, seed: int = 0, n_steps: int =
     torch.set_num_threads(1)
     env = make_vec_env(lambda: WalkEnv(robot=robot), n_envs=n_envs, seed=seed)
     arch = list(net_arch or NET_ARCH)
-    model = PPO("MlpPolicy", env, n_steps=n_steps, batch_size=batch_size, learning_rate=1e-3,
-                gamma=0.99, gae_lambda=0.95, clip_range=0.2, ent_coef=0.01, n_epochs=5,
-                seed=seed, verbose=0, device="cpu",
-                policy_kwargs=dict(net_arch=dict(pi=arch, vf=arch),
-                                   activation_fn=torch.nn.ELU))
+    model = PPO(
+        "MlpPolicy",
+        env,
+        n_steps=n_steps,
+        batch_size=batch_size,
+        learning_rate=1e-3,
+        gamma=0.99,
+        gae_lambda=0.95,
+        clip_range=0.2,
+        ent_coef=0.01,
+        n_epochs=5,
+        seed=seed,
+        verbose=0,
+        device="cpu",
+        policy_kwargs=dict(net_arch=dict(pi=arch, vf=arch), activation_fn=torch.nn.ELU),
+    )
     model.learn(total_timesteps=timesteps)
     path = export_actor(model, out)
-    return {"timesteps": int(model.num_timesteps), "onnx": str(path), "net_arch": arch,
-            "n_envs": n_envs, "seed": seed}
+    return {
+        "timesteps": int(model.num_timesteps),
+        "onnx": str(path),
+        "net_arch": arch,
+        "n_envs": n_envs,
+        "seed": seed,
+    }
 
 
 def main(argv=None) -> int:
@@ -70,9 +95,15 @@ def main(argv=None) -> int:
     if args.timesteps <= 0:
         print("--timesteps must be > 0", file=sys.stderr)
         return 2
-    info = train(timesteps=args.timesteps, out=Path(args.out), n_envs=args.n_envs,
-                 seed=args.seed, n_steps=args.n_steps, robot=args.robot,
-                 batch_size=min(256, args.n_steps * args.n_envs))
+    info = train(
+        timesteps=args.timesteps,
+        out=Path(args.out),
+        n_envs=args.n_envs,
+        seed=args.seed,
+        n_steps=args.n_steps,
+        robot=args.robot,
+        batch_size=min(256, args.n_steps * args.n_envs),
+    )
     print(json.dumps(info))
     return 0
 

@@ -20,8 +20,17 @@ from calfarm_kin.model.robot import Robot, load_robot
 from calfarm_kin.sim.mjcf import TIMESTEP_S, build_spec
 from calfarm_kin.sim.simulator import Simulator
 
-__all__ = ["ROBOT_KINDS", "WorldOptions", "load_walking_robot", "set_feet", "walking_simulator",
-           "grasp_payload", "payload_offset", "PAYLOAD_BODY", "carry_configuration"]
+__all__ = [
+    "ROBOT_KINDS",
+    "WorldOptions",
+    "load_walking_robot",
+    "set_feet",
+    "walking_simulator",
+    "grasp_payload",
+    "payload_offset",
+    "PAYLOAD_BODY",
+    "carry_configuration",
+]
 
 ROBOT_KINDS = ("calfarm", "stock")
 PAYLOAD_BODY = "payload"
@@ -59,8 +68,9 @@ def load_walking_robot(kind: str = "calfarm") -> Robot:
         from calfarm_kin.model.urdf import example_robot_data_share
 
         share = example_robot_data_share()
-        return load_robot(share / "example-robot-data/robots/go2_description/urdf/go2.urdf",
-                          visual=False)
+        return load_robot(
+            share / "example-robot-data/robots/go2_description/urdf/go2.urdf", visual=False
+        )
     raise CalfarmError(f"robot must be one of {list(ROBOT_KINDS)}, got {kind!r}")
 
 
@@ -69,7 +79,7 @@ def _restitution_solref(e: float) -> list[float]:
     if e <= 0.0:
         return [0.02, 1.0]
     ln = np.log(e)
-    return [0.02, float(-ln / np.sqrt(np.pi ** 2 + ln ** 2))]
+    return [0.02, float(-ln / np.sqrt(np.pi**2 + ln**2))]
 
 
 def set_feet(spec: mujoco.MjSpec, robot: Robot, opt: WorldOptions) -> None:
@@ -77,8 +87,11 @@ def set_feet(spec: mujoco.MjSpec, robot: Robot, opt: WorldOptions) -> None:
     `opt.sphere_feet`), the floor friction and restitution of `opt`."""
     radius = foot_radius_m(robot)
     for geom in spec.geoms:
-        if geom.parent.name.endswith("_foot") and geom.classname.name != "visual" \
-                and geom.contype != 0:
+        if (
+            geom.parent.name.endswith("_foot")
+            and geom.classname.name != "visual"
+            and geom.contype != 0
+        ):
             if opt.sphere_feet:
                 geom.type = mujoco.mjtGeom.mjGEOM_SPHERE
                 geom.meshname = ""
@@ -100,9 +113,15 @@ def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> S
         h = loco_param("payload_box_half_m")
         body = spec.worldbody.add_body(name=PAYLOAD_BODY, pos=[0.5, 0.0, 0.1])
         body.add_freejoint(name=f"{PAYLOAD_BODY}_joint")
-        body.add_geom(name=f"{PAYLOAD_BODY}_box", type=mujoco.mjtGeom.mjGEOM_BOX,
-                      size=[h * 0.8, h, h], mass=opt.payload_kg, friction=[1.2, 0.02, 0.001],
-                      condim=4, rgba=[0.9, 0.5, 0.1, 1])
+        body.add_geom(
+            name=f"{PAYLOAD_BODY}_box",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[h * 0.8, h, h],
+            mass=opt.payload_kg,
+            friction=[1.2, 0.02, 0.001],
+            condim=4,
+            rgba=[0.9, 0.5, 0.1, 1],
+        )
         body.gravcomp = 1.0
     return Simulator(robot, spec.compile())
 
@@ -135,9 +154,9 @@ def grasp_payload(sim: Simulator, side: str, *, settle_s: float = 0.3) -> np.nda
     qa, da = m.jnt_qposadr[jnt], m.jnt_dofadr[jnt]
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, d.site_xmat[site])
-    d.qpos[qa:qa + 3] = d.site_xpos[site]
-    d.qpos[qa + 3:qa + 7] = quat
-    d.qvel[da:da + 6] = 0.0
+    d.qpos[qa : qa + 3] = d.site_xpos[site]
+    d.qpos[qa + 3 : qa + 7] = quat
+    d.qvel[da : da + 6] = 0.0
     m.body_gravcomp[body] = 1.0
     mujoco.mj_forward(m, d)
     sim.command(q_closed, sim.leg_feedforward(q_closed))
@@ -150,4 +169,3 @@ def payload_offset(sim: Simulator, side: str) -> float:
     """Distance from the payload box centre to the pinch point [m] (held: ~0)."""
     body = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD_BODY)
     return float(np.linalg.norm(sim.data.xpos[body] - sim.pinch_point(side)))
-

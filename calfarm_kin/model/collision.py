@@ -18,7 +18,7 @@ from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.model.urdf import ARM_LINK_SUFFIXES
 
-__all__ = ['FLOOR_NAME', 'arm_geometry_names', 'CollisionChecker']
+__all__ = ["FLOOR_NAME", "arm_geometry_names", "CollisionChecker"]
 
 
 try:  # coal is the new name of hpp-fcl; Pinocchio 3 ships it
@@ -51,16 +51,18 @@ class CollisionChecker:
     pair_names: list[tuple[str, str]] = field(init=False)
 
     def __post_init__(self) -> None:
-        if isinstance(self.sides, str):          # CollisionChecker(robot, "left") means one arm
+        if isinstance(self.sides, str):  # CollisionChecker(robot, "left") means one arm
             self.sides = (self.sides,)
         self.sides = tuple(self.sides)
         if not self.sides or any(s not in SIDES for s in self.sides):
-            raise CalfarmError(f"sides must be one of {list(SIDES)} or a tuple of them, "
-                               f"got {self.sides!r}")
+            raise CalfarmError(
+                f"sides must be one of {list(SIDES)} or a tuple of them, got {self.sides!r}"
+            )
         r = self.robot
         gm = r.collision_model.copy()
-        floor = pin.GeometryObject(FLOOR_NAME, 0, 0, pin.SE3.Identity(),
-                                   coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0))
+        floor = pin.GeometryObject(
+            FLOOR_NAME, 0, 0, pin.SE3.Identity(), coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
+        )
         floor_id = gm.addGeometryObject(floor)
         names = [g.name for g in gm.geometryObjects]
         pairs: set[tuple[int, int]] = set()
@@ -89,21 +91,29 @@ class CollisionChecker:
     def colliding_pairs(self, q) -> list[tuple[str, str]]:
         """Names of every checked pair that is in contact at q (empty when clear)."""
         q = self.robot.check_q(q)
-        pin.computeCollisions(self.robot.model, self.robot.data, self.geometry_model,
-                              self.geometry_data, q, False)
-        return [self.pair_names[k] for k, res in enumerate(self.geometry_data.collisionResults)
-                if res.isCollision()]
+        pin.computeCollisions(
+            self.robot.model, self.robot.data, self.geometry_model, self.geometry_data, q, False
+        )
+        return [
+            self.pair_names[k]
+            for k, res in enumerate(self.geometry_data.collisionResults)
+            if res.isCollision()
+        ]
 
     def in_collision(self, q) -> bool:
         q = self.robot.check_q(q)
-        return bool(pin.computeCollisions(self.robot.model, self.robot.data, self.geometry_model,
-                                          self.geometry_data, q, True))
+        return bool(
+            pin.computeCollisions(
+                self.robot.model, self.robot.data, self.geometry_model, self.geometry_data, q, True
+            )
+        )
 
     def min_distance_m(self, q) -> tuple[float, tuple[str, str]]:
         """Smallest separation over the checked pairs at q, and which pair it is."""
         q = self.robot.check_q(q)
-        pin.computeDistances(self.robot.model, self.robot.data, self.geometry_model,
-                             self.geometry_data, q)
+        pin.computeDistances(
+            self.robot.model, self.robot.data, self.geometry_model, self.geometry_data, q
+        )
         d = np.array([r.min_distance for r in self.geometry_data.distanceResults])
         k = int(np.argmin(d))
         return float(d[k]), self.pair_names[k]

@@ -7,7 +7,7 @@ import pinocchio as pin
 
 from calfarm_kin.errors import CalfarmError
 
-__all__ = ['geometry_vertices']
+__all__ = ["geometry_vertices"]
 
 
 def geometry_vertices(go: pin.GeometryObject, ring: int = 24) -> np.ndarray:

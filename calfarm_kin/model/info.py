@@ -9,11 +9,15 @@ from calfarm_kin.design import SIDES, parameter_table, side_prefix
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.model.urdf import ARM_LINK_SUFFIXES
 
-__all__ = ['robot_summary', 'format_summary']
+__all__ = ["robot_summary", "format_summary"]
 
 
-_KIND = {"JointModelPrismaticUnaligned": "prismatic", "JointModelPY": "prismatic",
-         "JointModelPX": "prismatic", "JointModelPZ": "prismatic"}
+_KIND = {
+    "JointModelPrismaticUnaligned": "prismatic",
+    "JointModelPY": "prismatic",
+    "JointModelPX": "prismatic",
+    "JointModelPZ": "prismatic",
+}
 
 
 def _joint_rows(robot: Robot) -> list[dict]:
@@ -27,11 +31,18 @@ def _joint_rows(robot: Robot) -> list[dict]:
         else:
             kind = _KIND.get(short, "revolute")
             unit = "m" if kind == "prismatic" else "rad"
-        rows.append(dict(
-            name=m.names[jid], type=kind, unit=unit, idx_q=int(j.idx_q),
-            lower=float(m.lowerPositionLimit[j.idx_q]), upper=float(m.upperPositionLimit[j.idx_q]),
-            effort=float(m.effortLimit[j.idx_v]), velocity=float(m.velocityLimit[j.idx_v]),
-        ))
+        rows.append(
+            dict(
+                name=m.names[jid],
+                type=kind,
+                unit=unit,
+                idx_q=int(j.idx_q),
+                lower=float(m.lowerPositionLimit[j.idx_q]),
+                upper=float(m.upperPositionLimit[j.idx_q]),
+                effort=float(m.effortLimit[j.idx_v]),
+                velocity=float(m.velocityLimit[j.idx_v]),
+            )
+        )
     return rows
 
 
@@ -72,21 +83,29 @@ def robot_summary(robot: Robot) -> dict:
 
 
 def format_summary(s: dict) -> str:
-    lines = [f"calfarm-kin robot  {s['urdf']}",
-             f"nq {s['nq']}  nv {s['nv']}  total mass {s['total_mass_kg']:.3f} kg", "",
-             f"{'joint':28s} {'type':9s} {'lower':>9s} {'upper':>9s} unit  {'effort':>7s} {'vel':>6s}"]
+    lines = [
+        f"calfarm-kin robot  {s['urdf']}",
+        f"nq {s['nq']}  nv {s['nv']}  total mass {s['total_mass_kg']:.3f} kg",
+        "",
+        f"{'joint':28s} {'type':9s} {'lower':>9s} {'upper':>9s} unit  {'effort':>7s} {'vel':>6s}",
+    ]
     for j in s["joints"]:
-        lines.append(f"{j['name']:28s} {j['type']:9s} {j['lower']:9.4f} {j['upper']:9.4f} "
-                     f"{j['unit']:4s}  {j['effort']:7.2f} {j['velocity']:6.2f}")
+        lines.append(
+            f"{j['name']:28s} {j['type']:9s} {j['lower']:9.4f} {j['upper']:9.4f} "
+            f"{j['unit']:4s}  {j['effort']:7.2f} {j['velocity']:6.2f}"
+        )
     lines += ["", "arm masses (kg)"]
     for side, masses in s["arm_masses_kg"].items():
         total = sum(masses.values())
         parts = ", ".join(f"{k} {v:.4f}" for k, v in masses.items())
         lines.append(f"  {side:5s} {total:.4f}  ({parts})")
     st = s["stance"]
-    lines += ["", "standing stance (world, m)",
-              f"  base height          {st['base_height_m']:.4f}",
-              f"  lowest foot point    {st['lowest_foot_point_m']:+.2e}"]
+    lines += [
+        "",
+        "standing stance (world, m)",
+        f"  base height          {st['base_height_m']:.4f}",
+        f"  lowest foot point    {st['lowest_foot_point_m']:+.2e}",
+    ]
     for side in SIDES:
         b, p = np.array(st[f"{side}_arm_base_m"]), np.array(st[f"{side}_pinch_m"])
         lines.append(f"  {side:5s} arm base       z {b[2]:.4f}   at {np.round(b, 4).tolist()}")

@@ -18,7 +18,7 @@ from calfarm_kin.errors import CalfarmError, CalfarmFileNotFoundError
 from calfarm_kin.model.geometry import geometry_vertices
 from calfarm_kin.model.urdf import example_robot_data_share, shipped_urdf_path
 
-__all__ = ['LEG_PREFIXES', 'ARM_JOINT_SUFFIXES', 'check_side', 'Robot', 'load_robot']
+__all__ = ["LEG_PREFIXES", "ARM_JOINT_SUFFIXES", "check_side", "Robot", "load_robot"]
 
 
 LEG_PREFIXES = ("FL", "FR", "RL", "RR")
@@ -45,12 +45,13 @@ def _check_mesh_paths(urdf_path: Path, package_dir: Path) -> None:
     for mesh in root.iter("mesh"):
         name = mesh.get("filename", "")
         if name.startswith("package://"):
-            path = package_dir / name[len("package://"):]
+            path = package_dir / name[len("package://") :]
         else:
             path = Path(name) if Path(name).is_absolute() else urdf_path.parent / name
         if not path.is_file():
             raise CalfarmFileNotFoundError(
-                f"mesh {name!r} referenced by {urdf_path} not found (looked for {path})")
+                f"mesh {name!r} referenced by {urdf_path} not found (looked for {path})"
+            )
 
 
 @dataclass
@@ -146,8 +147,10 @@ class Robot:
         """q as a float array of size nq; CalfarmError naming the expected size otherwise."""
         arr = np.asarray(q, dtype=float)
         if arr.shape != (self.model.nq,):
-            raise CalfarmError(f"q must have shape ({self.model.nq},) in Pinocchio order "
-                             f"(base xyz, quaternion xyzw, joints), got shape {arr.shape}")
+            raise CalfarmError(
+                f"q must have shape ({self.model.nq},) in Pinocchio order "
+                f"(base xyz, quaternion xyzw, joints), got shape {arr.shape}"
+            )
         if not np.all(np.isfinite(arr)):
             raise CalfarmError("q must be finite (found NaN or inf)")
         return arr
@@ -227,8 +230,9 @@ class Robot:
         return float(sum(inertia.mass for inertia in self.model.inertias))
 
 
-def load_robot(urdf_path: str | Path | None = None, package_dir: str | Path | None = None,
-               visual: bool = True) -> Robot:
+def load_robot(
+    urdf_path: str | Path | None = None, package_dir: str | Path | None = None, visual: bool = True
+) -> Robot:
     """Load the shipped URDF (or another) as a floating-base Pinocchio robot with mimic fingers.
 
     `package_dir` is the folder `package://` resolves against (default: example-robot-data's).
@@ -247,8 +251,14 @@ def load_robot(urdf_path: str | Path | None = None, package_dir: str | Path | No
         raise CalfarmError(f"Pinocchio could not parse URDF {path}: {exc}") from None
     collision = _geometry(model, path, pkg, pin.GeometryType.COLLISION)
     visual_model = _geometry(model, path, pkg, pin.GeometryType.VISUAL) if visual else None
-    return Robot(model=model, data=model.createData(), collision_model=collision,
-                 visual_model=visual_model, urdf_path=path, package_dir=pkg)
+    return Robot(
+        model=model,
+        data=model.createData(),
+        collision_model=collision,
+        visual_model=visual_model,
+        urdf_path=path,
+        package_dir=pkg,
+    )
 
 
 def _geometry(model: pin.Model, path: Path, pkg: Path, kind) -> pin.GeometryModel:

@@ -16,16 +16,16 @@ import pinocchio as pin
 from calfarm_kin.model.robot import LEG_PREFIXES, Robot
 from calfarm_kin.results import Result
 
-__all__ = ['StanceStatics', 'stance_statics']
+__all__ = ["StanceStatics", "stance_statics"]
 
 
 @dataclass(frozen=True)
 class StanceStatics(Result):
     """Contact forces and joint torques of a static stance."""
 
-    tau: np.ndarray             # (nv,) generalized force; base rows 0, legs and arms filled [N m, N]
-    foot_forces_n: np.ndarray   # (n_feet, 3) world-frame force of the floor on each foot [N]
-    base_residual: float        # |g_base - Jc_baseᵀ f|: 0 when the feet can carry the robot [N]
+    tau: np.ndarray  # (nv,) generalized force; base rows 0, legs and arms filled [N m, N]
+    foot_forces_n: np.ndarray  # (n_feet, 3) world-frame force of the floor on each foot [N]
+    base_residual: float  # |g_base - Jc_baseᵀ f|: 0 when the feet can carry the robot [N]
 
 
 def _foot_contact_jacobian(robot: Robot, leg: str) -> np.ndarray:

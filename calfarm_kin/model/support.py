@@ -10,7 +10,7 @@ from calfarm_kin.model.robot import Robot
 __all__ = ["FOOT_FRAMES", "support_polygon", "com_margin_m"]
 
 FOOT_FRAMES = ("FL_foot", "FR_foot", "RL_foot", "RR_foot")
-_CCW_ORDER = ("FL_foot", "RL_foot", "RR_foot", "FR_foot")   # counter-clockwise seen from above
+_CCW_ORDER = ("FL_foot", "RL_foot", "RR_foot", "FR_foot")  # counter-clockwise seen from above
 
 
 def support_polygon(robot: Robot, q, *, contact_tol_m: float | None = None) -> np.ndarray:
@@ -21,16 +21,20 @@ def support_polygon(robot: Robot, q, *, contact_tol_m: float | None = None) -> n
     """
     q = robot.check_q(q)
     pin.forwardKinematics(robot.model, robot.data, q)
-    feet = np.array([pin.updateFramePlacement(robot.model, robot.data, robot.frame_id(n))
-                     .translation.copy() for n in _CCW_ORDER])
+    feet = np.array(
+        [
+            pin.updateFramePlacement(robot.model, robot.data, robot.frame_id(n)).translation.copy()
+            for n in _CCW_ORDER
+        ]
+    )
     if contact_tol_m is not None:
         feet = feet[feet[:, 2] <= feet[:, 2].min() + contact_tol_m]
         if len(feet) >= 3:
             from scipy.spatial import ConvexHull
 
-            feet = feet[ConvexHull(feet[:, :2]).vertices]     # scipy orders 2-D hulls CCW
+            feet = feet[ConvexHull(feet[:, :2]).vertices]  # scipy orders 2-D hulls CCW
     poly = feet[:, :2].copy()
-    if len(poly) >= 3 and _signed_area(poly) < 0:    # e.g. a robot turned upside down
+    if len(poly) >= 3 and _signed_area(poly) < 0:  # e.g. a robot turned upside down
         poly = poly[::-1].copy()
     return poly
 

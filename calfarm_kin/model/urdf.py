@@ -18,11 +18,26 @@ import numpy as np
 from calfarm_kin.design import SIDES, param, side_prefix
 from calfarm_kin.errors import CalfarmError, CalfarmFileNotFoundError
 
-__all__ = ['ARM_LINK_SUFFIXES', 'example_robot_data_share', 'stock_go2_urdf_path', 'shipped_urdf_path', 'generate_urdf', 'write_urdf', 'urdf_for_mujoco']
+__all__ = [
+    "ARM_LINK_SUFFIXES",
+    "example_robot_data_share",
+    "stock_go2_urdf_path",
+    "shipped_urdf_path",
+    "generate_urdf",
+    "write_urdf",
+    "urdf_for_mujoco",
+]
 
 
-ARM_LINK_SUFFIXES = ("arm_base", "arm_carriage", "arm_pitch_link", "gripper_base",
-                     "finger_a", "finger_b", "pinch")
+ARM_LINK_SUFFIXES = (
+    "arm_base",
+    "arm_carriage",
+    "arm_pitch_link",
+    "gripper_base",
+    "finger_a",
+    "finger_b",
+    "pinch",
+)
 
 
 _COLOURS = {
@@ -45,7 +60,8 @@ def example_robot_data_share() -> Path:
     except importlib.metadata.PackageNotFoundError:
         raise CalfarmFileNotFoundError(
             "example-robot-data is not installed; `pip install example-robot-data` provides the "
-            "stock Go2 meshes") from None
+            "stock Go2 meshes"
+        ) from None
     for f in files or ():
         s = str(f).replace("\\", "/")
         if s.endswith("go2_description/urdf/go2.urdf"):
@@ -54,7 +70,9 @@ def example_robot_data_share() -> Path:
             if not urdf.is_file():
                 raise CalfarmFileNotFoundError(f"example-robot-data lists {urdf} but it is missing")
             return share
-    raise CalfarmFileNotFoundError("example-robot-data is installed but holds no go2_description/urdf/go2.urdf")
+    raise CalfarmFileNotFoundError(
+        "example-robot-data is installed but holds no go2_description/urdf/go2.urdf"
+    )
 
 
 def stock_go2_urdf_path() -> Path:
@@ -73,7 +91,7 @@ def shipped_urdf_path() -> Path:
 @dataclass(frozen=True)
 class _Part:
     mass_kg: float
-    com_m: np.ndarray   # in the link frame
+    com_m: np.ndarray  # in the link frame
     inertia: np.ndarray  # 3x3 about the part's own COM, link axes
 
 
@@ -121,12 +139,27 @@ def _inertial(link: ET.Element, part: _Part) -> None:
     _origin(el, part.com_m)
     ET.SubElement(el, "mass", value=_f(part.mass_kg))
     i = part.inertia
-    ET.SubElement(el, "inertia", ixx=_f(i[0, 0]), ixy=_f(i[0, 1]), ixz=_f(i[0, 2]),
-                  iyy=_f(i[1, 1]), iyz=_f(i[1, 2]), izz=_f(i[2, 2]))
+    ET.SubElement(
+        el,
+        "inertia",
+        ixx=_f(i[0, 0]),
+        ixy=_f(i[0, 1]),
+        ixz=_f(i[0, 2]),
+        iyy=_f(i[1, 1]),
+        iyz=_f(i[1, 2]),
+        izz=_f(i[2, 2]),
+    )
 
 
-def _shape(link: ET.Element, kind: str, name: str, geom: tuple, xyz, rpy=(0, 0, 0),
-           material: str | None = None) -> None:
+def _shape(
+    link: ET.Element,
+    kind: str,
+    name: str,
+    geom: tuple,
+    xyz,
+    rpy=(0, 0, 0),
+    material: str | None = None,
+) -> None:
     el = ET.SubElement(link, kind, name=name)
     _origin(el, xyz, rpy)
     g = ET.SubElement(el, "geometry")
@@ -145,8 +178,18 @@ def _visual_and_collision(link, name, geom, xyz, rpy=(0, 0, 0), material=None) -
     _shape(link, "collision", name, geom, xyz, rpy)
 
 
-def _joint(robot, name, kind, parent, child, xyz=(0, 0, 0), rpy=(0, 0, 0), axis=None,
-           limit=None, mimic=None) -> ET.Element:
+def _joint(
+    robot,
+    name,
+    kind,
+    parent,
+    child,
+    xyz=(0, 0, 0),
+    rpy=(0, 0, 0),
+    axis=None,
+    limit=None,
+    mimic=None,
+) -> ET.Element:
     j = ET.SubElement(robot, "joint", name=name, type=kind)
     _origin(j, xyz, rpy)
     ET.SubElement(j, "parent", link=parent)
@@ -177,55 +220,131 @@ def _add_arm(robot: ET.Element, side: str) -> None:
     housing = (param("housing_x_m"), param("housing_y_m"), hz)
     housing_at = (0.0, 0.0, 0.012 - hz / 2.0)
     base = ET.SubElement(robot, "link", name=f"{p}_arm_base")
-    _inertial(base, _combine([
-        _box(param("rail_housing_mass_kg"), housing, housing_at),
-        _box(param("stepper_mass_kg"), (0.020, 0.020, 0.038), (0.0, 0.0, -0.004)),
-    ]))
-    _visual_and_collision(base, f"{p}_arm_housing", ("box", housing), housing_at,
-                          material="calfarm_housing")
-    _joint(robot, f"{p}_arm_base_joint", "fixed", f"{p}_calf", f"{p}_arm_base",
-           xyz=(param("arm_base_forward_m"), inboard * param("arm_base_inboard_m"),
-                -param("arm_base_along_calf_m")))
+    _inertial(
+        base,
+        _combine(
+            [
+                _box(param("rail_housing_mass_kg"), housing, housing_at),
+                _box(param("stepper_mass_kg"), (0.020, 0.020, 0.038), (0.0, 0.0, -0.004)),
+            ]
+        ),
+    )
+    _visual_and_collision(
+        base, f"{p}_arm_housing", ("box", housing), housing_at, material="calfarm_housing"
+    )
+    _joint(
+        robot,
+        f"{p}_arm_base_joint",
+        "fixed",
+        f"{p}_calf",
+        f"{p}_arm_base",
+        xyz=(
+            param("arm_base_forward_m"),
+            inboard * param("arm_base_inboard_m"),
+            -param("arm_base_along_calf_m"),
+        ),
+    )
 
     # q1: the slider carriage runs down the calf axis and carries the pitch servo
     carriage = ET.SubElement(robot, "link", name=f"{p}_arm_carriage")
-    _inertial(carriage, _combine([
-        _box(param("carriage_mass_kg"), (0.017, 0.017, 0.012), (0.0, 0.0, 0.0)),
-        _box(param("servo_mass_kg"), servo, (0.0, 0.0, -0.020)),
-    ]))
-    _visual_and_collision(carriage, f"{p}_pitch_servo", ("box", (servo[0], servo[1] * 0.8, 0.030)),
-                          (0.0, 0.0, -0.020), material="calfarm_carriage")
-    _joint(robot, f"{p}_arm_slide_joint", "prismatic", f"{p}_arm_base", f"{p}_arm_carriage",
-           axis=(0, 0, -1),
-           limit=(0.0, stroke, param("slide_effort_n"), param("slide_velocity_m_s")))
+    _inertial(
+        carriage,
+        _combine(
+            [
+                _box(param("carriage_mass_kg"), (0.017, 0.017, 0.012), (0.0, 0.0, 0.0)),
+                _box(param("servo_mass_kg"), servo, (0.0, 0.0, -0.020)),
+            ]
+        ),
+    )
+    _visual_and_collision(
+        carriage,
+        f"{p}_pitch_servo",
+        ("box", (servo[0], servo[1] * 0.8, 0.030)),
+        (0.0, 0.0, -0.020),
+        material="calfarm_carriage",
+    )
+    _joint(
+        robot,
+        f"{p}_arm_slide_joint",
+        "prismatic",
+        f"{p}_arm_base",
+        f"{p}_arm_carriage",
+        axis=(0, 0, -1),
+        limit=(0.0, stroke, param("slide_effort_n"), param("slide_velocity_m_s")),
+    )
 
     # q2: pitch about the lateral axis; the joint frame is level in the standing stance
     pitch_link = ET.SubElement(robot, "link", name=f"{p}_arm_pitch_link")
     yaw_drop = param("pitch_to_yaw_m")
-    _inertial(pitch_link, _box(param("servo_mass_kg"), (servo[0], servo[1] * 0.8, 0.024),
-                               (0.0, 0.0, -yaw_drop / 2.0)))
-    _visual_and_collision(pitch_link, f"{p}_yaw_servo", ("box", (0.026, servo[1] * 0.8, 0.016)),
-                          (0.0, 0.0, -yaw_drop / 2.0 + 0.002), material="calfarm_servo")
-    _joint(robot, f"{p}_arm_pitch_joint", "revolute", f"{p}_arm_carriage", f"{p}_arm_pitch_link",
-           rpy=(-hip, tilt, 0.0), axis=(0, 1, 0),
-           limit=(param("pitch_up_limit_rad"), param("pitch_down_limit_rad"),
-                  param("servo_effort_nm"), param("servo_velocity_rad_s")))
+    _inertial(
+        pitch_link,
+        _box(
+            param("servo_mass_kg"), (servo[0], servo[1] * 0.8, 0.024), (0.0, 0.0, -yaw_drop / 2.0)
+        ),
+    )
+    _visual_and_collision(
+        pitch_link,
+        f"{p}_yaw_servo",
+        ("box", (0.026, servo[1] * 0.8, 0.016)),
+        (0.0, 0.0, -yaw_drop / 2.0 + 0.002),
+        material="calfarm_servo",
+    )
+    _joint(
+        robot,
+        f"{p}_arm_pitch_joint",
+        "revolute",
+        f"{p}_arm_carriage",
+        f"{p}_arm_pitch_link",
+        rpy=(-hip, tilt, 0.0),
+        axis=(0, 1, 0),
+        limit=(
+            param("pitch_up_limit_rad"),
+            param("pitch_down_limit_rad"),
+            param("servo_effort_nm"),
+            param("servo_velocity_rad_s"),
+        ),
+    )
 
     # q3: yaw about the (stance-)vertical axis; the gripper body reaches `reach` forward of it
     grip = ET.SubElement(robot, "link", name=f"{p}_gripper_base")
     r_tube = param("gripper_tube_radius_m")
     tube_len = reach - 0.005
-    _inertial(grip, _cylinder_x(param("gripper_body_mass_kg"), r_tube, tube_len,
-                                (tube_len / 2.0 + 0.004, 0.0, 0.0)))
-    _visual_and_collision(grip, f"{p}_gripper_tube", ("cylinder", r_tube, tube_len),
-                          (tube_len / 2.0 + 0.004, 0.0, 0.0), rpy=(0.0, math.pi / 2.0, 0.0),
-                          material=colour)
-    _visual_and_collision(grip, f"{p}_gripper_palm", ("box", (0.018, 0.056, 0.012)),
-                          (reach, 0.0, 0.0), material=colour)
-    _joint(robot, f"{p}_arm_yaw_joint", "revolute", f"{p}_arm_pitch_link", f"{p}_gripper_base",
-           xyz=(0.0, 0.0, -yaw_drop), axis=(0, 0, 1),
-           limit=(-param("yaw_limit_rad"), param("yaw_limit_rad"),
-                  param("servo_effort_nm"), param("servo_velocity_rad_s")))
+    _inertial(
+        grip,
+        _cylinder_x(
+            param("gripper_body_mass_kg"), r_tube, tube_len, (tube_len / 2.0 + 0.004, 0.0, 0.0)
+        ),
+    )
+    _visual_and_collision(
+        grip,
+        f"{p}_gripper_tube",
+        ("cylinder", r_tube, tube_len),
+        (tube_len / 2.0 + 0.004, 0.0, 0.0),
+        rpy=(0.0, math.pi / 2.0, 0.0),
+        material=colour,
+    )
+    _visual_and_collision(
+        grip,
+        f"{p}_gripper_palm",
+        ("box", (0.018, 0.056, 0.012)),
+        (reach, 0.0, 0.0),
+        material=colour,
+    )
+    _joint(
+        robot,
+        f"{p}_arm_yaw_joint",
+        "revolute",
+        f"{p}_arm_pitch_link",
+        f"{p}_gripper_base",
+        xyz=(0.0, 0.0, -yaw_drop),
+        axis=(0, 0, 1),
+        limit=(
+            -param("yaw_limit_rad"),
+            param("yaw_limit_rad"),
+            param("servo_effort_nm"),
+            param("servo_velocity_rad_s"),
+        ),
+    )
 
     # q4: two fingers closing on the pinch point, finger b mimics finger a
     travel = param("gripper_opening_max_m") / 2.0
@@ -237,16 +356,34 @@ def _add_arm(robot: ET.Element, side: str) -> None:
         finger = ET.SubElement(robot, "link", name=f"{p}_{name}")
         at = (0.0, sign * fy / 2.0, -0.006 - fz / 2.0)
         _inertial(finger, _box(param("finger_mass_kg"), (fx, fy, fz), at))
-        _visual_and_collision(finger, f"{p}_{name}_pad", ("box", (fx, fy, fz)), at,
-                              material=colour if name == "finger_a" else "calfarm_pad")
-        _joint(robot, joint_name, "prismatic", f"{p}_gripper_base", f"{p}_{name}",
-               xyz=(reach, 0.0, 0.0), axis=(0, sign, 0),
-               limit=(0.0, travel, param("gripper_effort_n"), param("gripper_velocity_m_s")),
-               mimic=mimic)
+        _visual_and_collision(
+            finger,
+            f"{p}_{name}_pad",
+            ("box", (fx, fy, fz)),
+            at,
+            material=colour if name == "finger_a" else "calfarm_pad",
+        )
+        _joint(
+            robot,
+            joint_name,
+            "prismatic",
+            f"{p}_gripper_base",
+            f"{p}_{name}",
+            xyz=(reach, 0.0, 0.0),
+            axis=(0, sign, 0),
+            limit=(0.0, travel, param("gripper_effort_n"), param("gripper_velocity_m_s")),
+            mimic=mimic,
+        )
 
     ET.SubElement(robot, "link", name=f"{p}_pinch")
-    _joint(robot, f"{p}_pinch_joint", "fixed", f"{p}_gripper_base", f"{p}_pinch",
-           xyz=(reach, 0.0, -drop))
+    _joint(
+        robot,
+        f"{p}_pinch_joint",
+        "fixed",
+        f"{p}_gripper_base",
+        f"{p}_pinch",
+        xyz=(reach, 0.0, -drop),
+    )
 
 
 def generate_urdf(stock_urdf: Path | None = None) -> str:
@@ -305,5 +442,5 @@ def urdf_for_mujoco(urdf_path: Path | None = None, package_dir: Path | None = No
     for mesh in root.iter("mesh"):
         name = mesh.get("filename", "")
         if name.startswith("package://"):
-            mesh.set("filename", str(pkg / name[len("package://"):]))
+            mesh.set("filename", str(pkg / name[len("package://") :]))
     return ET.tostring(root, encoding="unicode")

@@ -9,7 +9,7 @@ import numpy as np
 
 from calfarm_kin.errors import CalfarmError
 
-__all__ = ['PinholeCamera', 'add_depth_noise']
+__all__ = ["PinholeCamera", "add_depth_noise"]
 
 
 @dataclass(frozen=True)
@@ -19,18 +19,22 @@ class PinholeCamera:
     width: int
     height: int
     fovy_deg: float
-    pos: np.ndarray = None        # (3,) world position [m]
-    rot: np.ndarray = None        # (3,3) camera axes in world (columns x right, y up, z back)
+    pos: np.ndarray = None  # (3,) world position [m]
+    rot: np.ndarray = None  # (3,3) camera axes in world (columns x right, y up, z back)
 
     def __post_init__(self):
         if int(self.width) < 2 or int(self.height) < 2:
             raise CalfarmError(f"image size must be at least 2x2, got {self.width}x{self.height}")
         if not 0.0 < self.fovy_deg < 180.0:
             raise CalfarmError(f"fovy_deg must be in (0, 180), got {self.fovy_deg!r}")
-        object.__setattr__(self, "pos", np.zeros(3) if self.pos is None
-                           else np.asarray(self.pos, float).reshape(3))
-        object.__setattr__(self, "rot", np.eye(3) if self.rot is None
-                           else np.asarray(self.rot, float).reshape(3, 3))
+        object.__setattr__(
+            self, "pos", np.zeros(3) if self.pos is None else np.asarray(self.pos, float).reshape(3)
+        )
+        object.__setattr__(
+            self,
+            "rot",
+            np.eye(3) if self.rot is None else np.asarray(self.rot, float).reshape(3, 3),
+        )
 
     @property
     def f_px(self) -> float:
@@ -43,16 +47,26 @@ class PinholeCamera:
         return (self.width - 1) / 2.0, (self.height - 1) / 2.0
 
     @classmethod
-    def from_mujoco(cls, model, data, camera: str | int, width: int, height: int) -> "PinholeCamera":
+    def from_mujoco(
+        cls, model, data, camera: str | int, width: int, height: int
+    ) -> "PinholeCamera":
         """The camera `camera` of a MuJoCo model at the pose in `data` (after mj_forward)."""
         import mujoco
 
-        cam_id = camera if isinstance(camera, int) else mujoco.mj_name2id(
-            model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        cam_id = (
+            camera
+            if isinstance(camera, int)
+            else mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
+        )
         if cam_id < 0 or cam_id >= model.ncam:
             raise CalfarmError(f"no camera {camera!r} in the model ({model.ncam} cameras)")
-        return cls(width, height, float(model.cam_fovy[cam_id]), data.cam_xpos[cam_id].copy(),
-                   data.cam_xmat[cam_id].reshape(3, 3).copy())
+        return cls(
+            width,
+            height,
+            float(model.cam_fovy[cam_id]),
+            data.cam_xpos[cam_id].copy(),
+            data.cam_xmat[cam_id].reshape(3, 3).copy(),
+        )
 
     def ray_directions(self) -> np.ndarray:
         """(H, W, 3) world directions of the pixel rays scaled to unit planar depth."""

@@ -21,7 +21,15 @@ from calfarm_kin.errors import CalfarmError
 from calfarm_kin.perception.camera import PinholeCamera
 from calfarm_kin.results import Result
 
-__all__ = ['RED_MIN', 'GREEN_MAX', 'BLUE_MAX', 'segment_red', 'MarkerDetection', 'detect_marker', 'detect_markers']
+__all__ = [
+    "RED_MIN",
+    "GREEN_MAX",
+    "BLUE_MAX",
+    "segment_red",
+    "MarkerDetection",
+    "detect_marker",
+    "detect_markers",
+]
 
 
 RED_MIN, GREEN_MAX, BLUE_MAX = 150, 80, 80
@@ -81,14 +89,16 @@ def _valid_mask(rgb, depth_m, camera: PinholeCamera) -> tuple[np.ndarray, np.nda
     if mask.shape != depth.shape:
         raise CalfarmError(f"rgb {mask.shape} and depth {depth.shape} must have the same size")
     if (camera.height, camera.width) != mask.shape:
-        raise CalfarmError(f"camera is {camera.width}x{camera.height}, image is "
-                         f"{mask.shape[1]}x{mask.shape[0]}")
+        raise CalfarmError(
+            f"camera is {camera.width}x{camera.height}, image is {mask.shape[1]}x{mask.shape[0]}"
+        )
     # pixels without a depth return (not finite or not positive) cannot be back-projected
     return mask & np.isfinite(depth) & (depth > 0.0), depth
 
 
-def detect_marker(rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera,
-                  min_pixels: int = 3) -> MarkerDetection | None:
+def detect_marker(
+    rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera, min_pixels: int = 3
+) -> MarkerDetection | None:
     """The paper's single-frame estimate of p_g from all red pixels, or None when fewer than
     `min_pixels` are red. Use `detect_markers` when the scene holds several markers."""
     mask, depth = _valid_mask(rgb, depth_m, camera)
@@ -97,8 +107,9 @@ def detect_marker(rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera,
     return _measure(mask, depth, camera)
 
 
-def detect_markers(rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera,
-                   min_pixels: int = 3) -> list[MarkerDetection]:
+def detect_markers(
+    rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera, min_pixels: int = 3
+) -> list[MarkerDetection]:
     """One detection per connected red region (8-connectivity) of at least `min_pixels`,
     largest first: objects with two grasp points (box handles, the handover bar) carry two."""
     from scipy import ndimage
@@ -108,6 +119,9 @@ def detect_markers(rgb: np.ndarray, depth_m: np.ndarray, camera: PinholeCamera,
     if n == 0:
         return []
     sizes = np.bincount(labels.ravel())[1:]
-    out = [_measure(labels == k + 1, depth, camera) for k in np.argsort(-sizes)
-           if sizes[k] >= min_pixels]
+    out = [
+        _measure(labels == k + 1, depth, camera)
+        for k in np.argsort(-sizes)
+        if sizes[k] >= min_pixels
+    ]
     return out

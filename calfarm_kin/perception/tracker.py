@@ -14,7 +14,7 @@ from calfarm_kin.perception.markers import (
     detect_markers,
 )
 
-__all__ = ['MarkerTracker']
+__all__ = ["MarkerTracker"]
 
 
 class MarkerTracker:
@@ -58,8 +58,14 @@ class MarkerTracker:
             det = self._select(detect_markers(rgb, depth_m, camera, self.min_pixels), near)
         if det is not None and det.partial:
             if self.recent:
-                det = MarkerDetection(np.mean(self.recent, axis=0), det.pixel_a, det.pixel_b,
-                                      det.n_pixels, True, from_history=True)
+                det = MarkerDetection(
+                    np.mean(self.recent, axis=0),
+                    det.pixel_a,
+                    det.pixel_b,
+                    det.n_pixels,
+                    True,
+                    from_history=True,
+                )
             else:
                 det = None
         elif det is not None:

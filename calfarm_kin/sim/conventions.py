@@ -17,7 +17,7 @@ import pinocchio as pin
 
 from calfarm_kin.errors import CalfarmError
 
-__all__ = ['xyzw_to_wxyz', 'wxyz_to_xyzw', 'ConventionMap']
+__all__ = ["xyzw_to_wxyz", "wxyz_to_xyzw", "ConventionMap"]
 
 
 def xyzw_to_wxyz(quat) -> np.ndarray:
@@ -67,11 +67,16 @@ class ConventionMap:
         """Pair joints by name; CalfarmError naming any joint one side has and the other lacks."""
         if pin_model.njoints < 2 or pin_model.joints[1].shortname() != "JointModelFreeFlyer":
             raise CalfarmError("the Pinocchio model needs a free-flyer root joint")
-        root = next(f.name for f in pin_model.frames
-                    if f.parentJoint == 1 and f.type == pin.FrameType.BODY)
+        root = next(
+            f.name for f in pin_model.frames if f.parentJoint == 1 and f.type == pin.FrameType.BODY
+        )
         root_body = mujoco.mj_name2id(mj_model, mujoco.mjtObj.mjOBJ_BODY, root)
-        free = [j for j in range(mj_model.njnt) if mj_model.jnt_bodyid[j] == root_body
-                and mj_model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE]
+        free = [
+            j
+            for j in range(mj_model.njnt)
+            if mj_model.jnt_bodyid[j] == root_body
+            and mj_model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE
+        ]
         if root_body < 0 or len(free) != 1:
             raise CalfarmError(f"the MuJoCo model needs a free joint on body {root!r}")
         pin_q, mj_qpos, pin_v, mj_dof = [], [], [], []
@@ -103,18 +108,33 @@ class ConventionMap:
                 raise CalfarmError(f"actuator {mj_model.actuator(a).name!r} does not drive a joint")
             jname = mj_model.joint(mj_model.actuator_trnid[a, 0]).name
             if not pin_model.existJointName(jname):
-                raise CalfarmError(f"actuator {mj_model.actuator(a).name!r} drives {jname!r}, "
-                                 "which Pinocchio does not have")
+                raise CalfarmError(
+                    f"actuator {mj_model.actuator(a).name!r} drives {jname!r}, "
+                    "which Pinocchio does not have"
+                )
             act_names.append(mj_model.actuator(a).name)
             act_q.append(pin_model.joints[pin_model.getJointId(jname)].idx_q)
         arr = lambda x, t=int: np.asarray(x, dtype=t)  # noqa: E731
-        return cls(nq=pin_model.nq, nv=pin_model.nv, mj_nq=mj_model.nq, mj_nv=mj_model.nv,
-                   free_qpos=int(mj_model.jnt_qposadr[free[0]]),
-                   free_dof=int(mj_model.jnt_dofadr[free[0]]),
-                   pin_q=arr(pin_q), mj_qpos=arr(mj_qpos), pin_v=arr(pin_v), mj_dof=arr(mj_dof),
-                   mimic_qpos=arr(mim_qpos), mimic_dof=arr(mim_dof), mimic_src_q=arr(mim_q),
-                   mimic_src_v=arr(mim_v), mimic_scale=arr(mim_k, float),
-                   mimic_offset=arr(mim_o, float), act_names=act_names, act_q=arr(act_q))
+        return cls(
+            nq=pin_model.nq,
+            nv=pin_model.nv,
+            mj_nq=mj_model.nq,
+            mj_nv=mj_model.nv,
+            free_qpos=int(mj_model.jnt_qposadr[free[0]]),
+            free_dof=int(mj_model.jnt_dofadr[free[0]]),
+            pin_q=arr(pin_q),
+            mj_qpos=arr(mj_qpos),
+            pin_v=arr(pin_v),
+            mj_dof=arr(mj_dof),
+            mimic_qpos=arr(mim_qpos),
+            mimic_dof=arr(mim_dof),
+            mimic_src_q=arr(mim_q),
+            mimic_src_v=arr(mim_v),
+            mimic_scale=arr(mim_k, float),
+            mimic_offset=arr(mim_o, float),
+            act_names=act_names,
+            act_q=arr(act_q),
+        )
 
     # -- positions ---------------------------------------------------------------------------
 
@@ -125,11 +145,12 @@ class ConventionMap:
         from `qpos` when given, zero otherwise.
         """
         q = self._check(q, self.nq, "q")
-        qpos = (np.zeros(self.mj_nq) if qpos is None
-                else self._check(qpos, self.mj_nq, "qpos").copy())
+        qpos = (
+            np.zeros(self.mj_nq) if qpos is None else self._check(qpos, self.mj_nq, "qpos").copy()
+        )
         f = self.free_qpos
-        qpos[f:f + 3] = q[0:3]
-        qpos[f + 3:f + 7] = xyzw_to_wxyz(q[3:7])
+        qpos[f : f + 3] = q[0:3]
+        qpos[f + 3 : f + 7] = xyzw_to_wxyz(q[3:7])
         qpos[self.mj_qpos] = q[self.pin_q]
         qpos[self.mimic_qpos] = self.mimic_scale * q[self.mimic_src_q] + self.mimic_offset
         return qpos
@@ -139,8 +160,8 @@ class ConventionMap:
         qpos = self._check(qpos, self.mj_nq, "qpos")
         q = np.zeros(self.nq)
         f = self.free_qpos
-        q[0:3] = qpos[f:f + 3]
-        q[3:7] = wxyz_to_xyzw(qpos[f + 3:f + 7])
+        q[0:3] = qpos[f : f + 3]
+        q[3:7] = wxyz_to_xyzw(qpos[f + 3 : f + 7])
         q[self.pin_q] = qpos[self.mj_qpos]
         return q
 
@@ -150,12 +171,13 @@ class ConventionMap:
         """Pinocchio v (base twist in the base frame) -> MuJoCo qvel (base linear in world)."""
         q = self._check(q, self.nq, "q")
         v = self._check(v, self.nv, "v")
-        qvel = (np.zeros(self.mj_nv) if qvel is None
-                else self._check(qvel, self.mj_nv, "qvel").copy())
+        qvel = (
+            np.zeros(self.mj_nv) if qvel is None else self._check(qvel, self.mj_nv, "qvel").copy()
+        )
         rot = pin.Quaternion(q[3:7]).normalized().toRotationMatrix()
         f = self.free_dof
-        qvel[f:f + 3] = rot @ v[0:3]
-        qvel[f + 3:f + 6] = v[3:6]
+        qvel[f : f + 3] = rot @ v[0:3]
+        qvel[f + 3 : f + 6] = v[3:6]
         qvel[self.mj_dof] = v[self.pin_v]
         qvel[self.mimic_dof] = self.mimic_scale * v[self.mimic_src_v]
         return qvel
@@ -166,17 +188,18 @@ class ConventionMap:
         qvel = self._check(qvel, self.mj_nv, "qvel")
         v = np.zeros(self.nv)
         f, fq = self.free_dof, self.free_qpos
-        rot = pin.Quaternion(wxyz_to_xyzw(qpos[fq + 3:fq + 7])).normalized().toRotationMatrix()
-        v[0:3] = rot.T @ qvel[f:f + 3]
-        v[3:6] = qvel[f + 3:f + 6]
+        rot = pin.Quaternion(wxyz_to_xyzw(qpos[fq + 3 : fq + 7])).normalized().toRotationMatrix()
+        v[0:3] = rot.T @ qvel[f : f + 3]
+        v[3:6] = qvel[f + 3 : f + 6]
         v[self.pin_v] = qvel[self.mj_dof]
         return v
 
     def joint_torque_to_qfrc(self, tau, qfrc=None) -> np.ndarray:
         """Pinocchio joint torques (nv,; base rows ignored) -> MuJoCo generalized forces (mj_nv,)."""
         tau = self._check(tau, self.nv, "tau")
-        qfrc = (np.zeros(self.mj_nv) if qfrc is None
-                else self._check(qfrc, self.mj_nv, "qfrc").copy())
+        qfrc = (
+            np.zeros(self.mj_nv) if qfrc is None else self._check(qfrc, self.mj_nv, "qfrc").copy()
+        )
         qfrc[self.mj_dof] = tau[self.pin_v]
         return qfrc
 
@@ -204,8 +227,11 @@ def _mimic_source(model: pin.Model, jid: int) -> tuple[int, float, float]:
     configuration index of the joint it copies, which identifies it.
     """
     ext = model.joints[jid].extract()
-    src = [j for j in range(2, model.njoints)
-           if j != jid and model.joints[j].nq > 0 and model.joints[j].idx_q == ext.idx_q]
+    src = [
+        j
+        for j in range(2, model.njoints)
+        if j != jid and model.joints[j].nq > 0 and model.joints[j].idx_q == ext.idx_q
+    ]
     if len(src) != 1:  # pragma: no cover - URDFs with one mimicked joint per mimic
         raise CalfarmError(f"cannot identify the joint mimicked by {model.names[jid]!r}")
     return src[0], float(ext.scaling), float(ext.offset)

@@ -14,7 +14,7 @@ from calfarm_kin.results import Result
 from calfarm_kin.sim.mjcf import PAD_FRICTION, build_spec
 from calfarm_kin.sim.simulator import Simulator
 
-__all__ = ['HoldLoadResult', 'LOAD_BOX_HALF_M', 'hold_load_simulator', 'run_hold_load']
+__all__ = ["HoldLoadResult", "LOAD_BOX_HALF_M", "hold_load_simulator", "run_hold_load"]
 
 
 @dataclass
@@ -24,13 +24,13 @@ class HoldLoadResult(Result):
     load_kg: float
     duration_s: float
     slider_target_m: float
-    slider_sag_m: float          # max drop of q1 (toward the floor) after the load was applied
-    slider_offset_m: float       # final q1 minus its target
-    load_held: bool              # the object is still between the pads at the end
-    load_slip_m: float           # movement of the object relative to the pinch point
+    slider_sag_m: float  # max drop of q1 (toward the floor) after the load was applied
+    slider_offset_m: float  # final q1 minus its target
+    load_held: bool  # the object is still between the pads at the end
+    load_slip_m: float  # movement of the object relative to the pinch point
 
 
-LOAD_BOX_HALF_M = (0.012, 0.015, 0.015)   # 24 x 30 x 30 mm, fits the 40 mm open gripper
+LOAD_BOX_HALF_M = (0.012, 0.015, 0.015)  # 24 x 30 x 30 mm, fits the 40 mm open gripper
 
 
 def hold_load_simulator(robot: Robot, load_kg: float = 0.3) -> Simulator:
@@ -40,15 +40,29 @@ def hold_load_simulator(robot: Robot, load_kg: float = 0.3) -> Simulator:
     spec = build_spec(robot)
     body = spec.worldbody.add_body(name="load", pos=[0.5, 0.0, 0.1])
     body.add_freejoint(name="load_joint")
-    body.add_geom(name="load_box", type=mujoco.mjtGeom.mjGEOM_BOX, size=list(LOAD_BOX_HALF_M),
-                  mass=load_kg, friction=list(PAD_FRICTION), condim=4, rgba=[0.2, 0.8, 0.3, 1])
+    body.add_geom(
+        name="load_box",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=list(LOAD_BOX_HALF_M),
+        mass=load_kg,
+        friction=list(PAD_FRICTION),
+        condim=4,
+        rgba=[0.2, 0.8, 0.3, 1],
+    )
     body.gravcomp = 1.0
     return Simulator(robot, spec.compile())
 
 
-def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
-                  duration_s: float = 5.0, slider_m: float | None = None, grasp: bool = True,
-                  sim: Simulator | None = None) -> HoldLoadResult:
+def run_hold_load(
+    robot: Robot,
+    *,
+    side: str = "left",
+    load_kg: float = 0.3,
+    duration_s: float = 5.0,
+    slider_m: float | None = None,
+    grasp: bool = True,
+    sim: Simulator | None = None,
+) -> HoldLoadResult:
     """Extend the slider, grasp a `load_kg` box, release it to gravity and watch q1 for 5 s.
 
     After the stance settles the box is put, floating (gravity compensated), between the open
@@ -74,22 +88,23 @@ def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
         raise CalfarmError("the simulator has no 'load' body; build it with hold_load_simulator()")
     load_joint = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "load_joint")
     load_qadr, load_dadr = m.jnt_qposadr[load_joint], m.jnt_dofadr[load_joint]
-    slide_qadr = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
-                                                 f"{p}_arm_slide_joint")]
+    slide_qadr = m.jnt_qposadr[
+        mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{p}_arm_slide_joint")
+    ]
     site = sim.pinch_sites[side]
 
     m.body_gravcomp[load] = 1.0
     sim.reset(q_open)
-    sim.step(int(round(0.5 / m.opt.timestep)))   # the stance settles with the gripper open
+    sim.step(int(round(0.5 / m.opt.timestep)))  # the stance settles with the gripper open
     quat = np.zeros(4)
     mujoco.mju_mat2Quat(quat, d.site_xmat[site])
-    d.qpos[load_qadr:load_qadr + 3] = d.site_xpos[site]
-    d.qpos[load_qadr + 3:load_qadr + 7] = quat
-    d.qvel[load_dadr:load_dadr + 6] = 0.0
+    d.qpos[load_qadr : load_qadr + 3] = d.site_xpos[site]
+    d.qpos[load_qadr + 3 : load_qadr + 7] = quat
+    d.qvel[load_dadr : load_dadr + 6] = 0.0
     mujoco.mj_forward(m, d)
-    sim.command(q if grasp else q_open)          # close (target 0: squeeze at the force limit)
+    sim.command(q if grasp else q_open)  # close (target 0: squeeze at the force limit)
     sim.step(int(round(0.5 / m.opt.timestep)))
-    m.body_gravcomp[load] = 0.0                  # the load now hangs on the pads and the slider
+    m.body_gravcomp[load] = 0.0  # the load now hangs on the pads and the slider
     q1_start = float(d.qpos[slide_qadr])
 
     def rel_load():
@@ -104,7 +119,12 @@ def run_hold_load(robot: Robot, *, side: str = "left", load_kg: float = 0.3,
         slip = max(slip, float(np.linalg.norm(rel_load() - rel0)))
     held = bool(np.all(np.abs(rel_load()) < box_half + 0.005))
     m.body_gravcomp[load] = 1.0
-    return HoldLoadResult(load_kg=float(m.body_mass[load]), duration_s=duration_s,
-                          slider_target_m=slider_m,
-                          slider_sag_m=sag, slider_offset_m=float(d.qpos[slide_qadr]) - slider_m,
-                          load_held=held, load_slip_m=slip)
+    return HoldLoadResult(
+        load_kg=float(m.body_mass[load]),
+        duration_s=duration_s,
+        slider_target_m=slider_m,
+        slider_sag_m=sag,
+        slider_offset_m=float(d.qpos[slide_qadr]) - slider_m,
+        load_held=held,
+        load_slip_m=slip,
+    )

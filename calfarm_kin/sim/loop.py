@@ -17,7 +17,7 @@ from calfarm_kin.sim.monitor import StanceMonitor
 from calfarm_kin.sim.simulator import Simulator
 from calfarm_kin.sim.video import VideoRecorder
 
-__all__ = ['sync_viewer', 'rate_limit', 'ControlLoop']
+__all__ = ["sync_viewer", "rate_limit", "ControlLoop"]
 
 
 def sync_viewer(viewer, sim_time_s: float, wall0_s: float) -> None:
@@ -41,8 +41,14 @@ class ControlLoop:
     `close()`) so the video file and the viewer window are closed.
     """
 
-    def __init__(self, sim: Simulator, video=None, viewer: bool = False, *,
-                 control: Callable[[], None] | None = None):
+    def __init__(
+        self,
+        sim: Simulator,
+        video=None,
+        viewer: bool = False,
+        *,
+        control: Callable[[], None] | None = None,
+    ):
         self.sim = sim
         self.control = control
         self.dt_s = 1.0 / CONTROL_HZ

@@ -11,7 +11,35 @@ from calfarm_kin.design import SIDES, side_prefix
 from calfarm_kin.model.robot import LEG_PREFIXES, Robot
 from calfarm_kin.model.urdf import ARM_LINK_SUFFIXES, urdf_for_mujoco
 
-__all__ = ['TIMESTEP_S', 'CONTROL_HZ', 'HEAD_CAMERA', 'OVERVIEW_CAMERA', 'FLOOR', 'LEG_KP', 'LEG_KV', 'LEG_DAMPING', 'LEG_ARMATURE', 'LEG_FRICTIONLOSS', 'FOOT_FRICTION', 'IMPRATIO', 'SERVO_KP', 'SERVO_KV', 'SERVO_ARMATURE', 'GRIPPER_KP', 'GRIPPER_KV', 'GRIPPER_ARMATURE', 'SLIDER_KP', 'SLIDER_KV', 'SLIDER_ARMATURE', 'SLIDER_FRICTIONLOSS', 'PAD_FRICTION', 'HEAD_CAMERA_POS_M', 'HEAD_CAMERA_FOVY_DEG', 'build_spec', 'build_model']
+__all__ = [
+    "TIMESTEP_S",
+    "CONTROL_HZ",
+    "HEAD_CAMERA",
+    "OVERVIEW_CAMERA",
+    "FLOOR",
+    "LEG_KP",
+    "LEG_KV",
+    "LEG_DAMPING",
+    "LEG_ARMATURE",
+    "LEG_FRICTIONLOSS",
+    "FOOT_FRICTION",
+    "IMPRATIO",
+    "SERVO_KP",
+    "SERVO_KV",
+    "SERVO_ARMATURE",
+    "GRIPPER_KP",
+    "GRIPPER_KV",
+    "GRIPPER_ARMATURE",
+    "SLIDER_KP",
+    "SLIDER_KV",
+    "SLIDER_ARMATURE",
+    "SLIDER_FRICTIONLOSS",
+    "PAD_FRICTION",
+    "HEAD_CAMERA_POS_M",
+    "HEAD_CAMERA_FOVY_DEG",
+    "build_spec",
+    "build_model",
+]
 
 
 TIMESTEP_S = 0.004  # stand, reach and hold metrics agree with 2 ms to 0.2 mm at twice the speed
@@ -62,7 +90,7 @@ GRIPPER_KP, GRIPPER_KV, GRIPPER_ARMATURE = 500.0, 5.0, 0.01
 SLIDER_KP, SLIDER_KV, SLIDER_ARMATURE, SLIDER_FRICTIONLOSS = 2.0e4, 450.0, 2.5, 15.0
 
 
-PAD_FRICTION = (1.2, 0.02, 0.001)   # rubber finger pads
+PAD_FRICTION = (1.2, 0.02, 0.001)  # rubber finger pads
 
 
 # Go2's front camera (official Go2 URDF, front_camera_joint in the base frame); looks along +x.
@@ -88,8 +116,9 @@ def _camera_quat(pitch_down_rad: float) -> np.ndarray:
     return quat
 
 
-def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
-               head_camera_pitch_rad: float = 0.0) -> mujoco.MjSpec:
+def build_spec(
+    robot: Robot, *, timestep_s: float = TIMESTEP_S, head_camera_pitch_rad: float = 0.0
+) -> mujoco.MjSpec:
     """The MjSpec of the robot on a floor, ready to compile (see `build_model`)."""
     spec = mujoco.MjSpec.from_string(urdf_for_mujoco(robot.urdf_path, robot.package_dir))
     spec.compiler.fusestatic = False
@@ -106,21 +135,45 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
     base.add_freejoint(name="root_joint")
 
     world = spec.worldbody
-    tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                           builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, width=256, height=256,
-                           rgb1=[0.75, 0.75, 0.78], rgb2=[0.55, 0.55, 0.6])
+    tex = spec.add_texture(
+        name="grid",
+        type=mujoco.mjtTexture.mjTEXTURE_2D,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+        width=256,
+        height=256,
+        rgb1=[0.75, 0.75, 0.78],
+        rgb2=[0.55, 0.55, 0.6],
+    )
     grid = spec.add_material(name="grid", texrepeat=[8, 8])
     grid.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
-    world.add_geom(name=FLOOR, type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05],
-                   material="grid", friction=[1.0, 0.02, 0.01])
+    world.add_geom(
+        name=FLOOR,
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[0, 0, 0.05],
+        material="grid",
+        friction=[1.0, 0.02, 0.01],
+    )
     # no shadows, no multisampling: offscreen frames on a CPU (llvmpipe) cost 14 ms instead of 120
-    world.add_light(name="sun", pos=[0, 0, 3], dir=[0, 0, -1], castshadow=False,
-                    type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+    world.add_light(
+        name="sun",
+        pos=[0, 0, 3],
+        dir=[0, 0, -1],
+        castshadow=False,
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+    )
     spec.visual.quality.offsamples = 0
-    world.add_camera(name=OVERVIEW_CAMERA, pos=[0.9, -0.9, 0.55],
-                     mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM, targetbody="base")
-    base.add_camera(name=HEAD_CAMERA, pos=list(HEAD_CAMERA_POS_M),
-                    quat=list(_camera_quat(head_camera_pitch_rad)), fovy=HEAD_CAMERA_FOVY_DEG)
+    world.add_camera(
+        name=OVERVIEW_CAMERA,
+        pos=[0.9, -0.9, 0.55],
+        mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM,
+        targetbody="base",
+    )
+    base.add_camera(
+        name=HEAD_CAMERA,
+        pos=list(HEAD_CAMERA_POS_M),
+        quat=list(_camera_quat(head_camera_pitch_rad)),
+        fovy=HEAD_CAMERA_FOVY_DEG,
+    )
 
     for name in robot.leg_joint_names():
         j = spec.joint(name)
@@ -143,8 +196,9 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
         _position_actuator(spec, name, LEG_KP, LEG_KV, (lo, hi))
     for side in _arm_sides(spec):
         p = side_prefix(side)
-        slide, pitch, yaw = (spec.joint(f"{p}_{s}") for s in
-                             ("arm_slide_joint", "arm_pitch_joint", "arm_yaw_joint"))
+        slide, pitch, yaw = (
+            spec.joint(f"{p}_{s}") for s in ("arm_slide_joint", "arm_pitch_joint", "arm_yaw_joint")
+        )
         slide.armature, slide.frictionloss = SLIDER_ARMATURE, SLIDER_FRICTIONLOSS
         for j in (pitch, yaw):
             j.armature = SERVO_ARMATURE
@@ -155,8 +209,9 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
         _position_actuator(spec, yaw.name, SERVO_KP, SERVO_KV, tuple(yaw.actfrcrange))
         grip = spec.joint(f"{p}_gripper_joint")
         _position_actuator(spec, grip.name, GRIPPER_KP, GRIPPER_KV, tuple(grip.actfrcrange))
-        spec.body(f"{p}_pinch").add_site(name=f"{p}_pinch_site", size=[0.004, 0, 0],
-                                         rgba=[1, 1, 0, 1])
+        spec.body(f"{p}_pinch").add_site(
+            name=f"{p}_pinch_site", size=[0.004, 0, 0], rgba=[1, 1, 0, 1]
+        )
 
     # contacts that only exist because coarse meshes overlap at rest, as in collision.py: the
     # trunk with each thigh, and each arm's parts with their own calf and with each other
@@ -166,7 +221,7 @@ def build_spec(robot: Robot, *, timestep_s: float = TIMESTEP_S,
         p = side_prefix(side)
         chain = [f"{p}_calf"] + [b for b in _arm_bodies(p) if b != f"{p}_pinch"]
         for i, a in enumerate(chain):
-            for b in chain[i + 1:]:
+            for b in chain[i + 1 :]:
                 spec.add_exclude(bodyname1=a, bodyname2=b)
     return spec
 
@@ -176,10 +231,12 @@ def _arm_sides(spec: mujoco.MjSpec) -> list[str]:
     return [s for s in SIDES if spec.joint(f"{side_prefix(s)}_arm_slide_joint") is not None]
 
 
-def _position_actuator(spec: mujoco.MjSpec, joint: str, kp: float, kv: float,
-                       force_range: tuple[float, float]) -> None:
-    act = spec.add_actuator(name=joint.removesuffix("_joint"), target=joint,
-                            trntype=mujoco.mjtTrn.mjTRN_JOINT)
+def _position_actuator(
+    spec: mujoco.MjSpec, joint: str, kp: float, kv: float, force_range: tuple[float, float]
+) -> None:
+    act = spec.add_actuator(
+        name=joint.removesuffix("_joint"), target=joint, trntype=mujoco.mjtTrn.mjTRN_JOINT
+    )
     act.set_to_position(kp=kp, kv=kv)
     lo, hi = spec.joint(joint).range
     act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE

@@ -12,7 +12,7 @@ from calfarm_kin.model.robot import Robot
 from calfarm_kin.results import Result
 from calfarm_kin.sim.simulator import Simulator
 
-__all__ = ['HoldReport', 'StanceMonitor', 'hold_configuration']
+__all__ = ["HoldReport", "StanceMonitor", "hold_configuration"]
 
 
 @dataclass
@@ -21,10 +21,10 @@ class HoldReport(Result):
 
     duration_s: float
     all_feet_in_contact: bool
-    foot_contact_fraction: list[float]   # FL, FR, RL, RR, over the measured window
-    base_drift_m: float                  # max base displacement from its post-settle position
-    max_foot_slip_m: float               # max horizontal foot displacement from post-settle
-    base_tilt_rad: float                 # final angle between base z and world z
+    foot_contact_fraction: list[float]  # FL, FR, RL, RR, over the measured window
+    base_drift_m: float  # max base displacement from its post-settle position
+    max_foot_slip_m: float  # max horizontal foot displacement from post-settle
+    base_tilt_rad: float  # final angle between base z and world z
     final_q: np.ndarray = field(repr=False)
     other_contacts: list = field(default_factory=list)  # body pairs touching besides feet-floor
 
@@ -48,8 +48,9 @@ class StanceMonitor:
         touching, others = s.contacts()
         self.other_contacts.update(others)
         self.contact_counts += touching
-        self.base_drift = max(self.base_drift,
-                              float(np.linalg.norm(s.base_position() - self.ref_base)))
+        self.base_drift = max(
+            self.base_drift, float(np.linalg.norm(s.base_position() - self.ref_base))
+        )
         slip = np.linalg.norm((s.foot_positions() - self.ref_feet)[:, :2], axis=1)
         self.foot_slip = max(self.foot_slip, float(slip.max()))
 
@@ -57,15 +58,28 @@ class StanceMonitor:
         frac = (self.contact_counts / max(self.samples, 1)).tolist()
         rot = self.sim.data.xmat[self.sim.base_body].reshape(3, 3)
         tilt = float(math.acos(max(-1.0, min(1.0, rot[2, 2]))))
-        return HoldReport(duration_s=duration_s, all_feet_in_contact=bool(min(frac) == 1.0),
-                          foot_contact_fraction=frac, base_drift_m=self.base_drift,
-                          max_foot_slip_m=self.foot_slip, base_tilt_rad=tilt,
-                          final_q=self.sim.q(), other_contacts=sorted(self.other_contacts))
+        return HoldReport(
+            duration_s=duration_s,
+            all_feet_in_contact=bool(min(frac) == 1.0),
+            foot_contact_fraction=frac,
+            base_drift_m=self.base_drift,
+            max_foot_slip_m=self.foot_slip,
+            base_tilt_rad=tilt,
+            final_q=self.sim.q(),
+            other_contacts=sorted(self.other_contacts),
+        )
 
 
-def hold_configuration(robot: Robot, q, duration_s: float = 3.0, *, settle_s: float = 0.5,
-                       lift_m: float = 0.0, sim: Simulator | None = None,
-                       feedforward: bool = True) -> HoldReport:
+def hold_configuration(
+    robot: Robot,
+    q,
+    duration_s: float = 3.0,
+    *,
+    settle_s: float = 0.5,
+    lift_m: float = 0.0,
+    sim: Simulator | None = None,
+    feedforward: bool = True,
+) -> HoldReport:
     """Place q (optionally `lift_m` above it), hold it with the position actuators, and report.
 
     The first `settle_s` seconds let the robot land and the gains sag; contact, drift and slip are
@@ -74,7 +88,9 @@ def hold_configuration(robot: Robot, q, duration_s: float = 3.0, *, settle_s: fl
     loops do not have to sag to carry the weight.
     """
     if duration_s <= 0 or settle_s < 0:
-        raise CalfarmError(f"duration_s must be > 0 and settle_s >= 0, got {duration_s}, {settle_s}")
+        raise CalfarmError(
+            f"duration_s must be > 0 and settle_s >= 0, got {duration_s}, {settle_s}"
+        )
     sim = sim if sim is not None else Simulator(robot)
     q0 = robot.check_q(q).copy()
     q0[2] += lift_m

@@ -16,7 +16,7 @@ import numpy as np
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.perception.camera import PinholeCamera, add_depth_noise
 
-__all__ = ['RGBDFrame', 'RGBDSensor']
+__all__ = ["RGBDFrame", "RGBDSensor"]
 
 
 class RGBDFrame:
@@ -32,8 +32,15 @@ class RGBDSensor:
     """Renders `camera` of a model at width x height; adds N(0, depth_noise_m^2) to every depth
     pixel of every frame when depth_noise_m > 0 (the paper's Section V-E noise model)."""
 
-    def __init__(self, model: mujoco.MjModel, camera: str, width: int = 320, height: int = 240,
-                 depth_noise_m: float = 0.0, rng: np.random.Generator | None = None):
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        camera: str,
+        width: int = 320,
+        height: int = 240,
+        depth_noise_m: float = 0.0,
+        rng: np.random.Generator | None = None,
+    ):
         cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if cam_id < 0:
             raise CalfarmError(f"no camera {camera!r} in the model")
@@ -44,8 +51,10 @@ class RGBDSensor:
         self.depth_noise_m = float(depth_noise_m)
         self.rng = rng if rng is not None else np.random.default_rng(0)
         if self.width > model.vis.global_.offwidth or self.height > model.vis.global_.offheight:
-            raise CalfarmError(f"{self.width}x{self.height} exceeds the model's offscreen buffer "
-                             f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}")
+            raise CalfarmError(
+                f"{self.width}x{self.height} exceeds the model's offscreen buffer "
+                f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}"
+            )
         self._gl = mujoco.GLContext(self.width, self.height)
         self._gl.make_current()
         self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
@@ -69,13 +78,14 @@ class RGBDSensor:
 
     def capture(self, data: mujoco.MjData) -> RGBDFrame:
         self._gl.make_current()
-        mujoco.mjv_updateScene(self.model, data, self._opt, None, self._cam,
-                               mujoco.mjtCatBit.mjCAT_ALL, self._scn)
+        mujoco.mjv_updateScene(
+            self.model, data, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scn
+        )
         self._scn.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         self._scn.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         mujoco.mjr_render(self._rect, self._scn, self._ctx)
         mujoco.mjr_readPixels(self._rgb, self._z, self._rect, self._ctx)
-        rgb = np.flipud(self._rgb).copy()                 # OpenGL rows run bottom-up
+        rgb = np.flipud(self._rgb).copy()  # OpenGL rows run bottom-up
         depth = self._d / (np.flipud(self._z).astype(np.float64) + self._c)
         if self.depth_noise_m > 0:
             depth = add_depth_noise(depth, self.depth_noise_m, self.rng)

@@ -8,11 +8,12 @@ import numpy as np
 from calfarm_kin.sim.mjcf import HEAD_CAMERA
 from calfarm_kin.sim.simulator import Simulator
 
-__all__ = ['render_head_rgbd']
+__all__ = ["render_head_rgbd"]
 
 
-def render_head_rgbd(sim: Simulator, width: int = 320, height: int = 240
-                     ) -> tuple[np.ndarray, np.ndarray]:
+def render_head_rgbd(
+    sim: Simulator, width: int = 320, height: int = 240
+) -> tuple[np.ndarray, np.ndarray]:
     """(H, W, 3) uint8 colour and (H, W) depth in metres from the head camera, now."""
     with mujoco.Renderer(sim.model, height=height, width=width) as r:
         r.update_scene(sim.data, camera=HEAD_CAMERA)

@@ -17,10 +17,10 @@ from calfarm_kin.sim.loop import ControlLoop, rate_limit
 from calfarm_kin.sim.mjcf import CONTROL_HZ
 from calfarm_kin.sim.simulator import Simulator
 
-__all__ = ['TrackFn', 'ReachTarget', 'reach_targets', 'ScenarioResult', 'run_stand', 'run_reach']
+__all__ = ["TrackFn", "ReachTarget", "reach_targets", "ScenarioResult", "run_stand", "run_reach"]
 
 
-TrackFn = Callable[[Robot, np.ndarray, str, np.ndarray], np.ndarray]   # (robot, target, side, q)
+TrackFn = Callable[[Robot, np.ndarray, str, np.ndarray], np.ndarray]  # (robot, target, side, q)
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,7 @@ def reach_targets(robot: Robot, q_stand, side: str) -> list[ReachTarget]:
     then moved in Cartesian space where a height or y is prescribed.
     """
     p = side_prefix(side)
-    sgn = 1.0 if side == "left" else -1.0   # +q3 swings the left arm outward (y > 0)
+    sgn = 1.0 if side == "left" else -1.0  # +q3 swings the left arm outward (y > 0)
     down = param("pitch_down_limit_rad")
     stroke = param("slide_stroke_m")
     out = []
@@ -105,24 +105,45 @@ class ScenarioResult(Result):
     other_contacts: list = field(default_factory=list)
 
 
-
-def _result(name: str, loop: ControlLoop, wall_s: float, sim_s: float, t_ik: float = 0.0,
-            errors: dict | None = None) -> ScenarioResult:
+def _result(
+    name: str,
+    loop: ControlLoop,
+    wall_s: float,
+    sim_s: float,
+    t_ik: float = 0.0,
+    errors: dict | None = None,
+) -> ScenarioResult:
     rep = loop.monitor.report(sim_s)
     return ScenarioResult(
-        scenario=name, sim_time_s=sim_s, wall_time_s=wall_s,
+        scenario=name,
+        sim_time_s=sim_s,
+        wall_time_s=wall_s,
         realtime_factor=sim_s / wall_s if wall_s > 0 else float("inf"),
-        all_feet_in_contact=rep.all_feet_in_contact, base_drift_m=rep.base_drift_m,
-        max_foot_slip_m=rep.max_foot_slip_m, foot_contact_fraction=rep.foot_contact_fraction,
+        all_feet_in_contact=rep.all_feet_in_contact,
+        base_drift_m=rep.base_drift_m,
+        max_foot_slip_m=rep.max_foot_slip_m,
+        foot_contact_fraction=rep.foot_contact_fraction,
         max_pinch_error_m=max((e for e in errors.values() if e == e), default=None)
-        if errors else None, pinch_errors_m=errors,
-        time_physics_s=loop.t_physics, time_ik_s=t_ik, time_render_s=loop.t_render,
-        other_contacts=[list(p) for p in rep.other_contacts])
+        if errors
+        else None,
+        pinch_errors_m=errors,
+        time_physics_s=loop.t_physics,
+        time_ik_s=t_ik,
+        time_render_s=loop.t_render,
+        other_contacts=[list(p) for p in rep.other_contacts],
+    )
 
 
-def run_stand(robot: Robot, *, duration_s: float = 10.0, settle_s: float = 1.0,
-              lift_m: float = 0.01, video=None, viewer: bool = False,
-              sim: Simulator | None = None) -> ScenarioResult:
+def run_stand(
+    robot: Robot,
+    *,
+    duration_s: float = 10.0,
+    settle_s: float = 1.0,
+    lift_m: float = 0.01,
+    video=None,
+    viewer: bool = False,
+    sim: Simulator | None = None,
+) -> ScenarioResult:
     """Drop the stance from `lift_m` above the floor, settle, then hold it for `duration_s`."""
     sim = sim if sim is not None else Simulator(robot)
     q = robot.standing_configuration()
@@ -136,10 +157,20 @@ def run_stand(robot: Robot, *, duration_s: float = 10.0, settle_s: float = 1.0,
     return _result("stand", loop, time.perf_counter() - wall0, sim.time_s)
 
 
-def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0,
-              settle_s: float = 1.0, average_s: float = 0.2, phases=("left", "right", "both"),
-              targets_per_side: int | None = None, targets: dict | None = None, video=None,
-              viewer: bool = False, sim: Simulator | None = None) -> ScenarioResult:
+def run_reach(
+    robot: Robot,
+    *,
+    track: TrackFn | None = None,
+    hold_s: float = 3.0,
+    settle_s: float = 1.0,
+    average_s: float = 0.2,
+    phases=("left", "right", "both"),
+    targets_per_side: int | None = None,
+    targets: dict | None = None,
+    video=None,
+    viewer: bool = False,
+    sim: Simulator | None = None,
+) -> ScenarioResult:
     """Each arm, then both, tracks the reach set at 50 Hz with the IK in the loop.
 
     Every control tick the tracker gets the MEASURED base and legs from MuJoCo with the arm joints
@@ -161,9 +192,11 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
             schedule += [{phase: t} for t in per_side[phase]]
         elif phase == "both":
             # mirror pairs except the centreline, where the two grippers would meet
-            schedule += [{"left": a, "right": b}
-                         for a, b in zip(per_side["left"], per_side["right"])
-                         if not a.name.endswith("centreline")]
+            schedule += [
+                {"left": a, "right": b}
+                for a, b in zip(per_side["left"], per_side["right"], strict=False)
+                if not a.name.endswith("centreline")
+            ]
         else:
             raise CalfarmError(f"phase must be one of {list(SIDES) + ['both']}, got {phase!r}")
 
@@ -186,7 +219,7 @@ def run_reach(robot: Robot, *, track: TrackFn | None = None, hold_s: float = 3.0
                     break
                 t0 = time.perf_counter()
                 q_ik = sim.q()
-                q_ik[arm_qi] = q_cmd[arm_qi]     # measured base and legs, commanded arms
+                q_ik[arm_qi] = q_cmd[arm_qi]  # measured base and legs, commanded arms
                 for side, tgt in goal.items():
                     q_ik = track(robot, tgt.point_m, side, q_ik)
                 q_cmd[arm_qi] = rate_limit(q_cmd[arm_qi], q_ik[arm_qi], max_delta)

@@ -18,7 +18,7 @@ from calfarm_kin.model.robot import LEG_PREFIXES, Robot
 from calfarm_kin.sim.conventions import ConventionMap
 from calfarm_kin.sim.mjcf import FLOOR, build_model
 
-__all__ = ['Simulator']
+__all__ = ["Simulator"]
 
 
 class Simulator:
@@ -34,8 +34,12 @@ class Simulator:
         self._foot_index = np.full(self.model.nbody, -1)
         self._foot_index[self.foot_bodies] = np.arange(len(self.foot_bodies))
         self.base_body = self._body("base")
-        self.pinch_sites = {s: mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE,
-                                                 f"{side_prefix(s)}_pinch_site") for s in SIDES}
+        self.pinch_sites = {
+            s: mujoco.mj_name2id(
+                self.model, mujoco.mjtObj.mjOBJ_SITE, f"{side_prefix(s)}_pinch_site"
+            )
+            for s in SIDES
+        }
 
     def _body(self, name: str) -> int:
         bid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name)
@@ -123,11 +127,14 @@ class Simulator:
         b1 = self.model.geom_bodyid[self.data.contact.geom1[:n]]
         b2 = self.model.geom_bodyid[self.data.contact.geom2[:n]]
         f1, f2 = self._foot_index[b1], self._foot_index[b2]
-        on1 = (b2 == 0) & (f1 >= 0)   # body 0 is the world, which holds the floor
+        on1 = (b2 == 0) & (f1 >= 0)  # body 0 is the world, which holds the floor
         on2 = (b1 == 0) & (f2 >= 0)
         touching[f1[on1]] = True
         touching[f2[on2]] = True
         rest = ~(on1 | on2)
-        others = [(self.model.body(a).name, self.model.body(b).name)
-                  for a, b in zip(b1[rest], b2[rest])] if rest.any() else []
+        others = (
+            [(self.model.body(a).name, self.model.body(b).name) for a, b in zip(b1[rest], b2[rest], strict=False)]
+            if rest.any()
+            else []
+        )
         return touching, others

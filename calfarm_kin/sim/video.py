@@ -8,20 +8,28 @@ import numpy as np
 from calfarm_kin.sim.mjcf import OVERVIEW_CAMERA
 from calfarm_kin.sim.simulator import Simulator
 
-__all__ = ['VideoRecorder']
+__all__ = ["VideoRecorder"]
 
 
 class VideoRecorder:
     """Offscreen frames from one camera, written as H.264 mp4 through imageio-ffmpeg's ffmpeg."""
 
-    def __init__(self, sim: Simulator, path, fps: int = 30, width: int = 640, height: int = 480,
-                 camera: str = OVERVIEW_CAMERA):
+    def __init__(
+        self,
+        sim: Simulator,
+        path,
+        fps: int = 30,
+        width: int = 640,
+        height: int = 480,
+        camera: str = OVERVIEW_CAMERA,
+    ):
         import imageio_ffmpeg
 
         self.sim, self.camera, self.fps = sim, camera, fps
         self.renderer = mujoco.Renderer(sim.model, height=height, width=width)
-        self.writer = imageio_ffmpeg.write_frames(str(path), (width, height), fps=fps,
-                                                  macro_block_size=8, quality=6)
+        self.writer = imageio_ffmpeg.write_frames(
+            str(path), (width, height), fps=fps, macro_block_size=8, quality=6
+        )
         self.writer.send(None)
         self.next_t = 0.0
         self.frames = 0

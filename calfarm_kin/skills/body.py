@@ -21,7 +21,7 @@ from calfarm_kin.design import param
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.sim.mjcf import CONTROL_HZ, _camera_quat
 
-__all__ = ['HeadTilt', 'Legs', 'base_pose', 'to_body', 'body_vector', 'to_world', 'wrap_angle']
+__all__ = ["HeadTilt", "Legs", "base_pose", "to_body", "body_vector", "to_world", "wrap_angle"]
 
 
 def wrap_angle(a: float) -> float:
@@ -115,7 +115,7 @@ class Legs:
         self.mode = HOLD
         self.hold_q = world.q_stand[self.leg_q].copy()
         self.landed_q = self.hold_q.copy()
-        self.hold_tau = np.zeros(self.robot.model.nv)   # the stance hold: PD alone, as before
+        self.hold_tau = np.zeros(self.robot.model.nv)  # the stance hold: PD alone, as before
         self.held_since_s = -math.inf
         self.carrying = False
         self.stop_swings = 0
@@ -128,14 +128,19 @@ class Legs:
 
     def arms_home(self, tol: float = 1e-3) -> bool:
         w, hold = self.w, self.robot.hold_arm_q()
-        return all(np.max(np.abs(w.q_cmd[w.arm_idx[s]] - hold)) < tol
-                   and np.max(np.abs(w.arm_goal[s] - hold)) < tol for s in w.arm_idx)
+        return all(
+            np.max(np.abs(w.q_cmd[w.arm_idx[s]] - hold)) < tol
+            and np.max(np.abs(w.arm_goal[s] - hold)) < tol
+            for s in w.arm_idx
+        )
 
     def walk(self, vx: float, vy: float, wz: float) -> None:
         """Walk on a body velocity command (starting the walker from the planted stance)."""
         if not (self.carrying or self.arms_home()):
-            raise CalfarmError("the legs walk only with both arms in the hold pose (or carrying);"
-                               " fold the arms first")
+            raise CalfarmError(
+                "the legs walk only with both arms in the hold pose (or carrying);"
+                " fold the arms first"
+            )
         if self.mode == HOLD:
             self.walker.reset(self.sim, q_hold=self.w.q_cmd)
         self.walker.foothold_feedback = 1.0
@@ -148,7 +153,7 @@ class Legs:
         if self.mode == WALK:
             self.mode = STOPPING
             self.stop_swings = 0
-            self.walker.foothold_feedback = 0.0   # the last steps land on the nominal spots
+            self.walker.foothold_feedback = 0.0  # the last steps land on the nominal spots
             self.cmd = np.zeros(3)
             self.walker.command(0.0, 0.0, 0.0)
 
@@ -164,7 +169,7 @@ class Legs:
         if self.mode == HOLD:
             # after a walk the legs ease from where they landed into the stance hold's joints
             s = min((self.w.t - self.held_since_s) / self.EASE_S, 1.0)
-            q[self.leg_q] = self.landed_q + (3 * s * s - 2 * s ** 3) * (self.hold_q - self.landed_q)
+            q[self.leg_q] = self.landed_q + (3 * s * s - 2 * s**3) * (self.hold_q - self.landed_q)
             return q, self.hold_tau * (1.0 - s)
         out = self.walker.step(self.sim)
         q[self.leg_q] = out.q_target[self.leg_q]

@@ -18,8 +18,19 @@ from dataclasses import dataclass, field
 
 from calfarm_kin.errors import CalfarmError
 
-__all__ = ['DONE', 'FAILED', 'RECOVER', 'PHASE_NAMES', 'Action', 'Test', 'BasePhase', 'Phase',
-           'Skill', 'Transition', 'SkillRunner']
+__all__ = [
+    "DONE",
+    "FAILED",
+    "RECOVER",
+    "PHASE_NAMES",
+    "Action",
+    "Test",
+    "BasePhase",
+    "Phase",
+    "Skill",
+    "Transition",
+    "SkillRunner",
+]
 
 
 DONE = "Done"
@@ -32,11 +43,25 @@ RECOVER = "Recover"
 
 
 # The phase names of the paper's Table II (common, handover, cooperative lift).
-PHASE_NAMES = ("Search", "Approach", "Pre-align", "Extend", "Servo", "Close", "Lift-test",
-               RECOVER, DONE, "Set-down", "Re-grasp", "Dual-align", "Dual-close", "Dual-lift")
+PHASE_NAMES = (
+    "Search",
+    "Approach",
+    "Pre-align",
+    "Extend",
+    "Servo",
+    "Close",
+    "Lift-test",
+    RECOVER,
+    DONE,
+    "Set-down",
+    "Re-grasp",
+    "Dual-align",
+    "Dual-close",
+    "Dual-lift",
+)
 
 
-Action = Callable[[float], None]        # called with the time since the phase was entered [s]
+Action = Callable[[float], None]  # called with the time since the phase was entered [s]
 
 
 Test = Callable[[float], bool]
@@ -48,8 +73,10 @@ def _check_phase(p: BasePhase) -> None:
     if p.name == FAILED:
         raise CalfarmError(f"{FAILED!r} is the runner's terminal state, not a phase name")
     if not (p.timeout_s > 0.0):  # also rejects NaN; math.inf means "no timeout"
-        raise CalfarmError(f"phase {p.name!r}: timeout_s must be a positive number of "
-                         f"seconds (math.inf for none), got {p.timeout_s!r}")
+        raise CalfarmError(
+            f"phase {p.name!r}: timeout_s must be a positive number of "
+            f"seconds (math.inf for none), got {p.timeout_s!r}"
+        )
 
 
 class BasePhase:
@@ -97,7 +124,7 @@ def _nothing(_t: float) -> None:
 class Phase(BasePhase):
     """A phase built from callables: `success(t)`, `on_tick(t)`, ... and `resume_to()` (Recover)."""
 
-    name: str = field()             # field(): no default inherited from BasePhase's hooks
+    name: str = field()  # field(): no default inherited from BasePhase's hooks
     success: Test = field()
     timeout_s: float = field()
     on_tick: Action = _nothing
@@ -132,17 +159,21 @@ class Skill:
         if len(set(names)) != len(names):
             raise CalfarmError(f"skill {self.name!r}: duplicate phase names in {names}")
         if names[-1] != DONE:
-            raise CalfarmError(f"skill {self.name!r}: the last phase must be {DONE!r}, "
-                             f"got {names[-1]!r}")
+            raise CalfarmError(
+                f"skill {self.name!r}: the last phase must be {DONE!r}, got {names[-1]!r}"
+            )
         if RECOVER in names:
-            raise CalfarmError(f"skill {self.name!r}: pass the Recover phase as `recover=`, "
-                             f"not in the list")
+            raise CalfarmError(
+                f"skill {self.name!r}: pass the Recover phase as `recover=`, not in the list"
+            )
         if self.recover is not None and self.recover.name != RECOVER:
             raise CalfarmError(f"skill {self.name!r}: recover phase must be named {RECOVER!r}")
         for p in self.phases:
             if p.next is not None and p.next not in names:
-                raise CalfarmError(f"skill {self.name!r}: phase {p.name!r} names unknown next "
-                                 f"phase {p.next!r}; known: {names}")
+                raise CalfarmError(
+                    f"skill {self.name!r}: phase {p.name!r} names unknown next "
+                    f"phase {p.next!r}; known: {names}"
+                )
         if self.max_recoveries < 0:
             raise CalfarmError(f"max_recoveries must be >= 0, got {self.max_recoveries}")
 
@@ -152,8 +183,9 @@ class Skill:
         for p in self.phases:
             if p.name == name:
                 return p
-        raise CalfarmError(f"skill {self.name!r} has no phase {name!r}; "
-                         f"known: {[p.name for p in self.phases]}")
+        raise CalfarmError(
+            f"skill {self.name!r} has no phase {name!r}; known: {[p.name for p in self.phases]}"
+        )
 
     def after(self, phase: BasePhase) -> str:
         if phase.next is not None:
@@ -220,8 +252,11 @@ class SkillRunner:
 
     def _fail_or_recover(self, t: float, phase: BasePhase, why: str) -> None:
         self._failed_phase = phase.name
-        if phase.name == RECOVER or self.skill.recover is None \
-                or self.recoveries >= self.skill.max_recoveries:
+        if (
+            phase.name == RECOVER
+            or self.skill.recover is None
+            or self.recoveries >= self.skill.max_recoveries
+        ):
             self._enter(t, FAILED, f"{phase.name}: {why}")
             return
         self.recoveries += 1

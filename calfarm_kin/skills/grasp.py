@@ -11,7 +11,7 @@ from calfarm_kin.skills.scene import Placement
 from calfarm_kin.skills.walking import Approach, PreAlign, ReachCheck, Search, Standoff
 from calfarm_kin.skills.world import TaskWorld
 
-__all__ = ['grasp_side', 'grasp_skill', 'judge']
+__all__ = ["grasp_side", "grasp_skill", "judge"]
 
 
 def grasp_side(placement: Placement) -> str:
@@ -29,13 +29,22 @@ def grasp_skill(w: TaskWorld, side: str) -> Skill:
     check = ReachCheck(w, sm)
     prealign = PreAlign(w, standoff, check)
     close = Close(w, [side])
-    phases = [Search(w), Approach(w, standoff, check), prealign, Extend(w, sm, prealign),
-              Servo(w, sm), close, Raise(w, sm, close, "Lift-test", cfg.lift_height_m), Done(w)]
+    phases = [
+        Search(w),
+        Approach(w, standoff, check),
+        prealign,
+        Extend(w, sm, prealign),
+        Servo(w, sm),
+        close,
+        Raise(w, sm, close, "Lift-test", cfg.lift_height_m),
+        Done(w),
+    ]
     return Skill("grasp", phases, recover=Recover(w, [side]), max_recoveries=cfg.max_recoveries)
 
 
-def judge(w: TaskWorld, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
-          ) -> tuple[bool, float, dict]:
+def judge(
+    w: TaskWorld, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
+) -> tuple[bool, float, dict]:
     """Ground truth: the object is at least delta_lift up now and the skill reached Done."""
     lift = w.object_height_m()
     return runner.succeeded and lift >= w.cfg.lift_delta_m, lift, {}

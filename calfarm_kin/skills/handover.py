@@ -30,7 +30,7 @@ from calfarm_kin.skills.phases import (
 from calfarm_kin.skills.walking import Approach, PreAlign, ReachCheck, Search, Standoff
 from calfarm_kin.skills.world import TaskWorld
 
-__all__ = ['SetDown', 'ReGrasp', 'Place', 'handover_skill', 'judge']
+__all__ = ["SetDown", "ReGrasp", "Place", "handover_skill", "judge"]
 
 
 class SetDown(WorldPhase):
@@ -46,7 +46,7 @@ class SetDown(WorldPhase):
 
     def on_enter(self, t: float) -> None:
         w = self.w
-        if self.floor_z is None:             # both markers rest at the same height
+        if self.floor_z is None:  # both markers rest at the same height
             self.floor_z = self.close.rest_z[0]
         half = body_vector(w.sim, 0.5 * (w.est_mean(0) - w.est_mean(1)))  # left marker - centre
         self.start = w.pinch("left").copy()
@@ -55,15 +55,21 @@ class SetDown(WorldPhase):
         q = w.sim.q()
         mid = 0.5 * (w.robot.arm_base_point(q, "left") + w.robot.arm_base_point(q, "right"))
         off = to_world(w.sim, (param("handover_transfer_x_m"), half[1])) - to_world(w.sim, (0, 0))
-        nominal = np.array([mid[0] + off[0], mid[1] + off[1],
-                            mid[2] + param("handover_transfer_z_m")])
+        nominal = np.array(
+            [mid[0] + off[0], mid[1] + off[1], mid[2] + param("handover_transfer_z_m")]
+        )
         self.goal = self._reachable_goal(nominal)
 
     # transfer-pose shifts tried, nearest first, when a stance after a walk (its calves, hence
     # the arm bases, a centimetre or two off the nominal stance) does not reach the nominal one
-    _SHIFTS_M = sorted(((dx, dz) for dx in (0.0, -0.01, 0.01, -0.02, 0.02, -0.03)
-                        for dz in (0.0, 0.01, -0.01, 0.02, -0.02)),
-                       key=lambda d: math.hypot(*d))
+    _SHIFTS_M = sorted(
+        (
+            (dx, dz)
+            for dx in (0.0, -0.01, 0.01, -0.02, 0.02, -0.03)
+            for dz in (0.0, 0.01, -0.01, 0.02, -0.02)
+        ),
+        key=lambda d: math.hypot(*d),
+    )
 
     def _reachable_goal(self, nominal: np.ndarray) -> np.ndarray:
         """The transfer pose nearest the nominal one where the left pinch point and the right
@@ -85,15 +91,18 @@ class SetDown(WorldPhase):
 
     def success(self, t: float) -> bool:
         w = self.w
-        return t >= self.carry_s and np.linalg.norm(w.pinch("left") - self.goal) < self.tol_m \
+        return (
+            t >= self.carry_s
+            and np.linalg.norm(w.pinch("left") - self.goal) < self.tol_m
             and w.opening("left") > self.cfg.hold_opening_m
+        )
 
 
 class _Stage(IntEnum):
-    EXTEND = 0     # the right arm extends above its marker
-    SERVO = 1      # ... descends on it and closes
-    CLOSE = 2      # ... waits for its fingers
-    RELEASE = 3    # the left opens, rises off the object, folds to its hold pose
+    EXTEND = 0  # the right arm extends above its marker
+    SERVO = 1  # ... descends on it and closes
+    CLOSE = 2  # ... waits for its fingers
+    RELEASE = 3  # the left opens, rises off the object, folds to its hold pose
 
 
 class ReGrasp(WorldPhase):
@@ -102,10 +111,10 @@ class ReGrasp(WorldPhase):
     seen at least delta_lift above where it rested). `held_by_right_m` is the ground-truth lift
     at that moment."""
 
-    let_go_s, lift_off_s, fold_s, check_s = 0.8, 0.5, 1.0, 2.3   # from the RELEASE stage
+    let_go_s, lift_off_s, fold_s, check_s = 0.8, 0.5, 1.0, 2.3  # from the RELEASE stage
 
     def __init__(self, w: TaskWorld, setdown: SetDown):
-        super().__init__(w, "Re-grasp", w.cfg.extend_s + 6.0)   # its stages need 4.6 s
+        super().__init__(w, "Re-grasp", w.cfg.extend_s + 6.0)  # its stages need 4.6 s
         self.setdown = setdown
         self.stage, self.t_stage = _Stage.EXTEND, 0.0
         self.close_s = param("grip_close_s")
@@ -174,8 +183,10 @@ class ReGrasp(WorldPhase):
         w, cfg = self.w, self.cfg
         if self.stage != _Stage.RELEASE or t - self.t_stage < self.check_s:
             return False
-        ok = w.opening("right") > cfg.hold_opening_m and \
-            w.est_mean(1)[2] - self.setdown.floor_z >= cfg.lift_delta_m
+        ok = (
+            w.opening("right") > cfg.hold_opening_m
+            and w.est_mean(1)[2] - self.setdown.floor_z >= cfg.lift_delta_m
+        )
         if ok:
             self.held_by_right_m = w.object_height_m()
         return ok
@@ -201,8 +212,13 @@ class Place(WorldPhase):
         p = w.pinch("right")
         self.start = p.copy()
         side = to_world(w.sim, (0.0, -param("handover_place_dy_m"))) - to_world(w.sim, (0, 0))
-        self.goal = np.array([p[0] + side[0], p[1] + side[1],
-                              self.setdown.floor_z + param("handover_place_clearance_m")])
+        self.goal = np.array(
+            [
+                p[0] + side[0],
+                p[1] + side[1],
+                self.setdown.floor_z + param("handover_place_clearance_m"),
+            ]
+        )
 
     def on_tick(self, t: float) -> None:
         w = self.w
@@ -214,29 +230,45 @@ class Place(WorldPhase):
 
     def success(self, t: float) -> bool:
         w = self.w
-        return t >= self.check_s and abs(w.est_mean(1)[2] - self.setdown.floor_z) < self.tol_m \
+        return (
+            t >= self.check_s
+            and abs(w.est_mean(1)[2] - self.setdown.floor_z) < self.tol_m
             and w.opening("right") > self.open_m
+        )
 
 
 def handover_skill(w: TaskWorld) -> Skill:
     """The grasp phases with the left arm, then Set-down, Re-grasp, Place, Done."""
     cfg = w.cfg
     left = [("left", 0)]
-    standoff = Standoff([0, 1], (param("standoff_handover_x_m"), param("standoff_handover_y_m")),
-                        axis=True)
+    standoff = Standoff(
+        [0, 1], (param("standoff_handover_x_m"), param("standoff_handover_y_m")), axis=True
+    )
     check = ReachCheck(w, left)
     prealign = PreAlign(w, standoff, check)
     close = Close(w, ["left"])
     setdown = SetDown(w, close)
-    phases = [Search(w), Approach(w, standoff, check), prealign, Extend(w, left, prealign),
-              Servo(w, left), close, Raise(w, left, close, "Lift-test", cfg.lift_height_m),
-              setdown, ReGrasp(w, setdown), Place(w, setdown), Done(w)]
-    return Skill("handover", phases, recover=Recover(w, list(SIDES)),
-                 max_recoveries=cfg.max_recoveries)
+    phases = [
+        Search(w),
+        Approach(w, standoff, check),
+        prealign,
+        Extend(w, left, prealign),
+        Servo(w, left),
+        close,
+        Raise(w, left, close, "Lift-test", cfg.lift_height_m),
+        setdown,
+        ReGrasp(w, setdown),
+        Place(w, setdown),
+        Done(w),
+    ]
+    return Skill(
+        "handover", phases, recover=Recover(w, list(SIDES)), max_recoveries=cfg.max_recoveries
+    )
 
 
-def judge(w: TaskWorld, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
-          ) -> tuple[bool, float, dict]:
+def judge(
+    w: TaskWorld, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
+) -> tuple[bool, float, dict]:
     """Ground truth: the right gripper alone held the object at least delta_lift up and the
     object ended at least 3 cm to the robot's right (base frame at the end) of where it
     started, skill Done."""

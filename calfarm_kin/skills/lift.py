@@ -9,7 +9,7 @@ from calfarm_kin.skills.phases import Close, Done, Extend, Raise, Recover, Servo
 from calfarm_kin.skills.walking import Approach, PreAlign, ReachCheck, Search, Standoff
 from calfarm_kin.skills.world import TaskWorld
 
-__all__ = ['lift_skill', 'judge']
+__all__ = ["lift_skill", "judge"]
 
 
 def lift_skill(w: TaskWorld) -> Skill:
@@ -20,8 +20,14 @@ def lift_skill(w: TaskWorld) -> Skill:
     check = ReachCheck(w, sm)
     prealign = PreAlign(w, standoff, check)
     close = Close(w, list(SIDES), name="Dual-close")
-    phases = [Search(w), Approach(w, standoff, check), prealign, Extend(w, sm, prealign),
-              Servo(w, sm, name="Dual-align"), close,
-              Raise(w, sm, close, "Dual-lift", cfg.lift_height_m), Done(w)]
-    return Skill("lift", phases, recover=Recover(w, list(SIDES)),
-                 max_recoveries=cfg.max_recoveries)
+    phases = [
+        Search(w),
+        Approach(w, standoff, check),
+        prealign,
+        Extend(w, sm, prealign),
+        Servo(w, sm, name="Dual-align"),
+        close,
+        Raise(w, sm, close, "Dual-lift", cfg.lift_height_m),
+        Done(w),
+    ]
+    return Skill("lift", phases, recover=Recover(w, list(SIDES)), max_recoveries=cfg.max_recoveries)

@@ -19,8 +19,17 @@ from calfarm_kin.skills.config import _INF
 from calfarm_kin.skills.fsm import DONE, RECOVER, BasePhase
 from calfarm_kin.skills.world import TaskWorld
 
-__all__ = ['smoothstep', 'Held', 'WorldPhase', 'Extend', 'Servo', 'Close', 'Raise', 'Recover',
-           'Done']
+__all__ = [
+    "smoothstep",
+    "Held",
+    "WorldPhase",
+    "Extend",
+    "Servo",
+    "Close",
+    "Raise",
+    "Recover",
+    "Done",
+]
 
 SidesMarkers = list[tuple[str, int]]
 
@@ -64,8 +73,14 @@ class Extend(WorldPhase):
     """Open the gripper(s) and move smoothly from the current arm pose to Pre-align's pose
     (`prealign.arm_q[side]`); the manipulation, feet planted, starts here."""
 
-    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, prealign,
-                 name: str = "Extend", tol_m: float = 0.02):
+    def __init__(
+        self,
+        w: TaskWorld,
+        sides_markers: SidesMarkers,
+        prealign,
+        name: str = "Extend",
+        tol_m: float = 0.02,
+    ):
         super().__init__(w, name, w.cfg.extend_s + 1.5)
         self.sides_markers, self.prealign, self.tol_m = sides_markers, prealign, tol_m
         self.start: dict[str, np.ndarray] = {}
@@ -88,8 +103,10 @@ class Extend(WorldPhase):
         if t < self.cfg.extend_s:
             return False
         up = [0, 0, self.cfg.pregrasp_height_m]
-        return all(np.linalg.norm(self.w.pinch(side) - self.w.est_mean(k) - up) < self.tol_m
-                   for side, k in self.sides_markers)
+        return all(
+            np.linalg.norm(self.w.pinch(side) - self.w.est_mean(k) - up) < self.tol_m
+            for side, k in self.sides_markers
+        )
 
 
 class Servo(WorldPhase):
@@ -115,8 +132,12 @@ class Servo(WorldPhase):
     def success(self, t: float) -> bool:
         if t < self.cfg.descend_s:
             return False
-        return self.held(all(np.linalg.norm(self.w.pinch(side) - self.w.est_mean(k))
-                             < self.cfg.servo_tol_m for side, k in self.sides_markers))
+        return self.held(
+            all(
+                np.linalg.norm(self.w.pinch(side) - self.w.est_mean(k)) < self.cfg.servo_tol_m
+                for side, k in self.sides_markers
+            )
+        )
 
     def lost(self, t: float) -> bool:
         return any(self.w.lost(k) for _s, k in self.sides_markers)
@@ -127,8 +148,9 @@ class Close(WorldPhase):
     every gripper stopped on something (opening above hold_opening_m). On exit it records where
     the object rests: `rest_z[k]` (marker k's height) and `rest_pinch[side]`."""
 
-    def __init__(self, w: TaskWorld, sides: list[str], name: str = "Close",
-                 close_s: float | None = None):
+    def __init__(
+        self, w: TaskWorld, sides: list[str], name: str = "Close", close_s: float | None = None
+    ):
         close_s = param("grip_close_s") if close_s is None else close_s
         super().__init__(w, name, close_s + 0.3)
         self.sides, self.close_s = sides, close_s
@@ -153,8 +175,9 @@ class Close(WorldPhase):
             self.rest_pinch[side] = w.pinch(side).copy()
 
     def success(self, t: float) -> bool:
-        return t >= self.close_s and all(self.w.opening(s) > self.cfg.hold_opening_m
-                                         for s in self.sides)
+        return t >= self.close_s and all(
+            self.w.opening(s) > self.cfg.hold_opening_m for s in self.sides
+        )
 
 
 class Raise(WorldPhase):
@@ -164,8 +187,9 @@ class Raise(WorldPhase):
     the sliders alone would also lift, but moves the object ~4 cm back along the calves, out of
     the head camera's view.)"""
 
-    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, close: Close, name: str,
-                 height_m: float):
+    def __init__(
+        self, w: TaskWorld, sides_markers: SidesMarkers, close: Close, name: str, height_m: float
+    ):
         self.duration_s = param("raise_duration_s")
         super().__init__(w, name, self.duration_s + 1.5)
         self.sides_markers, self.close, self.height_m = sides_markers, close, height_m
@@ -185,8 +209,9 @@ class Raise(WorldPhase):
         # judged once the raise is complete (mid-raise the object is not yet delta_lift up and a
         # noisy estimate could pass early), on three consecutive ticks
         w, rest_z = self.w, self.close.rest_z
-        if t < self.duration_s or not all(w.opening(side) > self.cfg.hold_opening_m
-                                          for side, _k in self.sides_markers):
+        if t < self.duration_s or not all(
+            w.opening(side) > self.cfg.hold_opening_m for side, _k in self.sides_markers
+        ):
             return self.held(False)
         rises = [w.est_mean(k)[2] - rest_z[k] for _s, k in self.sides_markers if k in rest_z]
         return self.held(bool(rises) and min(rises) >= self.cfg.lift_delta_m)
@@ -227,7 +252,7 @@ class Recover(WorldPhase):
         if self.backup_from_s is None:
             for side in self.sides:
                 w.arm_goal[side] = w.robot.hold_arm_q()
-            if not w.legs.arms_home():       # the rate-limited arms are still on their way
+            if not w.legs.arms_home():  # the rate-limited arms are still on their way
                 return
             for side in self.sides:
                 w.grip_goal[side] = 0.0
@@ -253,8 +278,10 @@ class Recover(WorldPhase):
         self.w.reset_perception()
 
     def success(self, t: float) -> bool:
-        return self.backup_from_s is not None and \
-            t - self.backup_from_s >= param("recover_backup_m") / 0.2 + 0.3
+        return (
+            self.backup_from_s is not None
+            and t - self.backup_from_s >= param("recover_backup_m") / 0.2 + 0.3
+        )
 
     def resume(self) -> str:
         return self.resume_to

@@ -23,10 +23,25 @@ import numpy as np
 
 from calfarm_kin.errors import CalfarmError
 
-__all__ = ['TASKS', 'MARKER_RADIUS_M', 'MARKER_HEIGHT_M', 'BOX_MARKER_HEIGHT_M', 'REACH_MARGIN_M',
-           'PREGRASP_HEIGHT_M', 'Placement', 'SceneObject', 'add_task_object',
-           'FAR_DISTANCE_M', 'FAR_BEARING_RAD', 'placement_reachable', 'random_placement',
-           'far_placement', 'fixed_placements', 'start_distance_m', 'marker_world_positions']
+__all__ = [
+    "TASKS",
+    "MARKER_RADIUS_M",
+    "MARKER_HEIGHT_M",
+    "BOX_MARKER_HEIGHT_M",
+    "REACH_MARGIN_M",
+    "PREGRASP_HEIGHT_M",
+    "Placement",
+    "SceneObject",
+    "add_task_object",
+    "FAR_DISTANCE_M",
+    "FAR_BEARING_RAD",
+    "placement_reachable",
+    "random_placement",
+    "far_placement",
+    "fixed_placements",
+    "start_distance_m",
+    "marker_world_positions",
+]
 
 
 TASKS = ("grasp", "lift", "handover")
@@ -35,10 +50,10 @@ TASKS = ("grasp", "lift", "handover")
 MARKER_RADIUS_M = 0.011
 
 
-MARKER_HEIGHT_M = 0.045         # marker centre above the floor, pick and handover objects
+MARKER_HEIGHT_M = 0.045  # marker centre above the floor, pick and handover objects
 
 
-BOX_MARKER_HEIGHT_M = 0.06      # box handles stand on the 30 mm box
+BOX_MARKER_HEIGHT_M = 0.06  # box handles stand on the 30 mm box
 
 
 _MARKER_RGBA = (1.0, 0.05, 0.05, 1.0)
@@ -47,7 +62,7 @@ _MARKER_RGBA = (1.0, 0.05, 0.05, 1.0)
 _BODY_RGBA = (0.25, 0.45, 0.75, 1.0)
 
 
-_OBJECT_FRICTION = (1.2, 0.02, 0.001)   # the finger pads' rubber on a hard plastic object
+_OBJECT_FRICTION = (1.2, 0.02, 0.001)  # the finger pads' rubber on a hard plastic object
 
 
 # The objects weigh 20-110 g. MuJoCo's contact stiffness is scaled by the effective mass, so with
@@ -115,8 +130,9 @@ def _material(spec: mujoco.MjSpec) -> str:
     # emissive and matte so the marker stays above the R > 150 threshold in shade and shows no
     # white specular highlight (which would fail G < 80, B < 80)
     if not any(m.name == "marker_red" for m in spec.materials):
-        spec.add_material(name="marker_red", rgba=list(_MARKER_RGBA), emission=0.6,
-                          specular=0.0, shininess=0.0)
+        spec.add_material(
+            name="marker_red", rgba=list(_MARKER_RGBA), emission=0.6, specular=0.0, shininess=0.0
+        )
     return "marker_red"
 
 
@@ -132,9 +148,18 @@ def add_task_object(spec: mujoco.MjSpec, task: str, placement: Placement) -> Sce
     cyl = mujoco.mjtGeom.mjGEOM_CYLINDER
 
     def geom(gname, kind, size, pos, mass, rgba=_BODY_RGBA, material=None):
-        g = body.add_geom(name=f"{name}_{gname}", type=kind, size=list(size), pos=list(pos),
-                          mass=mass, friction=list(_OBJECT_FRICTION), condim=4, priority=2,
-                          solref=list(_OBJECT_SOLREF), solimp=list(_OBJECT_SOLIMP))
+        g = body.add_geom(
+            name=f"{name}_{gname}",
+            type=kind,
+            size=list(size),
+            pos=list(pos),
+            mass=mass,
+            friction=list(_OBJECT_FRICTION),
+            condim=4,
+            priority=2,
+            solref=list(_OBJECT_SOLREF),
+            solimp=list(_OBJECT_SOLIMP),
+        )
         if material:
             g.material = material
         else:
@@ -147,8 +172,13 @@ def add_task_object(spec: mujoco.MjSpec, task: str, placement: Placement) -> Sce
         """Markers on posts at +-y (left, right): the box's handles, the bar's two ends."""
         offsets, markers = [], []
         for tag, yy in (("left", y), ("right", -y)):
-            geom(f"{tag}_post", cyl, (0.004, (top_z - foot_z) / 2, 0),
-                 (0, yy, foot_z + (top_z - foot_z) / 2), post_kg)
+            geom(
+                f"{tag}_post",
+                cyl,
+                (0.004, (top_z - foot_z) / 2, 0),
+                (0, yy, foot_z + (top_z - foot_z) / 2),
+                post_kg,
+            )
             geom(f"{tag}_marker", sph, (r, 0, 0), (0, yy, top_z), marker_kg, material=mat)
             offsets.append((0.0, yy, top_z))
             markers.append(f"{name}_{tag}_marker")
@@ -173,11 +203,14 @@ def add_task_object(spec: mujoco.MjSpec, task: str, placement: Placement) -> Sce
 def _marker_points(task: str, p: Placement) -> list[np.ndarray]:
     """World marker centres of the task object at placement p (before it moves)."""
     c, s_ = math.cos(p.yaw_rad), math.sin(p.yaw_rad)
-    offsets = {"grasp": [(0.0, 0.0, MARKER_HEIGHT_M)],
-               "lift": [(0.0, 0.05, BOX_MARKER_HEIGHT_M), (0.0, -0.05, BOX_MARKER_HEIGHT_M)],
-               "handover": [(0.0, 0.03, MARKER_HEIGHT_M)]}[task]  # right one: grasped in the air
-    return [np.array([p.x_m + c * ox - s_ * oy, p.y_m + s_ * ox + c * oy, oz])
-            for ox, oy, oz in offsets]
+    offsets = {
+        "grasp": [(0.0, 0.0, MARKER_HEIGHT_M)],
+        "lift": [(0.0, 0.05, BOX_MARKER_HEIGHT_M), (0.0, -0.05, BOX_MARKER_HEIGHT_M)],
+        "handover": [(0.0, 0.03, MARKER_HEIGHT_M)],
+    }[task]  # right one: grasped in the air
+    return [
+        np.array([p.x_m + c * ox - s_ * oy, p.y_m + s_ * ox + c * oy, oz]) for ox, oy, oz in offsets
+    ]
 
 
 def placement_reachable(robot, task: str, p: Placement, q=None) -> bool:
@@ -188,12 +221,24 @@ def placement_reachable(robot, task: str, p: Placement, q=None) -> bool:
 
     q = robot.standing_configuration() if q is None else q
     pts = _marker_points(_check_task(task), p)
-    sides = {"grasp": ["left" if p.y_m >= 0 else "right"], "lift": ["left", "right"],
-             "handover": ["left"]}[task]
+    sides = {
+        "grasp": ["left" if p.y_m >= 0 else "right"],
+        "lift": ["left", "right"],
+        "handover": ["left"],
+    }[task]
     d = REACH_MARGIN_M
-    for side, g in zip(sides, pts, strict=False):   # handover: the left marker only
-        probes = [g + np.array(o) for o in ((0, 0, 0), (d, 0, 0), (-d, 0, 0), (0, d, 0),
-                                            (0, -d, 0), (0, 0, PREGRASP_HEIGHT_M))]
+    for side, g in zip(sides, pts, strict=False):  # handover: the left marker only
+        probes = [
+            g + np.array(o)
+            for o in (
+                (0, 0, 0),
+                (d, 0, 0),
+                (-d, 0, 0),
+                (0, d, 0),
+                (0, -d, 0),
+                (0, 0, PREGRASP_HEIGHT_M),
+            )
+        ]
         if not all(solve_analytic(robot, t, side, q=q) for t in probes):
             return False
     return True
@@ -237,8 +282,9 @@ def far_placement(task: str, rng: np.random.Generator, max_draws: int = 1000) ->
     raise RuntimeError(f"no far {task} placement in {max_draws} draws")
 
 
-def random_placement(task: str, rng: np.random.Generator, robot=None,
-                     max_draws: int = 2000, *, near: bool = False) -> Placement:
+def random_placement(
+    task: str, rng: np.random.Generator, robot=None, max_draws: int = 2000, *, near: bool = False
+) -> Placement:
     """A far placement (`far_placement`) or, with `near=True`, one drawn uniformly from the
     task's box within reach; with `robot`, near draws are redrawn until `placement_reachable`."""
     if not near:
@@ -246,15 +292,19 @@ def random_placement(task: str, rng: np.random.Generator, robot=None,
     rg = _RANGES[_check_task(task)]
     q = robot.standing_configuration() if robot is not None else None
     for _ in range(max_draws):
-        p = Placement(float(rng.uniform(*rg["x"])), float(rng.uniform(*rg["y"])),
-                      float(rng.uniform(*rg["yaw"])))
+        p = Placement(
+            float(rng.uniform(*rg["x"])),
+            float(rng.uniform(*rg["y"])),
+            float(rng.uniform(*rg["yaw"])),
+        )
         if robot is None or placement_reachable(robot, task, p, q):
             return p
     raise RuntimeError(f"no reachable {task} placement in {max_draws} draws from {rg}")
 
 
-def fixed_placements(robot, task: str, n: int = 8, seed: int = 2024, *,
-                     near: bool = False) -> list[Placement]:
+def fixed_placements(
+    robot, task: str, n: int = 8, seed: int = 2024, *, near: bool = False
+) -> list[Placement]:
     """n placements (far, or reachable with `near`) from a fixed seed: the "fixed basket
     placements" of the paper's depth-noise protocol."""
     if n < 1:
@@ -263,8 +313,9 @@ def fixed_placements(robot, task: str, n: int = 8, seed: int = 2024, *,
     return [random_placement(task, rng, robot, near=near) for _ in range(n)]
 
 
-def marker_world_positions(model: mujoco.MjModel, data: mujoco.MjData, obj: SceneObject
-                           ) -> np.ndarray:
+def marker_world_positions(
+    model: mujoco.MjModel, data: mujoco.MjData, obj: SceneObject
+) -> np.ndarray:
     """(k, 3) ground-truth marker centres from the simulator, in `obj.markers` order."""
     ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, g) for g in obj.markers]
     return data.geom_xpos[ids].copy()

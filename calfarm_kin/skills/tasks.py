@@ -37,18 +37,23 @@ from calfarm_kin.skills.scene import (
 )
 from calfarm_kin.skills.world import TaskScene, TaskWorld
 
-__all__ = ['run_task', 'run_random_trials']
+__all__ = ["run_task", "run_random_trials"]
 
 
 def _error_stats(errors: list[float]) -> dict:
     if not errors:
         return {"n": 0}
     e = np.asarray(errors)
-    return {"n": int(e.size), "mean": float(e.mean()), "median": float(np.median(e)),
-            "p95": float(np.percentile(e, 95)), "max": float(e.max())}
+    return {
+        "n": int(e.size),
+        "mean": float(e.mean()),
+        "median": float(np.median(e)),
+        "p95": float(np.percentile(e, 95)),
+        "max": float(e.max()),
+    }
 
 
-_MODULES = {"grasp": grasp, "lift": lift, "handover": handover}   # one file per task
+_MODULES = {"grasp": grasp, "lift": lift, "handover": handover}  # one file per task
 
 
 def _skill(w: TaskWorld, task: str, placement: Placement) -> tuple[Skill, dict]:
@@ -95,9 +100,17 @@ def _run(w: TaskWorld, runner: SkillRunner) -> float:
     return peak_lift
 
 
-def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
-             config: TaskConfig | None = None, seed: int | None = None, video=None,
-             viewer: bool = False, scene: TaskScene | None = None) -> TaskResult:
+def run_task(
+    robot: Robot,
+    task: str,
+    placement: Placement | None = None,
+    *,
+    config: TaskConfig | None = None,
+    seed: int | None = None,
+    video=None,
+    viewer: bool = False,
+    scene: TaskScene | None = None,
+) -> TaskResult:
     """Run one task's skill to Done or Failed on the simulated robot and report what happened.
 
     `placement` defaults to `random_placement(task, default_rng(seed), robot, near=config.near)`
@@ -111,8 +124,9 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
         raise CalfarmError(f"task must be one of {list(TASKS)}, got {task!r}")
     cfg = config if config is not None else TaskConfig()
     rng = np.random.default_rng(seed)
-    placement = placement if placement is not None else \
-        random_placement(task, rng, robot, near=cfg.near)
+    placement = (
+        placement if placement is not None else random_placement(task, rng, robot, near=cfg.near)
+    )
     wall0 = time.perf_counter()
     own_scene = scene is None
     scene = TaskScene(robot, task, cfg) if own_scene else scene
@@ -133,33 +147,45 @@ def run_task(robot: Robot, task: str, placement: Placement | None = None, *,
         stance = w.monitor.report(float(w.t))
         log = runner.phase_log()
         return TaskResult(
-            task=task, placement=placement.as_dict(), depth_noise_m=cfg.depth_noise_m,
-            success=bool(success), fsm_succeeded=runner.succeeded,
+            task=task,
+            placement=placement.as_dict(),
+            depth_noise_m=cfg.depth_noise_m,
+            success=bool(success),
+            fsm_succeeded=runner.succeeded,
             failed_phase=None if runner.succeeded else runner.failed_phase,
-            recoveries=runner.recoveries, phase_log=log,
+            recoveries=runner.recoveries,
+            phase_log=log,
             failures=_failures(runner, bool(success), stopped),
             all_feet_in_contact=stance.all_feet_in_contact,
             foot_contact_fraction=stance.foot_contact_fraction,
-            base_drift_m=stance.base_drift_m, max_foot_slip_m=stance.max_foot_slip_m,
-            start_distance_m=start_distance_m(placement, robot), walked_m=w.legs.walked_m,
+            base_drift_m=stance.base_drift_m,
+            max_foot_slip_m=stance.max_foot_slip_m,
+            start_distance_m=start_distance_m(placement, robot),
+            walked_m=w.legs.walked_m,
             phase_times_s=_phase_times(log, float(w.t)),
             feet_planted_while_manipulating=bool(
-                w.manip_ticks > 0 and w.manip_planted_ticks == w.manip_ticks),
-            object_lift_m=float(lift_value), perception_error_m=_error_stats(w.errors),
-            sim_time_s=float(w.sim.time_s), wall_time_s=time.perf_counter() - wall0,
-            camera_frames=w.sensor.frames, seed=seed, details=report)
+                w.manip_ticks > 0 and w.manip_planted_ticks == w.manip_ticks
+            ),
+            object_lift_m=float(lift_value),
+            perception_error_m=_error_stats(w.errors),
+            sim_time_s=float(w.sim.time_s),
+            wall_time_s=time.perf_counter() - wall0,
+            camera_frames=w.sensor.frames,
+            seed=seed,
+            details=report,
+        )
     finally:
         w.close()
         if own_scene:
             scene.close()
 
 
-def run_random_trials(robot: Robot, task: str, n: int, *, seed0: int = 0,
-                      config: TaskConfig | None = None) -> list[TaskResult]:
+def run_random_trials(
+    robot: Robot, task: str, n: int, *, seed0: int = 0, config: TaskConfig | None = None
+) -> list[TaskResult]:
     """n runs of `task` with placements (and noise) seeded seed0 .. seed0 + n - 1."""
     scene = TaskScene(robot, task, config)
     try:
-        return [run_task(robot, task, seed=seed0 + i, config=config, scene=scene)
-                for i in range(n)]
+        return [run_task(robot, task, seed=seed0 + i, config=config, scene=scene) for i in range(n)]
     finally:
         scene.close()

@@ -21,7 +21,7 @@ from calfarm_kin.skills.body import HOLD, base_pose, wrap_angle
 from calfarm_kin.skills.phases import Held, SidesMarkers, WorldPhase
 from calfarm_kin.skills.world import TaskWorld
 
-__all__ = ['Standoff', 'ReachCheck', 'Search', 'Approach', 'PreAlign']
+__all__ = ["Standoff", "ReachCheck", "Search", "Approach", "PreAlign"]
 
 
 @dataclass
@@ -57,7 +57,7 @@ class Standoff:
         d = w.est_mean(self.markers[-1]) - w.est_mean(self.markers[0])
         # the markers' line is known once they are seen apart (end-on they merge into one)
         if self.axis and len(self.markers) == 2 and float(np.linalg.norm(d[:2])) > 0.02:
-            d = w.est_mean(self.markers[0]) - w.est_mean(self.markers[1])   # right -> left
+            d = w.est_mean(self.markers[0]) - w.est_mean(self.markers[1])  # right -> left
             psi = math.atan2(d[1], d[0]) - math.pi / 2
             # the two ends look alike: of the two yaws, take the one nearer the current heading
             if abs(wrap_angle(psi - yaw)) > math.pi / 2:
@@ -66,8 +66,9 @@ class Standoff:
         cp, sp = math.cos(psi), math.sin(psi)
         return c[:2] - np.array([cp * ox - sp * oy, sp * ox + cp * oy]), wrap_angle(psi)
 
-    def error(self, w: TaskWorld, back_m: float = 0.0, face_beyond_m: float | None = None
-              ) -> tuple[np.ndarray, float] | None:
+    def error(
+        self, w: TaskWorld, back_m: float = 0.0, face_beyond_m: float | None = None
+    ) -> tuple[np.ndarray, float] | None:
         """Body-frame (x, y) position error [m] and yaw error [rad] to the goal moved `back_m`
         behind the standoff along its heading; farther than `face_beyond_m` from it the yaw
         error is to the heading that faces the markers' centre (keeping them in view)."""
@@ -110,8 +111,9 @@ class ReachCheck:
         return worst < self.tol_m
 
 
-def _velocity(err_xy: np.ndarray, err_yaw: float, v_max: float, vy_max: float,
-              wz_max: float) -> tuple[float, float, float]:
+def _velocity(
+    err_xy: np.ndarray, err_yaw: float, v_max: float, vy_max: float, wz_max: float
+) -> tuple[float, float, float]:
     """Proportional body velocity toward the goal, the translation scaled to stay in limits."""
     k = param("approach_gain_1_s")
     v = k * err_xy
@@ -172,7 +174,7 @@ class Search(WorldPhase):
         if w.lock_count() >= self.n_lock:
             w.locked = True
             if w.legs.mode != HOLD:
-                w.legs.walk(0.0, 0.0, 0.0)      # stop turning; the trot keeps stepping in place
+                w.legs.walk(0.0, 0.0, 0.0)  # stop turning; the trot keeps stepping in place
             return True
         return False
 
@@ -198,8 +200,9 @@ class Approach(_Walks):
     the standoff (turning to the standoff's heading over the last 0.3 m); nothing to do when
     the arms already reach from the planted stance."""
 
-    def __init__(self, w: TaskWorld, standoff: Standoff, check: ReachCheck,
-                 timeout_s: float = 15.0):
+    def __init__(
+        self, w: TaskWorld, standoff: Standoff, check: ReachCheck, timeout_s: float = 15.0
+    ):
         super().__init__(w, "Approach", standoff, timeout_s)
         self.check = check
         self.reachable = False
@@ -226,8 +229,11 @@ class Approach(_Walks):
     def success(self, t: float) -> bool:
         if self.reachable:
             return True
-        return self.err is not None and float(np.linalg.norm(self.err[0])) \
-            < param("approach_done_m") and abs(self.err[1]) < 0.2
+        return (
+            self.err is not None
+            and float(np.linalg.norm(self.err[0])) < param("approach_done_m")
+            and abs(self.err[1]) < 0.2
+        )
 
 
 class _Stage(IntEnum):
@@ -241,8 +247,9 @@ class PreAlign(_Walks):
     prealign_yaw_tol_rad), plant the feet, let them settle, then check the reach from this
     stance; walk again if it fails (up to max_prealign_attempts plantings)."""
 
-    def __init__(self, w: TaskWorld, standoff: Standoff, check: ReachCheck,
-                 timeout_s: float = 12.0):
+    def __init__(
+        self, w: TaskWorld, standoff: Standoff, check: ReachCheck, timeout_s: float = 12.0
+    ):
         super().__init__(w, "Pre-align", standoff, timeout_s)
         self.check = check
         self.stage = _Stage.WALK
@@ -267,13 +274,14 @@ class PreAlign(_Walks):
             self.stage = _Stage.WALK
             self.close.reset()
         else:
-            self.stage = _Stage.STOP      # out of attempts: wait for the timeout (-> Recover)
+            self.stage = _Stage.STOP  # out of attempts: wait for the timeout (-> Recover)
 
     def on_tick(self, t: float) -> None:
         super().on_tick(t)
         w = self.w
-        if self.stage == _Stage.DONE or (self.stage == _Stage.STOP and
-                                          self.attempts >= self.cfg.max_prealign_attempts):
+        if self.stage == _Stage.DONE or (
+            self.stage == _Stage.STOP and self.attempts >= self.cfg.max_prealign_attempts
+        ):
             return
         if self.stage == _Stage.STOP:
             if w.legs.planted():
@@ -283,8 +291,10 @@ class PreAlign(_Walks):
         if err is None:
             return
         e, ey = err
-        if self.close(float(np.linalg.norm(e)) < param("prealign_tol_m")
-                      and abs(ey) < param("prealign_yaw_tol_rad")):
+        if self.close(
+            float(np.linalg.norm(e)) < param("prealign_tol_m")
+            and abs(ey) < param("prealign_yaw_tol_rad")
+        ):
             w.legs.stop()
             self.stage = _Stage.STOP
             return

@@ -29,7 +29,7 @@ from calfarm_kin.skills.scene import (
     random_placement,
 )
 
-__all__ = ['TaskScene', 'TaskWorld']
+__all__ = ["TaskScene", "TaskWorld"]
 
 
 class TaskScene:
@@ -49,9 +49,9 @@ class TaskScene:
         self.robot, self.task = robot, task
         self.camera_pitch_rad, self.size = cfg.camera_pitch_rad, (cfg.width, cfg.height)
         spec = build_spec(robot, head_camera_pitch_rad=cfg.camera_pitch_rad)
-        set_feet(spec, robot, WorldOptions())    # the walker's sphere feet and floor friction
-        spec.visual.quality.offsamples = 0   # see rgbd.py: colour and depth of the same fragment
-        default = random_placement(task, np.random.default_rng(0))   # moved by `reset`
+        set_feet(spec, robot, WorldOptions())  # the walker's sphere feet and floor friction
+        spec.visual.quality.offsamples = 0  # see rgbd.py: colour and depth of the same fragment
+        default = random_placement(task, np.random.default_rng(0))  # moved by `reset`
         self.obj: SceneObject = add_task_object(spec, task, default)
         self.sim = Simulator(robot, spec.compile())
         self.sensor = RGBDSensor(self.sim.model, HEAD_CAMERA, cfg.width, cfg.height)
@@ -59,8 +59,9 @@ class TaskScene:
         self.walker = ModelBasedWalker(robot)
         m = self.sim.model
         self.obj_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, self.obj.body)
-        self.obj_qpos = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
-                                                            f"{self.obj.body}_joint")])
+        self.obj_qpos = int(
+            m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{self.obj.body}_joint")]
+        )
 
     def reset(self, q, placement: Placement) -> None:
         """Robot at Pinocchio q, the object at rest on the floor at `placement`, head tilted
@@ -69,18 +70,27 @@ class TaskScene:
         self.head.reset(self.camera_pitch_rad)
         d = self.sim.data
         a = self.obj_qpos
-        d.qpos[a:a + 3] = (placement.x_m, placement.y_m, 0.0)
-        d.qpos[a + 3:a + 7] = (math.cos(placement.yaw_rad / 2), 0.0, 0.0,
-                               math.sin(placement.yaw_rad / 2))
+        d.qpos[a : a + 3] = (placement.x_m, placement.y_m, 0.0)
+        d.qpos[a + 3 : a + 7] = (
+            math.cos(placement.yaw_rad / 2),
+            0.0,
+            0.0,
+            math.sin(placement.yaw_rad / 2),
+        )
         d.qvel[:] = 0.0
         mujoco.mj_forward(self.sim.model, d)
 
     def check(self, task: str, cfg: TaskConfig) -> None:
-        if task != self.task or cfg.camera_pitch_rad != self.camera_pitch_rad \
-                or (cfg.width, cfg.height) != self.size:
-            raise CalfarmError(f"this TaskScene was built for task {self.task!r} at "
-                             f"{self.size[0]}x{self.size[1]}, camera pitch "
-                             f"{self.camera_pitch_rad} rad")
+        if (
+            task != self.task
+            or cfg.camera_pitch_rad != self.camera_pitch_rad
+            or (cfg.width, cfg.height) != self.size
+        ):
+            raise CalfarmError(
+                f"this TaskScene was built for task {self.task!r} at "
+                f"{self.size[0]}x{self.size[1]}, camera pitch "
+                f"{self.camera_pitch_rad} rad"
+            )
 
     def close(self) -> None:
         self.sensor.close()
@@ -94,8 +104,16 @@ class TaskWorld:
     and feeds the video and viewer.
     """
 
-    def __init__(self, robot: Robot, scene: TaskScene, placement: Placement, cfg: TaskConfig,
-                 rng: np.random.Generator, video=None, viewer: bool = False):
+    def __init__(
+        self,
+        robot: Robot,
+        scene: TaskScene,
+        placement: Placement,
+        cfg: TaskConfig,
+        rng: np.random.Generator,
+        video=None,
+        viewer: bool = False,
+    ):
         self.robot, self.task, self.cfg, self.scene = robot, scene.task, cfg, scene
         self.obj = scene.obj
         self.sim = scene.sim
@@ -115,18 +133,32 @@ class TaskWorld:
         self.max_delta = {s: vlim[robot.arm_v_indices(s)] * self.dt for s in SIDES}
         self.grip_delta = param("gripper_velocity_m_s") / 2.0 * self.dt
         self.arm_goal = {s: robot.hold_arm_q() for s in SIDES}
-        kp = {s: float(self.m.actuator_gainprm[mujoco.mj_name2id(
-            self.m, mujoco.mjtObj.mjOBJ_ACTUATOR,
-            robot.gripper_joint_name(s).removesuffix("_joint")), 0]) for s in SIDES}
+        kp = {
+            s: float(
+                self.m.actuator_gainprm[
+                    mujoco.mj_name2id(
+                        self.m,
+                        mujoco.mjtObj.mjOBJ_ACTUATOR,
+                        robot.gripper_joint_name(s).removesuffix("_joint"),
+                    ),
+                    0,
+                ]
+            )
+            for s in SIDES
+        }
         self._squeeze_q = {s: cfg.grip_force_n / kp[s] for s in SIDES}
-        self._grip_qpos = {s: self.m.jnt_qposadr[mujoco.mj_name2id(
-            self.m, mujoco.mjtObj.mjOBJ_JOINT, robot.gripper_joint_name(s))] for s in SIDES}
-        self.grip_goal = {s: 0.0 for s in SIDES}        # opening [m]
+        self._grip_qpos = {
+            s: self.m.jnt_qposadr[
+                mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_JOINT, robot.gripper_joint_name(s))
+            ]
+            for s in SIDES
+        }
+        self.grip_goal = {s: 0.0 for s in SIDES}  # opening [m]
 
         self.head = scene.head
         self.legs = Legs(self, scene.walker)
-        self.manip_ticks = 0              # ticks from Extend to Done (manipulation) ...
-        self.manip_planted_ticks = 0      # ... of them with all four feet on the floor, held
+        self.manip_ticks = 0  # ticks from Extend to Done (manipulation) ...
+        self.manip_planted_ticks = 0  # ... of them with all four feet on the floor, held
         self.manipulating = False
 
         n_markers = len(self.obj.markers)
@@ -139,7 +171,7 @@ class TaskWorld:
         scene.reset(self.q_stand, placement)
         self.obj_z0 = float(self.d.xpos[self.obj_body][2])
         self.t0 = self.sim.time_s
-        self.loop.settle(cfg.settle_s)       # stance monitoring starts after the settle
+        self.loop.settle(cfg.settle_s)  # stance monitoring starts after the settle
         self.t0 = self.sim.time_s
         self.legs.held_since_s = 0.0
         self.legs.walked_m = 0.0
@@ -203,8 +235,9 @@ class TaskWorld:
         frame = self.sensor.capture(self.d)
         truth = marker_world_positions(self.m, self.d, self.obj)
         if not self.locked:
-            dets = [d for d in detect_markers(frame.rgb, frame.depth_m, frame.camera)
-                    if not d.partial]
+            dets = [
+                d for d in detect_markers(frame.rgb, frame.depth_m, frame.camera) if not d.partial
+            ]
             if len(dets) == 1 and len(self.trackers) == 2:
                 # two markers seen end-on merge into one region: start both trackers on it;
                 # `_assign` separates them once the view splits the region in two
@@ -214,8 +247,9 @@ class TaskWorld:
                     tr.frames_since_seen += 1
                 return
             # several markers: the robot's left (+y of the base) first, as the object's list
-            dets = sorted(dets[:len(self.trackers)],
-                          key=lambda d: -to_body(self.sim, d.p_world)[1])
+            dets = sorted(
+                dets[: len(self.trackers)], key=lambda d: -to_body(self.sim, d.p_world)[1]
+            )
             priors = [d.p_world for d in dets]
         else:
             priors = self._assign(detect_markers(frame.rgb, frame.depth_m, frame.camera))
@@ -237,15 +271,19 @@ class TaskWorld:
             return priors
         best, best_cost = None, np.inf
         for pair in itertools.permutations(range(len(dets)), len(self.trackers)):
-            cost = sum(float(np.linalg.norm(dets[i].p_world - e))
-                       for i, e in zip(pair, priors, strict=True))
+            cost = sum(
+                float(np.linalg.norm(dets[i].p_world - e))
+                for i, e in zip(pair, priors, strict=True)
+            )
             if cost < best_cost:
                 best, best_cost = pair, cost
         gate = self.trackers[0].gate_m
-        if np.linalg.norm(priors[0] - priors[1]) < 0.02:   # still merged: the split is new
+        if np.linalg.norm(priors[0] - priors[1]) < 0.02:  # still merged: the split is new
             gate *= 2.0
-        return [dets[i].p_world if np.linalg.norm(dets[i].p_world - e) <= gate else e
-                for i, e in zip(best, priors, strict=True)]
+        return [
+            dets[i].p_world if np.linalg.norm(dets[i].p_world - e) <= gate else e
+            for i, e in zip(best, priors, strict=True)
+        ]
 
     def lock_count(self) -> int:
         return min(len(tr.recent) for tr in self.trackers)
@@ -282,8 +320,7 @@ class TaskWorld:
 
     def track(self, side: str, target) -> None:
         """One tick of closed-loop tracking: track-mode DLS from the arm's last command."""
-        res = solve_dls(self.robot, np.asarray(target, float), side, self._ik_q(side),
-                        mode="track")
+        res = solve_dls(self.robot, np.asarray(target, float), side, self._ik_q(side), mode="track")
         self.arm_goal[side] = res.q[self.arm_idx[side]].copy()
 
     def reach(self, side: str, target) -> tuple[np.ndarray, float]:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from calfarm_kin.errors import CalfarmError
 
-__all__ = ['DEFAULT_HOST', 'DEFAULT_WEB_PORT', 'ViewerServerError', 'MeshcatServer', 'start_server']
+__all__ = ["DEFAULT_HOST", "DEFAULT_WEB_PORT", "ViewerServerError", "MeshcatServer", "start_server"]
 
 
 DEFAULT_HOST = "127.0.0.1"
@@ -83,8 +83,10 @@ def _serve_main(argv: list[str]) -> int:
         bridge = _Bridge(zmq_url=f"tcp://{DEFAULT_HOST}:*", host=args.host, port=args.port)
     except OSError as exc:
         if exc.errno == errno.EADDRINUSE:
-            msg = (f"port {args.port} on {args.host} is already in use; choose another with "
-                   f"--port (or leave it out to take a free one)")
+            msg = (
+                f"port {args.port} on {args.host} is already in use; choose another with "
+                f"--port (or leave it out to take a free one)"
+            )
         elif exc.errno == errno.EADDRNOTAVAIL:
             msg = f"cannot listen on host {args.host!r}: no such local address"
         else:
@@ -98,16 +100,17 @@ def _serve_main(argv: list[str]) -> int:
     bridge.fileserver_port = port
     url_host = f"[{args.host}]" if ":" in args.host else args.host
     bridge.web_url = f"http://{url_host}:{port}/static/"
-    report({"zmq_url": bridge.zmq_url, "web_url": bridge.web_url, "port": port,
-            "pid": os.getpid()})
+    report({"zmq_url": bridge.zmq_url, "web_url": bridge.web_url, "port": port, "pid": os.getpid()})
     # stdout is a pipe nobody reads any more; meshcat prints on every websocket event
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)
 
     if args.parent_pid:
+
         def exit_if_orphaned():
             if not _pid_alive(args.parent_pid):
                 tornado.ioloop.IOLoop.current().stop()
+
         tornado.ioloop.PeriodicCallback(exit_if_orphaned, 1000).start()
     try:
         bridge.run()
@@ -150,8 +153,7 @@ class MeshcatServer:
 
         proc = psutil.Process(self.process.pid)
         conns = proc.net_connections(kind="inet")
-        return sorted({(c.laddr.ip, c.laddr.port) for c in conns
-                       if c.status == psutil.CONN_LISTEN})
+        return sorted({(c.laddr.ip, c.laddr.port) for c in conns if c.status == psutil.CONN_LISTEN})
 
     def stop(self, timeout_s: float = 5.0) -> None:
         """Terminate the server and wait for it; idempotent."""
@@ -168,8 +170,9 @@ class MeshcatServer:
             self.log_path.unlink()
 
 
-def start_server(host: str = DEFAULT_HOST, port: int | None = None,
-                 timeout_s: float = _STARTUP_TIMEOUT_S) -> MeshcatServer:
+def start_server(
+    host: str = DEFAULT_HOST, port: int | None = None, timeout_s: float = _STARTUP_TIMEOUT_S
+) -> MeshcatServer:
     """Start a Meshcat server whose web page listens on `host` only (ZeroMQ on 127.0.0.1).
 
     `port=None` takes a free port; a taken port raises ViewerServerError saying so.
@@ -179,15 +182,24 @@ def start_server(host: str = DEFAULT_HOST, port: int | None = None,
     package_parent = str(Path(__file__).resolve().parents[1])
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_parent, env.get("PYTHONPATH")) if p)
-    cmd = [sys.executable, "-u", "-c",
-           "import sys; from calfarm_kin.viz.server import _serve_main; "
-           "sys.exit(_serve_main(sys.argv[1:]))",
-           "--host", host, "--port", str(0 if port is None else int(port)),
-           "--parent-pid", str(os.getpid())]
+    cmd = [
+        sys.executable,
+        "-u",
+        "-c",
+        "import sys; from calfarm_kin.viz.server import _serve_main; "
+        "sys.exit(_serve_main(sys.argv[1:]))",
+        "--host",
+        host,
+        "--port",
+        str(0 if port is None else int(port)),
+        "--parent-pid",
+        str(os.getpid()),
+    ]
     # the child's stderr (meshcat's per-connection chatter, tracebacks) goes to a log file
     log = tempfile.NamedTemporaryFile(prefix="calfarm-meshcat-", suffix=".log", delete=False)
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, env=env,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=log, env=env, start_new_session=True
+    )
     log.close()
     line = _read_line(proc, timeout_s)
     try:
@@ -199,12 +211,16 @@ def start_server(host: str = DEFAULT_HOST, port: int | None = None,
         proc.communicate(timeout=5)
         err = Path(log.name).read_text(errors="replace").strip().splitlines()
         os.unlink(log.name)
-        why = info.get("error") or (err[-1] if err else
-                                    f"no answer within {timeout_s:g} s")
+        why = info.get("error") or (err[-1] if err else f"no answer within {timeout_s:g} s")
         raise ViewerServerError(f"Meshcat server could not start: {why}")
-    server = MeshcatServer(process=proc, host=host, port=int(info["port"]),
-                           web_url=info["web_url"], zmq_url=info["zmq_url"],
-                           log_path=Path(log.name))
+    server = MeshcatServer(
+        process=proc,
+        host=host,
+        port=int(info["port"]),
+        web_url=info["web_url"],
+        zmq_url=info["zmq_url"],
+        log_path=Path(log.name),
+    )
     atexit.register(server.stop)
     return server
 

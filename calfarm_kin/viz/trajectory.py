@@ -11,7 +11,13 @@ import numpy as np
 from calfarm_kin.errors import CalfarmError, CalfarmFileNotFoundError
 from calfarm_kin.model.robot import Robot
 
-__all__ = ['TRAJECTORY_FORMAT', 'Trajectory', 'save_trajectory', 'load_trajectory', 'load_configuration']
+__all__ = [
+    "TRAJECTORY_FORMAT",
+    "Trajectory",
+    "save_trajectory",
+    "load_trajectory",
+    "load_configuration",
+]
 
 
 TRAJECTORY_FORMAT = "calfarm-trajectory"
@@ -28,8 +34,10 @@ class Trajectory:
         self.times_s = np.asarray(self.times_s, dtype=float).reshape(-1)
         self.q = np.atleast_2d(np.asarray(self.q, dtype=float))
         if self.q.shape[0] != self.times_s.shape[0]:
-            raise CalfarmError(f"trajectory needs one q per time stamp: {self.times_s.shape[0]} "
-                             f"times, {self.q.shape[0]} configurations")
+            raise CalfarmError(
+                f"trajectory needs one q per time stamp: {self.times_s.shape[0]} "
+                f"times, {self.q.shape[0]} configurations"
+            )
         if self.times_s.size == 0:
             raise CalfarmError("trajectory is empty (no time stamps)")
         if not (np.all(np.isfinite(self.times_s)) and np.all(np.isfinite(self.q))):
@@ -43,8 +51,10 @@ class Trajectory:
 
     def check(self, robot: Robot) -> "Trajectory":
         if self.q.shape[1] != robot.model.nq:
-            raise CalfarmError(f"trajectory q has {self.q.shape[1]} columns, the robot has "
-                             f"nq = {robot.model.nq} (Pinocchio order)")
+            raise CalfarmError(
+                f"trajectory q has {self.q.shape[1]} columns, the robot has "
+                f"nq = {robot.model.nq} (Pinocchio order)"
+            )
         return self
 
 
@@ -53,8 +63,13 @@ def save_trajectory(path: str | Path, times_s, q, joint_names: list[str] | None 
     traj = Trajectory(times_s, q)
     path = Path(path)
     if path.suffix == ".json":
-        doc = {"format": TRAJECTORY_FORMAT, "version": 1, "q_order": "pinocchio",
-               "t_s": traj.times_s.tolist(), "q": traj.q.tolist()}
+        doc = {
+            "format": TRAJECTORY_FORMAT,
+            "version": 1,
+            "q_order": "pinocchio",
+            "t_s": traj.times_s.tolist(),
+            "q": traj.q.tolist(),
+        }
         if joint_names is not None:
             doc["joint_names"] = list(joint_names)
         path.write_text(json.dumps(doc))
@@ -74,8 +89,10 @@ def load_trajectory(path: str | Path, robot: Robot | None = None) -> Trajectory:
         with np.load(path) as data:
             missing = {"t_s", "q"} - set(data.files)
             if missing:
-                raise CalfarmError(f"{path.name} lacks array(s) {sorted(missing)}; a trajectory "
-                                 f".npz holds t_s (T,) and q (T, nq)")
+                raise CalfarmError(
+                    f"{path.name} lacks array(s) {sorted(missing)}; a trajectory "
+                    f".npz holds t_s (T,) and q (T, nq)"
+                )
             traj = Trajectory(data["t_s"], data["q"])
     elif path.suffix == ".json":
         try:
@@ -85,8 +102,9 @@ def load_trajectory(path: str | Path, robot: Robot | None = None) -> Trajectory:
         if not isinstance(doc, dict) or "t_s" not in doc or "q" not in doc:
             raise CalfarmError(f"{path.name} must be a JSON object with keys 't_s' and 'q'")
         if doc.get("format", TRAJECTORY_FORMAT) != TRAJECTORY_FORMAT:
-            raise CalfarmError(f"{path.name} has format {doc['format']!r}, expected "
-                             f"{TRAJECTORY_FORMAT!r}")
+            raise CalfarmError(
+                f"{path.name} has format {doc['format']!r}, expected {TRAJECTORY_FORMAT!r}"
+            )
         traj = Trajectory(doc["t_s"], doc["q"])
     else:
         raise CalfarmError(f"trajectory log must end in .json or .npz, got {path.name!r}")

@@ -35,7 +35,7 @@ from calfarm_kin.viz.server import (
 )
 from calfarm_kin.viz.trajectory import Trajectory
 
-__all__ = ['ROBOT_NODE', 'OVERLAY_NODE', 'side_colour', 'Viewer', 'get_viewer']
+__all__ = ["ROBOT_NODE", "OVERLAY_NODE", "side_colour", "Viewer", "get_viewer"]
 
 
 ROBOT_NODE = "robot"
@@ -64,8 +64,9 @@ def _as_matrix(pose) -> np.ndarray:
         return pose.homogeneous
     m = np.asarray(pose, dtype=float)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise CalfarmError(f"a pose must be a pinocchio.SE3 or a finite 4x4 matrix, got shape "
-                         f"{m.shape}")
+        raise CalfarmError(
+            f"a pose must be a pinocchio.SE3 or a finite 4x4 matrix, got shape {m.shape}"
+        )
     return m
 
 
@@ -79,10 +80,14 @@ def _as_points(points, what: str) -> np.ndarray:
 
 
 def _check_name(name: str) -> str:
-    if not isinstance(name, str) or not name.strip("/") or any(not part for part in
-                                                              name.strip("/").split("/")):
-        raise CalfarmError(f"overlay name must be a non-empty path like 'workspace/left', "
-                         f"got {name!r}")
+    if (
+        not isinstance(name, str)
+        or not name.strip("/")
+        or any(not part for part in name.strip("/").split("/"))
+    ):
+        raise CalfarmError(
+            f"overlay name must be a non-empty path like 'workspace/left', got {name!r}"
+        )
     return name.strip("/")
 
 
@@ -93,8 +98,15 @@ class Viewer:
     with a `zmq_url`, attaches to a running server. `viewer.url` is the page to open.
     """
 
-    def __init__(self, robot: Robot | None = None, *, zmq_url: str | None = None,
-                 host: str = DEFAULT_HOST, port: int | None = None, q=None):
+    def __init__(
+        self,
+        robot: Robot | None = None,
+        *,
+        zmq_url: str | None = None,
+        host: str = DEFAULT_HOST,
+        port: int | None = None,
+        q=None,
+    ):
         self.robot = robot if robot is not None else load_robot()
         if self.robot.visual_model is None:
             raise CalfarmError("the robot was loaded without visuals; use load_robot(visual=True)")
@@ -108,8 +120,9 @@ class Viewer:
         self.vis.window.zmq_socket.setsockopt(zmq.RCVTIMEO, int(1000 * _REPLY_TIMEOUT_S))
         self.vis.window.zmq_socket.setsockopt(zmq.LINGER, 0)
         self.url: str = self.server.web_url if self.server else self.vis.url()
-        self._pviz = MeshcatVisualizer(self.robot.model, None, _own_mesh_materials(
-            self.robot.visual_model))
+        self._pviz = MeshcatVisualizer(
+            self.robot.model, None, _own_mesh_materials(self.robot.visual_model)
+        )
         self._pviz.initViewer(viewer=self.vis)
         self._pviz.loadViewerModel(rootNodeName=ROBOT_NODE)
         self._overlays: dict[str, bool] = {}
@@ -140,8 +153,10 @@ class Viewer:
 
     def _check_alive(self) -> None:
         if not self.alive():
-            raise ViewerServerError(f"the viewer at {self.url} is closed or its Meshcat server "
-                                    f"has stopped; create a new Viewer (or viz.get_viewer())")
+            raise ViewerServerError(
+                f"the viewer at {self.url} is closed or its Meshcat server "
+                f"has stopped; create a new Viewer (or viz.get_viewer())"
+            )
 
     def __repr__(self) -> str:
         return f"<calfarm Viewer at {self.url}>"
@@ -169,7 +184,8 @@ class Viewer:
         # meshcat's camera sits in a y-up frame under /Cameras/default/rotated: (x, z, -y)
         eye_m = np.array([0.80, -0.62, 0.50])
         self.vis["/Cameras/default/rotated/<object>"].set_property(
-            "position", [eye_m[0], eye_m[2], -eye_m[1]])
+            "position", [eye_m[0], eye_m[2], -eye_m[1]]
+        )
 
     # -- overlays --------------------------------------------------------------------------
 
@@ -191,8 +207,9 @@ class Viewer:
         t[:3, 3] = position
         self._node(name).set_transform(t)
 
-    def add_point_cloud(self, name: str, points, colour=(0.5, 0.5, 0.5),
-                        size_m: float = 0.006) -> str:
+    def add_point_cloud(
+        self, name: str, points, colour=(0.5, 0.5, 0.5), size_m: float = 0.006
+    ) -> str:
         """Points (N, 3) [m] drawn as dots of one colour."""
         pts = _as_points(points, "points")
         name = self._register(name)
@@ -204,22 +221,33 @@ class Viewer:
         """Workspace clouds {side: (N, 3)} as 'workspace/left' (blue), 'workspace/right' (red)."""
         names = []
         for side, pts in points_by_side.items():
-            names.append(self.add_point_cloud(f"workspace/{check_side(side)}", pts,
-                                              side_colour(self.robot, side), size_m))
+            names.append(
+                self.add_point_cloud(
+                    f"workspace/{check_side(side)}", pts, side_colour(self.robot, side), size_m
+                )
+            )
         return names
 
-    def add_sphere(self, name: str, position, radius_m: float = 0.012,
-                   colour=(1.0, 0.8, 0.0), opacity: float = 1.0) -> str:
+    def add_sphere(
+        self,
+        name: str,
+        position,
+        radius_m: float = 0.012,
+        colour=(1.0, 0.8, 0.0),
+        opacity: float = 1.0,
+    ) -> str:
         p = _as_points(np.reshape(position, (1, 3)), "position")[0]
         name = self._register(name)
-        mat = mg.MeshPhongMaterial(color=_rgb_int(colour), opacity=opacity,
-                                   transparent=opacity < 1.0)
+        mat = mg.MeshPhongMaterial(
+            color=_rgb_int(colour), opacity=opacity, transparent=opacity < 1.0
+        )
         self._node(name).set_object(mg.Sphere(radius_m), mat)
         self._place(name, p)
         return name
 
-    def add_target(self, name: str, position, colour=(1.0, 0.8, 0.0),
-                   radius_m: float = 0.015) -> str:
+    def add_target(
+        self, name: str, position, colour=(1.0, 0.8, 0.0), radius_m: float = 0.015
+    ) -> str:
         """An IK target as a translucent sphere, named 'targets/<name>'."""
         return self.add_sphere(f"targets/{name}", position, radius_m, colour, opacity=0.6)
 
@@ -230,8 +258,12 @@ class Viewer:
         """Markers 'pinch/left', 'pinch/right' that follow the pinch points on every display()."""
         names = []
         for side in SIDES:
-            name = self.add_sphere(f"pinch/{side}", self.robot.pinch_point(self.q, side),
-                                   radius_m, side_colour(self.robot, side))
+            name = self.add_sphere(
+                f"pinch/{side}",
+                self.robot.pinch_point(self.q, side),
+                radius_m,
+                side_colour(self.robot, side),
+            )
             self._markers.add(name)
             names.append(name)
         return names
@@ -244,27 +276,31 @@ class Viewer:
         self._node(name).set_transform(m)
         return name
 
-    def add_polygon(self, name: str, vertices, z_m: float = 0.001,
-                    colour=(0.1, 0.75, 0.3)) -> str:
+    def add_polygon(self, name: str, vertices, z_m: float = 0.001, colour=(0.1, 0.75, 0.3)) -> str:
         """A closed outline through vertices (K, 2) at height z_m, or (K, 3) as given."""
         v = np.asarray(vertices, dtype=float)
         if v.ndim != 2 or v.shape[1] not in (2, 3) or len(v) < 2:
-            raise CalfarmError(f"polygon vertices must be (K, 2) or (K, 3) with K >= 2, got "
-                             f"{v.shape}")
+            raise CalfarmError(
+                f"polygon vertices must be (K, 2) or (K, 3) with K >= 2, got {v.shape}"
+            )
         if v.shape[1] == 2:
             v = np.column_stack([v, np.full(len(v), z_m)])
         v = _as_points(v, "polygon vertices")
         name = self._register(name)
         closed = np.vstack([v, v[:1]]).T.astype(np.float32)
-        self._node(name).set_object(mg.Line(mg.PointsGeometry(closed),
-                                            mg.LineBasicMaterial(color=_rgb_int(colour),
-                                                                 linewidth=3)))
+        self._node(name).set_object(
+            mg.Line(
+                mg.PointsGeometry(closed), mg.LineBasicMaterial(color=_rgb_int(colour), linewidth=3)
+            )
+        )
         return name
 
     def show_support_polygon(self, q=None) -> str:
         """The feet's support polygon at q (default: the displayed q) as 'support_polygon'."""
         q = self.q if q is None else q
-        return self.add_polygon("support_polygon", support_polygon(self.robot, q, contact_tol_m=0.005))
+        return self.add_polygon(
+            "support_polygon", support_polygon(self.robot, q, contact_tol_m=0.005)
+        )
 
     def set_visible(self, name: str, visible: bool) -> None:
         """Show or hide an overlay (or a group of them, e.g. 'workspace')."""
@@ -297,8 +333,9 @@ class Viewer:
 
     # -- motion ----------------------------------------------------------------------------
 
-    def animate(self, trajectory: Trajectory, fps: float = 30.0, play: bool = True,
-                repetitions: int = 1) -> int:
+    def animate(
+        self, trajectory: Trajectory, fps: float = 30.0, play: bool = True, repetitions: int = 1
+    ) -> int:
         """Load a trajectory into Meshcat's animation player, resampled at fps; returns frames.
 
         Configurations between samples are interpolated on the configuration manifold, so
@@ -313,8 +350,11 @@ class Viewer:
         model, vm = self.robot.model, self._pviz.visual_model
         data, gdata = model.createData(), pin.GeometryData(vm)
         anim = Animation(default_framerate=fps)
-        pinch_fids = {s: self.robot.frame_id(self.robot.pinch_frame_name(s)) for s in SIDES
-                      if f"pinch/{s}" in self._markers}
+        pinch_fids = {
+            s: self.robot.frame_id(self.robot.pinch_frame_name(s))
+            for s in SIDES
+            if f"pinch/{s}" in self._markers
+        }
         for frame, t in enumerate(times):
             q = _interpolate(model, traj, t)
             pin.forwardKinematics(model, data, q)
@@ -322,8 +362,9 @@ class Viewer:
             with anim.at_frame(self.vis, frame) as f:
                 for i, go in enumerate(vm.geometryObjects):
                     node = self._pviz.getViewerNodeName(go, pin.GeometryType.VISUAL)
-                    f[node].set_transform(applyScalingOnHomegeneousTransform(
-                        gdata.oMg[i].homogeneous, go.meshScale))
+                    f[node].set_transform(
+                        applyScalingOnHomegeneousTransform(gdata.oMg[i].homogeneous, go.meshScale)
+                    )
                 for side, fid in pinch_fids.items():
                     m = np.eye(4)
                     m[:3, 3] = pin.updateFramePlacement(model, data, fid).translation
@@ -382,8 +423,10 @@ def get_viewer(robot: Robot | None = None, **kwargs) -> Viewer:
     global _SESSION_VIEWER
     live = _SESSION_VIEWER is not None and _SESSION_VIEWER.alive()
     if live and kwargs and (robot is None or robot is _SESSION_VIEWER.robot):
-        raise CalfarmError(f"get_viewer: a viewer is already open, so {sorted(kwargs)} cannot "
-                           "apply; call get_viewer() without them, or close() it first")
+        raise CalfarmError(
+            f"get_viewer: a viewer is already open, so {sorted(kwargs)} cannot "
+            "apply; call get_viewer() without them, or close() it first"
+        )
     if not live or (robot is not None and robot is not _SESSION_VIEWER.robot):
         if _SESSION_VIEWER is not None:
             _SESSION_VIEWER.close()

@@ -10,7 +10,7 @@ import pinocchio as pin
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot
 
-__all__ = ['PlacoQMap']
+__all__ = ["PlacoQMap"]
 
 
 class PlacoQMap:
@@ -27,8 +27,11 @@ class PlacoQMap:
         for j in ET.fromstring(urdf_text).iter("joint"):
             el = j.find("mimic")
             if el is not None:
-                mimic[j.get("name")] = (el.get("joint"), float(el.get("multiplier", "1")),
-                                        float(el.get("offset", "0")))
+                mimic[j.get("name")] = (
+                    el.get("joint"),
+                    float(el.get("multiplier", "1")),
+                    float(el.get("offset", "0")),
+                )
         pin_idx, placo_idx, self.mimic_rows = [], [], []
         for jid in range(2, placo_model.njoints):
             name = placo_model.names[jid]
@@ -43,8 +46,9 @@ class PlacoQMap:
             placo_idx.append(k)
         self.pin_idx, self.placo_idx = np.array(pin_idx), np.array(placo_idx)
         if len(self.pin_idx) != m.nq - 7:
-            raise CalfarmError(f"placo model maps {len(self.pin_idx)} joints, "
-                             f"Pinocchio has {m.nq - 7}")
+            raise CalfarmError(
+                f"placo model maps {len(self.pin_idx)} joints, Pinocchio has {m.nq - 7}"
+            )
 
     def to_placo(self, q: np.ndarray) -> np.ndarray:
         out = np.zeros(self.nq_placo)

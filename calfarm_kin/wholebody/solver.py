@@ -38,7 +38,7 @@ from calfarm_kin.wholebody.config import (
 )
 from calfarm_kin.wholebody.placo_map import PlacoQMap
 
-__all__ = ['WholeBodySolver', 'solve_wholebody']
+__all__ = ["WholeBodySolver", "solve_wholebody"]
 
 
 class WholeBodySolver:
@@ -59,8 +59,11 @@ class WholeBodySolver:
         self.qmap = PlacoQMap(robot, self.placo_robot.model, urdf_text)
         self._lower = robot.model.lowerPositionLimit.copy()
         self._upper = robot.model.upperPositionLimit.copy()
-        self._joint_rows = [(robot.model.names[j], robot.model.joints[j].idx_q)
-                            for j in range(2, robot.model.njoints) if robot.model.joints[j].nq == 1]
+        self._joint_rows = [
+            (robot.model.names[j], robot.model.joints[j].idx_q)
+            for j in range(2, robot.model.njoints)
+            if robot.model.joints[j].nq == 1
+        ]
         self._posture = robot.standing_configuration()
         self._gripper_joints = [n for n in self.placo_robot.model.names if "gripper" in n]
         self._data = robot.model.createData()
@@ -96,16 +99,28 @@ class WholeBodySolver:
         above = q[7:] > self._upper[7:] + _LIMIT_SLACK
         if below.any() or above.any():
             bad = [name for name, k in self._joint_rows if below[k - 7] or above[k - 7]]
-            raise CalfarmError(f"start configuration is outside the joint limits at {bad}; the "
-                             f"whole-body solver starts from a configuration within limits")
-        return np.clip(q, np.r_[np.full(7, -np.inf), self._lower[7:]],
-                       np.r_[np.full(7, np.inf), self._upper[7:]])
+            raise CalfarmError(
+                f"start configuration is outside the joint limits at {bad}; the "
+                f"whole-body solver starts from a configuration within limits"
+            )
+        return np.clip(
+            q,
+            np.r_[np.full(7, -np.inf), self._lower[7:]],
+            np.r_[np.full(7, np.inf), self._upper[7:]],
+        )
 
     # -- problem construction ---------------------------------------------------------------
 
-    def _build(self, sides: tuple[str, ...], scale: float = 1.0, relax: str | None = None,
-               contacts_only: bool = False, base_pose: np.ndarray | None = None,
-               avoid_collisions: bool = False, dt_scale: float = 1.0):
+    def _build(
+        self,
+        sides: tuple[str, ...],
+        scale: float = 1.0,
+        relax: str | None = None,
+        contacts_only: bool = False,
+        base_pose: np.ndarray | None = None,
+        avoid_collisions: bool = False,
+        dt_scale: float = 1.0,
+    ):
         """A placo KinematicsSolver with this problem's tasks; `relax` drops one hard group.
 
         `contacts_only` keeps the feet, CoM, limits and a regulariser and nothing else: its steps
@@ -124,8 +139,9 @@ class WholeBodySolver:
             t.configure(f"foot:{f}", foot_priority, 1e3)
             tasks[f] = t
         # placo wants the polygon clockwise; ours is counter-clockwise
-        com = solver.add_com_polygon_constraint([np.asarray(v) for v in self._polygon[::-1]],
-                                                c.com_margin_m)
+        com = solver.add_com_polygon_constraint(
+            [np.asarray(v) for v in self._polygon[::-1]], c.com_margin_m
+        )
         com.configure("com_polygon", "soft" if relax == "com_polygon" else c.com_priority, 1e3)
         keep = [tasks, com]
         if avoid_collisions:
@@ -143,8 +159,9 @@ class WholeBodySolver:
                 base = solver.add_frame_task("base", base_pose)
                 base.configure("base_pose", "soft", c.base_pose_weight, c.base_pose_weight)
             posture = solver.add_joints_task()
-            for name in self.robot.leg_joint_names() + [n for s in SIDES
-                                                        for n in self.robot.arm_joint_names(s)]:
+            for name in self.robot.leg_joint_names() + [
+                n for s in SIDES for n in self.robot.arm_joint_names(s)
+            ]:
                 posture.set_joint(name, float(self._posture[self.robot.idx_q(name)]))
             posture.configure("posture", "soft", c.posture_weight * scale)
             keep += [base, posture]
@@ -168,8 +185,13 @@ class WholeBodySolver:
             t.configure(f"target:{side}", "soft", c.target_weight)
             target_tasks[side] = t
         # placo's tasks and constraints live as long as the solver holds them; keep references
-        return {"solver": solver, "targets": target_tasks, "keep": keep, "sides": sides,
-                "scale": scale}
+        return {
+            "solver": solver,
+            "targets": target_tasks,
+            "keep": keep,
+            "sides": sides,
+            "scale": scale,
+        }
 
     # -- iterations -------------------------------------------------------------------------
 
@@ -218,8 +240,10 @@ class WholeBodySolver:
         return None, qp_total
 
     def _placo_foot_drift(self) -> float:
-        return max(float(np.linalg.norm(self.placo_robot.get_T_world_frame(f)[:3, 3] - p))
-                   for f, p in self._feet.items())
+        return max(
+            float(np.linalg.norm(self.placo_robot.get_T_world_frame(f)[:3, 3] - p))
+            for f, p in self._feet.items()
+        )
 
     def step(self, targets: dict) -> WholeBodyResult:
         """One control step toward `targets` from the current state (call `reset(q)` first).
@@ -245,8 +269,15 @@ class WholeBodySolver:
         if qp_error is None:
             qp_error, proj_s = self._project(self._kin_projection, steps=3)
             qp_s += proj_s
-        return self._result(targets, 1, norm < self.config.step_tolerance, qp_error,
-                            time.perf_counter() - t0, qp_s, sides)
+        return self._result(
+            targets,
+            1,
+            norm < self.config.step_tolerance,
+            qp_error,
+            time.perf_counter() - t0,
+            qp_s,
+            sides,
+        )
 
     def solve(self, targets: dict, q=None, base_pose=None) -> WholeBodyResult:
         """Iterate from q (default: the current state) until the step vanishes or max_iterations.
@@ -305,15 +336,18 @@ class WholeBodySolver:
 
     def _check_targets(self, targets) -> dict[str, np.ndarray]:
         if not isinstance(targets, dict):
-            raise CalfarmError(f"targets must be a dict {{side: xyz}} with sides in {list(SIDES)}, "
-                             f"got {type(targets).__name__}")
+            raise CalfarmError(
+                f"targets must be a dict {{side: xyz}} with sides in {list(SIDES)}, "
+                f"got {type(targets).__name__}"
+            )
         out = {}
         for side, xyz in targets.items():
             check_side(side)
             p = np.asarray(xyz, dtype=float)
             if p.shape != (3,) or not np.all(np.isfinite(p)):
-                raise CalfarmError(f"target for {side!r} must be a finite (3,) world point in "
-                                 f"metres, got {xyz!r}")
+                raise CalfarmError(
+                    f"target for {side!r} must be a finite (3,) world point in metres, got {xyz!r}"
+                )
             out[side] = p
         return out
 
@@ -325,8 +359,9 @@ class WholeBodySolver:
         excess = np.maximum(lo - q[7:], q[7:] - hi)
         for name, k in self._joint_rows:
             if excess[k - 7] > 1e-6:
-                failed[f"joint_limits:{name}"] = (f"solver left {name} {excess[k - 7]:.2e} "
-                                                  f"outside its limits; clipped back")
+                failed[f"joint_limits:{name}"] = (
+                    f"solver left {name} {excess[k - 7]:.2e} outside its limits; clipped back"
+                )
         q[7:] = np.clip(q[7:], lo, hi)
         if failed:  # the clipped q is what we return; resync placo so tracking continues from it
             self.placo_robot.state.q = self.qmap.to_placo(q)
@@ -348,49 +383,74 @@ class WholeBodySolver:
             names = [g.name for g in self.placo_robot.collision_model.geometryObjects]
             for d in self.placo_robot.distances():
                 if d.min_distance < c.collision_margin_m + 5e-4:
-                    binding.append(f"collision {names[d.objA]}|{names[d.objB]} "
-                                   f"({d.min_distance * 1e3:.1f} mm)")
+                    binding.append(
+                        f"collision {names[d.objA]}|{names[d.objB]} ({d.min_distance * 1e3:.1f} mm)"
+                    )
         pin.forwardKinematics(robot.model, self._data, q)
         pin.updateFramePlacements(robot.model, self._data)
-        drift = {f: float(np.linalg.norm(self._data.oMf[robot.frame_id(f)].translation - p))
-                 for f, p in self._feet.items()}
+        drift = {
+            f: float(np.linalg.norm(self._data.oMf[robot.frame_id(f)].translation - p))
+            for f, p in self._feet.items()
+        }
         com = pin.centerOfMass(robot.model, self._data, q, False)
         margin = com_margin_m(self._polygon, com[:2])
         if margin - c.com_margin_m < _BINDING_COM_M:
             binding.append(f"com_polygon (margin {margin * 1e3:.1f} mm)")
         residuals = {}
         for side, p in targets.items():
-            residuals[side] = float(np.linalg.norm(
-                self._data.oMf[robot.frame_id(robot.pinch_frame_name(side))].translation - p))
+            residuals[side] = float(
+                np.linalg.norm(
+                    self._data.oMf[robot.frame_id(robot.pinch_frame_name(side))].translation - p
+                )
+            )
 
         for f, d in drift.items():
             if d > c.foot_drift_tolerance_m:
-                failed[f"foot:{f}"] = (f"moved {d:.2e} m "
-                                       f"(tolerance {c.foot_drift_tolerance_m:.0e} m)")
+                failed[f"foot:{f}"] = (
+                    f"moved {d:.2e} m (tolerance {c.foot_drift_tolerance_m:.0e} m)"
+                )
         if margin < c.com_margin_m - 1e-6:
-            failed["com_polygon"] = (f"CoM margin {margin * 1e3:.1f} mm inside the support "
-                                     f"polygon, required {c.com_margin_m * 1e3:.1f} mm")
+            failed["com_polygon"] = (
+                f"CoM margin {margin * 1e3:.1f} mm inside the support "
+                f"polygon, required {c.com_margin_m * 1e3:.1f} mm"
+            )
         why_binding = ", ".join(binding) if binding else "none (out of reach or a local minimum)"
         for side, r in residuals.items():
             if r > c.target_tolerance_m:
-                failed[f"target:{side}"] = (f"pinch point stays {r * 1e3:.1f} mm from the target "
-                                            f"(tolerance {c.target_tolerance_m * 1e3:.1f} mm); "
-                                            f"binding at the best pose: {why_binding}")
+                failed[f"target:{side}"] = (
+                    f"pinch point stays {r * 1e3:.1f} mm from the target "
+                    f"(tolerance {c.target_tolerance_m * 1e3:.1f} mm); "
+                    f"binding at the best pose: {why_binding}"
+                )
         if c.check_collisions:
             pairs = self._colliding_pairs(q)
             if pairs:
-                failed["collision"] = ("arm parts in contact with the robot or the floor: "
-                                       + ", ".join(f"{a}|{b}" for a, b in pairs))
+                failed["collision"] = (
+                    "arm parts in contact with the robot or the floor: "
+                    + ", ".join(f"{a}|{b}" for a, b in pairs)
+                )
         if qp_error is not None:
             culprits = self._diagnose(targets)
-            failed["qp"] = (f"placo reported an infeasible QP ({qp_error.strip()}); "
-                            + (f"it becomes feasible when relaxing: {', '.join(culprits)}"
-                               if culprits else "no single relaxed constraint makes it feasible"))
+            failed["qp"] = f"placo reported an infeasible QP ({qp_error.strip()}); " + (
+                f"it becomes feasible when relaxing: {', '.join(culprits)}"
+                if culprits
+                else "no single relaxed constraint makes it feasible"
+            )
         return WholeBodyResult(
-            q=q, success=not failed, iterations=iterations, converged=converged,
-            targets=dict(targets), target_residuals_m=residuals, foot_drift_m=drift,
-            com_margin_m=margin, required_com_margin_m=c.com_margin_m, failed=failed,
-            binding=binding, solve_time_s=solve_s, qp_time_s=qp_s)
+            q=q,
+            success=not failed,
+            iterations=iterations,
+            converged=converged,
+            targets=dict(targets),
+            target_residuals_m=residuals,
+            foot_drift_m=drift,
+            com_margin_m=margin,
+            required_com_margin_m=c.com_margin_m,
+            failed=failed,
+            binding=binding,
+            solve_time_s=solve_s,
+            qp_time_s=qp_s,
+        )
 
     def _prepare_collision_pairs(self) -> None:
         """Give placo's collision model the pairs our checker uses (arm parts vs robot and floor).
@@ -410,8 +470,11 @@ class WholeBodySolver:
             if isinstance(g.geometry, coal.BVHModelBase):
                 g.geometry.buildConvexHull(True, "Qt")
                 g.geometry = g.geometry.convex
-        cm.addGeometryObject(pin.GeometryObject(
-            FLOOR_NAME, 0, 0, pin.SE3.Identity(), coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)))
+        cm.addGeometryObject(
+            pin.GeometryObject(
+                FLOOR_NAME, 0, 0, pin.SE3.Identity(), coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
+            )
+        )
         index = {cm.geometryObjects[i].name: i for i in range(cm.ngeoms)}
         for a, b in self._checker().pair_names:
             # the front arms cannot reach the rear legs (> 0.35 m behind the front knees); the
@@ -439,8 +502,9 @@ class WholeBodySolver:
         if self._avoiding:
             groups.append("collisions")
         for group in groups:
-            kin = self._build(sides, relax=group,
-                              avoid_collisions=self._avoiding and group != "collisions")
+            kin = self._build(
+                sides, relax=group, avoid_collisions=self._avoiding and group != "collisions"
+            )
             for side, t in kin["targets"].items():
                 t.target_world = targets[side]
             try:
@@ -455,10 +519,15 @@ def _check_pose(pose):
     if pose is None:
         return None
     T = np.asarray(pose, dtype=float)
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)) or not np.allclose(
-            T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
-        raise CalfarmError("base_pose must be a finite 4x4 homogeneous transform with a rotation "
-                         "block (world pose of the trunk)")
+    if (
+        T.shape != (4, 4)
+        or not np.all(np.isfinite(T))
+        or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6)
+    ):
+        raise CalfarmError(
+            "base_pose must be a finite 4x4 homogeneous transform with a rotation "
+            "block (world pose of the trunk)"
+        )
     return T
 
 
@@ -466,8 +535,14 @@ def _yaw(rotation: np.ndarray) -> float:
     return float(math.atan2(rotation[1, 0], rotation[0, 0]))
 
 
-def solve_wholebody(robot: Robot, targets: dict, q=None, config: WholeBodyConfig | None = None,
-                    solver: WholeBodySolver | None = None, **overrides) -> WholeBodyResult:
+def solve_wholebody(
+    robot: Robot,
+    targets: dict,
+    q=None,
+    config: WholeBodyConfig | None = None,
+    solver: WholeBodySolver | None = None,
+    **overrides,
+) -> WholeBodyResult:
     """Whole-body pinch-point IK with the feet planted, from q (default: the standing stance).
 
     `targets` maps "left"/"right" to world points [m]; keyword overrides set WholeBodyConfig
@@ -475,8 +550,9 @@ def solve_wholebody(robot: Robot, targets: dict, q=None, config: WholeBodyConfig
     """
     if solver is None:
         cfg = replace(config or WholeBodyConfig(), **overrides).check()
-        return WholeBodySolver(robot, cfg).solve(targets, robot.standing_configuration()
-                                                 if q is None else q)
+        return WholeBodySolver(robot, cfg).solve(
+            targets, robot.standing_configuration() if q is None else q
+        )
     if solver.robot is not robot:
         raise CalfarmError("solver was built for a different Robot than the one passed")
     saved = solver.config

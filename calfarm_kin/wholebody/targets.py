@@ -6,12 +6,16 @@ import numpy as np
 
 from calfarm_kin.model.robot import Robot
 
-__all__ = ['cooperative_lift_targets', 'handover_targets']
+__all__ = ["cooperative_lift_targets", "handover_targets"]
 
 
-def cooperative_lift_targets(robot: Robot, q=None, box_width_m: float = 0.16,
-                             handle_x_m: float = 0.30,
-                             handle_z_m: float = 0.10) -> dict[str, np.ndarray]:
+def cooperative_lift_targets(
+    robot: Robot,
+    q=None,
+    box_width_m: float = 0.16,
+    handle_x_m: float = 0.30,
+    handle_z_m: float = 0.10,
+) -> dict[str, np.ndarray]:
     """Both pinch points on the two side handles of a box on the body centreline (paper, lift).
 
     Coordinates are in the frame of the standing base projected on the floor (x forward, y left,
@@ -19,16 +23,21 @@ def cooperative_lift_targets(robot: Robot, q=None, box_width_m: float = 0.16,
     """
     x0, y0 = _stance_origin_xy(robot, q)
     half = box_width_m / 2.0
-    return {"left": np.array([x0 + handle_x_m, y0 + half, handle_z_m]),
-            "right": np.array([x0 + handle_x_m, y0 - half, handle_z_m])}
+    return {
+        "left": np.array([x0 + handle_x_m, y0 + half, handle_z_m]),
+        "right": np.array([x0 + handle_x_m, y0 - half, handle_z_m]),
+    }
 
 
-def handover_targets(robot: Robot, q=None, x_m: float = 0.25, z_m: float = 0.18,
-                     gap_m: float = 0.04) -> dict[str, np.ndarray]:
+def handover_targets(
+    robot: Robot, q=None, x_m: float = 0.25, z_m: float = 0.18, gap_m: float = 0.04
+) -> dict[str, np.ndarray]:
     """The two pinch points meeting at the frontal centreline, `gap_m` apart (paper, handover)."""
     x0, y0 = _stance_origin_xy(robot, q)
-    return {"left": np.array([x0 + x_m, y0 + gap_m / 2.0, z_m]),
-            "right": np.array([x0 + x_m, y0 - gap_m / 2.0, z_m])}
+    return {
+        "left": np.array([x0 + x_m, y0 + gap_m / 2.0, z_m]),
+        "right": np.array([x0 + x_m, y0 - gap_m / 2.0, z_m]),
+    }
 
 
 def _stance_origin_xy(robot: Robot, q) -> tuple[float, float]:

@@ -28,15 +28,29 @@ def test_tiny_benchmark_with_peers(tmp_path):
         assert solvers[name]["unreachable"]["gap_to_true_distance_max_m"] < 1e-3
     peers = [n for n in solvers if n.split()[0] in ("pink", "placo", "mink", "ikpy")]
     skipped = [line for line in lines if "skipped" in line]
-    assert len(peers) + len(skipped) >= 5          # every peer either ran or said why not
+    assert len(peers) + len(skipped) >= 5  # every peer either ran or said why not
     md = bench.to_markdown(res)
     assert "| DLS reach |" in md and "| ratio |" in md
     json.dumps(res)
 
 
 def test_cli_bench_ik_writes_markdown_and_json(tmp_path, capsys):
-    assert main(["bench", "ik", "--reachable", "3", "--unreachable", "1", "--no-peers",
-                 "--out", str(tmp_path)]) == 0
+    assert (
+        main(
+            [
+                "bench",
+                "ik",
+                "--reachable",
+                "3",
+                "--unreachable",
+                "1",
+                "--no-peers",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     data = json.loads((tmp_path / "ik_benchmark.json").read_text())
     assert data["n_reachable"] == 3 and "DLS batch" in data["solvers"]
     assert (tmp_path / "ik_benchmark.md").read_text().startswith("# Position-IK benchmark")
@@ -59,10 +73,12 @@ def test_each_peer_solves_a_reachable_target(robot, q_stand, peer):
     chain = arm_chain(robot, "left", q_stand)
     a = np.array([0.05, -0.7, 0.4])
     target = chain.fk(a)[0]
-    make = {"pink": lambda: bench.PinkPeer(robot, "left", q_stand, "proxqp"),
-            "placo": lambda: bench.PlacoPeer(robot, "left", q_stand),
-            "mink": lambda: bench.MinkPeer(robot, "left", q_stand, "proxqp"),
-            "ikpy": lambda: bench.IkpyPeer(robot, "left", q_stand)}[peer]
+    make = {
+        "pink": lambda: bench.PinkPeer(robot, "left", q_stand, "proxqp"),
+        "placo": lambda: bench.PlacoPeer(robot, "left", q_stand),
+        "mink": lambda: bench.MinkPeer(robot, "left", q_stand, "proxqp"),
+        "ikpy": lambda: bench.IkpyPeer(robot, "left", q_stand),
+    }[peer]
     out = make().solve(target, a + 0.05)
     assert np.linalg.norm(chain.fk(out)[0] - target) < 1e-3
 
@@ -72,7 +88,7 @@ def test_missing_peers_are_skipped_with_a_message(robot, q_stand, monkeypatch):
 
     bench = _bench()
     for mod in ("pink", "mink", "ikpy", "ikpy.chain"):
-        monkeypatch.setitem(sys.modules, mod, None)      # import now raises ImportError
+        monkeypatch.setitem(sys.modules, mod, None)  # import now raises ImportError
     lines = []
     peers, _ = bench.build_peers(robot, "left", q_stand, log=lines.append)
     names = [p.name for p in peers]

@@ -17,7 +17,9 @@ def _strict(d):
 
 
 def test_to_jsonable_converts_numpy_and_non_finite():
-    got = to_jsonable({"a": np.arange(3), "b": np.float64("nan"), "c": (np.int64(2), np.bool_(True))})
+    got = to_jsonable(
+        {"a": np.arange(3), "b": np.float64("nan"), "c": (np.int64(2), np.bool_(True))}
+    )
     assert got == {"a": [0, 1, 2], "b": None, "c": [2, True]}
     with pytest.raises(TypeError, match="no JSON form"):
         to_jsonable(object())
@@ -26,16 +28,19 @@ def test_to_jsonable_converts_numpy_and_non_finite():
 def test_ik_results_are_json(robot, q_stand):
     q0 = q_stand.copy()
     t = robot.pinch_point(q_stand, "left") + [0.02, 0.0, -0.05]
-    results = [ik.solve_dls(robot, t, "left", q_stand), ik.solve_qp(robot, t, "left", q_stand),
-               ik.solve_dls_batch(robot, np.array([t, t + 1.0]), "left", q_stand),
-               ik.solve_bimanual(robot, {"left": t}, q_stand),
-               *ik.solve_analytic(robot, t, "left", q_stand)]
+    results = [
+        ik.solve_dls(robot, t, "left", q_stand),
+        ik.solve_qp(robot, t, "left", q_stand),
+        ik.solve_dls_batch(robot, np.array([t, t + 1.0]), "left", q_stand),
+        ik.solve_bimanual(robot, {"left": t}, q_stand),
+        *ik.solve_analytic(robot, t, "left", q_stand),
+    ]
     for r in results:
         assert isinstance(r, Result)
         d = _strict(r.to_dict())
         assert d["success"] is True or isinstance(d["success"], list)
         assert isinstance(r.report(), str)
-    assert np.array_equal(q_stand, q0)                    # no solver touched its input
+    assert np.array_equal(q_stand, q0)  # no solver touched its input
 
 
 def test_wholebody_and_statics_results_are_json(robot, q_stand):
@@ -48,5 +53,4 @@ def test_wholebody_and_statics_results_are_json(robot, q_stand):
 def test_workspace_report_is_json(robot):
     rep = ck.kinematics.analyse(robot, 2000)
     d = _strict(rep.to_dict())
-    assert d["raw"]["left"]["pinch_height_min_m"] == pytest.approx(
-        rep.raw.left.pinch_height_min_m)
+    assert d["raw"]["left"]["pinch_height_min_m"] == pytest.approx(rep.raw.left.pinch_height_min_m)

@@ -23,6 +23,10 @@ def test_info_json(capsys):
 
 
 def test_console_entry_point_runs():
-    res = subprocess.run([sys.executable, "-m", "calfarm_kin.cli", "info", "--json"],
-                         capture_output=True, text=True, check=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "calfarm_kin.cli", "info", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert json.loads(res.stdout)["nq"] == 27

@@ -79,8 +79,10 @@ def _configurations(robot, n: int = 4):
 def test_check_urdf_parses_the_copied_urdf(variant, request):
     exe = shutil.which("check_urdf")
     if exe is None:
-        pytest.skip("urdfdom's check_urdf is missing: run `make urdfdom` (apt-installs Debian's "
-                    "liburdfdom-tools; `make test` does it)")
+        pytest.skip(
+            "urdfdom's check_urdf is missing: run `make urdfdom` (apt-installs Debian's "
+            "liburdfdom-tools; `make test` does it)"
+        )
     urdf = request.getfixturevalue(variant) / URDF_FILE
     res = subprocess.run([exe, str(urdf)], capture_output=True, text=True, timeout=_TIMEOUT_S)
     assert res.returncode == 0, res.stdout + res.stderr
@@ -111,8 +113,9 @@ def _assert_same_fk(robot, model, geoms, root: Path):
         pin.framesForwardKinematics(model, data, q)
         pin.framesForwardKinematics(robot.model, robot.data, q)
         for k in range(model.nframes):
-            assert np.allclose(data.oMf[k].homogeneous, robot.data.oMf[k].homogeneous,
-                               atol=1e-12, rtol=0), names[k]
+            assert np.allclose(
+                data.oMf[k].homogeneous, robot.data.oMf[k].homogeneous, atol=1e-12, rtol=0
+            ), names[k]
 
 
 def test_pinocchio_loads_the_copy_and_its_fk_is_the_toolkit_s(folder, robot):
@@ -139,12 +142,15 @@ def test_only_the_referenced_meshes_are_copied_unmodified(folder):
     share = example_robot_data_share() / "example-robot-data" / "robots"
     urdf = folder / URDF_FILE
     mjcf = folder / MJCF_FILE
-    refs = {(urdf.parent / r).resolve()
-            for r in re.findall(r'filename="([^"]*)"', urdf.read_text())}
-    refs |= {(mjcf.parent / r).resolve()
-             for r in re.findall(r' file="([^"]*)"', mjcf.read_text())}
-    meshes = {p.resolve() for p in (folder / "meshes").rglob("*")
-              if p.suffix.lower() in (".stl", ".dae", ".obj")}
+    refs = {
+        (urdf.parent / r).resolve() for r in re.findall(r'filename="([^"]*)"', urdf.read_text())
+    }
+    refs |= {(mjcf.parent / r).resolve() for r in re.findall(r' file="([^"]*)"', mjcf.read_text())}
+    meshes = {
+        p.resolve()
+        for p in (folder / "meshes").rglob("*")
+        if p.suffix.lower() in (".stl", ".dae", ".obj")
+    }
     assert meshes == refs and all(p.is_file() for p in refs)
     for p in meshes:
         rel = p.relative_to((folder / "meshes").resolve())
@@ -167,8 +173,14 @@ def test_the_folder_readme_code_runs_in_the_copy(folder, ros_folder, robot):
     for root in (folder, ros_folder):
         code = re.search(r"```python\n(.*?)```", (root / "README.md").read_text(), re.S).group(1)
         code += "\nprint(len(q), model.nq)\n"
-        res = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True,
-                             text=True, timeout=_TIMEOUT_S, env={**os.environ, "PYTHONPATH": ""})
+        res = subprocess.run(
+            [sys.executable, "-c", code],
+            cwd=root,
+            capture_output=True,
+            text=True,
+            timeout=_TIMEOUT_S,
+            env={**os.environ, "PYTHONPATH": ""},
+        )
         assert res.returncode == 0, res.stderr
         nq = int(res.stdout.split()[-1])
         assert int(res.stdout.split()[-2]) == nq and nq >= robot.model.nq
@@ -199,9 +211,15 @@ print(json.dumps(out))
 
 
 def _mujoco_in_fresh_process(xml: Path, qposes, cwd: Path) -> dict:
-    res = subprocess.run([sys.executable, "-c", _MUJOCO_SCRIPT, str(xml)], cwd=cwd,
-                         input=json.dumps([q.tolist() for q in qposes]), capture_output=True,
-                         text=True, timeout=_TIMEOUT_S, env={**os.environ, "PYTHONPATH": ""})
+    res = subprocess.run(
+        [sys.executable, "-c", _MUJOCO_SCRIPT, str(xml)],
+        cwd=cwd,
+        input=json.dumps([q.tolist() for q in qposes]),
+        capture_output=True,
+        text=True,
+        timeout=_TIMEOUT_S,
+        env={**os.environ, "PYTHONPATH": ""},
+    )
     assert res.returncode == 0, res.stderr
     return json.loads(res.stdout)
 
@@ -213,8 +231,12 @@ def _assert_mujoco_matches(out: dict, robot):
 
     data = mujoco.MjData(model)
     assert out["names"] == [model.body(i).name for i in range(model.nbody)]
-    assert (out["nu"], out["ncam"], out["nsite"], out["nexclude"]) == \
-        (model.nu, model.ncam, model.nsite, model.nexclude)
+    assert (out["nu"], out["ncam"], out["nsite"], out["nexclude"]) == (
+        model.nu,
+        model.ncam,
+        model.nsite,
+        model.nexclude,
+    )
     assert out["actuators"] == [model.actuator(i).name for i in range(model.nu)]
     assert np.array_equal(out["gainprm"], model.actuator_gainprm[:, 0])
     assert sim.HEAD_CAMERA in out["cameras"]
@@ -276,8 +298,9 @@ def test_srdf_states_are_the_standing_stance_and_the_hold_pose(folder, robot):
 def test_srdf_disables_exactly_the_pairs_the_collision_checker_ignores(folder, robot):
     urdf = str(folder / URDF_FILE)
     model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer(), mimic=True)
-    gm = pin.buildGeomFromUrdf(model, urdf, pin.GeometryType.COLLISION, None,
-                               [str(folder / "urdf")])
+    gm = pin.buildGeomFromUrdf(
+        model, urdf, pin.GeometryType.COLLISION, None, [str(folder / "urdf")]
+    )
     # every pair of two links (addAllCollisionPairs would skip pairs on one joint; a link's
     # geometries are never tested against each other, an SRDF has no word for that)
     for i in range(gm.ngeoms):
@@ -304,8 +327,16 @@ def test_srdf_disables_exactly_the_pairs_the_collision_checker_ignores(folder, r
 
 
 def _assert_no_absolute_paths(root: Path, tmp_base: Path):
-    forbidden = {str(tmp_base), str(root), "/work", "site-packages", sys.prefix, str(Path.home()),
-                 str(example_robot_data_share()), "file://"}
+    forbidden = {
+        str(tmp_base),
+        str(root),
+        "/work",
+        "site-packages",
+        sys.prefix,
+        str(Path.home()),
+        str(example_robot_data_share()),
+        "file://",
+    }
     for path in root.rglob("*"):
         if not path.is_file():
             continue
@@ -315,8 +346,9 @@ def _assert_no_absolute_paths(root: Path, tmp_base: Path):
         if path.suffix in (".urdf", ".xml", ".srdf"):
             for el in ET.parse(path).getroot().iter():
                 for key, value in el.attrib.items():
-                    assert not value.startswith(("/", "\\")) and not re.match(r"^[A-Za-z]:[\\/]",
-                                                                              value), (path, key)
+                    assert not value.startswith(("/", "\\")) and not re.match(
+                        r"^[A-Za-z]:[\\/]", value
+                    ), (path, key)
         if path.suffix in (".md", ".txt") or path.name in ("CMakeLists.txt",):
             assert not re.search(r"(^|[\s`'\"(=])/[A-Za-z]", data.decode()), path
 

@@ -8,7 +8,7 @@ import pytest
 import calfarm_kin as ck
 from calfarm_kin import ik
 
-TARGET = (0.25, 0.12, 0.03)       # the left arm reaches it with the slider near 0.096 m
+TARGET = (0.25, 0.12, 0.03)  # the left arm reaches it with the slider near 0.096 m
 CAP_M = 0.02
 
 
@@ -20,8 +20,9 @@ def _all_answers(robot, q=None):
         "dls-track": ik.solve_dls(robot, TARGET, "left", q, mode="track").arm_q,
         "qp": ik.solve_qp(robot, TARGET, "left", q).arm_q,
         "batch": ik.solve_dls_batch(robot, np.array([TARGET]), "left", q).arm_q[0],
-        "bimanual": ik.solve_bimanual(robot, {"left": TARGET, "right": (0.25, -0.12, 0.03)},
-                                      q).left.arm_q,
+        "bimanual": ik.solve_bimanual(
+            robot, {"left": TARGET, "right": (0.25, -0.12, 0.03)}, q
+        ).left.arm_q,
     }
     for k, res in enumerate(ik.solve_analytic(robot, TARGET, "left", q)):
         out[f"analytic-{k}"] = res.arm_q
@@ -31,7 +32,7 @@ def _all_answers(robot, q=None):
 def test_a_changed_limit_is_honoured_by_every_solver():
     robot = ck.load_robot()
     before = _all_answers(robot)
-    assert before["dls-reach"][0] > 0.08          # the unconstrained answer uses the slider
+    assert before["dls-reach"][0] > 0.08  # the unconstrained answer uses the slider
     i = robot.idx_q("FL_arm_slide_joint")
     robot.model.upperPositionLimit[i] = CAP_M
     after = _all_answers(robot)
@@ -79,10 +80,12 @@ def test_two_robots_from_different_urdfs_never_share_an_answer(short_stroke_urdf
     a = ck.load_robot()
     b = ck.load_robot(short_stroke_urdf)
     assert b.arm_limits("left")[1][0] == pytest.approx(0.03)
-    for _ in range(2):                           # interleaved, so each call could hit the other's
+    for _ in range(2):  # interleaved, so each call could hit the other's
         ra = _all_answers(a)
         rb = _all_answers(b)
         assert ra["dls-reach"][0] > 0.08
         for name, arm in rb.items():
             assert arm[0] <= 0.03 + 1e-12, name
-    np.testing.assert_allclose(_all_answers(a)["dls-reach"], _all_answers(ck.load_robot())["dls-reach"])
+    np.testing.assert_allclose(
+        _all_answers(a)["dls-reach"], _all_answers(ck.load_robot())["dls-reach"]
+    )

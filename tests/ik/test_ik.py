@@ -43,6 +43,7 @@ def q_tilted(robot):
 
 # -- the scalar chain used by the single-target solvers ----------------------------------------
 
+
 @pytest.mark.parametrize("side", SIDES)
 def test_scalar_chain_matches_arm_chain_and_finite_differences(robot, q_stand, q_tilted, side):
     for q in (q_stand, q_tilted):
@@ -50,7 +51,7 @@ def test_scalar_chain_matches_arm_chain_and_finite_differences(robot, q_stand, q
         sc = ik.checks._chain_for(robot, side, q)
         _, jac = chain.fk_jacobian(arm)
         h = 1e-6
-        for a, p, J in zip(arm, pts, jac):
+        for a, p, J in zip(arm, pts, jac, strict=False):
             assert np.allclose(sc.fk(*a), p, atol=1e-12)
             p2, j1, j2, j3 = sc.fk_jac(*a)
             assert np.allclose(p2, p, atol=1e-12)
@@ -71,22 +72,24 @@ def test_scalar_chain_matches_arm_chain_and_finite_differences(robot, q_stand, q
 def test_chain_cache_follows_the_frozen_legs(robot, q_stand):
     a = ik.checks._chain_for(robot, "left", q_stand)
     q = q_stand.copy()
-    q[robot.arm_q_indices("left")] += 0.01         # own arm values do not change the chain
+    q[robot.arm_q_indices("left")] += 0.01  # own arm values do not change the chain
     assert ik.checks._chain_for(robot, "left", q) is a
-    q[robot.idx_q("FL_calf_joint")] += 0.1          # the calf does
+    q[robot.idx_q("FL_calf_joint")] += 0.1  # the calf does
     b = ik.checks._chain_for(robot, "left", q)
     assert b is not a and not np.allclose(b.o, a.o)
 
 
 # -- closed form -------------------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("side", SIDES)
-def test_analytic_finds_the_generating_configuration_and_only_exact_ones(robot, q_stand, q_tilted,
-                                                                        side):
+def test_analytic_finds_the_generating_configuration_and_only_exact_ones(
+    robot, q_stand, q_tilted, side
+):
     for q in (q_stand, q_tilted):
         chain, arm, pts = _samples(robot, side, q, 400, 2)
         counts = []
-        for a, p in zip(arm, pts):
+        for a, p in zip(arm, pts, strict=False):
             sols = ik.solve_analytic(robot, p, side, q)
             counts.append(len(sols))
             assert sols, f"no solution for FK({a})"
@@ -99,7 +102,7 @@ def test_analytic_finds_the_generating_configuration_and_only_exact_ones(robot, 
                 other = np.ones(robot.model.nq, dtype=bool)
                 other[robot.arm_q_indices(side)] = False
                 assert np.array_equal(s.q[other], q[other])
-        assert max(counts) >= 2                      # some targets have two branches
+        assert max(counts) >= 2  # some targets have two branches
 
 
 def test_analytic_is_empty_far_away(robot, q_stand):
@@ -130,13 +133,14 @@ def test_workspace_distance_against_dense_sampling(robot, q_stand, side):
         d, arm = ik.workspace_distance(robot, t, side, q_stand)
         assert _in_limits(chain, arm)
         assert abs(np.linalg.norm(chain.fk(arm)[0] - t) - d) < 1e-12
-        assert d <= sampled + 1e-12                  # never worse than the samples
-        assert sampled - d < 2.5e-3                  # and samples get close to it
+        assert d <= sampled + 1e-12  # never worse than the samples
+        assert sampled - d < 2.5e-3  # and samples get close to it
         checked += 1
     assert ik.workspace_distance(robot, chain.fk(np.array([0.05, -0.5, 0.3]))[0], side)[0] == 0.0
 
 
 # -- DLS ---------------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("side", SIDES)
 def test_dls_reach_solves_every_reachable_target_without_polish_mostly(robot, q_stand, side):
@@ -178,7 +182,7 @@ def test_track_mode_moves_smoothly_along_a_smooth_target_path(robot, q_stand):
     s = np.linspace(0, 1, 200)
     path = np.stack([0.02 + 0.06 * s, -0.3 - 0.6 * s, -0.6 + 1.2 * np.sin(1.5 * s)], axis=1)
     _, jac = chain.fk_jacobian(path)
-    assert np.linalg.svd(jac, compute_uv=False)[:, -1].min() > 0.01   # away from singularities
+    assert np.linalg.svd(jac, compute_uv=False)[:, -1].min() > 0.01  # away from singularities
     targets = chain.fk(path)
     q = q_stand.copy()
     q[robot.arm_q_indices(side)] = path[0]
@@ -190,7 +194,7 @@ def test_track_mode_moves_smoothly_along_a_smooth_target_path(robot, q_stand):
         jumps.append(np.max(np.abs(r.arm_q - prev)))
         prev, q = r.arm_q, r.q
     step = np.max(np.abs(np.diff(path, axis=0)))
-    assert max(jumps) < 5 * step                    # no branch switches, no jumps
+    assert max(jumps) < 5 * step  # no branch switches, no jumps
 
 
 def test_reach_may_switch_branch_where_track_does_not(robot, q_stand):
@@ -229,6 +233,7 @@ def test_slider_cap_bounds_the_slider_and_matches_capped_reachability(robot, q_s
 
 # -- QP ----------------------------------------------------------------------------------------
 
+
 def test_qp_reaches_targets_and_respects_limits(robot, q_stand):
     side = "right"
     q = _mid_q(robot, q_stand, side)
@@ -254,16 +259,18 @@ def test_qp_start_at_a_limit_works_and_outside_is_projected(robot, q_stand):
         assert _in_limits(chain, r.arm_q) and r.residual_m <= r.start_residual_m
     q = q_stand.copy()
     q[robot.arm_q_indices(side)] = [hi[0] + 0.01, 0.0, 0.0]
-    for solve in (ik.solve_qp, ik.solve_dls):           # both project the start onto the limits
+    for solve in (ik.solve_qp, ik.solve_dls):  # both project the start onto the limits
         r = solve(robot, target, side, q)
         assert r.success and _in_limits(chain, r.arm_q)
         assert r.start_residual_m == pytest.approx(
-            np.linalg.norm(chain.fk(np.array([hi[0], 0.0, 0.0]))[0] - target))
+            np.linalg.norm(chain.fk(np.array([hi[0], 0.0, 0.0]))[0] - target)
+        )
     with pytest.raises(ValueError, match="not installed; available"):
         ik.solve_qp(robot, target, side, q_stand, qp_solver="nosuchsolver")
 
 
 # -- batch and bimanual ------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("side", SIDES)
 def test_batch_matches_single_solves(robot, q_stand, side):
@@ -303,8 +310,20 @@ def test_bimanual_solves_both_arms_in_one_configuration(robot, q_stand):
 
 # -- bad input ---------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("target", [[0.1, 0.2], [0.1, 0.2, 0.3, 0.4], [0.1, math.nan, 0.0],
-                                    [math.inf, 0, 0], "abc", None, np.zeros((1, 3)), 3.0])
+
+@pytest.mark.parametrize(
+    "target",
+    [
+        [0.1, 0.2],
+        [0.1, 0.2, 0.3, 0.4],
+        [0.1, math.nan, 0.0],
+        [math.inf, 0, 0],
+        "abc",
+        None,
+        np.zeros((1, 3)),
+        3.0,
+    ],
+)
 def test_bad_targets_raise_value_error(robot, target):
     for fn in (ik.solve_dls, ik.solve_qp, ik.solve_analytic, ik.workspace_distance):
         with pytest.raises(ValueError, match="three finite numbers"):
@@ -342,14 +361,14 @@ def test_closed_form_branch_for_a_slider_normal_to_the_pitch_axis(robot, q_stand
     import dataclasses
 
     chain = arm_chain(robot, "left", q_stand)
-    u = chain.pitch_rotation @ chain.pitch_axis          # pitch axis in the slider frame
+    u = chain.pitch_rotation @ chain.pitch_axis  # pitch axis in the slider frame
     s = chain.slide_axis - (chain.slide_axis @ u) * u
     normal = dataclasses.replace(chain, slide_axis=s / np.linalg.norm(s))
     sc = _ScalarChain(normal)
     assert abs(sc.m) < 1e-12 and abs(_ScalarChain(chain).m) > 1e-3
     rng = np.random.default_rng(15)
     arm = rng.uniform(chain.lower, chain.upper, (300, 3))
-    for a, p in zip(arm, normal.fk(arm)):
+    for a, p in zip(arm, normal.fk(arm), strict=False):
         sols = ik.analytic._analytic_arm(sc, tuple(p))
         assert sols and min(np.max(np.abs(np.array(x) - a)) for x, _ in sols) < 1e-6
         for x, r in sols:

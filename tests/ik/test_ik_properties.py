@@ -22,7 +22,7 @@ def _start(robot, q_stand, side, f):
 def _target(robot, q_stand, side, f, pad_m):
     """A point in the workspace's bounding box grown by pad_m (reachable or not)."""
     chain = arm_chain(robot, side, q_stand)
-    corners = chain.fk(np.array(np.meshgrid(*zip(chain.lower, chain.upper))).reshape(3, -1).T)
+    corners = chain.fk(np.array(np.meshgrid(*zip(chain.lower, chain.upper, strict=False))).reshape(3, -1).T)
     grid = chain.fk(np.random.default_rng(0).uniform(chain.lower, chain.upper, (4000, 3)))
     pts = np.vstack([corners, grid])
     lo, hi = pts.min(axis=0) - pad_m, pts.max(axis=0) + pad_m
@@ -38,8 +38,12 @@ def _held(robot, q_in, r, side):
 
 
 @settings(max_examples=40, **_SETTINGS)
-@given(side=sides, tf=st.tuples(unit, unit, unit), sf=st.tuples(unit, unit, unit),
-       mode=st.sampled_from(["reach", "track"]))
+@given(
+    side=sides,
+    tf=st.tuples(unit, unit, unit),
+    sf=st.tuples(unit, unit, unit),
+    mode=st.sampled_from(["reach", "track"]),
+)
 def test_dls_limits_monotone_and_success_iff_reachable(robot, q_stand, side, tf, sf, mode):
     q = _start(robot, q_stand, side, sf)
     t = _target(robot, q_stand, side, tf, 0.03)
@@ -49,7 +53,7 @@ def test_dls_limits_monotone_and_success_iff_reachable(robot, q_stand, side, tf,
     assert abs(np.linalg.norm(robot.pinch_point(r.q, side) - t) - r.residual_m) < 1e-12
     if mode == "reach":
         d, _ = ik.workspace_distance(robot, t, side, q)
-        if abs(d - ik.DEFAULT_TOL_M) > 1e-6:         # not on the tolerance's knife edge
+        if abs(d - ik.DEFAULT_TOL_M) > 1e-6:  # not on the tolerance's knife edge
             assert r.success == (d <= ik.DEFAULT_TOL_M)
         assert r.residual_m >= d - 1e-9
         if ik.solve_analytic(robot, t, side, q):
@@ -77,14 +81,17 @@ def test_qp_limits_monotone_and_success_iff_reachable(robot, q_stand, side, tf, 
     d, _ = ik.workspace_distance(robot, t, side, q)
     if r.success:
         assert d <= ik.DEFAULT_TOL_M + 1e-9
-    if ik.solve_analytic(robot, t, side, q):         # no closed-form help: the QP itself gets it
+    if ik.solve_analytic(robot, t, side, q):  # no closed-form help: the QP itself gets it
         assert r.success and r.polish == ""
     assert r.residual_m >= d - 1e-9
 
 
 @settings(max_examples=30, **_SETTINGS)
-@given(side=sides, t=st.tuples(*[st.floats(-1e6, 1e6, allow_nan=False)] * 3),
-       sf=st.tuples(unit, unit, unit))
+@given(
+    side=sides,
+    t=st.tuples(*[st.floats(-1e6, 1e6, allow_nan=False)] * 3),
+    sf=st.tuples(unit, unit, unit),
+)
 def test_any_finite_target_is_handled(robot, q_stand, side, t, sf):
     q = _start(robot, q_stand, side, sf)
     for mode in ("reach", "track"):

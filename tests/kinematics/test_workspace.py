@@ -29,7 +29,7 @@ def _pinocchio_pinch(robot, side, q_base, arm_q):
 def test_pinch_points_match_pinocchio_on_10000_random_samples(robot, q_stand, side):
     lower, upper = robot.arm_limits(side)
     arm_q = ws.sample_arm_q(lower, upper, 10_000, "random", seed=11)
-    got = ck.kinematics.pinch_points(robot, arm_q, side)          # default q: the stance
+    got = ck.kinematics.pinch_points(robot, arm_q, side)  # default q: the stance
     assert got.shape == (10_000, 3)
     assert np.max(np.abs(got - _pinocchio_pinch(robot, side, q_stand, arm_q))) < 1e-9
 
@@ -39,8 +39,9 @@ def test_pinch_points_other_stance_and_out_of_range_angles(robot):
     rng = np.random.default_rng(12)
     q = pin.randomConfiguration(robot.model)
     q[:3] = rng.uniform(-1, 1, 3)
-    arm_q = np.column_stack([rng.uniform(-0.1, 0.2, 2000), rng.uniform(-6, 6, 2000),
-                             rng.uniform(-6, 6, 2000)])
+    arm_q = np.column_stack(
+        [rng.uniform(-0.1, 0.2, 2000), rng.uniform(-6, 6, 2000), rng.uniform(-6, 6, 2000)]
+    )
     for side in ("left", "right"):
         got = ws.pinch_points(robot, arm_q, side, q)
         assert np.max(np.abs(got - _pinocchio_pinch(robot, side, q, arm_q))) < 1e-9
@@ -71,9 +72,13 @@ def test_fk_points_and_lowest_z_match_pinocchio_geometry(robot, q_stand):
     for k, a in enumerate(arm_q):
         q[robot.arm_q_indices(side)] = a
         pin.forwardKinematics(robot.model, robot.data, q)
-        world = np.vstack([geometry_vertices(g) @ (robot.data.oMi[g.parentJoint] * g.placement)
-                           .rotation.T + (robot.data.oMi[g.parentJoint] * g.placement).translation
-                           for g in gos])
+        world = np.vstack(
+            [
+                geometry_vertices(g) @ (robot.data.oMi[g.parentJoint] * g.placement).rotation.T
+                + (robot.data.oMi[g.parentJoint] * g.placement).translation
+                for g in gos
+            ]
+        )
         assert np.max(np.abs(got[k] - world)) < 1e-9
     assert np.allclose(chain.lowest_z(arm_q, local), got[:, :, 2].min(axis=1), atol=1e-12)
 
@@ -90,7 +95,7 @@ def test_samplers_seeded_within_limits_and_regular(robot):
         values = np.unique(g[:, j])
         assert len(values) == 10 and np.isclose(values[0], lower[j])
         assert np.isclose(values[-1], upper[j]) and np.allclose(np.diff(values), np.diff(values)[0])
-    assert ws.sample_arm_q(lower, upper, 1001, "grid").shape == (11 ** 3, 3)
+    assert ws.sample_arm_q(lower, upper, 1001, "grid").shape == (11**3, 3)
     assert ws.sample_arm_q(lower, upper, 1, "grid").shape == (1, 3)
 
 
@@ -114,7 +119,7 @@ def test_overlap_nonempty_and_crosses_centreline(robot):
 
 def _box_cloud(lo, hi, voxel):
     """Points at the centre of every voxel of the box [lo, hi] (multiples of voxel)."""
-    axes = [np.arange(a, b - 1e-12, voxel) + voxel / 2 for a, b in zip(lo, hi)]
+    axes = [np.arange(a, b - 1e-12, voxel) + voxel / 2 for a, b in zip(lo, hi, strict=False)]
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
@@ -151,7 +156,7 @@ def test_hull_volume_extents_and_trunk_comparison_by_hand():
     assert np.isclose(t.calf_reach_m, calf) and np.isclose(t.trunk_reach_m, 0.36 - 0.01)
     assert np.isclose(t.reach_ratio, 0.35 / calf)
     assert np.isclose(t.vertical_drop_ratio, 0.35 / 0.17) and np.isclose(t.base_height_ratio, 2.0)
-    same = np.sqrt((p[0] - 0.05) ** 2 + (p[1] - 0.1) ** 2 + 0.35 ** 2)
+    same = np.sqrt((p[0] - 0.05) ** 2 + (p[1] - 0.1) ** 2 + 0.35**2)
     assert np.isclose(t.trunk_reach_same_offset_m, same)
     empty = ws.side_metrics("left", arm_q[:0], pts[:0], base)
     assert empty.n_samples == 0 and empty.pinch_height_min_m is None
@@ -177,8 +182,14 @@ def _any_contact(robot, q, pairs):
         ma = robot.data.oMi[a.parentJoint] * a.placement
         mb = robot.data.oMi[b.parentJoint] * b.placement
         res = coal.CollisionResult()
-        coal.collide(a.geometry, coal.Transform3s(ma.rotation, ma.translation), b.geometry,
-                     coal.Transform3s(mb.rotation, mb.translation), coal.CollisionRequest(), res)
+        coal.collide(
+            a.geometry,
+            coal.Transform3s(ma.rotation, ma.translation),
+            b.geometry,
+            coal.Transform3s(mb.rotation, mb.translation),
+            coal.CollisionRequest(),
+            res,
+        )
         if res.isCollision():
             return True
     return False
@@ -209,7 +220,7 @@ def test_collision_free_mask_equals_plain_coal_check(robot, q_stand, side):
         expected[k] = s.points[k, 2] >= 0 and not checker.in_collision(q)
         assert not hit_own or checker.in_collision(q)
     assert np.array_equal(s.collision_free, expected)
-    assert own_hits > 0      # the gripper does swing into its own calf
+    assert own_hits > 0  # the gripper does swing into its own calf
     assert 0 < expected.sum() < 400
     assert s.filtered.n_samples == expected.sum()
     assert s.filtered.pinch_height_min_m >= s.raw.pinch_height_min_m
@@ -222,9 +233,13 @@ def test_distal_floor_contact_is_a_certain_coal_collision(robot, q_stand):
     side = "left"
     rng = np.random.default_rng(8)
     chain = arm_chain(robot, side, q_stand)
-    arm_q = np.column_stack([rng.uniform(0.095, chain.upper[0], 300),
-                             rng.uniform(0.18, chain.upper[1], 300),
-                             rng.uniform(-0.7, 0.7, 300)])
+    arm_q = np.column_stack(
+        [
+            rng.uniform(0.095, chain.upper[0], 300),
+            rng.uniform(0.18, chain.upper[1], 300),
+            rng.uniform(-0.7, 0.7, 300),
+        ]
+    )
     local = ws.workspace._distal_local_points(robot, side, q_stand)
     floor = ws.distal_floor_contact(chain, local, arm_q)
     lowest = chain.lowest_z(arm_q, local)
@@ -236,24 +251,69 @@ def test_distal_floor_contact_is_a_certain_coal_collision(robot, q_stand):
         hits_floor = any("floor" in pair for pair in checker.colliding_pairs(q))
         if floor[k]:
             assert hits_floor
-        elif hits_floor:   # only curved parts (the tube) can touch between sampled rim points
+        elif hits_floor:  # only curved parts (the tube) can touch between sampled rim points
             assert lowest[k] < 1e-3
 
 
-_TOP_KEYS = {"schema", "method", "seed", "samples_requested_per_side", "samples_per_side",
-             "voxel_size_m", "trunk_mount_height_m", "floor_z_m", "base_configuration_q",
-             "timings_s", "raw", "collision_free"}
-_SIDE_KEYS = {"side", "n_samples", "pinch_height_min_m", "pinch_height_max_m",
-              "arm_base_height_m", "arm_base_m", "x_min_m", "x_max_m", "y_min_m", "y_max_m",
-              "z_min_m", "z_max_m", "convex_hull_volume_m3", "lowest_point_m",
-              "lowest_point_arm_q", "highest_point_arm_q"}
-_OVERLAP_KEYS = {"voxel_size_m", "left_voxels", "right_voxels", "overlap_voxels",
-                 "overlap_volume_m3", "overlap_y_min_m", "overlap_y_max_m", "overlap_z_min_m",
-                 "overlap_z_max_m", "crosses_centreline"}
-_TRUNK_KEYS = {"side", "floor_point_m", "calf_base_height_m", "trunk_base_height_m",
-               "calf_reach_m", "trunk_reach_m", "reach_ratio", "trunk_reach_same_offset_m",
-               "reach_ratio_same_offset", "calf_vertical_drop_m", "trunk_vertical_drop_m",
-               "vertical_drop_ratio", "base_height_ratio"}
+_TOP_KEYS = {
+    "schema",
+    "method",
+    "seed",
+    "samples_requested_per_side",
+    "samples_per_side",
+    "voxel_size_m",
+    "trunk_mount_height_m",
+    "floor_z_m",
+    "base_configuration_q",
+    "timings_s",
+    "raw",
+    "collision_free",
+}
+_SIDE_KEYS = {
+    "side",
+    "n_samples",
+    "pinch_height_min_m",
+    "pinch_height_max_m",
+    "arm_base_height_m",
+    "arm_base_m",
+    "x_min_m",
+    "x_max_m",
+    "y_min_m",
+    "y_max_m",
+    "z_min_m",
+    "z_max_m",
+    "convex_hull_volume_m3",
+    "lowest_point_m",
+    "lowest_point_arm_q",
+    "highest_point_arm_q",
+}
+_OVERLAP_KEYS = {
+    "voxel_size_m",
+    "left_voxels",
+    "right_voxels",
+    "overlap_voxels",
+    "overlap_volume_m3",
+    "overlap_y_min_m",
+    "overlap_y_max_m",
+    "overlap_z_min_m",
+    "overlap_z_max_m",
+    "crosses_centreline",
+}
+_TRUNK_KEYS = {
+    "side",
+    "floor_point_m",
+    "calf_base_height_m",
+    "trunk_base_height_m",
+    "calf_reach_m",
+    "trunk_reach_m",
+    "reach_ratio",
+    "trunk_reach_same_offset_m",
+    "reach_ratio_same_offset",
+    "calf_vertical_drop_m",
+    "trunk_vertical_drop_m",
+    "vertical_drop_ratio",
+    "base_height_ratio",
+}
 
 
 def test_json_schema_and_figures(robot, tmp_path):
@@ -278,7 +338,7 @@ def test_json_schema_and_figures(robot, tmp_path):
         img = mpimg.imread(png)[..., :3]
         blue = (img[..., 2] > 0.6) & (img[..., 0] < 0.4)
         red = (img[..., 0] > 0.6) & (img[..., 2] < 0.4)
-        assert blue.sum() > 50 and red.sum() > 50      # both arms drawn
+        assert blue.sum() > 50 and red.sum() > 50  # both arms drawn
 
 
 def test_bad_arguments(robot):

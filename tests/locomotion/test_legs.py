@@ -20,4 +20,3 @@ def test_leg_ik_round_trip(robot):
     q_sol = q.copy()
     q_sol[lk.q_idx] = sol
     assert np.abs(lk.feet_in_base(q_sol) - targets).max() < 1e-5
-

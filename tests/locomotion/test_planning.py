@@ -12,8 +12,9 @@ from calfarm_kin.locomotion.gait import GaitSchedule, stand, trot
 from calfarm_kin.locomotion.interface import CommandLimits, check_command
 from calfarm_kin.locomotion.swing import swing_position
 
-FEET = np.array([[0.17, 0.16, -0.31], [0.17, -0.16, -0.31],
-                 [-0.21, 0.16, -0.31], [-0.21, -0.16, -0.31]])
+FEET = np.array(
+    [[0.17, 0.16, -0.31], [0.17, -0.16, -0.31], [-0.21, 0.16, -0.31], [-0.21, -0.16, -0.31]]
+)
 
 
 def test_trot_alternates_diagonal_pairs():
@@ -27,7 +28,7 @@ def test_trot_alternates_diagonal_pairs():
 
 def test_swing_progress_and_remaining_times():
     g = trot(period_s=0.5)
-    t = 0.25 + 0.1       # FL and RR are 0.1 s into their 0.25 s swing
+    t = 0.25 + 0.1  # FL and RR are 0.1 s into their 0.25 s swing
     assert g.swing_progress(t)[0] == pytest.approx(0.4)
     assert g.swing_progress(t)[1] == 0.0
     assert g.swing_remaining_s(t)[0] == pytest.approx(0.15)
@@ -81,7 +82,7 @@ def test_balance_swing_feet_carry_nothing_and_cone_limits_shear():
     assert np.all(res.forces_n[[1, 2]] == 0)
     f = res.forces_n[[0, 3]]
     assert np.all(np.abs(f[:, :2]) <= 0.1 * f[:, 2:3] + 1e-6)
-    assert f[:, 0].sum() < 40.0   # the cone cannot give all the shear asked for
+    assert f[:, 0].sum() < 40.0  # the cone cannot give all the shear asked for
     # an independent check of the wrench map: A f equals the summed forces and moments
     a = wrench_matrix(FEET)
     ff = np.random.default_rng(0).normal(size=12)

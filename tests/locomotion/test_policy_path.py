@@ -32,9 +32,14 @@ def env():
 
 def test_observation_layout_is_the_papers():
     assert OBS_DIM == 45
-    assert [n for n, _ in OBS_LAYOUT] == ["base_ang_vel", "projected_gravity",
-                                          "velocity_command", "joint_pos", "joint_vel",
-                                          "last_action"]
+    assert [n for n, _ in OBS_LAYOUT] == [
+        "base_ang_vel",
+        "projected_gravity",
+        "velocity_command",
+        "joint_pos",
+        "joint_vel",
+        "last_action",
+    ]
     assert obs_slices()["last_action"] == slice(33, 45)
 
 
@@ -42,12 +47,12 @@ def test_env_rates_spaces_and_observation_order(env):
     assert env.observation_space.shape == (45,) and env.action_space.shape == (12,)
     assert env.decimation == 4 and env.sim.model.opt.timestep == pytest.approx(0.005)
     assert env.control_dt == pytest.approx(1 / 50)
-    assert env.max_steps == 1000          # 20 s episodes at 50 Hz
+    assert env.max_steps == 1000  # 20 s episodes at 50 Hz
     obs, info = env.reset(seed=3)
     sl = obs_slices()
     assert np.allclose(obs[sl["velocity_command"]], info["command"])
     assert np.allclose(obs[sl["projected_gravity"]], [0, 0, -1], atol=1e-6)
-    assert np.allclose(obs[sl["joint_pos"]], 0, atol=1e-6)      # starts at the nominal pose
+    assert np.allclose(obs[sl["joint_pos"]], 0, atol=1e-6)  # starts at the nominal pose
     assert np.allclose(obs[sl["last_action"]], 0)
     a = np.linspace(-1, 1, 12)
     obs, r, term, trunc, _ = env.step(a)
@@ -57,18 +62,20 @@ def test_env_rates_spaces_and_observation_order(env):
 
 def test_observation_gravity_and_angular_velocity_in_body_frame(env):
     q = env.q_nominal.copy()
-    rot = pin.utils.rpyToMatrix(0.3, 0.0, 0.0)               # rolled 0.3 rad
+    rot = pin.utils.rpyToMatrix(0.3, 0.0, 0.0)  # rolled 0.3 rad
     q[3:7] = pin.Quaternion(rot).coeffs()
     v = np.zeros(env.robot.model.nv)
     v[3:6] = (0.1, 0.2, 0.3)
-    obs = build_observation(q, v, env.legs.q_idx, env.legs.v_idx, env.q_nom_legs,
-                            (0.1, 0.0, 0.0), np.zeros(12))
+    obs = build_observation(
+        q, v, env.legs.q_idx, env.legs.v_idx, env.q_nom_legs, (0.1, 0.0, 0.0), np.zeros(12)
+    )
     sl = obs_slices()
     assert np.allclose(obs[sl["projected_gravity"]], rot.T @ [0, 0, -1], atol=1e-6)
     assert np.allclose(obs[sl["base_ang_vel"]], (0.1, 0.2, 0.3))
     with pytest.raises(CalfarmError):
-        build_observation(q, v, env.legs.q_idx, env.legs.v_idx, env.q_nom_legs, (0, 0),
-                          np.zeros(12))
+        build_observation(
+            q, v, env.legs.q_idx, env.legs.v_idx, env.q_nom_legs, (0, 0), np.zeros(12)
+        )
 
 
 def test_randomisation_ranges_are_the_papers(env):
@@ -95,7 +102,7 @@ def test_reward_prefers_tracking_the_command(env):
     env.reset(seed=0)
     _, r_cmd, *_ = env.step(np.zeros(12))
     env.fixed_command = None
-    assert r_still > r_cmd      # standing still tracks (0, 0, 0) better than (0.6, 0, 0)
+    assert r_still > r_cmd  # standing still tracks (0, 0, 0) better than (0.6, 0, 0)
 
 
 def test_onnx_round_trip_matches_numpy(tmp_path, env):
@@ -114,16 +121,30 @@ def test_onnx_policy_drives_the_env_and_the_walk_scenario(tmp_path, env):
     for _ in range(25):
         out = pol.step(env.sim)
         assert out.q_target.shape == (env.robot.model.nq,) and out.tau_ff.shape == (
-            env.robot.model.nv,)
+            env.robot.model.nv,
+        )
         env.sim.command(out.q_target, out.tau_ff)
         env.sim.step(env.decimation)
-    assert np.allclose(pol.last_action, pol.act(build_observation(
-        env.sim.q(), env.sim.v(), env.legs.q_idx, env.legs.v_idx, env.q_nom_legs,
-        pol.cmd.as_array(), pol.last_action)), atol=0.5)
+    assert np.allclose(
+        pol.last_action,
+        pol.act(
+            build_observation(
+                env.sim.q(),
+                env.sim.v(),
+                env.legs.q_idx,
+                env.legs.v_idx,
+                env.q_nom_legs,
+                pol.cmd.as_array(),
+                pol.last_action,
+            )
+        ),
+        atol=0.5,
+    )
     from calfarm_kin.locomotion.run import WalkOptions, run_walk
 
-    res = run_walk(options=WalkOptions(vx=0.2, duration_s=1.5, policy=str(path),
-                                       measure_after_s=0.5))
+    res = run_walk(
+        options=WalkOptions(vx=0.2, duration_s=1.5, policy=str(path), measure_after_s=0.5)
+    )
     assert res.details["controller"] == "OnnxPolicy"
     with pytest.raises(CalfarmError, match="vx"):
         pol.command(float("nan"), 0, 0)
@@ -136,26 +157,36 @@ def test_bad_networks_rejected(tmp_path, env):
         OnnxPolicy(env.robot, tmp_path / "missing.onnx")
 
 
-@pytest.mark.skipif(importlib.util.find_spec("torch") is None
-                    or importlib.util.find_spec("stable_baselines3") is None,
-                    reason="needs the train extra: pip install -e '.[train]'")
+@pytest.mark.skipif(
+    importlib.util.find_spec("torch") is None
+    or importlib.util.find_spec("stable_baselines3") is None,
+    reason="needs the train extra: pip install -e '.[train]'",
+)
 def test_training_runs_end_to_end_and_exports_the_actor(tmp_path):
     import torch
     from stable_baselines3 import PPO
 
     from calfarm_kin.locomotion.train import export_actor, train
 
-    info = train(timesteps=128, out=tmp_path / "p.onnx", n_steps=64, batch_size=32,
-                 net_arch=[32, 16])
+    info = train(
+        timesteps=128, out=tmp_path / "p.onnx", n_steps=64, batch_size=32, net_arch=[32, 16]
+    )
     assert info["timesteps"] >= 128
     env = WalkEnv()
     pol = OnnxPolicy(env.robot, info["onnx"])
     obs, _ = env.reset(seed=0)
     assert pol.act(obs).shape == (12,)
     # the export is the SB3 actor's mean action
-    model = PPO("MlpPolicy", env, n_steps=64, batch_size=32, device="cpu",
-                policy_kwargs=dict(net_arch=dict(pi=[32], vf=[32]), activation_fn=torch.nn.ELU))
+    model = PPO(
+        "MlpPolicy",
+        env,
+        n_steps=64,
+        batch_size=32,
+        device="cpu",
+        policy_kwargs=dict(net_arch=dict(pi=[32], vf=[32]), activation_fn=torch.nn.ELU),
+    )
     export_actor(model, tmp_path / "q.onnx")
     mean, _ = model.predict(obs, deterministic=True)
-    assert np.allclose(OnnxPolicy(env.robot, tmp_path / "q.onnx").act(obs),
-                       np.clip(mean, -10, 10), atol=1e-4)
+    assert np.allclose(
+        OnnxPolicy(env.robot, tmp_path / "q.onnx").act(obs), np.clip(mean, -10, 10), atol=1e-4
+    )

@@ -8,9 +8,18 @@ import pytest
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.locomotion.run import WalkOptions, load_commands, run_walk
 
-KEYS = {"fell", "commanded", "achieved", "velocity_error", "min_base_height_m",
-        "min_knee_margin_deg", "foot_clearance_m", "cost_of_transport", "payload_held",
-        "realtime_factor"}
+KEYS = {
+    "fell",
+    "commanded",
+    "achieved",
+    "velocity_error",
+    "min_base_height_m",
+    "min_knee_margin_deg",
+    "foot_clearance_m",
+    "cost_of_transport",
+    "payload_held",
+    "realtime_factor",
+}
 
 
 def test_forward_walk_moves_forward_without_falling():
@@ -18,7 +27,7 @@ def test_forward_walk_moves_forward_without_falling():
     d = res.to_dict()
     assert KEYS <= set(d)
     assert not res.fell
-    assert res.details["distance_m"] > 0.4          # 2 s measured at 0.3 m/s = 0.6 m
+    assert res.details["distance_m"] > 0.4  # 2 s measured at 0.3 m/s = 0.6 m
     assert abs(res.achieved["vx"] - 0.3) < 0.06
     assert abs(res.achieved["vy"]) < 0.05
     assert res.min_base_height_m > 0.28
@@ -35,8 +44,9 @@ def test_yaw_in_place_turns():
 
 
 def test_a_fall_ends_the_run_with_fell_true():
-    res = run_walk(options=WalkOptions(vx=0.3, duration_s=4.0, friction=0.05, push_n=200,
-                                       push_at_s=1.0))
+    res = run_walk(
+        options=WalkOptions(vx=0.3, duration_s=4.0, friction=0.05, push_n=200, push_at_s=1.0)
+    )
     assert res.fell and res.fall_time_s is not None and res.fall_time_s < 4.0
     assert res.to_dict()["fell"] is True
 
@@ -63,11 +73,28 @@ def test_cli_walk_writes_the_issue_json(tmp_path):
     from calfarm_kin.cli import main
 
     cmds = tmp_path / "cmds.json"
-    cmds.write_text(json.dumps([{"t_s": 0, "vx": 0.2, "vy": 0, "wz": 0},
-                                {"t_s": 1.0, "vx": 0.0, "vy": 0.1, "wz": 0}]))
+    cmds.write_text(
+        json.dumps(
+            [{"t_s": 0, "vx": 0.2, "vy": 0, "wz": 0}, {"t_s": 1.0, "vx": 0.0, "vy": 0.1, "wz": 0}]
+        )
+    )
     out = tmp_path / "walk.json"
-    assert main(["simulate", "--scenario", "walk", "--commands", str(cmds), "--duration", "2",
-                 "--json", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--scenario",
+                "walk",
+                "--commands",
+                str(cmds),
+                "--duration",
+                "2",
+                "--json",
+                str(out),
+            ]
+        )
+        == 0
+    )
     d = json.loads(out.read_text())
     assert KEYS <= set(d) and d["fell"] is False
     assert main(["simulate", "--scenario", "walk", "--vx", "nan", "--duration", "1"]) == 2

@@ -47,29 +47,38 @@ def test_compiles_in_mujoco_with_same_joints_and_mimic():
     mj = spec.compile()
     names = {mj.joint(i).name for i in range(mj.njnt)}
     for p in SIDES.values():
-        for j in ("arm_slide_joint", "arm_pitch_joint", "arm_yaw_joint", "gripper_joint",
-                  "gripper_mimic_joint"):
+        for j in (
+            "arm_slide_joint",
+            "arm_pitch_joint",
+            "arm_yaw_joint",
+            "gripper_joint",
+            "gripper_mimic_joint",
+        ):
             assert f"{p}_{j}" in names
     # MuJoCo turns each URDF mimic into a joint equality: finger b follows finger a
-    eq_pairs = {(mj.joint(mj.eq_obj1id[k]).name, mj.joint(mj.eq_obj2id[k]).name)
-                for k in range(mj.neq)}
+    eq_pairs = {
+        (mj.joint(mj.eq_obj1id[k]).name, mj.joint(mj.eq_obj2id[k]).name) for k in range(mj.neq)
+    }
     assert eq_pairs == {(f"{p}_gripper_mimic_joint", f"{p}_gripper_joint") for p in SIDES.values()}
     data = mujoco.MjData(mj)
     a = mj.joint("FL_gripper_joint").qposadr[0]
     b = mj.joint("FL_gripper_mimic_joint").qposadr[0]
     data.qpos[a] = 0.015
     mujoco.mj_forward(mj, data)
-    assert abs(data.efc_pos[:mj.neq].min()) > 0.01  # violated until the follower moves
+    assert abs(data.efc_pos[: mj.neq].min()) > 0.01  # violated until the follower moves
     data.qpos[b] = 0.015
     mujoco.mj_forward(mj, data)
-    assert np.allclose(data.efc_pos[: 2], 0.0, atol=1e-12)
+    assert np.allclose(data.efc_pos[:2], 0.0, atol=1e-12)
 
 
 def test_joint_names_types_and_limits(robot):
     root = ET.parse(shipped_urdf_path()).getroot()
     for side, p in SIDES.items():
-        assert robot.arm_joint_names(side) == [f"{p}_arm_slide_joint", f"{p}_arm_pitch_joint",
-                                               f"{p}_arm_yaw_joint"]
+        assert robot.arm_joint_names(side) == [
+            f"{p}_arm_slide_joint",
+            f"{p}_arm_pitch_joint",
+            f"{p}_arm_yaw_joint",
+        ]
         slide = _joint(root, f"{p}_arm_slide_joint")
         assert slide.get("type") == "prismatic"
         lim = slide.find("limit")
@@ -108,10 +117,12 @@ def test_gripper_opening_is_4cm(robot, q_stand):
         assert robot.gripper_opening_m(q_stand, side) == pytest.approx(0.0, abs=1e-12)
         q = q_stand.copy()
         q[robot.idx_q(f"{p}_gripper_joint")] = robot.model.upperPositionLimit[
-            robot.idx_q(f"{p}_gripper_joint")]
+            robot.idx_q(f"{p}_gripper_joint")
+        ]
         assert robot.gripper_opening_m(q, side) == pytest.approx(0.04, abs=1e-12)
-        assert robot.gripper_opening_m(robot.with_gripper_opening(q_stand, side, 0.025), side) \
-            == pytest.approx(0.025, abs=1e-12)
+        assert robot.gripper_opening_m(
+            robot.with_gripper_opening(q_stand, side, 0.025), side
+        ) == pytest.approx(0.025, abs=1e-12)
 
 
 def test_knee_stop_is_exactly_8_degrees(robot):
@@ -128,12 +139,29 @@ def test_knee_stop_is_exactly_8_degrees(robot):
 def test_rear_legs_and_trunk_unchanged():
     stock = ET.parse(stock_go2_urdf_path()).getroot()
     ours = ET.parse(shipped_urdf_path()).getroot()
+
     def dump(root, name, tag):
         el = root.find(f"{tag}[@name='{name}']")
         return ET.tostring(el, encoding="unicode").split()
-    for name in ["base", "RL_hip", "RL_thigh", "RL_calf", "RL_foot", "RR_calf", "FL_calf", "FL_thigh"]:
+
+    for name in [
+        "base",
+        "RL_hip",
+        "RL_thigh",
+        "RL_calf",
+        "RL_foot",
+        "RR_calf",
+        "FL_calf",
+        "FL_thigh",
+    ]:
         assert dump(stock, name, "link") == dump(ours, name, "link"), name
-    for name in ["RL_hip_joint", "RL_thigh_joint", "RL_calf_joint", "RR_calf_joint", "FL_hip_joint"]:
+    for name in [
+        "RL_hip_joint",
+        "RL_thigh_joint",
+        "RL_calf_joint",
+        "RR_calf_joint",
+        "FL_hip_joint",
+    ]:
         assert dump(stock, name, "joint") == dump(ours, name, "joint"), name
 
 
@@ -156,8 +184,11 @@ def test_standing_feet_on_floor_and_base_level(robot, q_stand):
     assert np.allclose(q_stand[3:7], [0, 0, 0, 1])
     pin.forwardKinematics(robot.model, robot.data, q_stand)
     from calfarm_kin.model import geometry_vertices as _vertices
+
     for leg in ("FL", "FR", "RL", "RR"):
-        go = next(g for g in robot.collision_model.geometryObjects if g.name.startswith(f"{leg}_foot"))
+        go = next(
+            g for g in robot.collision_model.geometryObjects if g.name.startswith(f"{leg}_foot")
+        )
         M = robot.data.oMi[go.parentJoint] * go.placement
         z = (M.rotation @ _vertices(go).T)[2] + M.translation[2]
         assert abs(z.min()) < 1e-3, leg
@@ -175,8 +206,8 @@ def test_arms_clear_in_stance(robot, q_stand):
 def test_collision_checker_can_fail(robot, q_stand):
     checker = CollisionChecker(robot)
     q = q_stand.copy()
-    q[robot.arm_q_indices("left")] = [0.105, 0.2269, 0.0]   # full stroke, pitched down
-    q[2] -= 0.03                                             # base lowered: gripper in the floor
+    q[robot.arm_q_indices("left")] = [0.105, 0.2269, 0.0]  # full stroke, pitched down
+    q[2] -= 0.03  # base lowered: gripper in the floor
     assert ("FL_finger_a_0", "floor") in checker.colliding_pairs(q)
 
 
@@ -239,7 +270,9 @@ def test_every_design_number_has_unit_and_source():
 
 def test_one_sided_checker_keeps_pairs_with_the_other_arm(robot):
     right = CollisionChecker(robot, sides=("right",))
-    assert any(a.startswith("FL_gripper") or b.startswith("FL_gripper") for a, b in right.pair_names)
+    assert any(
+        a.startswith("FL_gripper") or b.startswith("FL_gripper") for a, b in right.pair_names
+    )
     assert len(set(right.pair_names)) == len(right.pair_names)
 
 

@@ -34,13 +34,13 @@ def _render(cam, centre, radius, *more):
         nearer = depth2 < depth
         rgb[nearer] = rgb2[nearer]
         return rgb, np.minimum(depth, depth2)
-    dirs = cam.ray_directions()                     # unit planar depth per pixel
+    dirs = cam.ray_directions()  # unit planar depth per pixel
     o = cam.pos
     # sphere: |o + s d - c|^2 = r^2 in the planar-depth parameter s
     oc = o - centre
     a = np.einsum("hwk,hwk->hw", dirs, dirs)
     b = 2.0 * dirs @ oc
-    c = oc @ oc - radius ** 2
+    c = oc @ oc - radius**2
     disc = b * b - 4 * a * c
     s_sph = np.where(disc >= 0, (-b - np.sqrt(np.maximum(disc, 0))) / (2 * a), np.inf)
     s_sph = np.where(s_sph > 0, s_sph, np.inf)
@@ -54,7 +54,9 @@ def _render(cam, centre, radius, *more):
 
 
 def _camera(eye, target, w=160, h=120, fovy=58.0):
-    return PinholeCamera(w, h, fovy, np.asarray(eye, float), _look_at(eye, np.asarray(target, float)))
+    return PinholeCamera(
+        w, h, fovy, np.asarray(eye, float), _look_at(eye, np.asarray(target, float))
+    )
 
 
 def test_intrinsics_follow_the_vertical_fov():
@@ -84,8 +86,9 @@ def test_ray_directions_match_back_projection():
 
 
 def test_red_threshold_is_the_papers():
-    img = np.array([[[151, 79, 79], [150, 0, 0], [255, 80, 0], [255, 0, 80], [255, 79, 0]]],
-                   np.uint8)
+    img = np.array(
+        [[[151, 79, 79], [150, 0, 0], [255, 80, 0], [255, 0, 80], [255, 79, 0]]], np.uint8
+    )
     assert segment_red(img).tolist() == [[True, False, False, False, True]]
     with pytest.raises(ValueError, match="rgb"):
         segment_red(np.zeros((4, 4)))
@@ -118,7 +121,7 @@ def test_midpoint_finds_the_centre_not_the_front_surface():
 
 def test_no_marker_and_bad_input():
     cam = _camera([0.0, 0.0, 0.4], [0.5, 0.0, 0.0])
-    rgb, depth = _render(cam, np.array([-2.0, 0.0, 0.02]), 0.02)   # behind the camera
+    rgb, depth = _render(cam, np.array([-2.0, 0.0, 0.02]), 0.02)  # behind the camera
     assert detect_marker(rgb, depth, cam) is None
     with pytest.raises(ValueError, match="same size"):
         detect_marker(rgb, depth[:-1], cam)
@@ -138,8 +141,11 @@ def test_partial_detection_uses_recent_full_detections():
     assert tracker.update(rgb_p, depth_p, cam) is None
     assert tracker.frames_since_seen == 1
     # three full detections at slightly different places, then the partial one again
-    centres = [np.array([0.5, 0.0, 0.02]), np.array([0.52, 0.01, 0.02]),
-               np.array([0.48, -0.01, 0.02])]
+    centres = [
+        np.array([0.5, 0.0, 0.02]),
+        np.array([0.52, 0.01, 0.02]),
+        np.array([0.48, -0.01, 0.02]),
+    ]
     full = []
     for c in centres:
         rgb, depth = _render(cam, c, 0.02)
@@ -168,10 +174,10 @@ def test_two_markers_are_told_apart_and_followed():
     a, b = np.array([0.45, 0.05, 0.03]), np.array([0.45, -0.04, 0.03])
     rgb, depth = _render(cam, a, 0.015, b, 0.012)
     dets = detect_markers(rgb, depth, cam)
-    assert len(dets) == 2 and dets[0].n_pixels > dets[1].n_pixels   # the larger first
+    assert len(dets) == 2 and dets[0].n_pixels > dets[1].n_pixels  # the larger first
     assert np.linalg.norm(dets[0].p_world - a) < 0.008
     assert np.linalg.norm(dets[1].p_world - b) < 0.008
     tracker = MarkerTracker(gate_m=0.03)
     assert np.linalg.norm(tracker.update(rgb, depth, cam, near=b + 0.01).p_world - b) < 0.008
-    assert tracker.update(rgb, depth, cam, near=[0.3, 0.0, 0.03]) is None   # outside the gate
+    assert tracker.update(rgb, depth, cam, near=[0.3, 0.0, 0.03]) is None  # outside the gate
     assert tracker.frames_since_seen == 1

@@ -78,4 +78,4 @@ def test_head_camera_looks_down_at_the_reach_area(lift_scene, q_stand):
     sc.reset(q_stand, fixed_placements(sc.robot, "lift", 1, near=True)[0])
     cam = sc.sensor.capture(sc.sim.data).camera
     view_dir = -cam.rot[:, 2]
-    assert math.degrees(math.acos(-view_dir[2])) < 1.0      # straight down
+    assert math.degrees(math.acos(-view_dir[2])) < 1.0  # straight down

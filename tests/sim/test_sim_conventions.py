@@ -18,8 +18,9 @@ def simulator(robot):
 
 def _random_q(robot, rng):
     m = robot.model
-    q = pin.randomConfiguration(m, m.lowerPositionLimit.clip(-1, None),
-                                m.upperPositionLimit.clip(None, 1))
+    q = pin.randomConfiguration(
+        m, m.lowerPositionLimit.clip(-1, None), m.upperPositionLimit.clip(None, 1)
+    )
     q[0:3] = rng.uniform(-1.0, 1.0, 3)
     quat = rng.normal(size=4)
     q[3:7] = quat / np.linalg.norm(quat)
@@ -29,7 +30,7 @@ def _random_q(robot, rng):
 def test_package_exposes_sim_lazily(robot):
     import calfarm_kin as ck
 
-    assert ck.sim.build_model(robot).nbody == 46   # world + the 45 URDF links
+    assert ck.sim.build_model(robot).nbody == 46  # world + the 45 URDF links
 
 
 def test_quaternion_order_is_swapped_explicitly():
@@ -50,15 +51,17 @@ def test_bodies_keep_every_urdf_link_name(robot, simulator):
 
 def test_actuators_have_the_urdf_torque_limits_and_the_arms_are_all_driven(robot, simulator):
     m = simulator.model
-    efforts = {j.get("name"): float(j.find("limit").get("effort"))
-               for j in ET.parse(robot.urdf_path).getroot().iter("joint")
-               if j.find("limit") is not None and j.find("mimic") is None}
+    efforts = {
+        j.get("name"): float(j.find("limit").get("effort"))
+        for j in ET.parse(robot.urdf_path).getroot().iter("joint")
+        if j.find("limit") is not None and j.find("mimic") is None
+    }
     driven = {}
     for a in range(m.nu):
         name = m.joint(m.actuator_trnid[a, 0]).name
         driven[name] = m.actuator_forcerange[a]
         kp = m.actuator_gainprm[a, 0]
-        assert kp > 0 and m.actuator_biasprm[a, 1] == -kp   # a position servo
+        assert kp > 0 and m.actuator_biasprm[a, 1] == -kp  # a position servo
     assert set(driven) == set(efforts)  # 12 legs + 2 x (q1, q2, q3, gripper)
     for name, (lo, hi) in driven.items():
         assert (lo, hi) == (-efforts[name], efforts[name])
@@ -85,8 +88,9 @@ def test_positions_round_trip_and_mimic_fingers_follow(robot, simulator):
         for side in ("left", "right"):
             p = "FL" if side == "left" else "FR"
             a = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{p}_gripper_joint")]
-            b = m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
-                                                f"{p}_gripper_mimic_joint")]
+            b = m.jnt_qposadr[
+                mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{p}_gripper_mimic_joint")
+            ]
             assert qpos[a] == qpos[b] == q[robot.idx_q(f"{p}_gripper_joint")]
 
 
@@ -96,8 +100,10 @@ def test_kinematics_agree_on_1000_random_configurations(robot, simulator):
     m, d = simulator.model, simulator.data
     pm, pd = robot.model, robot.model.createData()
     pairs = [(i, pm.getFrameId(m.body(i).name, pin.FrameType.BODY)) for i in range(1, m.nbody)]
-    sites = [(simulator.pinch_sites[s], pm.getFrameId(robot.pinch_frame_name(s))) for s in
-             ("left", "right")]
+    sites = [
+        (simulator.pinch_sites[s], pm.getFrameId(robot.pinch_frame_name(s)))
+        for s in ("left", "right")
+    ]
     worst_p = worst_r = 0.0
     for _ in range(1000):
         q = _random_q(robot, rng)
@@ -206,7 +212,7 @@ def test_inertia_and_gravity_agree(robot, simulator):
         mujoco.mj_forward(m, d)
         M = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, M)
-        M -= np.diag(m.dof_armature)       # rotor inertia exists only in the simulator
+        M -= np.diag(m.dof_armature)  # rotor inertia exists only in the simulator
         Mp = pin.crba(pm, pd, q)
         Mp = np.triu(Mp) + np.triu(Mp, 1).T
         assert np.allclose(G.T @ M @ G, Mp, atol=1e-10)

@@ -28,8 +28,14 @@ def _counter_skill(need, timeouts, recover=None, max_recoveries=2):
         def tick(_t):
             ticks[name] += 1
 
-        return Phase(name, success=lambda _t: ticks[name] >= need[name], timeout_s=timeouts[name],
-                     on_enter=enter, on_tick=tick, on_exit=lambda _t: events.append(("exit", name)))
+        return Phase(
+            name,
+            success=lambda _t: ticks[name] >= need[name],
+            timeout_s=timeouts[name],
+            on_enter=enter,
+            on_tick=tick,
+            on_exit=lambda _t: events.append(("exit", name)),
+        )
 
     phases = [mk("A"), mk("B"), Phase(DONE, success=lambda _t: True, timeout_s=math.inf)]
     return Skill("toy", phases, recover=recover, max_recoveries=max_recoveries), events, ticks
@@ -67,11 +73,17 @@ def test_recover_resumes_and_retry_budget_is_bounded():
     def rec_tick(_t):
         rec_ticks[0] += 1
 
-    recover = Phase(RECOVER, success=lambda _t: rec_ticks[0] >= 2, timeout_s=1.0,
-                    on_enter=rec_enter, on_tick=rec_tick,
-                    resume_to=lambda: resumes.append("A") or "A")
-    skill, _, _ = _counter_skill({"A": 1, "B": 10**6}, {"A": 1.0, "B": 0.1}, recover=recover,
-                                 max_recoveries=2)
+    recover = Phase(
+        RECOVER,
+        success=lambda _t: rec_ticks[0] >= 2,
+        timeout_s=1.0,
+        on_enter=rec_enter,
+        on_tick=rec_tick,
+        resume_to=lambda: resumes.append("A") or "A",
+    )
+    skill, _, _ = _counter_skill(
+        {"A": 1, "B": 10**6}, {"A": 1.0, "B": 0.1}, recover=recover, max_recoveries=2
+    )
     r = _run(SkillRunner(skill))
     assert r.state == FAILED
     assert r.recoveries == 2 and len(resumes) == 2
@@ -90,11 +102,17 @@ def test_recover_then_success():
     def b_tick(_t):
         ticks["B"] += 1
 
-    b = Phase("B", success=lambda _t: state["tries"] > 1 and ticks["B"] >= 2, timeout_s=0.05,
-              on_enter=b_enter, on_tick=b_tick)
+    b = Phase(
+        "B",
+        success=lambda _t: state["tries"] > 1 and ticks["B"] >= 2,
+        timeout_s=0.05,
+        on_enter=b_enter,
+        on_tick=b_tick,
+    )
     recover = Phase(RECOVER, success=lambda _t: True, timeout_s=1.0, resume_to=lambda: "B")
-    skill = Skill("retry", [b, Phase(DONE, success=lambda _t: True, timeout_s=math.inf)],
-                  recover=recover)
+    skill = Skill(
+        "retry", [b, Phase(DONE, success=lambda _t: True, timeout_s=math.inf)], recover=recover
+    )
     r = _run(SkillRunner(skill))
     assert r.succeeded and r.recoveries == 1
     assert r.visited() == ["B", RECOVER, "B", DONE]
@@ -103,8 +121,9 @@ def test_recover_then_success():
 def test_loss_goes_to_recover_before_timeout():
     a = Phase("A", success=lambda _t: False, timeout_s=5.0, lost=lambda t: t > 0.1)
     recover = Phase(RECOVER, success=lambda _t: False, timeout_s=0.2)
-    skill = Skill("loss", [a, Phase(DONE, success=lambda _t: True, timeout_s=math.inf)],
-                  recover=recover)
+    skill = Skill(
+        "loss", [a, Phase(DONE, success=lambda _t: True, timeout_s=math.inf)], recover=recover
+    )
     r = _run(SkillRunner(skill))
     assert r.visited() == ["A", RECOVER, FAILED]
     assert r.log[1].reason == "A: target lost"
@@ -120,16 +139,38 @@ def test_explicit_next_skips_phases():
     assert r.phase_log()[1] == {"t_s": 0.0, "from": "A", "to": DONE, "reason": "A succeeded"}
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(phases=[]), "no phases"),
-    (dict(phases=[Phase("A", lambda _t: True, 1.0)]), "last phase must be"),
-    (dict(phases=[Phase("A", lambda _t: True, 1.0), Phase("A", lambda _t: True, 1.0),
-                  Phase(DONE, lambda _t: True, 1.0)]), "duplicate"),
-    (dict(phases=[Phase("A", lambda _t: True, 1.0, next="Z"), Phase(DONE, lambda _t: True, 1.0)]),
-     "unknown next"),
-    (dict(phases=[Phase(DONE, lambda _t: True, 1.0)], recover=Phase("X", lambda _t: True, 1.0)),
-     "must be named"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(phases=[]), "no phases"),
+        (dict(phases=[Phase("A", lambda _t: True, 1.0)]), "last phase must be"),
+        (
+            dict(
+                phases=[
+                    Phase("A", lambda _t: True, 1.0),
+                    Phase("A", lambda _t: True, 1.0),
+                    Phase(DONE, lambda _t: True, 1.0),
+                ]
+            ),
+            "duplicate",
+        ),
+        (
+            dict(
+                phases=[
+                    Phase("A", lambda _t: True, 1.0, next="Z"),
+                    Phase(DONE, lambda _t: True, 1.0),
+                ]
+            ),
+            "unknown next",
+        ),
+        (
+            dict(
+                phases=[Phase(DONE, lambda _t: True, 1.0)], recover=Phase("X", lambda _t: True, 1.0)
+            ),
+            "must be named",
+        ),
+    ],
+)
 def test_bad_skills_are_rejected(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Skill("bad", **kwargs)
@@ -175,7 +216,7 @@ def test_phase_objects_keep_their_state_and_resume_where_recover_says():
     done = _CountTo(DONE, 0, timeout_s=math.inf)
     r = _run(SkillRunner(Skill("objs", [a, b, done], recover=_BackTo("B"), max_recoveries=1)))
     assert r.visited() == ["A", "B", RECOVER, "B", FAILED]
-    assert (a.entries, b.entries) == (1, 2)       # Recover resumed at B, not at the first phase
+    assert (a.entries, b.entries) == (1, 2)  # Recover resumed at B, not at the first phase
     assert r.log[-1].reason.startswith("B: timeout")
 
 

@@ -34,8 +34,9 @@ def _visited(log):
 
 def test_cli_grasp_writes_the_phase_log(tmp_path, capsys):
     out = tmp_path / "grasp.json"
-    assert main(["simulate", "--scenario", "grasp", "--near", "--seed", "3", "--json",
-                 str(out)]) == 0
+    assert (
+        main(["simulate", "--scenario", "grasp", "--near", "--seed", "3", "--json", str(out)]) == 0
+    )
     res = json.loads(out.read_text())
     assert res["success"] and res["fsm_succeeded"]
     assert res["all_feet_in_contact"] and res["base_drift_m"] < 0.005
@@ -50,8 +51,16 @@ def test_cli_grasp_writes_the_phase_log(tmp_path, capsys):
 def test_cooperative_lift(robot):
     res = run_task(robot, "lift", seed=5, config=NEAR)
     assert res.success, res.failures
-    assert _visited(res.phase_log) == ["Search", "Approach", "Pre-align", "Extend", "Dual-align",
-                                       "Dual-close", "Dual-lift", DONE]
+    assert _visited(res.phase_log) == [
+        "Search",
+        "Approach",
+        "Pre-align",
+        "Extend",
+        "Dual-align",
+        "Dual-close",
+        "Dual-lift",
+        DONE,
+    ]
     assert res.all_feet_in_contact and res.object_lift_m >= 0.03
 
 
@@ -60,8 +69,8 @@ def test_handover_left_to_right(robot):
     assert res.success, res.failures
     v = _visited(res.phase_log)
     assert v[-4:] == ["Set-down", "Re-grasp", "Place", DONE]
-    assert res.details["lift_held_by_right_m"] >= 0.03        # the right gripper alone held it
-    assert res.details["object_moved_y_m"] < -0.05             # and put it down on its side
+    assert res.details["lift_held_by_right_m"] >= 0.03  # the right gripper alone held it
+    assert res.details["object_moved_y_m"] < -0.05  # and put it down on its side
     assert res.all_feet_in_contact
 
 
@@ -75,7 +84,7 @@ def test_object_never_seen_fails_through_recover(robot):
     assert not res.success and res.failed_phase == "Search"
     assert _visited(res.phase_log).count(RECOVER) == 1 and res.phase_log[-1]["to"] == FAILED
     assert res.failures == ["Search: timeout after 14 s"] * 2
-    assert res.walked_m > 0.1                       # yawing in place and backing up
+    assert res.walked_m > 0.1  # yawing in place and backing up
     assert abs(res.object_lift_m) < 1e-3 and not res.feet_planted_while_manipulating
 
 
@@ -83,8 +92,9 @@ def test_placements_are_reachable_and_fixed(robot):
     rng = np.random.default_rng(0)
     for task in ("grasp", "lift", "handover"):
         assert placement_reachable(robot, task, random_placement(task, rng, robot, near=True))
-    assert fixed_placements(robot, "grasp", 3, near=True) == \
-        fixed_placements(robot, "grasp", 3, near=True)
+    assert fixed_placements(robot, "grasp", 3, near=True) == fixed_placements(
+        robot, "grasp", 3, near=True
+    )
     with pytest.raises(ValueError, match="task must be one of"):
         random_placement("dance", rng)
     with pytest.raises(ValueError, match="task must be one of"):
@@ -105,11 +115,12 @@ def _load_study():
 def test_depth_noise_study_small(robot):
     """The paper's protocol, shrunk: 2 placements x 2 noise samples at 0 and 30 mm."""
     study = _load_study()
-    res = study.run_study((0.0, 0.030), placements=2, samples=2, robot=robot, progress=False,
-                          near=True)
+    res = study.run_study(
+        (0.0, 0.030), placements=2, samples=2, robot=robot, progress=False, near=True
+    )
     lv = {r["sigma_m"]: r for r in res["levels"]}
     assert lv[0.0]["trials"] == lv[0.030]["trials"] == 4
-    assert lv[0.0]["rate"] == 1.0                      # noise-free: every fixed placement works
+    assert lv[0.0]["rate"] == 1.0  # noise-free: every fixed placement works
     assert 0.0 <= lv[0.030]["rate"] <= 1.0
     assert lv[0.030]["median_pg_error_m"] > 3 * lv[0.0]["median_pg_error_m"]
     lo, hi = study.wilson(3, 4)

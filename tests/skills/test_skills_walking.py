@@ -66,11 +66,12 @@ def test_far_placements_follow_the_protocol(robot):
     assert FAR_DISTANCE_M[0] <= d.min() and d.max() <= FAR_DISTANCE_M[1]
     bearing = np.array([math.atan2(p.y_m, p.x_m) for p in places])
     assert np.abs(bearing).max() <= FAR_BEARING_RAD
-    assert bearing.min() < -0.8 and bearing.max() > 0.8          # both sides drawn
+    assert bearing.min() < -0.8 and bearing.max() > 0.8  # both sides drawn
     # the table of arm-base positions used without a robot matches the model
     assert abs(start_distance_m(places[0]) - d[0]) < 1e-3
-    assert random_placement("lift", np.random.default_rng(3)) == \
-        random_placement("lift", np.random.default_rng(3))
+    assert random_placement("lift", np.random.default_rng(3)) == random_placement(
+        "lift", np.random.default_rng(3)
+    )
 
 
 def test_search_turns_toward_a_marker_off_to_the_side(robot, lift_scene):
@@ -81,10 +82,10 @@ def test_search_turns_toward_a_marker_off_to_the_side(robot, lift_scene):
     runner = _run(w, Skill("search", [Search(w), Done(w)]), 8.0)
     assert runner.succeeded and w.locked, runner.phase_log()
     yaw = base_pose(w.sim)[1]
-    assert yaw > 0.15                                   # turned toward the box, not away
-    assert w.legs.mode != HOLD and w.legs.walked_m < 0.2     # turned in place
+    assert yaw > 0.15  # turned toward the box, not away
+    assert w.legs.mode != HOLD and w.legs.walked_m < 0.2  # turned in place
     c = to_body(w.sim, 0.5 * (w.est_mean(0) + w.est_mean(1)))
-    assert abs(math.atan2(c[1], c[0] - 0.33)) < math.radians(36.5)   # now in the camera's view
+    assert abs(math.atan2(c[1], c[0] - 0.33)) < math.radians(36.5)  # now in the camera's view
     assert abs(wrap_angle(yaw - b)) < b
 
 
@@ -103,14 +104,13 @@ def test_approach_stops_at_the_standoff_and_prealign_reaches_the_yaw(robot, lift
             seen["approach_err"] = standoff.error(w, param("approach_back_m"))[0]
         if w.legs.mode == "stopping" and "stop_err" not in seen:
             seen["stop_err"] = standoff.error(w)
-        if w.legs.mode != HOLD:                     # walking only with both arms home
+        if w.legs.mode != HOLD:  # walking only with both arms home
             assert w.legs.arms_home()
 
-    runner = _run(w, Skill("walk", [Search(w), approach, prealign, Done(w)]), 25.0,
-                  watch=watch)
+    runner = _run(w, Skill("walk", [Search(w), approach, prealign, Done(w)]), 25.0, watch=watch)
     assert runner.succeeded, runner.phase_log()
     assert np.linalg.norm(seen["approach_err"]) < param("approach_done_m") + 0.01
-    e, ey = seen["stop_err"]                        # where Pre-align stopped walking
+    e, ey = seen["stop_err"]  # where Pre-align stopped walking
     assert np.linalg.norm(e) < param("prealign_tol_m") and abs(ey) < param("prealign_yaw_tol_rad")
     # planted (the stance hold sags the base back ~3 cm over the feet): still aligned
     assert abs(standoff.error(w)[1]) < 0.06
@@ -122,7 +122,7 @@ def test_approach_stops_at_the_standoff_and_prealign_reaches_the_yaw(robot, lift
 def test_legs_refuse_to_walk_with_an_arm_extended(robot, lift_scene):
     w = _world(robot, lift_scene, Placement(0.23, 0.0, 0.0))
     legs: Legs = w.legs
-    legs.walk(0.0, 0.0, 0.0)                        # arms home: fine
+    legs.walk(0.0, 0.0, 0.0)  # arms home: fine
     legs.stop()
     for _ in range(60):
         w.step()
@@ -130,7 +130,7 @@ def test_legs_refuse_to_walk_with_an_arm_extended(robot, lift_scene):
     w.arm_goal["left"] = w.arm_goal["left"] + np.array([0.03, 0.0, 0.0])
     with pytest.raises(CalfarmError, match="hold pose"):
         legs.walk(0.2, 0.0, 0.0)
-    legs.carrying = True                            # carrying an object is the exception
+    legs.carrying = True  # carrying an object is the exception
     legs.walk(0.0, 0.0, 0.0)
     assert legs.mode != HOLD
 
@@ -141,20 +141,43 @@ def test_far_grasp_end_to_end_cli(tmp_path):
     out = tmp_path / "grasp.json"
     assert main(["simulate", "--scenario", "grasp", "--seed", "0", "--json", str(out)]) == 0
     res = json.loads(out.read_text())
-    for key in ("start_distance_m", "walked_m", "phase_times_s",
-                "feet_planted_while_manipulating", "failures"):
+    for key in (
+        "start_distance_m",
+        "walked_m",
+        "phase_times_s",
+        "feet_planted_while_manipulating",
+        "failures",
+    ):
         assert key in res
     assert res["success"], res["failures"]
     assert 0.6 <= res["start_distance_m"] <= 1.5
     assert res["walked_m"] > 0.5
     assert res["feet_planted_while_manipulating"] and res["all_feet_in_contact"]
-    assert [tr["to"] for tr in res["phase_log"]] == ["Search", "Approach", "Pre-align", "Extend",
-                                                     "Servo", "Close", "Lift-test", DONE]
+    assert [tr["to"] for tr in res["phase_log"]] == [
+        "Search",
+        "Approach",
+        "Pre-align",
+        "Extend",
+        "Servo",
+        "Close",
+        "Lift-test",
+        DONE,
+    ]
     times = res["phase_times_s"]
-    assert set(times) == {"Search", "Approach", "Pre-align", "Extend", "Servo", "Close",
-                          "Lift-test", DONE}
-    assert times["Approach"] > 1.0 and abs(sum(times.values()) - res["phase_log"][-1]["t_s"]
-                                           - times[DONE]) < 0.05
+    assert set(times) == {
+        "Search",
+        "Approach",
+        "Pre-align",
+        "Extend",
+        "Servo",
+        "Close",
+        "Lift-test",
+        DONE,
+    }
+    assert (
+        times["Approach"] > 1.0
+        and abs(sum(times.values()) - res["phase_log"][-1]["t_s"] - times[DONE]) < 0.05
+    )
     assert res["object_lift_m"] >= 0.03
 
 
@@ -165,4 +188,4 @@ def test_near_json_keys_and_no_walking(robot):
     assert res["success"] and res["walked_m"] == 0.0
     assert res["feet_planted_while_manipulating"]
     assert res["start_distance_m"] < 0.3
-    assert res["phase_times_s"]["Approach"] < 0.1     # within reach: nothing to walk to
+    assert res["phase_times_s"]["Approach"] < 0.1  # within reach: nothing to walk to

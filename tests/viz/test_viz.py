@@ -31,9 +31,15 @@ from calfarm_kin.viz import (
 )
 
 CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = ["--no-sandbox", "--enable-unsafe-swiftshader", "--disable-background-networking",
-                 "--disable-component-update", "--disable-sync", "--no-first-run",
-                 "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1"]
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--enable-unsafe-swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1",
+]
 ROOT = Path(__file__).resolve().parents[2]
 N_VISUALS = 31  # Go2's 17 .dae meshes + 2 x 7 arm primitives
 
@@ -90,8 +96,10 @@ def viewer(robot):
     v = Viewer(robot)
     yield v
     v.close()
-    assert not psutil.pid_exists(v.server.pid) or \
-        psutil.Process(v.server.pid).status() == psutil.STATUS_ZOMBIE
+    assert (
+        not psutil.pid_exists(v.server.pid)
+        or psutil.Process(v.server.pid).status() == psutil.STATUS_ZOMBIE
+    )
 
 
 def _open(page, url: str, n_meshes: int = N_VISUALS) -> None:
@@ -112,7 +120,9 @@ def _shot(page) -> np.ndarray:
 
 def _screen_box(page, path) -> tuple[int, int, int, int]:
     """Pixel bounding box (x0, y0, x1, y1) of a scene node's world bounding box."""
-    return tuple(page.evaluate(_node_js("""
+    return tuple(
+        page.evaluate(
+            _node_js("""
       const T = MeshCat.THREE; const box = new T.Box3().setFromObject(node.object);
       const cam = viewer.camera; cam.updateMatrixWorld(); const w = innerWidth, h = innerHeight;
       let xs = [], ys = [];
@@ -122,15 +132,20 @@ def _screen_box(page, path) -> tuple[int, int, int, int]:
           xs.push((p.x + 1) / 2 * w); ys.push((1 - p.y) / 2 * h); }
       return [Math.max(0, Math.floor(Math.min(...xs))), Math.max(0, Math.floor(Math.min(...ys))),
               Math.min(w, Math.ceil(Math.max(...xs))), Math.min(h, Math.ceil(Math.max(...ys)))];"""),
-        path))
+            path,
+        )
+    )
 
 
 def _node_world_matrix(page, path) -> np.ndarray:
     """A node's pose in the robot's world: relative to /meshcat (three.js's scene is y-up)."""
-    m = page.evaluate(_node_js("""const root = viewer.scene_tree.children.meshcat.object;
+    m = page.evaluate(
+        _node_js("""const root = viewer.scene_tree.children.meshcat.object;
       root.updateMatrixWorld(true);
       const m = root.matrixWorld.clone().invert().multiply(node.object.matrixWorld);
-      return m.elements;"""), path)
+      return m.elements;"""),
+        path,
+    )
     return np.array(m).reshape(4, 4).T  # three.js stores column-major
 
 
@@ -183,8 +198,9 @@ def test_page_draws_robot_with_arm_colours(viewer, page):
     left = _screen_box(page, _visual_path("FL_gripper_base_0"))
     right = _screen_box(page, _visual_path("FR_gripper_base_0"))
     viewer.set_robot_visible(False)
-    page.wait_for_function(_node_js("return node.object.visible === false;"),
-                           arg=["meshcat", "robot"])
+    page.wait_for_function(
+        _node_js("return node.object.visible === false;"), arg=["meshcat", "robot"]
+    )
     _settle(page)
     empty = _shot(page)
     viewer.set_robot_visible(True)
@@ -203,9 +219,11 @@ def test_page_draws_robot_with_arm_colours(viewer, page):
         assert mask.sum() > 20, b
         return with_robot[ay0:ay1, ax0:ax1][mask].mean(axis=0)
 
-    print(f"robot box {box}: {inside:.3f} of its pixels differ from the empty scene, "
-          f"{outside:.4f} outside; left arm mean RGB {dominant(left).round()}, right "
-          f"{dominant(right).round()}")
+    print(
+        f"robot box {box}: {inside:.3f} of its pixels differ from the empty scene, "
+        f"{outside:.4f} outside; left arm mean RGB {dominant(left).round()}, right "
+        f"{dominant(right).round()}"
+    )
     r, g, b = dominant(left)
     assert b > r + 25 and b > g + 25, (r, g, b)  # left arm blue
     r, g, b = dominant(right)
@@ -235,8 +253,10 @@ def test_display_places_meshes_as_pinocchio(viewer, robot, page):
 
 def test_overlays_exist_and_toggle(viewer, robot, q_stand, page):
     rng = np.random.default_rng(1)
-    clouds = {"left": rng.normal([0.2, 0.1, 0.1], 0.03, (300, 3)),
-              "right": rng.normal([0.2, -0.1, 0.1], 0.03, (200, 3))}
+    clouds = {
+        "left": rng.normal([0.2, 0.1, 0.1], 0.03, (300, 3)),
+        "right": rng.normal([0.2, -0.1, 0.1], 0.03, (200, 3)),
+    }
     viewer.add_workspace(clouds)
     viewer.add_target("goal", [0.25, 0.05, 0.1])
     viewer.show_pinch_points()
@@ -245,28 +265,46 @@ def test_overlays_exist_and_toggle(viewer, robot, q_stand, page):
     _open(page, viewer.url)
 
     def obj(name, js):
-        return page.evaluate(_node_js(f"if (!node) return null; const o = "
-                                      f"node.children['<object>'].object; {js}"),
-                             ["meshcat", "overlays", *name.split("/")])
+        return page.evaluate(
+            _node_js(f"if (!node) return null; const o = node.children['<object>'].object; {js}"),
+            ["meshcat", "overlays", *name.split("/")],
+        )
 
     assert obj("workspace/left", "return o.geometry.attributes.position.count;") == 300
     assert obj("workspace/right", "return o.geometry.attributes.position.count;") == 200
-    left_rgb = obj("workspace/left", "return Array.from(o.geometry.attributes.color.array.slice(0, 3));")
+    left_rgb = obj(
+        "workspace/left", "return Array.from(o.geometry.attributes.color.array.slice(0, 3));"
+    )
     assert np.allclose(left_rgb, viz.side_colour(robot, "left"), atol=1e-3)
     assert obj("targets/goal", "return o.geometry.type;") == "SphereGeometry"
     assert obj("base", "return o.type;") == "LineSegments"
-    assert obj("support_polygon", "return o.geometry.attributes.position.count;") == 5  # 4 + closing
+    assert (
+        obj("support_polygon", "return o.geometry.attributes.position.count;") == 5
+    )  # 4 + closing
     for side in ("left", "right"):
         pos = _node_world_matrix(page, ["meshcat", "overlays", "pinch", side])[:3, 3]
         assert np.allclose(pos, robot.pinch_point(q_stand, side), atol=1e-6)
-    assert set(viewer.overlays) >= {"workspace/left", "workspace/right", "targets/goal",
-                                    "pinch/left", "pinch/right", "base", "support_polygon"}
+    assert set(viewer.overlays) >= {
+        "workspace/left",
+        "workspace/right",
+        "targets/goal",
+        "pinch/left",
+        "pinch/right",
+        "base",
+        "support_polygon",
+    }
 
     viewer.set_visible("workspace/left", False)
     viewer.remove("targets")
-    page.wait_for_function(_node_js("return node === null;"), arg=["meshcat", "overlays", "targets"])
-    assert page.evaluate(_node_js("return node.object.visible;"),
-                         ["meshcat", "overlays", "workspace", "left"]) is False
+    page.wait_for_function(
+        _node_js("return node === null;"), arg=["meshcat", "overlays", "targets"]
+    )
+    assert (
+        page.evaluate(
+            _node_js("return node.object.visible;"), ["meshcat", "overlays", "workspace", "left"]
+        )
+        is False
+    )
     assert "targets/goal" not in viewer.overlays and not viewer.is_visible("workspace/left")
     with pytest.raises(ValueError, match="no overlay named 'nope'"):
         viewer.remove("nope")
@@ -281,7 +319,9 @@ def test_overlays_exist_and_toggle(viewer, robot, q_stand, page):
 
 def _arm_trajectory(robot, n=7, duration_s=1.2):
     q0 = robot.standing_configuration()
-    times = np.sort(np.r_[0.0, np.random.default_rng(2).uniform(0.05, duration_s, n - 2), duration_s])
+    times = np.sort(
+        np.r_[0.0, np.random.default_rng(2).uniform(0.05, duration_s, n - 2), duration_s]
+    )
     qs = np.tile(q0, (n, 1))
     qs[:, robot.arm_q_indices("left")] += np.linspace([0.0, 0.0, 0.0], [0.08, 0.6, -0.9], n)
     return Trajectory(times, qs)
@@ -320,8 +360,9 @@ def test_html_snapshot_opens_without_a_server(viewer, robot, page, tmp_path):
     assert "http://" not in text.split("<script>", 1)[0]  # nothing fetched from a server
     page.goto(out.as_uri())
     page.wait_for_function(f"() => ({VISUAL_MESHES_JS})() >= {N_VISUALS}", timeout=60_000)
-    assert page.evaluate(_node_js("return node !== null;"),
-                         ["meshcat", "overlays", "targets", "goal"])
+    assert page.evaluate(
+        _node_js("return node !== null;"), ["meshcat", "overlays", "targets", "goal"]
+    )
     assert page.evaluate("() => viewer.connection === undefined")  # no websocket opened
     viewer.clear_overlays()
 
@@ -386,7 +427,9 @@ def test_track_target_reaches_reachable_and_respects_limits(robot, q_stand):
     lo, hi = robot.arm_limits("right")
     for _ in range(5):
         q_goal = q_stand.copy()
-        q_goal[robot.arm_q_indices("right")] = rng.uniform(lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo))
+        q_goal[robot.arm_q_indices("right")] = rng.uniform(
+            lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo)
+        )
         q = q_stand.copy()
         for alpha in np.linspace(0.0, 1.0, 30):  # a moving target, as track mode is meant for
             target = robot.pinch_point(q_stand + alpha * (q_goal - q_stand), "right")
@@ -408,8 +451,13 @@ def test_track_target_reaches_reachable_and_respects_limits(robot, q_stand):
 
 def _spawn_view(*args):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    return subprocess.Popen([sys.executable, "-m", "calfarm_kin.cli", "view", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    return subprocess.Popen(
+        [sys.executable, "-m", "calfarm_kin.cli", "view", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
 
 
 @pytest.fixture
@@ -429,8 +477,19 @@ def view_process():
 
 def test_view_command_serves_until_interrupted(view_process, page, tmp_path, robot):
     log = save_trajectory(tmp_path / "log.npz", *vars(_arm_trajectory(robot)).values())
-    proc = view_process("--workspace", "--samples", "200", "--target", "0.25", "0.05", "0.10",
-                        "--side", "left", "--replay", str(log))
+    proc = view_process(
+        "--workspace",
+        "--samples",
+        "200",
+        "--target",
+        "0.25",
+        "0.05",
+        "0.10",
+        "--side",
+        "left",
+        "--replay",
+        str(log),
+    )
     lines = []
     for line in proc.stdout:
         lines.append(line)
@@ -443,11 +502,17 @@ def test_view_command_serves_until_interrupted(view_process, page, tmp_path, rob
     server_pids = [c.pid for c in psutil.Process(proc.pid).children()]
     assert len(server_pids) == 1
     srv = psutil.Process(server_pids[0])
-    assert {c.laddr.ip for c in srv.net_connections("inet")
-            if c.status == psutil.CONN_LISTEN} == {"127.0.0.1"}
+    assert {c.laddr.ip for c in srv.net_connections("inet") if c.status == psutil.CONN_LISTEN} == {
+        "127.0.0.1"
+    }
     _open(page, url)
-    for path in (["targets", "goal"], ["workspace", "left"], ["workspace", "right"],
-                 ["pinch", "left"], ["support_polygon"]):
+    for path in (
+        ["targets", "goal"],
+        ["workspace", "left"],
+        ["workspace", "right"],
+        ["pinch", "left"],
+        ["support_polygon"],
+    ):
         assert page.evaluate(_node_js("return node !== null;"), ["meshcat", "overlays", *path])
     assert page.evaluate("() => viewer.animator.actions.length") > 0
     proc.send_signal(signal.SIGINT)
@@ -483,10 +548,20 @@ def test_server_exits_when_its_parent_is_killed(view_process):
 
 def test_example_follows_a_moving_target(tmp_path):
     log = tmp_path / "track.json"
-    res = subprocess.run([sys.executable, str(ROOT / "examples" / "track_target.py"),
-                          "--seconds", "1.5", "--save", str(log)],
-                         capture_output=True, text=True, timeout=120,
-                         env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    res = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "examples" / "track_target.py"),
+            "--seconds",
+            "1.5",
+            "--save",
+            str(log),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=dict(os.environ, PYTHONPATH=str(ROOT)),
+    )
     assert res.returncode == 0, res.stderr
     out = res.stdout
     assert "open http://127.0.0.1:" in out and "Hz kept" in out

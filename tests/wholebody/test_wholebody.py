@@ -24,8 +24,9 @@ def solver(robot):
 
 def _random_q(robot, rng):
     m = robot.model
-    q = pin.randomConfiguration(m, np.r_[-np.ones(7), m.lowerPositionLimit[7:]],
-                                np.r_[np.ones(7), m.upperPositionLimit[7:]])
+    q = pin.randomConfiguration(
+        m, np.r_[-np.ones(7), m.lowerPositionLimit[7:]], np.r_[np.ones(7), m.upperPositionLimit[7:]]
+    )
     return q
 
 
@@ -56,11 +57,15 @@ def _check_planted(robot, res, q_start, margin):
     assert _within_limits(robot, res.q)
     assert abs(np.linalg.norm(res.q[3:7]) - 1.0) < 1e-12
     for side, p in res.targets.items():
-        assert np.isclose(np.linalg.norm(robot.pinch_point(res.q, side) - p),
-                          res.target_residuals_m[side], atol=1e-12)
+        assert np.isclose(
+            np.linalg.norm(robot.pinch_point(res.q, side) - p),
+            res.target_residuals_m[side],
+            atol=1e-12,
+        )
 
 
 # -- conversion between placo's q and ours -------------------------------------------------------
+
 
 def test_placo_q_map_matches_pinocchio_kinematics(robot, solver):
     rng = np.random.default_rng(3)
@@ -98,10 +103,17 @@ def test_com_margin_against_rectangle_formula(robot, q_stand):
 
 # -- solving -------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("side, offset", [
-    ("left", (0.05, 0.0, -0.05)), ("left", (0.10, 0.0, -0.09)), ("right", (0.0, 0.0, 0.15)),
-    ("right", (0.0, 0.2, 0.0)), ("left", (0.0, -0.2, 0.0)),
-])
+
+@pytest.mark.parametrize(
+    "side, offset",
+    [
+        ("left", (0.05, 0.0, -0.05)),
+        ("left", (0.10, 0.0, -0.09)),
+        ("right", (0.0, 0.0, 0.15)),
+        ("right", (0.0, 0.2, 0.0)),
+        ("left", (0.0, -0.2, 0.0)),
+    ],
+)
 def test_reachable_target_met_with_feet_planted(robot, q_stand, solver, side, offset):
     target = robot.pinch_point(q_stand, side) + np.array(offset)
     res = solve_wholebody(robot, {side: target}, solver=solver)
@@ -166,6 +178,7 @@ def test_com_constraint_holds_and_binds(robot, q_stand, solver):
 
 # -- bimanual poses from the paper ---------------------------------------------------------------
 
+
 def test_cooperative_lift_pose(robot, q_stand, solver):
     targets = cooperative_lift_targets(robot, q_stand, box_width_m=0.16)
     assert np.isclose(targets["left"][1], -targets["right"][1])
@@ -174,7 +187,7 @@ def test_cooperative_lift_pose(robot, q_stand, solver):
     _check_planted(robot, res, q_stand, solver.config.com_margin_m)
     pl, pr = robot.pinch_point(res.q, "left"), robot.pinch_point(res.q, "right")
     assert abs(np.linalg.norm(pl - pr) - 0.16) < 2e-3  # the two handles, a box width apart
-    assert abs((pl[1] + pr[1]) / 2) < 1e-3              # box on the centreline
+    assert abs((pl[1] + pr[1]) / 2) < 1e-3  # box on the centreline
 
 
 def test_handover_pose(robot, q_stand, solver):
@@ -187,6 +200,7 @@ def test_handover_pose(robot, q_stand, solver):
 
 
 # -- infeasible requests are reported, never garbage ---------------------------------------------
+
 
 def test_far_target_reports_the_target_and_keeps_the_feet(robot, q_stand, solver):
     target = robot.pinch_point(q_stand, "left") + np.array([1.0, 0.0, 0.0])
@@ -235,6 +249,7 @@ def test_bad_input_raises_clear_errors(robot, q_stand, solver):
 
 
 # -- incremental form ----------------------------------------------------------------------------
+
 
 def test_tracking_steps_respect_velocity_limits_and_converge(robot, q_stand):
     dt = 0.01
@@ -312,4 +327,6 @@ def test_one_support_polygon_counter_clockwise_for_planner_and_viewer(robot, q_s
     assert _signed_area(planted) > 0 and _signed_area(touching) > 0
     assert len(touching) == 4
     assert {tuple(np.round(p, 12)) for p in planted} == {tuple(np.round(p, 12)) for p in touching}
-    assert com_margin_m(planted, [0.0, 0.0]) == pytest.approx(com_margin_m(planted[::-1], [0.0, 0.0]))
+    assert com_margin_m(planted, [0.0, 0.0]) == pytest.approx(
+        com_margin_m(planted[::-1], [0.0, 0.0])
+    )

@@ -6,8 +6,10 @@ noise samples per level (160 trials per level); zero-mean Gaussian noise of 0, 5
 ... -> Lift-test, Recover on loss or timeout) re-estimates p_g every camera frame. Success is
 ground truth: the object rose at least delta_lift and the skill reached Done. Prints our rate
 beside the paper's (70-74 % up to 10 mm, 54 % at 30 mm) and writes a plot and JSON.
+Placements are far by default (the robot walks to the object first: Search, Approach and
+Pre-align run under the same noise); `--near` keeps them within the arms' reach.
 
-    PYTHONPATH=. python analysis/depth_noise.py [--placements 8 --samples 20] [--out out]
+    PYTHONPATH=. python analysis/depth_noise.py [--placements 8 --samples 20] [--near] [--out out]
         [--workers N | --address HOST:PORT] [--resume]
 """
 
@@ -40,13 +42,16 @@ def run_study(
     address: str | None = None,
     results_path=None,
     resume: bool = False,
+    near: bool = False,
 ) -> dict:
     """Success rate, perception error and failure reasons per noise level (measured), the
     rollouts run as one campaign (serial, local Ray with `workers`, or the cluster at
     `address`); `results_path` keeps every rollout as JSON Lines for `resume`."""
     from calfarm_kin.campaign import run_campaign
 
-    jobs = depth_noise_jobs(levels_m=levels_m, placements=placements, samples=samples, robot=robot)
+    jobs = depth_noise_jobs(
+        levels_m=levels_m, placements=placements, samples=samples, robot=robot, near=near
+    )
     res = run_campaign(
         jobs,
         workers=workers,
@@ -90,6 +95,9 @@ def main(argv=None) -> int:
     ap.add_argument("--samples", type=int, default=20, help="noise samples per placement and level")
     ap.add_argument("--levels-mm", default="0,5,10,20,30")
     ap.add_argument("--out", default="out", help="folder for depth_noise.json and .png")
+    ap.add_argument(
+        "--near", action="store_true", help="placements within the arms' reach (no walking)"
+    )
     ap.add_argument("--workers", type=int, default=1, help="1: serial; N: local Ray, N CPUs")
     ap.add_argument("--address", default=None, help="Ray cluster HOST:PORT (or auto)")
     ap.add_argument(
@@ -111,6 +119,7 @@ def main(argv=None) -> int:
         address=args.address,
         results_path=out / "depth_noise_runs.jsonl",
         resume=args.resume,
+        near=args.near,
     )
     (out / "depth_noise.json").write_text(json.dumps(res, indent=2) + "\n")
     plot(res, out / "depth_noise.png")

@@ -1,11 +1,13 @@
-"""Task success rates of the three skills over randomised placements (feet planted, no noise).
+"""Task success rates of the three skills over randomised placements (no depth noise).
 
 The paper demonstrates each task once; this measures a rate: `--trials` placements per task
-drawn inside the arms' reach (seeds 0 .. trials-1), ground-truth success, plus whether all four
-feet stayed in contact, the worst base drift and the perception error. The rollouts run as one
-campaign: serially, on a local Ray instance (`--workers N`) or on a cluster (`--address`).
+(seeds 0 .. trials-1), from afar by default (0.6-1.5 m from the nearer arm base, bearing within
++-60 deg: the skills walk there) or within the arms' reach with `--near`; ground-truth success,
+whether all four feet stayed planted from Extend to Done, the worst base drift, the distance
+walked and the perception error. The rollouts run as one campaign: serially, on a local Ray
+instance (`--workers N`) or on a cluster (`--address`).
 
-    PYTHONPATH=. python analysis/task_success.py [--trials 20] [--out out]
+    PYTHONPATH=. python analysis/task_success.py [--trials 20] [--near] [--out out]
         [--workers N | --address HOST:PORT] [--resume]
 """
 
@@ -32,6 +34,9 @@ def main(argv=None) -> int:
     ap.add_argument("--trials", type=int, default=20)
     ap.add_argument("--tasks", default=",".join(TASKS))
     ap.add_argument("--out", default="out")
+    ap.add_argument(
+        "--near", action="store_true", help="placements within the arms' reach (no walking)"
+    )
     ap.add_argument("--workers", type=int, default=1, help="1: serial; N: local Ray, N CPUs")
     ap.add_argument("--address", default=None, help="Ray cluster HOST:PORT (or auto)")
     ap.add_argument(
@@ -42,7 +47,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    jobs = task_success_jobs(tasks=args.tasks.split(","), trials=args.trials)
+    jobs = task_success_jobs(tasks=args.tasks.split(","), trials=args.trials, near=args.near)
     res = run_campaign(
         jobs,
         workers=args.workers,

@@ -64,6 +64,10 @@ def task_outcome(res) -> dict:
         "perception_error_m": res.perception_error_m,
         "sim_time_s": res.sim_time_s,
         "camera_frames": res.camera_frames,
+        "start_distance_m": res.start_distance_m,
+        "walked_m": res.walked_m,
+        "phase_times_s": res.phase_times_s,
+        "feet_planted_while_manipulating": res.feet_planted_while_manipulating,
     }
 
 
@@ -74,15 +78,16 @@ def task_rollout_job(
     depth_noise_m: float = 0.0,
     placement: dict | None = None,
     max_time_s: float | None = None,
+    near: bool = False,
 ) -> dict:
-    """One run of `task` (grasp, lift, handover) with the feet planted: `placement` ({x_m, y_m,
-    yaw_rad}) or one drawn from `seed`, which also seeds the depth noise."""
+    """One run of `task` (grasp, lift, handover): `placement` ({x_m, y_m, yaw_rad}) or one
+    drawn from `seed` (afar, or within reach with `near`), which also seeds the depth noise."""
     from calfarm_kin.skills.config import TaskConfig
     from calfarm_kin.skills.scene import Placement
     from calfarm_kin.skills.tasks import run_task
 
     robot = robot_for_jobs()
-    kw = {"depth_noise_m": float(depth_noise_m)}
+    kw = {"depth_noise_m": float(depth_noise_m), "near": bool(near)}
     if max_time_s is not None:
         kw["max_time_s"] = float(max_time_s)
     cfg = TaskConfig(**kw)

@@ -70,6 +70,7 @@ def depth_noise_jobs(
     samples: int = 20,
     robot=None,
     max_time_s: float | None = None,
+    near: bool = False,
 ) -> list[Job]:
     """One grasp rollout per (level, fixed placement, noise sample); seed 100000 level + 1000
     placement + sample, as the serial study always used."""
@@ -81,7 +82,7 @@ def depth_noise_jobs(
     if not levels or any(not (math.isfinite(s) and s >= 0) for s in levels):
         raise CalfarmError(f"noise levels must be finite and >= 0 m, got {list(levels_m)}")
     robot = robot if robot is not None else robot_for_jobs()
-    places = [p.as_dict() for p in fixed_placements(robot, "grasp", placements)]
+    places = [p.as_dict() for p in fixed_placements(robot, "grasp", placements, near=near)]
     jobs = []
     for li, sigma in enumerate(levels):
         for pi, place in enumerate(places):
@@ -197,7 +198,7 @@ def plot_depth_noise(summary: dict, path) -> None:
 
 
 def task_success_jobs(
-    *, tasks=("grasp", "lift", "handover"), trials: int = 20, seed0: int = 0
+    *, tasks=("grasp", "lift", "handover"), trials: int = 20, seed0: int = 0, near: bool = False
 ) -> list[Job]:
     """`trials` rollouts per task with placements (and noise) seeded seed0 .. seed0 + trials - 1,
     as `tasks.run_random_trials` draws them."""
@@ -208,7 +209,11 @@ def task_success_jobs(
         if t not in TASKS:
             raise CalfarmError(f"task must be one of {list(TASKS)}, got {t!r}")
     return [
-        Job(f"{t}-seed{seed0 + i}", task_rollout_job, {"task": t, "seed": seed0 + i})
+        Job(
+            f"{t}-seed{seed0 + i}",
+            task_rollout_job,
+            {"task": t, "seed": seed0 + i, "near": bool(near)},
+        )
         for t in tasks
         for i in range(trials)
     ]

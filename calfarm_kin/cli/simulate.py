@@ -39,9 +39,9 @@ WALK_OPTIONS = (
 SCENARIOS: dict[str, tuple[str, ...]] = {
     "stand": ("--duration", *_VISUAL),
     "reach": ("--duration", *_VISUAL),
-    "grasp": ("--seed", "--depth-noise", *_VISUAL),
-    "lift": ("--seed", "--depth-noise", *_VISUAL),
-    "handover": ("--seed", "--depth-noise", *_VISUAL),
+    "grasp": ("--seed", "--depth-noise", "--near", *_VISUAL),
+    "lift": ("--seed", "--depth-noise", "--near", *_VISUAL),
+    "handover": ("--seed", "--depth-noise", "--near", *_VISUAL),
     "walk": ("--duration", "--seed", "--video", *WALK_OPTIONS),
 }
 COMMON_OPTIONS = ("--json",)
@@ -55,7 +55,8 @@ def register(sub) -> None:
         help="run a MuJoCo validation rollout or a task and print its metrics",
         description="stand/reach: validation rollouts of the standing robot (stance drift, foot "
         "slip, pinch-point error with the IK in the loop); grasp/lift/handover: the paper's "
-        "tasks as skills with all four feet planted. Ctrl-C or SIGTERM stops the run within a "
+        "tasks as skills (the robot walks to the object, then manipulates with all four feet "
+        "planted). Ctrl-C or SIGTERM stops the run within a "
         'second and writes the metrics so far, marked "interrupted": true (exit code 130).',
     )
     p.add_argument("--scenario", choices=tuple(SCENARIOS), default="stand", help="what to simulate")
@@ -81,6 +82,12 @@ def register(sub) -> None:
         default=None,
         metavar="M",
         help="grasp/lift/handover only: std of Gaussian depth noise [m] (default: 0)",
+    )
+    p.add_argument(
+        "--near",
+        action="store_true",
+        help="grasp/lift/handover: place the object within the arms' reach (default: 0.6-1.5 m "
+        "away at a bearing within 60 deg, the robot walks to it)",
     )
     add_json(p, "the metrics")
     p.add_argument(
@@ -185,7 +192,7 @@ def _task(robot, args) -> dict:
     from calfarm_kin.skills.config import TaskConfig
     from calfarm_kin.skills.tasks import run_task
 
-    cfg = TaskConfig(depth_noise_m=args.depth_noise or 0.0)
+    cfg = TaskConfig(depth_noise_m=args.depth_noise or 0.0, near=bool(args.near))
     res = run_task(
         robot, args.scenario, seed=args.seed or 0, video=args.video, viewer=args.viewer, config=cfg
     )
@@ -222,6 +229,11 @@ def _task_summary(result: dict, say) -> None:
     print(
         f"success: {result['success']} (skill {'Done' if result['fsm_succeeded'] else 'Failed'}, "
         f"object lift {result['object_lift_m']:.3f} m)",
+        file=say,
+    )
+    print(
+        f"start_distance_m: {result['start_distance_m']:.2f}  walked_m: {result['walked_m']:.2f}"
+        f"  feet_planted_while_manipulating: {result['feet_planted_while_manipulating']}",
         file=say,
     )
     print(

@@ -119,6 +119,9 @@ class ModelBasedWalker:
         self.stance_prev = np.ones(4, bool)
         self.steady_prev = np.zeros(4, bool)
         self.last_forces = np.zeros((4, 3))
+        # scale of the capture-point feedback of the footholds; a caller stopping in place sets
+        # it to 0 so the last steps land on the nominal spots instead of following the sway
+        self.foothold_feedback = 1.0
 
     # -- interface ---------------------------------------------------------------------------
 
@@ -278,6 +281,7 @@ class ModelBasedWalker:
                 self.gait.stance_s,
                 swing_left[i],
                 base_xy_world=q[:2],
+                gain_s=loco_param("raibert_gain_s") * self.foothold_feedback,
             )
             end = np.array([land[0], land[1], self.legs.radius_m])
             out[i] = swing_position(

@@ -208,7 +208,9 @@ def run_instruction(
     rng = np.random.default_rng(seed)
     scene_task = template.name
     if placement is None:
-        placement = random_placement(scene_task, rng, robot)
+        # the stance templates start with the object within reach: their flags are read from
+        # the planted stance's camera (walking to a far object is the skills' own, issue 13)
+        placement = random_placement(scene_task, rng, robot, near=True)
     wall0 = time.perf_counter()
     task = template.bind(robot, placement, config=cfg, rng=rng, video=video)
     library = template.library()

@@ -9,24 +9,25 @@ Table II).
 
 from __future__ import annotations
 
+import math
 from enum import IntEnum
 
 import numpy as np
 
 from calfarm_kin.design import SIDES, param
+from calfarm_kin.skills.body import body_vector, to_world
 from calfarm_kin.skills.fsm import Skill, SkillRunner
 from calfarm_kin.skills.phases import (
     Close,
     Done,
     Extend,
     Raise,
-    Reach,
     Recover,
-    Search,
     Servo,
     WorldPhase,
     smoothstep,
 )
+from calfarm_kin.skills.walking import Approach, PreAlign, ReachCheck, Search, Standoff
 from calfarm_kin.skills.world import TaskWorld
 
 __all__ = ["SetDown", "ReGrasp", "Place", "handover_skill", "judge"]
@@ -47,11 +48,41 @@ class SetDown(WorldPhase):
         w = self.w
         if self.floor_z is None:  # both markers rest at the same height
             self.floor_z = self.close.rest_z[0]
-        half = 0.5 * (w.est_mean(0) - w.est_mean(1))  # left marker relative to the centre
+        half = body_vector(w.sim, 0.5 * (w.est_mean(0) - w.est_mean(1)))  # left marker - centre
         self.start = w.pinch("left").copy()
-        self.goal = np.array(
-            [param("handover_transfer_x_m"), half[1], param("handover_transfer_z_m")]
+        # the transfer pose is set from the arm bases (the calves of the planted stance), in the
+        # base's yaw frame (x forward, y left)
+        q = w.sim.q()
+        mid = 0.5 * (w.robot.arm_base_point(q, "left") + w.robot.arm_base_point(q, "right"))
+        off = to_world(w.sim, (param("handover_transfer_x_m"), half[1])) - to_world(w.sim, (0, 0))
+        nominal = np.array(
+            [mid[0] + off[0], mid[1] + off[1], mid[2] + param("handover_transfer_z_m")]
         )
+        self.goal = self._reachable_goal(nominal)
+
+    # transfer-pose shifts tried, nearest first, when a stance after a walk (its calves, hence
+    # the arm bases, a centimetre or two off the nominal stance) does not reach the nominal one
+    _SHIFTS_M = sorted(
+        (
+            (dx, dz)
+            for dx in (0.0, -0.01, 0.01, -0.02, 0.02, -0.03)
+            for dz in (0.0, 0.01, -0.01, 0.02, -0.02)
+        ),
+        key=lambda d: math.hypot(*d),
+    )
+
+    def _reachable_goal(self, nominal: np.ndarray) -> np.ndarray:
+        """The transfer pose nearest the nominal one where the left pinch point and the right
+        arm's pre-grasp point above the right marker (as the object hangs now) both reach."""
+        w = self.w
+        rel = w.est_mean(1) - w.est_mean(0)
+        fwd = to_world(w.sim, (1.0, 0.0)) - to_world(w.sim, (0.0, 0.0))
+        above = np.array([0.0, 0.0, self.cfg.pregrasp_height_m])
+        for dx, dz in self._SHIFTS_M:
+            goal = nominal + np.array([dx * fwd[0], dx * fwd[1], dz])
+            if w.reach("left", goal)[1] < 0.005 and w.reach("right", goal + rel + above)[1] < 0.005:
+                return goal
+        return nominal
 
     def on_tick(self, t: float) -> None:
         self.w.perceive()
@@ -83,7 +114,7 @@ class ReGrasp(WorldPhase):
     let_go_s, lift_off_s, fold_s, check_s = 0.8, 0.5, 1.0, 2.3  # from the RELEASE stage
 
     def __init__(self, w: TaskWorld, setdown: SetDown):
-        super().__init__(w, "Re-grasp", w.cfg.extend_s + 4.0)
+        super().__init__(w, "Re-grasp", w.cfg.extend_s + 6.0)  # its stages need 4.6 s
         self.setdown = setdown
         self.stage, self.t_stage = _Stage.EXTEND, 0.0
         self.close_s = param("grip_close_s")
@@ -177,12 +208,14 @@ class Place(WorldPhase):
         self.start = self.goal = np.zeros(3)
 
     def on_enter(self, t: float) -> None:
-        p = self.w.pinch("right")
+        w = self.w
+        p = w.pinch("right")
         self.start = p.copy()
+        side = to_world(w.sim, (0.0, -param("handover_place_dy_m"))) - to_world(w.sim, (0, 0))
         self.goal = np.array(
             [
-                p[0],
-                p[1] - param("handover_place_dy_m"),
+                p[0] + side[0],
+                p[1] + side[1],
                 self.setdown.floor_z + param("handover_place_clearance_m"),
             ]
         )
@@ -208,12 +241,16 @@ def handover_skill(w: TaskWorld) -> Skill:
     """The grasp phases with the left arm, then Set-down, Re-grasp, Place, Done."""
     cfg = w.cfg
     left = [("left", 0)]
-    prealign = Reach(w, left, cfg.pregrasp_height_m, "Pre-align")
+    standoff = Standoff(
+        [0, 1], (param("standoff_handover_x_m"), param("standoff_handover_y_m")), axis=True
+    )
+    check = ReachCheck(w, left)
+    prealign = PreAlign(w, standoff, check)
     close = Close(w, ["left"])
     setdown = SetDown(w, close)
     phases = [
         Search(w),
-        Reach(w, left, 0.0, "Approach"),
+        Approach(w, standoff, check),
         prealign,
         Extend(w, left, prealign),
         Servo(w, left),
@@ -233,12 +270,13 @@ def judge(
     w: TaskWorld, skill: Skill, runner: SkillRunner, start_xy: np.ndarray
 ) -> tuple[bool, float, dict]:
     """Ground truth: the right gripper alone held the object at least delta_lift up and the
-    object ended at least 3 cm to the right of where it started, skill Done."""
+    object ended at least 3 cm to the robot's right (base frame at the end) of where it
+    started, skill Done."""
     details = {}
     held_m = skill.phase("Re-grasp").held_by_right_m
     if held_m is not None:
         details["lift_held_by_right_m"] = held_m
-    moved_y = float(w.object_xy()[1] - start_xy[1])
+    moved_y = float(body_vector(w.sim, w.object_xy() - start_xy)[1])
     details["object_moved_y_m"] = moved_y
     held_m = held_m if held_m is not None else 0.0
     return runner.succeeded and held_m >= w.cfg.lift_delta_m and moved_y < -0.03, held_m, details

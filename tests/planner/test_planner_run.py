@@ -136,7 +136,7 @@ def test_the_built_in_drop_is_recovered_by_grasping_again():
 def test_the_right_arm_grasps_an_object_on_the_right():
     from calfarm_kin.skills import Placement, random_placement
 
-    left = random_placement("grasp", np.random.default_rng(4), _robot())
+    left = random_placement("grasp", np.random.default_rng(4), _robot(), near=True)
     mirrored = Placement(left.x_m, -left.y_m, -left.yaw_rad)  # the stance is symmetric
     res = run_instruction(_robot(), "pick up the object from the ground", placement=mirrored)
     assert res.trace[0]["flags_before"]["object_on_left"] is False

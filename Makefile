@@ -10,7 +10,7 @@ $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[test,peers,train]"
-	$(PY) -c "import pinocchio, placo, qpsolvers, proxsuite, mujoco, meshcat, numpy; import calfarm_kin.urdf as u; u.example_robot_data_share()"
+	$(PY) -c "import pinocchio, placo, qpsolvers, proxsuite, mujoco, meshcat, numpy; import calfarm_kin.model.urdf as u; u.example_robot_data_share()"
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -95,6 +95,7 @@ def test_the_pages_have_python_blocks_and_valid_markers():
 @pytest.mark.parametrize(
     "page, block", CASES, ids=[f"{p.relative_to(ROOT)}:{b['line']}" for p, b in CASES]
 )
+@pytest.mark.slow
 def test_block_runs(page, block, tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     env.update(PYTHONPATH=str(ROOT), MUJOCO_GL="egl")

@@ -70,6 +70,7 @@ def _watch_listening(found: set, stop: threading.Event) -> None:
         time.sleep(0.05)
 
 
+@pytest.mark.slow
 def test_serial_and_local_ray_give_identical_results(tmp_path):
     jobs = _jobs()
     serial = run_campaign(jobs, results_path=tmp_path / "s.jsonl", progress=False)
@@ -91,6 +92,7 @@ def test_serial_and_local_ray_give_identical_results(tmp_path):
     assert os.getpid() not in pids and len(pids) == 2
 
 
+@pytest.mark.slow
 def test_resume_after_an_interrupted_run(tmp_path):
     """Interrupt `calfarm sweep` after two variants, tear its last line, resume: the finished
     variants are kept as they were, the rest run once, nothing is duplicated."""

@@ -12,6 +12,7 @@ from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model import generate_urdf, shipped_urdf_path
 
 
+@pytest.mark.slow
 def test_depth_noise_campaign_writes_its_folder(tmp_path, robot):
     out = tmp_path / "dn"
     assert (
@@ -46,6 +47,7 @@ def test_depth_noise_campaign_writes_its_folder(tmp_path, robot):
     assert [j.params["seed"] for j in jobs] == [0, 1, 100_000, 100_001]
 
 
+@pytest.mark.slow
 def test_walk_campaign_runs_the_grid_and_counts_falls(tmp_path):
     from calfarm_kin.campaign.studies import walk_jobs
 
@@ -162,6 +164,7 @@ def test_wholebody_job_matches_a_direct_solve(robot):
     json.dumps(job)  # JSON-safe as a campaign needs
 
 
+@pytest.mark.slow
 def test_task_success_campaign_writes_its_folder(tmp_path):
     out = tmp_path / "ts"
     assert (

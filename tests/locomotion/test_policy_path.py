@@ -167,6 +167,7 @@ def test_bad_networks_rejected(tmp_path, env):
     or importlib.util.find_spec("stable_baselines3") is None,
     reason="needs the train extra: pip install -e '.[train]'",
 )
+@pytest.mark.slow
 def test_training_runs_end_to_end_and_exports_the_actor(tmp_path):
     import torch
     from stable_baselines3 import PPO

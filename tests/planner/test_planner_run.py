@@ -75,6 +75,7 @@ def _flags_reply(request, skill):
     )
 
 
+@pytest.mark.slow
 def test_chat_planner_drives_the_handover_and_survives_bad_replies(monkeypatch):
     monkeypatch.setenv("CALFARM_PLANNER_API_KEY", KEY)
     script = iter(
@@ -203,6 +204,7 @@ def _robot():
     return _ROBOT[0]
 
 
+@pytest.mark.slow
 def test_a_dropped_box_is_grasped_and_lifted_again():
     def drop_once(task, skill, index):
         if skill == "dual_lift" and index == 1:  # open both grippers: the box falls

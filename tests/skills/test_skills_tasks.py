@@ -64,6 +64,7 @@ def test_cooperative_lift(robot):
     assert res.all_feet_in_contact and res.object_lift_m >= 0.03
 
 
+@pytest.mark.slow
 def test_handover_left_to_right(robot):
     res = run_task(robot, "handover", seed=4, config=NEAR)
     assert res.success, res.failures
@@ -74,6 +75,7 @@ def test_handover_left_to_right(robot):
     assert res.all_feet_in_contact
 
 
+@pytest.mark.slow
 def test_object_never_seen_fails_through_recover(robot):
     """An object behind the robot is never seen: Search (near look, then yawing +-0.6 and
     +-1.2 rad) times out, Recover backs up and searches again, then Failed after the retry

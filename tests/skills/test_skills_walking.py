@@ -135,6 +135,7 @@ def test_legs_refuse_to_walk_with_an_arm_extended(robot, lift_scene):
     assert legs.mode != HOLD
 
 
+@pytest.mark.slow
 def test_far_grasp_end_to_end_cli(tmp_path):
     """From 0.8 m away: walk, plant, grasp and lift, all four feet planted from Extend to Done;
     the JSON carries the walking keys."""

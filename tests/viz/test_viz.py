@@ -555,6 +555,7 @@ def test_view_command_port_taken(view_process):
     assert "serving" not in out
 
 
+@pytest.mark.slow
 def test_server_exits_when_its_parent_is_killed(view_process):
     proc = view_process()
     assert "serving" in _lines_until(proc, "serving")[-1]
@@ -565,6 +566,7 @@ def test_server_exits_when_its_parent_is_killed(view_process):
     assert srv in gone and not alive
 
 
+@pytest.mark.slow
 def test_example_follows_a_moving_target(tmp_path):
     log = tmp_path / "track.json"
     res = subprocess.run(

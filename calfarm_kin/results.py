@@ -14,8 +14,8 @@ __all__ = ["Result", "to_jsonable"]
 
 def to_jsonable(value):
     """`value` in plain JSON types: arrays to lists, numpy scalars to Python, NaN and inf None."""
-    if isinstance(value, Result):
-        return value.to_dict()
+    if isinstance(value, Result) or callable(getattr(value, "to_dict", None)):
+        return to_jsonable(value.to_dict())
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return {f.name: to_jsonable(getattr(value, f.name)) for f in dataclasses.fields(value)}
     if isinstance(value, dict):

@@ -7,39 +7,13 @@ most the line being written (a torn last line is dropped when the file is reopen
 from __future__ import annotations
 
 import json
-import math
 import os
 from pathlib import Path
 
-import numpy as np
-
 from calfarm_kin.errors import CalfarmError
+from calfarm_kin.results import to_jsonable
 
 __all__ = ["to_jsonable", "ResultsFile"]
-
-
-def to_jsonable(value):
-    """`value` as plain JSON types: arrays to lists, numpy scalars to Python, NaN, inf to None."""
-    if hasattr(value, "to_dict") and callable(value.to_dict):
-        return to_jsonable(value.to_dict())
-    if isinstance(value, dict):
-        return {str(k): to_jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [to_jsonable(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return to_jsonable(value.tolist())
-    if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    if isinstance(value, (float, np.floating)):
-        value = float(value)
-        return value if math.isfinite(value) else None
-    if value is None or isinstance(value, str):
-        return value
-    if isinstance(value, Path):
-        return str(value)
-    raise TypeError(f"{type(value).__name__} has no JSON form")
 
 
 class ResultsFile:

@@ -467,10 +467,12 @@ def _lines_until(proc, marker: str, timeout_s: float = 180.0) -> list[str]:
     import queue
     import threading
 
-    lines: queue.Queue = queue.Queue()
-    threading.Thread(
-        target=lambda: [lines.put(x) for x in proc.stdout] + [lines.put(None)], daemon=True
-    ).start()
+    lines = getattr(proc, "_stdout_lines", None)
+    if lines is None:  # one reader thread per child: it owns stdout from here on (see _rest)
+        lines = proc._stdout_lines = queue.Queue()
+        threading.Thread(
+            target=lambda: [lines.put(x) for x in proc.stdout] + [lines.put(None)], daemon=True
+        ).start()
     out = []
     while True:
         try:
@@ -483,6 +485,22 @@ def _lines_until(proc, marker: str, timeout_s: float = 180.0) -> list[str]:
         out.append(line)
         if marker in line:
             return out
+
+
+def _rest(proc, timeout_s: float = 20.0) -> str:
+    """The child's remaining stdout after `_lines_until`, from the same reader (a second reader,
+    e.g. communicate(), would race it for the last lines)."""
+    import queue
+
+    out = []
+    while True:
+        try:
+            line = proc._stdout_lines.get(timeout=timeout_s)
+        except queue.Empty:
+            pytest.fail(f"stdout did not end within {timeout_s} s; so far: {out}")
+        if line is None:
+            return "".join(out)
+        out.append(line)
 
 
 @pytest.fixture
@@ -516,7 +534,7 @@ def test_view_command_serves_until_interrupted(view_process, page, tmp_path, rob
         str(log),
     )
     lines = _lines_until(proc, "serving")
-    assert lines and "serving" in lines[-1], (lines, proc.communicate(timeout=10))
+    assert lines and "serving" in lines[-1], (lines, proc.stderr.read())
     url = lines[-1].split()[1]
     assert url.startswith("http://127.0.0.1:") and url.endswith("/static/"), lines
     assert any("left pinch point 0.00 mm" in x for x in lines), lines
@@ -537,7 +555,8 @@ def test_view_command_serves_until_interrupted(view_process, page, tmp_path, rob
         assert page.evaluate(_node_js("return node !== null;"), ["meshcat", "overlays", *path])
     assert page.evaluate("() => viewer.animator.actions.length") > 0
     proc.send_signal(signal.SIGINT)
-    out, _ = proc.communicate(timeout=20)
+    out = _rest(proc)
+    proc.wait(timeout=20)
     assert proc.returncode == 0 and "stopped" in out
     psutil.wait_procs([srv], timeout=10)
     assert not srv.is_running() or srv.status() == psutil.STATUS_ZOMBIE

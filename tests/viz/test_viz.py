@@ -30,16 +30,6 @@ from calfarm_kin.viz import (
     start_server,
 )
 
-CHROMIUM = "/usr/bin/chromium"
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--enable-unsafe-swiftshader",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-    "--host-resolver-rules=MAP * ~NOTFOUND , EXCLUDE 127.0.0.1",
-]
 ROOT = Path(__file__).resolve().parents[2]
 N_VISUALS = 31  # Go2's 17 .dae meshes + 2 x 7 arm primitives
 
@@ -56,18 +46,6 @@ VISUAL_MESHES_JS = """() => { const n = viewer.scene_tree.children.meshcat;
 
 def _node_js(body: str) -> str:
     return f"(path) => {{ const node = ({NODE_JS})(path); {body} }}"
-
-
-@pytest.fixture(scope="module")
-def browser():
-    sync_playwright = pytest.importorskip("playwright.sync_api").sync_playwright
-    if not os.path.exists(CHROMIUM):
-        pytest.fail(f"{CHROMIUM} missing: `make test` installs Debian's chromium")
-    pw = sync_playwright().start()
-    b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
-    yield b
-    b.close()
-    pw.stop()
 
 
 @pytest.fixture

@@ -122,6 +122,10 @@ class ModelBasedWalker:
         # scale of the capture-point feedback of the footholds; a caller stopping in place sets
         # it to 0 so the last steps land on the nominal spots instead of following the sway
         self.foothold_feedback = 1.0
+        # stopping in place: the last swings land on the nominal spots about the reference pose
+        # (p_des, yaw_des), not about the swaying base, so the planted base settles where the
+        # caller steered the reference
+        self.land_on_reference = False
 
     # -- interface ---------------------------------------------------------------------------
 
@@ -269,10 +273,13 @@ class ModelBasedWalker:
         v_cmd_w = self.v_ref_world()[:2]
         swing_left = self.gait.swing_remaining_s(self.t_s)
         s_next = self.gait.swing_progress(self.t_s) + self.dt / max(self.gait.swing_s, 1e-9)
+        origin = q[:3]
+        if self.land_on_reference:
+            origin, yaw_r = self.p_des, _rz(self.yaw_des)
         for i in range(4):
             if stance[i]:
                 continue
-            hip = q[:3] + yaw_r @ np.array([*self.feet_base0[i, :2], 0.0])
+            hip = origin + yaw_r @ np.array([*self.feet_base0[i, :2], 0.0])
             land = raibert_foothold(
                 hip[:2],
                 v_world[:2],

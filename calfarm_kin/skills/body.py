@@ -114,8 +114,9 @@ class Legs:
         self.leg_q = np.array([self.robot.idx_q(n) for n in self.robot.leg_joint_names()])
         self.mode = HOLD
         self.hold_q = world.q_stand[self.leg_q].copy()
-        self.landed_q = self.hold_q.copy()
-        self.hold_tau = np.zeros(self.robot.model.nv)  # the stance hold: PD alone, as before
+        # the start's stance hold is PD alone (the stand the stationary tasks were tuned on);
+        # after a walk it also carries the landed stance's static torques (see `_plant`)
+        self.hold_tau = np.zeros(self.robot.model.nv)
         self.held_since_s = -math.inf
         self.carrying = False
         self.stop_swings = 0
@@ -144,6 +145,7 @@ class Legs:
         if self.mode == HOLD:
             self.walker.reset(self.sim, q_hold=self.w.q_cmd)
         self.walker.foothold_feedback = 1.0
+        self.walker.land_on_reference = False
         self.mode = WALK
         self.cmd = np.array([vx, vy, wz], float)
         self.walker.command(*self.cmd)
@@ -154,8 +156,17 @@ class Legs:
             self.mode = STOPPING
             self.stop_swings = 0
             self.walker.foothold_feedback = 0.0  # the last steps land on the nominal spots
+            self.walker.land_on_reference = True  # ... about the reference: no sway offset
             self.cmd = np.zeros(3)
             self.walker.command(0.0, 0.0, 0.0)
+
+    def stance_pose(self) -> tuple[np.ndarray, float]:
+        """The base pose the phases steer, (x, y) [m, world] and yaw [rad]: while the walker
+        drives the legs, its reference (the trunk sways +-15 mm about it, and the last steps
+        of a stop land about it); else the measured pose."""
+        if self.mode == HOLD:
+            return base_pose(self.sim)
+        return self.walker.p_des[:2].copy(), float(self.walker.yaw_des)
 
     def planted(self) -> bool:
         """All feet held in the stance for at least plant_settle_s."""
@@ -167,10 +178,8 @@ class Legs:
         """Full q targets (arms from q_cmd) and feed-forward torques for this tick."""
         q = q_cmd.copy()
         if self.mode == HOLD:
-            # after a walk the legs ease from where they landed into the stance hold's joints
-            s = min((self.w.t - self.held_since_s) / self.EASE_S, 1.0)
-            q[self.leg_q] = self.landed_q + (3 * s * s - 2 * s**3) * (self.hold_q - self.landed_q)
-            return q, self.hold_tau * (1.0 - s)
+            q[self.leg_q] = self.hold_q
+            return q, self.hold_tau
         out = self.walker.step(self.sim)
         q[self.leg_q] = out.q_target[self.leg_q]
         self.walk_ticks += 1
@@ -191,17 +200,15 @@ class Legs:
         ph = wk.t_s % half
         return float(np.max(np.abs(wk.v_ref))) < 1e-3 and min(ph, half - ph) < 0.5 * wk.dt
 
-    # seconds the legs take from the landed joints (and their static torques) to the stance
-    # hold's: the same stance (nominal joints, PD alone) as at the start, so every arm motion
-    # tuned on it holds after a walk
-    EASE_S = 0.3
-
     def _plant(self, q_target: np.ndarray) -> None:
+        """Hold the stance the walk landed in, with its static torques: easing instead into
+        the start's joints under PD alone sagged the trunk 13 mm and moved it 1-4 cm back over
+        the planted feet, off the standoff Pre-align had just reached (1 in 3 far lifts and
+        handovers then timed out in Pre-align)."""
         self.mode = HOLD
-        self.landed_q = q_target[self.leg_q].copy()
-        self.hold_q = self.w.q_stand[self.leg_q].copy()
+        self.hold_q = q_target[self.leg_q].copy()
         q = self.sim.q()
-        q[self.leg_q] = self.landed_q
+        q[self.leg_q] = self.hold_q
         self.hold_tau = self.sim.leg_feedforward(q)
         self.held_since_s = self.w.t
 

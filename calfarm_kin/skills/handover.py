@@ -24,6 +24,7 @@ from calfarm_kin.skills.phases import (
     Raise,
     Recover,
     Servo,
+    SidesMarkers,
     WorldPhase,
     smoothstep,
 )
@@ -35,20 +36,26 @@ __all__ = ["SetDown", "ReGrasp", "Place", "handover_skill", "judge"]
 
 class SetDown(WorldPhase):
     """Carry the object in the left gripper so that its centre is on the centreline at the
-    transfer pose; `floor_z` keeps the height its left marker first rested at."""
+    transfer pose; `floor_z` keeps the height its left marker first rested at. `pair` binds
+    the object's two markers to the arms (Pre-align's reach check sets it by where they are),
+    and the later phases read it through `marker(side)`."""
 
-    def __init__(self, w: TaskWorld, close: Close, tol_m: float = 0.015):
+    def __init__(self, w: TaskWorld, close: Close, pair: SidesMarkers, tol_m: float = 0.015):
         super().__init__(w, "Set-down", 3.0)
-        self.close, self.tol_m = close, tol_m
+        self.close, self.pair, self.tol_m = close, pair, tol_m
         self.carry_s = param("handover_carry_s")
         self.floor_z: float | None = None
         self.start = self.goal = np.zeros(3)
 
+    def marker(self, side: str) -> int:
+        return dict(self.pair)[side]
+
     def on_enter(self, t: float) -> None:
         w = self.w
+        a, b = self.marker("left"), self.marker("right")
         if self.floor_z is None:  # both markers rest at the same height
-            self.floor_z = self.close.rest_z[0]
-        half = body_vector(w.sim, 0.5 * (w.est_mean(0) - w.est_mean(1)))  # left marker - centre
+            self.floor_z = self.close.rest_z[a]
+        half = body_vector(w.sim, 0.5 * (w.est_mean(a) - w.est_mean(b)))  # left marker - centre
         self.start = w.pinch("left").copy()
         # the transfer pose is set from the arm bases (the calves of the planted stance), in the
         # base's yaw frame (x forward, y left)
@@ -75,7 +82,7 @@ class SetDown(WorldPhase):
         """The transfer pose nearest the nominal one where the left pinch point and the right
         arm's pre-grasp point above the right marker (as the object hangs now) both reach."""
         w = self.w
-        rel = w.est_mean(1) - w.est_mean(0)
+        rel = w.est_mean(self.marker("right")) - w.est_mean(self.marker("left"))
         fwd = to_world(w.sim, (1.0, 0.0)) - to_world(w.sim, (0.0, 0.0))
         above = np.array([0.0, 0.0, self.cfg.pregrasp_height_m])
         for dx, dz in self._SHIFTS_M:
@@ -127,7 +134,8 @@ class ReGrasp(WorldPhase):
         self.stage, self.t_stage = _Stage.EXTEND, 0.0
         self.start = w.q_cmd[w.arm_idx["right"]].copy()
         w.grip_goal["right"] = param("gripper_opening_max_m")
-        target = w.est_mean(1) + np.array([0.0, 0.0, self.cfg.pregrasp_height_m])
+        target = w.est_mean(self.setdown.marker("right"))
+        target = target + np.array([0.0, 0.0, self.cfg.pregrasp_height_m])
         self.pre, self.reach_residual_m = w.reach("right", target)
 
     def _next(self, stage: _Stage, t: float) -> None:
@@ -152,8 +160,9 @@ class ReGrasp(WorldPhase):
     def _servo(self, t: float) -> None:
         w, cfg = self.w, self.cfg
         h = cfg.pregrasp_height_m * max(0.0, 1.0 - (t - self.t_stage) / cfg.descend_s)
-        w.track("right", w.est[1] + np.array([0.0, 0.0, h]))
-        if h == 0.0 and np.linalg.norm(w.pinch("right") - w.est_mean(1)) < cfg.servo_tol_m:
+        k = self.setdown.marker("right")
+        w.track("right", w.est[k] + np.array([0.0, 0.0, h]))
+        if h == 0.0 and np.linalg.norm(w.pinch("right") - w.est_mean(k)) < cfg.servo_tol_m:
             self._next(_Stage.CLOSE, t)
             w.grip_goal["right"] = 0.0
 
@@ -185,14 +194,15 @@ class ReGrasp(WorldPhase):
             return False
         ok = (
             w.opening("right") > cfg.hold_opening_m
-            and w.est_mean(1)[2] - self.setdown.floor_z >= cfg.lift_delta_m
+            and w.est_mean(self.setdown.marker("right"))[2] - self.setdown.floor_z
+            >= cfg.lift_delta_m
         )
         if ok:
             self.held_by_right_m = w.object_height_m()
         return ok
 
     def lost(self, t: float) -> bool:
-        return self.w.lost(1)
+        return self.w.lost(self.setdown.marker("right"))
 
 
 class Place(WorldPhase):
@@ -232,7 +242,7 @@ class Place(WorldPhase):
         w = self.w
         return (
             t >= self.check_s
-            and abs(w.est_mean(1)[2] - self.setdown.floor_z) < self.tol_m
+            and abs(w.est_mean(self.setdown.marker("right"))[2] - self.setdown.floor_z) < self.tol_m
             and w.opening("right") > self.open_m
         )
 
@@ -240,14 +250,15 @@ class Place(WorldPhase):
 def handover_skill(w: TaskWorld) -> Skill:
     """The grasp phases with the left arm, then Set-down, Re-grasp, Place, Done."""
     cfg = w.cfg
+    pair = [("left", 0), ("right", 1)]  # the bar's two alike markers, bound by the reach check
     left = [("left", 0)]
     standoff = Standoff(
         [0, 1], (param("standoff_handover_x_m"), param("standoff_handover_y_m")), axis=True
     )
-    check = ReachCheck(w, left)
+    check = ReachCheck(w, left, by_side=pair)
     prealign = PreAlign(w, standoff, check)
     close = Close(w, ["left"])
-    setdown = SetDown(w, close)
+    setdown = SetDown(w, close, pair)
     phases = [
         Search(w),
         Approach(w, standoff, check),

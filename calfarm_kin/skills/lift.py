@@ -17,7 +17,7 @@ def lift_skill(w: TaskWorld) -> Skill:
     cfg = w.cfg
     sm = [("left", 0), ("right", 1)]
     standoff = Standoff([0, 1], (param("standoff_lift_x_m"), 0.0), axis=True)
-    check = ReachCheck(w, sm)
+    check = ReachCheck(w, sm, by_side=sm)  # the bar's two ends look alike
     prealign = PreAlign(w, standoff, check)
     close = Close(w, list(SIDES), name="Dual-close")
     phases = [

@@ -17,7 +17,7 @@ from enum import IntEnum
 import numpy as np
 
 from calfarm_kin.design import param
-from calfarm_kin.skills.body import HOLD, base_pose, wrap_angle
+from calfarm_kin.skills.body import HOLD, base_pose, to_body, wrap_angle
 from calfarm_kin.skills.phases import Held, SidesMarkers, WorldPhase
 from calfarm_kin.skills.world import TaskWorld
 
@@ -75,7 +75,7 @@ class Standoff:
         g = self.goal(w)
         if g is None:
             return None
-        xy, yaw = base_pose(w.sim)
+        xy, yaw = w.legs.stance_pose()
         goal = g[0] - back_m * np.array([math.cos(g[1]), math.sin(g[1])])
         d = goal - xy
         c, s = math.cos(yaw), math.sin(yaw)
@@ -90,14 +90,39 @@ class Standoff:
 class ReachCheck:
     """Can every arm reach its grasp point and its pre-grasp point (pregrasp_height_m above)
     from the stance as it stands (IK residual under `tol_m`)? `arm_q[side]` keeps the
-    pre-grasp solution, which Extend moves to."""
+    pre-grasp solution, which Extend moves to. With `by_side` (the object's two alike markers
+    as [("left", a), ("right", b)]), the markers are first bound to the arms by where they are:
+    the one further left in the body frame to the left arm. The binding is made in place, in
+    `by_side` and in `sides_markers`, so every phase sharing them follows it (after a turn to
+    the other of the two equivalent yaws the "left" end is on the robot's right)."""
 
-    def __init__(self, w: TaskWorld, sides_markers: SidesMarkers, tol_m: float = 0.005):
+    def __init__(
+        self,
+        w: TaskWorld,
+        sides_markers: SidesMarkers,
+        tol_m: float = 0.005,
+        *,
+        by_side: SidesMarkers | None = None,
+    ):
         self.w, self.sides_markers, self.tol_m = w, sides_markers, tol_m
+        self.by_side = by_side
         self.arm_q: dict[str, np.ndarray] = {}
         self.residual_m = math.inf
 
+    def _bind_by_side(self, pair: SidesMarkers) -> None:
+        marks = [k for _side, k in pair]
+        pts = [self.w.est_mean(k) for k in marks]
+        if len(marks) != 2 or any(p is None for p in pts):
+            return
+        y = [float(to_body(self.w.sim, p)[1]) for p in pts]
+        hi, lo = (marks[0], marks[1]) if y[0] >= y[1] else (marks[1], marks[0])
+        pair[:] = [("left", hi), ("right", lo)]
+        of = dict(pair)
+        self.sides_markers[:] = [(side, of[side]) for side, _k in self.sides_markers]
+
     def __call__(self) -> bool:
+        if self.by_side is not None:
+            self._bind_by_side(self.by_side)
         w, worst = self.w, 0.0
         for side, k in self.sides_markers:
             p = w.est_mean(k)

@@ -190,3 +190,28 @@ def test_near_json_keys_and_no_walking(robot):
     assert res["feet_planted_while_manipulating"]
     assert res["start_distance_m"] < 0.3
     assert res["phase_times_s"]["Approach"] < 0.1  # within reach: nothing to walk to
+
+
+def test_reach_check_binds_the_alike_markers_by_side(robot, lift_scene):
+    """The box's two handles look alike: Search starts tracker 0 on the handle seen leftmost,
+    but after a turn to the other of the two equivalent yaws tracker 0 follows its handle to
+    the robot's right. The lift's check binds the arms by where the markers are (in place,
+    for every phase sharing the list) and finds both reachable; bound by tracker identity each
+    arm would reach across to the far handle."""
+    place = random_placement("lift", np.random.default_rng(3), robot, near=True)
+    w = _world(robot, lift_scene, place)
+    runner = _run(w, Skill("search", [Search(w), Done(w)]), 4.0)
+    assert runner.succeeded and w.locked, runner.phase_log()
+    assert to_body(w.sim, w.est_mean(0))[1] > to_body(w.sim, w.est_mean(1))[1]
+    sm = [("left", 0), ("right", 1)]
+    assert ReachCheck(w, sm, by_side=sm)() and sm == [("left", 0), ("right", 1)]
+    w.trackers.reverse()  # what a half turn does to the trackers' order
+    w.est.reverse()
+    by_identity = ReachCheck(w, [("left", 0), ("right", 1)])
+    assert not by_identity()
+    by_side = ReachCheck(w, sm, by_side=sm)
+    assert by_side() and sm == [("left", 1), ("right", 0)]
+    assert by_identity.residual_m > 0.01 > by_side.residual_m
+    pair, left = [("left", 0), ("right", 1)], [("left", 0)]  # the handover's binding
+    ReachCheck(w, left, by_side=pair)()
+    assert pair == sm and left == sm[:1]

@@ -28,6 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
 
+from calfarm_kin.design import param  # noqa: E402
 from calfarm_kin.locomotion.interface import CommandLimits  # noqa: E402
 from calfarm_kin.locomotion.run import WalkOptions, random_commands, run_walk  # noqa: E402
 from calfarm_kin.locomotion.world import load_walking_robot, walking_simulator  # noqa: E402
@@ -84,6 +85,9 @@ def random_runs(duration: float, seeds) -> list:
                         "fall_time_s": r["fall_time_s"],
                         "payload_held": r["payload_held"],
                         "payload_lost_at_s": r["details"]["payload_lost_at_s"],
+                        "payload_max_offset_m": r["details"]["payload_max_offset_m"],
+                        "payload_mean_squeeze_n": r["details"]["payload_mean_squeeze_n"],
+                        "payload_peak_friction_n": r["details"]["payload_peak_friction_n"],
                         "velocity_error": r["velocity_error"],
                         "min_base_height_m": r["min_base_height_m"],
                         "min_knee_margin_deg": r["min_knee_margin_deg"],
@@ -106,6 +110,34 @@ def pushes(forces) -> list:
                     "min_base_height_m": r["min_base_height_m"],
                 }
             )
+    return rows
+
+
+def grip_margin(efforts, duration: float, seed: int = 0) -> list:
+    """60 s random carry at friction 1.0 with softer squeezes: the grip is friction only."""
+    rows = []
+    for effort in efforts:
+        r = _walk(
+            commands=random_commands(seed, duration, limits=CommandLimits.carry()),
+            duration_s=duration,
+            friction=1.0,
+            payload_kg=0.5,
+            seed=seed,
+            grip_effort_n=effort,
+        )
+        det = r["details"]
+        rows.append(
+            {
+                "grip_effort_n": effort,
+                "seed": seed,
+                "fell": r["fell"],
+                "payload_held": r["payload_held"],
+                "payload_lost_at_s": det["payload_lost_at_s"],
+                "payload_max_offset_m": det["payload_max_offset_m"],
+                "payload_mean_squeeze_n": det["payload_mean_squeeze_n"],
+                "payload_peak_friction_n": det["payload_peak_friction_n"],
+            }
+        )
     return rows
 
 
@@ -136,6 +168,37 @@ def clearance_sweep(clearances, duration: float) -> list:
     return rows
 
 
+def _grip_md(res: dict) -> list:
+    """The carry grip's margin: friction load measured while trotting vs the pads' capacity."""
+    carried = [r for r in res["random"] if r["payload_kg"] > 0]
+    if not carried:
+        return []
+    mu = res["grip"]["pad_friction"]
+    squeeze = min(r["payload_mean_squeeze_n"] for r in carried)
+    peak = max(r["payload_peak_friction_n"] for r in carried)
+    lines = [
+        "",
+        f"Carry grip: two pads squeeze the box with {squeeze:.1f} N in total (mean, least of "
+        f"the runs); with pad friction {mu} they can carry {mu * squeeze:.0f} N of friction. The "
+        f"largest friction load measured in the {len(carried)} random carries (sampled every "
+        f"50 Hz tick) was {peak:.1f} N (box weight {9.81 * 0.5:.1f} N): margin "
+        f"{mu * squeeze / peak:.1f}x. Softer squeezes, same 60 s random carry (friction 1.0):",
+        "",
+        "| squeeze command per pad [N] | measured squeeze per pad [N] | box held | "
+        "slid out at [s] | moved [mm] | peak friction [N] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row in res["grip"]["margin"]:
+        lost = row["payload_lost_at_s"]
+        lines.append(
+            f"| {row['grip_effort_n']:.0f} | {row['payload_mean_squeeze_n'] / 2:.1f} | "
+            f"{row['payload_held']} | "
+            f"{'-' if lost is None else f'{lost:.1f}'} | "
+            f"{1e3 * row['payload_max_offset_m']:.1f} | {row['payload_peak_friction_n']:.1f} |"
+        )
+    return lines
+
+
 def _md(res: dict) -> str:
     g = res["goals"]
     lines = [
@@ -162,6 +225,8 @@ def _md(res: dict) -> str:
         held = "" if row["payload_held"] is None else f", box held: {row['payload_held']}"
         if row.get("payload_lost_at_s") is not None:
             held += f" (slid out at {row['payload_lost_at_s']:.1f} s)"
+        elif row.get("payload_max_offset_m") is not None:
+            held += f" (moved <= {1e3 * row['payload_max_offset_m']:.1f} mm)"
         lines.append(
             f"| 60 s random commands, friction {row['friction']}, payload "
             f"{row['payload_kg']} kg, seed {row['seed']}: no fall | fell: {row['fell']}"
@@ -188,6 +253,7 @@ def _md(res: dict) -> str:
         f"| real-time factor >= 5x | {g['realtime_factor']:.1f}x (bare physics "
         f"{res['bare_physics_rtf']:.1f}x) | {'yes' if g['rtf'] else 'NO'} |"
     )
+    lines += _grip_md(res)
     lines += [
         "",
         "Pushes at 0.3 m/s (0.1 s, lateral):",
@@ -264,6 +330,11 @@ def main(argv=None) -> int:
         "payload_lost_at_s": carry["details"]["payload_lost_at_s"],
         "achieved": carry["achieved"],
         "duration_s": dur,
+    }
+    res["grip"] = {
+        "pad_friction": param("pad_friction_slide"),
+        "rated_effort_n": param("gripper_effort_n"),
+        "margin": grip_margin((10.0, 5.0) if not args.quick else (10.0,), rdur),
     }
     res["pushes"] = pushes((20.0, 40.0, 80.0, 120.0, 160.0) if not args.quick else (20.0,))
     res["bare_physics_rtf"] = bare_physics_rtf()

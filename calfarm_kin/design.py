@@ -384,10 +384,11 @@ PARAMETERS: tuple[Param, ...] = (
     Param("mimic_solimp_width_m", 0.001, "m", "design: rigid rack coupling (impedance width)"),
     Param(
         "mimic_tolerance_m",
-        0.0005,
+        0.001,
         "m",
-        "design: finger b stays within 0.5 mm of finger a under the rated squeeze (measured "
-        "0.05 mm mean, 0.25 mm peak while trotting with the 0.5 kg box)",
+        "design: finger b stays within 1 mm of finger a even when the coupling carries the whole "
+        "squeeze (measured 0.6 mm; MuJoCo's default equality: 19 mm); with both racks driven "
+        "0.05 mm mean, 0.25 mm peak while trotting with the 0.5 kg box",
     ),
     Param(
         "payload_contact_timeconst_steps",

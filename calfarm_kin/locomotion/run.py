@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from calfarm_kin.design import param
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.interrupt import stop_requested
 from calfarm_kin.locomotion.controller import ModelBasedWalker, WalkerOptions
@@ -24,6 +25,7 @@ from calfarm_kin.locomotion.world import (
     grasp_payload,
     grip_squeeze,
     load_walking_robot,
+    pad_forces,
     payload_offset,
     walking_simulator,
 )
@@ -57,6 +59,7 @@ class WalkOptions:
     policy: str | None = None  # an ONNX file: walk with OnnxPolicy instead
     clearance_m: float | None = None  # swing apex of the model-based walker (default: params)
     gait_period_s: float | None = None  # trot cycle of the model-based walker (default: params)
+    grip_effort_n: float | None = None  # squeeze per pad on the payload (default: gripper_effort_n)
 
 
 @dataclass
@@ -171,6 +174,14 @@ def _checked_schedule(opt: WalkOptions) -> tuple:
         raise CalfarmError(f"duration_s must be within (0, 3600] s, got {opt.duration_s!r}")
     if not math.isfinite(opt.push_n) or abs(opt.push_n) > 500:
         raise CalfarmError(f"push_n must be within [-500, 500] N, got {opt.push_n!r}")
+    rated = param("gripper_effort_n")
+    if opt.grip_effort_n is not None and not (
+        math.isfinite(opt.grip_effort_n) and 0.0 <= opt.grip_effort_n <= rated
+    ):
+        raise CalfarmError(
+            f"grip_effort_n must be within [0, {rated}] N (the rated squeeze), "
+            f"got {opt.grip_effort_n!r}"
+        )
     schedule = (
         _check_schedule(opt.commands)
         if opt.commands
@@ -240,6 +251,8 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
     wall0 = time.perf_counter()
     t_video = 0.0
     fell_at = payload_lost_at = None
+    payload_max_offset = 0.0  # furthest the box centre got from the pinch point [m]
+    grip = {"squeeze_n": [], "peak_friction_n": 0.0}  # pad forces on the box, sampled per tick
     ramp = _Ramp(sim)
     for _ in _ticks(n_ticks):
         t_rel = sim.time_s - t0
@@ -250,7 +263,12 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
             if msg not in clipped:
                 clipped.append(msg)
         out = ctrl.step(sim)
-        ramp.set(out, grip_squeeze(sim, opt.payload_side) if opt.payload_kg > 0 else None)
+        squeeze = (
+            grip_squeeze(sim, opt.payload_side, effort_n=opt.grip_effort_n)
+            if opt.payload_kg > 0
+            else None
+        )
+        ramp.set(out, squeeze)
         for j in range(n_sub):
             ramp.apply((j + 1) / n_sub)
             pushing = opt.push_n and opt.push_at_s <= t_rel < opt.push_at_s + opt.push_duration_s
@@ -261,12 +279,15 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
             tv = time.perf_counter()
             video.maybe_capture()
             t_video += time.perf_counter() - tv
-        if (
-            opt.payload_kg > 0
-            and payload_lost_at is None
-            and payload_offset(sim, opt.payload_side) > PAYLOAD_HELD_M
-        ):
-            payload_lost_at = sim.time_s - t0
+        if opt.payload_kg > 0:
+            offset = payload_offset(sim, opt.payload_side)
+            payload_max_offset = max(payload_max_offset, offset)
+            if payload_lost_at is None:
+                normal, friction = pad_forces(sim, opt.payload_side)
+                grip["squeeze_n"].append(normal)
+                grip["peak_friction_n"] = max(grip["peak_friction_n"], friction)
+            if payload_lost_at is None and offset > PAYLOAD_HELD_M:
+                payload_lost_at = sim.time_s - t0
         if not metrics.sample(cmd.as_array(), ~out.contact_plan):
             fell_at = sim.time_s - t0
             break
@@ -320,6 +341,11 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
             "controller": type(ctrl).__name__,
             "wall_time_s": wall,
             "payload_lost_at_s": payload_lost_at,
+            "payload_max_offset_m": payload_max_offset if opt.payload_kg > 0 else None,
+            "payload_mean_squeeze_n": float(np.mean(grip["squeeze_n"]))
+            if grip["squeeze_n"]
+            else None,
+            "payload_peak_friction_n": grip["peak_friction_n"] if opt.payload_kg > 0 else None,
         },
     )
 

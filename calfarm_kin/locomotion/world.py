@@ -35,6 +35,7 @@ __all__ = [
     "PAYLOAD_BODY",
     "carry_configuration",
     "grip_squeeze",
+    "pad_forces",
     "restitution_solref",
 ]
 
@@ -204,14 +205,39 @@ def payload_offset(sim: Simulator, side: str) -> float:
     return float(np.linalg.norm(sim.data.xpos[body] - sim.pinch_point(side)))
 
 
-def grip_squeeze(sim: Simulator, side: str) -> tuple[np.ndarray, np.ndarray]:
+def pad_forces(sim: Simulator, side: str) -> tuple[float, float]:
+    """(squeeze, friction) [N] the two pads put on the box: the sum of their normal forces, and
+    the magnitude of the net tangential (friction) force they carry; (0, 0) without contact."""
+    m, d = sim.model, sim.data
+    box = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{PAYLOAD_BODY}_box")
+    p = side_prefix(side)
+    pads = {mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f"{p}_finger_{f}") for f in "ab"}
+    normal, tangential, f6 = 0.0, np.zeros(3), np.zeros(6)
+    for i in range(d.ncon):
+        c = d.contact[i]
+        if box not in (c.geom1, c.geom2):
+            continue
+        other = c.geom2 if c.geom1 == box else c.geom1
+        if m.geom_bodyid[other] not in pads:
+            continue
+        mujoco.mj_contactForce(m, d, i, f6)
+        normal += f6[0]
+        sign = 1.0 if c.geom2 == box else -1.0  # contact force acts on geom2
+        tangential += sign * (c.frame.reshape(3, 3)[1:].T @ f6[1:3])
+    return normal, float(np.linalg.norm(tangential))
+
+
+def grip_squeeze(
+    sim: Simulator, side: str, *, effort_n: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """(MuJoCo dof indices, forces [N]) that make the closed gripper squeeze at its rated force.
 
     The gripper's position servo alone pushes finger a with kp x opening (~7.5 N on the 30 mm
     box); like a current-limited gripper closing on an object, the pinion drives both racks at
-    `gripper_effort_n` (20 N) each: finger a gets the rest above its servo, finger b (the mimic,
-    which has no actuator) all of it. A force on finger a alone reaches the box as half a squeeze
-    per pad through the mimic coupling (10 N), which a trot shook the box out of.
+    `gripper_effort_n` (20 N; less with `effort_n`) each: finger a gets the rest above its
+    servo, finger b (the mimic, which has no actuator) all of it. A force on finger a alone
+    reaches the box as half a squeeze per pad through the mimic coupling (10 N), which a trot
+    shook the box out of.
     """
     from calfarm_kin.sim.mjcf import GRIPPER_KP
 
@@ -224,6 +250,10 @@ def grip_squeeze(sim: Simulator, side: str) -> tuple[np.ndarray, np.ndarray]:
     if ja < 0 or jb < 0:
         raise CalfarmError(f"the {side!r} arm has no gripper in this simulator")
     q4 = float(sim.data.qpos[m.jnt_qposadr[ja]])
-    effort = param("gripper_effort_n")
+    effort = param("gripper_effort_n") if effort_n is None else effort_n
+    if not (np.isfinite(effort) and 0.0 <= effort <= param("gripper_effort_n")):
+        raise CalfarmError(
+            f"grip effort must be within [0, {param('gripper_effort_n')}] N, got {effort!r}"
+        )
     dofs = np.array([m.jnt_dofadr[ja], m.jnt_dofadr[jb]])
     return dofs, -np.array([max(effort - GRIPPER_KP * max(q4, 0.0), 0.0), effort])

@@ -38,7 +38,14 @@ class SetDown(WorldPhase):
     """Carry the object in the left gripper so that its centre is on the centreline at the
     transfer pose; `floor_z` keeps the height its left marker first rested at. `pair` binds
     the object's two markers to the arms (Pre-align's reach check sets it by where they are),
-    and the later phases read it through `marker(side)`."""
+    and the later phases read it through `marker(side)`.
+
+    While the left gripper carries the object, its right marker rides with the left pinch
+    point: `carried_right()` is that pinch point plus the offset at which the marker was last
+    fully seen. The tracker's own fallback for a partly hidden marker (the mean of its recent
+    full detections) assumes a marker at rest, and this one is carried while the left gripper
+    half hides it: its estimate stayed where the carry had lifted it, 25 mm too high, and the
+    right gripper closed on air."""
 
     def __init__(self, w: TaskWorld, close: Close, pair: SidesMarkers, tol_m: float = 0.015):
         super().__init__(w, "Set-down", 3.0)
@@ -46,9 +53,30 @@ class SetDown(WorldPhase):
         self.carry_s = param("handover_carry_s")
         self.floor_z: float | None = None
         self.start = self.goal = np.zeros(3)
+        self.right_offset: np.ndarray | None = None
 
     def marker(self, side: str) -> int:
         return dict(self.pair)[side]
+
+    # weight of each new full detection in the carried marker's offset (smooths depth noise)
+    OFFSET_GAIN = 0.3
+
+    def observe_carried(self) -> None:
+        """Update the right marker's offset from the left pinch point on a full detection."""
+        tr = self.w.trackers[self.marker("right")]
+        if tr.frames_since_seen or tr.last is None or tr.last.from_history:
+            return
+        off = tr.last.p_world - self.w.pinch("left")
+        g = self.OFFSET_GAIN
+        self.right_offset = (
+            off if self.right_offset is None else (1 - g) * self.right_offset + g * off
+        )
+
+    def carried_right(self) -> np.ndarray:
+        """The right marker while the left gripper carries the object (see the class doc)."""
+        if self.right_offset is None:
+            return self.w.est_mean(self.marker("right"))
+        return self.w.pinch("left") + self.right_offset
 
     def on_enter(self, t: float) -> None:
         w = self.w
@@ -57,6 +85,8 @@ class SetDown(WorldPhase):
             self.floor_z = self.close.rest_z[a]
         half = body_vector(w.sim, 0.5 * (w.est_mean(a) - w.est_mean(b)))  # left marker - centre
         self.start = w.pinch("left").copy()
+        self.right_offset = None
+        self.observe_carried()
         # the transfer pose is set from the arm bases (the calves of the planted stance), in the
         # base's yaw frame (x forward, y left)
         q = w.sim.q()
@@ -93,6 +123,7 @@ class SetDown(WorldPhase):
 
     def on_tick(self, t: float) -> None:
         self.w.perceive()
+        self.observe_carried()
         s = smoothstep(t / self.carry_s)
         self.w.track("left", self.start + s * (self.goal - self.start))
 
@@ -134,8 +165,7 @@ class ReGrasp(WorldPhase):
         self.stage, self.t_stage = _Stage.EXTEND, 0.0
         self.start = w.q_cmd[w.arm_idx["right"]].copy()
         w.grip_goal["right"] = param("gripper_opening_max_m")
-        target = w.est_mean(self.setdown.marker("right"))
-        target = target + np.array([0.0, 0.0, self.cfg.pregrasp_height_m])
+        target = self.setdown.carried_right() + np.array([0.0, 0.0, self.cfg.pregrasp_height_m])
         self.pre, self.reach_residual_m = w.reach("right", target)
 
     def _next(self, stage: _Stage, t: float) -> None:
@@ -145,6 +175,7 @@ class ReGrasp(WorldPhase):
         self.w.perceive()
         if self.stage < _Stage.RELEASE:
             self.hold_arm("left")
+            self.setdown.observe_carried()
         if self.stage == _Stage.EXTEND:
             s = smoothstep(t / self.cfg.extend_s)
             self.w.arm_goal["right"] = self.start + s * (self.pre - self.start)
@@ -160,9 +191,9 @@ class ReGrasp(WorldPhase):
     def _servo(self, t: float) -> None:
         w, cfg = self.w, self.cfg
         h = cfg.pregrasp_height_m * max(0.0, 1.0 - (t - self.t_stage) / cfg.descend_s)
-        k = self.setdown.marker("right")
-        w.track("right", w.est[k] + np.array([0.0, 0.0, h]))
-        if h == 0.0 and np.linalg.norm(w.pinch("right") - w.est_mean(k)) < cfg.servo_tol_m:
+        p = self.setdown.carried_right()
+        w.track("right", p + np.array([0.0, 0.0, h]))
+        if h == 0.0 and np.linalg.norm(w.pinch("right") - p) < cfg.servo_tol_m:
             self._next(_Stage.CLOSE, t)
             w.grip_goal["right"] = 0.0
 

@@ -89,6 +89,40 @@ def _row_text(row: dict) -> str:
     )
 
 
+def markdown(res: dict, argv=None) -> str:
+    """The report: one row per noise level beside the paper's, failures by phase and reason."""
+    pr = res["protocol"]
+    lines = [
+        "# Depth-noise study (grasp)",
+        "",
+        f"Measured by `python analysis/depth_noise.py {' '.join(argv or [])}`: "
+        f"{len(pr['placements'])} fixed {'near' if pr['near'] else 'far'} placements x "
+        f"{pr['samples']} noise samples per level, {res['wall_time_s'] / 60:.1f} min wall time.",
+        "",
+        "| depth noise std | success (ours) | 95 % CI | paper | median p_g error [mm] | "
+        "walked [m] | failures (phase: reason: count) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for lv in res["levels"]:
+        paper = lv["paper"]
+        ptxt = (
+            "n/a"
+            if paper is None
+            else f"{paper[0] * 100:.0f} %"
+            if paper[0] == paper[1]
+            else f"{paper[0] * 100:.0f}-{paper[1] * 100:.0f} %"
+        )
+        err = lv["median_pg_error_m"]
+        fails = ", ".join(f"{k}: {v}" for k, v in lv["failure_phases"].items()) or "none"
+        lines.append(
+            f"| {lv['sigma_m'] * 1e3:.0f} mm | {lv['successes']}/{lv['trials']} "
+            f"({lv['rate'] * 100:.0f} %) | {lv['ci95'][0] * 100:.0f}-{lv['ci95'][1] * 100:.0f} % "
+            f"| {ptxt} | {err * 1e3 if err is not None else float('nan'):.1f} | "
+            f"{lv.get('mean_walked_m', 0.0):.2f} | {fails} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--placements", type=int, default=8)
@@ -122,6 +156,7 @@ def main(argv=None) -> int:
         near=args.near,
     )
     (out / "depth_noise.json").write_text(json.dumps(res, indent=2) + "\n")
+    (out / "depth_noise.md").write_text(markdown(res, argv if argv is not None else sys.argv[1:]))
     plot(res, out / "depth_noise.png")
     print(
         f"wrote {out / 'depth_noise.json'} and {out / 'depth_noise.png'} "

@@ -72,7 +72,35 @@ def main(argv=None) -> int:
         f"{res.workers} worker(s)"
     )
     (out / "task_success.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (out / "task_success.md").write_text(markdown(rows, argv))
     return 0
+
+
+def markdown(rows: list[dict], argv=None) -> str:
+    """The report: one row per task, every timeout or loss by seed and phase (recovered or not:
+    `failed_trials` are the runs that did not succeed)."""
+    cmd = " ".join(["python analysis/task_success.py", *(argv or [])])
+    lines = [
+        "# Task success",
+        "",
+        f"Measured by `{cmd}`. Failures lists every phase timeout or marker loss by seed, the",
+        "ones the skill recovered from included; failed runs are those that did not succeed.",
+        "",
+        "| task | placements | success | 95 % CI | feet planted Extend..Done | walked [m] | "
+        "median p_g error [mm] | failed runs | timeouts and losses (per seed) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lo, hi = r["ci95"]
+        fails = "; ".join(f"{k}: {', '.join(v)}" for k, v in r["failures"].items()) or "none"
+        failed = ", ".join(str(k) for k in r["failed_trials"]) or "none"
+        lines.append(
+            f"| {r['task']} | {r['placements']} | {r['successes']}/{r['trials']} "
+            f"({r['rate'] * 100:.0f} %) | {lo * 100:.0f}-{hi * 100:.0f} % | "
+            f"{r['feet_planted_while_manipulating']} | {r['mean_walked_m']:.2f} | "
+            f"{r['median_pg_error_m'] * 1e3:.1f} | {failed} | {fails} |"
+        )
+    return "\n".join(lines) + "\n"
 
 
 if __name__ == "__main__":

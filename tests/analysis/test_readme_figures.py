@@ -47,6 +47,16 @@ def test_readme_performance_block_is_generated_from_the_files():
     assert text[start:stop] == tables.block(), "stale: run python analysis/readme_tables.py"
 
 
+def test_readme_paper_block_is_generated_from_the_files():
+    tables = load_analysis("readme_tables")
+    text = (ROOT / "README.md").read_text()
+    start = text.index(tables.PAPER_BEGIN)
+    stop = text.index(tables.PAPER_END) + len(tables.PAPER_END)
+    block = tables.paper_block()
+    assert text[start:stop] == block, "stale: run python analysis/readme_tables.py"
+    assert "| grasp |" in block and "| 30 mm |" in block, "task or depth-noise table missing"
+
+
 def test_every_benchmark_is_rerun_by_make_bench():
     make = (ROOT / "Makefile").read_text()
     bench = make[make.index("\nbench:") :]
@@ -60,3 +70,23 @@ def test_every_benchmark_is_rerun_by_make_bench():
         "readme_tables.py",
     ):
         assert script in bench or ("bench_*.py" in bench and script.startswith("bench_")), script
+
+
+def test_study_reports_are_written_by_their_scripts():
+    """The depth-noise and task-success Markdown reports come from the scripts' own writers,
+    from the committed JSON: a title, one row per level or task, every failure named."""
+    dn = load_analysis("depth_noise")
+    doc = json.loads((ROOT / "analysis/results/depth_noise.json").read_text())
+    text = dn.markdown(doc, ["--samples", "20"])
+    assert text.startswith("# Depth-noise study")
+    assert text.count("\n| ") == 1 + len(doc["levels"])
+    for lv in doc["levels"]:
+        for phase in lv["failure_phases"]:
+            assert phase in text
+    ts = load_analysis("task_success")
+    rows = json.loads((ROOT / "analysis/results/task_success.json").read_text())
+    text = ts.markdown(rows, ["--trials", "20"])
+    assert text.startswith("# Task success") and text.count("\n| ") == 1 + len(rows)
+    for r in rows:
+        for seed in r["failures"]:
+            assert f"{seed}:" in text

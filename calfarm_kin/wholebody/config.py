@@ -171,6 +171,8 @@ class WholeBodyResult(Result):
     # WholeBodySolver.step: one incremental QP, not a solve; residuals before the step
     incremental: bool = False
     start_residuals_m: dict[str, float] = field(default_factory=dict)
+    # False: a tracking step's light check, without the collision test (WholeBodySolver.check)
+    collisions_checked: bool = True
 
     @property
     def max_foot_drift_m(self) -> float:
@@ -221,6 +223,8 @@ class WholeBodyResult(Result):
         )
         if self.binding:
             lines.append("  binding: " + ", ".join(self.binding))
+        if not self.collisions_checked:
+            lines.append("  collisions not checked this step (step(check=True) or check())")
         for name, why in other.items():
             lines.append(f"  FAILED {name}: {why}")
         return "\n".join(lines)

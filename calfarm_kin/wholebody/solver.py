@@ -26,7 +26,7 @@ import placo
 from calfarm_kin.design import SIDES
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.model.robot import Robot, check_side
-from calfarm_kin.model.support import FOOT_FRAMES, com_margin_m, support_polygon
+from calfarm_kin.model.support import FOOT_FRAMES, support_polygon
 from calfarm_kin.wholebody.config import (
     _BINDING_COM_M,
     _BINDING_Q,
@@ -36,6 +36,7 @@ from calfarm_kin.wholebody.config import (
     WholeBodyConfig,
     WholeBodyResult,
 )
+from calfarm_kin.wholebody.pair_gate import PairGate
 from calfarm_kin.wholebody.placo_map import PlacoQMap
 
 __all__ = ["WholeBodySolver", "solve_wholebody"]
@@ -46,7 +47,13 @@ class WholeBodySolver:
 
     `solve(targets, q)` iterates to convergence from q; `reset(q)` then `step(targets)` runs one QP
     per control period (velocity limits applied with `config.dt_s`), for tracking.
+
+    Collision pairs are distance-gated (`PairGate`): placo's constraint and the Pinocchio check
+    only see the pairs whose bounding spheres are close enough to matter, which changes no answer;
+    `gate_pairs = False` hands them every pair (the slow path the tests compare against).
     """
+
+    gate_pairs: bool = True
 
     def __init__(self, robot: Robot, config: WholeBodyConfig | None = None):
         self.robot = robot
@@ -73,9 +80,16 @@ class WholeBodySolver:
             for n in robot.arm_joint_names(s)[:1]
         }
         self._data = robot.model.createData()
+        self._frame_ids = {f: robot.frame_id(f) for f in FOOT_FRAMES}
+        self._frame_ids.update({s: robot.frame_id(robot.pinch_frame_name(s)) for s in SIDES})
         self._collisions = None
         self._placo_pairs_ready = False
         self._placo_pairs: list = []  # (placo CollisionPair, geometry name a, b)
+        self._placo_gate: PairGate | None = None
+        self._pair_allowed = np.zeros(0, bool)  # of _placo_pairs: the retry's parts filter
+        self._active_pairs: bytes | None = None  # the pairs placo's collision model holds now
+        self._check_gate: PairGate | None = None  # over the Pinocchio checker's pairs
+        self._moving_rows: dict = {}  # (targeted sides, hold flag) -> the rows that can bind
         self._avoiding = False
         self._kin = None
         self._drift = None
@@ -98,6 +112,16 @@ class WholeBodySolver:
         self._feet = {f: self.robot.frame_position(q, f) for f in FOOT_FRAMES}
         self._feet_xyz = np.array(list(self._feet.values()))
         self._polygon = support_polygon(self.robot, q)
+        # the polygon's edges for the CoM margin (com_margin_m's formula, once per reset)
+        poly = np.asarray(self._polygon, float)
+        x, y = poly[:, 0], poly[:, 1]
+        if np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y) < 0:
+            poly = poly[::-1]
+        edge = np.roll(poly, -1, axis=0) - poly
+        self._edge_a = poly
+        self._edge_n = (
+            np.stack([-edge[:, 1], edge[:, 0]], 1) / np.linalg.norm(edge, axis=1)[:, None]
+        )
         yaw = _yaw(pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix())
         self._base_rotation = pin.rpy.rpyToMatrix(0.0, 0.0, yaw)
         self._kin = None
@@ -201,6 +225,7 @@ class WholeBodySolver:
             "keep": keep,
             "sides": sides,
             "scale": scale,
+            "avoid": avoid_collisions,
         }
 
     # -- iterations -------------------------------------------------------------------------
@@ -218,6 +243,8 @@ class WholeBodySolver:
         state = self.placo_robot.state
         q0 = np.array(state.q)
         allowed = max(self._current_drift(), _WORKING_DRIFT_M)
+        if kin["avoid"]:
+            self._gate_pairs()
         t0 = time.perf_counter()
         dq = kin["solver"].solve(False)
         qp_s = time.perf_counter() - t0
@@ -275,7 +302,7 @@ class WholeBodySolver:
         d = np.array([get(f)[:3, 3] for f in self._feet]) - self._feet_xyz
         return math.sqrt(float(np.max(np.einsum("ij,ij->i", d, d))))
 
-    def step(self, targets: dict) -> WholeBodyResult:
+    def step(self, targets: dict, *, check: bool = False) -> WholeBodyResult:
         """One control step toward `targets` from the current state (call `reset(q)` first).
 
         Incremental: the result reports this step's progress (residual so far, how much closer),
@@ -285,12 +312,17 @@ class WholeBodySolver:
         contact projection (up to 3 Newton steps on the feet alone) the remaining 10 %, so the
         feet stay put to well under the tolerance while no joint exceeds its velocity limit.
         Collision constraints are on unless `collision_avoidance="off"` (a step cannot retry).
+
+        Every step is re-checked with Pinocchio (foot drift, CoM margin, residuals, limits); the
+        exact collision test of every arm pair, which costs more than the step, runs when
+        `check=True`, or on the answer kept with `check(targets)`.
         """
         t0 = time.perf_counter()
         targets = self._check_targets(targets)
         sides = tuple(s for s in SIDES if s in targets)
+        get = self.placo_robot.get_T_world_frame
         before = {
-            s: float(np.linalg.norm(self.robot.pinch_point(self.q, s) - p))
+            s: float(np.linalg.norm(get(self.robot.pinch_frame_name(s))[:3, 3] - p))
             for s, p in targets.items()
         }
         if self._kin is None or self._kin["sides"] != sides or self._kin["scale"] != 1.0:
@@ -307,15 +339,20 @@ class WholeBodySolver:
             qp_error, proj_s = self._project(self._kin_projection, steps=3)
             qp_s += proj_s
         res = self._result(
-            targets,
-            1,
-            norm < self.config.step_tolerance,
-            qp_error,
-            time.perf_counter() - t0,
-            qp_s,
-            sides,
+            targets, 1, norm < self.config.step_tolerance, qp_error, 0.0, qp_s, sides, check
         )
         res.incremental, res.start_residuals_m = True, before
+        res.solve_time_s = time.perf_counter() - t0  # the checks included
+        return res
+
+    def check(self, targets: dict | None = None) -> WholeBodyResult:
+        """The full Pinocchio re-check of the current state (a tracking answer one keeps):
+        foot drift, CoM margin, limits, residuals to `targets` and collisions of every pair."""
+        t0 = time.perf_counter()
+        targets = self._check_targets({} if targets is None else targets)
+        sides = tuple(s for s in SIDES if s in targets)
+        res = self._result(targets, 0, True, None, 0.0, 0.0, sides)
+        res.solve_time_s = time.perf_counter() - t0
         return res
 
     def solve(self, targets: dict, q=None, base_pose=None) -> WholeBodyResult:
@@ -461,58 +498,56 @@ class WholeBodySolver:
             out[side] = p
         return out
 
-    def _result(self, targets, iterations, converged, qp_error, solve_s, qp_s, sides):  # noqa: C901
+    def _result(  # noqa: C901
+        self, targets, iterations, converged, qp_error, solve_s, qp_s, sides, collisions=True
+    ):
+        """The Pinocchio re-check of placo's current state; `collisions=False` leaves out the
+        collision test and the collision entries of `binding` (a tracking step's light check)."""
         c, robot = self.config, self.robot
         failed: dict[str, str] = {}
         q = self.q
         lo, hi = self._lower[7:], self._upper[7:]
         excess = np.maximum(lo - q[7:], q[7:] - hi)
-        for name, k in self._joint_rows:
-            if excess[k - 7] > 1e-6:
-                failed[f"joint_limits:{name}"] = (
-                    f"solver left {name} {excess[k - 7]:.2e} outside its limits; clipped back"
-                )
+        if np.any(excess > 1e-6):
+            for name, k in self._joint_rows:
+                if excess[k - 7] > 1e-6:
+                    failed[f"joint_limits:{name}"] = (
+                        f"solver left {name} {excess[k - 7]:.2e} outside its limits; clipped back"
+                    )
         q[7:] = np.clip(q[7:], lo, hi)
         if failed:  # the clipped q is what we return; resync placo so tracking continues from it
             self.placo_robot.state.q = self.qmap.to_placo(q)
             self.placo_robot.update_kinematics()
             self._drift = None
 
-        binding = []
-        held = set(self._gripper_joints)  # joints the solver never moves cannot bind
-        if c.hold_untargeted_arms:
-            held.update(n for s in SIDES if s not in sides for n in robot.arm_joint_names(s))
-        for name, k in self._joint_rows:
-            if name in held:
-                continue
-            if q[k] - self._lower[k] < _BINDING_Q:
-                binding.append(f"{name} at lower limit")
-            elif self._upper[k] - q[k] < _BINDING_Q:
-                binding.append(f"{name} at upper limit")
-
-        if self._avoiding:
-            names = [g.name for g in self.placo_robot.collision_model.geometryObjects]
+        binding = self._binding_joints(q, sides)
+        if self._avoiding and collisions:
+            self._gate_pairs()
+            names = self._placo_geometry_names
             for d in self.placo_robot.distances():
                 if d.min_distance < c.collision_margin_m + 5e-4:
                     binding.append(
                         f"collision {names[d.objA]}|{names[d.objB]} ({d.min_distance * 1e3:.1f} mm)"
                     )
-        pin.forwardKinematics(robot.model, self._data, q)
-        pin.updateFramePlacements(robot.model, self._data)
+        data = self._data
+        pin.forwardKinematics(robot.model, data, q)
         drift = {
-            f: float(np.linalg.norm(self._data.oMf[robot.frame_id(f)].translation - p))
+            f: float(
+                np.linalg.norm(
+                    pin.updateFramePlacement(robot.model, data, self._frame_ids[f]).translation - p
+                )
+            )
             for f, p in self._feet.items()
         }
-        com = pin.centerOfMass(robot.model, self._data, q, False)
-        margin = com_margin_m(self._polygon, com[:2])
+        com = pin.centerOfMass(robot.model, data, q, False)
+        margin = float(np.min(np.einsum("ij,ij->i", self._edge_n, com[:2] - self._edge_a)))
         if margin - c.com_margin_m < _BINDING_COM_M:
             binding.append(f"com_polygon (margin {margin * 1e3:.1f} mm)")
         residuals = {}
         for side, p in targets.items():
+            fid = self._frame_ids[side]
             residuals[side] = float(
-                np.linalg.norm(
-                    self._data.oMf[robot.frame_id(robot.pinch_frame_name(side))].translation - p
-                )
+                np.linalg.norm(pin.updateFramePlacement(robot.model, data, fid).translation - p)
             )
 
         for f, d in drift.items():
@@ -533,8 +568,8 @@ class WholeBodySolver:
                     f"(tolerance {c.target_tolerance_m * 1e3:.1f} mm); "
                     f"binding at the best pose: {why_binding}"
                 )
-        if c.check_collisions:
-            pairs = self._colliding_pairs(q)
+        if c.check_collisions and collisions:
+            pairs = self._colliding_pairs(q, kinematics_done=True)
             if pairs:
                 failed["collision"] = (
                     "arm parts in contact with the robot or the floor: "
@@ -561,7 +596,33 @@ class WholeBodySolver:
             binding=binding,
             solve_time_s=solve_s,
             qp_time_s=qp_s,
+            collisions_checked=bool(collisions and c.check_collisions),
         )
+
+    def _binding_joints(self, q, sides) -> list[str]:
+        """The moving joints within `_BINDING_Q` of a limit, named as the report names them."""
+        key = (sides, self.config.hold_untargeted_arms)
+        rows = self._moving_rows.get(key)
+        if rows is None:
+            held = set(self._gripper_joints)  # joints the solver never moves cannot bind
+            if self.config.hold_untargeted_arms:
+                held.update(
+                    n for s in SIDES if s not in sides for n in self.robot.arm_joint_names(s)
+                )
+            rows = [(n, k) for n, k in self._joint_rows if n not in held]
+            self._moving_rows[key] = rows = (rows, np.array([k for _, k in rows], dtype=int))
+        named, idx = rows
+        near_lo = q[idx] - self._lower[idx] < _BINDING_Q
+        near_hi = self._upper[idx] - q[idx] < _BINDING_Q
+        if not (near_lo.any() or near_hi.any()):
+            return []
+        binding = []
+        for j, (name, _) in enumerate(named):
+            if near_lo[j]:
+                binding.append(f"{name} at lower limit")
+            elif near_hi[j]:
+                binding.append(f"{name} at upper limit")
+        return binding
 
     def _prepare_collision_pairs(self) -> None:
         """Give placo's collision model the pairs our checker uses (arm parts vs robot and floor).
@@ -587,21 +648,47 @@ class WholeBodySolver:
             )
         )
         index = {cm.geometryObjects[i].name: i for i in range(cm.ngeoms)}
+        self._placo_geometry_names = list(index)
         for a, b in self._checker().pair_names:
             # the front arms cannot reach the rear legs (> 0.35 m behind the front knees); the
             # result is still checked against every pair
             if not b.startswith(("RL_", "RR_")):
                 self._placo_pairs.append((pin.CollisionPair(index[a], index[b]), a, b))
-        self._use_pairs(None)
+        self._placo_gate = PairGate(
+            self.placo_robot.model, cm, [(p.first, p.second) for p, _, _ in self._placo_pairs]
+        )
         self._placo_pairs_ready = True
+        self._use_pairs(None)
 
     def _use_pairs(self, parts: set[str] | None) -> None:
         """placo's collision pairs: those with a geometry in `parts`, or all (None)."""
+        self._pair_allowed = np.array(
+            [parts is None or a in parts or b in parts for _, a, b in self._placo_pairs], bool
+        )
+        self._active_pairs = None
+        self._gate_pairs()
+
+    def _gate_pairs(self) -> None:
+        """Give placo's collision model the allowed pairs that may be within the constraint's
+        trigger (or the binding report's distance) at placo's current state.
+
+        placo's constraint takes only pairs closer than the trigger, so the pairs left out
+        change nothing but the distances placo no longer computes.
+        """
+        keep = self._pair_allowed
+        if self.gate_pairs:
+            c, gate, get = self.config, self._placo_gate, self.placo_robot.get_T_world_frame
+            reach = max(c.collision_trigger_m, c.collision_margin_m + 5e-4)
+            poses = np.array([get(f) for f in gate.frames])
+            keep = keep & (gate.lower_bounds(poses) < reach + 1e-6)
+        key = np.packbits(keep).tobytes()
+        if key == self._active_pairs:
+            return
         cm = self.placo_robot.collision_model
         cm.removeAllCollisionPairs()
-        for pair, a, b in self._placo_pairs:
-            if parts is None or a in parts or b in parts:
-                cm.addCollisionPair(pair)
+        for k in np.flatnonzero(keep):
+            cm.addCollisionPair(self._placo_pairs[k][0])
+        self._active_pairs = key
 
     def _checker(self):
         """The robot's arm collision checker, built once per solver."""
@@ -611,8 +698,31 @@ class WholeBodySolver:
             self._collisions = CollisionChecker(self.robot)
         return self._collisions
 
-    def _colliding_pairs(self, q) -> list[tuple[str, str]]:
-        return list(self._checker().colliding_pairs(q))
+    def _colliding_pairs(self, q, kinematics_done: bool = False) -> list[tuple[str, str]]:
+        """The checker's touching pairs at q (Pinocchio, exact): only the pairs whose bounding
+        spheres overlap are tested, the same answer as `CollisionChecker.colliding_pairs`.
+
+        `kinematics_done`: `self._data` holds the forward kinematics of q already.
+        """
+        checker = self._checker()
+        if not self.gate_pairs:
+            return list(checker.colliding_pairs(q))
+        model, data = self.robot.model, self._data
+        if self._check_gate is None:
+            gm = checker.geometry_model
+            pairs = [(p.first, p.second) for p in gm.collisionPairs]
+            self._check_gate = PairGate(model, gm, pairs)
+            self._check_joints = [model.getJointId(n) for n in self._check_gate.frames]
+            self._check_data = pin.GeometryData(gm)
+        if not kinematics_done:
+            pin.forwardKinematics(model, data, q)
+        poses = np.array([data.oMi[j].homogeneous for j in self._check_joints])
+        near = self._check_gate.candidates(poses, 0.0)
+        if len(near) == 0:
+            return []
+        gm, gd = checker.geometry_model, self._check_data
+        pin.updateGeometryPlacements(model, data, gm, gd)
+        return [checker.pair_names[k] for k in near if pin.computeCollision(gm, gd, int(k))]
 
     def _diagnose(self, targets) -> list[str]:
         """Names of the hard groups whose relaxation alone makes the current QP feasible."""
@@ -621,6 +731,7 @@ class WholeBodySolver:
         groups = ["com_polygon", "feet", "joint_limits", "velocity_limits"]
         if self._avoiding:
             groups.append("collisions")
+            self._gate_pairs()
         for group in groups:
             kin = self._build(
                 sides, relax=group, avoid_collisions=self._avoiding and group != "collisions"

@@ -1,0 +1,126 @@
+"""Bounding-volume gate for collision pairs: which pairs can be closer than a distance at all.
+
+Each geometry gets its local bounding box (coal's `aabb_local`) and the sphere around it, fixed
+to its parent joint. The gap between two spheres, and the distance from one box to the other's
+sphere, are lower bounds on the distance between the geometries inside, so a pair bounded
+farther apart than d cannot be closer than d:
+leaving it out of a distance query (placo's collision constraint only takes pairs closer than its
+trigger) or a collision query changes no answer, and skips the exact GJK/BVH work for it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pinocchio as pin
+
+try:  # coal is the new name of hpp-fcl; Pinocchio 3 ships it
+    import coal
+except ImportError:  # pragma: no cover
+    import hppfcl as coal
+
+__all__ = ["PairGate"]
+
+_SLACK_M = 1e-6  # rounding between two models of the same robot stays far below this
+
+_SPHERE, _FLOOR, _UNBOUNDED = 0, 1, 2
+
+
+class PairGate:
+    """Lower bounds on the distances of chosen geometry pairs from the poses of their joints.
+
+    Sphere centres are kept in the frames of the geometries' parent joints (by name in
+    `self.frames`: the joint frames, present in every model built from the same URDF), whose
+    world poses `lower_bounds` receives. The floor (a z-up half-space through the origin, on the
+    universe) is bounded by each sphere's height; any other unbounded geometry is never gated out.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        geometry_model: pin.GeometryModel,
+        pairs: Sequence[tuple[int, int]],
+    ):
+        slot: dict[str, int] = {}
+        centre, radius, frame_of, kind = [], [], [], []  # per geometry
+        half, rot = [], []  # the local box: half extents, orientation in the joint frame
+        for i in range(geometry_model.ngeoms):
+            g = geometry_model.geometryObjects[i]
+            geo = g.geometry
+            if g.parentJoint == 0 or isinstance(geo, coal.Halfspace):
+                floor = (
+                    isinstance(geo, coal.Halfspace)
+                    and np.allclose(geo.n, [0.0, 0.0, 1.0])
+                    and abs(geo.d) < 1e-12
+                    and g.placement.isIdentity()
+                    and g.parentJoint == 0
+                )
+                kind.append(_FLOOR if floor else _UNBOUNDED)
+                centre.append(np.zeros(3))
+                radius.append(0.0)
+                frame_of.append(0)
+                half.append(np.zeros(3))
+                rot.append(np.eye(3))
+                continue
+            geo.computeLocalAABB()
+            kind.append(_SPHERE)
+            centre.append(g.placement.act(np.asarray(geo.aabb_center, dtype=float)))
+            radius.append(float(geo.aabb_radius))
+            box = geo.aabb_local
+            half.append(0.5 * (np.asarray(box.max_) - np.asarray(box.min_)))
+            rot.append(np.asarray(g.placement.rotation))
+            frame_of.append(slot.setdefault(model.names[g.parentJoint], len(slot)))
+        self.frames: list[str] = list(slot)
+        kind = np.array(kind)
+        sel = np.flatnonzero(kind == _SPHERE)
+        # only the spheres, in a compact array: sphere j is geometry sel[j]
+        where = np.full(len(kind), -1)
+        where[sel] = np.arange(len(sel))
+        self._centre = np.array(centre)[sel]  # in the joint frame
+        self._radius = np.array(radius)[sel]
+        self._half, self._rot = np.array(half)[sel], np.array(rot)[sel]
+        self._frame_of = np.array(frame_of)[sel]
+        pairs = np.asarray(pairs, dtype=int).reshape(-1, 2)
+        ka, kb = kind[pairs[:, 0]], kind[pairs[:, 1]]
+        both = np.flatnonzero((ka == _SPHERE) & (kb == _SPHERE))
+        self._a, self._b = where[pairs[both, 0]], where[pairs[both, 1]]
+        self._rsum = self._radius[self._a] + self._radius[self._b]
+        self._box, self._other = np.r_[self._a, self._b], np.r_[self._b, self._a]
+        self._box_half, self._other_radius = self._half[self._box], self._radius[self._other]
+        self._box_other = self._box * len(sel) + self._other  # rows of lower_bounds' `axes`
+        self._box_box = self._box * len(sel) + self._box
+        floor_a, floor_b = (ka == _FLOOR) & (kb == _SPHERE), (kb == _FLOOR) & (ka == _SPHERE)
+        floor = np.flatnonzero(floor_a | floor_b)
+        self._floor_other = where[np.where(floor_a, pairs[:, 1], pairs[:, 0])[floor]]
+        # the bounds come out as [sphere pairs, floor pairs, unbounded]; `_order` puts them back
+        rest = np.setdiff1d(np.arange(len(pairs)), np.r_[both, floor])
+        self._order = np.argsort(np.r_[both, floor, rest])
+        self._unbounded = np.full(len(rest), -np.inf)
+        self.n_pairs = len(pairs)
+
+    def lower_bounds(self, frame_poses: np.ndarray) -> np.ndarray:
+        """Per pair, a distance the two geometries cannot be closer than (-inf: not bounded).
+
+        `frame_poses` is (len(self.frames), 4, 4): the world pose of each frame in `self.frames`.
+        """
+        T = np.take(np.asarray(frame_poses), self._frame_of, axis=0)
+        world = np.einsum("kij,kj->ki", T[:, :3, :3], self._centre) + T[:, :3, 3]
+        R = T[:, :3, :3] @ self._rot  # box axes in the world
+        # each pair twice, box a against b's sphere then box b against a's
+        gap = np.take(world, self._box, axis=0) - np.take(world, self._other, axis=0)
+        n = len(self._rsum)
+        centres = np.sqrt(np.einsum("ij,ij->i", gap[:n], gap[:n])) - self._rsum
+        # every centre in every box's axes at once (one small matmul), then the pairs' entries
+        axes = (world[None] @ R).reshape(-1, 3)  # row k * n + m: R_k^T c_m
+        local = np.take(axes, self._box_other, axis=0) - np.take(axes, self._box_box, axis=0)
+        out = np.maximum(np.abs(local) - self._box_half, 0.0)
+        boxes = np.sqrt(np.einsum("ij,ij->i", out, out)) - self._other_radius
+        bound = np.maximum(np.maximum(boxes[:n], boxes[n:]), centres)
+        o = self._floor_other  # the floor: the box's lowest corner
+        floor = world[o, 2] - (np.abs(R[o, 2, :]) * self._half[o]).sum(axis=1)
+        return np.concatenate((bound, floor, self._unbounded))[self._order]
+
+    def candidates(self, frame_poses: np.ndarray, distance_m: float) -> np.ndarray:
+        """Indices (ascending) of the pairs that may be closer than `distance_m`."""
+        return np.flatnonzero(self.lower_bounds(frame_poses) < distance_m + _SLACK_M)

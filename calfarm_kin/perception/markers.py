@@ -40,6 +40,8 @@ def segment_red(rgb: np.ndarray) -> np.ndarray:
     img = np.asarray(rgb)
     if img.ndim != 3 or img.shape[2] < 3:
         raise CalfarmError(f"rgb must be an (H, W, 3) image, got shape {img.shape}")
+    if img.dtype == np.uint8:  # compared as stored: no widened copies of the channels
+        return (img[..., 0] > RED_MIN) & (img[..., 1] < GREEN_MAX) & (img[..., 2] < BLUE_MAX)
     r, g, b = (img[..., i].astype(np.int16) for i in range(3))
     return (r > RED_MIN) & (g < GREEN_MAX) & (b < BLUE_MAX)
 
@@ -60,9 +62,15 @@ class MarkerDetection(Result):
     from_history: bool = False
 
 
-def _outline_extremes(mask: np.ndarray) -> tuple[tuple[int, int], tuple[int, int]]:
-    """The two mask pixels furthest apart along the mask's principal axis, as (u, v)."""
+def _outline_extremes(
+    mask: np.ndarray, origin: tuple[int, int] = (0, 0)
+) -> tuple[tuple[int, int], tuple[int, int]]:
+    """The two mask pixels furthest apart along the mask's principal axis, as (u, v).
+
+    `mask` may be a crop whose top-left pixel is (row, column) `origin` of the image.
+    """
     v, u = np.nonzero(mask)
+    v, u = v + origin[0], u + origin[1]
     pts = np.stack([u, v], -1).astype(float)
     centred = pts - pts.mean(0)
     if len(pts) >= 2:
@@ -81,6 +89,20 @@ def _measure(mask: np.ndarray, depth: np.ndarray, camera: PinholeCamera) -> Mark
     pts = camera.back_project([ua, ub], [va, vb], [depth[va, ua], depth[vb, ub]])
     partial = bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
     return MarkerDetection(pts.mean(0), (ua, va), (ub, vb), int(mask.sum()), partial)
+
+
+def _measure_region(
+    region: np.ndarray, box: tuple[slice, slice], shape, depth, camera, n_pixels: int
+) -> MarkerDetection:
+    """`_measure` of one labelled region given as its bounding-box crop `region` at `box`:
+    the same pixels in the same order, without a full-image mask per region."""
+    rows, cols = box
+    (ua, va), (ub, vb) = _outline_extremes(region, (rows.start, cols.start))
+    pts = camera.back_project([ua, ub], [va, vb], [depth[va, ua], depth[vb, ub]])
+    h, w = shape
+    # the bounding box reaches the border exactly when a pixel of the region lies on it
+    partial = rows.start == 0 or cols.start == 0 or rows.stop == h or cols.stop == w
+    return MarkerDetection(pts.mean(0), (ua, va), (ub, vb), n_pixels, bool(partial))
 
 
 def _valid_mask(rgb, depth_m, camera: PinholeCamera) -> tuple[np.ndarray, np.ndarray]:
@@ -119,8 +141,11 @@ def detect_markers(
     if n == 0:
         return []
     sizes = np.bincount(labels.ravel())[1:]
+    boxes = ndimage.find_objects(labels)
     out = [
-        _measure(labels == k + 1, depth, camera)
+        _measure_region(
+            labels[boxes[k]] == k + 1, boxes[k], mask.shape, depth, camera, int(sizes[k])
+        )
         for k in np.argsort(-sizes)
         if sizes[k] >= min_pixels
     ]

@@ -1,11 +1,13 @@
 """The simulated head RGB-D sensor: colour and planar depth from a MuJoCo camera, depth noise.
 
 One offscreen render per frame gives both images (colour and z-buffer read together, the depth
-linearised as `mujoco.Renderer` does), so a frame costs a few milliseconds on a CPU; shadows
-and reflections are off for this sensor (shadows cost 20x the rest of a frame under Mesa and the
-marker is emissive). Compile the model with `visual.quality.offsamples = 0`: with multisampling,
-a silhouette pixel's colour is blended from the marker while its depth is the background's,
-which the paper's two-outline-point back-projection would read as a far point.
+linearised as `mujoco.Renderer` does), so a frame costs a few milliseconds on a CPU; shadows,
+reflections and the skybox are off for this sensor (shadows cost 20x the rest of a frame under
+Mesa and the marker is emissive; the skybox's full-screen texture pass was half of a frame, and the
+sky, blue to white or the black clear colour without it, is never red to the marker threshold).
+Compile the model with `visual.quality.offsamples = 0`: with multisampling, a silhouette pixel's
+colour is blended from the marker while its depth is the background's, which the paper's
+two-outline-point back-projection would read as a far point.
 """
 
 from __future__ import annotations
@@ -30,7 +32,8 @@ class RGBDFrame:
 
 class RGBDSensor:
     """Renders `camera` of a model at width x height; adds N(0, depth_noise_m^2) to every depth
-    pixel of every frame when depth_noise_m > 0 (the paper's Section V-E noise model)."""
+    pixel of every frame when depth_noise_m > 0 (the paper's Section V-E noise model).
+    `skybox=True` draws the sky as the videos show it (perception does not need it)."""
 
     def __init__(
         self,
@@ -40,6 +43,7 @@ class RGBDSensor:
         height: int = 240,
         depth_noise_m: float = 0.0,
         rng: np.random.Generator | None = None,
+        skybox: bool = False,
     ):
         cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if cam_id < 0:
@@ -49,6 +53,7 @@ class RGBDSensor:
         self.model, self.camera, self.cam_id = model, camera, cam_id
         self.width, self.height = int(width), int(height)
         self.depth_noise_m = float(depth_noise_m)
+        self.skybox = bool(skybox)  # True: the sky as the videos show it (twice the frame cost)
         self.rng = rng if rng is not None else np.random.default_rng(0)
         if self.width > model.vis.global_.offwidth or self.height > model.vis.global_.offheight:
             raise CalfarmError(
@@ -83,6 +88,7 @@ class RGBDSensor:
         )
         self._scn.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         self._scn.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
+        self._scn.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = self.skybox
         mujoco.mjr_render(self._rect, self._scn, self._ctx)
         mujoco.mjr_readPixels(self._rgb, self._z, self._rect, self._ctx)
         rgb = np.flipud(self._rgb).copy()  # OpenGL rows run bottom-up

@@ -181,3 +181,46 @@ def test_two_markers_are_told_apart_and_followed():
     assert np.linalg.norm(tracker.update(rgb, depth, cam, near=b + 0.01).p_world - b) < 0.008
     assert tracker.update(rgb, depth, cam, near=[0.3, 0.0, 0.03]) is None  # outside the gate
     assert tracker.frames_since_seen == 1
+
+
+def _detect_markers_one_mask_per_region(rgb, depth, camera, min_pixels=3):
+    """The reference: one full-image mask per labelled region, measured by `_measure`."""
+    from scipy import ndimage
+
+    from calfarm_kin.perception.markers import _measure, _valid_mask
+
+    mask, depth = _valid_mask(rgb, depth, camera)
+    labels, n = ndimage.label(mask, structure=np.ones((3, 3), bool))
+    if n == 0:
+        return []
+    sizes = np.bincount(labels.ravel())[1:]
+    return [
+        _measure(labels == k + 1, depth, camera)
+        for k in np.argsort(-sizes)
+        if sizes[k] >= min_pixels
+    ]
+
+
+def test_cropped_regions_measure_as_full_masks():
+    """detect_markers measures each region on its bounding-box crop: the same detections (to the
+    bit) as a full-image mask per region, border contact (partial) included."""
+    from calfarm_kin.perception import segment_red
+
+    rng = np.random.default_rng(5)
+    cam = PinholeCamera(64, 48, 60.0, np.zeros(3), np.eye(3))
+    for trial in range(40):
+        rgb = rng.integers(0, 256, (48, 64, 3)).astype(np.uint8)
+        rgb[..., 0] = np.where(rng.random((48, 64)) < 0.1, 200, 40)  # scattered red specks
+        rgb[..., 1:] = np.where(rgb[..., :1] == 200, 20, rgb[..., 1:])
+        for _ in range(3):  # blobs, some on the border
+            v, u = rng.integers(0, 48), rng.integers(0, 64)
+            rgb[max(0, v - 4) : v + 4, max(0, u - 6) : u + 6] = (220, 10, 10)
+        depth = rng.uniform(0.3, 2.0, (48, 64))
+        depth[rng.random((48, 64)) < 0.02] = np.nan  # pixels without a depth return
+        fast = detect_markers(rgb, depth, cam)
+        slow = _detect_markers_one_mask_per_region(rgb, depth, cam)
+        assert len(fast) > 1
+        assert [d.to_dict() for d in fast] == [d.to_dict() for d in slow], trial
+        assert any(d.partial for d in fast) or trial % 2  # borders are exercised
+        wide = rgb.astype(np.int16)  # the uint8 comparison equals the widened one
+        assert np.array_equal(segment_red(rgb), segment_red(wide))

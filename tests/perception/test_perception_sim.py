@@ -9,7 +9,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from calfarm_kin.perception import detect_markers
+from calfarm_kin.perception import detect_markers, segment_red
 from calfarm_kin.skills import TaskConfig, TaskScene, fixed_placements, marker_world_positions
 
 
@@ -79,3 +79,37 @@ def test_head_camera_looks_down_at_the_reach_area(lift_scene, q_stand):
     cam = sc.sensor.capture(sc.sim.data).camera
     view_dir = -cam.rot[:, 2]
     assert math.degrees(math.acos(-view_dir[2])) < 1.0  # straight down
+
+
+def test_sensor_without_skybox_sees_the_same_markers(lift_scene, q_stand):
+    """The sensor skips the skybox pass (half a frame under Mesa): the sky is never red, so the
+    marker mask and the depth under it are those of the frame with the sky drawn (and within the
+    skills' tilt range the frames are the same to the bit)."""
+    sc = lift_scene
+    near = fixed_placements(sc.robot, "lift", 1, near=True)[0]
+    far = fixed_placements(sc.robot, "lift", 1, seed=3)[0]  # far: the horizon may be in view
+    skied = found = 0
+    # the skills tilt within [far, near], the horizon out of view; level, the sky fills half
+    views = [(near, sc.camera_pitch_rad)] + [(far, p) for p in (sc.head.lo, sc.head.hi, 0.0)]
+    for place, pitch in views:
+        sc.reset(q_stand, place)
+        sc.head.reset(pitch)
+        mujoco.mj_forward(sc.sim.model, sc.sim.data)
+        plain = sc.sensor.capture(sc.sim.data)
+        sc.sensor.skybox = True
+        try:
+            sky = sc.sensor.capture(sc.sim.data)
+        finally:
+            sc.sensor.skybox = False
+        same = np.array_equal(plain.rgb, sky.rgb)
+        assert same or pitch == 0.0
+        skied += not same
+        mask = segment_red(sky.rgb)
+        assert np.array_equal(segment_red(plain.rgb), mask)
+        np.testing.assert_array_equal(plain.depth_m[mask], sky.depth_m[mask])
+        a = detect_markers(plain.rgb, plain.depth_m, plain.camera)
+        b = detect_markers(sky.rgb, sky.depth_m, sky.camera)
+        assert [d.to_dict() for d in a] == [d.to_dict() for d in b]
+        found += len(a)
+    assert found and skied  # the sky was in view in some frame: the comparison meant something
+    sc.head.reset(sc.camera_pitch_rad)

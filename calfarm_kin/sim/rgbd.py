@@ -3,14 +3,17 @@
 One offscreen render per frame gives both images (colour and z-buffer read together, the depth
 linearised as `mujoco.Renderer` does), so a frame costs a few milliseconds on a CPU; shadows,
 reflections and the skybox are off for this sensor (shadows cost 20x the rest of a frame under
-Mesa and the marker is emissive; the skybox's full-screen texture pass was half of a frame, and the
-sky, blue to white or the black clear colour without it, is never red to the marker threshold).
+Mesa and the marker is emissive; the skybox's full-screen texture pass is a tenth of a frame, and
+the sky is out of view of the skills' head tilts and never red to the marker threshold). The
+context's offscreen buffer is the frame's size, not the model's (smaller clears, same pixels).
 Compile the model with `visual.quality.offsamples = 0`: with multisampling, a silhouette pixel's
 colour is blended from the marker while its depth is the background's, which the paper's
 two-outline-point back-projection would read as a far point.
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
@@ -33,7 +36,9 @@ class RGBDFrame:
 class RGBDSensor:
     """Renders `camera` of a model at width x height; adds N(0, depth_noise_m^2) to every depth
     pixel of every frame when depth_noise_m > 0 (the paper's Section V-E noise model).
-    `skybox=True` draws the sky as the videos show it (perception does not need it)."""
+    `skybox=True` draws the sky as the videos show it (perception does not need it);
+    `hidden_geoms` (geom ids) are left out of the frames, for a consumer that provably does not
+    see them (the marker pipeline and the floor: see `TaskScene`)."""
 
     def __init__(
         self,
@@ -44,6 +49,7 @@ class RGBDSensor:
         depth_noise_m: float = 0.0,
         rng: np.random.Generator | None = None,
         skybox: bool = False,
+        hidden_geoms: Sequence[int] = (),
     ):
         cam_id = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera)
         if cam_id < 0:
@@ -53,7 +59,12 @@ class RGBDSensor:
         self.model, self.camera, self.cam_id = model, camera, cam_id
         self.width, self.height = int(width), int(height)
         self.depth_noise_m = float(depth_noise_m)
-        self.skybox = bool(skybox)  # True: the sky as the videos show it (twice the frame cost)
+        self.skybox = bool(skybox)  # True: the sky as the videos show it
+        self.hidden_geoms = np.array(sorted(set(int(g) for g in hidden_geoms)), dtype=int)
+        if np.any((self.hidden_geoms < 0) | (self.hidden_geoms >= model.ngeom)):
+            raise CalfarmError(
+                f"hidden_geoms must be geom ids in [0, {model.ngeom}), got {list(hidden_geoms)}"
+            )
         self.rng = rng if rng is not None else np.random.default_rng(0)
         if self.width > model.vis.global_.offwidth or self.height > model.vis.global_.offheight:
             raise CalfarmError(
@@ -62,7 +73,12 @@ class RGBDSensor:
             )
         self._gl = mujoco.GLContext(self.width, self.height)
         self._gl.make_current()
-        self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+        size = model.vis.global_.offwidth, model.vis.global_.offheight
+        model.vis.global_.offwidth, model.vis.global_.offheight = self.width, self.height
+        try:
+            self._ctx = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
+        finally:
+            model.vis.global_.offwidth, model.vis.global_.offheight = size
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._ctx)
         self._ctx.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
         self._scn = mujoco.MjvScene(model, maxgeom=10000)
@@ -83,9 +99,17 @@ class RGBDSensor:
 
     def capture(self, data: mujoco.MjData) -> RGBDFrame:
         self._gl.make_current()
-        mujoco.mjv_updateScene(
-            self.model, data, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scn
-        )
+        hidden = self.hidden_geoms
+        if len(hidden):  # mjv_updateScene skips fully transparent geoms
+            alpha = self.model.geom_rgba[hidden, 3].copy()
+            self.model.geom_rgba[hidden, 3] = 0.0
+        try:
+            mujoco.mjv_updateScene(
+                self.model, data, self._opt, None, self._cam, mujoco.mjtCatBit.mjCAT_ALL, self._scn
+            )
+        finally:
+            if len(hidden):
+                self.model.geom_rgba[hidden, 3] = alpha
         self._scn.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         self._scn.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = False
         self._scn.flags[mujoco.mjtRndFlag.mjRND_SKYBOX] = self.skybox

@@ -42,7 +42,7 @@ class TaskScene:
     def __init__(self, robot: Robot, task: str, config: TaskConfig | None = None):
         from calfarm_kin.locomotion.controller import ModelBasedWalker
         from calfarm_kin.locomotion.world import WorldOptions, set_feet
-        from calfarm_kin.sim.mjcf import HEAD_CAMERA, build_spec
+        from calfarm_kin.sim.mjcf import FLOOR, HEAD_CAMERA, build_spec
         from calfarm_kin.sim.simulator import Simulator
 
         if task not in TASKS:
@@ -56,7 +56,13 @@ class TaskScene:
         default = random_placement(task, np.random.default_rng(0))  # moved by `reset`
         self.obj: SceneObject = add_task_object(spec, task, default)
         self.sim = Simulator(robot, spec.compile())
-        self.sensor = RGBDSensor(self.sim.model, HEAD_CAMERA, cfg.width, cfg.height)
+        # the marker pipeline reads red pixels and the depth under them: the floor is never red
+        # and never between the head camera and a marker (all above z = 0), so its frames leave
+        # it out (the textured floor was three quarters of each CPU-rendered frame)
+        floor = mujoco.mj_name2id(self.sim.model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR)
+        self.sensor = RGBDSensor(
+            self.sim.model, HEAD_CAMERA, cfg.width, cfg.height, hidden_geoms=[floor]
+        )
         self.head = HeadTilt(self.sim, HEAD_CAMERA, cfg.camera_pitch_rad)
         self.walker = ModelBasedWalker(robot)
         m = self.sim.model

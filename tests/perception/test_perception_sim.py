@@ -24,7 +24,11 @@ def test_one_pass_sensor_equals_mujoco_renderer(lift_scene, q_stand):
     """Colour and depth read from one render equal mujoco.Renderer's two separate passes."""
     sc = lift_scene
     sc.reset(q_stand, fixed_placements(sc.robot, "lift", 1, near=True)[0])
-    frame = sc.sensor.capture(sc.sim.data)
+    hidden, sc.sensor.hidden_geoms = sc.sensor.hidden_geoms, np.zeros(0, int)
+    try:
+        frame = sc.sensor.capture(sc.sim.data)  # every geom, as mujoco.Renderer draws them
+    finally:
+        sc.sensor.hidden_geoms = hidden
     m, d = sc.sim.model, sc.sim.data
     with mujoco.Renderer(m, sc.sensor.height, sc.sensor.width) as r:
         r.enable_depth_rendering()
@@ -88,6 +92,7 @@ def test_sensor_without_skybox_sees_the_same_markers(lift_scene, q_stand):
     sc = lift_scene
     near = fixed_placements(sc.robot, "lift", 1, near=True)[0]
     far = fixed_placements(sc.robot, "lift", 1, seed=3)[0]  # far: the horizon may be in view
+    hidden, sc.sensor.hidden_geoms = sc.sensor.hidden_geoms, np.zeros(0, int)  # floor drawn
     skied = found = 0
     # the skills tilt within [far, near], the horizon out of view; level, the sky fills half
     views = [(near, sc.camera_pitch_rad)] + [(far, p) for p in (sc.head.lo, sc.head.hi, 0.0)]
@@ -113,3 +118,47 @@ def test_sensor_without_skybox_sees_the_same_markers(lift_scene, q_stand):
         found += len(a)
     assert found and skied  # the sky was in view in some frame: the comparison meant something
     sc.head.reset(sc.camera_pitch_rad)
+    sc.sensor.hidden_geoms = hidden
+
+
+def _frames_with_and_without(sensor, data, hidden):
+    """The same instant rendered with `hidden` geoms left out and with every geom."""
+    saved = sensor.hidden_geoms
+    try:
+        sensor.hidden_geoms = np.asarray(hidden, int)
+        a = sensor.capture(data)
+        sensor.hidden_geoms = np.zeros(0, int)
+        b = sensor.capture(data)
+    finally:
+        sensor.hidden_geoms = saved
+    return a, b
+
+
+@pytest.mark.parametrize("task", ["lift", "handover"])
+def test_task_frames_without_the_floor_see_the_same_markers(robot, q_stand, task):
+    """TaskScene's sensor leaves the floor out (never red, never in front of a marker): the red
+    mask, the depth under it and the detections equal those of the full frame, near and far, at
+    every head tilt the skills use."""
+    sc = TaskScene(robot, task, TaskConfig())
+    try:
+        floor = mujoco.mj_name2id(sc.sim.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        assert list(sc.sensor.hidden_geoms) == [floor]
+        found = 0
+        places = fixed_placements(robot, task, 2, near=True) + fixed_placements(robot, task, 3)
+        for place in places:
+            sc.reset(q_stand, place)
+            for pitch in (sc.head.lo, 0.5 * (sc.head.lo + sc.head.hi), sc.head.hi):
+                sc.head.reset(pitch)
+                mujoco.mj_forward(sc.sim.model, sc.sim.data)
+                lean, full = _frames_with_and_without(sc.sensor, sc.sim.data, [floor])
+                mask = segment_red(full.rgb)
+                assert np.array_equal(segment_red(lean.rgb), mask)
+                np.testing.assert_array_equal(lean.depth_m[mask], full.depth_m[mask])
+                a = detect_markers(lean.rgb, lean.depth_m, lean.camera)
+                b = detect_markers(full.rgb, full.depth_m, full.camera)
+                assert [d.to_dict() for d in a] == [d.to_dict() for d in b]
+                found += len(a)
+                assert not np.array_equal(lean.rgb, full.rgb)  # the floor was in view
+        assert found >= 4
+    finally:
+        sc.close()

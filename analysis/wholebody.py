@@ -258,7 +258,12 @@ def bimanual(robot, solver, points, voxel):
 
 
 def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
-    """The incremental form at a control rate: both pinch points follow circles ahead."""
+    """The incremental form at a control rate: both pinch points follow circles ahead.
+
+    Each step is one placo QP warm-started from the last (collision constraints on, pairs
+    distance-gated) and its Pinocchio re-check (foot drift, CoM margin, residuals, limits); the
+    exact collision test of every arm pair runs once on the answer kept (`check`), timed apart.
+    """
     dt = 1.0 / rate_hz
     tracker = WholeBodySolver(robot, WholeBodyConfig(dt_s=dt))
     q0 = robot.standing_configuration()
@@ -278,6 +283,10 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
         drifts.append(res.max_foot_drift_m)
         if k * dt >= 1.0:  # after the first second of catching up
             errors.append(max(res.target_residuals_m.values()))
+    first = tracker.check(targets)  # builds the checker's pair gate once
+    c0 = time.process_time()
+    kept = tracker.check(targets)
+    check_cpu = time.process_time() - c0
     t = np.array(times)
     out = {
         "rate_hz": rate_hz,
@@ -289,6 +298,11 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
         "max_tracking_error_m": float(max(errors)),
         "max_foot_drift_m": float(max(drifts)),
         "realtime_margin": float(dt / np.percentile(t, 95)),
+        "kept_answer_check_ms": 1e3 * kept.solve_time_s,
+        "kept_answer_first_check_ms": 1e3 * first.solve_time_s,
+        "kept_answer_check_cpu_ms": 1e3 * check_cpu,
+        "kept_answer_collision_free": "collision" not in kept.failed,
+        "kept_answer_failed": {k: v for k, v in kept.failed.items() if not k.startswith("target")},
     }
     print(
         f"  {rate_hz:.0f} Hz, {len(t)} steps: {out['step_ms_median']:.2f} ms median / "
@@ -296,7 +310,9 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
         f"(placo QP {out['placo_qp_ms_median']:.2f} ms), "
         f"{out['realtime_margin']:.1f}x faster than the control period at p95; tracking error "
         f"after 1 s <= {out['max_tracking_error_m'] * 1e3:.2f} mm; max foot drift "
-        f"{out['max_foot_drift_m']:.1e} m"
+        f"{out['max_foot_drift_m']:.1e} m; the kept answer's full re-check (every collision "
+        f"pair) {out['kept_answer_check_ms']:.2f} ms, collision-free "
+        f"{out['kept_answer_collision_free']}"
     )
     return out
 
@@ -506,6 +522,11 @@ def _write_results(data, argv, results_dir):
             "ms",
             "<= 0.3",
             tr["step_cpu_ms_median"] <= 0.3,
+        ),
+        headline(
+            "tracking: full re-check of the kept answer (every collision pair)",
+            tr["kept_answer_check_ms"],
+            "ms",
         ),
     ]
     for side, g in data["reach_gain"]["sides"].items():

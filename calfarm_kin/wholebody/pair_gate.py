@@ -33,7 +33,8 @@ class PairGate:
     Sphere centres are kept in the frames of the geometries' parent joints (by name in
     `self.frames`: the joint frames, present in every model built from the same URDF), whose
     world poses `lower_bounds` receives. The floor (a z-up half-space through the origin, on the
-    universe) is bounded by each sphere's height; any other unbounded geometry is never gated out.
+    universe) is bounded by the height of each box's lowest corner; any other geometry without a
+    moving frame is never gated out.
     """
 
     def __init__(
@@ -45,10 +46,11 @@ class PairGate:
         slot: dict[str, int] = {}
         centre, radius, frame_of, kind = [], [], [], []  # per geometry
         half, rot = [], []  # the local box: half extents, orientation in the joint frame
+        used = {int(i) for pair in pairs for i in pair}  # geometries in no pair: no frame read
         for i in range(geometry_model.ngeoms):
             g = geometry_model.geometryObjects[i]
             geo = g.geometry
-            if g.parentJoint == 0 or isinstance(geo, coal.Halfspace):
+            if i not in used or g.parentJoint == 0 or isinstance(geo, coal.Halfspace):
                 floor = (
                     isinstance(geo, coal.Halfspace)
                     and np.allclose(geo.n, [0.0, 0.0, 1.0])

@@ -529,26 +529,19 @@ class WholeBodySolver:
                     binding.append(
                         f"collision {names[d.objA]}|{names[d.objB]} ({d.min_distance * 1e3:.1f} mm)"
                     )
-        data = self._data
-        pin.forwardKinematics(robot.model, data, q)
-        drift = {
-            f: float(
-                np.linalg.norm(
-                    pin.updateFramePlacement(robot.model, data, self._frame_ids[f]).translation - p
-                )
-            )
-            for f, p in self._feet.items()
-        }
-        com = pin.centerOfMass(robot.model, data, q, False)
+        data, model = self._data, robot.model
+        pin.forwardKinematics(model, data, q)
+
+        def distance(frame_id, p) -> float:
+            d = pin.updateFramePlacement(model, data, frame_id).translation - p
+            return math.sqrt(float(d @ d))
+
+        drift = {f: distance(self._frame_ids[f], p) for f, p in self._feet.items()}
+        com = pin.centerOfMass(model, data, q, False)
         margin = float(np.min(np.einsum("ij,ij->i", self._edge_n, com[:2] - self._edge_a)))
         if margin - c.com_margin_m < _BINDING_COM_M:
             binding.append(f"com_polygon (margin {margin * 1e3:.1f} mm)")
-        residuals = {}
-        for side, p in targets.items():
-            fid = self._frame_ids[side]
-            residuals[side] = float(
-                np.linalg.norm(pin.updateFramePlacement(robot.model, data, fid).translation - p)
-            )
+        residuals = {side: distance(self._frame_ids[side], p) for side, p in targets.items()}
 
         for f, d in drift.items():
             if d > c.foot_drift_tolerance_m:

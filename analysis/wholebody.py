@@ -284,9 +284,12 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
         if k * dt >= 1.0:  # after the first second of catching up
             errors.append(max(res.target_residuals_m.values()))
     first = tracker.check(targets)  # builds the checker's pair gate once
-    c0 = time.process_time()
-    kept = tracker.check(targets)
-    check_cpu = time.process_time() - c0
+    checks, check_cpus = [], []
+    for _ in range(5):
+        c0 = time.process_time()
+        kept = tracker.check(targets)
+        check_cpus.append(time.process_time() - c0)
+        checks.append(kept.solve_time_s)
     t = np.array(times)
     out = {
         "rate_hz": rate_hz,
@@ -298,9 +301,9 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
         "max_tracking_error_m": float(max(errors)),
         "max_foot_drift_m": float(max(drifts)),
         "realtime_margin": float(dt / np.percentile(t, 95)),
-        "kept_answer_check_ms": 1e3 * kept.solve_time_s,
+        "kept_answer_check_ms": 1e3 * float(np.median(checks)),
         "kept_answer_first_check_ms": 1e3 * first.solve_time_s,
-        "kept_answer_check_cpu_ms": 1e3 * check_cpu,
+        "kept_answer_check_cpu_ms": 1e3 * float(np.median(check_cpus)),
         "kept_answer_collision_free": "collision" not in kept.failed,
         "kept_answer_failed": {k: v for k, v in kept.failed.items() if not k.startswith("target")},
     }

@@ -72,7 +72,7 @@ def main(argv=None) -> int:
         f"{res.workers} worker(s)"
     )
     (out / "task_success.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (out / "task_success.md").write_text(markdown(rows, argv))
+    (out / "task_success.md").write_text(markdown(rows, argv if argv is not None else sys.argv[1:]))
     return 0
 
 

@@ -248,6 +248,24 @@ def summarise_task_success(res: CampaignResult) -> list[dict]:
                 if outs
                 else None,
                 "job_errors": sum(not r.ok for r in recs),
+                "placements": "near" if any(r.params.get("near") for r in recs) else "far",
+                # every timeout or loss by seed (recovered or not), and the runs that failed
+                "failures": {
+                    f"seed {o['seed']}": list(o["failures"]) for o in outs if o["failures"]
+                },
+                "failed_trials": {
+                    f"seed {o['seed']}": o.get("failed_phase") for o in outs if not o["success"]
+                },
+                "feet_planted_while_manipulating": all(
+                    o.get("feet_planted_while_manipulating", True) for o in outs
+                ),
+                "start_distance_m": [
+                    min((o["start_distance_m"] for o in outs), default=None),
+                    max((o["start_distance_m"] for o in outs), default=None),
+                ],
+                "mean_walked_m": float(np.mean([o.get("walked_m", 0.0) for o in outs]))
+                if outs
+                else None,
             }
         )
     return rows

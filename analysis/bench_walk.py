@@ -334,7 +334,7 @@ def main(argv=None) -> int:
     res["grip"] = {
         "pad_friction": param("pad_friction_slide"),
         "rated_effort_n": param("gripper_effort_n"),
-        "margin": grip_margin((10.0, 5.0) if not args.quick else (10.0,), rdur),
+        "margin": grip_margin((15.0, 10.0, 5.0) if not args.quick else (10.0,), rdur),
     }
     res["pushes"] = pushes((20.0, 40.0, 80.0, 120.0, 160.0) if not args.quick else (20.0,))
     res["bare_physics_rtf"] = bare_physics_rtf()

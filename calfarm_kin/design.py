@@ -397,6 +397,13 @@ PARAMETERS: tuple[Param, ...] = (
         "design: the carried box's pad contact as stiff as the step allows (MuJoCo's default "
         "soft contact let the 20 N squeeze sink the light pads 8 mm into it)",
     ),
+    Param(
+        "dropped_payload_mass_kg",
+        0.001,
+        "kg",
+        "design: a box that slid out of the gripper is left in the model as a 1 g contact-free "
+        "ghost (negligible against the 15 kg robot)",
+    ),
     Param("payload_contact_dmin", 0.99, "1", "design: hard box contact (impedance at 0 depth)"),
     Param("payload_contact_dmax", 0.999, "1", "design: hard box contact (impedance at width)"),
     Param("payload_contact_width_m", 0.001, "m", "design: hard box contact (impedance width)"),

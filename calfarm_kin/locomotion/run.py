@@ -22,6 +22,7 @@ from calfarm_kin.locomotion.params import loco_param
 from calfarm_kin.locomotion.world import (
     ROBOT_KINDS,
     WorldOptions,
+    drop_payload,
     grasp_payload,
     grip_squeeze,
     load_walking_robot,
@@ -288,6 +289,7 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
                 grip["peak_friction_n"] = max(grip["peak_friction_n"], friction)
             if payload_lost_at is None and offset > PAYLOAD_HELD_M:
                 payload_lost_at = sim.time_s - t0
+                drop_payload(sim)
         if not metrics.sample(cmd.as_array(), ~out.contact_plan):
             fell_at = sim.time_s - t0
             break

@@ -36,6 +36,7 @@ __all__ = [
     "carry_configuration",
     "grip_squeeze",
     "pad_forces",
+    "drop_payload",
     "restitution_solref",
 ]
 
@@ -203,6 +204,32 @@ def payload_offset(sim: Simulator, side: str) -> float:
     """Distance from the payload box centre to the pinch point [m] (held: ~0)."""
     body = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD_BODY)
     return float(np.linalg.norm(sim.data.xpos[body] - sim.pinch_point(side)))
+
+
+def drop_payload(sim: Simulator) -> None:
+    """Take a box that slid out of the gripper out of the physics (run_walk, once it is lost).
+
+    In pinch coordinates a box lying metres away from the swinging calf integrates badly (the
+    same h w^2 r error, now with r in metres) and eventually trips the divergence check. A lost
+    box no longer matters to the carry, so it becomes a 1 g ghost without contacts or weight,
+    damped onto its frame (the walker, not told, still compensates for the payload it lost).
+    """
+    m = sim.model
+    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD_BODY)
+    geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"{PAYLOAD_BODY}_box")
+    if body < 0:
+        raise CalfarmError("this simulator has no payload")
+    scale = param("dropped_payload_mass_kg") / float(m.body_mass[body])
+    m.body_mass[body] *= scale
+    m.body_inertia[body] *= scale
+    m.body_gravcomp[body] = 1.0
+    m.geom_contype[geom] = m.geom_conaffinity[geom] = 0
+    d0 = m.body_dofadr[body]
+    # explicit damping b = inertia / h (h b / I = 1, stable below 2): the ghost follows its frame
+    # within about a step; three slides (mass) then the ball joint (principal inertias)
+    m.dof_damping[d0 : d0 + 3] = m.body_mass[body] / m.opt.timestep
+    m.dof_damping[d0 + 3 : d0 + 6] = m.body_inertia[body] / m.opt.timestep
+    sim.data.qvel[d0 : d0 + 6] = 0.0
 
 
 def pad_forces(sim: Simulator, side: str) -> tuple[float, float]:

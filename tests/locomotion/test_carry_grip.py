@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from calfarm_kin.design import param
+from calfarm_kin.errors import CalfarmError
 from calfarm_kin.locomotion.interface import CommandLimits
 from calfarm_kin.locomotion.params import loco_param
 from calfarm_kin.locomotion.run import WalkOptions, random_commands, run_walk
@@ -107,3 +108,13 @@ def test_random_command_carry_keeps_the_box():
         2 * param("gripper_effort_n"), rel=0.1
     )
     assert np.isfinite(res.details["payload_peak_friction_n"])
+
+
+def test_a_soft_grip_loses_the_box_and_the_walk_goes_on():
+    """No squeeze beyond the position servo: the trot shakes the box out; the robot walks on
+    and the lost box leaves the physics (a contact-free 1 g ghost) instead of diverging."""
+    res = run_walk(options=WalkOptions(vx=0.3, duration_s=4.0, payload_kg=0.5, grip_effort_n=0.0))
+    assert res.payload_held is False and res.details["payload_lost_at_s"] < 4.0
+    assert not res.fell and res.duration_s == pytest.approx(4.0, abs=0.05)
+    with pytest.raises(CalfarmError, match="grip_effort_n"):
+        run_walk(options=WalkOptions(payload_kg=0.5, grip_effort_n=25.0))

@@ -185,16 +185,17 @@ def _grip_md(res: dict) -> list:
         f"{mu * squeeze / peak:.1f}x. Softer squeezes, same 60 s random carry (friction 1.0):",
         "",
         "| squeeze command per pad [N] | measured squeeze per pad [N] | box held | "
-        "slid out at [s] | moved [mm] | peak friction [N] |",
+        "slid out at [s] | moved while held [mm] | peak friction while held [N] |",
         "|---|---|---|---|---|---|",
     ]
     for row in res["grip"]["margin"]:
         lost = row["payload_lost_at_s"]
+        moved = "-" if lost is not None else f"{1e3 * row['payload_max_offset_m']:.1f}"
         lines.append(
             f"| {row['grip_effort_n']:.0f} | {row['payload_mean_squeeze_n'] / 2:.1f} | "
             f"{row['payload_held']} | "
-            f"{'-' if lost is None else f'{lost:.1f}'} | "
-            f"{1e3 * row['payload_max_offset_m']:.1f} | {row['payload_peak_friction_n']:.1f} |"
+            f"{'-' if lost is None else f'{lost:.1f}'} | {moved} | "
+            f"{row['payload_peak_friction_n']:.1f} |"
         )
     return lines
 

@@ -33,9 +33,29 @@ from pathlib import Path
 
 from calfarm_kin.errors import CalfarmError
 
-__all__ = ["LocalRayCluster", "ray_executable", "free_port", "loopback_alias"]
+__all__ = [
+    "LocalRayCluster",
+    "ray_executable",
+    "free_port",
+    "loopback_alias",
+    "node_death_timeout_s",
+]
 
 _OBJECT_STORE_BYTES = 256 * 2**20  # per node; campaign records are small
+# Ray's fixed default ports, taken by whichever node (of this or another cluster on the machine)
+# starts first: every node's dashboard agent (52365) and the task workers' range 10002-19999,
+# handed out in order from 10002 by each raylet (two raylets on one machine hand out the same
+# ports). 0 makes each one the OS's choice. (Ray's client server, port 10001, needs the
+# `ray[client]` extra and is not started without it.)
+_PORTS_OS_CHOSEN = [
+    "--dashboard-agent-listen-port",
+    "0",
+    "--min-worker-port",
+    "0",
+    "--max-worker-port",
+    "0",
+]
+_STARTED = "Ray runtime started."  # what `ray start` logs once the node's processes are up
 _LOOPBACK_NAMES = {"localhost", "127.0.0.1", "::1", "localhost.localdomain"}
 
 
@@ -79,11 +99,90 @@ def free_port() -> int:
         return int(s.getsockname()[1])
 
 
+_NODES_SCRIPT = """
+import sys, time, ray
+ray.init(address=sys.argv[1], log_to_driver=False, configure_logging=False)
+want, deadline = int(sys.argv[2]), time.monotonic() + float(sys.argv[3])
+while True:
+    alive = sum(1 for node in ray.nodes() if node["Alive"])
+    if alive >= want or time.monotonic() > deadline:
+        break
+    time.sleep(0.1)
+print("ALIVE", alive)
+"""
+
+
+def node_death_timeout_s() -> float:
+    """Longest time Ray's GCS takes to declare a silent node dead: `health_check_failure_threshold`
+    health checks, each `health_check_period_ms` apart and waiting `health_check_timeout_ms`."""
+    from ray._raylet import Config
+
+    period_s = (Config.health_check_period_ms() + Config.health_check_timeout_ms()) / 1e3
+    return (
+        Config.health_check_initial_delay_ms() / 1e3
+        + Config.health_check_failure_threshold() * period_s
+    )
+
+
 @dataclass
 class _Node:
+    """One `ray start --block` process, leader of a session holding every process of the node
+    (raylet and agents in its process group, task workers in groups of their own but the same
+    session). The leader is only reaped in `reap`, so until then its pid, the session id, cannot
+    be reused by another process."""
+
     proc: subprocess.Popen
     log: Path
     procs: dict = field(default_factory=dict)  # pid -> psutil.Process seen so far
+    reaped: bool = False
+
+    @property
+    def sid(self) -> int:
+        return self.proc.pid
+
+    def exited(self) -> bool:
+        """Whether `ray start` has exited (without reaping it)."""
+        if self.reaped:
+            return True
+        try:
+            info = os.waitid(os.P_PID, self.proc.pid, os.WEXITED | os.WNOHANG | os.WNOWAIT)
+        except ChildProcessError:
+            return True
+        return info is not None
+
+    def signal_all(self, sig: int) -> None:
+        """Send sig to every live process of the node."""
+        for p in self.members():
+            try:
+                os.kill(p.pid, sig)
+            except (ProcessLookupError, PermissionError):
+                pass
+
+    def members(self) -> list:
+        """The live (not zombie) processes of the node's session, remembered in `procs`."""
+        import psutil
+
+        out = []
+        if self.reaped:
+            return out
+        for p in psutil.process_iter(["status"]):
+            try:
+                if os.getsid(p.pid) == self.sid and p.info["status"] != psutil.STATUS_ZOMBIE:
+                    out.append(self.procs.setdefault(p.pid, p))
+            except (ProcessLookupError, PermissionError, psutil.NoSuchProcess):
+                continue
+        return out
+
+    def log_text(self) -> str:
+        try:
+            return self.log.read_text()
+        except OSError:
+            return ""
+
+    def reap(self) -> None:
+        if not self.reaped:
+            self.proc.wait()
+            self.reaped = True
 
 
 @dataclass
@@ -117,13 +216,15 @@ class LocalRayCluster:
             os.environ, RAY_AUTH_TOKEN_PATH=str(self.token_path), RAY_USAGE_STATS_ENABLED="0"
         )
         env.pop("RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER", None)
+        env.pop("RAY_ADDRESS", None)
         return env
 
-    def _start(self, args: list[str], env: dict, name: str) -> _Node:
+    def _start(self, args: list[str], env: dict, name: str, timeout_s: float) -> _Node:
+        """Run `ray start --block` and return once it reports the node's processes up."""
         log = self.root / f"{name}.log"
         with open(log, "w") as fh:
             proc = subprocess.Popen(
-                [ray_executable(), "start", "--block", *args],
+                [ray_executable(), "start", "--block", *args, *_PORTS_OS_CHOSEN],
                 env=env,
                 stdout=fh,
                 stderr=subprocess.STDOUT,
@@ -131,10 +232,20 @@ class LocalRayCluster:
             )
         node = _Node(proc, log)
         self.nodes.append(node)
+        deadline = time.monotonic() + timeout_s
+        while _STARTED not in node.log_text():
+            if node.exited():
+                raise CalfarmError(f"`ray start` ({name}) exited: {node.log_text()[-2000:]}")
+            if time.monotonic() > deadline:
+                raise CalfarmError(
+                    f"`ray start` ({name}) did not start within {timeout_s} s: "
+                    f"{node.log_text()[-2000:]}"
+                )
+            time.sleep(0.1)
         return node
 
-    def start(self, timeout_s: float = 60.0) -> LocalRayCluster:
-        """Start the head and wait until its GCS port accepts connections."""
+    def start(self, timeout_s: float = 120.0) -> LocalRayCluster:
+        """Start the head and return once its processes are up (GCS, raylet, agents)."""
         env = dict(self.env(), RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0")
         self._start(
             [
@@ -155,19 +266,13 @@ class LocalRayCluster:
             ],
             env,
             "head",
+            timeout_s,
         )
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if self.nodes[0].proc.poll() is not None:
-                raise CalfarmError(f"ray head exited: {self.nodes[0].log.read_text()[-2000:]}")
-            with socket.socket() as s:
-                if s.connect_ex(("127.0.0.1", self.port)) == 0:
-                    return self
-            time.sleep(0.25)
-        raise CalfarmError(f"ray head did not listen on {self.address} within {timeout_s} s")
+        return self
 
-    def add_worker(self, num_cpus: int = 1) -> _Node:
-        """Start one worker node joining the head (returns once its process is up)."""
+    def add_worker(self, num_cpus: int = 1, timeout_s: float = 120.0) -> _Node:
+        """Start one worker node joining the head; returns once its processes are up (see
+        `wait_for_nodes` for the head counting it)."""
         head = f"{loopback_alias()}:{self.port}"
         return self._start(
             [
@@ -183,38 +288,43 @@ class LocalRayCluster:
             ],
             self.env(),
             f"worker{len(self.nodes)}",
+            timeout_s,
         )
 
-    def alive_nodes(self) -> int:
-        """Nodes the head counts as active (`ray status`), 0 while it cannot tell."""
+    def _alive(self, want: int, timeout_s: float) -> int:
+        """Nodes the GCS counts alive, polled by one driver until `want` of them or timeout_s."""
+        import sys
+
         env = dict(self.env(), RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0")
         try:
-            out = subprocess.run(
-                [ray_executable(), "status", "--address", self.address],
+            run = subprocess.run(
+                [sys.executable, "-c", _NODES_SCRIPT, self.address, str(want), str(timeout_s)],
                 env=env,
                 capture_output=True,
                 text=True,
-                timeout=30,
-            ).stdout
+                timeout=timeout_s + 120,  # the driver's own connection (py_gcs_connect_timeout_s)
+            )
         except subprocess.TimeoutExpired:
             return 0
-        active = out.split("Active:", 1)[-1].split("Pending:", 1)[0] if "Active:" in out else ""
-        return sum(line.strip().startswith("1 node_") for line in active.splitlines())
+        last = [x for x in run.stdout.splitlines() if x.startswith("ALIVE ")]
+        return int(last[-1].split()[1]) if last else 0
 
-    def wait_for_nodes(self, n: int, timeout_s: float = 90.0) -> None:
-        """Return once n nodes are active; CalfarmError naming the logs otherwise."""
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            if self.alive_nodes() >= n:
-                return
-            time.sleep(0.5)
-        logs = "\n".join(node.log.read_text()[-800:] for node in self.nodes)
+    def alive_nodes(self) -> int:
+        """Nodes the head (its GCS) counts alive now, 0 while it cannot tell."""
+        return self._alive(0, 0.0)
+
+    def wait_for_nodes(self, n: int, timeout_s: float = 120.0) -> None:
+        """Return once the GCS counts n nodes alive; CalfarmError naming the logs otherwise."""
+        if self._alive(n, timeout_s) >= n:
+            return
+        logs = "\n".join(node.log_text()[-800:] for node in self.nodes)
         raise CalfarmError(
             f"the Ray cluster at {self.address} did not reach {n} nodes in {timeout_s} s:\n{logs}"
         )
 
     def node_processes(self, node: _Node) -> list:
-        """The node's live processes (its `ray start`, raylet, agents and task workers)."""
+        """The node's live processes (its `ray start`, raylet, agents and task workers): the
+        descendants of `ray start` (cheap enough to poll); `members` also finds orphans."""
         import psutil
 
         try:
@@ -222,33 +332,34 @@ class LocalRayCluster:
             procs = [root] + root.children(recursive=True)
         except psutil.NoSuchProcess:
             procs = []
-        for p in procs:
-            node.procs.setdefault(p.pid, p)
-        return procs
+        return [node.procs.setdefault(p.pid, p) for p in procs]
 
     def kill_node(self, node: _Node) -> None:
-        """SIGKILL a node and every process it started, as a machine that dies would."""
-        for p in self.node_processes(node):
-            _kill(p)
-        node.proc.wait(timeout=10)
+        """SIGKILL every process of a node at once, as a machine that dies would."""
+        node.signal_all(signal.SIGKILL)
+        self._gone(node, 30.0)
+
+    def _gone(self, node: _Node, timeout_s: float) -> None:
+        """Wait until none of the node's processes is alive, then reap its leader."""
+        deadline = time.monotonic() + timeout_s
+        while node.members() and time.monotonic() < deadline:
+            node.signal_all(signal.SIGKILL)  # and any a dying raylet started meanwhile
+            time.sleep(0.05)
+        node.reap()
 
     def stop(self, grace_s: float = 10.0) -> None:
-        """End the processes this cluster started: SIGTERM, then SIGKILL after grace_s."""
+        """End the processes this cluster started: SIGTERM (Ray drains the node), then SIGKILL to
+        every process left in each node's session after grace_s, so none is left behind."""
         for node in reversed(self.nodes):
-            self.node_processes(node)
-            if node.proc.poll() is None:
+            node.members()
+            if not node.exited():
                 node.proc.send_signal(signal.SIGTERM)
         deadline = time.monotonic() + grace_s
         for node in self.nodes:
-            try:
-                node.proc.wait(timeout=max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                pass
+            while not node.exited() and time.monotonic() < deadline:
+                time.sleep(0.05)
         for node in self.nodes:
-            for p in node.procs.values():
-                _kill(p)
-            if node.proc.poll() is None:
-                node.proc.wait(timeout=10)
+            self._gone(node, 30.0)  # SIGKILLs whatever is left, leader included
         self.nodes.clear()
         if self._own_root:
             shutil.rmtree(self.root, ignore_errors=True)
@@ -258,13 +369,3 @@ class LocalRayCluster:
 
     def __exit__(self, *exc) -> None:
         self.stop()
-
-
-def _kill(proc) -> None:
-    """SIGKILL a psutil.Process unless it is gone (psutil refuses a pid reused since)."""
-    import psutil
-
-    try:
-        proc.kill()
-    except (psutil.NoSuchProcess, psutil.AccessDenied):
-        pass

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import socket
 import sys
+import tempfile
 import time
 import traceback
 from collections.abc import Callable
@@ -27,6 +29,19 @@ __all__ = ["Job", "JobRecord", "CampaignResult", "run_campaign", "import_ray", "
 DEFAULT_RETRIES = 3  # times Ray reruns a job whose worker process or node died
 # job records are small: keep a local instance's shared-memory store small on a shared machine
 LOCAL_OBJECT_STORE_BYTES = 256 * 2**20
+# ray.init options of a local instance: no dashboard, no worker output copied to the driver
+LOCAL_INIT = dict(
+    include_dashboard=False,
+    log_to_driver=False,
+    configure_logging=False,
+    object_store_memory=LOCAL_OBJECT_STORE_BYTES,
+)
+
+
+def _short_tmp() -> str:
+    """The temp folder, or /tmp when it is too long for the Unix sockets Ray puts under it."""
+    tmp = tempfile.gettempdir()
+    return tmp if len(tmp) <= 40 else "/tmp"
 
 
 @dataclass(frozen=True)
@@ -51,6 +66,7 @@ class JobRecord:
     wall_time_s: float = 0.0
     host: str = ""
     pid: int = 0
+    attempt: int = 0  # > 0: Ray ran the job again after the worker (or node) running it died
 
     def to_dict(self) -> dict:
         return to_jsonable(dict(vars(self)))
@@ -92,10 +108,26 @@ class CampaignResult:
         }
 
 
+def _attempt() -> int:
+    """Which run of the current Ray task this is (0 the first; 0 outside Ray)."""
+    mod = sys.modules.get("ray._private.worker")
+    worker = getattr(mod, "global_worker", None) if mod is not None else None
+    try:
+        return int(worker.core_worker.get_current_task_attempt_number())
+    except Exception:  # noqa: BLE001 - not in a Ray task (or an API this Ray lacks)
+        return 0
+
+
 def _execute(fn: Callable[..., dict], key: str, params: dict) -> dict:
     """Run one job and return its record as a dict; an exception becomes the record's error."""
     t0 = time.perf_counter()
-    rec = {"key": key, "params": params, "host": socket.gethostname(), "pid": os.getpid()}
+    rec = {
+        "key": key,
+        "params": params,
+        "host": socket.gethostname(),
+        "pid": os.getpid(),
+        "attempt": _attempt(),
+    }
     try:
         result = to_jsonable(fn(**params))
         if not isinstance(result, dict):
@@ -286,20 +318,21 @@ def _run_ray(
     """Submit every job to Ray and hand each record to `finish` as it arrives; returns the CPUs
     used. Starts (and stops) a local instance unless connected already or given an address."""
     ray = import_ray(address)
-    started = False
+    started, temp_dir = False, None
     if not ray.is_initialized():
         if address is None:
             root = str(Path(__file__).resolve().parents[2])  # workers import calfarm_kin too
             paths = os.environ.get("PYTHONPATH", "").split(os.pathsep)
             if root not in paths:
                 os.environ["PYTHONPATH"] = os.pathsep.join([root] + [p for p in paths if p])
-            ray.init(
-                num_cpus=workers,
-                include_dashboard=False,
-                log_to_driver=False,
-                configure_logging=False,
-                object_store_memory=LOCAL_OBJECT_STORE_BYTES,
-            )
+            # a fresh instance of our own ("local": never one RAY_ADDRESS or a `ray start` in
+            # /tmp/ray points at), its session files in a folder removed afterwards
+            temp_dir = tempfile.mkdtemp(prefix="calfarm-ray-", dir=_short_tmp())
+            try:
+                ray.init(address="local", num_cpus=workers, _temp_dir=temp_dir, **LOCAL_INIT)
+            except BaseException:
+                shutil.rmtree(temp_dir, ignore_errors=True)
+                raise
         else:
             ray.init(address=address, log_to_driver=False, configure_logging=False)
         started = True
@@ -331,3 +364,5 @@ def _run_ray(
     finally:
         if started:
             ray.shutdown()
+        if temp_dir is not None:
+            shutil.rmtree(temp_dir, ignore_errors=True)

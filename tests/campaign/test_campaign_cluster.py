@@ -1,7 +1,9 @@
 """A real Ray cluster on 127.0.0.1 (head + one worker node, started with `ray start`): a campaign
-through --address matches the serial one, and a worker node killed mid-campaign loses nothing."""
+through --address matches the serial one, and a worker node killed while it runs a job loses
+nothing: that job is run again on the head, none is lost or done twice."""
 
 import json
+import signal
 import subprocess
 import sys
 import time
@@ -13,14 +15,18 @@ pytest.importorskip("ray")
 psutil = pytest.importorskip("psutil")
 
 from calfarm_kin.campaign import run_campaign  # noqa: E402
-from calfarm_kin.campaign.cluster import LocalRayCluster, loopback_alias  # noqa: E402
+from calfarm_kin.campaign.cluster import (  # noqa: E402
+    LocalRayCluster,
+    loopback_alias,
+    node_death_timeout_s,
+)
 from calfarm_kin.campaign.sweep import parse_param, sweep_jobs  # noqa: E402
 from calfarm_kin.errors import CalfarmError  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 PARAM = "yaw_to_pinch_reach_m=0.13:0.17:16"
 N_JOBS = 16
-SAMPLES = 1500
+SAMPLES = 1000
 
 
 def _listening(procs):
@@ -35,14 +41,45 @@ def _listening(procs):
     return out
 
 
-def _running_a_job(cluster, node) -> bool:
-    names = []
-    for p in cluster.node_processes(node):
-        try:
-            names.append(p.name())
-        except psutil.NoSuchProcess:
+def _executing(procs) -> bool:
+    """Whether one of these processes is running a job (Ray titles a task worker by its function
+    from just before the call until just after it returns, i.e. before the result is sent)."""
+    for p in procs:
+        try:  # read afresh: psutil caches a process's name
+            if Path(f"/proc/{p.pid}/comm").read_text().strip() == "ray::_execute":
+                return True
+        except OSError:
             pass
-    return "ray::_execute" in names
+    return False
+
+
+def _alive(p) -> bool:
+    try:
+        return p.is_running() and p.status() != psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return False
+
+
+def _kill_mid_job(cluster, worker, lines, proc, timeout_s=180.0):
+    """Kill the worker node while it runs a job, after it has finished at least one: freeze the
+    node (SIGSTOP to each of its processes) and, if a job is still running, SIGKILL it frozen, so
+    the job cannot finish between the check and the kill; otherwise let it go on, look again.
+    Returns (records before the kill, worker pids, addresses the nodes listened on)."""
+    worker_pids, deadline = set(), time.monotonic() + timeout_s
+    while time.monotonic() < deadline and proc.poll() is None:
+        procs = cluster.node_processes(worker)
+        worker_pids |= {p.pid for p in procs}
+        if any(r["pid"] in worker_pids for r in lines()) and _executing(procs):
+            worker.signal_all(signal.SIGSTOP)
+            procs = cluster.node_processes(worker)
+            worker_pids |= {p.pid for p in procs}
+            if _executing(procs):
+                listening = _listening(procs + cluster.node_processes(cluster.nodes[0]))
+                cluster.kill_node(worker)
+                return lines(), worker_pids, listening
+            worker.signal_all(signal.SIGCONT)
+        time.sleep(0.05)
+    return None, worker_pids, []
 
 
 @pytest.mark.slow
@@ -85,46 +122,39 @@ def test_cluster_campaign_survives_a_killed_worker_node(tmp_path):
                 return []
             return [json.loads(x) for x in results.read_text().splitlines() if x.strip()]
 
-        # kill the worker node while it runs a job, after it has finished at least one
-        worker_pids, deadline, killed_at = set(), time.monotonic() + 180, None
-        while time.monotonic() < deadline and proc.poll() is None:
-            worker_pids |= {p.pid for p in cluster.node_processes(worker)}
-            done_on_worker = [r for r in lines() if r["pid"] in worker_pids]
-            if done_on_worker and _running_a_job(cluster, worker):
-                listening = _listening(
-                    cluster.node_processes(worker) + cluster.node_processes(cluster.nodes[0])
-                )
-                cluster.kill_node(worker)
-                killed_at = len(lines())
-                break
-            time.sleep(0.02)
-        if killed_at is None:
+        before, worker_pids, listening = _kill_mid_job(cluster, worker, lines, proc)
+        if before is None:
             proc.kill()
             log, _ = proc.communicate(timeout=60)
             pytest.fail(
                 f"the worker node never ran a job while others were left: {lines()} "
-                f"{log[-2000:]} {worker.log.read_text()[-2000:]}"
+                f"{log[-2000:]} {worker.log_text()[-2000:]}"
             )
         assert listening and all(a.ip in ("127.0.0.1", "::ffff:127.0.0.1") for a in listening), (
             listening
         )
-        log, _ = proc.communicate(timeout=300)
+        # the driver learns of the lost job from its broken connection at once; Ray's GCS takes up
+        # to node_death_timeout_s() to declare the node dead, which the campaign may wait for
+        log, _ = proc.communicate(timeout=node_death_timeout_s() + 240)
         assert proc.returncode == 0, log[-3000:]
         recs = lines()
-        assert killed_at < len(recs), log[-2000:]  # the campaign went on after the kill
         keys = [r["key"] for r in recs]
         assert sorted(keys) == [f"variant-{i:04d}" for i in range(N_JOBS)], keys  # none lost/twice
         assert all(r["ok"] for r in recs), [r["error"] for r in recs if not r["ok"]]
-        # the job running on the killed node was retried on the head
-        late = [r for r in recs[killed_at:] if r["pid"] not in worker_pids]
-        assert late, (killed_at, recs, worker_pids)
+        # the records the killed node had returned were kept, not redone
+        assert recs[: len(before)] == before
+        # the job it was running when killed was run again, on the head
+        done_before = {r["key"] for r in before}
+        retried = [r for r in recs if r["attempt"] > 0]
+        assert retried, (recs, worker_pids)
+        assert all(r["key"] not in done_before and r["pid"] not in worker_pids for r in retried)
         summary = json.loads((out / "summary.json").read_text())
         assert (summary["jobs"], summary["failed"], summary["workers"]) == (N_JOBS, 0, 2), summary
         assert summary["address"] == cluster.address
     finally:
         procs = [p for n in cluster.nodes for p in n.procs.values()]
         cluster.stop()
-    assert not [p for p in procs if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+    assert not [p for p in procs if _alive(p)]
 
     # the same jobs serially in this process give the same numbers
     serial = run_campaign(sweep_jobs([parse_param(PARAM)], samples=SAMPLES), progress=False)

@@ -60,26 +60,32 @@ def _alive(p) -> bool:
         return False
 
 
-def _kill_mid_job(cluster, worker, lines, proc, timeout_s=180.0):
-    """Kill the worker node while it runs a job, after it has finished at least one: freeze the
-    node (SIGSTOP to each of its processes) and, if a job is still running, SIGKILL it frozen, so
-    the job cannot finish between the check and the kill; otherwise let it go on, look again.
-    Returns (records before the kill, worker pids, addresses the nodes listened on)."""
+def _kill_mid_job(cluster, worker, proc, lines, timeout_s=180.0):
+    """Kill the worker node while it runs a job: freeze the node (SIGSTOP to each of its
+    processes) and, if a job is still running, SIGKILL it frozen, so the job cannot finish between
+    the check and the kill; otherwise let it go on and look again. Returns (the records written
+    before the kill, the worker pids, the addresses the nodes listened on), or (None, set(), [])
+    if the node ran no job before the campaign ended.
+
+    The kill may land in the node's first job: under load Ray often gives the worker node one
+    job only (the head, warm first, takes the rest), so waiting for a second one is a coin toss.
+    """
     worker_pids, deadline = set(), time.monotonic() + timeout_s
     while time.monotonic() < deadline and proc.poll() is None:
         procs = cluster.node_processes(worker)
         worker_pids |= {p.pid for p in procs}
-        if any(r["pid"] in worker_pids for r in lines()) and _executing(procs):
+        if _executing(procs):
             worker.signal_all(signal.SIGSTOP)
             procs = cluster.node_processes(worker)
             worker_pids |= {p.pid for p in procs}
             if _executing(procs):
                 listening = _listening(procs + cluster.node_processes(cluster.nodes[0]))
+                before = lines()  # frozen: its running job cannot be among them
                 cluster.kill_node(worker)
-                return lines(), worker_pids, listening
+                return before, worker_pids, listening
             worker.signal_all(signal.SIGCONT)
         time.sleep(0.05)
-    return None, worker_pids, []
+    return None, set(), []
 
 
 @pytest.mark.slow
@@ -122,7 +128,7 @@ def test_cluster_campaign_survives_a_killed_worker_node(tmp_path):
                 return []
             return [json.loads(x) for x in results.read_text().splitlines() if x.strip()]
 
-        before, worker_pids, listening = _kill_mid_job(cluster, worker, lines, proc)
+        before, worker_pids, listening = _kill_mid_job(cluster, worker, proc, lines)
         if before is None:
             proc.kill()
             log, _ = proc.communicate(timeout=60)
@@ -141,9 +147,9 @@ def test_cluster_campaign_survives_a_killed_worker_node(tmp_path):
         keys = [r["key"] for r in recs]
         assert sorted(keys) == [f"variant-{i:04d}" for i in range(N_JOBS)], keys  # none lost/twice
         assert all(r["ok"] for r in recs), [r["error"] for r in recs if not r["ok"]]
-        # the records the killed node had returned were kept, not redone
+        # the records written before the kill (from either node) were kept, not redone
         assert recs[: len(before)] == before
-        # the job it was running when killed was run again, on the head
+        # the job the worker node was running when killed was run again, on the head
         done_before = {r["key"] for r in before}
         retried = [r for r in recs if r["attempt"] > 0]
         assert retried, (recs, worker_pids)

@@ -88,6 +88,7 @@ class CampaignResult:
     wall_time_s: float
     workers: int
     address: str | None
+    startup_s: float = 0.0  # of wall_time_s: starting (or connecting to) Ray, before any job
 
     def results(self) -> dict[str, dict | None]:
         return {r.key: r.result for r in self.records}
@@ -104,6 +105,7 @@ class CampaignResult:
             "wall_time_s": self.wall_time_s,
             "workers": self.workers,
             "address": self.address,
+            "startup_s": self.startup_s,
             "errors": {r.key: r.error for r in self.records if not r.ok},
         }
 
@@ -290,9 +292,9 @@ def run_campaign(
         if address is None and workers == 1:
             for j in todo:
                 finish(_execute(j.fn, j.key, to_jsonable(j.params)))
-            used = 1
+            used, startup = 1, 0.0
         else:
-            used = _run_ray(todo, workers, address, max_retries, finish)
+            used, startup = _run_ray(todo, workers, address, max_retries, finish)
     finally:
         bar.close()
     wall = time.perf_counter() - t0
@@ -305,6 +307,7 @@ def run_campaign(
         wall_time_s=wall,
         workers=used,
         address=address,
+        startup_s=startup,
     )
 
 
@@ -314,9 +317,11 @@ def _run_ray(
     address: str | None,
     max_retries: int,
     finish: Callable[[dict], None],
-) -> int:
+) -> tuple[int, float]:
     """Submit every job to Ray and hand each record to `finish` as it arrives; returns the CPUs
-    used. Starts (and stops) a local instance unless connected already or given an address."""
+    used and the seconds Ray took to start or connect. Starts (and stops) a local instance unless
+    connected already or given an address."""
+    t0 = time.perf_counter()
     ray = import_ray(address)
     started, temp_dir = False, None
     if not ray.is_initialized():
@@ -338,6 +343,7 @@ def _run_ray(
         started = True
     try:
         used = int(ray.cluster_resources().get("CPU", workers))
+        startup = time.perf_counter() - t0
         remote = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(_execute)
         pending = {remote.remote(j.fn, j.key, to_jsonable(j.params)): j for j in todo}
         while pending:
@@ -360,7 +366,7 @@ def _run_ray(
                         "pid": 0,
                     }
                 finish(rec)
-        return used
+        return used, startup
     finally:
         if started:
             ray.shutdown()

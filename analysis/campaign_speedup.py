@@ -18,9 +18,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -49,27 +49,55 @@ def ideal_ratio(workers: int, cpus: int, load_serial: float = 0.0, load_parallel
     return idle, s1 / s_n
 
 
-def _children_cpu_s() -> float:
-    """CPU time of this process's finished (waited-for) descendants: Ray's processes once the
-    local instance is shut down, their task workers included."""
-    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return ru.ru_utime + ru.ru_stime
+class _DescendantsCPU:
+    """CPU time of this process's descendants (Ray's daemons, its task workers) while it runs:
+    sampled every `period_s` from a thread (a process's last fraction of a period is missed)."""
+
+    def __init__(self, period_s: float = 0.5):
+        self.period_s, self.seen = period_s, {}
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._poll, daemon=True)
+
+    def _poll(self) -> None:
+        import psutil
+
+        me = psutil.Process()
+        while not self._stop.wait(self.period_s):
+            for p in me.children(recursive=True):
+                try:
+                    t = p.cpu_times()
+                    self.seen[(p.pid, p.create_time())] = t.user + t.system
+                except psutil.Error:
+                    pass
+
+    def __enter__(self):
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    @property
+    def cpu_s(self) -> float:
+        return sum(self.seen.values())
 
 
 def _run(workers: int, args, tmp: Path) -> dict:
     load = os.getloadavg()[0]
-    c0, k0 = time.process_time(), _children_cpu_s()
+    c0 = time.process_time()
     t0 = time.perf_counter()
-    summary = run_study(
-        "depth-noise",
-        out_dir=tmp / f"w{workers}",
-        workers=workers,
-        levels_m=args.levels,
-        placements=args.placements,
-        samples=args.samples,
-    )
+    with _DescendantsCPU() as ray_processes:
+        summary = run_study(
+            "depth-noise",
+            out_dir=tmp / f"w{workers}",
+            workers=workers,
+            levels_m=args.levels,
+            placements=args.placements,
+            samples=args.samples,
+        )
     wall = time.perf_counter() - t0
-    driver_cpu, ray_cpu = time.process_time() - c0, _children_cpu_s() - k0
+    driver_cpu, ray_cpu = time.process_time() - c0, ray_processes.cpu_s
     recs = [json.loads(x) for x in (tmp / f"w{workers}" / "results.jsonl").read_text().splitlines()]
     job_s = [r["wall_time_s"] for r in recs]
     return {

@@ -54,7 +54,7 @@ class _DescendantsCPU:
     sampled every `period_s` from a thread (a process's last fraction of a period is missed)."""
 
     def __init__(self, period_s: float = 0.5):
-        self.period_s, self.seen = period_s, {}
+        self.period_s, self.seen, self.workers = period_s, {}, set()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._poll, daemon=True)
 
@@ -65,9 +65,12 @@ class _DescendantsCPU:
         while not self._stop.wait(self.period_s):
             for p in me.children(recursive=True):
                 try:
-                    t = p.cpu_times()
-                    self.seen[(p.pid, p.create_time())] = t.user + t.system
-                except psutil.Error:
+                    key, t = (p.pid, p.create_time()), p.cpu_times()
+                    self.seen[key] = t.user + t.system
+                    with open(f"/proc/{p.pid}/comm") as fh:  # Ray's title (psutil caches names)
+                        if fh.read().strip() in ("ray::IDLE", "ray::_execute"):
+                            self.workers.add(key)
+                except (psutil.Error, OSError):
                     pass
 
     def __enter__(self):
@@ -81,6 +84,11 @@ class _DescendantsCPU:
     @property
     def cpu_s(self) -> float:
         return sum(self.seen.values())
+
+    @property
+    def daemons_cpu_s(self) -> float:
+        """Of cpu_s, what was not spent in task workers (GCS, raylet, agents, monitors)."""
+        return sum(v for k, v in self.seen.items() if k not in self.workers)
 
 
 def _run(workers: int, args, tmp: Path) -> dict:
@@ -98,6 +106,7 @@ def _run(workers: int, args, tmp: Path) -> dict:
         )
     wall = time.perf_counter() - t0
     driver_cpu, ray_cpu = time.process_time() - c0, ray_processes.cpu_s
+    daemons_cpu = ray_processes.daemons_cpu_s
     recs = [json.loads(x) for x in (tmp / f"w{workers}" / "results.jsonl").read_text().splitlines()]
     job_s = [r["wall_time_s"] for r in recs]
     return {
@@ -111,6 +120,7 @@ def _run(workers: int, args, tmp: Path) -> dict:
         "cpus_before": cpu_count(),
         "driver_cpu_s": driver_cpu,
         "ray_processes_cpu_s": ray_cpu,  # workers and Ray's daemons (0 for the serial run)
+        "ray_daemons_cpu_s": daemons_cpu,  # of ray_processes_cpu_s: not in task workers
         "total_cpu_s": driver_cpu + ray_cpu,
         "sum_job_time_s": sum(job_s),
         "max_job_time_s": max(job_s),
@@ -146,8 +156,9 @@ def _markdown(res: dict, args) -> str:
         f"(summed); per worker process {busy:.1f} s of rollouts in {para['wall_time_s']:.1f} s; "
         f"longest rollout {para['max_job_time_s']:.1f} s (bounds the last worker's tail). CPU "
         f"time: serial {serial['total_cpu_s']:.1f} s; parallel {para['total_cpu_s']:.1f} s "
-        f"(driver {para['driver_cpu_s']:.1f} s, Ray's processes and workers "
-        f"{para['ray_processes_cpu_s']:.1f} s); C CPU-seconds on {res['cpus']} CPUs take at least "
+        f"(driver {para['driver_cpu_s']:.1f} s, task workers "
+        f"{para['ray_processes_cpu_s'] - para['ray_daemons_cpu_s']:.1f} s, Ray's daemons "
+        f"{para['ray_daemons_cpu_s']:.1f} s); C CPU-seconds on {res['cpus']} CPUs take at least "
         f"C / {res['cpus']} s.\n\n"
         f"Produced by `PYTHONPATH=. python analysis/campaign_speedup.py --placements "
         f"{args.placements} --samples {args.samples} --workers {w}`.\n"

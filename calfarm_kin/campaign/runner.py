@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import socket
 import sys
+import tempfile
 import time
 import traceback
 from collections.abc import Callable
@@ -27,6 +29,19 @@ __all__ = ["Job", "JobRecord", "CampaignResult", "run_campaign", "import_ray", "
 DEFAULT_RETRIES = 3  # times Ray reruns a job whose worker process or node died
 # job records are small: keep a local instance's shared-memory store small on a shared machine
 LOCAL_OBJECT_STORE_BYTES = 256 * 2**20
+# ray.init options of a local instance: no dashboard, no worker output copied to the driver
+LOCAL_INIT = dict(
+    include_dashboard=False,
+    log_to_driver=False,
+    configure_logging=False,
+    object_store_memory=LOCAL_OBJECT_STORE_BYTES,
+)
+
+
+def _short_tmp() -> str:
+    """The temp folder, or /tmp when it is too long for the Unix sockets Ray puts under it."""
+    tmp = tempfile.gettempdir()
+    return tmp if len(tmp) <= 40 else "/tmp"
 
 
 @dataclass(frozen=True)
@@ -51,6 +66,7 @@ class JobRecord:
     wall_time_s: float = 0.0
     host: str = ""
     pid: int = 0
+    attempt: int = 0  # > 0: Ray ran the job again after the worker (or node) running it died
 
     def to_dict(self) -> dict:
         return to_jsonable(dict(vars(self)))
@@ -72,6 +88,7 @@ class CampaignResult:
     wall_time_s: float
     workers: int
     address: str | None
+    startup_s: float = 0.0  # of wall_time_s: starting (or connecting to) Ray, before any job
 
     def results(self) -> dict[str, dict | None]:
         return {r.key: r.result for r in self.records}
@@ -88,14 +105,31 @@ class CampaignResult:
             "wall_time_s": self.wall_time_s,
             "workers": self.workers,
             "address": self.address,
+            "startup_s": self.startup_s,
             "errors": {r.key: r.error for r in self.records if not r.ok},
         }
+
+
+def _attempt() -> int:
+    """Which run of the current Ray task this is (0 the first; 0 outside Ray)."""
+    mod = sys.modules.get("ray._private.worker")
+    worker = getattr(mod, "global_worker", None) if mod is not None else None
+    try:
+        return int(worker.core_worker.get_current_task_attempt_number())
+    except Exception:  # noqa: BLE001 - not in a Ray task (or an API this Ray lacks)
+        return 0
 
 
 def _execute(fn: Callable[..., dict], key: str, params: dict) -> dict:
     """Run one job and return its record as a dict; an exception becomes the record's error."""
     t0 = time.perf_counter()
-    rec = {"key": key, "params": params, "host": socket.gethostname(), "pid": os.getpid()}
+    rec = {
+        "key": key,
+        "params": params,
+        "host": socket.gethostname(),
+        "pid": os.getpid(),
+        "attempt": _attempt(),
+    }
     try:
         result = to_jsonable(fn(**params))
         if not isinstance(result, dict):
@@ -258,9 +292,9 @@ def run_campaign(
         if address is None and workers == 1:
             for j in todo:
                 finish(_execute(j.fn, j.key, to_jsonable(j.params)))
-            used = 1
+            used, startup = 1, 0.0
         else:
-            used = _run_ray(todo, workers, address, max_retries, finish)
+            used, startup = _run_ray(todo, workers, address, max_retries, finish)
     finally:
         bar.close()
     wall = time.perf_counter() - t0
@@ -273,6 +307,7 @@ def run_campaign(
         wall_time_s=wall,
         workers=used,
         address=address,
+        startup_s=startup,
     )
 
 
@@ -282,29 +317,33 @@ def _run_ray(
     address: str | None,
     max_retries: int,
     finish: Callable[[dict], None],
-) -> int:
+) -> tuple[int, float]:
     """Submit every job to Ray and hand each record to `finish` as it arrives; returns the CPUs
-    used. Starts (and stops) a local instance unless connected already or given an address."""
+    used and the seconds Ray took to start or connect. Starts (and stops) a local instance unless
+    connected already or given an address."""
+    t0 = time.perf_counter()
     ray = import_ray(address)
-    started = False
+    started, temp_dir = False, None
     if not ray.is_initialized():
         if address is None:
             root = str(Path(__file__).resolve().parents[2])  # workers import calfarm_kin too
             paths = os.environ.get("PYTHONPATH", "").split(os.pathsep)
             if root not in paths:
                 os.environ["PYTHONPATH"] = os.pathsep.join([root] + [p for p in paths if p])
-            ray.init(
-                num_cpus=workers,
-                include_dashboard=False,
-                log_to_driver=False,
-                configure_logging=False,
-                object_store_memory=LOCAL_OBJECT_STORE_BYTES,
-            )
+            # a fresh instance of our own ("local": never one RAY_ADDRESS or a `ray start` in
+            # /tmp/ray points at), its session files in a folder removed afterwards
+            temp_dir = tempfile.mkdtemp(prefix="calfarm-ray-", dir=_short_tmp())
+            try:
+                ray.init(address="local", num_cpus=workers, _temp_dir=temp_dir, **LOCAL_INIT)
+            except BaseException:
+                shutil.rmtree(temp_dir, ignore_errors=True)
+                raise
         else:
             ray.init(address=address, log_to_driver=False, configure_logging=False)
         started = True
     try:
         used = int(ray.cluster_resources().get("CPU", workers))
+        startup = time.perf_counter() - t0
         remote = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(_execute)
         pending = {remote.remote(j.fn, j.key, to_jsonable(j.params)): j for j in todo}
         while pending:
@@ -327,7 +366,9 @@ def _run_ray(
                         "pid": 0,
                     }
                 finish(rec)
-        return used
+        return used, startup
     finally:
         if started:
             ray.shutdown()
+        if temp_dir is not None:
+            shutil.rmtree(temp_dir, ignore_errors=True)

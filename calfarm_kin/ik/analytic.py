@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from calfarm_kin.ik.boundary import _boundary_newton
-from calfarm_kin.ik.checks import _EXACT_M, _clip3, _dist, _prepare, _result
+from calfarm_kin.ik.checks import _EXACT_M, _clip3, _dist, _prepare
 from calfarm_kin.ik.results import DEFAULT_TOL_M, IKResult
 from calfarm_kin.ik.steps import _dls_step
 from calfarm_kin.kinematics.scalar import _ScalarChain
@@ -41,9 +41,9 @@ def _largest_cubic_root(b: float, c: float, d: float) -> float:
     return m
 
 
-def _real_quartic_roots(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> list[float]:  # noqa: C901
-    """Real roots of c4 t⁴ + ... + c0 in [t_lo, t_hi] (Ferrari), each Newton-polished;
-    near-double roots kept."""
+def _quartic_roots_raw(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> list[float]:  # noqa: C901
+    """Real roots of c4 t⁴ + ... + c0 in [t_lo, t_hi] by Ferrari, not yet polished (see
+    `_polish_root`); near-double roots kept."""
     scale = abs(c4) + abs(c3) + abs(c2) + abs(c1) + abs(c0)
     if scale == 0:
         return []
@@ -81,22 +81,38 @@ def _real_quartic_roots(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> li
                 continue
             disc = 0.0
         sq = math.sqrt(disc)
-        for y in ((-lin + sq) * 0.5, (-lin - sq) * 0.5):
-            t = y - shift
-            if not t_lo <= t <= t_hi:
-                continue
-            f = (((c4 * t + c3) * t + c2) * t + c1) * t + c0
-            for _ in range(2):  # Newton, kept only while it helps (double roots)
-                df = ((4.0 * c4 * t + 3.0 * c3) * t + 2.0 * c2) * t + c1
-                if df == 0.0:
-                    break
-                tn = t - f / df
-                fn = (((c4 * tn + c3) * tn + c2) * tn + c1) * tn + c0
-                if abs(fn) >= abs(f):
-                    break
-                t, f = tn, fn
+        t = (-lin + sq) * 0.5 - shift
+        if t_lo <= t <= t_hi:
+            roots.append(t)
+        t = (-lin - sq) * 0.5 - shift
+        if t_lo <= t <= t_hi:
             roots.append(t)
     return roots
+
+
+def _polish_root(c4, c3, c2, c1, c0, t) -> float:
+    """Up to two Newton steps on a root of c4 t⁴ + ... + c0, each kept only if it lowers |f|
+    (a near-double root comes out of Ferrari only to ~sqrt(eps))."""
+    f = (((c4 * t + c3) * t + c2) * t + c1) * t + c0
+    for _ in range(2):
+        df = ((4.0 * c4 * t + 3.0 * c3) * t + 2.0 * c2) * t + c1
+        if df == 0.0:
+            break
+        tn = t - f / df
+        fn = (((c4 * tn + c3) * tn + c2) * tn + c1) * tn + c0
+        if abs(fn) >= abs(f):
+            break
+        t, f = tn, fn
+    return t
+
+
+def _real_quartic_roots(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> list[float]:
+    """Real roots of c4 t⁴ + ... + c0 in [t_lo, t_hi] (Ferrari), each Newton-polished;
+    near-double roots kept."""
+    return [
+        _polish_root(c4, c3, c2, c1, c0, t)
+        for t in _quartic_roots_raw(c4, c3, c2, c1, c0, t_lo, t_hi)
+    ]
 
 
 def _refine(sc: _ScalarChain, s, g, iters: int = 12):
@@ -127,39 +143,62 @@ def _refine(sc: _ScalarChain, s, g, iters: int = 12):
     return q
 
 
-def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[tuple[float, float, float], float]]:  # noqa: C901
-    """All ((q1, q2, q3), residual) within the limits whose pinch point is g (to _EXACT_M).
+def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[tuple[float, float, float], float]]:
+    """All ((q1, q2, q3), residual) within the limits whose pinch point is g (to _EXACT_M)."""
+    solve = sc.memo.get("analytic")
+    if solve is None:
+        solve = sc.memo["analytic"] = _compile(sc)
+    return solve(g)
+
+
+def _compile(sc: _ScalarChain):  # noqa: C901
+    """The closed form of this chain as a closure over its constants (floats only, no look-ups
+    per call): solve(g) -> [((q1, q2, q3), residual)], every exact solution within the limits.
 
     Rotating about the pitch axis A keeps v's component along A and its length, so with
     v(phi) = cos(phi) a + sin(phi) b + g0 (the yaw circle) and w = d - q1 S:
-    A.v = A.d - q1 A.S and |v|^2 = |d - q1 S|^2.
+    A.v = A.d - q1 A.S and |v|^2 = |d - q1 S|^2. With A.S != 0 the first gives q1(phi) and the
+    second a quartic in t = tan(phi/2); otherwise the first gives phi and the second q1.
+    Each candidate is kept only if the FK of the (limit-clipped) answer is on g to _EXACT_M.
     """
     (A0, A1, A2), (S0, S1, S2), m = sc.A_t, sc.S_t, sc.m
-    d0, d1, d2 = g[0] - sc.o_t[0], g[1] - sc.o_t[1], g[2] - sc.o_t[2]
-    dS = d0 * S0 + d1 * S1 + d2 * S2
-    dd = d0 * d0 + d1 * d1 + d2 * d2
-    Ad = A0 * d0 + A1 * d1 + A2 * d2
+    o0, o1, o2 = sc.o_t
     Pa, Pb, Pg, ag, bg, aa, gg = sc.Pa, sc.Pb, sc.Pg, sc.ag, sc.bg, sc.a_sq, sc.g_sq
-    cands = []  # (phi, cos phi, sin phi, q1)
-    if abs(m) > 1e-9:
-        k1, k2, Fcc, Fss, Fcs = sc.quartic_consts
-        k0 = (Ad - Pg) / m
-        u = k0 - dS
-        F0 = k0 * k0 - 2.0 * k0 * dS + dd - aa - gg
-        Fc = 2.0 * (k1 * u - ag)
-        Fs = 2.0 * (k2 * u - bg)
-        for t in _real_quartic_roots(
-            F0 - Fc + Fcc,
-            2.0 * (Fs - Fcs),
-            2.0 * (F0 - Fcc) + 4.0 * Fss,
-            2.0 * (Fs + Fcs),
-            F0 + Fc + Fcc,
-            *sc.t_range,
-        ):
-            w = 1.0 / (1.0 + t * t)
-            cp, sp = (1.0 - t * t) * w, 2.0 * t * w
-            cands.append((2.0 * math.atan(t), cp, sp, k0 + k1 * cp + k2 * sp))
-    else:  # pitch axis normal to the slider: q3 first, then q1
+    k1, k2, Fcc, Fss, Fcs = sc.quartic_consts
+    quartic = abs(m) > 1e-9
+    t_lo, t_hi = sc.t_range
+    (L1, L2, L3), (U1, U2, U3) = sc.lower, sc.upper
+    eps = 1e-6  # candidates this far out may be a double root's rounding
+    lo1, hi1, lo2, hi2, lo3, hi3 = L1 - eps, U1 + eps, L2 - eps, U2 + eps, L3 - eps, U3 + eps
+    pre = 1e-3  # slider margin [m] of the check before a root's Newton polish (far wider than
+    # the polish can move q1)
+    pre_lo, pre_hi = lo1 - pre, hi1 + pre
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = sc.ac_t, sc.bc_t, sc.g0_t
+    th_c, fk, wraps2, wraps3 = sc.yaw_mid, sc.fk, sc.wraps2, sc.wraps3
+    tol2 = _EXACT_M * _EXACT_M
+    atan, atan2, sqrt = math.atan, math.atan2, math.sqrt
+
+    def candidates(d0, d1, d2, dS, dd, Ad):
+        """(phi, cos phi, sin phi, q1) of the yaw angles (from mid-range) that can reach d."""
+        if quartic:
+            k0 = (Ad - Pg) / m
+            u = k0 - dS
+            F0 = k0 * k0 - 2.0 * k0 * dS + dd - aa - gg
+            Fc = 2.0 * (k1 * u - ag)
+            Fs = 2.0 * (k2 * u - bg)
+            e4, e3 = F0 - Fc + Fcc, 2.0 * (Fs - Fcs)
+            e2, e1, e0 = 2.0 * (F0 - Fcc) + 4.0 * Fss, 2.0 * (Fs + Fcs), F0 + Fc + Fcc
+            out = []
+            for t in _quartic_roots_raw(e4, e3, e2, e1, e0, t_lo, t_hi):
+                w = 1.0 / (1.0 + t * t)
+                if not pre_lo <= k0 + (k1 * (1.0 - t * t) + k2 * 2.0 * t) * w <= pre_hi:
+                    continue  # the slider is out of range: no need to polish this root
+                t = _polish_root(e4, e3, e2, e1, e0, t)
+                w = 1.0 / (1.0 + t * t)
+                cp, sp = (1.0 - t * t) * w, 2.0 * t * w
+                out.append((2.0 * atan(t), cp, sp, k0 + k1 * cp + k2 * sp))
+            return out
+        # pitch axis normal to the slider: q3 first, then q1
         R = math.hypot(Pa, Pb)
         if R < 1e-12:
             return []
@@ -167,55 +206,56 @@ def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[tuple[float, float, float],
         if abs(k) > 1 + 1e-12:
             return []
         psi, dphi = math.atan2(Pb, Pa), math.acos(max(-1.0, min(1.0, k)))
+        out = []
         for phi in (psi + dphi, psi - dphi):
             cp, sp = math.cos(phi), math.sin(phi)
             disc = dS * dS - dd + aa + gg + 2 * cp * ag + 2 * sp * bg
             if disc < -1e-14:
                 continue
-            sq = math.sqrt(max(disc, 0.0))
-            cands += [(phi, cp, sp, dS + sq), (phi, cp, sp, dS - sq)]
-    lo, hi = sc.lower, sc.upper
-    eps = 1e-6  # candidates this far out may be a double root's rounding
-    lo1, hi1 = lo[0] - eps, hi[0] + eps
-    lo2, hi2 = lo[1] - eps, hi[1] + eps
-    lo3, hi3 = lo[2] - eps, hi[2] + eps
-    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = sc.ac_t, sc.bc_t, sc.g0_t
-    th_c, fk, wraps2, wraps3 = sc.yaw_mid, sc.fk, sc.wraps2, sc.wraps3
-    tol2 = _EXACT_M * _EXACT_M
-    gx, gy, gz = g
-    sols = []
-    for phi, cp, sp, q1 in cands:
-        if not lo1 <= q1 <= hi1:
-            continue
-        v0, v1, v2 = cp * a0 + sp * b0 + c0, cp * a1 + sp * b1 + c1, cp * a2 + sp * b2 + c2
-        w0, w1, w2 = d0 - q1 * S0, d1 - q1 * S1, d2 - q1 * S2
-        a_vxw = A0 * (v1 * w2 - v2 * w1) + A1 * (v2 * w0 - v0 * w2) + A2 * (v0 * w1 - v1 * w0)
-        av, aw = A0 * v0 + A1 * v1 + A2 * v2, A0 * w0 + A1 * w1 + A2 * w2
-        q2 = math.atan2(a_vxw, v0 * w0 + v1 * w1 + v2 * w2 - av * aw)
-        q1 = min(max(q1, lo[0]), hi[0])
-        for k3 in wraps3:
-            q3 = th_c + phi + k3
-            if not lo3 <= q3 <= hi3:
+            sq = sqrt(max(disc, 0.0))
+            out += [(phi, cp, sp, dS + sq), (phi, cp, sp, dS - sq)]
+        return out
+
+    def solve(g):
+        gx, gy, gz = g
+        d0, d1, d2 = gx - o0, gy - o1, gz - o2
+        dS = d0 * S0 + d1 * S1 + d2 * S2
+        cands = candidates(d0, d1, d2, dS, d0 * d0 + d1 * d1 + d2 * d2, A0 * d0 + A1 * d1 + A2 * d2)
+        sols = []
+        for phi, cp, sp, q1 in cands:
+            if not lo1 <= q1 <= hi1:
                 continue
-            q3 = min(max(q3, lo[2]), hi[2])
-            for k2 in wraps2:
-                q2k = q2 + k2
-                if not lo2 <= q2k <= hi2:
+            v0, v1, v2 = cp * a0 + sp * b0 + c0, cp * a1 + sp * b1 + c1, cp * a2 + sp * b2 + c2
+            w0, w1, w2 = d0 - q1 * S0, d1 - q1 * S1, d2 - q1 * S2
+            a_vxw = A0 * (v1 * w2 - v2 * w1) + A1 * (v2 * w0 - v0 * w2) + A2 * (v0 * w1 - v1 * w0)
+            av, aw = A0 * v0 + A1 * v1 + A2 * v2, A0 * w0 + A1 * w1 + A2 * w2
+            q2 = atan2(a_vxw, v0 * w0 + v1 * w1 + v2 * w2 - av * aw)
+            q1 = L1 if q1 < L1 else U1 if q1 > U1 else q1
+            for k3 in wraps3:
+                q3 = th_c + phi + k3
+                if not lo3 <= q3 <= hi3:
                     continue
-                s = (q1, min(max(q2k, lo[1]), hi[1]), q3)
-                x, y, z = fk(*s)
-                r2 = (x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2
-                if r2 > tol2:
-                    s = _refine(sc, s, g)  # near a double root (a singular configuration)
-                    r2 = _dist(fk(*s), g) ** 2
-                    if r2 > tol2:
+                q3 = L3 if q3 < L3 else U3 if q3 > U3 else q3
+                for k2 in wraps2:
+                    q2k = q2 + k2
+                    if not lo2 <= q2k <= hi2:
                         continue
-                for o, _ in sols:
-                    if abs(s[0] - o[0]) + abs(s[1] - o[1]) + abs(s[2] - o[2]) <= 1e-9:
-                        break
-                else:
-                    sols.append((s, math.sqrt(r2)))
-    return sols
+                    s = (q1, L2 if q2k < L2 else U2 if q2k > U2 else q2k, q3)
+                    x, y, z = fk(*s)
+                    r2 = (x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2
+                    if r2 > tol2:
+                        s = _refine(sc, s, g)  # near a double root (a singular configuration)
+                        r2 = _dist(fk(*s), g) ** 2
+                        if r2 > tol2:
+                            continue
+                    for o, _ in sols:
+                        if abs(s[0] - o[0]) + abs(s[1] - o[1]) + abs(s[2] - o[2]) <= 1e-9:
+                            break
+                    else:
+                        sols.append((s, sqrt(r2)))
+        return sols
+
+    return solve
 
 
 def solve_analytic(robot: Robot, target, side: str, q=None) -> list[IKResult]:
@@ -224,10 +264,28 @@ def solve_analytic(robot: Robot, target, side: str, q=None) -> list[IKResult]:
     Closed form: the yaw turns the pinch point on a circle, the pitch turns that circle about the
     pitch axis, the slider translates. Rotation about the pitch axis keeps the component along it
     and the distance from it, two equations in (q1, q3); eliminating q1 leaves a quartic in
-    tan(q3/2), then q1 and q2 follow directly.
+    tan(q3/2), then q1 and q2 follow directly. Each answer's full `q` is built when first read.
     """
-    g, q, sc, idx = _prepare(robot, target, side, q)
+    g, q, sc, idx, q_bytes = _prepare(robot, target, side, q)
+    solve = sc.memo.get("analytic")
+    if solve is None:
+        solve = sc.memo["analytic"] = _compile(sc)
     return [
-        _result(q, idx, s, r, DEFAULT_TOL_M, 0, side, "analytic", math.nan, 0, "")
-        for s, r in _analytic_arm(sc, g)
+        IKResult._lazy(
+            q_bytes,
+            idx,
+            s,
+            {
+                "success": r <= DEFAULT_TOL_M,
+                "residual_m": r,
+                "iterations": 0,
+                "side": side,
+                "method": "analytic",
+                "start_residual_m": math.nan,
+                "starts": 0,
+                "polish": "",
+                "tol_m": DEFAULT_TOL_M,
+            },
+        )
+        for s, r in solve(g)
     ]

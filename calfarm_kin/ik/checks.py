@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import struct
 
 import numpy as np
 
@@ -29,6 +30,37 @@ _EXACT_M = 1e-8  # residual below which a closed-form candidate counts as exact
 _FROZEN_MAX = 64  # chains kept per arm for distinct leg/base configurations (oldest dropped)
 
 
+_F64 = np.dtype(np.float64)  # native float64 (a byte-swapped one is another dtype object)
+
+
+_unpack3 = struct.Struct("=3d").unpack_from  # three native doubles at a byte offset
+
+
+class _ArmCache:
+    """What every solve of one arm looks up, kept on the robot (one `Robot.cached` look-up per
+    call): the arm's index in q, the chains per frozen leg/base configuration, the base chain."""
+
+    __slots__ = ("idx", "cut", "nq", "chains", "local")
+
+    def __init__(self, robot: Robot, side: str):
+        idx = robot.arm_q_indices(check_side(side))
+        if np.array_equal(idx, np.arange(idx[0], idx[0] + 3)):
+            self.idx = slice(int(idx[0]), int(idx[0]) + 3)
+            self.cut = (8 * self.idx.start, 8 * self.idx.stop)  # byte offsets in q.tobytes()
+        else:
+            self.idx, self.cut = idx, None
+        self.nq = int(robot.model.nq)
+        self.chains: dict = {}
+        self.local = None
+
+
+def _arm_cache(robot: Robot, side: str) -> _ArmCache:
+    """This arm's cache on the robot; CalfarmError on a bad side."""
+    if side.__class__ is not str:
+        check_side(side)  # a clear error before the side is used as a key
+    return robot.cached(("ik-arm", side), lambda: _ArmCache(robot, side))
+
+
 def _chain_for(robot: Robot, side: str, q: np.ndarray) -> _ScalarChain:
     """Cached scalar chain of `side` with legs and base frozen at q (its own arm values ignored)."""
     return _chain_idx(robot, side, q)[0]
@@ -36,50 +68,47 @@ def _chain_for(robot: Robot, side: str, q: np.ndarray) -> _ScalarChain:
 
 def _chain_idx(robot: Robot, side: str, q: np.ndarray, idx=None):
     """(scalar chain, arm index) of `side` with legs and base frozen at q, cached on the robot."""
-    if idx is None:
-        idx = _arm_idx(robot, side)
-    if isinstance(idx, slice):
-        frozen_key = q[: idx.start].tobytes() + q[idx.stop :].tobytes()
+    ac = _arm_cache(robot, side)
+    return _cached_chain(robot, side, ac, q, q.tobytes()), ac.idx
+
+
+def _cached_chain(robot: Robot, side: str, ac: _ArmCache, q: np.ndarray, q_bytes: bytes):
+    """The chain for q's legs and base (q_bytes = q.tobytes()), built on a miss."""
+    if ac.cut is not None:
+        a, b = ac.cut
+        frozen_key = q_bytes[:a] + q_bytes[b:]
     else:
         frozen = q.copy()
-        frozen[idx] = 0.0
+        frozen[ac.idx] = 0.0
         frozen_key = frozen.tobytes()
-    chains = robot.cached(("ik-chains", side), dict)
-    sc = chains.get(frozen_key)
+    sc = ac.chains.get(frozen_key)
     if sc is None:
+        q = _check_q(robot, q)  # a cached chain vouches for its key's values (see _prepare)
         frozen = q.copy()
-        frozen[idx] = 0.0
+        frozen[ac.idx] = 0.0
         sc = _local_chain(robot, side).moved(
             arm_base_placement(robot, side, frozen), lambda: arm_chain(robot, side, frozen)
         )
-        if len(chains) >= _FROZEN_MAX:
-            chains.pop(next(iter(chains)))
-        chains[frozen_key] = sc
-    return sc, idx
+        if len(ac.chains) >= _FROZEN_MAX:
+            ac.chains.pop(next(iter(ac.chains)))
+        ac.chains[frozen_key] = sc
+    return sc
 
 
 def _local_chain(robot: Robot, side: str) -> _ScalarChain:
     """Scalar chain of `side` with its arm base at the world origin (cached on the robot)."""
-
-    def build():
+    ac = _arm_cache(robot, side)
+    if ac.local is None:
         chain = arm_chain(robot, side)
-        return _ScalarChain(
+        ac.local = _ScalarChain(
             dataclasses.replace(chain, base_rotation=np.eye(3), base_translation=np.zeros(3))
         )
-
-    return robot.cached(("ik-local-chain", side), build)
+    return ac.local
 
 
 def _arm_idx(robot: Robot, side: str):
     """This arm's (q1, q2, q3) positions in q: a slice when contiguous, else an index array."""
-
-    def build():
-        idx = robot.arm_q_indices(check_side(side))
-        if np.array_equal(idx, np.arange(idx[0], idx[0] + 3)):
-            return slice(int(idx[0]), int(idx[0]) + 3)
-        return idx
-
-    return robot.cached(("arm-idx", side), build)
+    return _arm_cache(robot, side).idx
 
 
 def _target_error(target) -> CalfarmError:
@@ -87,6 +116,10 @@ def _target_error(target) -> CalfarmError:
 
 
 def _check_target(target) -> tuple[float, float, float]:
+    if target.__class__ is np.ndarray and target.dtype is _F64 and target.shape == (3,):
+        x, y, z = target.tolist()
+        if math.isfinite(x + y + z):  # the common case; else the checks below say what is wrong
+            return x, y, z
     if isinstance(target, np.ndarray):
         if target.shape != (3,):
             raise _target_error(target)
@@ -130,11 +163,27 @@ def _check_q(robot: Robot, q) -> np.ndarray:
 
 
 def _prepare(robot: Robot, target, side: str, q):
-    """(target floats, q, scalar chain, arm index); ValueError on a bad side, target or q."""
-    idx = _arm_idx(robot, side)  # checks the side first
+    """(target floats, q, scalar chain, arm index, q.tobytes()); CalfarmError on a bad side,
+    target or q.
+
+    One cache look-up per call. Fast path: a native float64 q of the right size whose legs and
+    base match a cached chain (those values were checked finite when it was built) needs only
+    its three arm values checked; anything else goes through `Robot.check_q`.
+    """
+    ac = _arm_cache(robot, side)  # checks the side first
     g = _check_target(target)
+    cut = ac.cut
+    if q.__class__ is np.ndarray and q.dtype is _F64 and q.shape == (ac.nq,) and cut:
+        q_bytes = q.tobytes()
+        a, b = cut
+        sc = ac.chains.get(q_bytes[:a] + q_bytes[b:])
+        if sc is not None:
+            x, y, z = _unpack3(q_bytes, a)
+            if math.isfinite(x + y + z):
+                return g, q, sc, ac.idx, q_bytes
     q = _check_q(robot, q)
-    return g, q, _chain_idx(robot, side, q, idx)[0], idx
+    q_bytes = q.tobytes()
+    return g, q, _cached_chain(robot, side, ac, q, q_bytes), ac.idx, q_bytes
 
 
 _CHECKED: set = set()
@@ -173,19 +222,21 @@ def _dist(p, g) -> float:
     return math.sqrt((p[0] - g[0]) ** 2 + (p[1] - g[1]) ** 2 + (p[2] - g[2]) ** 2)
 
 
-def _result(q, idx, arm, res, tol, iters, side, method, start_res, starts, polish) -> IKResult:
-    out = q.copy()
-    out[idx] = arm
-    return IKResult(
-        q=out,
-        arm_q=np.array(arm),
-        success=bool(res <= tol),
-        residual_m=float(res),
-        iterations=int(iters),
-        side=side,
-        method=method,
-        start_residual_m=float(start_res),
-        starts=starts,
-        polish=polish,
-        tol_m=tol,
+def _result(q_bytes, idx, arm, res, tol, iters, side, method, start_res, starts, polish):
+    """The IKResult of one solve; its full `q` (q_bytes with the arm set) is built when read."""
+    return IKResult._lazy(
+        q_bytes,
+        idx,
+        arm,
+        {
+            "success": bool(res <= tol),
+            "residual_m": float(res),
+            "iterations": int(iters),
+            "side": side,
+            "method": method,
+            "start_residual_m": float(start_res),
+            "starts": starts,
+            "polish": polish,
+            "tol_m": tol,
+        },
     )

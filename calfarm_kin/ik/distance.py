@@ -36,7 +36,7 @@ def workspace_distance(robot: Robot, target, side: str, q=None) -> tuple[float, 
     """
     from scipy.optimize import least_squares
 
-    g, q, sc, _ = _prepare(robot, target, side, q)
+    g, q, sc, _, _ = _prepare(robot, target, side, q)
     sols = _analytic_arm(sc, g)
     if sols:
         return 0.0, np.array(sols[0][0])

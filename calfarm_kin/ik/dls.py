@@ -159,7 +159,7 @@ def solve_dls(
     if mode not in ("reach", "track"):
         raise CalfarmError(f"mode must be 'reach' or 'track', got {mode!r}")
     _check_params(damping, max_step, tol_m, max_iterations)
-    g, q, sc, idx = _prepare(robot, target, side, q)
+    g, q, sc, idx, q_bytes = _prepare(robot, target, side, q)
     lo, hi = sc.lower, _upper_with_cap(sc, slider_cap) if slider_cap is not None else sc.upper
     a, b, c = q[idx].tolist()
     start = (min(max(a, lo[0]), hi[0]), min(max(b, lo[1]), hi[1]), min(max(c, lo[2]), hi[2]))
@@ -184,7 +184,9 @@ def solve_dls(
         )
         if best_r > tol_m and polish:
             best_q, best_r, how = _final_polish(sc, g, start, best_q, best_r, lo, hi)
-    return _result(q, idx, best_q, best_r, tol_m, iters, side, "dls-" + mode, start_r, starts, how)
+    return _result(
+        q_bytes, idx, best_q, best_r, tol_m, iters, side, "dls-" + mode, start_r, starts, how
+    )
 
 
 def track_step(robot: Robot, target, side: str, q) -> np.ndarray:

@@ -97,7 +97,7 @@ def solve_qp(
     _check_params(damping, max_step, tol_m, max_iterations)
     if not (math.isfinite(posture_weight) and posture_weight >= 0):
         raise CalfarmError(f"posture_weight must be >= 0, got {posture_weight!r}")
-    g, q, sc, idx = _prepare(robot, target, side, q)
+    g, q, sc, idx, q_bytes = _prepare(robot, target, side, q)
     lo, hi = sc.lower, _upper_with_cap(sc, slider_cap)
     start = _clip3(tuple(float(v) for v in q[idx]), lo, hi)
     start_r = _dist(sc.fk(*start), g)
@@ -126,4 +126,6 @@ def solve_qp(
         qn, rn = _boundary_newton(sc, best_q, g, lo, hi)
         if rn < best_r:
             best_q, best_r, how = qn, rn, "boundary-newton"
-    return _result(q, idx, best_q, best_r, tol_m, iters, side, f"qp-{mode}", start_r, starts, how)
+    return _result(
+        q_bytes, idx, best_q, best_r, tol_m, iters, side, f"qp-{mode}", start_r, starts, how
+    )

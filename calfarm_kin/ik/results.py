@@ -13,6 +13,12 @@ __all__ = ["DEFAULT_TOL_M", "IKResult", "BatchIKResult", "BimanualResult"]
 
 DEFAULT_TOL_M = 1e-4
 
+_new = object.__new__
+
+
+def _missing(obj, name) -> AttributeError:
+    return AttributeError(f"{type(obj).__name__!r} object has no attribute {name!r}")
+
 
 @dataclass
 class IKResult(Result):
@@ -30,6 +36,28 @@ class IKResult(Result):
     polish: str = ""  # "" | "closed-form" | "boundary-newton": who had the
     # last word after the solver's own iterations
     tol_m: float = DEFAULT_TOL_M
+
+    @classmethod
+    def _lazy(cls, q_bytes, idx, arm, fields: dict) -> IKResult:
+        """A result whose `q` (and `arm_q`) are built on first access from the start q's bytes and
+        the arm tuple: the solvers' per-call path, where most answers are read only in part."""
+        r = _new(cls)
+        fields["_lazy_q"] = (q_bytes, idx, arm)
+        r.__dict__ = fields
+        return r
+
+    def __getattr__(self, name):  # only for attributes not set: the lazy `q` / `arm_q`
+        lazy = self.__dict__.get("_lazy_q")
+        if lazy is None or name not in ("q", "arm_q"):
+            raise _missing(self, name)
+        q_bytes, idx, arm = lazy
+        if name == "arm_q":
+            self.arm_q = value = np.array(arm)
+            return value
+        value = np.frombuffer(q_bytes, dtype=np.float64).copy()
+        value[idx] = arm
+        self.q = value
+        return value
 
     def report(self) -> str:
         """One line: reached or not, by how much, after what."""
@@ -57,6 +85,28 @@ class BatchIKResult(Result):
     tol_m: float = DEFAULT_TOL_M
     method: np.ndarray | None = None  # (N,) who answered each row: "analytic" | "dls" | "none"
     # (solve_analytic_batch); None: the batched DLS
+
+    @classmethod
+    def _lazy(cls, q, idx, fields: dict) -> BatchIKResult:
+        """A result whose (N, nq) `q` is built on first access: `q` (nq,) with `idx` set to the
+        rows of `arm_q` (as they are then). Filling N full configurations costs more than the
+        batched solve itself, and most callers read only `arm_q`."""
+        r = _new(cls)
+        fields["_lazy_q"] = (q, idx)
+        r.__dict__ = fields
+        return r
+
+    def __getattr__(self, name):  # only for attributes not set: the lazy `q`
+        lazy = self.__dict__.get("_lazy_q")
+        if lazy is None or name != "q":
+            raise _missing(self, name)
+        q, idx = lazy
+        arm = self.arm_q
+        value = np.empty((len(arm), len(q)))
+        value[:] = q
+        value[:, idx] = arm
+        self.q = value
+        return value
 
     def report(self) -> str:
         n = len(self.success)

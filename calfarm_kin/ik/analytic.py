@@ -56,7 +56,12 @@ def _quartic_roots_raw(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> lis
     p = c - 0.375 * bb
     qq = d - 0.5 * b * c + 0.125 * bb * b
     r = e - 0.25 * b * d + 0.0625 * bb * c - 0.01171875 * bb * bb
-    if abs(qq) < 1e-14 * max(1.0, abs(p), abs(r)) ** 1.5:
+    big = p if p > 0.0 else -p
+    if r > big or -r > big:
+        big = r if r > 0.0 else -r
+    if big < 1.0:
+        big = 1.0
+    if qq * qq < 1e-28 * big * big * big:  # |qq| < 1e-14 max(1, |p|, |r|)^1.5: biquadratic
         pairs = []  # (linear, constant) of monic quadratics in y
         disc = p * p - 4.0 * r
         if disc >= -1e-10 * max(1.0, p * p, abs(r)):
@@ -91,18 +96,25 @@ def _quartic_roots_raw(c4, c3, c2, c1, c0, t_lo=-math.inf, t_hi=math.inf) -> lis
 
 
 def _polish_root(c4, c3, c2, c1, c0, t) -> float:
-    """Up to two Newton steps on a root of c4 t⁴ + ... + c0, each kept only if it lowers |f|
-    (a near-double root comes out of Ferrari only to ~sqrt(eps))."""
+    """A root of c4 t⁴ + ... + c0 Newton-polished: one step when it is tiny (a simple root, as
+    Ferrari gives it to a few ulps), else up to two steps, each kept only if it lowers |f| (a
+    near-double root comes out of Ferrari only to ~sqrt(eps))."""
     f = (((c4 * t + c3) * t + c2) * t + c1) * t + c0
+    df = ((4.0 * c4 * t + 3.0 * c3) * t + 2.0 * c2) * t + c1
+    if df == 0.0:
+        return t
+    step = f / df
+    if -1e-11 < step < 1e-11:
+        return t - step
     for _ in range(2):
-        df = ((4.0 * c4 * t + 3.0 * c3) * t + 2.0 * c2) * t + c1
-        if df == 0.0:
-            break
         tn = t - f / df
         fn = (((c4 * tn + c3) * tn + c2) * tn + c1) * tn + c0
         if abs(fn) >= abs(f):
             break
         t, f = tn, fn
+        df = ((4.0 * c4 * t + 3.0 * c3) * t + 2.0 * c2) * t + c1
+        if df == 0.0:
+            break
     return t
 
 

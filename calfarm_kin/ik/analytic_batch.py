@@ -1,12 +1,13 @@
 """The closed form for N targets at once: the quartic in tan(q3/2) solved by Ferrari over rows.
 
-Same algebra as `ik.analytic` (see `_analytic_arm`), vectorised with numpy: the resolvent cubic by
-Cardano (or its trigonometric form), the two quadratics, a Newton polish of each root, then q1, q2
-and the residual for every candidate. A row is settled when a candidate within the limits puts the
-pinch point on its target to `_EXACT_M`; the nearest such candidate to the start is kept. Rows the
-vectorised pass cannot settle (a double root, a degenerate quartic, or no exact candidate) go to
-the scalar closed form one by one, and what that cannot reach to the DLS (reach mode, with its
-final polish), so the answer for every row is what `solve_dls` would accept.
+Same algebra as `ik.analytic` (see `_compile`), vectorised with numpy over blocks of rows: the
+resolvent cubic (trigonometric form, Cardano where it has one real root), the two quadratics, a
+Newton polish of each root, then q1, q2, q3 of every candidate. Per row the candidate within the
+limits nearest the start is kept and its FK checked: the row is settled when it puts the pinch
+point on the target to `_EXACT_M`. Rows the vectorised pass cannot settle (a double root, a
+degenerate quartic, an inexact nearest candidate, no candidate) go to the scalar closed form one
+by one, and what that cannot reach to the DLS (reach mode, with its final polish), so the answer
+for every row is what `solve_dls` would accept.
 """
 
 from __future__ import annotations
@@ -28,32 +29,41 @@ _SCALAR_ROWS = 64  # below this many unsettled rows the DLS runs row by row (no 
 
 
 def _largest_cubic_root(b, c, d):
-    """Largest real root of m³ + b m² + c m + d per row (Cardano or trigonometric, one Newton)."""
-    b3 = b / 3.0
+    """Largest real root of m³ + b m² + c m + d per row: the trigonometric form where the cubic
+    has three real roots (most rows), Cardano on the others, then one Newton step."""
+    b3 = b * (1.0 / 3.0)
     p = c - b * b3
     h = 0.5 * ((2.0 * b3 * b3 - c) * b3 + d)
-    p3 = p / 3.0
+    p3 = p * (1.0 / 3.0)
     disc = h * h + p3 * p3 * p3
-    sq = np.sqrt(np.maximum(disc, 0.0))
-    z1 = np.cbrt(-h + sq) + np.cbrt(-h - sq)
     rad = np.sqrt(np.maximum(-p3, 0.0))
     rad3 = rad * rad * rad
     with np.errstate(divide="ignore", invalid="ignore"):
-        arg = np.clip(np.where(rad3 > 0, -h / rad3, 0.0), -1.0, 1.0)
-    z2 = 2.0 * rad * np.cos(np.arccos(arg) / 3.0)
-    m = np.where(disc > 0, z1, z2) - b3
+        arg = np.where(rad3 > 0, -h / rad3, 0.0)
+    np.clip(arg, -1.0, 1.0, out=arg)
+    z = np.arccos(arg)
+    z *= 1.0 / 3.0
+    np.cos(z, out=z)
+    z *= 2.0 * rad
+    one = np.flatnonzero(disc > 0)  # a single real root: Cardano
+    if len(one):
+        hp, sq = h[one], np.sqrt(disc[one])
+        z[one] = np.cbrt(sq - hp) - np.cbrt(sq + hp)
+    m = z - b3
     df = (3.0 * m + 2.0 * b) * m + c
     f = ((m + b) * m + c) * m + d
     with np.errstate(divide="ignore", invalid="ignore"):
-        step = np.where(df != 0.0, f / df, 0.0)
-    return m - step
+        m -= np.where(df != 0.0, f / df, 0.0)
+    return m
 
 
-def _quartic_roots(c4, c3, c2, c1, c0, t_lo, t_hi):
-    """Real roots in [t_lo, t_hi] of the quartics, as (root, row, slot) of the K roots found,
-    and an (N,) mask of the rows the vectorised Ferrari cannot handle (leading coefficient ~0,
-    biquadratic)."""
-    scale = np.abs(c4) + np.abs(c3) + np.abs(c2) + np.abs(c1) + np.abs(c0)
+def _quartic_roots(C, t_lo, t_hi):
+    """Real roots in [t_lo, t_hi] of the quartics with coefficients C (5, N) (t⁴ first), by
+    Ferrari: the roots t (K,), their rows (K,) and slots (K,) (which of 4), row-major, and an
+    (N,) mask of the rows the vectorised form cannot handle (leading coefficient ~0,
+    biquadratic). Each root is Newton-polished as `analytic._polish_root` does."""
+    c4, c3, c2, c1, c0 = C
+    scale = np.abs(C).sum(axis=0)
     odd = ~(np.abs(c4) >= 1e-13 * scale)
     inv = 1.0 / np.where(odd, 1.0, c4)
     b, c, d, e = c3 * inv, c2 * inv, c1 * inv, c0 * inv
@@ -61,38 +71,47 @@ def _quartic_roots(c4, c3, c2, c1, c0, t_lo, t_hi):
     p = c - 0.375 * bb
     qq = d - 0.5 * b * c + 0.125 * bb * b
     r = e - 0.25 * b * d + 0.0625 * bb * c - 0.01171875 * bb * bb
-    big = np.maximum(1.0, np.maximum(np.abs(p), np.abs(r)))
-    odd |= np.abs(qq) < 1e-14 * big * np.sqrt(big)
+    big = np.maximum(np.maximum(np.abs(p), np.abs(r)), 1.0)
+    odd |= qq * qq < 1e-28 * big * big * big
     m = _largest_cubic_root(p, 0.25 * p * p - r, -0.125 * qq * qq)
     real = (m > 0) & ~odd
     s = np.sqrt(np.where(real, 2.0 * m, 1.0))
     h = qq / (2.0 * s)
     base = 0.5 * p + m
     shift = 0.25 * b
-    roots, rows, slots = [], [], []
-    k = 0
-    for lin, const in ((-s, base + h), (s, base - h)):
-        disc = lin * lin - 4.0 * const
-        ok = real & (disc >= -1e-10 * np.maximum(1.0, np.maximum(lin * lin, np.abs(const))))
-        sel = np.flatnonzero(ok)
-        sq = np.sqrt(np.maximum(disc[sel], 0.0))
-        for sign in (1.0, -1.0):
-            t = (-lin[sel] + sign * sq) * 0.5 - shift[sel]
-            keep = (t >= t_lo) & (t <= t_hi)
-            roots.append(t[keep])
-            rows.append(sel[keep])
-            slots.append(np.full(int(keep.sum()), k, dtype=np.int8))
-            k += 1
-    t, row, slot = np.concatenate(roots), np.concatenate(rows), np.concatenate(slots)
-    a4, a3, a2, a1, a0 = c4[row], c3[row], c2[row], c1[row], c0[row]
+    ss = s * s
+    T = np.empty((len(s), 4))
+    ok = np.empty((len(s), 4), dtype=bool)
+    for k, (lin, const) in enumerate(((-s, base + h), (s, base - h))):
+        disc = ss - 4.0 * const
+        ok[:, 2 * k] = real & (disc >= -1e-10 * np.maximum(np.maximum(ss, np.abs(const)), 1.0))
+        sq = np.sqrt(np.maximum(disc, 0.0))
+        centre = -0.5 * lin - shift
+        sq *= 0.5
+        T[:, 2 * k] = centre + sq
+        T[:, 2 * k + 1] = centre - sq
+    ok[:, 1::2] = ok[:, 0::2]
+    ok &= (T >= t_lo) & (T <= t_hi)
+    row, slot = np.nonzero(ok)
+    t = T[row, slot]
+    a4, a3, a2, a1, a0 = C[:, row]
     f = (((a4 * t + a3) * t + a2) * t + a1) * t + a0
-    for _ in range(2):  # Newton, kept only where it helps (double roots)
-        df = ((4.0 * a4 * t + 3.0 * a3) * t + 2.0 * a2) * t + a1
-        tn = t - np.divide(f, df, out=np.zeros_like(f), where=df != 0.0)
-        fn = (((a4 * tn + a3) * tn + a2) * tn + a1) * tn + a0
-        better = np.abs(fn) < np.abs(f)
-        t = np.where(better, tn, t)
-        f = np.where(better, fn, f)
+    df = ((4.0 * a4 * t + 3.0 * a3) * t + 2.0 * a2) * t + a1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        step = np.where(df != 0.0, f / df, 0.0)
+    hard = np.flatnonzero(np.abs(step) >= 1e-11)  # not a simple root to a few ulps
+    t -= step
+    if len(hard):
+        th, fh = T[row[hard], slot[hard]], f[hard]
+        b4, b3, b2, b1, b0 = a4[hard], a3[hard], a2[hard], a1[hard], a0[hard]
+        for _ in range(2):  # Newton, kept only where it helps (double roots)
+            dfh = ((4.0 * b4 * th + 3.0 * b3) * th + 2.0 * b2) * th + b1
+            tn = th - np.divide(fh, dfh, out=np.zeros_like(fh), where=dfh != 0.0)
+            fn = (((b4 * tn + b3) * tn + b2) * tn + b1) * tn + b0
+            better = np.abs(fn) < np.abs(fh)
+            th = np.where(better, tn, th)
+            fh = np.where(better, fn, fh)
+        t[hard] = th
     return t, row, slot, odd
 
 
@@ -104,7 +123,9 @@ def _fk_rows(sc: _ScalarChain, q1, q2, q3):
         K = sc.memo["KT"]
     c2, s2, c3, s3 = np.cos(q2), np.sin(q2), np.cos(q3), np.sin(q3)
     p = K @ np.array([c2 * c3, c2 * s3, c2, s2 * c3, s2 * s3, s2, c3, s3, np.ones_like(c2)])
-    return p + sc.o[:, None] + sc.S[:, None] * q1
+    p += sc.o[:, None]
+    p += sc.S[:, None] * q1
+    return p
 
 
 def _consts(sc: _ScalarChain) -> dict:
@@ -120,15 +141,19 @@ def _consts(sc: _ScalarChain) -> dict:
             "V": V,
             "AxV": np.cross(A, V.T).T,
             "Pv": np.array([sc.Pa, sc.Pb, sc.Pg]),
+            "lo": np.array(sc.lower)[:, None],
+            "hi": np.array(sc.upper)[:, None],
         }
         sc.memo["analytic-batch"] = hit
     return hit
 
 
-def _candidates(sc: _ScalarChain, G: np.ndarray):
-    """Closed-form candidates within the limits: arm q (3, K), squared residuals (K,), their rows
-    (K,) and slots (K,) (which of the quartic's 4 roots), and the (N,) rows left out."""
+def _block(sc: _ScalarChain, G: np.ndarray, start: np.ndarray):
+    """The vectorised closed form on the rows G (n, 3): per row the candidate within the limits
+    nearest the start, its FK residual² checked, and whether the row is settled (that candidate
+    is exact); rows not settled go to the scalar form. Returns (arm (n, 3), r2 (n,), settled)."""
     c = _consts(sc)
+    n = len(G)
     D = G - c["o"]
     Ad, dS = (D @ c["AS"]).T
     dd = np.einsum("ij,ij->i", D, D)
@@ -138,56 +163,58 @@ def _candidates(sc: _ScalarChain, G: np.ndarray):
     F0 = k0 * (k0 - 2.0 * dS) + dd - (sc.a_sq + sc.g_sq)
     Fc = (2.0 * k1) * u - 2.0 * sc.ag
     Fs = (2.0 * k2) * u - 2.0 * sc.bg
-    t, row, slot, odd = _quartic_roots(
-        F0 - Fc + Fcc,
-        2.0 * (Fs - Fcs),
-        2.0 * (F0 - Fcc) + 4.0 * Fss,
-        2.0 * (Fs + Fcs),
-        F0 + Fc + Fcc,
-        *sc.t_range,
-    )
-    w = 1.0 / (1.0 + t * t)
-    csp = np.array([(1.0 - t * t) * w, 2.0 * t * w, np.ones_like(t)])
+    C = np.empty((5, n))
+    np.subtract(F0, Fc, out=C[0])
+    C[0] += Fcc
+    np.subtract(Fs, Fcs, out=C[1])
+    C[1] *= 2.0
+    np.multiply(F0, 2.0, out=C[2])
+    C[2] += 4.0 * Fss - 2.0 * Fcc
+    np.add(Fs, Fcs, out=C[3])
+    C[3] *= 2.0
+    np.add(F0, Fc, out=C[4])
+    C[4] += Fcc
+    t, row, slot, odd = _quartic_roots(C, *sc.t_range)
+    tt = t * t
+    w = 1.0 / (1.0 + tt)
+    csp = np.empty((3, len(t)))
+    np.multiply(1.0 - tt, w, out=csp[0])
+    np.multiply(2.0 * t, w, out=csp[1])
+    csp[2] = 1.0
     q1 = k0[row] + k1 * csp[0] + k2 * csp[1]
-    v = c["V"] @ csp
     W = D[row].T - c["S"] * q1
     a_vxw = np.einsum("ij,ij->j", W, c["AxV"] @ csp)  # A . (v x w) = w . (A x v)
-    av = c["Pv"] @ csp
     aw = Ad[row] - q1 * sc.m
-    arm = np.stack(
-        [
-            q1,
-            np.arctan2(a_vxw, np.einsum("ij,ij->j", v, W) - av * aw),
-            sc.yaw_mid + 2.0 * np.arctan(t),
-        ]
-    )
-    lo, hi = np.array(sc.lower)[:, None], np.array(sc.upper)[:, None]
+    den = np.einsum("ij,ij->j", c["V"] @ csp, W) - (c["Pv"] @ csp) * aw
+    arm = np.empty((3, len(t)))
+    arm[0] = q1
+    np.arctan2(a_vxw, den, out=arm[1])
+    np.arctan(t, out=arm[2])
+    arm[2] *= 2.0
+    arm[2] += sc.yaw_mid
+    lo, hi = c["lo"], c["hi"]
     eps = 1e-6  # as the scalar form: a double root's rounding
     inside = np.all((arm >= lo - eps) & (arm <= hi + eps), axis=0)
-    arm = np.clip(arm[:, inside], lo, hi)
-    row, slot = row[inside], slot[inside]
-    e = _fk_rows(sc, arm[0], arm[1], arm[2]) - G[row].T
-    return arm, np.einsum("ij,ij->j", e, e), row, slot, odd
-
-
-def _pick(arm, r2, row, slot, start, n):
-    """Per row: the exact candidate nearest the start; (arm (N,3), r2 (N,), settled (N,))."""
-    d = ((arm - start[:, None]) ** 2).sum(axis=0)
-    d[r2 > _EXACT_M * _EXACT_M] = np.inf
-    best_d = np.full(n, np.inf)
-    pick = np.zeros(n, dtype=np.intp)
-    for k in range(4):  # each slot holds a row at most once
-        ks = np.flatnonzero(slot == k)
-        rk = row[ks]
-        better = d[ks] < best_d[rk]
-        best_d[rk[better]] = d[ks[better]]
-        pick[rk[better]] = ks[better]
-    settled = np.isfinite(best_d)
+    np.clip(arm, lo, hi, out=arm)
+    e = arm - start[:, None]
+    d = np.einsum("ij,ij->j", e, e)
+    d[~inside] = np.inf
+    dist = np.full((n, 4), np.inf)
+    dist[row, slot] = d
+    which = np.full((n, 4), -1, dtype=np.intp)
+    which[row, slot] = np.arange(len(t))
+    k = np.argmin(dist, axis=1)
+    rows = np.arange(n)
+    has = np.isfinite(dist[rows, k]) & ~odd
+    pick = which[rows[has], k[has]]
     best = np.full((n, 3), np.nan)
-    best[settled] = arm[:, pick[settled]].T
-    best_r2 = np.full(n, np.inf)
-    best_r2[settled] = r2[pick[settled]]
-    return best, best_r2, settled
+    r2 = np.full(n, np.inf)
+    a = arm[:, pick]
+    best[has] = a.T
+    err = _fk_rows(sc, a[0], a[1], a[2])
+    err -= G[has].T
+    r2[has] = np.einsum("ij,ij->j", err, err)
+    return best, r2, r2 <= _EXACT_M * _EXACT_M
 
 
 def solve_analytic_batch(
@@ -214,19 +241,15 @@ def solve_analytic_batch(
     idx = _arm_idx(robot, side)
     n = len(t)
     start = np.clip(np.asarray(q[idx], dtype=float), sc.lower, sc.upper)
-    method = np.full(n, "analytic", dtype=object)
-    how = np.full(n, "", dtype=object)
+    method = np.full(n, "analytic", dtype="<U8")
+    how = np.full(n, "", dtype="<U16")
     iters = np.zeros(n, dtype=int)
     if abs(sc.m) > 1e-9 and n:
         best, best_r2 = np.empty((n, 3)), np.empty(n)
         settled = np.empty(n, dtype=bool)
         for c0 in range(0, n, _CHUNK):  # cache-sized blocks: no page faults per temporary
             sl = slice(c0, min(n, c0 + _CHUNK))
-            arm, r2, row, slot, odd = _candidates(sc, t[sl])
-            best[sl], best_r2[sl], settled[sl] = _pick(
-                arm, r2, row, slot, start, sl.stop - sl.start
-            )
-            settled[sl] &= ~odd
+            best[sl], best_r2[sl], settled[sl] = _block(sc, t[sl], start)
     else:  # pitch axis normal to the slider: scalar form only
         best, best_r2, settled = np.tile(start, (n, 1)), np.full(n, np.inf), np.zeros(n, bool)
     best_r = np.sqrt(best_r2)
@@ -266,17 +289,17 @@ def solve_analytic_batch(
         best[rest] = start
         p = sc.fk_jac_rows(*best[rest].T)[0]
         best_r[rest] = np.linalg.norm(p.T - t[rest], axis=1)
-    qs = np.empty((n, len(q)))
-    qs[:] = q
-    qs[:, idx] = best
-    return BatchIKResult(
-        q=qs,
-        arm_q=best,
-        success=best_r <= tol_m,
-        residual_m=best_r,
-        iterations=iters,
-        side=side,
-        polish=how,
-        tol_m=tol_m,
-        method=method,
+    return BatchIKResult._lazy(
+        q.copy(),
+        idx,
+        {
+            "arm_q": best,
+            "success": best_r <= tol_m,
+            "residual_m": best_r,
+            "iterations": iters,
+            "side": side,
+            "polish": how,
+            "tol_m": tol_m,
+            "method": method,
+        },
     )

@@ -92,8 +92,9 @@ def _quartic_roots(C, t_lo, t_hi):
         T[:, 2 * k + 1] = centre - sq
     ok[:, 1::2] = ok[:, 0::2]
     ok &= (T >= t_lo) & (T <= t_hi)
-    row, slot = np.nonzero(ok)
-    t = T[row, slot]
+    flat = np.flatnonzero(ok)  # row-major: row = flat // 4, slot = flat % 4
+    row, slot = flat >> 2, flat & 3
+    t = T.ravel()[flat]
     a4, a3, a2, a1, a0 = C[:, row]
     f = (((a4 * t + a3) * t + a2) * t + a1) * t + a0
     df = ((4.0 * a4 * t + 3.0 * a3) * t + 2.0 * a2) * t + a1
@@ -102,7 +103,7 @@ def _quartic_roots(C, t_lo, t_hi):
     hard = np.flatnonzero(np.abs(step) >= 1e-11)  # not a simple root to a few ulps
     t -= step
     if len(hard):
-        th, fh = T[row[hard], slot[hard]], f[hard]
+        th, fh = T.ravel()[flat[hard]], f[hard]
         b4, b3, b2, b1, b0 = a4[hard], a3[hard], a2[hard], a1[hard], a0[hard]
         for _ in range(2):  # Newton, kept only where it helps (double roots)
             dfh = ((4.0 * b4 * th + 3.0 * b3) * th + 2.0 * b2) * th + b1
@@ -121,8 +122,17 @@ def _fk_rows(sc: _ScalarChain, q1, q2, q3):
     if K is None:
         sc.fk_jac_rows(np.zeros(1), np.zeros(1), np.zeros(1))  # builds and stores KT
         K = sc.memo["KT"]
-    c2, s2, c3, s3 = np.cos(q2), np.sin(q2), np.cos(q3), np.sin(q3)
-    p = K @ np.array([c2 * c3, c2 * s3, c2, s2 * c3, s2 * s3, s2, c3, s3, np.ones_like(c2)])
+    K3 = sc.memo.get("K3")
+    if K3 is None:  # rows: the pitch-plane part, the part along A x, the part along A
+        K3 = sc.memo["K3"] = np.concatenate([K[:, 0:3], K[:, 3:6], K[:, 6:9]])
+    cs = np.empty((3, len(q1)))
+    np.cos(q3, out=cs[0])
+    np.sin(q3, out=cs[1])
+    cs[2] = 1.0
+    parts = K3 @ cs  # (9, K): the yaw circle split about the pitch axis
+    p = parts[0:3] * np.cos(q2)
+    p += parts[3:6] * np.sin(q2)
+    p += parts[6:9]
     p += sc.o[:, None]
     p += sc.S[:, None] * q1
     return p
@@ -154,9 +164,9 @@ def _block(sc: _ScalarChain, G: np.ndarray, start: np.ndarray):
     is exact); rows not settled go to the scalar form. Returns (arm (n, 3), r2 (n,), settled)."""
     c = _consts(sc)
     n = len(G)
-    D = G - c["o"]
-    Ad, dS = (D @ c["AS"]).T
-    dd = np.einsum("ij,ij->i", D, D)
+    D = G.T - c["o"][:, None]  # (3, n), contiguous rows
+    Ad, dS = c["AS"].T @ D
+    dd = np.einsum("ij,ij->j", D, D)
     k1, k2, Fcc, Fss, Fcs = sc.quartic_consts
     k0 = (Ad - sc.Pg) * (1.0 / sc.m)
     u = k0 - dS
@@ -182,7 +192,8 @@ def _block(sc: _ScalarChain, G: np.ndarray, start: np.ndarray):
     np.multiply(2.0 * t, w, out=csp[1])
     csp[2] = 1.0
     q1 = k0[row] + k1 * csp[0] + k2 * csp[1]
-    W = D[row].T - c["S"] * q1
+    W = D[:, row]
+    W -= c["S"] * q1
     a_vxw = np.einsum("ij,ij->j", W, c["AxV"] @ csp)  # A . (v x w) = w . (A x v)
     aw = Ad[row] - q1 * sc.m
     den = np.einsum("ij,ij->j", c["V"] @ csp, W) - (c["Pv"] @ csp) * aw

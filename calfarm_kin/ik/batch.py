@@ -257,22 +257,23 @@ def solve_dls_batch(
             pick = a.reshape(len(todo), extra, 3)[np.arange(len(todo)), k]
             best[todo[better]] = pick[better]
             best_r[todo[better]] = rk[better]
-    how = np.full(n, "", dtype=object)
+    how = np.full(n, "", dtype="<U16")
     if polish:
         for i in np.flatnonzero(best_r > tol_m).tolist():
             g = (float(t[i, 0]), float(t[i, 1]), float(t[i, 2]))
             qi = (float(best[i, 0]), float(best[i, 1]), float(best[i, 2]))
             qi, ri, how[i] = _final_polish(sc, g, qi, qi, float(best_r[i]), sc.lower, sc.upper)
             best[i], best_r[i] = qi, ri
-    qs = np.tile(q, (n, 1))
-    qs[:, idx] = best
-    return BatchIKResult(
-        q=qs,
-        arm_q=best,
-        success=best_r <= tol_m,
-        residual_m=best_r,
-        iterations=iters,
-        side=side,
-        polish=how,
-        tol_m=tol_m,
+    return BatchIKResult._lazy(
+        q.copy(),
+        idx,
+        {
+            "arm_q": best,
+            "success": best_r <= tol_m,
+            "residual_m": best_r,
+            "iterations": iters,
+            "side": side,
+            "polish": how,
+            "tol_m": tol_m,
+        },
     )

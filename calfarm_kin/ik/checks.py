@@ -54,11 +54,15 @@ class _ArmCache:
         self.local = None
 
 
+_ARM_KEYS = {side: ("ik-arm", side) for side in SIDES}
+
+
 def _arm_cache(robot: Robot, side: str) -> _ArmCache:
     """This arm's cache on the robot; CalfarmError on a bad side."""
-    if side.__class__ is not str:
-        check_side(side)  # a clear error before the side is used as a key
-    return robot.cached(("ik-arm", side), lambda: _ArmCache(robot, side))
+    key = _ARM_KEYS.get(side) if side.__class__ is str else None
+    if key is None:
+        key = _ARM_KEYS[check_side(side)]  # raises, naming the sides (else a str subclass)
+    return robot.cached(key, lambda: _ArmCache(robot, side))
 
 
 def _chain_for(robot: Robot, side: str, q: np.ndarray) -> _ScalarChain:

@@ -1,0 +1,124 @@
+"""The per-call fast paths (input checks, cached chains, lazily built results) answer exactly as
+the fully checked path does, and bad input still gets a CalfarmError naming what was wrong."""
+
+import dataclasses
+import json
+import math
+import pickle
+
+import numpy as np
+import pytest
+
+import calfarm_kin as ck
+from calfarm_kin import ik
+from calfarm_kin.kinematics import arm_chain
+
+
+def _targets(robot, q, side, n, seed):
+    chain = arm_chain(robot, side, q)
+    rng = np.random.default_rng(seed)
+    reach = chain.fk(rng.uniform(chain.lower, chain.upper, (n, 3)))
+    return np.vstack([reach, reach[: n // 4] + rng.normal(0.0, 0.03, (n // 4, 3))])
+
+
+def _answers(res):
+    return [(r.arm_q.tolist(), r.q.tolist(), r.residual_m, r.success, r.to_dict()) for r in res]
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_fast_and_checked_inputs_give_identical_answers(side):
+    """float64 arrays take the fast path; lists, float32 targets, byte-swapped or list q go
+    through the checked one; a fresh robot (every chain a cache miss) answers the same."""
+    robot = ck.load_robot()
+    q = robot.standing_configuration()
+    q[robot.arm_q_indices(side)] = 0.5 * np.add(*robot.arm_limits(side))
+    targets = _targets(robot, q, side, 60, 3)
+    fresh = ck.load_robot()
+    swapped = q.astype(">f8")
+    for t in targets:
+        fast = ik.solve_analytic(robot, t, side, q)
+        for slow in (
+            ik.solve_analytic(robot, t.tolist(), side, q.tolist()),
+            ik.solve_analytic(robot, tuple(t), side, swapped),
+            ik.solve_analytic(fresh, list(t), side, list(q)),
+        ):
+            assert _answers(slow) == _answers(fast)
+        for fn in (ik.solve_dls, ik.solve_qp):
+            a, b = fn(robot, t, side, q), fn(fresh, t.tolist(), side, q.tolist())
+            assert _answers([a]) == _answers([b])
+    t32 = targets[0].astype(np.float32)
+    assert _answers(ik.solve_analytic(robot, t32, side, q)) == _answers(
+        ik.solve_analytic(robot, t32.tolist(), side, q)
+    )
+
+
+def test_fast_path_still_rejects_bad_values(robot, q_stand):
+    t = np.array([0.25, 0.12, 0.03])
+    ik.solve_analytic(robot, t, "left", q_stand)  # the chain for these legs is now cached
+    for bad in ([math.nan, 0.1, 0.1], [0.1, math.inf, 0.1], [-math.inf, math.inf, 0.0]):
+        for fn in (ik.solve_analytic, ik.solve_dls):
+            with pytest.raises(ck.CalfarmError, match="three finite numbers"):
+                fn(robot, np.array(bad), "left", q_stand)
+    for i in (0, 7, *robot.arm_q_indices("left"), robot.model.nq - 1):  # legs, base and arm
+        q = q_stand.copy()
+        q[i] = math.nan
+        for fn in (ik.solve_analytic, ik.solve_dls, ik.solve_qp):
+            with pytest.raises(ck.CalfarmError, match="finite"):
+                fn(robot, t, "left", q)
+    with pytest.raises(ck.CalfarmError, match=r"shape \(27,\)"):
+        ik.solve_analytic(robot, t, "left", q_stand[:-1])
+    for side in ("middle", ["left"], None):
+        with pytest.raises(ck.CalfarmError, match="left"):
+            ik.solve_analytic(robot, t, side, q_stand)
+    # finite values whose sum overflows are valid input: far away, so no solution
+    assert ik.solve_analytic(robot, np.array([1e308, 1e308, 0.0]), "left", q_stand) == []
+
+
+def test_closed_form_residuals_stay_at_rounding_level(robot, q_stand):
+    """The root polish takes one Newton step on simple roots: answers remain exact to ~1e-13."""
+    for side in ("left", "right"):
+        worst = max(
+            r.residual_m
+            for t in _targets(robot, q_stand, side, 2000, 4)[:2000]
+            for r in ik.solve_analytic(robot, t, side, q_stand)
+        )
+        assert worst < 1e-12
+
+
+def test_lazy_result_fields_match_an_eager_result(robot, q_stand):
+    q = q_stand.copy()
+    t = np.array([0.25, 0.12, 0.03])
+    res = ik.solve_analytic(robot, t, "left", q)[0]
+    dls = ik.solve_dls(robot, t, "left", q)
+    q[:] = 0.0  # the caller's q changing later does not change the answers
+    for r in (res, dls):
+        assert "q" not in vars(r) and "arm_q" not in vars(r)  # not built yet
+    for r in (res, dls):
+        expected = q_stand.copy()
+        expected[robot.arm_q_indices("left")] = r.arm_q
+        assert np.array_equal(r.q, expected) and r.q is r.q
+        eager = ik.IKResult(**{f.name: getattr(r, f.name) for f in dataclasses.fields(r)})
+        assert json.dumps(r.to_dict()) == json.dumps(eager.to_dict())
+        assert eager.report() == r.report()
+        again = pickle.loads(pickle.dumps(ik.solve_dls(robot, t, "left", q_stand)))
+        assert np.array_equal(again.q, dls.q)
+        moved = dataclasses.replace(r, success=False)
+        assert np.array_equal(moved.q, r.q) and not moved.success
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        res.nothing  # noqa: B018
+
+
+def test_batch_q_is_built_when_read(robot, q_stand):
+    chain = arm_chain(robot, "right", q_stand)
+    arm = np.random.default_rng(9).uniform(chain.lower, chain.upper, (50, 3))
+    for res in (
+        ik.solve_analytic_batch(robot, chain.fk(arm), "right", q_stand),
+        ik.solve_dls_batch(robot, chain.fk(arm), "right", q_stand),
+    ):
+        assert "q" not in vars(res)
+        expected = np.tile(q_stand, (50, 1))
+        expected[:, robot.arm_q_indices("right")] = res.arm_q
+        assert np.array_equal(res.q, expected) and res.q is res.q
+        d = res.to_dict()
+        assert len(d["q"]) == 50 and json.dumps(d)
+        assert all(isinstance(p, str) for p in d["polish"])

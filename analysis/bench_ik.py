@@ -602,6 +602,9 @@ def _closed_form_batch(robot, side, q, chain, n, seed, placo, start_mid, reach, 
     t0, c0 = time.perf_counter(), time.process_time()
     b = ik.solve_analytic_batch(fresh, targets, side, q)
     first, first_cpu = time.perf_counter() - t0, time.process_time() - c0
+    t0 = time.perf_counter()
+    b.q  # noqa: B018  (the (n, nq) configurations are built when first read: timed apart)
+    q_read = time.perf_counter() - t0
     runs, cpus = [], []
     for _ in range(BATCH_RUNS):
         if placo is not None:
@@ -617,6 +620,7 @@ def _closed_form_batch(robot, side, q, chain, n, seed, placo, start_mid, reach, 
         "first_call_cpu_s": first_cpu,
         "first_call_solves_per_s": n / first,
         "first_call_solves_per_cpu_s": n / first_cpu,
+        "full_q_first_read_s": q_read,
         "warm_best_s": float(min(runs)),
         "warm_solves_per_s": n / float(min(runs)),
         "warm_solves_per_cpu_s": n / float(min(cpus)),
@@ -627,7 +631,8 @@ def _closed_form_batch(robot, side, q, chain, n, seed, placo, start_mid, reach, 
         out["placo_median_ms_next_to_batch"] = float(np.median(placo_next) * 1e3)
     log(
         f"  {'closed-form batch':18s} {n} targets: first call {first * 1e3:.1f} ms "
-        f"({n / first:,.0f} solves/s wall, {n / first_cpu:,.0f} per CPU-second), warm "
+        f"({n / first:,.0f} solves/s wall, {n / first_cpu:,.0f} per CPU-second; reading the "
+        f"full q afterwards {q_read * 1e3:.1f} ms), warm "
         f"{n / min(runs):,.0f} solves/s; success {100 * sc['success_rate']:.2f} %, "
         f"violations {sc['limit_violations']}"
     )
@@ -801,7 +806,9 @@ def to_markdown(result):
             f"Closed-form batch, {cf['n']} reachable targets: first call on a fresh "
             f"robot {cf['first_call_s'] * 1e3:.1f} ms "
             f"({cf['first_call_solves_per_s']:,.0f} solves/s wall, "
-            f"{cf['first_call_solves_per_cpu_s']:,.0f} per CPU-second); "
+            f"{cf['first_call_solves_per_cpu_s']:,.0f} per CPU-second; the answers' full "
+            f"configurations `q` (N, nq) are built when first read, "
+            f"{cf.get('full_q_first_read_s', math.nan) * 1e3:.1f} ms more if read); "
             f"warm best {cf['warm_solves_per_s']:,.0f} solves/s; rows answered by "
             f"{cf['rows_by_method']}; success "
             f"{100 * cf['reachable']['success_rate']:.2f} %, limit violations "

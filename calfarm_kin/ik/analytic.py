@@ -155,6 +155,20 @@ def _refine(sc: _ScalarChain, s, g, iters: int = 12):
     return q
 
 
+def _keep(sc: _ScalarChain, s, r2: float, g, sols: list) -> None:
+    """Append candidate s (squared residual r2) to sols if it is exact (after a Newton refine
+    near a double root) and not already there."""
+    if r2 > _EXACT_M * _EXACT_M:
+        s = _refine(sc, s, g)  # near a double root (a singular configuration)
+        r2 = _dist(sc.fk(*s), g) ** 2
+        if r2 > _EXACT_M * _EXACT_M:
+            return
+    for o, _ in sols:
+        if abs(s[0] - o[0]) + abs(s[1] - o[1]) + abs(s[2] - o[2]) <= 1e-9:
+            return
+    sols.append((s, math.sqrt(r2)))
+
+
 def _analytic_arm(sc: _ScalarChain, g) -> list[tuple[tuple[float, float, float], float]]:
     """All ((q1, q2, q3), residual) within the limits whose pinch point is g (to _EXACT_M)."""
     solve = sc.memo.get("analytic")
@@ -189,6 +203,7 @@ def _compile(sc: _ScalarChain):  # noqa: C901
     th_c, fk, wraps2, wraps3 = sc.yaw_mid, sc.fk, sc.wraps2, sc.wraps3
     tol2 = _EXACT_M * _EXACT_M
     atan, atan2, sqrt = math.atan, math.atan2, math.sqrt
+    plain = wraps2 == (0.0,) and wraps3 == (0.0,)
 
     def candidates(d0, d1, d2, dS, dd, Ad):
         """(phi, cos phi, sin phi, q1) of the yaw angles (from mid-range) that can reach d."""
@@ -205,7 +220,10 @@ def _compile(sc: _ScalarChain):  # noqa: C901
                 w = 1.0 / (1.0 + t * t)
                 if not pre_lo <= k0 + (k1 * (1.0 - t * t) + k2 * 2.0 * t) * w <= pre_hi:
                     continue  # the slider is out of range: no need to polish this root
-                t = _polish_root(e4, e3, e2, e1, e0, t)
+                f = (((e4 * t + e3) * t + e2) * t + e1) * t + e0  # _polish_root's first step,
+                df = ((4.0 * e4 * t + 3.0 * e3) * t + 2.0 * e2) * t + e1  # inline for a simple root
+                step = f / df if df != 0.0 else 0.0
+                t = t - step if -1e-11 < step < 1e-11 else _polish_root(e4, e3, e2, e1, e0, t)
                 w = 1.0 / (1.0 + t * t)
                 cp, sp = (1.0 - t * t) * w, 2.0 * t * w
                 out.append((2.0 * atan(t), cp, sp, k0 + k1 * cp + k2 * sp))
@@ -243,6 +261,22 @@ def _compile(sc: _ScalarChain):  # noqa: C901
             av, aw = A0 * v0 + A1 * v1 + A2 * v2, A0 * w0 + A1 * w1 + A2 * w2
             q2 = atan2(a_vxw, v0 * w0 + v1 * w1 + v2 * w2 - av * aw)
             q1 = L1 if q1 < L1 else U1 if q1 > U1 else q1
+            if plain:  # no angle wrap lands inside the limits (the shipped arm): one candidate
+                q3 = th_c + phi
+                if not (lo3 <= q3 <= hi3 and lo2 <= q2 <= hi2):
+                    continue
+                s = (
+                    q1,
+                    L2 if q2 < L2 else U2 if q2 > U2 else q2,
+                    L3 if q3 < L3 else U3 if q3 > U3 else q3,
+                )
+                x, y, z = fk(*s)
+                r2 = (x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2
+                if r2 <= tol2 and not sols:  # exact, and the first: nothing to compare with
+                    sols.append((s, sqrt(r2)))
+                    continue
+                _keep(sc, s, r2, g, sols)
+                continue
             for k3 in wraps3:
                 q3 = th_c + phi + k3
                 if not lo3 <= q3 <= hi3:
@@ -254,17 +288,7 @@ def _compile(sc: _ScalarChain):  # noqa: C901
                         continue
                     s = (q1, L2 if q2k < L2 else U2 if q2k > U2 else q2k, q3)
                     x, y, z = fk(*s)
-                    r2 = (x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2
-                    if r2 > tol2:
-                        s = _refine(sc, s, g)  # near a double root (a singular configuration)
-                        r2 = _dist(fk(*s), g) ** 2
-                        if r2 > tol2:
-                            continue
-                    for o, _ in sols:
-                        if abs(s[0] - o[0]) + abs(s[1] - o[1]) + abs(s[2] - o[2]) <= 1e-9:
-                            break
-                    else:
-                        sols.append((s, sqrt(r2)))
+                    _keep(sc, s, (x - gx) ** 2 + (y - gy) ** 2 + (z - gz) ** 2, g, sols)
         return sols
 
     return solve
@@ -282,8 +306,9 @@ def solve_analytic(robot: Robot, target, side: str, q=None) -> list[IKResult]:
     solve = sc.memo.get("analytic")
     if solve is None:
         solve = sc.memo["analytic"] = _compile(sc)
+    lazy = IKResult._lazy
     return [
-        IKResult._lazy(
+        lazy(
             q_bytes,
             idx,
             s,

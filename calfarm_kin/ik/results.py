@@ -39,21 +39,19 @@ class IKResult(Result):
 
     @classmethod
     def _lazy(cls, q_bytes, idx, arm, fields: dict) -> IKResult:
-        """A result whose `q` (and `arm_q`) are built on first access from the start q's bytes and
-        the arm tuple: the solvers' per-call path, where most answers are read only in part."""
+        """A result whose full `q` is built on first access from the start q's bytes and the arm
+        tuple: the solvers' per-call path, where most callers read only `arm_q`."""
         r = _new(cls)
+        fields["arm_q"] = np.array(arm)
         fields["_lazy_q"] = (q_bytes, idx, arm)
         r.__dict__ = fields
         return r
 
-    def __getattr__(self, name):  # only for attributes not set: the lazy `q` / `arm_q`
+    def __getattr__(self, name):  # only for attributes not set: the lazy `q`
         lazy = self.__dict__.get("_lazy_q")
-        if lazy is None or name not in ("q", "arm_q"):
+        if lazy is None or name != "q":
             raise _missing(self, name)
         q_bytes, idx, arm = lazy
-        if name == "arm_q":
-            self.arm_q = value = np.array(arm)
-            return value
         value = np.frombuffer(q_bytes, dtype=np.float64).copy()
         value[idx] = arm
         self.q = value

@@ -92,7 +92,7 @@ def test_lazy_result_fields_match_an_eager_result(robot, q_stand):
     dls = ik.solve_dls(robot, t, "left", q)
     q[:] = 0.0  # the caller's q changing later does not change the answers
     for r in (res, dls):
-        assert "q" not in vars(r) and "arm_q" not in vars(r)  # not built yet
+        assert "q" not in vars(r)  # not built yet
     for r in (res, dls):
         expected = q_stand.copy()
         expected[robot.arm_q_indices("left")] = r.arm_q

@@ -15,6 +15,8 @@ from calfarm_kin.model.robot import Robot
 
 __all__ = ["solve_analytic"]
 
+_new = object.__new__
+
 
 def _largest_cubic_root(b: float, c: float, d: float) -> float:
     """Largest real root of m³ + b m² + c m + d (Cardano / trigonometric, one Newton polish)."""
@@ -306,23 +308,18 @@ def solve_analytic(robot: Robot, target, side: str, q=None) -> list[IKResult]:
     solve = sc.memo.get("analytic")
     if solve is None:
         solve = sc.memo["analytic"] = _compile(sc)
-    lazy = IKResult._lazy
-    return [
-        lazy(
-            q_bytes,
-            idx,
-            s,
-            {
-                "success": r <= DEFAULT_TOL_M,
-                "residual_m": r,
-                "iterations": 0,
-                "side": side,
-                "method": "analytic",
-                "start_residual_m": math.nan,
-                "starts": 0,
-                "polish": "",
-                "tol_m": DEFAULT_TOL_M,
-            },
-        )
-        for s, r in solve(g)
-    ]
+    out = []
+    for s, r in solve(g):  # IKResult._lazy inline (this is the per-call path); the fields left
+        res = _new(IKResult)  # out keep their class defaults: nan start residual, no polish, tol
+        res.__dict__ = {
+            "arm_q": np.array(s),
+            "success": r <= DEFAULT_TOL_M,
+            "residual_m": r,
+            "iterations": 0,
+            "side": side,
+            "method": "analytic",
+            "starts": 0,
+            "_lazy_q": (q_bytes, idx, s),
+        }
+        out.append(res)
+    return out

@@ -174,8 +174,17 @@ def _prepare(robot: Robot, target, side: str, q):
     base match a cached chain (those values were checked finite when it was built) needs only
     its three arm values checked; anything else goes through `Robot.check_q`.
     """
-    ac = _arm_cache(robot, side)  # checks the side first
-    g = _check_target(target)
+    key = _ARM_KEYS.get(side) if side.__class__ is str else None  # _arm_cache, inline
+    if key is None:
+        key = _ARM_KEYS[check_side(side)]  # the side is checked first
+    ac = robot.cached(key, lambda: _ArmCache(robot, side))
+    g = None
+    if target.__class__ is np.ndarray and target.dtype is _F64 and target.shape == (3,):
+        g = tuple(target.tolist())  # _check_target's fast path, inline
+        if not math.isfinite(g[0] + g[1] + g[2]):
+            g = None
+    if g is None:
+        g = _check_target(target)
     cut = ac.cut
     if q.__class__ is np.ndarray and q.dtype is _F64 and q.shape == (ac.nq,) and cut:
         q_bytes = q.tobytes()

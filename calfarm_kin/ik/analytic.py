@@ -207,30 +207,8 @@ def _compile(sc: _ScalarChain):  # noqa: C901
     atan, atan2, sqrt = math.atan, math.atan2, math.sqrt
     plain = wraps2 == (0.0,) and wraps3 == (0.0,)
 
-    def candidates(d0, d1, d2, dS, dd, Ad):
-        """(phi, cos phi, sin phi, q1) of the yaw angles (from mid-range) that can reach d."""
-        if quartic:
-            k0 = (Ad - Pg) / m
-            u = k0 - dS
-            F0 = k0 * k0 - 2.0 * k0 * dS + dd - aa - gg
-            Fc = 2.0 * (k1 * u - ag)
-            Fs = 2.0 * (k2 * u - bg)
-            e4, e3 = F0 - Fc + Fcc, 2.0 * (Fs - Fcs)
-            e2, e1, e0 = 2.0 * (F0 - Fcc) + 4.0 * Fss, 2.0 * (Fs + Fcs), F0 + Fc + Fcc
-            out = []
-            for t in _quartic_roots_raw(e4, e3, e2, e1, e0, t_lo, t_hi):
-                w = 1.0 / (1.0 + t * t)
-                if not pre_lo <= k0 + (k1 * (1.0 - t * t) + k2 * 2.0 * t) * w <= pre_hi:
-                    continue  # the slider is out of range: no need to polish this root
-                f = (((e4 * t + e3) * t + e2) * t + e1) * t + e0  # _polish_root's first step,
-                df = ((4.0 * e4 * t + 3.0 * e3) * t + 2.0 * e2) * t + e1  # inline for a simple root
-                step = f / df if df != 0.0 else 0.0
-                t = t - step if -1e-11 < step < 1e-11 else _polish_root(e4, e3, e2, e1, e0, t)
-                w = 1.0 / (1.0 + t * t)
-                cp, sp = (1.0 - t * t) * w, 2.0 * t * w
-                out.append((2.0 * atan(t), cp, sp, k0 + k1 * cp + k2 * sp))
-            return out
-        # pitch axis normal to the slider: q3 first, then q1
+    def normal_candidates(dS, dd, Ad):
+        """(phi, cos phi, sin phi, q1) when the pitch axis is normal to the slider: q3 first."""
         R = math.hypot(Pa, Pb)
         if R < 1e-12:
             return []
@@ -252,7 +230,30 @@ def _compile(sc: _ScalarChain):  # noqa: C901
         gx, gy, gz = g
         d0, d1, d2 = gx - o0, gy - o1, gz - o2
         dS = d0 * S0 + d1 * S1 + d2 * S2
-        cands = candidates(d0, d1, d2, dS, d0 * d0 + d1 * d1 + d2 * d2, A0 * d0 + A1 * d1 + A2 * d2)
+        dd = d0 * d0 + d1 * d1 + d2 * d2
+        Ad = A0 * d0 + A1 * d1 + A2 * d2
+        if not quartic:
+            cands = normal_candidates(dS, dd, Ad)
+        else:  # q1(phi) from the first equation, the quartic in t = tan(phi/2) from the second
+            k0 = (Ad - Pg) / m
+            u = k0 - dS
+            F0 = k0 * k0 - 2.0 * k0 * dS + dd - aa - gg
+            Fc = 2.0 * (k1 * u - ag)
+            Fs = 2.0 * (k2 * u - bg)
+            e4, e3 = F0 - Fc + Fcc, 2.0 * (Fs - Fcs)
+            e2, e1, e0 = 2.0 * (F0 - Fcc) + 4.0 * Fss, 2.0 * (Fs + Fcs), F0 + Fc + Fcc
+            cands = []
+            for t in _quartic_roots_raw(e4, e3, e2, e1, e0, t_lo, t_hi):
+                w = 1.0 / (1.0 + t * t)
+                if not pre_lo <= k0 + (k1 * (1.0 - t * t) + k2 * 2.0 * t) * w <= pre_hi:
+                    continue  # the slider is out of range: no need to polish this root
+                f = (((e4 * t + e3) * t + e2) * t + e1) * t + e0  # _polish_root's first step,
+                df = ((4.0 * e4 * t + 3.0 * e3) * t + 2.0 * e2) * t + e1  # inline for a simple root
+                step = f / df if df != 0.0 else 0.0
+                t = t - step if -1e-11 < step < 1e-11 else _polish_root(e4, e3, e2, e1, e0, t)
+                w = 1.0 / (1.0 + t * t)
+                cp, sp = (1.0 - t * t) * w, 2.0 * t * w
+                cands.append((2.0 * atan(t), cp, sp, k0 + k1 * cp + k2 * sp))
         sols = []
         for phi, cp, sp, q1 in cands:
             if not lo1 <= q1 <= hi1:
@@ -279,13 +280,13 @@ def _compile(sc: _ScalarChain):  # noqa: C901
                     continue
                 _keep(sc, s, r2, g, sols)
                 continue
-            for k3 in wraps3:
-                q3 = th_c + phi + k3
+            for wrap3 in wraps3:
+                q3 = th_c + phi + wrap3
                 if not lo3 <= q3 <= hi3:
                     continue
                 q3 = L3 if q3 < L3 else U3 if q3 > U3 else q3
-                for k2 in wraps2:
-                    q2k = q2 + k2
+                for wrap2 in wraps2:
+                    q2k = q2 + wrap2
                     if not lo2 <= q2k <= hi2:
                         continue
                     s = (q1, L2 if q2k < L2 else U2 if q2k > U2 else q2k, q3)

@@ -11,7 +11,10 @@ on a shared machine hits all of them alike while each runs warm as in a control 
 solver
 is timed as the fastest of 7 whole-batch runs (a few-ms call is easily preempted; the per-solve
 medians leave such outliers out in the same way), each right after a placo pass over 200 of the
-same targets, whose per-solve median is the placo time the batch ratio uses.
+same targets, whose per-solve median is the placo time the batch ratio uses. The closed-form
+batch's first call (on a freshly loaded robot: nothing cached, the call builds its tables) is
+timed on 3 such robots, the fastest counting; reading its answers' full configurations `q`
+(built on first read) is timed apart.
 
     calfarm bench ik [--reachable 1000] [--unreachable 200] [--out out]
     python analysis/bench_ik.py ...
@@ -44,6 +47,7 @@ PEER_MAX_ITERS = 100
 BLOCK = 50  # targets per round-robin block
 WARMUP = 5  # untimed solves per solver before each block
 BATCH_RUNS = 7  # whole-batch runs, each after a placo pass; the fastest counts
+FIRST_CALLS = 3  # closed-form batch: first calls, each on a freshly loaded robot; the fastest
 _VIOLATION_EPS = 1e-9
 
 
@@ -592,16 +596,20 @@ def _run(n_reach, n_unreach, side, seed, peers, log, n_batch=100_000):  # noqa: 
 
 def _closed_form_batch(robot, side, q, chain, n, seed, placo, start_mid, reach, placo_next, log):
     """The vectorised closed form on n reachable targets: the first call on a freshly loaded
-    robot (nothing cached: the call builds what it needs), then the best of BATCH_RUNS warm runs,
-    each after a placo pass over 200 targets; wall and CPU time."""
+    robot (nothing cached: the call builds what it needs; the fastest of FIRST_CALLS such
+    robots, as a ~0.1 s call is easily preempted on a shared machine), then the best of
+    BATCH_RUNS warm runs, each after a placo pass over 200 targets; wall and CPU time."""
     rng = np.random.default_rng(seed + 7)
     targets = chain.fk(rng.uniform(chain.lower, chain.upper, (n, 3)))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        fresh = ck.load_robot(visual=False)
-    t0, c0 = time.perf_counter(), time.process_time()
-    b = ik.solve_analytic_batch(fresh, targets, side, q)
-    first, first_cpu = time.perf_counter() - t0, time.process_time() - c0
+    firsts = []  # (wall, cpu, result) of the first call on each of FIRST_CALLS fresh robots
+    for _ in range(FIRST_CALLS):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            fresh = ck.load_robot(visual=False)  # loading is not timed; nothing is cached on it
+        t0, c0 = time.perf_counter(), time.process_time()
+        b = ik.solve_analytic_batch(fresh, targets, side, q)
+        firsts.append((time.perf_counter() - t0, time.process_time() - c0, b))
+    first, first_cpu, b = min(firsts, key=lambda f: f[0])
     t0 = time.perf_counter()
     b.q  # noqa: B018  (the (n, nq) configurations are built when first read: timed apart)
     q_read = time.perf_counter() - t0
@@ -617,6 +625,7 @@ def _closed_form_batch(robot, side, q, chain, n, seed, placo, start_mid, reach, 
     out = {
         "n": n,
         "first_call_s": first,
+        "first_call_samples_s": [f[0] for f in firsts],
         "first_call_cpu_s": first_cpu,
         "first_call_solves_per_s": n / first,
         "first_call_solves_per_cpu_s": n / first_cpu,
@@ -804,7 +813,8 @@ def to_markdown(result):
         lines += [
             "",
             f"Closed-form batch, {cf['n']} reachable targets: first call on a fresh "
-            f"robot {cf['first_call_s'] * 1e3:.1f} ms "
+            f"robot (fastest of {len(cf.get('first_call_samples_s', [0]))}, each on a newly "
+            f"loaded robot) {cf['first_call_s'] * 1e3:.1f} ms "
             f"({cf['first_call_solves_per_s']:,.0f} solves/s wall, "
             f"{cf['first_call_solves_per_cpu_s']:,.0f} per CPU-second; the answers' full "
             f"configurations `q` (N, nq) are built when first read, "

@@ -6,10 +6,15 @@ sphere, are lower bounds on the distance between the geometries inside, so a pai
 farther apart than d cannot be closer than d:
 leaving it out of a distance query (placo's collision constraint only takes pairs closer than its
 trigger) or a collision query changes no answer, and skips the exact GJK/BVH work for it.
+
+`LazyPairGate` keeps a gating while the joint motion since it cannot have closed any left-out
+pair's margin: per pair, `PairGate.closing_rates` bounds how fast the two geometries can approach
+each other per unit of each |dq| entry (lever arms from the model's joint placements).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -20,11 +25,46 @@ try:  # coal is the new name of hpp-fcl; Pinocchio 3 ships it
 except ImportError:  # pragma: no cover
     import hppfcl as coal
 
-__all__ = ["PairGate"]
+__all__ = ["LazyPairGate", "PairGate"]
 
 _SLACK_M = 1e-6  # rounding between two models of the same robot stays far below this
 
 _SPHERE, _FLOOR, _UNBOUNDED = 0, 1, 2
+
+_REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
+_PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
+_UNKNOWN_RATE = 1e9  # a joint kind without a lever bound here: any motion of it re-gates
+
+
+def _point_rates(model: pin.Model, joint: int, radius_m: float) -> dict[int, np.ndarray]:
+    """{joint id: rates} for the joints from `joint` up to the world: per q entry of the joint, a
+    bound on the speed [m per unit rate] of any point within `radius_m` of `joint`'s origin.
+
+    A revolute joint moves such a point at most its distance from the joint's origin per rad; a
+    prismatic joint 1 m per m; the free flyer 1 per xyz entry and pi * reach per quaternion
+    entry (a rotation by theta moves r by <= theta |r|, theta <= pi |dquat|). The reach grows up
+    the chain by each joint placement's length and each prismatic joint's largest travel.
+    """
+    rates: dict[int, np.ndarray] = {}
+    j, reach = joint, radius_m
+    while j > 0:
+        jm = model.joints[j]
+        kind, travel = jm.shortname(), 0.0
+        if kind == "JointModelFreeFlyer":
+            w = np.r_[np.ones(3), np.full(4, math.pi * reach)]
+        elif kind in _REVOLUTE:
+            w = np.array([reach])
+        elif kind in _PRISMATIC:
+            axis = jm.extract().axis if kind.endswith("Unaligned") else np.ones(1)
+            k = jm.idx_q
+            stroke = max(abs(model.lowerPositionLimit[k]), abs(model.upperPositionLimit[k]))
+            w, travel = np.array([np.linalg.norm(axis)]), stroke * np.linalg.norm(axis)
+        else:
+            w, travel = np.full(jm.nq, np.inf), np.inf
+        rates[j] = np.minimum(w, _UNKNOWN_RATE)
+        reach += float(np.linalg.norm(model.jointPlacements[j].translation)) + travel
+        j = model.parents[j]
+    return rates
 
 
 class PairGate:
@@ -46,6 +86,7 @@ class PairGate:
         slot: dict[str, int] = {}
         centre, radius, frame_of, kind = [], [], [], []  # per geometry
         half, rot = [], []  # the local box: half extents, orientation in the joint frame
+        rates: list[dict[int, np.ndarray]] = []  # per geometry: _point_rates of its points
         used = {int(i) for pair in pairs for i in pair}  # geometries in no pair: no frame read
         for i in range(geometry_model.ngeoms):
             g = geometry_model.geometryObjects[i]
@@ -64,6 +105,7 @@ class PairGate:
                 frame_of.append(0)
                 half.append(np.zeros(3))
                 rot.append(np.eye(3))
+                rates.append({})
                 continue
             geo.computeLocalAABB()
             kind.append(_SPHERE)
@@ -73,6 +115,8 @@ class PairGate:
             half.append(0.5 * (np.asarray(box.max_) - np.asarray(box.min_)))
             rot.append(np.asarray(g.placement.rotation))
             frame_of.append(slot.setdefault(model.names[g.parentJoint], len(slot)))
+            reach = float(np.linalg.norm(centre[-1])) + radius[-1]
+            rates.append(_point_rates(model, g.parentJoint, reach))
         self.frames: list[str] = list(slot)
         kind = np.array(kind)
         sel = np.flatnonzero(kind == _SPHERE)
@@ -100,6 +144,17 @@ class PairGate:
         self._order = np.argsort(np.r_[both, floor, rest])
         self._unbounded = np.full(len(rest), -np.inf)
         self.n_pairs = len(pairs)
+        self.closing_rates = np.zeros((len(pairs), model.nq))
+        """Per pair and q entry: how fast the pair's distance can shrink per unit of |dq|, so
+        d(q') >= d(q) - closing_rates @ |q' - q| (joints both geometries hang from move them
+        together and drop out; -inf-bounded pairs keep zeros, they are never left out)."""
+        for k, (a, b) in enumerate(pairs):
+            ra, rb = rates[a], rates[b]
+            for mine, other in ((ra, rb), (rb, ra)):
+                for j, w in mine.items():
+                    if j not in other:
+                        iq = model.joints[j].idx_q
+                        self.closing_rates[k, iq : iq + len(w)] += w
 
     def lower_bounds(self, frame_poses: np.ndarray) -> np.ndarray:
         """Per pair, a distance the two geometries cannot be closer than (-inf: not bounded).
@@ -126,3 +181,43 @@ class PairGate:
     def candidates(self, frame_poses: np.ndarray, distance_m: float) -> np.ndarray:
         """Indices (ascending) of the pairs that may be closer than `distance_m`."""
         return np.flatnonzero(self.lower_bounds(frame_poses) < distance_m + _SLACK_M)
+
+
+class LazyPairGate:
+    """The pairs of a `PairGate` that may be within `reach_m`, gated again only when the motion
+    since the last gating could have closed some left-out pair's margin.
+
+    A gating keeps the pairs bounded closer than `reach_m + extra_m`; a pair left out with bound
+    b stays farther than `reach_m` while `closing_rates @ |q - q_gated| < b - reach_m` (minus the
+    gate's slack), which `near` checks first. The kept set is then a superset of the pairs the
+    gate would keep at q, which changes no distance-triggered answer.
+    """
+
+    def __init__(self, gate: PairGate, extra_m: float):
+        self.gate, self.extra_m = gate, float(extra_m)
+        self.gatings = 0  # how many times `near` called the gate (for the benchmarks)
+        self._q: np.ndarray | None = None
+        self._reach = math.nan
+        self._keep = np.ones(gate.n_pairs, bool)
+        self._rates = self._slack = None  # of the pairs left out
+
+    def invalidate(self) -> None:
+        """Gate again at the next `near`."""
+        self._q = None
+
+    def near(self, q: np.ndarray, frame_poses, reach_m: float) -> np.ndarray:
+        """Boolean mask of the pairs that may be closer than `reach_m` at q (the model's q);
+        `frame_poses()` gives the gate's frame poses at q, called only when gating again.
+
+        The same array object is returned for as long as the gating is kept."""
+        if self._q is not None and reach_m == self._reach:
+            if not (self._rates @ np.abs(q - self._q) >= self._slack).any():
+                return self._keep
+        bounds = self.gate.lower_bounds(frame_poses())
+        self._keep = keep = bounds < reach_m + self.extra_m + _SLACK_M
+        out = ~keep
+        self._rates = self.gate.closing_rates[out]
+        self._slack = bounds[out] - (reach_m + _SLACK_M)
+        self._q, self._reach = np.array(q, dtype=float), reach_m
+        self.gatings += 1
+        return keep

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -49,6 +50,9 @@ class PlacoQMap:
             raise CalfarmError(
                 f"placo model maps {len(self.pin_idx)} joints, Pinocchio has {m.nq - 7}"
             )
+        # our q as one gather from placo's: entry i of ours is entry _gather[i] of placo's
+        self._gather = np.arange(m.nq)
+        self._gather[self.pin_idx] = self.placo_idx
 
     def to_placo(self, q: np.ndarray) -> np.ndarray:
         out = np.zeros(self.nq_placo)
@@ -59,8 +63,7 @@ class PlacoQMap:
         return out
 
     def to_pinocchio(self, q_placo: np.ndarray) -> np.ndarray:
-        out = np.zeros(self.nq_pin)
-        out[:7] = q_placo[:7]
-        out[3:7] /= np.linalg.norm(out[3:7])
-        out[self.pin_idx] = q_placo[self.placo_idx]
+        out = np.asarray(q_placo, dtype=float)[self._gather]
+        quat = out[3:7]
+        quat /= math.sqrt(quat.dot(quat))  # np.linalg.norm's sum and rounding
         return out

@@ -36,7 +36,7 @@ from calfarm_kin.wholebody.config import (
     WholeBodyConfig,
     WholeBodyResult,
 )
-from calfarm_kin.wholebody.pair_gate import PairGate
+from calfarm_kin.wholebody.pair_gate import LazyPairGate, PairGate
 from calfarm_kin.wholebody.placo_map import PlacoQMap
 
 __all__ = ["WholeBodySolver", "solve_wholebody"]
@@ -50,10 +50,14 @@ class WholeBodySolver:
 
     Collision pairs are distance-gated (`PairGate`): placo's constraint and the Pinocchio check
     only see the pairs whose bounding spheres are close enough to matter, which changes no answer;
-    `gate_pairs = False` hands them every pair (the slow path the tests compare against).
+    `gate_pairs = False` hands them every pair (the slow path the tests compare against). placo's
+    pairs are gated `gate_extra_m` wider than needed and gated again only once the joint motion
+    since could have closed that extra (`LazyPairGate`); `lazy_gate = False` gates every QP.
     """
 
     gate_pairs: bool = True
+    lazy_gate: bool = True
+    gate_extra_m: float = 0.01
 
     def __init__(self, robot: Robot, config: WholeBodyConfig | None = None):
         self.robot = robot
@@ -63,7 +67,8 @@ class WholeBodySolver:
         # meshes stand in for visuals (no COLLADA load) and no collision pairs are built.
         flags = placo.Flags.ignore_collisions | placo.Flags.collision_as_visual
         self.placo_robot = placo.RobotWrapper(str(robot.package_dir), flags, urdf_text)
-        self.qmap = PlacoQMap(robot, self.placo_robot.model, urdf_text)
+        self._placo_model = self.placo_robot.model
+        self.qmap = PlacoQMap(robot, self._placo_model, urdf_text)
         self._lower = robot.model.lowerPositionLimit.copy()
         self._upper = robot.model.upperPositionLimit.copy()
         self._joint_rows = [
@@ -82,10 +87,13 @@ class WholeBodySolver:
         self._data = robot.model.createData()
         self._frame_ids = {f: robot.frame_id(f) for f in FOOT_FRAMES}
         self._frame_ids.update({s: robot.frame_id(robot.pinch_frame_name(s)) for s in SIDES})
+        self._pinch_names = {s: robot.pinch_frame_name(s) for s in SIDES}
         self._collisions = None
         self._placo_pairs_ready = False
         self._placo_pairs: list = []  # (placo CollisionPair, geometry name a, b)
         self._placo_gate: PairGate | None = None
+        self._placo_lazy: LazyPairGate | None = None
+        self._gated: tuple | None = None  # (allowed mask, near mask) placo's pairs were made from
         self._pair_allowed = np.zeros(0, bool)  # of _placo_pairs: the retry's parts filter
         self._active_pairs: bytes | None = None  # the pairs placo's collision model holds now
         self._check_gate: PairGate | None = None  # over the Pinocchio checker's pairs
@@ -100,7 +108,7 @@ class WholeBodySolver:
     @property
     def q(self) -> np.ndarray:
         """Current configuration (Pinocchio order)."""
-        return self.qmap.to_pinocchio(np.array(self.placo_robot.state.q))
+        return self.qmap.to_pinocchio(self.placo_robot.state.q)
 
     def reset(self, q) -> None:
         """Start from q: the four feet are held where q has them, the polygon is theirs."""
@@ -122,6 +130,9 @@ class WholeBodySolver:
         self._edge_n = (
             np.stack([-edge[:, 1], edge[:, 0]], 1) / np.linalg.norm(edge, axis=1)[:, None]
         )
+        self._edges = [
+            (*map(float, n), *map(float, a)) for n, a in zip(self._edge_n, poly, strict=True)
+        ]
         yaw = _yaw(pin.Quaternion(q[6], q[3], q[4], q[5]).toRotationMatrix())
         self._base_rotation = pin.rpy.rpyToMatrix(0.0, 0.0, yaw)
         self._kin = None
@@ -244,11 +255,11 @@ class WholeBodySolver:
         q0 = np.array(state.q)
         allowed = max(self._current_drift(), _WORKING_DRIFT_M)
         if kin["avoid"]:
-            self._gate_pairs()
+            self._gate_pairs(q0)
         t0 = time.perf_counter()
         dq = kin["solver"].solve(False)
         qp_s = time.perf_counter() - t0
-        model = self.placo_robot.model
+        model = self._placo_model
         # start from twice the last accepted fraction: a step that had to be halved k times is
         # likely to need it again, and each try costs a kinematics update
         alpha = min(1.0, 2.0 * kin.get("alpha", 1.0))
@@ -259,7 +270,7 @@ class WholeBodySolver:
             if drift <= allowed:
                 kin["alpha"] = alpha
                 self._drift = drift
-                return float(alpha * np.linalg.norm(dq)), qp_s
+                return float(alpha * math.sqrt(dq.dot(dq))), qp_s  # np.linalg.norm's sum
             alpha *= 0.5
         state.q = q0
         self.placo_robot.update_kinematics()
@@ -292,7 +303,7 @@ class WholeBodySolver:
         get = self.placo_robot.get_T_world_frame
         worst = 0.0
         for side, p in targets.items():
-            d = get(self.robot.pinch_frame_name(side))[:3, 3] - p
+            d = get(self._pinch_names[side])[:3, 3] - p
             worst = max(worst, float(d.dot(d)))
         return math.sqrt(worst)
 
@@ -300,7 +311,8 @@ class WholeBodySolver:
         """Largest distance of a foot frame from where the solve started, in placo's state."""
         get = self.placo_robot.get_T_world_frame
         d = np.array([get(f)[:3, 3] for f in self._feet]) - self._feet_xyz
-        return math.sqrt(float(np.max(np.einsum("ij,ij->i", d, d))))
+        d *= d
+        return math.sqrt(float(d.sum(axis=1).max()))
 
     def step(self, targets: dict, *, check: bool = False) -> WholeBodyResult:
         """One control step toward `targets` from the current state (call `reset(q)` first).
@@ -321,10 +333,10 @@ class WholeBodySolver:
         targets = self._check_targets(targets)
         sides = tuple(s for s in SIDES if s in targets)
         get = self.placo_robot.get_T_world_frame
-        before = {
-            s: float(np.linalg.norm(get(self.robot.pinch_frame_name(s))[:3, 3] - p))
-            for s, p in targets.items()
-        }
+        before = {}
+        for side, p in targets.items():
+            d = get(self._pinch_names[side])[:3, 3] - p
+            before[side] = math.sqrt(d.dot(d))  # np.linalg.norm's sum
         if self._kin is None or self._kin["sides"] != sides or self._kin["scale"] != 1.0:
             self._avoiding = self.config.collision_avoidance != "off"
             self._kin = self._build(sides, avoid_collisions=self._avoiding, dt_scale=0.9)
@@ -489,9 +501,10 @@ class WholeBodySolver:
             )
         out = {}
         for side, xyz in targets.items():
-            check_side(side)
+            if side not in SIDES:
+                check_side(side)  # raises, naming the sides
             p = np.asarray(xyz, dtype=float)
-            if p.shape != (3,) or not np.all(np.isfinite(p)):
+            if p.shape != (3,) or not np.isfinite(p).all():
                 raise CalfarmError(
                     f"target for {side!r} must be a finite (3,) world point in metres, got {xyz!r}"
                 )
@@ -508,13 +521,15 @@ class WholeBodySolver:
         q = self.q
         lo, hi = self._lower[7:], self._upper[7:]
         excess = np.maximum(lo - q[7:], q[7:] - hi)
-        if np.any(excess > 1e-6):
+        worst = excess.max()
+        if worst > 1e-6:
             for name, k in self._joint_rows:
                 if excess[k - 7] > 1e-6:
                     failed[f"joint_limits:{name}"] = (
                         f"solver left {name} {excess[k - 7]:.2e} outside its limits; clipped back"
                     )
-        q[7:] = np.clip(q[7:], lo, hi)
+        if worst > 0:  # else within the limits: clipping changes nothing
+            q[7:] = np.clip(q[7:], lo, hi)
         if failed:  # the clipped q is what we return; resync placo so tracking continues from it
             self.placo_robot.state.q = self.qmap.to_placo(q)
             self.placo_robot.update_kinematics()
@@ -537,8 +552,9 @@ class WholeBodySolver:
             return math.sqrt(float(d @ d))
 
         drift = {f: distance(self._frame_ids[f], p) for f, p in self._feet.items()}
-        com = pin.centerOfMass(model, data, q, False)
-        margin = float(np.min(np.einsum("ij,ij->i", self._edge_n, com[:2] - self._edge_a)))
+        com = pin.centerOfMass(model, data, False)  # on the kinematics above
+        cx, cy = float(com[0]), float(com[1])
+        margin = min(nx * (cx - ax) + ny * (cy - ay) for nx, ny, ax, ay in self._edges)
         if margin - c.com_margin_m < _BINDING_COM_M:
             binding.append(f"com_polygon (margin {margin * 1e3:.1f} mm)")
         residuals = {side: distance(self._frame_ids[side], p) for side, p in targets.items()}
@@ -603,19 +619,17 @@ class WholeBodySolver:
                     n for s in SIDES if s not in sides for n in self.robot.arm_joint_names(s)
                 )
             rows = [(n, k) for n, k in self._joint_rows if n not in held]
-            self._moving_rows[key] = rows = (rows, np.array([k for _, k in rows], dtype=int))
-        named, idx = rows
-        near_lo = q[idx] - self._lower[idx] < _BINDING_Q
-        near_hi = self._upper[idx] - q[idx] < _BINDING_Q
-        if not (near_lo.any() or near_hi.any()):
-            return []
-        binding = []
-        for j, (name, _) in enumerate(named):
-            if near_lo[j]:
-                binding.append(f"{name} at lower limit")
-            elif near_hi[j]:
-                binding.append(f"{name} at upper limit")
-        return binding
+            idx = np.array([k for _, k in rows], dtype=int)
+            rows = ([n for n, _ in rows], idx, self._lower[idx], self._upper[idx])
+            self._moving_rows[key] = rows
+        names, idx, lower, upper = rows
+        qm = q[idx]
+        near_lo = qm - lower < _BINDING_Q
+        near = np.flatnonzero(near_lo | (upper - qm < _BINDING_Q))
+        return [
+            f"{names[j]} at lower limit" if near_lo[j] else f"{names[j]} at upper limit"
+            for j in near.tolist()
+        ]
 
     def _prepare_collision_pairs(self) -> None:
         """Give placo's collision model the pairs our checker uses (arm parts vs robot and floor).
@@ -648,8 +662,9 @@ class WholeBodySolver:
             if not b.startswith(("RL_", "RR_")):
                 self._placo_pairs.append((pin.CollisionPair(index[a], index[b]), a, b))
         self._placo_gate = PairGate(
-            self.placo_robot.model, cm, [(p.first, p.second) for p, _, _ in self._placo_pairs]
+            self._placo_model, cm, [(p.first, p.second) for p, _, _ in self._placo_pairs]
         )
+        self._placo_lazy = LazyPairGate(self._placo_gate, self.gate_extra_m)
         self._placo_pairs_ready = True
         self._use_pairs(None)
 
@@ -661,19 +676,33 @@ class WholeBodySolver:
         self._active_pairs = None
         self._gate_pairs()
 
-    def _gate_pairs(self) -> None:
+    def _gate_pairs(self, q_placo: np.ndarray | None = None) -> None:
         """Give placo's collision model the allowed pairs that may be within the constraint's
-        trigger (or the binding report's distance) at placo's current state.
+        trigger (or the binding report's distance) at placo's current state (`q_placo`).
 
         placo's constraint takes only pairs closer than the trigger, so the pairs left out
-        change nothing but the distances placo no longer computes.
+        change nothing but the distances placo no longer computes; pairs kept beyond it (the
+        lazy gate's extra) change nothing either.
         """
         keep = self._pair_allowed
         if self.gate_pairs:
             c, gate, get = self.config, self._placo_gate, self.placo_robot.get_T_world_frame
             reach = max(c.collision_trigger_m, c.collision_margin_m + 5e-4)
-            poses = np.array([get(f) for f in gate.frames])
-            keep = keep & (gate.lower_bounds(poses) < reach + 1e-6)
+
+            def poses():
+                return np.array([get(f) for f in gate.frames])
+
+            if self.lazy_gate:
+                q = np.array(self.placo_robot.state.q) if q_placo is None else q_placo
+                near = self._placo_lazy.near(q, poses, reach)
+                if self._gated is not None and self._gated[0] is keep and self._gated[1] is near:
+                    return  # the same masks as the pairs placo holds
+                self._gated = (keep, near)
+            else:
+                near, self._gated = gate.lower_bounds(poses()) < reach + 1e-6, None
+            keep = keep & near
+        else:
+            self._gated = None
         key = np.packbits(keep).tobytes()
         if key == self._active_pairs:
             return

@@ -118,7 +118,6 @@ class WholeBodySolver:
         self.placo_robot.update_kinematics()
         self._drift = None
         self._feet = {f: self.robot.frame_position(q, f) for f in FOOT_FRAMES}
-        self._feet_xyz = np.array(list(self._feet.values()))
         self._polygon = support_polygon(self.robot, q)
         # the polygon's edges for the CoM margin (com_margin_m's formula, once per reset)
         poly = np.asarray(self._polygon, float)
@@ -309,10 +308,11 @@ class WholeBodySolver:
 
     def _placo_foot_drift(self) -> float:
         """Largest distance of a foot frame from where the solve started, in placo's state."""
-        get = self.placo_robot.get_T_world_frame
-        d = np.array([get(f)[:3, 3] for f in self._feet]) - self._feet_xyz
-        d *= d
-        return math.sqrt(float(d.sum(axis=1).max()))
+        get, worst = self.placo_robot.get_T_world_frame, 0.0
+        for f, p in self._feet.items():
+            d = get(f)[:3, 3] - p
+            worst = max(worst, d.dot(d))
+        return math.sqrt(worst)
 
     def step(self, targets: dict, *, check: bool = False) -> WholeBodyResult:
         """One control step toward `targets` from the current state (call `reset(q)` first).
@@ -544,20 +544,18 @@ class WholeBodySolver:
                     binding.append(
                         f"collision {names[d.objA]}|{names[d.objB]} ({d.min_distance * 1e3:.1f} mm)"
                     )
-        data, model = self._data, robot.model
+        data, model, ids, place = self._data, robot.model, self._frame_ids, pin.updateFramePlacement
         pin.forwardKinematics(model, data, q)
-
-        def distance(frame_id, p) -> float:
-            d = pin.updateFramePlacement(model, data, frame_id).translation - p
-            return math.sqrt(float(d @ d))
-
-        drift = {f: distance(self._frame_ids[f], p) for f, p in self._feet.items()}
+        drift, residuals = {}, {}
+        for out, points in ((drift, self._feet), (residuals, targets)):
+            for name, p in points.items():
+                d = place(model, data, ids[name]).translation - p
+                out[name] = math.sqrt(d.dot(d))
         com = pin.centerOfMass(model, data, False)  # on the kinematics above
         cx, cy = float(com[0]), float(com[1])
         margin = min(nx * (cx - ax) + ny * (cy - ay) for nx, ny, ax, ay in self._edges)
         if margin - c.com_margin_m < _BINDING_COM_M:
             binding.append(f"com_polygon (margin {margin * 1e3:.1f} mm)")
-        residuals = {side: distance(self._frame_ids[side], p) for side, p in targets.items()}
 
         for f, d in drift.items():
             if d > c.foot_drift_tolerance_m:

@@ -263,13 +263,18 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
     Each step is one placo QP warm-started from the last (collision constraints on, pairs
     distance-gated) and its Pinocchio re-check (foot drift, CoM margin, residuals, limits); the
     exact collision test of every arm pair runs once on the answer kept (`check`), timed apart.
+    Side by side, step for step: a tracker that gates placo's pairs at every QP (`lazy_gate =
+    False`, the step before the lazy gate), which must take the same steps.
     """
     dt = 1.0 / rate_hz
     tracker = WholeBodySolver(robot, WholeBodyConfig(dt_s=dt))
+    every = WholeBodySolver(robot, WholeBodyConfig(dt_s=dt))
+    every.lazy_gate = False
     q0 = robot.standing_configuration()
     tracker.reset(q0)
+    every.reset(q0)
     centre = {s: robot.pinch_point(q0, s) + np.array([0.08, 0.0, -0.02]) for s in SIDES}
-    times, errors, drifts, qps, cpus = [], [], [], [], []
+    times, errors, drifts, qps, cpus, every_times, same = [], [], [], [], [], [], True
     for k in range(int(duration_s * rate_hz)):
         phase = 2 * np.pi * k * dt / 2.0  # one turn in 2 s
         targets = {
@@ -283,6 +288,9 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
         drifts.append(res.max_foot_drift_m)
         if k * dt >= 1.0:  # after the first second of catching up
             errors.append(max(res.target_residuals_m.values()))
+        other = every.step(targets)
+        every_times.append(other.solve_time_s)
+        same = same and np.array_equal(res.q, other.q)
     first = tracker.check(targets)  # builds the checker's pair gate once
     checks, check_cpus = [], []
     for _ in range(5):
@@ -301,6 +309,10 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
         "max_tracking_error_m": float(max(errors)),
         "max_foot_drift_m": float(max(drifts)),
         "realtime_margin": float(dt / np.percentile(t, 95)),
+        "every_qp_gated_step_ms_median": 1e3 * float(np.median(every_times)),
+        "lazy_gate_speedup": float(np.median(every_times) / np.median(t)),
+        "lazy_gate_gatings": tracker._placo_lazy.gatings,
+        "lazy_gate_same_steps": bool(same),
         "kept_answer_check_ms": 1e3 * float(np.median(checks)),
         "kept_answer_first_check_ms": 1e3 * first.solve_time_s,
         "kept_answer_check_cpu_ms": 1e3 * float(np.median(check_cpus)),
@@ -311,7 +323,10 @@ def tracking(robot, rate_hz: float = 100.0, duration_s: float = 4.0):
         f"  {rate_hz:.0f} Hz, {len(t)} steps: {out['step_ms_median']:.2f} ms median / "
         f"{out['step_ms_p95']:.2f} ms p95 per step "
         f"(placo QP {out['placo_qp_ms_median']:.2f} ms), "
-        f"{out['realtime_margin']:.1f}x faster than the control period at p95; tracking error "
+        f"{out['realtime_margin']:.1f}x faster than the control period at p95 (gating placo's "
+        f"pairs at every QP: {out['every_qp_gated_step_ms_median']:.2f} ms, "
+        f"{out['lazy_gate_speedup']:.2f}x slower; {out['lazy_gate_gatings']} gatings in "
+        f"{len(t)} steps, same steps {out['lazy_gate_same_steps']}); tracking error "
         f"after 1 s <= {out['max_tracking_error_m'] * 1e3:.2f} mm; max foot drift "
         f"{out['max_foot_drift_m']:.1e} m; the kept answer's full re-check (every collision "
         f"pair) {out['kept_answer_check_ms']:.2f} ms, collision-free "
@@ -525,6 +540,11 @@ def _write_results(data, argv, results_dir):
             "ms",
             "<= 0.3",
             tr["step_cpu_ms_median"] <= 0.3,
+        ),
+        headline(
+            "tracking step gated at every QP (same steps), median (wall)",
+            tr["every_qp_gated_step_ms_median"],
+            "ms",
         ),
         headline(
             "tracking: full re-check of the kept answer (every collision pair)",

@@ -524,6 +524,167 @@ PARAMETERS: tuple[Param, ...] = (
         "m",
         "design: Recover backs up this far (at 0.2 m/s) before re-acquiring the marker",
     ),
+    # --- the cabinet task (issue 14; paper Sec. V "Long-horizon cabinet task", Fig. 3 top)
+    Param(
+        "cabinet_distance_min_m",
+        1.5,
+        "m",
+        "issue 14: the cabinet stands 1.5-3 m from the robot's start (random layout)",
+    ),
+    Param("cabinet_distance_max_m", 3.0, "m", "issue 14: ... up to 3 m"),
+    Param(
+        "cabinet_inner_width_m",
+        0.12,
+        "m",
+        "design: interior 12 cm wide: the 6 cm basket with 3 cm to spare on each side; the "
+        "door (12 + 2 x 1 cm walls) then swings within the right arm's reach",
+    ),
+    Param("cabinet_inner_depth_m", 0.14, "m", "design: interior depth (basket 6 cm + margin)"),
+    Param(
+        "cabinet_inner_height_m",
+        0.20,
+        "m",
+        "design: interior height: the left gripper and wrist above the basket's knob (pinch "
+        "11 cm high while inserting) clear the roof",
+    ),
+    Param("cabinet_wall_m", 0.01, "m", "design: panel thickness of the carcass"),
+    Param(
+        "cabinet_marker_radius_m",
+        0.02,
+        "m",
+        "design: red spheres on the roof's front corners: ~3 px across from 3 m in the 320 x "
+        "240 head camera, above the 3-pixel detection floor",
+    ),
+    Param("cabinet_marker_x_m", 0.03, "m", "design: roof markers 3 cm behind the door's face"),
+    Param(
+        "door_range_deg",
+        110.0,
+        "deg",
+        "design: the hinge's stop (a real cabinet door opens to ~110 deg)",
+    ),
+    Param(
+        "door_damping_nms_rad",
+        0.05,
+        "N m s/rad",
+        "assumption: a soft-close hinge: 0.05 N m at 1 rad/s, 0.4 N at the handle (12.6 cm)",
+    ),
+    Param(
+        "door_frictionloss_nm",
+        0.02,
+        "N m",
+        "design: a vertical hinge carries no gravity torque, so a small dry friction (0.16 N at "
+        "the handle) keeps the door where it is left, as a real door stays",
+    ),
+    Param("door_mass_kg", 0.15, "kg", "assumption: a 14 x 21 cm, 1 cm plywood panel"),
+    Param(
+        "door_handle_along_m",
+        0.12,
+        "m",
+        "design: handle 12 cm from the hinge along the door and ...",
+    ),
+    Param(
+        "door_handle_out_m",
+        0.04,
+        "m",
+        "design: ... 4 cm out from its face on a bracket: with these the handle's whole arc, "
+        "0-90 deg, stays in the right arm's planted reach from one stance (search over stances "
+        "by closed-form IK, 2.5 deg steps; `standoff_door_*`)",
+    ),
+    Param(
+        "door_handle_z_m",
+        0.08,
+        "m",
+        "design: handle centre 8 cm up: the height where that reach band is widest",
+    ),
+    Param("door_open_deg", 60.0, "deg", "issue 14: success needs the door open >= 60 deg"),
+    Param(
+        "door_pull_deg",
+        85.0,
+        "deg",
+        "design: the pull's goal along the arc (25 deg beyond the success threshold)",
+    ),
+    Param(
+        "door_pull_s",
+        3.0,
+        "s",
+        "design: the handle's arc is tracked over 3 s (0.07 m/s at the handle)",
+    ),
+    Param(
+        "standoff_door_x_m",
+        -0.305,
+        "m",
+        "design: the base stands here in the cabinet frame to open the door (x, and ...",
+    ),
+    Param(
+        "standoff_door_y_m",
+        0.155,
+        "m",
+        "design: ... y, facing the cabinet): the stance from which the handle's arc 0-90 deg "
+        "and the pre-grasp +-6 mm are all reachable (closed-form IK search), clear of the "
+        "door's sweep",
+    ),
+    Param(
+        "basket_place_x_m",
+        0.05,
+        "m",
+        "design: the basket's centre is set down 5 cm behind the door's face, on the "
+        "cabinet's centreline (interior from 1 cm)",
+    ),
+    Param(
+        "standoff_place_body_x_m",
+        0.245,
+        "m",
+        "design: to place, the basket's centre is 0.245 m ahead of the base and ...",
+    ),
+    Param(
+        "standoff_place_body_y_m",
+        0.10,
+        "m",
+        "design: ... 0.10 m to its left: inside the left arm's reach band at 6-11 cm height; "
+        "the front feet then stand 7 mm clear of the cabinet",
+    ),
+    Param(
+        "head_tilt_cabinet_rad",
+        15.0 * _DEG,
+        "rad",
+        "design: head camera 15 deg down to find and walk to the cabinet: the roof markers "
+        "(0.13 m below the camera) are in the 58 deg view from 0.25 m to beyond 3 m",
+    ),
+    Param(
+        "basket_half_m",
+        0.03,
+        "m",
+        "design: the basket is a 6 x 6 cm open box (a small basket for a 15 kg robot's arms)",
+    ),
+    Param("basket_height_m", 0.04, "m", "design: the basket's walls are 4 cm tall"),
+    Param(
+        "basket_knob_z_m",
+        0.07,
+        "m",
+        "design: the red knob (a vertical capsule, as the grasp marker) 7 cm above the "
+        "bottom, on a cross bar: the fingertips, 16 mm below the pinch, clear the bar",
+    ),
+    Param(
+        "carry_pinch_z_m",
+        0.17,
+        "m",
+        "design: the basket is carried with the pinch 17 cm up (its bottom 10 cm): at 13 cm "
+        "the swaying basket touched the floor in the trot and was torn out of the pads",
+    ),
+    Param(
+        "cabinet_grip_force_n",
+        15.0,
+        "N",
+        "design: the cabinet task's grippers squeeze at 15 N (the servo's 20 N stall force, "
+        "less margin): at the tasks' 5 N the trot shook the basket's knob out of the pads",
+    ),
+    Param(
+        "basket_mass_kg",
+        0.1,
+        "kg",
+        "assumption: 0.1 kg, lighter than the 0.5 kg carry box until the gripper's hold while "
+        "walking is fixed (branch carry)",
+    ),
 )
 
 _BY_NAME = {p.name: p for p in PARAMETERS}

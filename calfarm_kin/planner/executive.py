@@ -207,6 +207,8 @@ def run_instruction(
         planner_obj = planner
     rng = np.random.default_rng(seed)
     scene_task = template.name
+    if placement is None and template.draw_placement is not None:
+        placement = template.draw_placement(rng, robot)
     if placement is None:
         # the stance templates start with the object within reach: their flags are read from
         # the planted stance's camera (walking to a far object is the skills' own, issue 13)

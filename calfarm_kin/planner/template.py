@@ -75,6 +75,8 @@ class TaskTemplate:
     skills: tuple[SkillSpec, ...]
     rules: tuple[Rule, ...]
     bind: Callable[..., BoundTask] = field(compare=False, repr=False)
+    # draws the task's random start (rng, robot) -> placement; None: `scene.random_placement`
+    draw_placement: Callable[..., Any] | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
         lib = self.library()
@@ -118,7 +120,7 @@ class TaskTemplate:
 
 _TEMPLATES: dict[str, TaskTemplate] = {}
 # modules whose import registers templates (a new task adds its module here)
-TEMPLATE_MODULES = ("calfarm_kin.planner.stance_tasks",)
+TEMPLATE_MODULES = ("calfarm_kin.planner.stance_tasks", "calfarm_kin.planner.cabinet_task")
 
 
 def register_template(template: TaskTemplate) -> TaskTemplate:

@@ -106,6 +106,8 @@ class TaskWorld:
     and feeds the video and viewer.
     """
 
+    detection_filter = None  # optional callable(MarkerDetection) -> bool: which regions count
+
     def __init__(
         self,
         robot: Robot,
@@ -242,6 +244,8 @@ class TaskWorld:
             frame.camera,  # one pass per frame
             _DETECT_MIN_PIXELS,
         )
+        if self.detection_filter is not None:  # a scene with other red things (the cabinet)
+            found = [d for d in found if self.detection_filter(d)]
         if not self.locked:
             dets = [d for d in found if not d.partial]
             if len(dets) == 1 and len(self.trackers) == 2:

@@ -1,0 +1,268 @@
+"""The paper's long-horizon cabinet task as a planner template (Sec. V-C, Fig. 5).
+
+"Place the basket in the cabinet": the flags of the paper (basket detected, basket held, door
+open, basket placed) are measured at every skill boundary from head-camera frames (the head
+tilts down, then to the far look, holding the stance) and from the left gripper's joint; the
+door's angle is read from where the handle's red marker sits on its arc about the hinge of the
+cabinet pose the robot estimated from the roof markers. Ground truth (the hinge joint, the
+basket's body) is read only for the final verdict and by the test harness's disturbances.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from calfarm_kin.design import param
+from calfarm_kin.errors import CalfarmError
+from calfarm_kin.perception.markers import detect_markers
+from calfarm_kin.planner.library import ABORT_SKILL, DONE_SKILL, SkillSpec
+from calfarm_kin.planner.template import Rule, TaskTemplate, register_template
+from calfarm_kin.planner.world_state import FlagSpec
+from calfarm_kin.skills.body import HOLD
+from calfarm_kin.skills.cabinet import SKILLS, CabinetWorld
+from calfarm_kin.skills.cabinet_scene import (
+    CabinetLayout,
+    CabinetScene,
+    door_angle_from_handle,
+    random_layout,
+)
+from calfarm_kin.skills.config import TaskConfig
+from calfarm_kin.skills.fsm import Skill
+
+__all__ = ["CABINET", "CabinetTask", "FLAG_NAMES"]
+
+FLAG_NAMES = ("basket_detected", "basket_held", "door_open", "basket_placed")
+_GRIP_STILL_M_S = 0.005
+_LOOKS_RAD = ("head_tilt_near_rad", "head_tilt_far_rad")  # the two looks of an observation
+
+
+class CabinetTask:
+    """The cabinet task set up in MuJoCo (a `BoundTask`): scene, world, skills, flags."""
+
+    DISTURBANCES = ("door", "drop")
+
+    def __init__(
+        self,
+        robot,
+        layout: CabinetLayout,
+        *,
+        config: TaskConfig,
+        rng: np.random.Generator,
+        video=None,
+    ):
+        self.robot, self.cfg, self.layout = robot, config, layout
+        self.scene = CabinetScene(robot, layout, config)
+        try:
+            self.world = CabinetWorld(robot, self.scene, layout, config, rng, video=video)
+        except Exception:
+            self.scene.close()
+            raise
+        self._base_z0 = float(self.world.sim.base_position()[2])
+        self.door_angle_seen_deg: float | None = None
+        self.max_door_deg = 0.0
+
+    def build_skill(self, name: str) -> Skill:
+        if name not in SKILLS:
+            raise CalfarmError(f"the cabinet task has no skill {name!r}; known: {sorted(SKILLS)}")
+        return SKILLS[name](self.world)
+
+    # -- flags from perception and the robot's joints ----------------------------------------
+
+    def _classify(self, frame) -> dict:
+        w = self.world
+        out = {"basket": [], "handle": []}
+        for det in detect_markers(frame.rgb, frame.depth_m, frame.camera):
+            p = det.p_world
+            if det.partial or p[2] > 0.19:
+                continue
+            out["handle" if w._near_handle_arc(p) else "basket"].append(p)
+        return out
+
+    def _look(self, pitch_rad: float):
+        w = self.world
+        w.head.look(pitch_rad)
+        for _ in range(60):
+            if w.head.settled():
+                break
+            w.step()
+        w.step()
+        return w.sensor.capture(w.d)
+
+    def observe(self) -> tuple[dict[str, bool], np.ndarray]:
+        w = self.world
+        if w.legs.mode != HOLD:
+            w.legs.stop()
+            for _ in range(200):
+                if w.legs.planted():
+                    break
+                w.step()
+        seen = {"basket": [], "handle": []}
+        image = None
+        for name in _LOOKS_RAD:
+            frame = self._look(param(name))
+            found = self._classify(frame)
+            for k in seen:
+                seen[k] += found[k]
+            if image is None or found["handle"] or found["basket"]:
+                image = frame.rgb.copy()
+        dof = w.m.jnt_dofadr[w.m.joint(w.robot.gripper_joint_name("left")).id]
+        still = abs(float(w.d.qvel[dof])) < _GRIP_STILL_M_S
+        held = w.holding("left") and still
+        door_open = False
+        self.door_angle_seen_deg = None
+        if seen["handle"] and w.cabinet_pose is not None:
+            ang = math.degrees(door_angle_from_handle(w.cabinet_pose.to_local(seen["handle"][0])))
+            self.door_angle_seen_deg = ang
+            door_open = ang >= param("door_open_deg")
+        inside = False
+        if w.cabinet_pose is not None:
+            dep, wid = param("cabinet_inner_depth_m"), param("cabinet_inner_width_m")
+            for p in seen["basket"]:
+                loc = w.cabinet_pose.to_local(p)
+                if 0.02 < loc[0] < 0.01 + dep and abs(loc[1]) < wid / 2 and loc[2] < 0.12:
+                    inside = True
+        flags = {
+            "basket_detected": bool(seen["basket"]) or held,
+            "basket_held": held,
+            "door_open": door_open,
+            "basket_placed": inside and not held,
+        }
+        w.head.look(param("head_tilt_near_rad"))
+        return flags, image
+
+    # -- disturbances the planner must recover from -------------------------------------------
+
+    def disturb(self, kind: str, skill: str, index: int) -> bool:
+        """'door': the door is swung shut right after the first open_door that opened it;
+        'drop': the basket falls out of the left gripper right after the first grasp that
+        lifted it. (The harness acts on the simulator; the robot learns of it only by looking.)"""
+        if kind not in self.DISTURBANCES:
+            raise CalfarmError(
+                f"disturbance must be one of {self.DISTURBANCES} for the cabinet task, got {kind!r}"
+            )
+        w, sc = self.world, self.scene
+        if kind == "door":
+            if skill != "open_door" or math.degrees(sc.door_angle_rad()) < param("door_open_deg"):
+                return False
+            sc.set_door(0.0)
+            for _ in range(int(round(0.3 / w.dt))):
+                w.step()
+            return True
+        if skill != "grasp_basket" or not w.holding("left") or w.object_height_m() < 0.03:
+            return False
+        w.grip_goal["left"] = param("gripper_opening_max_m")
+        for _ in range(int(round(0.6 / w.dt))):
+            w.step()
+        w.grip_goal["left"] = 0.0
+        return True
+
+    # -- ground truth, afterwards ------------------------------------------------------------
+
+    def fell(self) -> bool:
+        sim = self.world.sim
+        rot = sim.data.xmat[sim.base_body].reshape(3, 3)
+        tilt = math.acos(max(-1.0, min(1.0, float(rot[2, 2]))))
+        return bool(sim.base_position()[2] < 0.6 * self._base_z0 or tilt > 0.6)
+
+    def outcome(self) -> dict:
+        sc, w = self.scene, self.world
+        door = math.degrees(sc.door_angle_rad())
+        inside = sc.basket_in_cabinet()
+        released = not w.holding("left")
+        ok = inside and released and door >= param("door_open_deg")
+        return {
+            "success": bool(ok),
+            "door_angle_deg": float(door),
+            "basket_in_cabinet": bool(inside),
+            "fell": self.fell(),
+            "details": {
+                "layout": self.layout.as_dict(),
+                "cabinet_distance_m": self.layout.cabinet_distance_m,
+                "basket_local_m": [float(x) for x in sc.basket_local()],
+                "basket_released": bool(released),
+                "door_angle_seen_deg": self.door_angle_seen_deg,
+                "cabinet_pose_estimate": (
+                    None if w.cabinet_pose is None else w.cabinet_pose.as_dict()
+                ),
+            },
+        }
+
+    def close(self) -> None:
+        try:
+            self.world.close()
+        finally:
+            self.scene.close()
+
+
+def _bind(robot, placement, *, config: TaskConfig, rng, video=None) -> CabinetTask:
+    return CabinetTask(robot, placement, config=config, rng=rng, video=video)
+
+
+CABINET = register_template(
+    TaskTemplate(
+        name="cabinet",
+        instruction="place the basket in the cabinet",
+        keywords=(("cabinet",), ("basket",)),
+        flags=(
+            FlagSpec("basket_detected", "the basket's red knob is seen by the head camera"),
+            FlagSpec("basket_held", "the left gripper is closed on the basket's knob"),
+            FlagSpec(
+                "door_open",
+                "the cabinet door's handle is seen at least 60 deg along its arc",
+            ),
+            FlagSpec(
+                "basket_placed", "the basket is seen inside the cabinet, released by the gripper"
+            ),
+        ),
+        skills=(
+            SkillSpec(
+                "grasp_basket",
+                "Walk to the basket if needed, grasp its knob with the left arm and lift it.",
+                ("left",),
+                {"basket_held": True},
+                requires={"basket_detected": True},
+            ),
+            SkillSpec(
+                "open_door",
+                "Walk to the cabinet carrying the basket, grasp the door handle with the right "
+                "arm and pull the door open along its arc, then let go.",
+                ("right",),
+                {"door_open": True},
+            ),
+            SkillSpec(
+                "place_basket",
+                "Walk the held basket in through the open door, set it down inside and let go.",
+                ("left",),
+                {"basket_placed": True, "basket_held": False},
+                requires={"basket_held": True, "door_open": True},
+            ),
+        ),
+        rules=(
+            Rule(
+                DONE_SKILL,
+                {"basket_placed": True},
+                "the basket rests inside the cabinet, released: the instruction is satisfied",
+            ),
+            Rule(
+                "place_basket",
+                {"basket_held": True, "door_open": True},
+                "the basket is held and the door is open: place it inside",
+            ),
+            Rule(
+                "open_door",
+                {"basket_held": True, "door_open": False},
+                "the basket is held but the cabinet door is shut: open it",
+            ),
+            Rule(
+                "grasp_basket",
+                {"basket_detected": True, "basket_held": False},
+                "the basket is in view and not held: grasp it",
+            ),
+            Rule(ABORT_SKILL, {}, "the basket is neither held nor in view"),
+        ),
+        bind=_bind,
+        draw_placement=lambda rng, robot: random_layout(rng, robot),
+    )
+)

@@ -1,0 +1,602 @@
+"""The cabinet task's skills (paper Sec. V): grasp the basket, walk and open the door, place.
+
+The paper's split: the left arm grasps the basket and carries it (slider out, the walker on
+its carry trot), the body walks to the cabinet, the right arm opens the door by tracking the
+handle along its arc with IK, the body walks the basket in through the opening and the left arm
+sets it down and lets go. Every arm motion happens on four planted feet. The cabinet's pose comes
+from its two roof markers (head camera), kept in the world frame by the robot's odometry once
+the robot is too close to see both; the door's handle and the basket's knob are found by the
+same red-marker pipeline, told apart by where they are relative to that pose.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from calfarm_kin.design import param
+from calfarm_kin.perception.tracker import MarkerTracker
+from calfarm_kin.skills.body import HOLD, base_pose, wrap_angle
+from calfarm_kin.skills.cabinet_scene import (
+    CABINET_MARKERS,
+    HANDLE_MARKER,
+    CabinetPose,
+    door_angle_from_handle,
+    handle_local,
+    hinge_local,
+)
+from calfarm_kin.skills.fsm import Skill
+from calfarm_kin.skills.grasp import grasp_skill
+from calfarm_kin.skills.phases import Close, Done, Held, Servo, WorldPhase, smoothstep
+from calfarm_kin.skills.scene import SceneObject
+from calfarm_kin.skills.walking import Search
+from calfarm_kin.skills.world import TaskWorld
+
+__all__ = [
+    "CabinetWorld",
+    "grasp_basket_skill",
+    "open_door_skill",
+    "place_basket_skill",
+    "SKILLS",
+]
+
+_CAB_MARKER_MIN_Z_M = 0.19  # roof markers ~0.24 m up; the held basket's knob <= 0.15 m
+
+
+class CabinetWorld(TaskWorld):
+    """`TaskWorld` plus what the cabinet's skills share: which red marker(s) the trackers
+    follow (basket knob, roof markers, door handle), the cabinet pose the robot estimated
+    (world frame), and the carry walker."""
+
+    def __init__(self, robot, scene, layout, cfg, rng, video=None, viewer=False):
+        self._objects = {
+            "basket": scene.obj,
+            "cabinet": SceneObject("cabinet", "cabinet", CABINET_MARKERS, ((0, 0, 0),) * 2, 0.0),
+            "handle": SceneObject("cabinet", "cab_door", (HANDLE_MARKER,), ((0, 0, 0),), 0.0),
+        }
+        self.target = "basket"
+        self.cabinet_pose: CabinetPose | None = None
+        self.detection_filter = self._accept
+        super().__init__(robot, scene, layout, cfg, rng, video=video, viewer=viewer)
+        self._grip_v = {s: robot.idx_v(robot.gripper_joint_name(s)) for s in ("left", "right")}
+
+    def _command(self) -> None:
+        """TaskWorld's tick, plus a squeeze on a gripper closed on something: its position
+        servo alone pushes kp x opening (~4.5 N on the 18 mm knobs), which a trot shakes loose;
+        a current-limited gripper pushes `cabinet_grip_force_n` (as `locomotion.grip_squeeze`)."""
+        from calfarm_kin.sim.loop import rate_limit
+        from calfarm_kin.sim.mjcf import GRIPPER_KP
+
+        for s in ("left", "right"):
+            a = self.arm_idx[s]
+            self.q_cmd[a] = rate_limit(self.q_cmd[a], self.arm_goal[s], self.max_delta[s])
+            g = self.q_cmd[self.grip_idx[s]]
+            g_new = rate_limit(g, self.grip_goal[s] / 2.0, self.grip_delta)
+            if g_new < g and self.q_meas_grip(s) - g_new > self._squeeze_q[s]:
+                g_new = g
+            self.q_cmd[self.grip_idx[s]] = g_new
+        self._walked = self.legs.mode != HOLD
+        q, tau = self.legs.targets(self.q_cmd)
+        tau = np.array(tau, float, copy=True)
+        for s in ("left", "right"):
+            if self.holding(s):
+                servo = GRIPPER_KP * max(self.q_meas_grip(s) - self.q_cmd[self.grip_idx[s]], 0.0)
+                tau[self._grip_v[s]] -= max(param("cabinet_grip_force_n") - servo, 0.0)
+        self.sim.command(q, tau)
+        self.head.step()
+
+    def set_target(self, kind: str) -> None:
+        """Point the trackers at the basket's knob, the cabinet's roof markers or the handle."""
+        self.target = kind
+        self.obj = self._objects[kind]
+        self.trackers = [MarkerTracker(history=5, gate_m=0.05) for _ in self.obj.markers]
+        self.reset_perception()
+
+    def _near_handle_arc(self, p) -> bool:
+        if self.cabinet_pose is None:
+            return False
+        loc = self.cabinet_pose.to_local(p)
+        r = float(np.linalg.norm(handle_local(0.0)[:2] - hinge_local()))
+        d = float(np.linalg.norm(loc[:2] - hinge_local()))
+        return abs(d - r) < 0.04 and loc[0] < 0.02 and 0.03 < loc[2] < 0.14
+
+    def _accept(self, det) -> bool:
+        p = det.p_world
+        if self.target == "cabinet":
+            return p[2] > _CAB_MARKER_MIN_Z_M
+        if p[2] > _CAB_MARKER_MIN_Z_M:
+            return False
+        if self.target == "handle":
+            return self._near_handle_arc(p)
+        return not self._near_handle_arc(p)
+
+    def update_cabinet_pose(self) -> bool:
+        """The cabinet pose from both roof markers' recent means (when both are tracked)."""
+        if self.target != "cabinet" or any(e is None for e in self.est):
+            return False
+        if min(len(tr.recent) for tr in self.trackers) < 2:
+            return False
+        a, b = self.est_mean(0), self.est_mean(1)
+        pose = CabinetPose.from_markers(a, b)
+        # the two markers look alike: the cabinet's +x points away from the robot (it sees
+        # the front), which fixes which one is the left
+        away = (a[:2] + b[:2]) / 2 - base_pose(self.sim)[0]
+        if away @ np.array([math.cos(pose.yaw_rad), math.sin(pose.yaw_rad)]) < 0:
+            pose = CabinetPose.from_markers(b, a)
+        self.cabinet_pose = pose
+        return True
+
+    def holding(self, side: str) -> bool:
+        return self.grip_goal[side] == 0.0 and self.opening(side) > self.cfg.hold_opening_m
+
+    def carry_mode(self) -> None:
+        """Walk on the carry trot while the left gripper holds the basket, else the stance
+        trot with the arms home (the walker is swapped only while the feet are planted)."""
+        if self.legs.mode != HOLD:
+            return
+        carrying = self.holding("left")
+        self.legs.carrying = carrying
+        self.legs.walker = self.scene.carry_walker if carrying else self.scene.walker
+
+
+def _look_at(w: CabinetWorld, p_world, lo_rad: float) -> None:
+    """Tilt the head so that p_world is vertically centred, within [lo_rad, near]."""
+    d = w.sim.data
+    rot = d.xmat[w.sim.base_body].reshape(3, 3)
+    rel = rot.T @ (np.asarray(p_world, float) - d.cam_xpos[w.head.cam_id])
+    pitch = math.atan2(-rel[2], max(rel[0], 1e-6))
+    w.head.look(float(np.clip(pitch, lo_rad, param("head_tilt_near_rad"))))
+
+
+class Prepare(WorldPhase):
+    """Point perception at `target`, fold the arms that hold nothing, pick the walker."""
+
+    def __init__(self, w: CabinetWorld, target: str, name: str = "Prepare"):
+        super().__init__(w, name, 4.0)
+        self.target = target
+
+    def on_enter(self, t: float) -> None:
+        w = self.w
+        w.manipulating = False
+        w.set_target(self.target)
+        if w.legs.mode != HOLD:
+            w.legs.stop()
+        for side in ("left", "right"):
+            if not w.holding(side):
+                w.arm_goal[side] = w.robot.hold_arm_q()
+                w.grip_goal[side] = 0.0
+
+    def on_tick(self, t: float) -> None:
+        self.w.perceive()
+        if self.w.legs.mode == HOLD:
+            self.w.carry_mode()
+
+    def success(self, t: float) -> bool:
+        w = self.w
+        home = all(
+            w.holding(s) or np.max(np.abs(w.q_cmd[w.arm_idx[s]] - w.robot.hold_arm_q())) < 1e-3
+            for s in ("left", "right")
+        )
+        return w.legs.mode == HOLD and home and t > 0.1
+
+
+class FindCabinet(Search):
+    """Search for the two roof markers with the head at the cabinet tilt (no near look);
+    nothing to do when the robot already knows where the cabinet is."""
+
+    near_look_s = 0.0
+
+    def __init__(self, w: CabinetWorld):
+        super().__init__(w, n_lock=3, timeout_s=16.0)
+        self.name = "Find-cabinet"
+
+    def on_enter(self, t: float) -> None:
+        super().on_enter(t)
+        self.w.head.look(param("head_tilt_cabinet_rad"))
+
+    def on_tick(self, t: float) -> None:
+        if self.w.cabinet_pose is not None:
+            return
+        super().on_tick(t)
+        if self.sweeping:
+            self.w.head.look(param("head_tilt_cabinet_rad"))
+
+    def success(self, t: float) -> bool:
+        w = self.w
+        if w.cabinet_pose is not None:
+            return True
+        if super().success(t):
+            return w.update_cabinet_pose()
+        return False
+
+
+class WalkToStance(WorldPhase):
+    """Walk to a base pose given in the cabinet frame (`stance_local()` = x, y, yaw): far off,
+    facing the cabinet (refining its pose from the roof markers while both are in view), then
+    turning to the stance's yaw and closing in slowly; plant within tol and let the feet
+    settle, then run `check()` (can the arms do their part from here?) and walk again if it
+    fails, up to max_prealign_attempts plantings. The goal follows the latest cabinet pose;
+    odometry carries it when the markers are out of view."""
+
+    def __init__(self, w: CabinetWorld, name: str, stance_local, *, slow=False, check=None):
+        super().__init__(w, name, 45.0)
+        self.stance_local, self.slow, self.check = stance_local, slow, check
+        self.close = Held(3)
+        self.stopped = False
+        self.ok = False
+        self.attempts = 0
+
+    def goal(self) -> tuple[np.ndarray, float]:
+        x, y, yaw = self.stance_local()
+        pose = self.w.cabinet_pose
+        return pose.to_world([x, y]), wrap_angle(pose.yaw_rad + yaw)
+
+    def on_enter(self, t: float) -> None:
+        self.close.reset()
+        self.stopped = self.ok = False
+        self.attempts = 0
+        self.w.carry_mode()
+
+    def error(self) -> tuple[np.ndarray, float, bool]:
+        w = self.w
+        g, gyaw = self.goal()
+        xy, yaw = base_pose(w.sim)
+        d = g - xy
+        c, s = math.cos(yaw), math.sin(yaw)
+        e = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+        far = float(np.linalg.norm(d)) > 0.3
+        roof = w.cabinet_pose.to_world([param("cabinet_marker_x_m"), 0.0])
+        psi = math.atan2(roof[1] - xy[1], roof[0] - xy[0]) if far else gyaw
+        return e, wrap_angle(psi - yaw), far
+
+    def on_tick(self, t: float) -> None:
+        w = self.w
+        w.perceive()
+        pose = w.cabinet_pose
+        if pose is None or self.ok:
+            return
+        roof = pose.to_world([param("cabinet_marker_x_m"), 0.0, 0.24])
+        dist_roof = float(np.linalg.norm(roof[:2] - base_pose(w.sim)[0]))
+        if w.target == "cabinet" and not self.slow:
+            _look_at(w, roof, param("head_tilt_cabinet_rad"))
+            if dist_roof > 0.75 and w.lock_count() >= 3:
+                w.update_cabinet_pose()
+        if self.stopped:
+            if w.legs.planted():
+                self.attempts += 1
+                self.ok = self.check is None or self.check()
+                if not self.ok and self.attempts < self.cfg.max_prealign_attempts:
+                    self.stopped = False
+                    self.close.reset()
+            return
+        e, ey, far = self.error()
+        dist = float(np.linalg.norm(e))
+        if self.close(dist < 0.006 and abs(ey) < 0.025):
+            w.legs.stop()
+            self.stopped = True
+            return
+        k = param("approach_gain_1_s")
+        carrying = w.legs.carrying
+        if far:
+            vmax = (0.2 if carrying else param("approach_speed_m_s")) if abs(ey) < 0.5 else 0.1
+        else:
+            vmax = 0.06 if (self.slow or dist < 0.05) else param("prealign_speed_m_s")
+        v = k * e
+        scale = max(abs(v[0]) / vmax, abs(v[1]) / vmax, 1.0)
+        w.legs.walk(float(v[0] / scale), float(v[1] / scale), float(np.clip(1.5 * ey, -0.5, 0.5)))
+
+    def success(self, t: float) -> bool:
+        return self.ok
+
+
+def _door_reachable(w: CabinetWorld) -> bool:
+    """Does the right arm reach the handle's pre-grasp point and its arc up to door_pull_deg
+    (the handle where the cabinet pose puts it) from the stance as it stands?"""
+    pose = w.cabinet_pose
+    pts = [handle_local(0.0) + [0, 0, w.cfg.pregrasp_height_m]]
+    pts += [handle_local(math.radians(a)) for a in np.linspace(0.0, param("door_pull_deg"), 6)]
+    return all(w.reach("right", pose.to_world(p))[1] < 0.004 for p in pts)
+
+
+class Carry(WorldPhase):
+    """With the basket held: raise it to the carry height (its bottom clear of the trotting
+    front foot's swing and of the floor as it sways), arm then still."""
+
+    def __init__(self, w: CabinetWorld):
+        super().__init__(w, "Carry", 3.0)
+        self.a = self.b = None
+
+    def on_enter(self, t: float) -> None:
+        w = self.w
+        self.a = w.pinch("left").copy()
+        self.b = np.r_[self.a[:2], param("carry_pinch_z_m")]
+
+    def on_tick(self, t: float) -> None:
+        w = self.w
+        if not w.holding("left"):
+            return
+        w.begin_manipulation()
+        s = smoothstep(t / 0.8)
+        w.track("left", self.a + s * (self.b - self.a))
+
+    def success(self, t: float) -> bool:
+        w = self.w
+        done = not w.holding("left") or (t > 0.8 and abs(w.pinch("left")[2] - self.b[2]) < 0.01)
+        if done:
+            w.manipulating = False
+        return done
+
+
+def _door_stance():
+    return (param("standoff_door_x_m"), param("standoff_door_y_m"), 0.0)
+
+
+def _place_point_local(z: float) -> np.ndarray:
+    return np.array([0.01 + param("basket_place_x_m"), 0.0, z])
+
+
+def _place_stance(back_m: float = 0.0):
+    def f():
+        p = _place_point_local(0.0)
+        return (
+            p[0] - param("standoff_place_body_x_m") - back_m,
+            p[1] - param("standoff_place_body_y_m"),
+            0.0,
+        )
+
+    return f
+
+
+class FindHandle(WorldPhase):
+    """Look down at where the handle should be (the door's arc, from the cabinet pose and the
+    perceived angle) and lock the handle's marker; the reach check from this stance."""
+
+    def __init__(self, w: CabinetWorld):
+        super().__init__(w, "Find-handle", 3.0)
+        self.arm_q: dict[str, np.ndarray] = {}
+
+    def on_enter(self, t: float) -> None:
+        w = self.w
+        w.set_target("handle")
+        w.begin_manipulation()
+        w.head.look(param("head_tilt_near_rad"))
+
+    def success(self, t: float) -> bool:
+        w = self.w
+        if w.lock_count() < 3:
+            return False
+        p = w.est_mean(0)
+        q, r = w.reach("right", p + np.array([0.0, 0.0, w.cfg.pregrasp_height_m]))
+        _q0, r0 = w.reach("right", p)
+        if max(r, r0) > 0.006:
+            return False
+        self.arm_q["right"] = q
+        return True
+
+
+class ExtendRight(WorldPhase):
+    """Open the right gripper and move the arm to the pre-grasp point above the handle."""
+
+    def __init__(self, w: CabinetWorld, find: FindHandle):
+        super().__init__(w, "Extend", w.cfg.extend_s + 1.5)
+        self.find = find
+        self.start = None
+
+    def on_enter(self, t: float) -> None:
+        w = self.w
+        self.start = w.q_cmd[w.arm_idx["right"]].copy()
+        w.grip_goal["right"] = param("gripper_opening_max_m")
+
+    def on_tick(self, t: float) -> None:
+        w = self.w
+        w.perceive()
+        s = smoothstep(t / self.cfg.extend_s)
+        w.arm_goal["right"] = self.start + s * (self.find.arm_q["right"] - self.start)
+
+    def success(self, t: float) -> bool:
+        w = self.w
+        up = np.array([0, 0, self.cfg.pregrasp_height_m])
+        return (
+            t >= self.cfg.extend_s and np.linalg.norm(w.pinch("right") - w.est_mean(0) - up) < 0.02
+        )
+
+
+class PullDoor(WorldPhase):
+    """Track the handle's arc with the right arm (track-mode IK), from the angle the handle
+    was grasped at to door_pull_deg over door_pull_s; stop early where the arm's reach ends
+    (the commanded pinch falls 15 mm behind its target). Success: the arc was followed past
+    door_open_deg with the gripper still closed on the handle."""
+
+    def __init__(self, w: CabinetWorld):
+        super().__init__(w, "Pull", param("door_pull_s") + 2.0)
+        self.angle0 = 0.0
+        self.reached = 0.0
+        self.done = False
+
+    def on_enter(self, t: float) -> None:
+        w = self.w
+        loc = w.cabinet_pose.to_local(w.pinch("right"))
+        self.angle0 = max(0.0, door_angle_from_handle(loc))
+        self.reached, self.done = self.angle0, False
+
+    def on_tick(self, t: float) -> None:
+        w = self.w
+        if self.done:
+            self.hold_arm("right")
+            return
+        goal = math.radians(param("door_pull_deg"))
+        s = smoothstep(t / param("door_pull_s"))
+        ang = self.angle0 + s * (goal - self.angle0)
+        target = w.cabinet_pose.to_world(handle_local(ang))
+        w.track("right", target)
+        lag = float(np.linalg.norm(w.pinch("right") - target))
+        if lag < 0.015:
+            self.reached = ang
+        if s >= 1.0 or lag > 0.03:
+            self.done = True
+
+    def success(self, t: float) -> bool:
+        return (
+            self.done
+            and self.reached >= math.radians(param("door_open_deg") + 5.0)
+            and self.w.holding("right")
+        )
+
+
+class Release(WorldPhase):
+    """Open `side`'s gripper, rise `rise_m`, fold the arm to the hold pose."""
+
+    def __init__(self, w: CabinetWorld, side: str, name: str = "Release", rise_m: float = 0.045):
+        super().__init__(w, name, 5.0)
+        self.side, self.rise_m = side, rise_m
+        self.top = None
+        self.start = None
+
+    def on_enter(self, t: float) -> None:
+        w = self.w
+        w.grip_goal[self.side] = param("gripper_opening_max_m")
+        self.top = w.pinch(self.side) + np.array([0.0, 0.0, self.rise_m])
+        self.start = None
+
+    def on_tick(self, t: float) -> None:
+        w, side = self.w, self.side
+        if t < 0.5:
+            self.hold_arm(side)
+        elif t < 1.2:
+            w.track(side, self.top)
+        else:
+            if self.start is None:
+                self.start = w.q_cmd[w.arm_idx[side]].copy()
+            s = smoothstep((t - 1.2) / 0.8)
+            w.arm_goal[side] = self.start + s * (w.robot.hold_arm_q() - self.start)
+            if s >= 1.0:
+                w.grip_goal[side] = 0.0
+
+    def success(self, t: float) -> bool:
+        w = self.w
+        arm = w.q_cmd[w.arm_idx[self.side]]
+        return t > 2.0 and np.max(np.abs(arm - w.robot.hold_arm_q())) < 1e-3
+
+    def on_exit(self, t: float) -> None:
+        self.w.manipulating = False
+
+
+class MoveLeft(WorldPhase):
+    """Move the left pinch point (holding the basket) to a world point, planted."""
+
+    def __init__(self, w: CabinetWorld, name: str, point_local, duration_s: float = 1.2):
+        super().__init__(w, name, duration_s + 2.0)
+        self.point_local, self.duration_s = point_local, duration_s
+        self.a = self.b = None
+
+    def on_enter(self, t: float) -> None:
+        w = self.w
+        w.begin_manipulation()
+        self.a = w.pinch("left").copy()
+        self.b = self.point_local()
+
+    def on_tick(self, t: float) -> None:
+        s = smoothstep(t / self.duration_s)
+        self.w.track("left", self.a + s * (self.b - self.a))
+
+    def success(self, t: float) -> bool:
+        return t >= self.duration_s and np.linalg.norm(self.w.pinch("left") - self.b) < 0.012
+
+    def on_exit(self, t: float) -> None:
+        self.w.manipulating = False
+
+
+class BackUp(WorldPhase):
+    """Back the body away (arms home) so the head camera sees into the cabinet; plant."""
+
+    def __init__(self, w: CabinetWorld, distance_m: float = 0.25):
+        super().__init__(w, "Back-off", 8.0)
+        self.distance_m = distance_m
+        self.xy0 = None
+        self.stopped = False
+
+    def on_enter(self, t: float) -> None:
+        self.w.carry_mode()
+        self.xy0 = base_pose(self.w.sim)[0]
+        self.stopped = False
+
+    def on_tick(self, t: float) -> None:
+        w = self.w
+        w.perceive()
+        if self.stopped:
+            return
+        if float(np.linalg.norm(base_pose(w.sim)[0] - self.xy0)) < self.distance_m:
+            w.legs.walk(-0.15, 0.0, 0.0)
+        else:
+            w.legs.stop()
+            self.stopped = True
+
+    def success(self, t: float) -> bool:
+        return self.stopped and self.w.legs.planted()
+
+
+def grasp_basket_skill(w: CabinetWorld) -> Skill:
+    """Fold what holds nothing, then the far ground grasp with the left arm on the knob."""
+    full = grasp_skill(w, "left")
+    return Skill(
+        "grasp_basket",
+        [Prepare(w, "basket")] + full.phases,
+        recover=full.recover,
+        max_recoveries=full.max_recoveries,
+    )
+
+
+def open_door_skill(w: CabinetWorld) -> Skill:
+    """Find the cabinet, walk to the door stance (carrying), grasp the handle, pull the door
+    along its arc, let go and fold the right arm."""
+    find = FindHandle(w)
+    phases = [
+        Prepare(w, "cabinet"),
+        FindCabinet(w),
+        Carry(w),
+        WalkToStance(w, "Walk-to-door", _door_stance, check=lambda: _door_reachable(w)),
+        find,
+        ExtendRight(w, find),
+        Servo(w, [("right", 0)]),
+        Close(w, ["right"]),
+        PullDoor(w),
+        Release(w, "right"),
+        Done(w),
+    ]
+    return Skill("open_door", phases, max_recoveries=0)
+
+
+def place_basket_skill(w: CabinetWorld) -> Skill:
+    """Walk in front of the open door, lower the basket to the opening's height, walk it in,
+    set it down on the cabinet's floor, let go, fold and back off to look."""
+    t = param("cabinet_wall_m")
+    kz = param("basket_knob_z_m")
+    phases = [
+        Prepare(w, "cabinet"),
+        FindCabinet(w),
+        WalkToStance(w, "Walk-to-cabinet", _place_stance(0.15)),
+        MoveLeft(
+            w,
+            "Lower",
+            lambda: w.cabinet_pose.to_world(_place_point_local(t + kz + 0.03) - [0.15, 0, 0]),
+        ),
+        WalkToStance(w, "Walk-in", _place_stance(0.0), slow=True),
+        MoveLeft(
+            w,
+            "Set-down",
+            lambda: w.cabinet_pose.to_world(_place_point_local(t + kz + 0.004)),
+            duration_s=1.0,
+        ),
+        Release(w, "left", name="Let-go"),
+        BackUp(w),
+        Done(w),
+    ]
+    return Skill("place_basket", phases, max_recoveries=0)
+
+
+SKILLS = {
+    "grasp_basket": grasp_basket_skill,
+    "open_door": open_door_skill,
+    "place_basket": place_basket_skill,
+}

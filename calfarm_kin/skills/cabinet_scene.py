@@ -1,0 +1,432 @@
+"""The cabinet task's scene (paper Sec. V, Fig. 3 top): a low cabinet whose front door swings
+on a vertical hinge, a basket with a red knob, random layouts 1.5-3 m apart.
+
+Cabinet frame: origin on the floor at the door's outer face, in the middle of the opening; x
+into the cabinet, y to the left as the robot faces it, z up. The door is hinged on the right
+edge (seen from the robot) at (0, -door_width/2): it swings out towards the robot and to its
+right, clearing the opening for the left arm that carries the basket. Its handle is a red
+vertical capsule on a bracket near the free edge (the right gripper closes on it as on the
+basket's knob; a capsule turns freely between the pads as the door swings). Two red spheres on
+the roof's front corners give the cabinet's position and yaw from up to 3 m (`CabinetPose`).
+All dimensions are `design.py` parameters (`cabinet_*`, `door_*`, `basket_*`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from calfarm_kin.design import param
+from calfarm_kin.errors import CalfarmError
+from calfarm_kin.model.robot import Robot
+from calfarm_kin.skills.config import TaskConfig
+from calfarm_kin.skills.scene import SceneObject
+
+__all__ = [
+    "CabinetLayout",
+    "CabinetPose",
+    "CabinetScene",
+    "random_layout",
+    "handle_local",
+    "door_angle_from_handle",
+    "CABINET_MARKERS",
+    "HANDLE_MARKER",
+    "BASKET_MARKER",
+]
+
+CABINET_MARKERS = ("cab_marker_left", "cab_marker_right")
+HANDLE_MARKER = "door_handle"
+BASKET_MARKER = "basket_knob"
+_RED = (1.0, 0.05, 0.05, 1.0)
+_WOOD = (0.6, 0.45, 0.3, 1.0)
+_FRICTION = (1.2, 0.02, 0.001)
+_SOLREF, _SOLIMP = (0.008, 1.0), (0.95, 0.99, 0.001, 0.5, 2.0)  # as the task objects'
+
+
+def _dims() -> dict[str, float]:
+    names = (
+        "cabinet_inner_width_m",
+        "cabinet_inner_depth_m",
+        "cabinet_inner_height_m",
+        "cabinet_wall_m",
+        "cabinet_marker_radius_m",
+        "door_handle_along_m",
+        "door_handle_out_m",
+        "door_handle_z_m",
+        "basket_half_m",
+        "basket_height_m",
+        "basket_knob_z_m",
+    )
+    return {n: param(n) for n in names}
+
+
+def door_width_m() -> float:
+    return param("cabinet_inner_width_m") + 2 * param("cabinet_wall_m")
+
+
+def hinge_local() -> np.ndarray:
+    """The hinge axis (x, y) in the cabinet frame."""
+    return np.array([0.0, -door_width_m() / 2])
+
+
+def handle_local(angle_rad: float) -> np.ndarray:
+    """The handle's centre (x, y, z) in the cabinet frame with the door open `angle_rad`."""
+    v = np.array([-param("door_handle_out_m"), param("door_handle_along_m")])
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    xy = hinge_local() + np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+    return np.array([xy[0], xy[1], param("door_handle_z_m")])
+
+
+def door_angle_from_handle(p_local) -> float:
+    """The door angle [rad] that puts the handle at cabinet-frame point `p_local` (x, y)."""
+    v0 = handle_local(0.0)[:2] - hinge_local()
+    v = np.asarray(p_local, float)[:2] - hinge_local()
+    return float(math.atan2(v0[0] * v[1] - v0[1] * v[0], float(v0 @ v)))
+
+
+@dataclass(frozen=True)
+class CabinetPose:
+    """The cabinet frame in the world: origin (x, y) [m] and yaw [rad]."""
+
+    x_m: float
+    y_m: float
+    yaw_rad: float
+
+    def to_local(self, p) -> np.ndarray:
+        p = np.asarray(p, float)
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        d = p[:2] - (self.x_m, self.y_m)
+        xy = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+        return np.r_[xy, p[2:]]
+
+    def to_world(self, p_local) -> np.ndarray:
+        p = np.asarray(p_local, float)
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        xy = np.array([self.x_m + c * p[0] - s * p[1], self.y_m + s * p[0] + c * p[1]])
+        return np.r_[xy, p[2:]]
+
+    @classmethod
+    def from_markers(cls, left, right) -> CabinetPose:
+        """From the two roof markers' centres (world): their midpoint sits `cabinet_marker_x_m`
+        behind the front, their line (right to left) is the cabinet's +y."""
+        left, right = np.asarray(left, float), np.asarray(right, float)
+        d = left[:2] - right[:2]
+        yaw = math.atan2(d[1], d[0]) - math.pi / 2
+        mid = (left[:2] + right[:2]) / 2
+        mx = param("cabinet_marker_x_m")
+        return cls(
+            float(mid[0] - mx * math.cos(yaw)), float(mid[1] - mx * math.sin(yaw)), float(yaw)
+        )
+
+    def as_dict(self) -> dict:
+        return {"x_m": self.x_m, "y_m": self.y_m, "yaw_rad": self.yaw_rad}
+
+
+@dataclass(frozen=True)
+class CabinetLayout:
+    """Where the basket starts (x, y, yaw) and where the cabinet stands (origin x, y, yaw),
+    in the world frame of the robot's starting stance [m, rad]."""
+
+    x_m: float  # basket (the `Placement` fields TaskScene.reset reads)
+    y_m: float
+    yaw_rad: float
+    cabinet_x_m: float
+    cabinet_y_m: float
+    cabinet_yaw_rad: float
+
+    def as_dict(self) -> dict:
+        return {k: float(v) for k, v in self.__dict__.items()}
+
+    @property
+    def cabinet(self) -> CabinetPose:
+        return CabinetPose(self.cabinet_x_m, self.cabinet_y_m, self.cabinet_yaw_rad)
+
+    @property
+    def cabinet_distance_m(self) -> float:
+        return float(math.hypot(self.cabinet_x_m, self.cabinet_y_m))
+
+
+def random_layout(rng: np.random.Generator, robot: Robot | None = None) -> CabinetLayout:
+    """The basket within the left arm's reach of the start stance (its knob and pre-grasp
+    point, +-6 mm, by closed-form IK when `robot` is given), the cabinet front 1.5-3 m away at
+    a bearing within +-0.5 rad, facing the robot within +-0.3 rad."""
+    from calfarm_kin.ik.analytic import solve_analytic
+
+    q = robot.standing_configuration() if robot is not None else None
+    kz = param("basket_knob_z_m")
+    lo, hi = param("cabinet_distance_min_m"), param("cabinet_distance_max_m")
+    for _ in range(500):
+        bx, by = float(rng.uniform(0.225, 0.255)), float(rng.uniform(0.07, 0.13))
+        dist = float(rng.uniform(lo, hi))
+        bearing = float(rng.uniform(-0.5, 0.5))
+        yaw_off = float(rng.uniform(-0.3, 0.3))
+        byaw = float(rng.uniform(-math.pi, math.pi))
+        if robot is not None:
+            d = 0.006
+            probes = [(0, 0, 0), (d, 0, 0), (-d, 0, 0), (0, d, 0), (0, -d, 0), (0, 0, 0.04)]
+            if not all(
+                solve_analytic(robot, np.array([bx + o[0], by + o[1], kz + o[2]]), "left", q=q)
+                for o in probes
+            ):
+                continue
+        return CabinetLayout(
+            bx,
+            by,
+            byaw,
+            dist * math.cos(bearing),
+            dist * math.sin(bearing),
+            bearing + yaw_off,
+        )
+    raise CalfarmError("no reachable basket placement in 500 draws")
+
+
+def _geom(body, name, kind, size, pos, *, mass=None, rgba=_WOOD, material=None, quat=None):
+    g = body.add_geom(name=name, type=kind, size=list(size), pos=list(pos))
+    if mass is not None:
+        g.mass = mass
+    if quat is not None:
+        g.quat = list(quat)
+    if material:
+        g.material = material
+    else:
+        g.rgba = list(rgba)
+    g.friction = list(_FRICTION)
+    g.condim = 4
+    g.priority = 2
+    g.solref, g.solimp = list(_SOLREF), list(_SOLIMP)
+    return g
+
+
+def _add_cabinet(spec: mujoco.MjSpec, pose: CabinetPose, mat: str) -> None:
+    box, sph = mujoco.mjtGeom.mjGEOM_BOX, mujoco.mjtGeom.mjGEOM_SPHERE
+    d = _dims()
+    w, dep, h, t = (
+        d["cabinet_inner_width_m"] / 2,
+        d["cabinet_inner_depth_m"],
+        d["cabinet_inner_height_m"],
+        d["cabinet_wall_m"],
+    )
+    x0 = 0.01  # the carcass starts behind the closed door's 10 mm panel
+    cab = spec.worldbody.add_body(
+        name="cabinet",
+        pos=[pose.x_m, pose.y_m, 0.0],
+        quat=[math.cos(pose.yaw_rad / 2), 0, 0, math.sin(pose.yaw_rad / 2)],
+    )
+    cx = x0 + dep / 2 + t / 2
+    _geom(cab, "cab_floor", box, (dep / 2 + t / 2, w + t, t / 2), (cx, 0, t / 2))
+    _geom(cab, "cab_roof", box, (dep / 2 + t / 2, w + t, t / 2), (cx, 0, t + h + t / 2))
+    _geom(cab, "cab_back", box, (t / 2, w + t, h / 2), (x0 + dep + t / 2, 0, t + h / 2))
+    for tag, s in (("left", 1), ("right", -1)):
+        _geom(
+            cab,
+            f"cab_{tag}_wall",
+            box,
+            (dep / 2, t / 2, h / 2),
+            (x0 + dep / 2, s * (w + t / 2), t + h / 2),
+        )
+    r = d["cabinet_marker_radius_m"]
+    for tag, s in (("left", 1), ("right", -1)):
+        _geom(
+            cab,
+            f"cab_marker_{tag}",
+            sph,
+            (r, 0, 0),
+            (param("cabinet_marker_x_m"), s * (w + t - r), 2 * t + h + r),
+            material=mat,
+        )
+    hinge = hinge_local()
+    door = cab.add_body(name="cab_door", pos=[hinge[0], hinge[1], 0.0])
+    door.add_joint(
+        name="cab_door_hinge",
+        type=mujoco.mjtJoint.mjJNT_HINGE,
+        axis=[0, 0, 1],
+        range=[0.0, math.radians(param("door_range_deg"))],
+        damping=param("door_damping_nms_rad"),
+        frictionloss=param("door_frictionloss_nm"),
+        armature=1e-4,
+    )
+    dw = door_width_m()
+    _geom(
+        door,
+        "cab_door_panel",
+        box,
+        (0.005, dw / 2 - 0.001, (h + t) / 2),
+        (0.005, dw / 2, t + (h + t) / 2 - t / 2),
+        mass=param("door_mass_kg"),
+        rgba=(0.5, 0.35, 0.2, 1.0),
+    )
+    out, along, hz = d["door_handle_out_m"], d["door_handle_along_m"], d["door_handle_z_m"]
+    _geom(
+        door, "door_bracket", box, (out / 2, 0.006, 0.004), (-out / 2, along, hz - 0.03), mass=0.01
+    )
+    _geom(
+        door,
+        HANDLE_MARKER,
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        (0.009, 0.015, 0),
+        (-out, along, hz),
+        mass=0.01,
+        material=mat,
+    )
+    # the carcass is welded to the world and its door hangs on it: no contacts between them
+    spec.add_exclude(bodyname1="cabinet", bodyname2="cab_door")
+
+
+def _add_basket(spec: mujoco.MjSpec, mat: str) -> SceneObject:
+    box = mujoco.mjtGeom.mjGEOM_BOX
+    d = _dims()
+    hx = hy = d["basket_half_m"]
+    hz = d["basket_height_m"] / 2
+    kz = d["basket_knob_z_m"]
+    b = spec.worldbody.add_body(name="basket", pos=[0.3, 0.1, 0.0])
+    b.add_freejoint(name="basket_joint")
+    th = 0.003
+    blue = (0.2, 0.5, 0.8, 1.0)
+    k = param("basket_mass_kg") / 0.2  # part masses of a 0.2 kg basket, scaled
+    _geom(b, "basket_bottom", box, (hx, hy, th), (0, 0, th), mass=0.06 * k, rgba=blue)
+    for tag, (sx, sy) in {"n": (0, 1), "s": (0, -1), "e": (1, 0), "w": (-1, 0)}.items():
+        size = (hx, th, hz) if sx == 0 else (th, hy, hz)
+        pos = (sx * (hx - th), sy * (hy - th), hz)
+        _geom(b, f"basket_wall_{tag}", box, size, pos, mass=0.025 * k, rgba=blue)
+    bar_z = 2 * hz + 0.004
+    _geom(b, "basket_bar", box, (hx, 0.006, 0.004), (0, 0, bar_z), mass=0.02 * k, rgba=blue)
+    half = 0.015
+    _geom(
+        b,
+        BASKET_MARKER,
+        mujoco.mjtGeom.mjGEOM_CAPSULE,
+        (0.009, half, 0),
+        (0, 0, kz),
+        mass=0.02 * k,
+        material=mat,
+    )
+    top = kz - half
+    _geom(
+        b,
+        "basket_stem",
+        mujoco.mjtGeom.mjGEOM_CYLINDER,
+        (0.005, (top - bar_z) / 2, 0),
+        (0, 0, (top + bar_z) / 2),
+        mass=0.0001,
+        rgba=blue,
+    )
+    return SceneObject("cabinet", "basket", (BASKET_MARKER,), ((0.0, 0.0, kz),), 0.2 * k)
+
+
+class CabinetScene:
+    """The compiled cabinet scene for one layout (the cabinet is static: built per layout),
+    with the head camera, its tilt, and two walkers (the stance trot and the carry trot).
+    It stands in for `TaskScene` under `TaskWorld`."""
+
+    task = "cabinet"
+
+    def __init__(self, robot: Robot, layout: CabinetLayout, config: TaskConfig | None = None):
+        from calfarm_kin.locomotion.controller import ModelBasedWalker, WalkerOptions
+        from calfarm_kin.locomotion.gait import carry_trot
+        from calfarm_kin.locomotion.interface import CommandLimits
+        from calfarm_kin.locomotion.params import loco_param
+        from calfarm_kin.locomotion.world import WorldOptions, set_feet
+        from calfarm_kin.sim.mjcf import HEAD_CAMERA, build_spec
+        from calfarm_kin.sim.rgbd import RGBDSensor
+        from calfarm_kin.sim.simulator import Simulator
+        from calfarm_kin.skills.body import HeadTilt
+
+        cfg = config if config is not None else TaskConfig()
+        self.robot, self.layout = robot, layout
+        self.camera_pitch_rad, self.size = cfg.camera_pitch_rad, (cfg.width, cfg.height)
+        spec = build_spec(robot, head_camera_pitch_rad=cfg.camera_pitch_rad)
+        set_feet(spec, robot, WorldOptions())
+        spec.visual.quality.offsamples = 0
+        # until the shared grip fix lands (branch carry): the mimic finger's equality as stiff
+        # as the step allows, else a held knob pushes finger b open and slides out while walking
+        for eq in spec.equalities:
+            eq.solref = [2.0 * spec.option.timestep, 1.0]
+            eq.solimp = [0.99, 0.999, 0.001, 0.5, 2.0]
+        if not any(m.name == "marker_red" for m in spec.materials):
+            spec.add_material(
+                name="marker_red", rgba=list(_RED), emission=0.6, specular=0.0, shininess=0.0
+            )
+        self.obj = _add_basket(spec, "marker_red")
+        _add_cabinet(spec, layout.cabinet, "marker_red")
+        self.sim = Simulator(robot, spec.compile())
+        self.sensor = RGBDSensor(self.sim.model, HEAD_CAMERA, cfg.width, cfg.height)
+        self.head = HeadTilt(self.sim, HEAD_CAMERA, cfg.camera_pitch_rad)
+        self.walker = ModelBasedWalker(robot)
+        self.carry_walker = ModelBasedWalker(
+            robot,
+            options=WalkerOptions(
+                gait=carry_trot(),
+                clearance_m=loco_param("carry_clearance_m"),
+                limits=CommandLimits.carry(),
+                payload_kg=param("basket_mass_kg"),
+                payload_side="left",
+            ),
+        )
+        m = self.sim.model
+
+        def oid(kind, name):
+            i = mujoco.mj_name2id(m, kind, name)
+            if i < 0:
+                raise CalfarmError(f"the cabinet scene has no {name!r}")
+            return i
+
+        B, G, J = mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_GEOM, mujoco.mjtObj.mjOBJ_JOINT
+        self.obj_body = oid(B, "basket")
+        self.cabinet_body = oid(B, "cabinet")
+        self.obj_qpos = int(m.jnt_qposadr[oid(J, "basket_joint")])
+        self.basket_dof = int(m.jnt_dofadr[oid(J, "basket_joint")])
+        hinge = oid(J, "cab_door_hinge")
+        self.hinge_qpos, self.hinge_dof = int(m.jnt_qposadr[hinge]), int(m.jnt_dofadr[hinge])
+        self.marker_geoms = {n: oid(G, n) for n in (*CABINET_MARKERS, HANDLE_MARKER, BASKET_MARKER)}
+
+    def reset(self, q, layout: CabinetLayout) -> None:
+        if layout != self.layout:
+            raise CalfarmError("a CabinetScene is built for one layout; build one for this layout")
+        self.sim.reset(q)
+        self.head.reset(self.camera_pitch_rad)
+        d = self.sim.data
+        a = self.obj_qpos
+        d.qpos[a : a + 3] = (layout.x_m, layout.y_m, 0.0)
+        d.qpos[a + 3 : a + 7] = (
+            math.cos(layout.yaw_rad / 2),
+            0.0,
+            0.0,
+            math.sin(layout.yaw_rad / 2),
+        )
+        d.qpos[self.hinge_qpos] = 0.0
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(self.sim.model, d)
+
+    def check(self, task: str, cfg: TaskConfig) -> None:
+        if task != "cabinet":
+            raise CalfarmError(f"this scene is the cabinet's, not {task!r}")
+
+    # -- ground truth (the verdict and the test harness only) --------------------------------
+
+    def door_angle_rad(self) -> float:
+        return float(self.sim.data.qpos[self.hinge_qpos])
+
+    def set_door(self, angle_rad: float) -> None:
+        self.sim.data.qpos[self.hinge_qpos] = angle_rad
+        self.sim.data.qvel[self.hinge_dof] = 0.0
+
+    def basket_local(self) -> np.ndarray:
+        """The basket body's origin (its bottom's centre) in the cabinet frame (truth)."""
+        return self.layout.cabinet.to_local(self.sim.data.xpos[self.obj_body])
+
+    def basket_in_cabinet(self) -> bool:
+        """The basket's bottom centre inside the interior, resting on its floor, at rest."""
+        p = self.basket_local()
+        dep, w = param("cabinet_inner_depth_m"), param("cabinet_inner_width_m")
+        t = param("cabinet_wall_m")
+        inside = 0.01 + 0.5 * param("basket_half_m") <= p[0] <= 0.01 + dep and abs(p[1]) <= w / 2
+        on_floor = abs(p[2] - t) < 0.012
+        dof = self.basket_dof
+        still = float(np.linalg.norm(self.sim.data.qvel[dof : dof + 3])) < 0.05
+        return bool(inside and on_floor and still)
+
+    def close(self) -> None:
+        self.sensor.close()

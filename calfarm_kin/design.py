@@ -372,6 +372,34 @@ PARAMETERS: tuple[Param, ...] = (
     Param("pad_friction_torsion_m", 0.02, "m", "design: finger pad torsional friction"),
     Param("pad_friction_roll_m", 0.001, "m", "design: finger pad rolling friction"),
     Param(
+        "mimic_timeconst_steps",
+        2.0,
+        "physics steps",
+        "MuJoCo: the stiffest stable constraint time constant is 2 steps; finger b's rack meshes "
+        "with the same pinion as finger a (rigid coupling). The default 0.02 s, scaled by the "
+        "18 g finger, let a held box push finger b 19 mm open",
+    ),
+    Param("mimic_solimp_dmin", 0.99, "1", "design: rigid rack coupling (impedance at 0 error)"),
+    Param("mimic_solimp_dmax", 0.999, "1", "design: rigid rack coupling (impedance at width)"),
+    Param("mimic_solimp_width_m", 0.001, "m", "design: rigid rack coupling (impedance width)"),
+    Param(
+        "mimic_tolerance_m",
+        0.0005,
+        "m",
+        "design: finger b stays within 0.5 mm of finger a under the rated squeeze (measured "
+        "0.05 mm mean, 0.25 mm peak while trotting with the 0.5 kg box)",
+    ),
+    Param(
+        "payload_contact_timeconst_steps",
+        2.0,
+        "physics steps",
+        "design: the carried box's pad contact as stiff as the step allows (MuJoCo's default "
+        "soft contact let the 20 N squeeze sink the light pads 8 mm into it)",
+    ),
+    Param("payload_contact_dmin", 0.99, "1", "design: hard box contact (impedance at 0 depth)"),
+    Param("payload_contact_dmax", 0.999, "1", "design: hard box contact (impedance at width)"),
+    Param("payload_contact_width_m", 0.001, "m", "design: hard box contact (impedance width)"),
+    Param(
         "sim_max_body_speed_m_s",
         20.0,
         "m/s",

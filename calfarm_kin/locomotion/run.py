@@ -250,10 +250,7 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
             if msg not in clipped:
                 clipped.append(msg)
         out = ctrl.step(sim)
-        if opt.payload_kg > 0:
-            gi, squeeze = grip_squeeze(sim, opt.payload_side)
-            out.tau_ff[gi] += squeeze
-        ramp.set(out)
+        ramp.set(out, grip_squeeze(sim, opt.payload_side) if opt.payload_kg > 0 else None)
         for j in range(n_sub):
             ramp.apply((j + 1) / n_sub)
             pushing = opt.push_n and opt.push_at_s <= t_rel < opt.push_at_s + opt.push_duration_s
@@ -357,10 +354,13 @@ class _Ramp:
         self.c0 = self.c1 = self.f0 = self.f1 = None
         self.ramped = self.started = False
 
-    def set(self, out) -> None:
+    def set(self, out, extra=None) -> None:
+        """Next command; `extra` = (MuJoCo dofs, forces) added as is (the gripper's squeeze)."""
         d = self.sim.data
         self.c0, self.f0 = d.ctrl.copy(), d.qfrc_applied.copy()
         self.sim.command(out.q_target, out.tau_ff)  # MuJoCo-side arrays, converted once
+        if extra is not None:
+            d.qfrc_applied[extra[0]] += extra[1]
         self.c1, self.f1 = d.ctrl.copy(), d.qfrc_applied.copy()
         self.ramped = out.interpolate and self.started  # the first command is applied as is
         self.started = True

@@ -3,6 +3,10 @@
 Builds on `sim.build_spec`; adds only what walking needs: feet collided as spheres (an option;
 the mesh feet cost more per contact and roll less predictably), one floor friction, and a free
 payload box that the gripper grasps before walking (the 0.5 kg basket carry).
+
+Two integration choices keep a friction grip held while trotting (issue 12, docs/walking.md):
+the box's six free coordinates are relative to the pinch frame, and the walking world steps
+with semi-implicit Euler.
 """
 
 from __future__ import annotations
@@ -17,7 +21,7 @@ from calfarm_kin.errors import CalfarmError
 from calfarm_kin.locomotion.legs import foot_radius_m, nominal_stance
 from calfarm_kin.locomotion.params import loco_param
 from calfarm_kin.model.robot import Robot, load_robot
-from calfarm_kin.sim.mjcf import TIMESTEP_S, build_spec
+from calfarm_kin.sim.mjcf import PAD_FRICTION, TIMESTEP_S, build_spec
 from calfarm_kin.sim.simulator import Simulator
 
 __all__ = [
@@ -101,34 +105,63 @@ def set_feet(spec: mujoco.MjSpec, robot: Robot, opt: WorldOptions) -> None:
 
 
 def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> Simulator:
-    """A Simulator for walking: `build_spec` plus sphere feet, friction and the payload box."""
+    """A Simulator for walking: `build_spec` plus sphere feet, friction and the payload box.
+
+    Semi-implicit Euler, not build_spec's implicitfast: implicitfast integrates the legs' PD
+    damping implicitly after the constraint solver has found contact forces for the unmodified
+    mass matrix, so at each touchdown the calf (and the arm on it) moves up to 0.3 rad/s
+    differently from what the gripper's contacts were solved for: the held box slipped 0.2 mm per
+    step. At 4 ms explicit damping is stable (h (kv + damping) / I < 2 for every joint).
+    """
     opt = options or WorldOptions()
     opt.check()
     spec = build_spec(robot, timestep_s=opt.timestep_s)
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
     set_feet(spec, robot, opt)
     if opt.payload_kg > 0:
         if not robot.model.existJointName(f"{side_prefix(opt.payload_side)}_gripper_joint"):
             raise CalfarmError("a payload needs a gripper: use robot 'calfarm'")
-        h = loco_param("payload_box_half_m")
-        body = spec.worldbody.add_body(name=PAYLOAD_BODY, pos=[0.5, 0.0, 0.1])
-        body.add_freejoint(name=f"{PAYLOAD_BODY}_joint")
-        # a hard box: its contacts win (priority) and are as stiff as the time step allows
-        # (timeconst 2 dt); MuJoCo's default soft contact lets a 20 N squeeze push the light
-        # finger pads 8 mm into it
-        body.add_geom(
-            name=f"{PAYLOAD_BODY}_box",
-            type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[h * 0.8, h, h],
-            mass=opt.payload_kg,
-            friction=[1.2, 0.02, 0.001],
-            condim=4,
-            rgba=[0.9, 0.5, 0.1, 1],
-            priority=2,
-            solref=[2.0 * opt.timestep_s, 1.0],
-            solimp=[0.99, 0.999, 0.001, 0.5, 2.0],
-        )
-        body.gravcomp = 1.0
+        _add_payload(spec, opt)
     return Simulator(robot, spec.compile())
+
+
+def _add_payload(spec: mujoco.MjSpec, opt: WorldOptions) -> None:
+    """The box, free in six coordinates taken relative to the pinch frame of the carrying arm.
+
+    The same rigid body as one with a world free joint, held only by the pads' friction; but a
+    world free joint moves the box on straight lines each step while the pads move on the
+    calf's arcs, and MuJoCo's friction (a velocity constraint) never undoes that position
+    error: the box crept out of the pads at h w^2 r / 2 (~1 mm/s at 4 ms, halving with the step).
+    In pinch coordinates a held box's coordinates simply stay put.
+    """
+    h = loco_param("payload_box_half_m")
+    pinch = spec.body(f"{side_prefix(opt.payload_side)}_pinch")
+    body = pinch.add_body(name=PAYLOAD_BODY)
+    for axis, name in zip(np.eye(3), "xyz", strict=True):
+        body.add_joint(name=f"{PAYLOAD_BODY}_{name}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
+    body.add_joint(name=f"{PAYLOAD_BODY}_rot", type=mujoco.mjtJoint.mjJNT_BALL)
+    # a hard box: its contacts win (priority) and are as stiff as the time step allows;
+    # MuJoCo's default soft contact lets a 20 N squeeze push the light finger pads 8 mm into it
+    body.add_geom(
+        name=f"{PAYLOAD_BODY}_box",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        size=[h * 0.8, h, h],
+        mass=opt.payload_kg,
+        friction=list(PAD_FRICTION),
+        condim=4,
+        rgba=[0.9, 0.5, 0.1, 1],
+        priority=2,
+        solref=[param("payload_contact_timeconst_steps") * opt.timestep_s, 1.0],
+        solimp=[
+            param("payload_contact_dmin"),
+            param("payload_contact_dmax"),
+            param("payload_contact_width_m"),
+            0.5,
+            2.0,
+        ],
+    )
+    body.gravcomp = 1.0
 
 
 def carry_configuration(robot: Robot, side: str, *, opening_m: float | None = None) -> np.ndarray:
@@ -141,7 +174,7 @@ def carry_configuration(robot: Robot, side: str, *, opening_m: float | None = No
 
 
 def grasp_payload(sim: Simulator, side: str, *, settle_s: float = 0.3) -> np.ndarray:
-    """Reset into the carry pose, close the gripper on the floating box, then give it weight.
+    """Reset into the carry pose (the box between the open pads), close the gripper, then weigh it.
 
     Returns the configuration the arms must hold (gripper closed: squeezing at its force limit).
     """
@@ -149,19 +182,14 @@ def grasp_payload(sim: Simulator, side: str, *, settle_s: float = 0.3) -> np.nda
     body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD_BODY)
     if body < 0:
         raise CalfarmError("this simulator has no payload; build it with payload_kg > 0")
+    carrier = m.body(m.body_parentid[body]).name
+    if carrier != f"{side_prefix(side)}_pinch":
+        raise CalfarmError(f"the payload is in the {carrier!r} gripper, not the {side!r} one")
     robot = sim.robot
     q_open = carry_configuration(robot, side, opening_m=param("gripper_opening_max_m"))
     q_closed = carry_configuration(robot, side)
     sim.reset(q_open)
     sim.command(q_open, sim.leg_feedforward(q_open))
-    site = sim.pinch_sites[side]
-    jnt = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{PAYLOAD_BODY}_joint")
-    qa, da = m.jnt_qposadr[jnt], m.jnt_dofadr[jnt]
-    quat = np.zeros(4)
-    mujoco.mju_mat2Quat(quat, d.site_xmat[site])
-    d.qpos[qa : qa + 3] = d.site_xpos[site]
-    d.qpos[qa + 3 : qa + 7] = quat
-    d.qvel[da : da + 6] = 0.0
     m.body_gravcomp[body] = 1.0
     mujoco.mj_forward(m, d)
     sim.command(q_closed, sim.leg_feedforward(q_closed))
@@ -176,18 +204,26 @@ def payload_offset(sim: Simulator, side: str) -> float:
     return float(np.linalg.norm(sim.data.xpos[body] - sim.pinch_point(side)))
 
 
-def grip_squeeze(sim: Simulator, side: str) -> tuple[int, float]:
-    """(v index, feed-forward torque) making the closed gripper squeeze at its rated force.
+def grip_squeeze(sim: Simulator, side: str) -> tuple[np.ndarray, np.ndarray]:
+    """(MuJoCo dof indices, forces [N]) that make the closed gripper squeeze at its rated force.
 
-    The gripper's position servo alone pushes with kp x opening (~6 N on the 24 mm box); a trot
-    shakes the box sideways at 10-30 m/s^2, which unloads one pad, and the box slides out. With
-    this feed-forward the pads squeeze at `gripper_effort_n` (20 N), like a current-limited
-    gripper closing on an object.
+    The gripper's position servo alone pushes finger a with kp x opening (~7.5 N on the 30 mm
+    box); like a current-limited gripper closing on an object, the pinion drives both racks at
+    `gripper_effort_n` (20 N) each: finger a gets the rest above its servo, finger b (the mimic,
+    which has no actuator) all of it. A force on finger a alone reaches the box as half a squeeze
+    per pad through the mimic coupling (10 N), which a trot shook the box out of.
     """
     from calfarm_kin.sim.mjcf import GRIPPER_KP
 
-    robot = sim.robot
-    name = robot.gripper_joint_name(side)
-    q4 = float(sim.q()[robot.idx_q(name)])
-    servo = GRIPPER_KP * max(q4, 0.0)
-    return robot.idx_v(name), -max(param("gripper_effort_n") - servo, 0.0)
+    m = sim.model
+    p = side_prefix(side)
+    ja, jb = (
+        mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{p}_{n}")
+        for n in ("gripper_joint", "gripper_mimic_joint")
+    )
+    if ja < 0 or jb < 0:
+        raise CalfarmError(f"the {side!r} arm has no gripper in this simulator")
+    q4 = float(sim.data.qpos[m.jnt_qposadr[ja]])
+    effort = param("gripper_effort_n")
+    dofs = np.array([m.jnt_dofadr[ja], m.jnt_dofadr[jb]])
+    return dofs, -np.array([max(effort - GRIPPER_KP * max(q4, 0.0), 0.0), effort])

@@ -298,6 +298,19 @@ def build_spec(
             name=f"{p}_pinch_site", size=[0.004, 0, 0], rgba=[1, 1, 0, 1]
         )
 
+    # the URDF's mimic tags become joint equalities tying finger b to finger a; both racks mesh
+    # with one pinion, so the coupling is made as stiff as the step allows (see design.py)
+    for eq in spec.equalities:
+        if eq.type == mujoco.mjtEq.mjEQ_JOINT:
+            eq.solref = [param("mimic_timeconst_steps") * timestep_s, 1.0]
+            eq.solimp = [
+                param("mimic_solimp_dmin"),
+                param("mimic_solimp_dmax"),
+                param("mimic_solimp_width_m"),
+                0.5,
+                2.0,
+            ]
+
     # contacts that only exist because coarse meshes overlap at rest, as in collision.py: the
     # trunk with each thigh, and each arm's parts with their own calf and with each other
     for leg in LEG_PREFIXES:

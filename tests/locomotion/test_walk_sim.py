@@ -139,7 +139,7 @@ def test_stock_and_payload_walks():
     assert fast.clipped_commands and fast.achieved["vx"] < 0.45
 
 
-def test_grip_squeeze_closes_at_the_rated_force():
+def test_grip_squeeze_drives_both_fingers_at_the_rated_force():
     from calfarm_kin.design import param
     from calfarm_kin.locomotion.world import (
         WorldOptions,
@@ -153,8 +153,15 @@ def test_grip_squeeze_closes_at_the_rated_force():
     robot = load_walking_robot("calfarm")
     sim = walking_simulator(robot, options=WorldOptions(payload_kg=0.5))
     grasp_payload(sim, "left")
-    vi, tau = grip_squeeze(sim, "left")
+    dofs, forces = grip_squeeze(sim, "left")
+    m = sim.model
+    assert list(dofs) == [
+        m.joint(f"FL_{n}").dofadr[0] for n in ("gripper_joint", "gripper_mimic_joint")
+    ]
+    assert np.all(forces < 0)  # towards closed
     q4 = sim.q()[robot.idx_q(robot.gripper_joint_name("left"))]
-    assert vi == robot.idx_v(robot.gripper_joint_name("left"))
-    assert tau < 0  # towards closed
-    assert -tau + GRIPPER_KP * q4 == pytest.approx(param("gripper_effort_n"))
+    effort = param("gripper_effort_n")
+    assert -forces[0] + GRIPPER_KP * q4 == pytest.approx(effort)  # finger a: servo + the rest
+    assert -forces[1] == pytest.approx(effort)  # finger b: the pinion's whole push
+    with pytest.raises(CalfarmError, match="gripper"):
+        grasp_payload(sim, "right")  # the box was built in the left gripper

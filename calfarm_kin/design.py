@@ -562,12 +562,13 @@ PARAMETERS: tuple[Param, ...] = (
     Param("cabinet_distance_max_m", 3.0, "m", "issue 14: ... up to 3 m"),
     Param(
         "cabinet_inner_width_m",
-        0.12,
+        0.09,
         "m",
-        "design: interior 12 cm wide: the 6 cm basket with 3 cm to spare on each side; the "
-        "door (12 + 2 x 1 cm walls) then swings within the right arm's reach",
+        "design: interior 9 cm wide: the 5 cm basket with 2 cm to spare on each side; the "
+        "door (9 + 2 x 0.5 cm walls = 10 cm) then sweeps clear of the right front leg while "
+        "its handle stays in the right arm's planted reach (a 14 cm door hit the leg at 58 deg)",
     ),
-    Param("cabinet_inner_depth_m", 0.14, "m", "design: interior depth (basket 6 cm + margin)"),
+    Param("cabinet_inner_depth_m", 0.14, "m", "design: interior depth (basket 5 cm + margin)"),
     Param(
         "cabinet_inner_height_m",
         0.20,
@@ -575,13 +576,20 @@ PARAMETERS: tuple[Param, ...] = (
         "design: interior height: the left gripper and wrist above the basket's knob (pinch "
         "11 cm high while inserting) clear the roof",
     ),
-    Param("cabinet_wall_m", 0.01, "m", "design: panel thickness of the carcass"),
+    Param("cabinet_wall_m", 0.005, "m", "design: panel thickness of the carcass"),
     Param(
         "cabinet_marker_radius_m",
         0.02,
         "m",
         "design: red spheres on the roof's front corners: ~3 px across from 3 m in the 320 x "
         "240 head camera, above the 3-pixel detection floor",
+    ),
+    Param(
+        "cabinet_roof_half_width_m",
+        0.11,
+        "m",
+        "design: the top overhangs the 10 cm carcass to 22 cm so that its two corner markers, "
+        "18 cm apart, stay two regions (14 px apart) from 3 m and give the cabinet's yaw",
     ),
     Param("cabinet_marker_x_m", 0.03, "m", "design: roof markers 3 cm behind the door's face"),
     Param(
@@ -606,17 +614,18 @@ PARAMETERS: tuple[Param, ...] = (
     Param("door_mass_kg", 0.15, "kg", "assumption: a 14 x 21 cm, 1 cm plywood panel"),
     Param(
         "door_handle_along_m",
-        0.12,
+        0.065,
         "m",
-        "design: handle 12 cm from the hinge along the door and ...",
+        "design: handle 6.5 cm from the hinge along the door and ...",
     ),
     Param(
         "door_handle_out_m",
-        0.04,
+        0.035,
         "m",
-        "design: ... 4 cm out from its face on a bracket: with these the handle's whole arc, "
-        "0-90 deg, stays in the right arm's planted reach from one stance (search over stances "
-        "by closed-form IK, 2.5 deg steps; `standoff_door_*`)",
+        "design: ... 3.5 cm out from its face on a bracket: with these the handle's arc, 0-85 "
+        "deg, stays in the right arm's planted reach from one stance, the door's sweep 3.5 cm "
+        "clear of the right front foot and calf (search over stances, closed-form IK, 5 deg "
+        "steps; `standoff_door_*`)",
     ),
     Param(
         "door_handle_z_m",
@@ -639,17 +648,23 @@ PARAMETERS: tuple[Param, ...] = (
     ),
     Param(
         "standoff_door_x_m",
-        -0.305,
+        -0.26,
         "m",
         "design: the base stands here in the cabinet frame to open the door (x, and ...",
     ),
     Param(
         "standoff_door_y_m",
-        0.155,
+        0.11,
         "m",
-        "design: ... y, facing the cabinet): the stance from which the handle's arc 0-90 deg "
-        "and the pre-grasp +-6 mm are all reachable (closed-form IK search), clear of the "
-        "door's sweep",
+        "design: ... y, and ...",
+    ),
+    Param(
+        "standoff_door_yaw_rad",
+        -10.0 * _DEG,
+        "rad",
+        "design: ... yawed 10 deg right of facing the cabinet: of the stances searched (1 cm, "
+        "10 deg grid) the one where the reach and clearance still hold with the base 1.5 cm "
+        "off in any direction and 0.03 rad off in yaw",
     ),
     Param(
         "basket_place_x_m",
@@ -669,7 +684,7 @@ PARAMETERS: tuple[Param, ...] = (
         0.10,
         "m",
         "design: ... 0.10 m to its left: inside the left arm's reach band at 6-11 cm height; "
-        "the front feet then stand 7 mm clear of the cabinet",
+        "the front feet then stand clear of the cabinet and of the open door",
     ),
     Param(
         "head_tilt_cabinet_rad",
@@ -680,9 +695,9 @@ PARAMETERS: tuple[Param, ...] = (
     ),
     Param(
         "basket_half_m",
-        0.03,
+        0.025,
         "m",
-        "design: the basket is a 6 x 6 cm open box (a small basket for a 15 kg robot's arms)",
+        "design: the basket is a 5 x 5 cm open box (a small basket for a 15 kg robot's arms)",
     ),
     Param("basket_height_m", 0.04, "m", "design: the basket's walls are 4 cm tall"),
     Param(
@@ -693,18 +708,19 @@ PARAMETERS: tuple[Param, ...] = (
         "bottom, on a cross bar: the fingertips, 16 mm below the pinch, clear the bar",
     ),
     Param(
+        "cabinet_timestep_s",
+        0.002,
+        "s",
+        "design: the cabinet scene steps MuJoCo at 2 ms (the tasks' 4 ms halved): MuJoCo's "
+        "soft contacts let a knob held in the pads creep down under the trot's shaking, less "
+        "the stiffer the step allows the contact to be",
+    ),
+    Param(
         "carry_pinch_z_m",
         0.17,
         "m",
         "design: the basket is carried with the pinch 17 cm up (its bottom 10 cm): at 13 cm "
         "the swaying basket touched the floor in the trot and was torn out of the pads",
-    ),
-    Param(
-        "cabinet_grip_force_n",
-        15.0,
-        "N",
-        "design: the cabinet task's grippers squeeze at 15 N (the servo's 20 N stall force, "
-        "less margin): at the tasks' 5 N the trot shook the basket's knob out of the pads",
     ),
     Param(
         "basket_mass_kg",

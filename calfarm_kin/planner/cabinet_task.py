@@ -21,7 +21,7 @@ from calfarm_kin.planner.library import ABORT_SKILL, DONE_SKILL, SkillSpec
 from calfarm_kin.planner.template import Rule, TaskTemplate, register_template
 from calfarm_kin.planner.world_state import FlagSpec
 from calfarm_kin.skills.body import HOLD
-from calfarm_kin.skills.cabinet import SKILLS, CabinetWorld
+from calfarm_kin.skills.cabinet import CAB_MARKER_MIN_Z_M, SKILLS, CabinetWorld
 from calfarm_kin.skills.cabinet_scene import (
     CabinetLayout,
     CabinetScene,
@@ -75,7 +75,7 @@ class CabinetTask:
         out = {"basket": [], "handle": []}
         for det in detect_markers(frame.rgb, frame.depth_m, frame.camera):
             p = det.p_world
-            if det.partial or p[2] > 0.19:
+            if det.partial or p[2] > CAB_MARKER_MIN_Z_M:
                 continue
             out["handle" if w._near_handle_arc(p) else "basket"].append(p)
         return out

@@ -41,7 +41,7 @@ __all__ = [
     "SKILLS",
 ]
 
-_CAB_MARKER_MIN_Z_M = 0.19  # roof markers ~0.24 m up; the held basket's knob <= 0.15 m
+CAB_MARKER_MIN_Z_M = 0.20  # roof markers 0.23 m up; the carried basket's knob 0.17 m
 
 
 class CabinetWorld(TaskWorld):
@@ -58,33 +58,27 @@ class CabinetWorld(TaskWorld):
         self.target = "basket"
         self.cabinet_pose: CabinetPose | None = None
         self.detection_filter = self._accept
+        self._squeeze = {"left": 0.0, "right": 0.0}
         super().__init__(robot, scene, layout, cfg, rng, video=video, viewer=viewer)
-        self._grip_v = {s: robot.idx_v(robot.gripper_joint_name(s)) for s in ("left", "right")}
 
     def _command(self) -> None:
-        """TaskWorld's tick, plus a squeeze on a gripper closed on something: its position
-        servo alone pushes kp x opening (~4.5 N on the 18 mm knobs), which a trot shakes loose;
-        a current-limited gripper pushes `cabinet_grip_force_n` (as `locomotion.grip_squeeze`)."""
-        from calfarm_kin.sim.loop import rate_limit
-        from calfarm_kin.sim.mjcf import GRIPPER_KP
+        """TaskWorld's tick, plus the squeeze of a gripper closed on something: its position
+        servo alone pushes finger a with kp x opening (~4.5 N on the 18 mm knobs), which a
+        trot shakes loose; like a current-limited gripper the pinion then drives both racks
+        at the rated effort (`locomotion.grip_squeeze`, the carry's grip)."""
+        from calfarm_kin.locomotion.world import grip_squeeze
 
+        super()._command()
         for s in ("left", "right"):
-            a = self.arm_idx[s]
-            self.q_cmd[a] = rate_limit(self.q_cmd[a], self.arm_goal[s], self.max_delta[s])
-            g = self.q_cmd[self.grip_idx[s]]
-            g_new = rate_limit(g, self.grip_goal[s] / 2.0, self.grip_delta)
-            if g_new < g and self.q_meas_grip(s) - g_new > self._squeeze_q[s]:
-                g_new = g
-            self.q_cmd[self.grip_idx[s]] = g_new
-        self._walked = self.legs.mode != HOLD
-        q, tau = self.legs.targets(self.q_cmd)
-        tau = np.array(tau, float, copy=True)
-        for s in ("left", "right"):
-            if self.holding(s):
-                servo = GRIPPER_KP * max(self.q_meas_grip(s) - self.q_cmd[self.grip_idx[s]], 0.0)
-                tau[self._grip_v[s]] -= max(param("cabinet_grip_force_n") - servo, 0.0)
-        self.sim.command(q, tau)
-        self.head.step()
+            if not self.holding(s):
+                self._squeeze[s] = 0.0
+                continue
+            dofs, f = grip_squeeze(self.sim, s)
+            # only once the fingers have stopped on something, ramped in over 0.2 s: pushed
+            # onto a knob still closing, 20 N per finger slams the light pads and bounces
+            if self._squeeze[s] > 0.0 or abs(float(self.d.qvel[dofs[0]])) < 0.005:
+                self._squeeze[s] = min(self._squeeze[s] + self.dt / 0.2, 1.0)
+                self.d.qfrc_applied[dofs] += self._squeeze[s] * f
 
     def set_target(self, kind: str) -> None:
         """Point the trackers at the basket's knob, the cabinet's roof markers or the handle."""
@@ -104,8 +98,8 @@ class CabinetWorld(TaskWorld):
     def _accept(self, det) -> bool:
         p = det.p_world
         if self.target == "cabinet":
-            return p[2] > _CAB_MARKER_MIN_Z_M
-        if p[2] > _CAB_MARKER_MIN_Z_M:
+            return p[2] > CAB_MARKER_MIN_Z_M
+        if p[2] > CAB_MARKER_MIN_Z_M:
             return False
         if self.target == "handle":
             return self._near_handle_arc(p)
@@ -118,6 +112,9 @@ class CabinetWorld(TaskWorld):
         if min(len(tr.recent) for tr in self.trackers) < 2:
             return False
         a, b = self.est_mean(0), self.est_mean(1)
+        gap = 2 * (param("cabinet_roof_half_width_m") - param("cabinet_marker_radius_m"))
+        if abs(float(np.linalg.norm(a[:2] - b[:2])) - gap) > 0.03:
+            return False  # one marker seen (both trackers on it) or a wrong pairing
         pose = CabinetPose.from_markers(a, b)
         # the two markers look alike: the cabinet's +x points away from the robot (it sees
         # the front), which fixes which one is the left
@@ -207,7 +204,9 @@ class FindCabinet(Search):
         if w.cabinet_pose is not None:
             return True
         if super().success(t):
-            return w.update_cabinet_pose()
+            if w.update_cabinet_pose():
+                return True
+            w.reset_perception()  # keep sweeping until both markers are seen apart
         return False
 
 
@@ -224,7 +223,7 @@ class WalkToStance(WorldPhase):
         self.stance_local, self.slow, self.check = stance_local, slow, check
         self.close = Held(3)
         self.stopped = False
-        self.ok = False
+        self.ok = self.blocked = False
         self.attempts = 0
 
     def goal(self) -> tuple[np.ndarray, float]:
@@ -234,7 +233,7 @@ class WalkToStance(WorldPhase):
 
     def on_enter(self, t: float) -> None:
         self.close.reset()
-        self.stopped = self.ok = False
+        self.stopped = self.ok = self.blocked = False
         self.attempts = 0
         self.w.carry_mode()
 
@@ -270,9 +269,12 @@ class WalkToStance(WorldPhase):
                     self.stopped = False
                     self.close.reset()
             return
+        if not (w.legs.carrying or w.legs.arms_home()):
+            self.blocked = True  # an arm is out and holds nothing: the skill fails (lost)
+            return
         e, ey, far = self.error()
         dist = float(np.linalg.norm(e))
-        if self.close(dist < 0.006 and abs(ey) < 0.025):
+        if self.close(dist < 0.01 and abs(ey) < 0.03):
             w.legs.stop()
             self.stopped = True
             return
@@ -289,6 +291,9 @@ class WalkToStance(WorldPhase):
     def success(self, t: float) -> bool:
         return self.ok
 
+    def lost(self, t: float) -> bool:
+        return self.blocked
+
 
 def _door_reachable(w: CabinetWorld) -> bool:
     """Does the right arm reach the handle's pre-grasp point and its arc up to door_pull_deg
@@ -304,32 +309,38 @@ class Carry(WorldPhase):
     front foot's swing and of the floor as it sways), arm then still."""
 
     def __init__(self, w: CabinetWorld):
-        super().__init__(w, "Carry", 3.0)
+        super().__init__(w, "Carry", 4.0)
         self.a = self.b = None
 
     def on_enter(self, t: float) -> None:
-        w = self.w
-        self.a = w.pinch("left").copy()
-        self.b = np.r_[self.a[:2], param("carry_pinch_z_m")]
+        self.w.legs.stop()  # Search may have left the trot stepping in place
+        self.a = self.b = None
+        self.t0 = 0.0
 
     def on_tick(self, t: float) -> None:
         w = self.w
-        if not w.holding("left"):
+        if not w.holding("left") or not w.legs.planted():
             return
-        w.begin_manipulation()
-        s = smoothstep(t / 0.8)
+        if self.a is None:
+            w.begin_manipulation()
+            self.a = w.pinch("left").copy()
+            self.b = np.r_[self.a[:2], param("carry_pinch_z_m")]
+            self.t0 = t
+        s = smoothstep((t - self.t0) / 0.8)
         w.track("left", self.a + s * (self.b - self.a))
 
     def success(self, t: float) -> bool:
         w = self.w
-        done = not w.holding("left") or (t > 0.8 and abs(w.pinch("left")[2] - self.b[2]) < 0.01)
+        done = not w.holding("left") or (
+            self.a is not None and t - self.t0 > 0.8 and abs(w.pinch("left")[2] - self.b[2]) < 0.01
+        )
         if done:
             w.manipulating = False
         return done
 
 
 def _door_stance():
-    return (param("standoff_door_x_m"), param("standoff_door_y_m"), 0.0)
+    return (param("standoff_door_x_m"), param("standoff_door_y_m"), param("standoff_door_yaw_rad"))
 
 
 def _place_point_local(z: float) -> np.ndarray:
@@ -369,7 +380,7 @@ class FindHandle(WorldPhase):
         p = w.est_mean(0)
         q, r = w.reach("right", p + np.array([0.0, 0.0, w.cfg.pregrasp_height_m]))
         _q0, r0 = w.reach("right", p)
-        if max(r, r0) > 0.006:
+        if max(r, r0) > 0.008:
             return False
         self.arm_q["right"] = q
         return True

@@ -217,7 +217,8 @@ def _add_cabinet(spec: mujoco.MjSpec, pose: CabinetPose, mat: str) -> None:
     )
     cx = x0 + dep / 2 + t / 2
     _geom(cab, "cab_floor", box, (dep / 2 + t / 2, w + t, t / 2), (cx, 0, t / 2))
-    _geom(cab, "cab_roof", box, (dep / 2 + t / 2, w + t, t / 2), (cx, 0, t + h + t / 2))
+    roof = param("cabinet_roof_half_width_m")
+    _geom(cab, "cab_roof", box, (dep / 2 + t / 2, roof, t / 2), (cx, 0, t + h + t / 2))
     _geom(cab, "cab_back", box, (t / 2, w + t, h / 2), (x0 + dep + t / 2, 0, t + h / 2))
     for tag, s in (("left", 1), ("right", -1)):
         _geom(
@@ -234,7 +235,7 @@ def _add_cabinet(spec: mujoco.MjSpec, pose: CabinetPose, mat: str) -> None:
             f"cab_marker_{tag}",
             sph,
             (r, 0, 0),
-            (param("cabinet_marker_x_m"), s * (w + t - r), 2 * t + h + r),
+            (param("cabinet_marker_x_m"), s * (roof - r), 2 * t + h + r),
             material=mat,
         )
     hinge = hinge_local()
@@ -281,8 +282,14 @@ def _add_basket(spec: mujoco.MjSpec, mat: str) -> SceneObject:
     hx = hy = d["basket_half_m"]
     hz = d["basket_height_m"] / 2
     kz = d["basket_knob_z_m"]
-    b = spec.worldbody.add_body(name="basket", pos=[0.3, 0.1, 0.0])
-    b.add_freejoint(name="basket_joint")
+    # the basket's six free coordinates are taken relative to the left pinch frame (as the
+    # carry's payload, `locomotion.world`): the same rigid body, held only by friction, but a
+    # world free joint moves it on straight lines while the pads move on the calf's arcs and
+    # MuJoCo's friction never undoes that: a held knob crept out of the pads at ~1 mm/s
+    b = spec.body("FL_pinch").add_body(name="basket")
+    for axis, n in zip(np.eye(3), "xyz", strict=True):
+        b.add_joint(name=f"basket_{n}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(axis))
+    b.add_joint(name="basket_rot", type=mujoco.mjtJoint.mjJNT_BALL)
     th = 0.003
     blue = (0.2, 0.5, 0.8, 1.0)
     k = param("basket_mass_kg") / 0.2  # part masses of a 0.2 kg basket, scaled
@@ -337,14 +344,18 @@ class CabinetScene:
         cfg = config if config is not None else TaskConfig()
         self.robot, self.layout = robot, layout
         self.camera_pitch_rad, self.size = cfg.camera_pitch_rad, (cfg.width, cfg.height)
-        spec = build_spec(robot, head_camera_pitch_rad=cfg.camera_pitch_rad)
+        spec = build_spec(
+            robot,
+            head_camera_pitch_rad=cfg.camera_pitch_rad,
+            timestep_s=param("cabinet_timestep_s"),
+        )
         set_feet(spec, robot, WorldOptions())
         spec.visual.quality.offsamples = 0
-        # until the shared grip fix lands (branch carry): the mimic finger's equality as stiff
-        # as the step allows, else a held knob pushes finger b open and slides out while walking
-        for eq in spec.equalities:
-            eq.solref = [2.0 * spec.option.timestep, 1.0]
-            eq.solimp = [0.99, 0.999, 0.001, 0.5, 2.0]
+        # as the walking world (`locomotion.walking_simulator`, the carry's grip): semi-implicit
+        # Euler, else the legs' implicit damping moves the calf away from what the pad
+        # contacts were solved for at each touchdown and a held knob slips
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
+        spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
         if not any(m.name == "marker_red" for m in spec.materials):
             spec.add_material(
                 name="marker_red", rgba=list(_RED), emission=0.6, specular=0.0, shininess=0.0
@@ -376,8 +387,8 @@ class CabinetScene:
         B, G, J = mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_GEOM, mujoco.mjtObj.mjOBJ_JOINT
         self.obj_body = oid(B, "basket")
         self.cabinet_body = oid(B, "cabinet")
-        self.obj_qpos = int(m.jnt_qposadr[oid(J, "basket_joint")])
-        self.basket_dof = int(m.jnt_dofadr[oid(J, "basket_joint")])
+        self.obj_qpos = int(m.jnt_qposadr[oid(J, "basket_x")])  # x y z, then the ball's quat
+        self.pinch_body = oid(B, "FL_pinch")
         hinge = oid(J, "cab_door_hinge")
         self.hinge_qpos, self.hinge_dof = int(m.jnt_qposadr[hinge]), int(m.jnt_dofadr[hinge])
         self.marker_geoms = {n: oid(G, n) for n in (*CABINET_MARKERS, HANDLE_MARKER, BASKET_MARKER)}
@@ -387,18 +398,23 @@ class CabinetScene:
             raise CalfarmError("a CabinetScene is built for one layout; build one for this layout")
         self.sim.reset(q)
         self.head.reset(self.camera_pitch_rad)
-        d = self.sim.data
+        m, d = self.sim.model, self.sim.data
         a = self.obj_qpos
-        d.qpos[a : a + 3] = (layout.x_m, layout.y_m, 0.0)
-        d.qpos[a + 3 : a + 7] = (
-            math.cos(layout.yaw_rad / 2),
-            0.0,
-            0.0,
-            math.sin(layout.yaw_rad / 2),
-        )
+        d.qpos[a : a + 7] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
         d.qpos[self.hinge_qpos] = 0.0
         d.qvel[:] = 0.0
-        mujoco.mj_forward(self.sim.model, d)
+        mujoco.mj_forward(m, d)
+        # the world pose on the floor, in the pinch frame's coordinates
+        rot = d.xmat[self.pinch_body].reshape(3, 3)
+        p_world = np.array([layout.x_m, layout.y_m, 0.0])
+        d.qpos[a : a + 3] = rot.T @ (p_world - d.xpos[self.pinch_body])
+        yaw = layout.yaw_rad
+        q_world = np.array([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+        q_inv, q_rel = np.zeros(4), np.zeros(4)
+        mujoco.mju_negQuat(q_inv, d.xquat[self.pinch_body])
+        mujoco.mju_mulQuat(q_rel, q_inv, q_world)
+        d.qpos[a + 3 : a + 7] = q_rel
+        mujoco.mj_forward(m, d)
 
     def check(self, task: str, cfg: TaskConfig) -> None:
         if task != "cabinet":
@@ -424,8 +440,11 @@ class CabinetScene:
         t = param("cabinet_wall_m")
         inside = 0.01 + 0.5 * param("basket_half_m") <= p[0] <= 0.01 + dep and abs(p[1]) <= w / 2
         on_floor = abs(p[2] - t) < 0.012
-        dof = self.basket_dof
-        still = float(np.linalg.norm(self.sim.data.qvel[dof : dof + 3])) < 0.05
+        vel = np.zeros(6)
+        mujoco.mj_objectVelocity(
+            self.sim.model, self.sim.data, mujoco.mjtObj.mjOBJ_BODY, self.obj_body, vel, 0
+        )
+        still = float(np.linalg.norm(vel[3:])) < 0.05
         return bool(inside and on_floor and still)
 
     def close(self) -> None:

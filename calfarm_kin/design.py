@@ -633,6 +633,19 @@ PARAMETERS: tuple[Param, ...] = (
         "m",
         "design: handle centre 8 cm up: the height where that reach band is widest",
     ),
+    Param(
+        "door_inner_marker_along_m",
+        0.085,
+        "m",
+        "design: a red dot on the door's inner face 8.5 cm from the hinge and ...",
+    ),
+    Param(
+        "door_inner_marker_z_m",
+        0.15,
+        "m",
+        "design: ... 15 cm up: hidden while the door is shut, seen once it is open (the "
+        "handle then faces away behind the door); its place on its arc gives the angle",
+    ),
     Param("door_open_deg", 60.0, "deg", "issue 14: success needs the door open >= 60 deg"),
     Param(
         "door_pull_deg",

@@ -26,6 +26,7 @@ from calfarm_kin.skills.cabinet_scene import (
     CabinetLayout,
     CabinetScene,
     door_angle_from_handle,
+    door_angle_from_inner,
     random_layout,
 )
 from calfarm_kin.skills.config import TaskConfig
@@ -72,12 +73,17 @@ class CabinetTask:
 
     def _classify(self, frame) -> dict:
         w = self.world
-        out = {"basket": [], "handle": []}
+        out = {"basket": [], "handle": [], "inner": []}
         for det in detect_markers(frame.rgb, frame.depth_m, frame.camera):
             p = det.p_world
             if det.partial or p[2] > CAB_MARKER_MIN_Z_M:
                 continue
-            out["handle" if w._near_handle_arc(p) else "basket"].append(p)
+            if w._near_handle_arc(p):
+                out["handle"].append(p)
+            elif w.near_inner_arc(p):
+                out["inner"].append(p)
+            else:
+                out["basket"].append(p)
         return out
 
     def _look(self, pitch_rad: float):
@@ -98,22 +104,28 @@ class CabinetTask:
                 if w.legs.planted():
                     break
                 w.step()
-        seen = {"basket": [], "handle": []}
+        seen = {"basket": [], "handle": [], "inner": []}
         image = None
         for name in _LOOKS_RAD:
             frame = self._look(param(name))
             found = self._classify(frame)
             for k in seen:
                 seen[k] += found[k]
-            if image is None or found["handle"] or found["basket"]:
+            if image is None or any(found.values()):
                 image = frame.rgb.copy()
         dof = w.m.jnt_dofadr[w.m.joint(w.robot.gripper_joint_name("left")).id]
         still = abs(float(w.d.qvel[dof])) < _GRIP_STILL_M_S
         held = w.holding("left") and still
         door_open = False
         self.door_angle_seen_deg = None
-        if seen["handle"] and w.cabinet_pose is not None:
-            ang = math.degrees(door_angle_from_handle(w.cabinet_pose.to_local(seen["handle"][0])))
+        if w.cabinet_pose is not None and (seen["inner"] or seen["handle"]):
+            if seen["inner"]:
+                loc = w.cabinet_pose.to_local(seen["inner"][0])
+                ang = math.degrees(door_angle_from_inner(loc))
+            else:
+                ang = math.degrees(
+                    door_angle_from_handle(w.cabinet_pose.to_local(seen["handle"][0]))
+                )
             self.door_angle_seen_deg = ang
             door_open = ang >= param("door_open_deg")
         inside = False

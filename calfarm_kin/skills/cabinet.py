@@ -25,6 +25,7 @@ from calfarm_kin.skills.cabinet_scene import (
     door_angle_from_handle,
     handle_local,
     hinge_local,
+    inner_marker_local,
 )
 from calfarm_kin.skills.fsm import Skill
 from calfarm_kin.skills.grasp import grasp_skill
@@ -69,7 +70,7 @@ class CabinetWorld(TaskWorld):
         from calfarm_kin.locomotion.world import grip_squeeze
 
         super()._command()
-        for s in ("left", "right"):
+        for s in ("left",):  # the carrying arm (the door's handle needs no more than the servo)
             if not self.holding(s):
                 self._squeeze[s] = 0.0
                 continue
@@ -79,6 +80,15 @@ class CabinetWorld(TaskWorld):
             if self._squeeze[s] > 0.0 or abs(float(self.d.qvel[dofs[0]])) < 0.005:
                 self._squeeze[s] = min(self._squeeze[s] + self.dt / 0.2, 1.0)
                 self.d.qfrc_applied[dofs] += self._squeeze[s] * f
+
+    def solve_to(self, side: str, target) -> float:
+        """Reach-mode IK from the arm's last command to `target` (the rate limit then moves the
+        arm at its joint speeds): one track step per tick crawls near the reach's edge."""
+        from calfarm_kin.ik.dls import solve_dls
+
+        res = solve_dls(self.robot, np.asarray(target, float), side, self._ik_q(side), mode="reach")
+        self.arm_goal[side] = res.q[self.arm_idx[side]].copy()
+        return float(res.residual_m)
 
     def set_target(self, kind: str) -> None:
         """Point the trackers at the basket's knob, the cabinet's roof markers or the handle."""
@@ -95,6 +105,15 @@ class CabinetWorld(TaskWorld):
         d = float(np.linalg.norm(loc[:2] - hinge_local()))
         return abs(d - r) < 0.04 and loc[0] < 0.02 and 0.03 < loc[2] < 0.14
 
+    def near_inner_arc(self, p) -> bool:
+        """Is p (world) where the door's inner-face marker can be, for some door angle?"""
+        if self.cabinet_pose is None:
+            return False
+        loc = self.cabinet_pose.to_local(p)
+        r = float(np.linalg.norm(inner_marker_local(0.0)[:2] - hinge_local()))
+        d = float(np.linalg.norm(loc[:2] - hinge_local()))
+        return abs(d - r) < 0.03 and loc[0] < 0.03 and 0.12 < loc[2] < CAB_MARKER_MIN_Z_M
+
     def _accept(self, det) -> bool:
         p = det.p_world
         if self.target == "cabinet":
@@ -103,7 +122,7 @@ class CabinetWorld(TaskWorld):
             return False
         if self.target == "handle":
             return self._near_handle_arc(p)
-        return not self._near_handle_arc(p)
+        return not (self._near_handle_arc(p) or self.near_inner_arc(p))
 
     def update_cabinet_pose(self) -> bool:
         """The cabinet pose from both roof markers' recent means (when both are tracked)."""
@@ -274,7 +293,7 @@ class WalkToStance(WorldPhase):
             return
         e, ey, far = self.error()
         dist = float(np.linalg.norm(e))
-        if self.close(dist < 0.01 and abs(ey) < 0.03):
+        if self.close(dist < 0.008 and abs(ey) < 0.03):
             w.legs.stop()
             self.stopped = True
             return
@@ -283,7 +302,7 @@ class WalkToStance(WorldPhase):
         if far:
             vmax = (0.2 if carrying else param("approach_speed_m_s")) if abs(ey) < 0.5 else 0.1
         else:
-            vmax = 0.06 if (self.slow or dist < 0.05) else param("prealign_speed_m_s")
+            vmax = 0.04 if (self.slow or dist < 0.05) else param("prealign_speed_m_s")
         v = k * e
         scale = max(abs(v[0]) / vmax, abs(v[1]) / vmax, 1.0)
         w.legs.walk(float(v[0] / scale), float(v[1] / scale), float(np.clip(1.5 * ey, -0.5, 0.5)))
@@ -296,12 +315,13 @@ class WalkToStance(WorldPhase):
 
 
 def _door_reachable(w: CabinetWorld) -> bool:
-    """Does the right arm reach the handle's pre-grasp point and its arc up to door_pull_deg
-    (the handle where the cabinet pose puts it) from the stance as it stands?"""
+    """Does the right arm reach the handle's pre-grasp point and its arc 10 deg past
+    door_open_deg (the handle where the cabinet pose puts it) from the stance as it stands?"""
     pose = w.cabinet_pose
     pts = [handle_local(0.0) + [0, 0, w.cfg.pregrasp_height_m]]
-    pts += [handle_local(math.radians(a)) for a in np.linspace(0.0, param("door_pull_deg"), 6)]
-    return all(w.reach("right", pose.to_world(p))[1] < 0.004 for p in pts)
+    top = param("door_open_deg") + 10.0
+    pts += [handle_local(math.radians(a)) for a in np.linspace(0.0, top, 6)]
+    return all(w.reach("right", pose.to_world(p))[1] < 0.005 for p in pts)
 
 
 class Carry(WorldPhase):
@@ -440,7 +460,7 @@ class PullDoor(WorldPhase):
         s = smoothstep(t / param("door_pull_s"))
         ang = self.angle0 + s * (goal - self.angle0)
         target = w.cabinet_pose.to_world(handle_local(ang))
-        w.track("right", target)
+        w.solve_to("right", target)
         lag = float(np.linalg.norm(w.pinch("right") - target))
         if lag < 0.015:
             self.reached = ang

@@ -34,11 +34,15 @@ __all__ = [
     "door_angle_from_handle",
     "CABINET_MARKERS",
     "HANDLE_MARKER",
+    "INNER_MARKER",
+    "inner_marker_local",
+    "door_angle_from_inner",
     "BASKET_MARKER",
 ]
 
 CABINET_MARKERS = ("cab_marker_left", "cab_marker_right")
 HANDLE_MARKER = "door_handle"
+INNER_MARKER = "door_inner_marker"
 BASKET_MARKER = "basket_knob"
 _RED = (1.0, 0.05, 0.05, 1.0)
 _WOOD = (0.6, 0.45, 0.3, 1.0)
@@ -83,6 +87,21 @@ def handle_local(angle_rad: float) -> np.ndarray:
 def door_angle_from_handle(p_local) -> float:
     """The door angle [rad] that puts the handle at cabinet-frame point `p_local` (x, y)."""
     v0 = handle_local(0.0)[:2] - hinge_local()
+    v = np.asarray(p_local, float)[:2] - hinge_local()
+    return float(math.atan2(v0[0] * v[1] - v0[1] * v[0], float(v0 @ v)))
+
+
+def inner_marker_local(angle_rad: float) -> np.ndarray:
+    """The door's inner-face marker (x, y, z) in the cabinet frame, door open `angle_rad`."""
+    v = np.array([0.01 + 0.008, param("door_inner_marker_along_m")])
+    c, s = math.cos(angle_rad), math.sin(angle_rad)
+    xy = hinge_local() + np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+    return np.array([xy[0], xy[1], param("door_inner_marker_z_m")])
+
+
+def door_angle_from_inner(p_local) -> float:
+    """The door angle [rad] that puts the inner-face marker at cabinet-frame point (x, y)."""
+    v0 = inner_marker_local(0.0)[:2] - hinge_local()
     v = np.asarray(p_local, float)[:2] - hinge_local()
     return float(math.atan2(v0[0] * v[1] - v0[1] * v[0], float(v0 @ v)))
 
@@ -263,17 +282,36 @@ def _add_cabinet(spec: mujoco.MjSpec, pose: CabinetPose, mat: str) -> None:
     _geom(
         door, "door_bracket", box, (out / 2, 0.006, 0.004), (-out / 2, along, hz - 0.03), mass=0.01
     )
+    # the red handle is a sleeve on a vertical pin (a roller pull): it turns freely as the door
+    # swings between the pads that hold it, which would otherwise twist against their grip
+    sleeve = door.add_body(name="door_handle_sleeve", pos=[-out, along, hz])
+    sleeve.add_joint(
+        name="door_handle_pin", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 0, 1], damping=1e-4
+    )
     _geom(
-        door,
+        sleeve,
         HANDLE_MARKER,
         mujoco.mjtGeom.mjGEOM_CAPSULE,
         (0.009, 0.015, 0),
-        (-out, along, hz),
+        (0, 0, 0),
         mass=0.01,
+        material=mat,
+    )
+    # a red dot on the door's inner face near its free edge: hidden inside while the door is
+    # shut, facing the robot once it is open (the handle then faces away, behind the door)
+    iz = param("door_inner_marker_z_m")
+    _geom(
+        door,
+        INNER_MARKER,
+        sph,
+        (0.008, 0, 0),
+        (0.01, param("door_inner_marker_along_m"), iz),
+        mass=0.001,
         material=mat,
     )
     # the carcass is welded to the world and its door hangs on it: no contacts between them
     spec.add_exclude(bodyname1="cabinet", bodyname2="cab_door")
+    spec.add_exclude(bodyname1="cabinet", bodyname2="door_handle_sleeve")
 
 
 def _add_basket(spec: mujoco.MjSpec, mat: str) -> SceneObject:
@@ -391,7 +429,8 @@ class CabinetScene:
         self.pinch_body = oid(B, "FL_pinch")
         hinge = oid(J, "cab_door_hinge")
         self.hinge_qpos, self.hinge_dof = int(m.jnt_qposadr[hinge]), int(m.jnt_dofadr[hinge])
-        self.marker_geoms = {n: oid(G, n) for n in (*CABINET_MARKERS, HANDLE_MARKER, BASKET_MARKER)}
+        names = (*CABINET_MARKERS, HANDLE_MARKER, INNER_MARKER, BASKET_MARKER)
+        self.marker_geoms = {n: oid(G, n) for n in names}
 
     def reset(self, q, layout: CabinetLayout) -> None:
         if layout != self.layout:

@@ -70,7 +70,7 @@ class CabinetWorld(TaskWorld):
         from calfarm_kin.locomotion.world import grip_squeeze
 
         super()._command()
-        for s in ("left",):  # the carrying arm (the door's handle needs no more than the servo)
+        for s in ("left", "right"):
             if not self.holding(s):
                 self._squeeze[s] = 0.0
                 continue

@@ -1,0 +1,201 @@
+"""The paper's long-horizon cabinet task (issue 14, item 3) measured with the rule planner.
+
+    PYTHONPATH=. python analysis/cabinet.py [--seeds 20] [--door-seeds 10] [--jobs 2]
+
+Each run is `calfarm run "place the basket in the cabinet" --planner rule --seed N`: a random
+layout from the seed (basket within the left arm's reach, cabinet 1.5-3 m away), flags from the
+head camera and the joints, skills chosen by the CABINET template's rules. Success is ground
+truth (basket resting inside the cabinet, released, door >= 60 deg) and the planner said done.
+Goals: success >= 80 % over the layouts; the door disturbance (the door swung shut right after
+the first open_door that opened it) recovered in >= 80 %; motion time beside the paper's 18.6 s
+(7.1 s grasp, 9.1 s walk and open the door, 2.4 s place). Writes analysis/results/cabinet.json
+and .md, and the trace figure of the first successful nominal run (cabinet_trace.png).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+GOAL = 0.8
+INSTRUCTION = "place the basket in the cabinet"
+PAPER = {"grasp_basket": 7.1, "open_door": 9.1, "place_basket": 2.4, "total": 18.6}
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def _one(job) -> dict:
+    seed, disturb, figure = job
+    from calfarm_kin.model.robot import load_robot
+    from calfarm_kin.planner.executive import run_instruction
+    from calfarm_kin.planner.trace_figure import draw_trace
+
+    res = run_instruction(
+        load_robot(visual=False),
+        INSTRUCTION,
+        planner="rule",
+        seed=seed,
+        disturb=disturb,
+        realtime_queries=False,
+    )
+    out = res.to_dict()
+    out["disturb"] = disturb
+    if figure and res.success:
+        draw_trace(res, figure)
+        out["trace_figure"] = str(figure)
+    return out
+
+
+def _failures(runs: list[dict]) -> Counter:
+    """Every skill that failed ("skill: note") and every unsuccessful run's stop reason."""
+    c: Counter = Counter()
+    for r in runs:
+        for step in r["trace"]:
+            if step.get("skill_ok") is False:
+                c[f"{step['skill']}: {step.get('skill_note')}"] += 1
+        if not r["success"]:
+            c[f"run stopped: {r['stop_reason'].split(' (')[0]}"] += 1
+    return c
+
+
+def _summary(nominal: list[dict], door: list[dict]) -> dict:
+    ok = [r for r in nominal if r["success"]]
+    applied = [r for r in door if r["details"].get("disturbance")]
+    recovered = [r for r in applied if r["success"]]
+    mean = {}
+    for k in ("grasp_basket", "open_door", "place_basket"):
+        vals = [r["skill_times_s"].get(k, 0.0) for r in ok]
+        mean[k] = sum(vals) / len(vals) if vals else None
+    totals = [r["motion_time_s"] for r in ok]
+    return {
+        "layouts": len(nominal),
+        "successes": len(ok),
+        "success_rate": len(ok) / max(len(nominal), 1),
+        "door_runs": len(door),
+        "door_disturbance_applied": len(applied),
+        "door_recovered": len(recovered),
+        "door_recovered_rate": len(recovered) / max(len(door), 1),
+        "falls": sum(r["fell"] for r in nominal + door),
+        "mean_skill_times_s": mean,
+        "mean_motion_time_s": sum(totals) / len(totals) if totals else None,
+        "mean_queries": (sum(r["queries"] for r in ok) / len(ok)) if ok else None,
+    }
+
+
+def _f(x) -> str:
+    return "-" if x is None else f"{x:.1f}"
+
+
+def _md(res: dict) -> str:
+    s = res["summary"]
+    out = [
+        "# Cabinet task (issue 14, item 3)",
+        "",
+        f"`{res['command']}`, {res['date']}, {res['wall_s']:.0f} s wall on {res['jobs']} "
+        f"processes (load average {res['load'][0]:.1f} at the start). Rule planner, MuJoCo at "
+        "2 ms, 50 Hz control, model-based walker (carry trot while the basket is held).",
+        "",
+        "| goal | measured | pass |",
+        "|---|---|---|",
+        f"| success >= 80 % over {s['layouts']} random layouts | {s['successes']}/{s['layouts']}"
+        f" = {100 * s['success_rate']:.0f} % | {'yes' if s['success_rate'] >= GOAL else 'NO'} |",
+        f"| door shut again after it was opened: recovered >= 80 % ({s['door_runs']} runs; "
+        f"the door was opened, so the disturbance applied, in {s['door_disturbance_applied']}) "
+        f"| {s['door_recovered']}/{s['door_runs']} = {100 * s['door_recovered_rate']:.0f} % | "
+        f"{'yes' if s['door_recovered_rate'] >= GOAL else 'NO'} |",
+        f"| no fall | {s['falls']} falls in {s['layouts'] + s['door_runs']} runs | "
+        f"{'yes' if s['falls'] == 0 else 'NO'} |",
+        "",
+        "Motion time of the successful nominal runs (mean) beside the paper's one run:",
+        "",
+        "| skill | measured [s] | paper [s] |",
+        "|---|---|---|",
+    ]
+    for k in ("grasp_basket", "open_door", "place_basket"):
+        out.append(f"| {k} | {_f(s['mean_skill_times_s'][k])} | {PAPER[k]} |")
+    out.append(f"| total | {_f(s['mean_motion_time_s'])} | {PAPER['total']} |")
+    out += ["", "Failures (every failed skill, every unsuccessful run's stop reason):", ""]
+    out += ["| skill: reason | count |", "|---|---|"]
+    out += [f"| {k} | {v} |" for k, v in res["failures"]]
+    out += [
+        "",
+        "| seed | disturb | success | door [deg] | basket inside | fell | skills run "
+        "| motion [s] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in res["runs"]:
+        out.append(
+            f"| {r['seed']} | {r['disturb'] or '-'} | {r['success']} | "
+            f"{r['door_angle_deg']:.0f} | {r['basket_in_cabinet']} | {r['fell']} | "
+            f"{', '.join(r['skills_run'])} | {r['motion_time_s']:.1f} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--door-seeds", type=int, default=10)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", default=str(RESULTS / "cabinet"))
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    figure = out.parent / f"{out.name}_trace.png"
+    tmp = Path(os.environ.get("TMPDIR", "/tmp"))
+    jobs = [(s, None, tmp / f"cabinet_trace_{os.getpid()}_{s}.png") for s in range(args.seeds)]
+    jobs += [(s, "door", None) for s in range(args.door_seeds)]
+    load = os.getloadavg()
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        futures = [pool.submit(_one, j) for j in jobs]
+        for f in as_completed(futures):
+            r = f.result()
+            print(
+                f"seed {r['seed']} {r['disturb'] or '-'}: success {r['success']}, door "
+                f"{r['door_angle_deg']:.0f} deg, skills {r['skills_run']}, {r['stop_reason']}",
+                file=sys.stderr,
+                flush=True,
+            )
+        runs = [f.result() for f in futures]
+    drawn = [Path(r["trace_figure"]) for r in runs if r.get("trace_figure")]
+    if drawn:
+        figure.write_bytes(drawn[0].read_bytes())  # the first successful layout's trace
+    for p in drawn:
+        p.unlink()
+    for r in runs:
+        if r.get("trace_figure"):
+            r["trace_figure"] = (
+                str(figure.relative_to(RESULTS.parent.parent))
+                if r["trace_figure"] == str(drawn[0])
+                else None
+            )
+    nominal = [r for r in runs if r["disturb"] is None]
+    door = [r for r in runs if r["disturb"] == "door"]
+    res = {
+        "command": "PYTHONPATH=. python analysis/cabinet.py " + " ".join(argv or sys.argv[1:]),
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "wall_s": time.perf_counter() - t0,
+        "jobs": args.jobs,
+        "load": list(load),
+        "paper_s": PAPER,
+        "summary": _summary(nominal, door),
+        "failures": _failures(runs).most_common(),
+        "runs": runs,
+    }
+    out.with_suffix(".json").write_text(json.dumps(res, indent=1) + "\n")
+    out.with_suffix(".md").write_text(_md(res))
+    print(_md(res))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

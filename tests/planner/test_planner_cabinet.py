@@ -1,0 +1,75 @@
+"""The cabinet template: the rule planner's order emerges from the flags; end-to-end runs (slow)."""
+
+import pytest
+
+from calfarm_kin.planner import ABORT_SKILL, DONE_SKILL, RulePlanner, WorldState, match_template
+from calfarm_kin.planner.cabinet_task import CABINET, FLAG_NAMES
+
+
+def _decide(history=(), **flags):
+    ws = WorldState(list(CABINET.flags))
+    ws.observe(flags, None, 0.0)
+    for skill, ok in history:
+        ws.record(skill, succeeded=ok, t_s=0.0, duration_s=1.0)
+    return RulePlanner(CABINET).plan(CABINET.instruction, ws)
+
+
+def test_the_instruction_selects_the_cabinet_template_with_the_papers_flags():
+    assert match_template("Place the basket in the cabinet.") is CABINET
+    assert tuple(f.name for f in CABINET.flags) == FLAG_NAMES
+    assert set(CABINET.library().names) >= {"grasp_basket", "open_door", "place_basket"}
+
+
+def test_the_papers_order_grasp_open_place_done_emerges_from_the_flags():
+    assert _decide(basket_detected=True).skill == "grasp_basket"
+    assert _decide(basket_detected=True, basket_held=True).skill == "open_door"
+    assert _decide(basket_held=True, door_open=True).skill == "place_basket"
+    assert _decide(door_open=True, basket_placed=True).skill == DONE_SKILL
+
+
+def test_a_door_found_shut_again_is_reopened_and_a_dropped_basket_regrasped():
+    opened = [("grasp_basket", True), ("open_door", True)]
+    assert _decide(opened, basket_detected=True, basket_held=True).skill == "open_door"
+    assert _decide(opened, basket_detected=True, door_open=True).skill == "grasp_basket"
+
+
+def test_no_basket_in_view_or_repeated_failures_abort_with_a_reason():
+    d = _decide()
+    assert d.skill == ABORT_SKILL and "neither held nor in view" in d.reasoning
+    fails = [("open_door", False)] * 3
+    d = _decide(fails, basket_detected=True, basket_held=True)
+    assert d.skill == ABORT_SKILL and "open_door failed 3 times" in d.reasoning
+
+
+def _run(seed, **kw):
+    from calfarm_kin.model.robot import load_robot
+    from calfarm_kin.planner.executive import run_instruction
+
+    return run_instruction(
+        load_robot(visual=False),
+        "place the basket in the cabinet",
+        planner="rule",
+        seed=seed,
+        realtime_queries=False,
+        **kw,
+    )
+
+
+@pytest.mark.slow
+def test_the_cabinet_task_end_to_end():
+    res = _run(1)
+    d = res.to_dict()
+    assert d["success"], d["stop_reason"]
+    assert d["basket_in_cabinet"] and d["door_angle_deg"] >= 60.0 and not d["fell"]
+    assert d["skills_run"][-1] == "place_basket"
+    assert set(d["skill_times_s"]) == {"grasp_basket", "open_door", "place_basket"}
+    assert d["trace"][-1]["skill"] == DONE_SKILL
+
+
+@pytest.mark.slow
+def test_the_door_shut_after_opening_is_reopened():
+    res = _run(1, disturb="door")
+    d = res.to_dict()
+    assert d["details"]["disturbance"]["kind"] == "door"
+    assert d["skills_run"].count("open_door") >= 2
+    assert d["success"], d["stop_reason"]

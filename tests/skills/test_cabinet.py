@@ -1,0 +1,137 @@
+"""The cabinet task's scene, hinge, markers and flags (issue 14, item 3)."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from calfarm_kin.design import param
+from calfarm_kin.ik.analytic import solve_analytic
+from calfarm_kin.perception.markers import detect_markers
+from calfarm_kin.skills.cabinet_scene import (
+    CABINET_MARKERS,
+    HANDLE_MARKER,
+    INNER_MARKER,
+    CabinetPose,
+    CabinetScene,
+    door_angle_from_handle,
+    door_angle_from_inner,
+    handle_local,
+    inner_marker_local,
+    random_layout,
+)
+
+
+@pytest.fixture(scope="module")
+def scene(robot):
+    lay = random_layout(np.random.default_rng(3), robot)
+    sc = CabinetScene(robot, lay)
+    yield sc
+    sc.close()
+
+
+def test_layouts_are_in_the_issue_ranges_and_the_basket_is_reachable(robot):
+    q = robot.standing_configuration()
+    for seed in range(20):
+        lay = random_layout(np.random.default_rng(seed), robot)
+        assert param("cabinet_distance_min_m") <= lay.cabinet_distance_m
+        assert lay.cabinet_distance_m <= param("cabinet_distance_max_m")
+        knob = np.array([lay.x_m, lay.y_m, param("basket_knob_z_m")])
+        assert solve_analytic(robot, knob, "left", q=q)
+
+
+@pytest.mark.parametrize("deg", [0.0, 20.0, 45.0, 70.0, 90.0])
+def test_door_angle_is_recovered_from_the_handle_and_the_inner_marker(deg):
+    a = math.radians(deg)
+    assert door_angle_from_handle(handle_local(a)) == pytest.approx(a, abs=1e-9)
+    assert door_angle_from_inner(inner_marker_local(a)) == pytest.approx(a, abs=1e-9)
+
+
+def test_the_hinge_in_mujoco_moves_the_markers_as_the_door_model_says(scene):
+    """Independent oracle: MuJoCo's kinematics of the compiled door against handle_local."""
+    m, d = scene.sim.model, scene.sim.data
+    pose = scene.layout.cabinet
+    for deg in (0.0, 35.0, 80.0):
+        scene.set_door(math.radians(deg))
+        mujoco.mj_forward(m, d)
+        assert math.degrees(scene.door_angle_rad()) == pytest.approx(deg)
+        h = d.geom_xpos[m.geom(HANDLE_MARKER).id]
+        np.testing.assert_allclose(h, pose.to_world(handle_local(math.radians(deg))), atol=1e-6)
+        i = d.geom_xpos[m.geom(INNER_MARKER).id]
+        np.testing.assert_allclose(
+            i, pose.to_world(inner_marker_local(math.radians(deg))), atol=1e-6
+        )
+    scene.set_door(0.0)
+
+
+def test_the_cabinet_pose_follows_from_its_two_roof_markers(scene):
+    m, d = scene.sim.model, scene.sim.data
+    mujoco.mj_forward(m, d)
+    left, right = (d.geom_xpos[m.geom(n).id] for n in CABINET_MARKERS)
+    est = CabinetPose.from_markers(left, right)
+    truth = scene.layout.cabinet
+    assert est.x_m == pytest.approx(truth.x_m, abs=1e-9)
+    assert est.y_m == pytest.approx(truth.y_m, abs=1e-9)
+    assert est.yaw_rad == pytest.approx(truth.yaw_rad, abs=1e-9)
+
+
+def test_the_damped_door_slows_down_and_stays_where_it_is_left(scene):
+    m, d = scene.sim.model, scene.sim.data
+    scene.sim.reset(scene.robot.standing_configuration())
+    scene.set_door(math.radians(30.0))
+    d.qvel[scene.hinge_dof] = 2.0
+    for _ in range(int(0.5 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    a1 = scene.door_angle_rad()
+    assert abs(d.qvel[scene.hinge_dof]) < 0.05
+    assert math.radians(30.0) < a1 < math.radians(param("door_range_deg"))
+    for _ in range(int(0.5 / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+    assert scene.door_angle_rad() == pytest.approx(a1, abs=math.radians(0.5))
+    scene.set_door(0.0)
+
+
+def test_the_head_camera_sees_both_roof_markers_from_the_start(robot):
+    """The far cabinet (beyond 2.5 m) in the cabinet look: two red regions above the basket."""
+    for seed in range(40):
+        lay = random_layout(np.random.default_rng(seed), robot)
+        if lay.cabinet_distance_m > 2.5 and abs(math.atan2(lay.cabinet_y_m, lay.cabinet_x_m)) < 0.3:
+            break
+    sc = CabinetScene(robot, lay)
+    try:
+        sc.reset(robot.standing_configuration(), lay)
+        sc.head.reset(param("head_tilt_cabinet_rad"))
+        mujoco.mj_forward(sc.sim.model, sc.sim.data)
+        frame = sc.sensor.capture(sc.sim.data)
+        found = [x for x in detect_markers(frame.rgb, frame.depth_m, frame.camera)]
+        roof = [x.p_world for x in found if x.p_world[2] > 0.2]
+        assert len(roof) == 2
+        m, d = sc.sim.model, sc.sim.data
+        truth = [d.geom_xpos[m.geom(n).id] for n in CABINET_MARKERS]
+        for p in roof:
+            assert min(np.linalg.norm(p - t) for t in truth) < 0.05
+    finally:
+        sc.close()
+
+
+def test_flags_at_the_start_come_from_the_camera_and_the_gripper(robot):
+    from calfarm_kin.planner.cabinet_task import CabinetTask
+    from calfarm_kin.skills.config import TaskConfig
+
+    rng = np.random.default_rng(0)
+    task = CabinetTask(robot, random_layout(rng, robot), config=TaskConfig(), rng=rng)
+    try:
+        flags, image = task.observe()
+        assert flags == {
+            "basket_detected": True,
+            "basket_held": False,
+            "door_open": False,
+            "basket_placed": False,
+        }
+        assert image.ndim == 3
+        # the door swung open by the harness is seen open once the robot knows the cabinet
+        task.world.cabinet_pose = task.layout.cabinet
+        assert task.observe()[0]["door_open"] is False  # the cabinet is 1.5-3 m away, unseen
+    finally:
+        task.close()

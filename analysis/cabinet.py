@@ -99,7 +99,8 @@ def _md(res: dict) -> str:
     out = [
         "# Cabinet task (issue 14, item 3)",
         "",
-        f"`{res['command']}`, {res['date']}, {res['wall_s']:.0f} s wall on {res['jobs']} "
+        f"`{res['command']}`, {res['date']}, runs finished {res['finished_runs']}, "
+        f"{res['wall_s']:.0f} s wall on {res['jobs']} "
         f"processes (load average {res['load'][0]:.1f} at the start). Rule planner, MuJoCo at "
         "2 ms, 50 Hz control, model-based walker (carry trot while the basket is held).",
         "",
@@ -140,44 +141,11 @@ def _md(res: dict) -> str:
     return "\n".join(out) + "\n"
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=20)
-    ap.add_argument("--door-seeds", type=int, default=10)
-    ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--out", default=str(RESULTS / "cabinet"))
-    args = ap.parse_args(argv)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    figure = out.parent / f"{out.name}_trace.png"
-    tmp = Path(os.environ.get("TMPDIR", "/tmp"))
-    jobs = [(s, None, tmp / f"cabinet_trace_{os.getpid()}_{s}.png") for s in range(args.seeds)]
-    jobs += [(s, "door", None) for s in range(args.door_seeds)]
-    load = os.getloadavg()
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futures = [pool.submit(_one, j) for j in jobs]
-        for f in as_completed(futures):
-            r = f.result()
-            print(
-                f"seed {r['seed']} {r['disturb'] or '-'}: success {r['success']}, door "
-                f"{r['door_angle_deg']:.0f} deg, skills {r['skills_run']}, {r['stop_reason']}",
-                file=sys.stderr,
-                flush=True,
-            )
-        runs = [f.result() for f in futures]
-    drawn = [Path(r["trace_figure"]) for r in runs if r.get("trace_figure")]
-    if drawn:
-        figure.write_bytes(drawn[0].read_bytes())  # the first successful layout's trace
-    for p in drawn:
-        p.unlink()
-    for r in runs:
-        if r.get("trace_figure"):
-            r["trace_figure"] = (
-                str(figure.relative_to(RESULTS.parent.parent))
-                if r["trace_figure"] == str(drawn[0])
-                else None
-            )
+def _write(args, argv, out, figure, runs: list[dict], load, t0: float, n_jobs: int) -> dict:
+    """Results over the runs finished so far (written after each one)."""
+    drawn = [r["trace_figure"] for r in runs if r.get("trace_figure")]
+    if drawn and Path(drawn[0]).exists():
+        figure.write_bytes(Path(drawn[0]).read_bytes())  # the first successful layout's trace
     nominal = [r for r in runs if r["disturb"] is None]
     door = [r for r in runs if r["disturb"] == "door"]
     res = {
@@ -189,10 +157,46 @@ def main(argv=None) -> int:
         "paper_s": PAPER,
         "summary": _summary(nominal, door),
         "failures": _failures(runs).most_common(),
+        "trace_figure": str(figure.name) if drawn else None,
+        "finished_runs": f"{len(runs)}/{n_jobs}",
         "runs": runs,
     }
     out.with_suffix(".json").write_text(json.dumps(res, indent=1) + "\n")
     out.with_suffix(".md").write_text(_md(res))
+    return res
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--door-seeds", type=int, default=10)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", default=str(RESULTS / "cabinet"))
+    args = ap.parse_args(argv)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    figure = out.parent / f"{out.name}_trace.png"
+    tmp = Path(os.environ.get("TMPDIR", "/tmp"))
+    nominal = [(s, None, tmp / f"cabinet_trace_{os.getpid()}_{s}.png") for s in range(args.seeds)]
+    door = [(s, "door", None) for s in range(args.door_seeds)]
+    h, hd = len(nominal) // 2, len(door) // 2  # interleaved: both goals measured as it goes
+    jobs = nominal[:h] + door[:hd] + nominal[h:] + door[hd:]
+    load = os.getloadavg()
+    t0 = time.perf_counter()
+    done: dict[int, dict] = {}
+    with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+        futures = {pool.submit(_one, j): k for k, j in enumerate(jobs)}
+        for f in as_completed(futures):
+            r = f.result()
+            done[futures[f]] = r
+            print(
+                f"seed {r['seed']} {r['disturb'] or '-'}: success {r['success']}, door "
+                f"{r['door_angle_deg']:.0f} deg, skills {r['skills_run']}, {r['stop_reason']}",
+                file=sys.stderr,
+                flush=True,
+            )
+            runs = [done[k] for k in sorted(done)]
+            res = _write(args, argv, out, figure, runs, load, t0, len(jobs))
     print(_md(res))
     return 0
 

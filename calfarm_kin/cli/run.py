@@ -38,8 +38,8 @@ def register(sub) -> None:
     )
     p.add_argument(
         "instruction",
-        help='e.g. "lift the box with both arms", "hand the object '
-        'from the left gripper to the right", "pick up the object from the ground"',
+        help='e.g. "place the basket in the cabinet", "lift the box with both arms", "hand '
+        'the object from the left gripper to the right", "pick up the object from the ground"',
     )
     p.add_argument(
         "--planner",
@@ -67,14 +67,15 @@ def register(sub) -> None:
         action="store_true",
         help="chat only: stop instead of falling back to the rule planner",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the object placement")
+    p.add_argument("--seed", type=int, default=0, help="seed of the placement (cabinet: layout)")
     add_count(p, "--max-queries", default=12, help="planner queries before the run gives up")
     p.add_argument(
         "--disturb",
         default=None,
-        choices=("drop",),
+        choices=("drop", "door"),
         help="drop: the object falls out of the grippers after the first skill that "
-        "held it (the planner must grasp again)",
+        "held it (the planner must grasp again); door (cabinet task): the door is swung "
+        "shut right after it was first opened (the planner must reopen it)",
     )
     add_json(p, "the run (trace, flags, success)")
     p.add_argument("--video", default=None, metavar="OUT.mp4", help="record an mp4 (offscreen)")

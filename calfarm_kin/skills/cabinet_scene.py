@@ -93,7 +93,7 @@ def door_angle_from_handle(p_local) -> float:
 
 def inner_marker_local(angle_rad: float) -> np.ndarray:
     """The door's inner-face marker (x, y, z) in the cabinet frame, door open `angle_rad`."""
-    v = np.array([0.01 + 0.008, param("door_inner_marker_along_m")])
+    v = np.array([0.01, param("door_inner_marker_along_m")])  # half sunk in the inner face
     c, s = math.cos(angle_rad), math.sin(angle_rad)
     xy = hinge_local() + np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
     return np.array([xy[0], xy[1], param("door_inner_marker_z_m")])

@@ -73,3 +73,44 @@ def test_the_door_shut_after_opening_is_reopened():
     assert d["details"]["disturbance"]["kind"] == "door"
     assert d["skills_run"].count("open_door") >= 2
     assert d["success"], d["stop_reason"]
+
+
+def test_the_chat_planner_drives_the_cabinet_template_over_http(monkeypatch):
+    """The paper's four queries against a scripted endpoint: its skills are offered, an unknown
+    skill is refused and retried, the rule planner takes over when the endpoint fails."""
+    import json
+
+    import numpy as np
+
+    from calfarm_kin.planner import ChatPlanner
+    from calfarm_kin.planner.testing import ScriptedChatServer, ScriptedReply
+
+    monkeypatch.setenv("CALFARM_PLANNER_API_KEY", "sk-test")
+
+    def reply(skill):
+        flags = {n: False for n in FLAG_NAMES}
+        return ScriptedReply(
+            json.dumps({"flags": flags, "reasoning": f"now {skill}", "skill": skill})
+        )
+
+    script = [reply("grasp_basket"), reply("open_the_fridge"), reply("open_door"), reply("done")]
+    script.append(ScriptedReply(status=500))
+    with ScriptedChatServer(script) as srv:
+        planner = ChatPlanner(
+            CABINET.library(),
+            base_url=srv.base_url,
+            model="scripted-vlm",
+            measured_flags=list(CABINET.flags),
+            fallback=RulePlanner(CABINET),
+            max_attempts=2,
+            retry_wait_s=0.01,
+            timeout_s=5.0,
+        )
+        ws = WorldState(list(CABINET.flags))
+        ws.observe({"basket_detected": True}, np.full((24, 32, 3), 90, np.uint8), 0.0)
+        picks = [planner.plan(CABINET.instruction, ws) for _ in range(4)]
+        schema = srv.requests[0]["json"]["response_format"]["json_schema"]["schema"]
+    assert schema["properties"]["skill"]["enum"] == CABINET.library().names
+    assert [d.skill for d in picks[:3]] == ["grasp_basket", "open_door", "done"]
+    assert picks[1].errors  # the unknown skill was recorded, then retried
+    assert picks[3].source.startswith("rule") and picks[3].skill == "grasp_basket"

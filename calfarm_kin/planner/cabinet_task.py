@@ -21,12 +21,13 @@ from calfarm_kin.planner.library import ABORT_SKILL, DONE_SKILL, SkillSpec
 from calfarm_kin.planner.template import Rule, TaskTemplate, register_template
 from calfarm_kin.planner.world_state import FlagSpec
 from calfarm_kin.skills.body import HOLD
-from calfarm_kin.skills.cabinet import CAB_MARKER_MIN_Z_M, SKILLS, CabinetWorld
+from calfarm_kin.skills.cabinet import CAB_MARKER_MIN_Z_M, SKILLS, CabinetWorld, pitch_towards
 from calfarm_kin.skills.cabinet_scene import (
     CabinetLayout,
     CabinetScene,
     door_angle_from_handle,
     door_angle_from_inner,
+    inner_marker_local,
     random_layout,
 )
 from calfarm_kin.skills.config import TaskConfig
@@ -76,13 +77,15 @@ class CabinetTask:
         out = {"basket": [], "handle": [], "inner": []}
         for det in detect_markers(frame.rgb, frame.depth_m, frame.camera):
             p = det.p_world
-            if det.partial or p[2] > CAB_MARKER_MIN_Z_M:
+            if p[2] > CAB_MARKER_MIN_Z_M:
                 continue
+            # a region cut by the image border still says where the door is (its angle has
+            # 25 deg of margin either way); only the basket needs the full outline
             if w._near_handle_arc(p):
                 out["handle"].append(p)
             elif w.near_inner_arc(p):
                 out["inner"].append(p)
-            else:
+            elif not det.partial:
                 out["basket"].append(p)
         return out
 
@@ -106,8 +109,12 @@ class CabinetTask:
                 w.step()
         seen = {"basket": [], "handle": [], "inner": []}
         image = None
-        for name in _LOOKS_RAD:
-            frame = self._look(param(name))
+        looks = [param(n) for n in _LOOKS_RAD]
+        if w.cabinet_pose is not None:  # and one centred on where the open door's dot would be
+            p = w.cabinet_pose.to_world(inner_marker_local(math.radians(75.0)))
+            looks.append(pitch_towards(w, p, param("head_tilt_cabinet_rad")))
+        for pitch in looks:
+            frame = self._look(pitch)
             found = self._classify(frame)
             for k in seen:
                 seen[k] += found[k]

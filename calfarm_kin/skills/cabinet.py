@@ -40,6 +40,8 @@ __all__ = [
     "open_door_skill",
     "place_basket_skill",
     "SKILLS",
+    "CAB_MARKER_MIN_Z_M",
+    "pitch_towards",
 ]
 
 CAB_MARKER_MIN_Z_M = 0.20  # roof markers 0.23 m up; the carried basket's knob 0.17 m
@@ -156,13 +158,17 @@ class CabinetWorld(TaskWorld):
         self.legs.walker = self.scene.carry_walker if carrying else self.scene.walker
 
 
-def _look_at(w: CabinetWorld, p_world, lo_rad: float) -> None:
-    """Tilt the head so that p_world is vertically centred, within [lo_rad, near]."""
+def pitch_towards(w: CabinetWorld, p_world, lo_rad: float) -> float:
+    """The head pitch that centres p_world vertically, within [lo_rad, near]."""
     d = w.sim.data
     rot = d.xmat[w.sim.base_body].reshape(3, 3)
     rel = rot.T @ (np.asarray(p_world, float) - d.cam_xpos[w.head.cam_id])
     pitch = math.atan2(-rel[2], max(rel[0], 1e-6))
-    w.head.look(float(np.clip(pitch, lo_rad, param("head_tilt_near_rad"))))
+    return float(np.clip(pitch, lo_rad, param("head_tilt_near_rad")))
+
+
+def _look_at(w: CabinetWorld, p_world, lo_rad: float) -> None:
+    w.head.look(pitch_towards(w, p_world, lo_rad))
 
 
 class Prepare(WorldPhase):

@@ -560,6 +560,196 @@ PARAMETERS: tuple[Param, ...] = (
         "m",
         "design: Recover backs up this far (at 0.2 m/s) before re-acquiring the marker",
     ),
+    # --- the cabinet task (issue 14; paper Sec. V "Long-horizon cabinet task", Fig. 3 top)
+    Param(
+        "cabinet_distance_min_m",
+        1.5,
+        "m",
+        "issue 14: the cabinet stands 1.5-3 m from the robot's start (random layout)",
+    ),
+    Param("cabinet_distance_max_m", 3.0, "m", "issue 14: ... up to 3 m"),
+    Param(
+        "cabinet_inner_width_m",
+        0.09,
+        "m",
+        "design: interior 9 cm wide: the 5 cm basket with 2 cm to spare on each side; the "
+        "door (9 + 2 x 0.5 cm walls = 10 cm) then sweeps clear of the right front leg while "
+        "its handle stays in the right arm's planted reach (a 14 cm door hit the leg at 58 deg)",
+    ),
+    Param("cabinet_inner_depth_m", 0.14, "m", "design: interior depth (basket 5 cm + margin)"),
+    Param(
+        "cabinet_inner_height_m",
+        0.20,
+        "m",
+        "design: interior height: the left gripper and wrist above the basket's knob (pinch "
+        "11 cm high while inserting) clear the roof",
+    ),
+    Param("cabinet_wall_m", 0.005, "m", "design: panel thickness of the carcass"),
+    Param(
+        "cabinet_marker_radius_m",
+        0.02,
+        "m",
+        "design: red spheres on the roof's front corners: ~3 px across from 3 m in the 320 x "
+        "240 head camera, above the 3-pixel detection floor",
+    ),
+    Param(
+        "cabinet_roof_half_width_m",
+        0.11,
+        "m",
+        "design: the top overhangs the 10 cm carcass to 22 cm so that its two corner markers, "
+        "18 cm apart, stay two regions (14 px apart) from 3 m and give the cabinet's yaw",
+    ),
+    Param("cabinet_marker_x_m", 0.03, "m", "design: roof markers 3 cm behind the door's face"),
+    Param(
+        "door_range_deg",
+        110.0,
+        "deg",
+        "design: the hinge's stop (a real cabinet door opens to ~110 deg)",
+    ),
+    Param(
+        "door_damping_nms_rad",
+        0.05,
+        "N m s/rad",
+        "assumption: a soft-close hinge: 0.05 N m at 1 rad/s, 0.4 N at the handle (12.6 cm)",
+    ),
+    Param(
+        "door_frictionloss_nm",
+        0.02,
+        "N m",
+        "design: a vertical hinge carries no gravity torque, so a small dry friction (0.16 N at "
+        "the handle) keeps the door where it is left, as a real door stays",
+    ),
+    Param("door_mass_kg", 0.15, "kg", "assumption: a 14 x 21 cm, 1 cm plywood panel"),
+    Param(
+        "door_handle_along_m",
+        0.065,
+        "m",
+        "design: handle 6.5 cm from the hinge along the door and ...",
+    ),
+    Param(
+        "door_handle_out_m",
+        0.035,
+        "m",
+        "design: ... 3.5 cm out from its face on a bracket: with these the handle's arc, 0-85 "
+        "deg, stays in the right arm's planted reach from one stance, the door's sweep 3.5 cm "
+        "clear of the right front foot and calf (search over stances, closed-form IK, 5 deg "
+        "steps; `standoff_door_*`)",
+    ),
+    Param(
+        "door_handle_z_m",
+        0.08,
+        "m",
+        "design: handle centre 8 cm up: the height where that reach band is widest",
+    ),
+    Param(
+        "door_inner_marker_along_m",
+        0.085,
+        "m",
+        "design: a red dot on the door's inner face 8.5 cm from the hinge and ...",
+    ),
+    Param(
+        "door_inner_marker_z_m",
+        0.15,
+        "m",
+        "design: ... 15 cm up: hidden while the door is shut, seen once it is open (the "
+        "handle then faces away behind the door); its place on its arc gives the angle",
+    ),
+    Param("door_open_deg", 60.0, "deg", "issue 14: success needs the door open >= 60 deg"),
+    Param(
+        "door_pull_deg",
+        85.0,
+        "deg",
+        "design: the pull's goal along the arc (25 deg beyond the success threshold)",
+    ),
+    Param(
+        "door_pull_s",
+        3.0,
+        "s",
+        "design: the handle's arc is tracked over 3 s (0.07 m/s at the handle)",
+    ),
+    Param(
+        "standoff_door_x_m",
+        -0.26,
+        "m",
+        "design: the base stands here in the cabinet frame to open the door (x, and ...",
+    ),
+    Param(
+        "standoff_door_y_m",
+        0.11,
+        "m",
+        "design: ... y, and ...",
+    ),
+    Param(
+        "standoff_door_yaw_rad",
+        -10.0 * _DEG,
+        "rad",
+        "design: ... yawed 10 deg right of facing the cabinet: of the stances searched (1 cm, "
+        "10 deg grid) the one where the reach and clearance still hold with the base 1.5 cm "
+        "off in any direction and 0.03 rad off in yaw",
+    ),
+    Param(
+        "basket_place_x_m",
+        0.05,
+        "m",
+        "design: the basket's centre is set down 5 cm behind the door's face, on the "
+        "cabinet's centreline (interior from 1 cm)",
+    ),
+    Param(
+        "standoff_place_body_x_m",
+        0.245,
+        "m",
+        "design: to place, the basket's centre is 0.245 m ahead of the base and ...",
+    ),
+    Param(
+        "standoff_place_body_y_m",
+        0.10,
+        "m",
+        "design: ... 0.10 m to its left: inside the left arm's reach band at 6-11 cm height; "
+        "the front feet then stand clear of the cabinet and of the open door",
+    ),
+    Param(
+        "head_tilt_cabinet_rad",
+        15.0 * _DEG,
+        "rad",
+        "design: head camera 15 deg down to find and walk to the cabinet: the roof markers "
+        "(0.13 m below the camera) are in the 58 deg view from 0.25 m to beyond 3 m",
+    ),
+    Param(
+        "basket_half_m",
+        0.025,
+        "m",
+        "design: the basket is a 5 x 5 cm open box (a small basket for a 15 kg robot's arms)",
+    ),
+    Param("basket_height_m", 0.04, "m", "design: the basket's walls are 4 cm tall"),
+    Param(
+        "basket_knob_z_m",
+        0.07,
+        "m",
+        "design: the red knob (a vertical capsule, as the grasp marker) 7 cm above the "
+        "bottom, on a cross bar: the fingertips, 16 mm below the pinch, clear the bar",
+    ),
+    Param(
+        "cabinet_timestep_s",
+        0.002,
+        "s",
+        "design: the cabinet scene steps MuJoCo at 2 ms (the tasks' 4 ms halved): MuJoCo's "
+        "soft contacts let a knob held in the pads creep down under the trot's shaking, less "
+        "the stiffer the step allows the contact to be",
+    ),
+    Param(
+        "carry_pinch_z_m",
+        0.17,
+        "m",
+        "design: the basket is carried with the pinch 17 cm up (its bottom 10 cm): at 13 cm "
+        "the swaying basket touched the floor in the trot and was torn out of the pads",
+    ),
+    Param(
+        "basket_mass_kg",
+        0.1,
+        "kg",
+        "assumption: 0.1 kg, lighter than the 0.5 kg carry box until the gripper's hold while "
+        "walking is fixed (branch carry)",
+    ),
 )
 
 _BY_NAME = {p.name: p for p in PARAMETERS}

@@ -241,7 +241,9 @@ class WalkToStance(WorldPhase):
     turning to the stance's yaw and closing in slowly; plant within tol and let the feet
     settle, then run `check()` (can the arms do their part from here?) and walk again if it
     fails, up to max_prealign_attempts plantings. The goal follows the latest cabinet pose;
-    odometry carries it when the markers are out of view."""
+    odometry carries it when the markers are out of view. Like PreAlign it steers the walker's
+    reference (`Legs.stance_pose`), not the measured trunk: that sways about the reference and
+    lags it, and a gain on it chased the sway (seed 8: +-3 cm for 45 s, never within 8 mm)."""
 
     def __init__(self, w: CabinetWorld, name: str, stance_local, *, slow=False, check=None):
         super().__init__(w, name, 45.0)
@@ -265,7 +267,7 @@ class WalkToStance(WorldPhase):
     def error(self) -> tuple[np.ndarray, float, bool]:
         w = self.w
         g, gyaw = self.goal()
-        xy, yaw = base_pose(w.sim)
+        xy, yaw = w.legs.stance_pose()
         d = g - xy
         c, s = math.cos(yaw), math.sin(yaw)
         e = np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
@@ -281,7 +283,7 @@ class WalkToStance(WorldPhase):
         if pose is None or self.ok:
             return
         roof = pose.to_world([param("cabinet_marker_x_m"), 0.0, 0.24])
-        dist_roof = float(np.linalg.norm(roof[:2] - base_pose(w.sim)[0]))
+        dist_roof = float(np.linalg.norm(roof[:2] - w.legs.stance_pose()[0]))
         if w.target == "cabinet" and not self.slow:
             _look_at(w, roof, param("head_tilt_cabinet_rad"))
             if dist_roof > 0.75 and w.lock_count() >= 3:

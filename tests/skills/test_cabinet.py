@@ -135,3 +135,23 @@ def test_flags_at_the_start_come_from_the_camera_and_the_gripper(robot):
         assert task.observe()[0]["door_open"] is False  # the cabinet is 1.5-3 m away, unseen
     finally:
         task.close()
+
+
+def test_the_walk_to_a_cabinet_stance_steers_the_walkers_reference_not_the_swaying_trunk():
+    """The error the walk closes is from `Legs.stance_pose` (the walker's reference, as
+    PreAlign's): a gain on the measured trunk, which sways about the reference and lags it,
+    kept the fine walk to the door oscillating +-3 cm (seed 8) and never planting."""
+    from types import SimpleNamespace
+
+    from calfarm_kin.skills.cabinet import WalkToStance
+
+    ref_xy, ref_yaw = np.array([0.72, 0.05]), math.radians(5.0)
+    legs = SimpleNamespace(stance_pose=lambda: (ref_xy.copy(), ref_yaw))
+    # no simulator: reading the measured base pose instead would fail here
+    w = SimpleNamespace(cfg=None, cabinet_pose=CabinetPose(1.0, 0.0, 0.0), legs=legs, sim=None)
+    phase = WalkToStance(w, "Walk", lambda: (-0.26, 0.11, 0.0))
+    e, ey, far = phase.error()
+    d = np.array([1.0 - 0.26, 0.11]) - ref_xy
+    c, s = math.cos(ref_yaw), math.sin(ref_yaw)
+    np.testing.assert_allclose(e, [c * d[0] + s * d[1], -s * d[0] + c * d[1]], atol=1e-12)
+    assert not far and ey == pytest.approx(-ref_yaw)

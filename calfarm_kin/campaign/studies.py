@@ -95,6 +95,8 @@ def depth_noise_jobs(
                 }
                 if max_time_s is not None:
                     params["max_time_s"] = float(max_time_s)
+                if near:  # the placements are the within-reach ones (no walking)
+                    params["near"] = True
                 jobs.append(
                     Job(f"sigma{sigma * 1e3:g}mm-place{pi}-sample{s}", task_rollout_job, params)
                 )
@@ -115,8 +117,8 @@ def summarise_depth_noise(res: CampaignResult) -> dict:
         errs = [o["perception_error_m"]["median"] for o in outs if o["perception_error_m"].get("n")]
         reasons: Counter = Counter()
         for o in outs:
-            for f in o["failures"]:
-                reasons[f.split(":")[0]] += 1
+            for f in o["failures"]:  # "Phase: reason after N s" -> "Phase: reason"
+                reasons[f.split(" after ")[0]] += 1
             if not o["success"] and not o["failures"]:
                 reasons["Done but object not lifted"] += 1
         lo, hi = wilson(ok, n)
@@ -133,6 +135,10 @@ def summarise_depth_noise(res: CampaignResult) -> dict:
                 if outs
                 else None,
                 "failure_phases": dict(reasons),
+                "failed_runs": n - ok,
+                "mean_walked_m": float(np.mean([o.get("walked_m", 0.0) for o in outs]))
+                if outs
+                else None,
                 "job_errors": sum(not r.ok for r in recs),
             }
         )
@@ -146,6 +152,7 @@ def summarise_depth_noise(res: CampaignResult) -> dict:
             "task": "grasp",
             "samples": len(res.records) // max(1, len(rows) * len(places)),
             "levels_m": sorted(by_level),
+            "near": any(bool(r.params.get("near")) for r in res.records),
         },
         "levels": rows,
         "wall_time_s": res.wall_time_s,

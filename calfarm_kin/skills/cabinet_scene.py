@@ -249,7 +249,7 @@ def _add_cabinet(spec: mujoco.MjSpec, pose: CabinetPose, mat: str) -> None:
         )
     r = d["cabinet_marker_radius_m"]
     for tag, s in (("left", 1), ("right", -1)):
-        _geom(
+        g = _geom(
             cab,
             f"cab_marker_{tag}",
             sph,
@@ -257,6 +257,11 @@ def _add_cabinet(spec: mujoco.MjSpec, pose: CabinetPose, mat: str) -> None:
             (param("cabinet_marker_x_m"), s * (roof - r), 2 * t + h + r),
             material=mat,
         )
+        # navigation beacons, seen only: the sphere renders what a red decal or lamp on the
+        # roof shows the camera from any side, but as a solid it stood 4 cm into the trunk's
+        # path (the trunk reaches 0.35 m ahead of the base, down to 0.23 m) and stopped the
+        # walk-in 8.5 cm short of the place stance, knocking the basket out
+        g.contype = g.conaffinity = 0
     hinge = hinge_local()
     door = cab.add_body(name="cab_door", pos=[hinge[0], hinge[1], 0.0])
     door.add_joint(

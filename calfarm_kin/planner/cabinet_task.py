@@ -18,6 +18,7 @@ from calfarm_kin.design import param
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.perception.markers import detect_markers
 from calfarm_kin.planner.library import ABORT_SKILL, DONE_SKILL, SkillSpec
+from calfarm_kin.planner.stance_tasks import base_fell
 from calfarm_kin.planner.template import Rule, TaskTemplate, register_template
 from calfarm_kin.planner.world_state import FlagSpec
 from calfarm_kin.skills.body import HOLD
@@ -180,10 +181,7 @@ class CabinetTask:
     # -- ground truth, afterwards ------------------------------------------------------------
 
     def fell(self) -> bool:
-        sim = self.world.sim
-        rot = sim.data.xmat[sim.base_body].reshape(3, 3)
-        tilt = math.acos(max(-1.0, min(1.0, float(rot[2, 2]))))
-        return bool(sim.base_position()[2] < 0.6 * self._base_z0 or tilt > 0.6)
+        return base_fell(self.world.sim, self._base_z0)
 
     def outcome(self) -> dict:
         sc, w = self.scene, self.world

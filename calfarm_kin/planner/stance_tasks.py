@@ -34,6 +34,13 @@ _MOVED_RIGHT_M = 0.03  # the handover's object ends at least this far right of i
 _GRIP_STILL_M_S = 0.005  # finger speed below which a gripper has stopped
 
 
+def base_fell(sim, base_z0: float) -> bool:
+    """The trunk dropped below 60 % of its standing height, or tilted more than 0.6 rad."""
+    rot = sim.data.xmat[sim.base_body].reshape(3, 3)
+    tilt = math.acos(max(-1.0, min(1.0, float(rot[2, 2]))))
+    return bool(sim.base_position()[2] < 0.6 * base_z0 or tilt > 0.6)
+
+
 class StanceTask:
     """One of today's tasks set up in MuJoCo with all four feet planted (a `BoundTask`)."""
 
@@ -198,10 +205,7 @@ class StanceTask:
     # -- ground truth, afterwards ------------------------------------------------------------
 
     def fell(self) -> bool:
-        sim = self.world.sim
-        rot = sim.data.xmat[sim.base_body].reshape(3, 3)
-        tilt = math.acos(max(-1.0, min(1.0, float(rot[2, 2]))))
-        return bool(sim.base_position()[2] < 0.6 * self._base_z0 or tilt > 0.6)
+        return base_fell(self.world.sim, self._base_z0)
 
     def outcome(self) -> dict:
         w, cfg = self.world, self.cfg

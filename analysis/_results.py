@@ -15,7 +15,14 @@ import shlex
 import sys
 from pathlib import Path
 
-__all__ = ["RESULTS_DIR", "machine", "headline", "write_results", "load_results"]
+__all__ = [
+    "RESULTS_DIR",
+    "machine",
+    "headline",
+    "write_results",
+    "load_results",
+    "paper_range",
+]
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 
@@ -71,6 +78,14 @@ def _fmt(v: float) -> str:
     if a == 0 or 1e-3 <= a < 1e6:
         return f"{v:.4g}" if a < 1000 else f"{v:,.0f}"
     return f"{v:.3g}"
+
+
+def paper_range(paper, missing: str = "n/a") -> str:
+    """The paper's rate as text: [lo, hi] fractions -> "70-74 %", equal ends -> "54 %"."""
+    if not paper:
+        return missing
+    lo, hi = paper
+    return f"{lo * 100:.0f} %" if lo == hi else f"{lo * 100:.0f}-{hi * 100:.0f} %"
 
 
 def headline_table(rows: list[dict]) -> str:

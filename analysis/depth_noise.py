@@ -22,6 +22,9 @@ import sys
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from _results import paper_range  # noqa: E402
 
 from calfarm_kin.campaign.studies import DEPTH_NOISE_LEVELS_M as LEVELS_M  # noqa: E402
 from calfarm_kin.campaign.studies import PAPER_DEPTH_NOISE as PAPER
@@ -104,14 +107,7 @@ def markdown(res: dict, argv=None) -> str:
         "|---|---|---|---|---|---|---|",
     ]
     for lv in res["levels"]:
-        paper = lv["paper"]
-        ptxt = (
-            "n/a"
-            if paper is None
-            else f"{paper[0] * 100:.0f} %"
-            if paper[0] == paper[1]
-            else f"{paper[0] * 100:.0f}-{paper[1] * 100:.0f} %"
-        )
+        ptxt = paper_range(lv["paper"])
         err = lv["median_pg_error_m"]
         fails = ", ".join(f"{k}: {v}" for k, v in lv["failure_phases"].items()) or "none"
         lines.append(

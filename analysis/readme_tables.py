@@ -22,7 +22,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from _results import RESULTS_DIR, headline_table  # noqa: E402
+from _results import RESULTS_DIR, headline_table, paper_range  # noqa: E402
 
 ROOT = HERE.parent
 README = ROOT / "docs" / "performance.md"
@@ -127,14 +127,7 @@ def paper_block(results_dir: Path = RESULTS_DIR) -> str:
             "|---|---|---|---|---|",
         ]
         for lv in doc["levels"]:
-            paper = lv.get("paper")
-            ptxt = (
-                "not measured"
-                if not paper
-                else f"{100 * paper[0]:.0f} %"
-                if paper[0] == paper[1]
-                else f"{100 * paper[0]:.0f}-{100 * paper[1]:.0f} %"
-            )
+            ptxt = paper_range(lv.get("paper"), "not measured")
             out.append(
                 f"| {1000 * lv['sigma_m']:.0f} mm | {_pct(lv['successes'], lv['trials'])} | "
                 f"{_ci(lv['ci95'])} | {1000 * lv['median_pg_error_m']:.1f} mm | {ptxt} |"

@@ -133,7 +133,13 @@ def paper_block(results_dir: Path = RESULTS_DIR) -> str:
                 f"{_ci(lv['ci95'])} | {1000 * lv['median_pg_error_m']:.1f} mm | {ptxt} |"
             )
         out.append("")
-    out.append(PAPER_END)
+    out += [
+        "Why our rates differ from the paper's (exact pose and segmentation, a model-based "
+        "walker, a reach check before every grasp), phase by phase: "
+        "[docs/skills.md](docs/skills.md#differences-from-the-paper-and-why).",
+        "",
+        PAPER_END,
+    ]
     return "\n".join(out)
 
 

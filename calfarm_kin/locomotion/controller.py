@@ -47,6 +47,8 @@ class WalkerOptions:
     qp_solver: str = "daqp"
     payload_kg: float = 0.0  # a held object the model adds at the pinch point
     payload_side: str = "left"
+    # how far the desired base may lead the measured one (None: `max_pos_error_m`)
+    max_pos_error_m: float | None = None
 
 
 def _yaw(rot: np.ndarray) -> float:
@@ -229,11 +231,13 @@ class ModelBasedWalker:
         self.v_ref += np.clip(self.cmd.as_array() - self.v_ref, -step, step)
         self.yaw_des += self.v_ref[2] * self.dt
         self.p_des += self.v_ref_world() * self.dt
-        # the desired base stays within reach of the measured one (no wind-up after a push)
+        # the desired base stays within reach of the measured one (no wind-up after a push);
+        # not while a stop lands the feet about it: the carry trot's trunk runs up to 6 cm
+        # ahead of its reference, and the cap then dragged the spot the stop was aimed at
         err = self.p_des[:2] - q[:2]
-        cap = loco_param("max_pos_error_m")
+        cap = self.options.max_pos_error_m or loco_param("max_pos_error_m")
         n = np.linalg.norm(err)
-        if n > cap:
+        if n > cap and not self.land_on_reference:
             self.p_des[:2] = q[:2] + err * cap / n
         ey = np.angle(np.exp(1j * (self.yaw_des - _yaw(rot))))
         cap_y = loco_param("max_yaw_error_rad")

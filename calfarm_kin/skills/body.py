@@ -118,6 +118,8 @@ class Legs:
         # after a walk it also carries the landed stance's static torques (see `_plant`)
         self.hold_tau = np.zeros(self.robot.model.nv)
         self.held_since_s = -math.inf
+        self.hold_from = self.hold_to = None  # the trunk's shift after a stop (`_plant`)
+        self.shift_t0 = -math.inf
         self.carrying = False
         self.stop_swings = 0
         self.cmd = np.zeros(3)
@@ -135,12 +137,14 @@ class Legs:
             for s in w.arm_idx
         )
 
-    def walk(self, vx: float, vy: float, wz: float) -> None:
-        """Walk on a body velocity command (starting the walker from the planted stance)."""
-        if not (self.carrying or self.arms_home()):
+    def walk(self, vx: float, vy: float, wz: float, *, arm_out: bool = False) -> None:
+        """Walk on a body velocity command (starting the walker from the planted stance).
+        `arm_out`: a short step with an arm still out where it let go of something (the
+        walker holds its joints; the caller folds it once clear)."""
+        if not (self.carrying or arm_out or self.arms_home()):
             raise CalfarmError(
-                "the legs walk only with both arms in the hold pose (or carrying);"
-                " fold the arms first"
+                "the legs walk only with both arms in the hold pose (or carrying, or a step"
+                " with arm_out=True); fold the arms first"
             )
         if self.mode == HOLD:
             self.walker.reset(self.sim, q_hold=self.w.q_cmd)
@@ -178,7 +182,7 @@ class Legs:
         """Full q targets (arms from q_cmd) and feed-forward torques for this tick."""
         q = q_cmd.copy()
         if self.mode == HOLD:
-            q[self.leg_q] = self.hold_q
+            q[self.leg_q] = self._hold_targets()
             return q, self.hold_tau
         out = self.walker.step(self.sim)
         q[self.leg_q] = out.q_target[self.leg_q]
@@ -201,16 +205,48 @@ class Legs:
         return float(np.max(np.abs(wk.v_ref))) < 1e-3 and min(ph, half - ph) < 0.5 * wk.dt
 
     def _plant(self, q_target: np.ndarray) -> None:
-        """Hold the stance the walk landed in, with its static torques: easing instead into
-        the start's joints under PD alone sagged the trunk 13 mm and moved it 1-4 cm back over
-        the planted feet, off the standoff Pre-align had just reached (1 in 3 far lifts and
-        handovers then timed out in Pre-align)."""
+        """Hold the stance the walk landed in, with its static torques, and bring the trunk
+        over the planted feet to the walker's reference pose within `PLANT_SHIFT_S`.
+
+        The stop's last swings land the feet about the reference (`land_on_reference`), but
+        the trunk sways about it: +-15 mm on the stance trot, up to 6 cm sideways on the carry
+        trot. Freezing the landed joints froze that sway (the door stance 2-6 cm off, the
+        handle then out of the head camera's view); easing into the start's joints under PD
+        alone sagged the trunk 13 mm instead. The legs are re-solved for the trunk at the
+        reference (level, at the walking height) with the feet where they stand."""
+        wk = self.walker
         self.mode = HOLD
-        self.hold_q = q_target[self.leg_q].copy()
+        self.hold_from = q_target[self.leg_q].copy()
         q = self.sim.q()
-        q[self.leg_q] = self.hold_q
-        self.hold_tau = self.sim.leg_feedforward(q)
-        self.held_since_s = self.w.t
+        lk = wk.legs
+        lk.update(q, self.sim.v())
+        feet = lk.foot_positions()
+        c, s = math.cos(wk.yaw_des), math.sin(wk.yaw_des)
+        r_des = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        guess = q.copy()
+        guess[self.leg_q] = self.hold_from
+        legs = lk.ik_base_frame(guess, (feet - wk.p_des) @ r_des, iters=20, tol_m=1e-5)
+        q_ref = guess.copy()
+        q_ref[lk.q_idx] = legs
+        q_ref[:3] = wk.p_des
+        q_ref[3:7] = (0.0, 0.0, math.sin(wk.yaw_des / 2), math.cos(wk.yaw_des / 2))
+        self.hold_to = q_ref[self.leg_q].copy()
+        self.hold_q = self.hold_from.copy()
+        self.hold_tau = self.sim.leg_feedforward(q_ref)
+        self.shift_t0 = self.w.t
+        self.held_since_s = self.w.t + self.PLANT_SHIFT_S
+
+    # the trunk's shift to the reference after a stop, eased in over this long
+    PLANT_SHIFT_S = 0.4
+
+    def _hold_targets(self) -> np.ndarray:
+        """The hold's leg targets this tick (the eased shift after a stop, then its end)."""
+        if self.hold_to is not None:
+            u = min((self.w.t - self.shift_t0) / self.PLANT_SHIFT_S, 1.0)
+            self.hold_q = self.hold_from + (3 * u * u - 2 * u**3) * (self.hold_to - self.hold_from)
+            if u >= 1.0:
+                self.hold_to = None
+        return self.hold_q
 
     def after_tick(self, walked: bool) -> None:
         """Add the base's floor travel of a tick the walker drove to `walked_m`."""

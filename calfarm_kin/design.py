@@ -602,9 +602,10 @@ PARAMETERS: tuple[Param, ...] = (
     Param("cabinet_marker_x_m", 0.03, "m", "design: roof markers 3 cm behind the door's face"),
     Param(
         "door_range_deg",
-        110.0,
+        95.0,
         "deg",
-        "design: the hinge's stop (a real cabinet door opens to ~110 deg)",
+        "design: the hinge's stop, as a standard 95 deg concealed cabinet hinge: a door "
+        "swung further comes within the right front foot's 2.2 cm sphere at the door stance",
     ),
     Param(
         "door_damping_nms_rad",
@@ -657,9 +658,10 @@ PARAMETERS: tuple[Param, ...] = (
     Param("door_open_deg", 60.0, "deg", "issue 14: success needs the door open >= 60 deg"),
     Param(
         "door_pull_deg",
-        85.0,
+        92.0,
         "deg",
-        "design: the pull's goal along the arc (25 deg beyond the success threshold)",
+        "design: the pull's goal along the arc, 3 deg short of the hinge's stop: below ~90 deg "
+        "the open door's free edge leans into the opening the basket is walked in through",
     ),
     Param(
         "door_pull_s",
@@ -669,9 +671,12 @@ PARAMETERS: tuple[Param, ...] = (
     ),
     Param(
         "standoff_door_x_m",
-        -0.26,
+        -0.268,
         "m",
-        "design: the base stands here in the cabinet frame to open the door (x, and ...",
+        "design: the base stands here in the cabinet frame to open the door (x, and ...; "
+        "measured: the head camera looking straight down loses the shut door's handle "
+        "behind the panel's top edge from -0.257 m forward, the right arm's pre-grasp point "
+        "above it goes out of reach from -0.278 m back: the middle of that window)",
     ),
     Param(
         "standoff_door_y_m",
@@ -689,16 +694,24 @@ PARAMETERS: tuple[Param, ...] = (
     ),
     Param(
         "basket_place_x_m",
-        0.05,
+        0.02,
         "m",
-        "design: the basket's centre is set down 5 cm behind the door's face, on the "
-        "cabinet's centreline (interior from 1 cm)",
+        "design: the basket's centre is set down 2 cm behind the carcass's front (3 cm behind "
+        "the door's face; the arm's insertion travel sets it) and ...",
+    ),
+    Param(
+        "basket_place_y_m",
+        0.008,
+        "m",
+        "design: ... 8 mm left of the cabinet's centreline: 1.5 cm from the open door's inner "
+        "face and its red dot on the way in, 1.2 cm from the left wall",
     ),
     Param(
         "standoff_place_body_x_m",
-        0.245,
+        0.265,
         "m",
-        "design: to place, the basket's centre is 0.245 m ahead of the base and ...",
+        "design: to place, the basket's centre ends 0.265 m ahead of the base (5 mm inside "
+        "the left arm's far reach 4 cm above the cabinet's floor) and ...",
     ),
     Param(
         "standoff_place_body_y_m",
@@ -706,6 +719,21 @@ PARAMETERS: tuple[Param, ...] = (
         "m",
         "design: ... 0.10 m to its left: inside the left arm's reach band at 6-11 cm height; "
         "the front feet then stand clear of the cabinet and of the open door",
+    ),
+    Param(
+        "place_insert_m",
+        0.07,
+        "m",
+        "design: the planted arm slides the basket this far in, 4 cm above the cabinet's "
+        "floor (its reach along x there spans 0.195-0.27 m ahead of the base): from 1.5 cm "
+        "outside the door's face",
+    ),
+    Param(
+        "place_walk_in_m",
+        0.15,
+        "m",
+        "design: the last walk, slow, with the basket lowered: from 15 cm back, the carried "
+        "basket 10 cm clear of the carcass as the body plants (the carry trot sways +-4 cm)",
     ),
     Param(
         "head_tilt_cabinet_rad",
@@ -723,10 +751,26 @@ PARAMETERS: tuple[Param, ...] = (
     Param("basket_height_m", 0.04, "m", "design: the basket's walls are 4 cm tall"),
     Param(
         "basket_knob_z_m",
-        0.07,
+        0.08,
         "m",
-        "design: the red knob (a vertical capsule, as the grasp marker) 7 cm above the "
-        "bottom, on a cross bar: the fingertips, 16 mm below the pinch, clear the bar",
+        "design: the red knob (a vertical capsule, as the grasp marker) 8 cm above the "
+        "bottom, on a stem pivoting on the cross bar: the fingertips, 16 mm below the pinch, "
+        "stay 16 mm above the bar, clear of its ends with the basket swung 30 deg (its stop)",
+    ),
+    Param(
+        "basket_bail_stiffness_nm_rad",
+        0.01,
+        "N m/rad",
+        "design: the knob's stem pivots on the basket's cross bar (a bail); this spring keeps "
+        "the 20 g knob upright while the basket stands (its own tip-over torque 0.003 N m/rad) "
+        "and leaves the held basket (0.069 N m/rad) within 13 % of level",
+    ),
+    Param(
+        "basket_bail_damping_nms_rad",
+        0.007,
+        "N m s/rad",
+        "design: friction in the bail's pivot damps the hanging basket's swing about "
+        "critically (0.1 kg, 5 cm below the pivot: 14 rad/s)",
     ),
     Param(
         "cabinet_timestep_s",
@@ -738,9 +782,9 @@ PARAMETERS: tuple[Param, ...] = (
     ),
     Param(
         "carry_pinch_z_m",
-        0.17,
+        0.18,
         "m",
-        "design: the basket is carried with the pinch 17 cm up (its bottom 10 cm): at 13 cm "
+        "design: the basket is carried with the pinch 18 cm up (its bottom 10 cm): at 13 cm "
         "the swaying basket touched the floor in the trot and was torn out of the pads",
     ),
     Param(

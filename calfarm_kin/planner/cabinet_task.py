@@ -141,7 +141,8 @@ class CabinetTask:
             dep, wid = param("cabinet_inner_depth_m"), param("cabinet_inner_width_m")
             for p in seen["basket"]:
                 loc = w.cabinet_pose.to_local(p)
-                if 0.02 < loc[0] < 0.01 + dep and abs(loc[1]) < wid / 2 and loc[2] < 0.12:
+                # the knob behind the carcass's front, between its walls, at resting height
+                if 0.01 < loc[0] < 0.01 + dep and abs(loc[1]) < wid / 2 and loc[2] < 0.12:
                     inside = True
         flags = {
             "basket_detected": bool(seen["basket"]) or held,

@@ -245,9 +245,11 @@ class WalkToStance(WorldPhase):
     reference (`Legs.stance_pose`), not the measured trunk: that sways about the reference and
     lags it, and a gain on it chased the sway (seed 8: +-3 cm for 45 s, never within 8 mm)."""
 
-    def __init__(self, w: CabinetWorld, name: str, stance_local, *, slow=False, check=None):
+    def __init__(
+        self, w: CabinetWorld, name: str, stance_local, *, slow=False, check=None, tol_m=0.008
+    ):
         super().__init__(w, name, 45.0)
-        self.stance_local, self.slow, self.check = stance_local, slow, check
+        self.stance_local, self.slow, self.check, self.tol_m = stance_local, slow, check, tol_m
         self.close = Held(3)
         self.stopped = False
         self.ok = self.blocked = False
@@ -292,7 +294,14 @@ class WalkToStance(WorldPhase):
             if w.legs.planted():
                 self.attempts += 1
                 self.ok = self.check is None or self.check()
-                if not self.ok and self.attempts < self.cfg.max_prealign_attempts:
+                if self.ok:
+                    return
+                e, ey, _far = self.error()
+                if self.attempts >= self.cfg.max_prealign_attempts or (
+                    float(np.linalg.norm(e)) < self.tol_m and abs(ey) < 0.03
+                ):
+                    self.blocked = True  # planted on the goal and still not able: lost
+                else:
                     self.stopped = False
                     self.close.reset()
             return
@@ -301,7 +310,7 @@ class WalkToStance(WorldPhase):
             return
         e, ey, far = self.error()
         dist = float(np.linalg.norm(e))
-        if self.close(dist < 0.008 and abs(ey) < 0.03):
+        if self.close(dist < self.tol_m and abs(ey) < 0.03):
             w.legs.stop()
             self.stopped = True
             return
@@ -322,13 +331,19 @@ class WalkToStance(WorldPhase):
         return self.blocked
 
 
+_DOOR_STANCE_AHEAD_M = 0.009  # planted further forward, the shut handle hides (standoff_door_x)
+
+
 def _door_reachable(w: CabinetWorld) -> bool:
-    """Does the right arm reach the handle's pre-grasp point and its arc 10 deg past
-    door_open_deg (the handle where the cabinet pose puts it) from the stance as it stands?"""
+    """Can the stance as it stands open the door: the right arm reaches the handle's
+    pre-grasp point and its arc to door_pull_deg (the handle where the cabinet pose puts it),
+    and the base is not so far forward that the head camera loses the shut handle?"""
     pose = w.cabinet_pose
+    x = pose.to_local(np.r_[base_pose(w.sim)[0], 0.0])[0]
+    if x > param("standoff_door_x_m") + _DOOR_STANCE_AHEAD_M:
+        return False
     pts = [handle_local(0.0) + [0, 0, w.cfg.pregrasp_height_m]]
-    top = param("door_open_deg") + 10.0
-    pts += [handle_local(math.radians(a)) for a in np.linspace(0.0, top, 6)]
+    pts += [handle_local(math.radians(a)) for a in np.linspace(0.0, param("door_pull_deg"), 8)]
     return all(w.reach("right", pose.to_world(p))[1] < 0.005 for p in pts)
 
 
@@ -367,12 +382,38 @@ class Carry(WorldPhase):
         return done
 
 
+def _door_outward(w: CabinetWorld) -> np.ndarray:
+    """The open door's outer-face normal (world, horizontal unit vector), at the angle the
+    handle the right gripper holds puts it."""
+    pose = w.cabinet_pose
+    a = door_angle_from_handle(pose.to_local(w.pinch("right")))
+    yaw = pose.yaw_rad + a
+    return np.array([-math.cos(yaw), -math.sin(yaw), 0.0])
+
+
+def _cabinet_out(w: CabinetWorld) -> np.ndarray:
+    """Out of the cabinet, horizontally (world unit vector): its frame's -x."""
+    yaw = w.cabinet_pose.yaw_rad
+    return np.array([-math.cos(yaw), -math.sin(yaw), 0.0])
+
+
 def _door_stance():
     return (param("standoff_door_x_m"), param("standoff_door_y_m"), param("standoff_door_yaw_rad"))
 
 
+def _step_back_stance():
+    """Out from the door stance to where the carried basket passes 15 cm clear of the
+    carcass's front as the body side-steps to the opening (the carry trot sways +-3 cm)."""
+    return (_place_stance(param("place_walk_in_m") + 0.1)()[0], param("standoff_door_y_m"), 0.0)
+
+
+def _side_step_stance():
+    x, y, yaw = _place_stance(param("place_walk_in_m"))()
+    return (_step_back_stance()[0], y, yaw)
+
+
 def _place_point_local(z: float) -> np.ndarray:
-    return np.array([0.01 + param("basket_place_x_m"), 0.0, z])
+    return np.array([0.01 + param("basket_place_x_m"), param("basket_place_y_m"), z])
 
 
 def _place_stance(back_m: float = 0.0):
@@ -444,20 +485,34 @@ class ExtendRight(WorldPhase):
 class PullDoor(WorldPhase):
     """Track the handle's arc with the right arm (track-mode IK), from the angle the handle
     was grasped at to door_pull_deg over door_pull_s; stop early where the arm's reach ends
-    (the commanded pinch falls 15 mm behind its target). Success: the arc was followed past
-    door_open_deg with the gripper still closed on the handle."""
+    (the commanded pinch falls 15 mm behind its target). The point tracked is the pinch as it
+    closed, turned about the hinge: the pads hold the 3 cm handle wherever Servo met it
+    (17 mm from its centre, seen), and that point, not the centre, is what the door carries.
+    Success: the arc was followed past door_open_deg with the gripper still closed on the
+    handle."""
 
     def __init__(self, w: CabinetWorld):
         super().__init__(w, "Pull", param("door_pull_s") + 2.0)
         self.angle0 = 0.0
         self.reached = 0.0
         self.done = False
+        self.grip_local = np.zeros(3)
 
     def on_enter(self, t: float) -> None:
         w = self.w
-        loc = w.cabinet_pose.to_local(w.pinch("right"))
-        self.angle0 = max(0.0, door_angle_from_handle(loc))
+        self.grip_local = w.cabinet_pose.to_local(w.pinch("right"))
+        handle = w.est_mean(0) if w.est[0] is not None else w.pinch("right")
+        self.angle0 = max(0.0, door_angle_from_handle(w.cabinet_pose.to_local(handle)))
         self.reached, self.done = self.angle0, False
+
+    def target(self, angle_rad: float) -> np.ndarray:
+        """Where the grasped point is with the door open angle_rad (world)."""
+        h = hinge_local()
+        a = angle_rad - self.angle0
+        c, s = math.cos(a), math.sin(a)
+        v = self.grip_local[:2] - h
+        xy = h + np.array([c * v[0] - s * v[1], s * v[0] + c * v[1]])
+        return self.w.cabinet_pose.to_world(np.r_[xy, self.grip_local[2]])
 
     def on_tick(self, t: float) -> None:
         w = self.w
@@ -467,7 +522,7 @@ class PullDoor(WorldPhase):
         goal = math.radians(param("door_pull_deg"))
         s = smoothstep(t / param("door_pull_s"))
         ang = self.angle0 + s * (goal - self.angle0)
-        target = w.cabinet_pose.to_world(handle_local(ang))
+        target = self.target(ang)
         w.solve_to("right", target)
         lag = float(np.linalg.norm(w.pinch("right") - target))
         if lag < 0.015:
@@ -484,19 +539,38 @@ class PullDoor(WorldPhase):
 
 
 class Release(WorldPhase):
-    """Open `side`'s gripper, rise `rise_m`, fold the arm to the hold pose."""
+    """Open `side`'s gripper, rise `rise_m` (the fingertips clear of what they held), then
+    move `away_m` along `away()` (a world unit vector) if given, and fold to the hold pose
+    (unless `fold` is False: then `FoldArm` does, after the body has moved)."""
 
-    def __init__(self, w: CabinetWorld, side: str, name: str = "Release", rise_m: float = 0.045):
-        super().__init__(w, name, 5.0)
+    def __init__(
+        self,
+        w: CabinetWorld,
+        side: str,
+        name: str = "Release",
+        rise_m: float = 0.045,
+        away=None,
+        away_m: float = 0.0,
+        fold: bool = True,
+    ):
+        super().__init__(w, name, 6.0)
         self.side, self.rise_m = side, rise_m
-        self.top = None
-        self.start = None
+        self.away, self.away_m, self.fold = away, away_m, fold
+        self.top = self.off = None
+        self.t_off = 1.2
+        self.t_fold = None
+        self.folding = None
 
     def on_enter(self, t: float) -> None:
         w = self.w
         w.grip_goal[self.side] = param("gripper_opening_max_m")
         self.top = w.pinch(self.side) + np.array([0.0, 0.0, self.rise_m])
-        self.start = None
+        self.off = self.top
+        if self.away is not None:
+            self.off = self.top + self.away_m * np.asarray(self.away(), float)
+        self.t_off = 1.2 if self.away is None else 1.8
+        self.t_fold = None
+        self.folding = FoldArm(w, self.side) if self.fold else None
 
     def on_tick(self, t: float) -> None:
         w, side = self.w, self.side
@@ -504,54 +578,111 @@ class Release(WorldPhase):
             self.hold_arm(side)
         elif t < 1.2:
             w.track(side, self.top)
+        elif self.t_fold is None:
+            w.track(side, self.top + smoothstep((t - 1.2) / 0.5) * (self.off - self.top))
+            # fold only once the fingers are off what they held (the arm's joint speeds
+            # may lag the line): folding early dragged the basket back out of the cabinet
+            clear = np.linalg.norm(w.pinch(side) - self.off) < 0.008
+            if t >= self.t_off and (clear or t >= self.t_off + 1.0):
+                self.t_fold = t
+        elif self.folding is not None:
+            self.folding.on_tick(t - self.t_fold)
         else:
-            if self.start is None:
-                self.start = w.q_cmd[w.arm_idx[side]].copy()
-            s = smoothstep((t - 1.2) / 0.8)
-            w.arm_goal[side] = self.start + s * (w.robot.hold_arm_q() - self.start)
-            if s >= 1.0:
-                w.grip_goal[side] = 0.0
+            self.hold_arm(side)
 
     def success(self, t: float) -> bool:
-        w = self.w
-        arm = w.q_cmd[w.arm_idx[self.side]]
-        return t > 2.0 and np.max(np.abs(arm - w.robot.hold_arm_q())) < 1e-3
+        if self.t_fold is None:
+            return False
+        if self.folding is None:
+            return True
+        return t > self.t_fold + 0.8 and self.folding.success(t - self.t_fold)
 
     def on_exit(self, t: float) -> None:
         self.w.manipulating = False
 
 
-class MoveLeft(WorldPhase):
-    """Move the left pinch point (holding the basket) to a world point, planted."""
+class FoldArm(WorldPhase):
+    """Fold `side`'s arm from where it is to the hold pose over 0.8 s (joint space), then
+    close its gripper."""
 
-    def __init__(self, w: CabinetWorld, name: str, point_local, duration_s: float = 1.2):
-        super().__init__(w, name, duration_s + 2.0)
-        self.point_local, self.duration_s = point_local, duration_s
-        self.a = self.b = None
+    def __init__(self, w: CabinetWorld, side: str, name: str = "Fold"):
+        super().__init__(w, name, 3.0)
+        self.side = side
+        self.start = None
 
     def on_enter(self, t: float) -> None:
+        self.start = None
+
+    def on_tick(self, t: float) -> None:
+        w, side = self.w, self.side
+        if self.start is None:
+            self.start = w.q_cmd[w.arm_idx[side]].copy()
+        s = smoothstep(t / 0.8)
+        w.arm_goal[side] = self.start + s * (w.robot.hold_arm_q() - self.start)
+        if s >= 1.0:
+            w.grip_goal[side] = 0.0
+
+    def success(self, t: float) -> bool:
+        w = self.w
+        arm = w.q_cmd[w.arm_idx[self.side]]
+        return t > 0.8 and np.max(np.abs(arm - w.robot.hold_arm_q())) < 1e-3
+
+
+class MoveLeft(WorldPhase):
+    """Move the left pinch point (holding the basket) to a world point along a straight line,
+    planted, in `duration_s` or the time the arm's joint speeds need for the move (whichever
+    is longer: a line faster than the 0.05 m/s slider bent down 4 cm as the pitch joint ran
+    ahead, and set the basket on the floor). With `onto`, the move may end resting on what
+    lies below the point (a basket set down stops the pinch above its target)."""
+
+    def __init__(
+        self, w: CabinetWorld, name: str, point_local, duration_s: float = 1.2, onto=False
+    ):
+        super().__init__(w, name, duration_s + 2.0)
+        self.point_local, self.duration_s, self.onto = point_local, duration_s, onto
+        self.a = self.b = None
+        self.move_s = duration_s
+
+    def on_enter(self, t: float) -> None:
+        from calfarm_kin.ik.dls import solve_dls
+
         w = self.w
         w.begin_manipulation()
         self.a = w.pinch("left").copy()
         self.b = self.point_local()
+        idx = w.arm_idx["left"]
+        end = solve_dls(w.robot, self.b, "left", w._ik_q("left"), mode="reach").q[idx]
+        ticks = float(np.max(np.abs(end - w.q_cmd[idx]) / w.max_delta["left"]))
+        self.move_s = max(self.duration_s, 1.25 * ticks * w.dt)
+        self.timeout_s = self.move_s + 2.0
 
     def on_tick(self, t: float) -> None:
-        s = smoothstep(t / self.duration_s)
+        s = smoothstep(t / self.move_s)
         self.w.track("left", self.a + s * (self.b - self.a))
 
     def success(self, t: float) -> bool:
-        return t >= self.duration_s and np.linalg.norm(self.w.pinch("left") - self.b) < 0.012
+        if t < self.move_s:
+            return False
+        e = self.w.pinch("left") - self.b
+        if np.linalg.norm(e) < 0.012:
+            return True
+        return self.onto and t > self.move_s + 0.5 and np.linalg.norm(e[:2]) < 0.012 and e[2] < 0.02
 
     def on_exit(self, t: float) -> None:
         self.w.manipulating = False
 
 
 class BackUp(WorldPhase):
-    """Back the body away (arms home) so the head camera sees into the cabinet; plant."""
+    """Back the body away `distance_m` and plant: arms home (so the head camera sees into the
+    cabinet), or with `arm_out` an arm still out where it let go of something (it folds once
+    the body is clear: folded where it let go of the door's handle, the right gripper landed
+    in the open door's panel and pulled it back towards shut)."""
 
-    def __init__(self, w: CabinetWorld, distance_m: float = 0.25):
-        super().__init__(w, "Back-off", 8.0)
-        self.distance_m = distance_m
+    def __init__(
+        self, w: CabinetWorld, distance_m: float = 0.25, name: str = "Back-off", arm_out=False
+    ):
+        super().__init__(w, name, 8.0)
+        self.distance_m, self.arm_out = distance_m, arm_out
         self.xy0 = None
         self.stopped = False
 
@@ -566,7 +697,7 @@ class BackUp(WorldPhase):
         if self.stopped:
             return
         if float(np.linalg.norm(base_pose(w.sim)[0] - self.xy0)) < self.distance_m:
-            w.legs.walk(-0.15, 0.0, 0.0)
+            w.legs.walk(-0.15, 0.0, 0.0, arm_out=self.arm_out)
         else:
             w.legs.stop()
             self.stopped = True
@@ -588,46 +719,71 @@ def grasp_basket_skill(w: CabinetWorld) -> Skill:
 
 def open_door_skill(w: CabinetWorld) -> Skill:
     """Find the cabinet, walk to the door stance (carrying), grasp the handle, pull the door
-    along its arc, let go and fold the right arm."""
+    along its arc, let go, step back and fold the right arm."""
     find = FindHandle(w)
     phases = [
         Prepare(w, "cabinet"),
         FindCabinet(w),
         Carry(w),
-        WalkToStance(w, "Walk-to-door", _door_stance, check=lambda: _door_reachable(w)),
+        WalkToStance(
+            w, "Walk-to-door", _door_stance, check=lambda: _door_reachable(w), tol_m=0.004
+        ),
         find,
         ExtendRight(w, find),
         Servo(w, [("right", 0)]),
         Close(w, ["right"]),
         PullDoor(w),
-        Release(w, "right"),
+        # up off the handle and outwards, then back the body 10 cm before folding: the
+        # right arm's hold pose at the door stance lies in the open door's panel
+        Release(w, "right", rise_m=0.05, away=lambda: _door_outward(w), away_m=0.03, fold=False),
+        BackUp(w, 0.10, name="Step-back", arm_out=True),
+        FoldArm(w, "right"),
         Done(w),
     ]
     return Skill("open_door", phases, max_recoveries=0)
 
 
 def place_basket_skill(w: CabinetWorld) -> Skill:
-    """Walk in front of the open door, lower the basket to the opening's height, walk it in,
-    set it down on the cabinet's floor, let go, fold and back off to look."""
+    """Back out of the door stance, side-step in front of the open door, walk up to it, lower
+    the basket to just above the cabinet's floor, walk it to the opening, then, planted, slide
+    it in with the arm, set it down, let go, fold and back off to look.
+
+    The carry trot sways the trunk +-3 cm about its reference and the arm rides on a swinging
+    calf: walked in, the basket swung 4-8 cm into the carcass's walls (the interior leaves it
+    2 cm a side). So the body stops with the basket outside and the arm, planted and exact to
+    a millimetre, does the last `place_insert_m`."""
     t = param("cabinet_wall_m")
     kz = param("basket_knob_z_m")
+    low = t + 0.04 + kz  # the pinch with the basket's bottom 4 cm above the cabinet's floor
+    back = param("place_walk_in_m")
+    into = np.array([param("place_insert_m"), 0.0, 0.0])
     phases = [
         Prepare(w, "cabinet"),
         FindCabinet(w),
-        WalkToStance(w, "Walk-to-cabinet", _place_stance(0.15)),
+        # straight back out of the door stance first: the side-step to the opening, taken
+        # from there, drags the basket (beside the carcass) along its left wall
+        WalkToStance(w, "Back-out", _step_back_stance),
+        # across in front of the cabinet, then up to it: a diagonal walk swung the basket
+        # into the carcass's front corner
+        WalkToStance(w, "Side-step", _side_step_stance),
+        WalkToStance(w, "Walk-to-cabinet", _place_stance(back)),
         MoveLeft(
             w,
             "Lower",
-            lambda: w.cabinet_pose.to_world(_place_point_local(t + kz + 0.03) - [0.15, 0, 0]),
+            lambda: w.cabinet_pose.to_world(_place_point_local(low) - into - [back, 0, 0]),
         ),
-        WalkToStance(w, "Walk-in", _place_stance(0.0), slow=True),
+        # to within 4 mm: the insertion ends 5 mm inside the arm's far reach
+        WalkToStance(w, "Walk-in", _place_stance(0.0), slow=True, tol_m=0.004),
+        MoveLeft(w, "Insert", lambda: w.cabinet_pose.to_world(_place_point_local(low)), 1.5),
         MoveLeft(
             w,
             "Set-down",
-            lambda: w.cabinet_pose.to_world(_place_point_local(t + kz + 0.004)),
+            lambda: w.cabinet_pose.to_world(_place_point_local(t + kz + 0.002)),
             duration_s=1.0,
+            onto=True,
         ),
-        Release(w, "left", name="Let-go"),
+        # up and back towards the body: straight up, at the arm's far reach, lagged
+        Release(w, "left", name="Let-go", away=lambda: _cabinet_out(w), away_m=0.02),
         BackUp(w),
         Done(w),
     ]

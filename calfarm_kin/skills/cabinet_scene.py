@@ -343,26 +343,43 @@ def _add_basket(spec: mujoco.MjSpec, mat: str) -> SceneObject:
         _geom(b, f"basket_wall_{tag}", box, size, pos, mass=0.025 * k, rgba=blue)
     bar_z = 2 * hz + 0.004
     _geom(b, "basket_bar", box, (hx, 0.006, 0.004), (0, 0, bar_z), mass=0.02 * k, rgba=blue)
+    # the knob stands on a stem that pivots on the cross bar, as a basket's bail does: held
+    # rigidly, the basket took the gripper's tilt (22-44 deg: the 3-joint arm sets the pinch's
+    # position, not its orientation), dragged a corner on the floor as it went in and was set
+    # down on its edge; on the pivot it hangs level under the pads. A weak spring keeps the
+    # knob upright while the basket stands on the floor.
+    pivot_z = bar_z + 0.004
+    bail = b.add_body(name="basket_bail", pos=[0.0, 0.0, pivot_z])
+    bail.add_joint(
+        name="basket_bail_pivot",
+        type=mujoco.mjtJoint.mjJNT_BALL,
+        stiffness=param("basket_bail_stiffness_nm_rad"),
+        damping=param("basket_bail_damping_nms_rad"),
+        armature=1e-5,
+        range=[0.0, math.radians(30.0)],
+        limited=mujoco.mjtLimited.mjLIMITED_TRUE,
+    )
     half = 0.015
     _geom(
-        b,
+        bail,
         BASKET_MARKER,
         mujoco.mjtGeom.mjGEOM_CAPSULE,
         (0.009, half, 0),
-        (0, 0, kz),
+        (0, 0, kz - pivot_z),
         mass=0.02 * k,
         material=mat,
     )
-    top = kz - half
+    top = kz - half - pivot_z
     _geom(
-        b,
+        bail,
         "basket_stem",
         mujoco.mjtGeom.mjGEOM_CYLINDER,
-        (0.005, (top - bar_z) / 2, 0),
-        (0, 0, (top + bar_z) / 2),
+        (0.005, top / 2, 0),
+        (0, 0, top / 2),
         mass=0.0001,
         rgba=blue,
     )
+    spec.add_exclude(bodyname1="basket", bodyname2="basket_bail")
     return SceneObject("cabinet", "basket", (BASKET_MARKER,), ((0.0, 0.0, kz),), 0.2 * k)
 
 
@@ -417,6 +434,9 @@ class CabinetScene:
                 limits=CommandLimits.carry(),
                 payload_kg=param("basket_mass_kg"),
                 payload_side="left",
+                # the carrying trunk runs 4-6 cm ahead of its reference: at the default 5 cm
+                # cap a slow walk backwards stood still (seed 2: 27 s on the spot)
+                max_pos_error_m=0.10,
             ),
         )
         m = self.sim.model
@@ -431,6 +451,7 @@ class CabinetScene:
         self.obj_body = oid(B, "basket")
         self.cabinet_body = oid(B, "cabinet")
         self.obj_qpos = int(m.jnt_qposadr[oid(J, "basket_x")])  # x y z, then the ball's quat
+        self.bail_qpos = int(m.jnt_qposadr[oid(J, "basket_bail_pivot")])
         self.pinch_body = oid(B, "FL_pinch")
         hinge = oid(J, "cab_door_hinge")
         self.hinge_qpos, self.hinge_dof = int(m.jnt_qposadr[hinge]), int(m.jnt_dofadr[hinge])
@@ -445,6 +466,7 @@ class CabinetScene:
         m, d = self.sim.model, self.sim.data
         a = self.obj_qpos
         d.qpos[a : a + 7] = (0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0)
+        d.qpos[self.bail_qpos : self.bail_qpos + 4] = (1.0, 0.0, 0.0, 0.0)
         d.qpos[self.hinge_qpos] = 0.0
         d.qvel[:] = 0.0
         mujoco.mj_forward(m, d)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import struct
 
 import numpy as np
+import pinocchio as pin
 
 from calfarm_kin.design import SIDES
 from calfarm_kin.errors import CalfarmError
@@ -33,25 +33,73 @@ _FROZEN_MAX = 64  # chains kept per arm for distinct leg/base configurations (ol
 _F64 = np.dtype(np.float64)  # native float64 (a byte-swapped one is another dtype object)
 
 
-_unpack3 = struct.Struct("=3d").unpack_from  # three native doubles at a byte offset
-
-
 class _ArmCache:
     """What every solve of one arm looks up, kept on the robot (one `Robot.cached` look-up per
-    call): the arm's index in q, the chains per frozen leg/base configuration, the base chain."""
+    call): the arm's index in q, the chains per frozen leg/base configuration (keyed on the bytes
+    of the q values the arm's base placement depends on), the base-at-origin chain, and for track
+    steps the mount joint, the slider's placement on it and a Pinocchio data of their own."""
 
-    __slots__ = ("idx", "cut", "nq", "chains", "local")
+    __slots__ = (
+        "idx",
+        "nq",
+        "key_cuts",
+        "chains",
+        "local",
+        "model",
+        "data",
+        "mount",
+        "slide",
+        "last_miss",
+    )
 
     def __init__(self, robot: Robot, side: str):
         idx = robot.arm_q_indices(check_side(side))
         if np.array_equal(idx, np.arange(idx[0], idx[0] + 3)):
             self.idx = slice(int(idx[0]), int(idx[0]) + 3)
-            self.cut = (8 * self.idx.start, 8 * self.idx.stop)  # byte offsets in q.tobytes()
         else:
-            self.idx, self.cut = idx, None
-        self.nq = int(robot.model.nq)
+            self.idx = idx
+        m = robot.model
+        slide = robot.joint_id(robot.arm_joint_names(side)[0])
+        self.nq = int(m.nq)
+        self.model, self.data = m, m.createData()
+        self.mount, self.slide = int(m.parents[slide]), m.jointPlacements[slide].copy()
+        self.key_cuts = _key_cuts(m, self.mount, idx)
         self.chains: dict = {}
         self.local = None
+        self.last_miss = None
+
+
+def _key_cuts(m: pin.Model, mount: int, arm_idx) -> tuple[tuple[int, int], ...]:
+    """Byte ranges of q.tobytes() holding the values the arm's base placement depends on: the
+    coordinates of the joints from the root to `mount` (merged). With a mimic joint among them
+    (it has no coordinate of its own), every value but the arm's."""
+    ranges = []
+    for j in list(m.supports[mount])[1:]:
+        jm = m.joints[j]
+        if jm.shortname() == "JointModelMimic":
+            keep = np.ones(m.nq, dtype=bool)
+            keep[arm_idx] = False
+            ranges = [(int(i), int(i) + 1) for i in np.flatnonzero(keep)]
+            break
+        ranges.append((jm.idx_q, jm.idx_q + jm.nq))
+    merged: list[list[int]] = []
+    for a, b in sorted(ranges):
+        if merged and a <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], b)
+        else:
+            merged.append([a, b])
+    return tuple((8 * a, 8 * b) for a, b in merged)
+
+
+def _frozen_key(cuts, q_bytes: bytes) -> bytes:
+    """The chain-cache key of q (q_bytes = q.tobytes()): the bytes `_key_cuts` names."""
+    if len(cuts) == 1:
+        a, b = cuts[0]
+        return q_bytes[a:b]
+    if len(cuts) == 2:
+        (a, b), (c, d) = cuts
+        return q_bytes[a:b] + q_bytes[c:d]
+    return b"".join([q_bytes[a:b] for a, b in cuts])
 
 
 _ARM_KEYS = {side: ("ik-arm", side) for side in SIDES}
@@ -78,16 +126,10 @@ def _chain_idx(robot: Robot, side: str, q: np.ndarray, idx=None):
 
 def _cached_chain(robot: Robot, side: str, ac: _ArmCache, q: np.ndarray, q_bytes: bytes):
     """The chain for q's legs and base (q_bytes = q.tobytes()), built on a miss."""
-    if ac.cut is not None:
-        a, b = ac.cut
-        frozen_key = q_bytes[:a] + q_bytes[b:]
-    else:
-        frozen = q.copy()
-        frozen[ac.idx] = 0.0
-        frozen_key = frozen.tobytes()
+    frozen_key = _frozen_key(ac.key_cuts, q_bytes)
     sc = ac.chains.get(frozen_key)
     if sc is None:
-        q = _check_q(robot, q)  # a cached chain vouches for its key's values (see _prepare)
+        q = _check_q(robot, q)
         frozen = q.copy()
         frozen[ac.idx] = 0.0
         sc = _local_chain(robot, side).moved(
@@ -170,33 +212,56 @@ def _prepare(robot: Robot, target, side: str, q):
     """(target floats, q, scalar chain, arm index, q.tobytes()); CalfarmError on a bad side,
     target or q.
 
-    One cache look-up per call. Fast path: a native float64 q of the right size whose legs and
-    base match a cached chain (those values were checked finite when it was built) needs only
-    its three arm values checked; anything else goes through `Robot.check_q`.
+    One cache look-up per call. Fast path: a native float64 q of the right size whose values
+    are finite (one dot product) and whose base and leg values match a cached chain; anything
+    else goes through `Robot.check_q`.
     """
     key = _ARM_KEYS.get(side) if side.__class__ is str else None  # _arm_cache, inline
     if key is None:
         key = _ARM_KEYS[check_side(side)]  # the side is checked first
     ac = robot.cached(key, lambda: _ArmCache(robot, side))
-    g = None
-    if target.__class__ is np.ndarray and target.dtype is _F64 and target.shape == (3,):
-        g = tuple(target.tolist())  # _check_target's fast path, inline
-        if not math.isfinite(g[0] + g[1] + g[2]):
-            g = None
-    if g is None:
-        g = _check_target(target)
-    cut = ac.cut
-    if q.__class__ is np.ndarray and q.dtype is _F64 and q.shape == (ac.nq,) and cut:
+    g = _check_target(target)
+    if (
+        q.__class__ is np.ndarray
+        and q.dtype is _F64
+        and q.shape == (ac.nq,)
+        and math.isfinite(q.dot(q))
+    ):
         q_bytes = q.tobytes()
-        a, b = cut
-        sc = ac.chains.get(q_bytes[:a] + q_bytes[b:])
+        sc = ac.chains.get(_frozen_key(ac.key_cuts, q_bytes))
         if sc is not None:
-            x, y, z = _unpack3(q_bytes, a)
-            if math.isfinite(x + y + z):
-                return g, q, sc, ac.idx, q_bytes
+            return g, q, sc, ac.idx, q_bytes
     q = _check_q(robot, q)
     q_bytes = q.tobytes()
     return g, q, _cached_chain(robot, side, ac, q, q_bytes), ac.idx, q_bytes
+
+
+def _prepare_track(robot: Robot, target, side: str, q):
+    """(target floats, q, chain, arm index, q.tobytes()) for one track step; CalfarmError on a
+    bad side, target or q.
+
+    In a control loop the measured base and legs differ on every tick, so a cached chain would
+    be a miss each time and the 64 kept ones all dead. A miss here (unless the same legs and
+    base missed just before: then it is cached) moves the fk closures only, on the arm's own
+    Pinocchio data: the same numbers `_cached_chain` would build, without the chain.
+    """
+    key = _ARM_KEYS.get(side) if side.__class__ is str else None
+    if key is None:
+        key = _ARM_KEYS[check_side(side)]
+    ac = robot.cached(key, lambda: _ArmCache(robot, side))
+    g = _check_target(target)
+    q = _check_q(robot, q)
+    q_bytes = q.tobytes()
+    frozen_key = _frozen_key(ac.key_cuts, q_bytes)
+    sc = ac.chains.get(frozen_key)
+    if sc is None:
+        if frozen_key == ac.last_miss:
+            return g, q, _cached_chain(robot, side, ac, q, q_bytes), ac.idx, q_bytes
+        ac.last_miss = frozen_key
+        local = ac.local if ac.local is not None else _local_chain(robot, side)
+        pin.forwardKinematics(ac.model, ac.data, q)  # as arm_base_placement does
+        sc = local.moved_fk(ac.data.oMi[ac.mount] * ac.slide)
+    return g, q, sc, ac.idx, q_bytes
 
 
 _CHECKED: set = set()

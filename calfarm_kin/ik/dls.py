@@ -28,6 +28,7 @@ from calfarm_kin.ik.checks import (
     _clip3,
     _dist,
     _prepare,
+    _prepare_track,
     _result,
     _upper_with_cap,
 )
@@ -37,6 +38,11 @@ from calfarm_kin.kinematics.scalar import _ScalarChain
 from calfarm_kin.model.robot import Robot
 
 __all__ = ["solve_dls", "track_step"]
+
+
+_DAMPING = 0.003  # λ [m] of eq. (1)
+_MAX_STEP = 0.3  # largest joint change per iteration (m or rad)
+_MAX_ITERATIONS = 60  # per start
 
 
 def _dls_run(sc, q0, g, lam2, max_step, tol, max_iterations, lo, hi):
@@ -135,10 +141,10 @@ def solve_dls(
     q=None,
     *,
     mode: str = "reach",
-    damping: float = 0.003,
-    max_step: float = 0.3,
+    damping: float = _DAMPING,
+    max_step: float = _MAX_STEP,
     tol_m: float = DEFAULT_TOL_M,
-    max_iterations: int = 60,
+    max_iterations: int = _MAX_ITERATIONS,
     slider_cap: float | None = None,
     polish: bool = True,
 ) -> IKResult:
@@ -159,7 +165,8 @@ def solve_dls(
     if mode not in ("reach", "track"):
         raise CalfarmError(f"mode must be 'reach' or 'track', got {mode!r}")
     _check_params(damping, max_step, tol_m, max_iterations)
-    g, q, sc, idx, q_bytes = _prepare(robot, target, side, q)
+    prepare = _prepare_track if mode == "track" else _prepare
+    g, q, sc, idx, q_bytes = prepare(robot, target, side, q)
     lo, hi = sc.lower, _upper_with_cap(sc, slider_cap) if slider_cap is not None else sc.upper
     a, b, c = q[idx].tolist()
     start = (min(max(a, lo[0]), hi[0]), min(max(b, lo[1]), hi[1]), min(max(c, lo[2]), hi[2]))
@@ -189,10 +196,24 @@ def solve_dls(
     )
 
 
+_LAM2 = _DAMPING * _DAMPING
+
+
 def track_step(robot: Robot, target, side: str, q) -> np.ndarray:
     """One tick of the paper's closed-loop tracking: `q` with `side`'s arm moved by track-mode DLS
-    from where it is (the signature control loops, the sim and the viewer pass around)."""
-    return solve_dls(robot, target, side, q, mode="track").q
+    from where it is (the signature control loops, the sim and the viewer pass around).
+
+    The same answer as `solve_dls(robot, target, side, q, mode="track").q`, without building the
+    result: this runs every control tick.
+    """
+    g, q, sc, idx, _ = _prepare_track(robot, target, side, q)
+    lo, hi = sc.lower, sc.upper
+    a, b, c = q[idx].tolist()
+    start = (min(max(a, lo[0]), hi[0]), min(max(b, lo[1]), hi[1]), min(max(c, lo[2]), hi[2]))
+    arm = _dls_run(sc, start, g, _LAM2, _MAX_STEP, DEFAULT_TOL_M, _MAX_ITERATIONS, lo, hi)[0]
+    out = q.copy()
+    out[idx] = arm
+    return out
 
 
 def _final_polish(sc, g, start, best_q, best_r, lo, hi):

@@ -74,22 +74,8 @@ class _ScalarChain:
         self.memo: dict = {}  # tables derived from this chain (seeds, grids), dropped with it
 
     _DIRECTIONS = ("S", "A", "a", "b", "g0")
-    _DIRECTION_TUPLES = (
-        "ap",
-        "ax",
-        "aa",
-        "bp",
-        "bx",
-        "ba",
-        "gp",
-        "gx",
-        "ga",
-        "S_t",
-        "A_t",
-        "ac_t",
-        "bc_t",
-        "g0_t",
-    )
+    _FK_TUPLES = ("ap", "ax", "aa", "bp", "bx", "ba", "gp", "gx", "ga", "S_t")  # _compile_fk's
+    _DIRECTION_TUPLES = _FK_TUPLES + ("A_t", "ac_t", "bc_t", "g0_t")
 
     @property
     def chain(self) -> ArmChain:
@@ -97,6 +83,18 @@ class _ScalarChain:
         if self._chain is None:
             self._chain = self._make_chain()
         return self._chain
+
+    def _direction_columns(self) -> np.ndarray:
+        """Every direction as one column (the pitch origin last): one product moves all."""
+        cols = self.memo.get("direction-columns")
+        if cols is None:
+            cols = np.column_stack(
+                [getattr(self, n) for n in self._DIRECTIONS]
+                + [np.array(getattr(self, n)) for n in self._DIRECTION_TUPLES]
+                + [self.o]
+            )
+            self.memo["direction-columns"] = cols
+        return cols
 
     def moved(self, base: pin.SE3, make_chain) -> _ScalarChain:
         """This chain, built with the arm base at the origin, with the arm base placed at `base`.
@@ -108,15 +106,7 @@ class _ScalarChain:
         new.__dict__.update(self.__dict__)
         new.memo = {}
         rot, t = base.rotation, base.translation
-        cols = self.memo.get("direction-columns")
-        if cols is None:  # every direction as one column: one product moves all
-            cols = np.column_stack(
-                [getattr(self, n) for n in self._DIRECTIONS]
-                + [np.array(getattr(self, n)) for n in self._DIRECTION_TUPLES]
-                + [self.o]
-            )
-            self.memo["direction-columns"] = cols
-        moved = rot @ cols
+        moved = rot @ self._direction_columns()
         k = len(self._DIRECTIONS)
         for i, name in enumerate(self._DIRECTIONS):
             setattr(new, name, moved[:, i])
@@ -128,67 +118,31 @@ class _ScalarChain:
         new.fk, new.fk_jac = new._compile()
         return new
 
+    def moved_fk(self, base: pin.SE3) -> _MovedFK:
+        """`moved(base)`'s fk and fk_jac, bit for bit, without building that chain: for a base
+        that differs on every call (a control loop's measured stance)."""
+        moved = base.rotation @ self._direction_columns()
+        k = len(self._DIRECTIONS)
+        ap, ax, aa, bp, bx, ba, gp, gx, ga, S = moved[:, k : k + len(self._FK_TUPLES)].T.tolist()
+        o = (moved[:, -1] + base.translation).tolist()
+        fk, fk_jac = _compile_fk(ap, ax, aa, bp, bx, ba, gp, gx, ga, o, tuple(S))
+        return _MovedFK(fk, fk_jac, self.lower, self.upper)
+
     def _compile(self):
         """fk(q1, q2, q3) -> p and fk_jac(q1, q2, q3) -> (p, J1, J2, J3) with constants bound."""
-        (ap0, ap1, ap2), (ax0, ax1, ax2), (aa0, aa1, aa2) = self.ap, self.ax, self.aa
-        (bp0, bp1, bp2), (bx0, bx1, bx2), (ba0, ba1, ba2) = self.bp, self.bx, self.ba
-        (gp0, gp1, gp2), (gx0, gx1, gx2), (ga0, ga1, ga2) = self.gp, self.gx, self.ga
-        (o0, o1, o2), S = self.o_t, self.S_t
-        S0, S1, S2 = S
-        cos, sin = math.cos, math.sin
-
-        def fk(q1, q2, q3):
-            c2, s2, c3, s3 = cos(q2), sin(q2), cos(q3), sin(q3)
-            return (
-                o0
-                + q1 * S0
-                + c2 * (c3 * ap0 + s3 * bp0 + gp0)
-                + s2 * (c3 * ax0 + s3 * bx0 + gx0)
-                + c3 * aa0
-                + s3 * ba0
-                + ga0,
-                o1
-                + q1 * S1
-                + c2 * (c3 * ap1 + s3 * bp1 + gp1)
-                + s2 * (c3 * ax1 + s3 * bx1 + gx1)
-                + c3 * aa1
-                + s3 * ba1
-                + ga1,
-                o2
-                + q1 * S2
-                + c2 * (c3 * ap2 + s3 * bp2 + gp2)
-                + s2 * (c3 * ax2 + s3 * bx2 + gx2)
-                + c3 * aa2
-                + s3 * ba2
-                + ga2,
-            )
-
-        def fk_jac(q1, q2, q3):
-            c2, s2, c3, s3 = cos(q2), sin(q2), cos(q3), sin(q3)
-            pp0, pp1, pp2 = (
-                c3 * ap0 + s3 * bp0 + gp0,
-                c3 * ap1 + s3 * bp1 + gp1,
-                c3 * ap2 + s3 * bp2 + gp2,
-            )
-            px0, px1, px2 = (
-                c3 * ax0 + s3 * bx0 + gx0,
-                c3 * ax1 + s3 * bx1 + gx1,
-                c3 * ax2 + s3 * bx2 + gx2,
-            )
-            p = (
-                o0 + q1 * S0 + c2 * pp0 + s2 * px0 + c3 * aa0 + s3 * ba0 + ga0,
-                o1 + q1 * S1 + c2 * pp1 + s2 * px1 + c3 * aa1 + s3 * ba1 + ga1,
-                o2 + q1 * S2 + c2 * pp2 + s2 * px2 + c3 * aa2 + s3 * ba2 + ga2,
-            )
-            j2 = (c2 * px0 - s2 * pp0, c2 * px1 - s2 * pp1, c2 * px2 - s2 * pp2)
-            j3 = (
-                c2 * (c3 * bp0 - s3 * ap0) + s2 * (c3 * bx0 - s3 * ax0) + c3 * ba0 - s3 * aa0,
-                c2 * (c3 * bp1 - s3 * ap1) + s2 * (c3 * bx1 - s3 * ax1) + c3 * ba1 - s3 * aa1,
-                c2 * (c3 * bp2 - s3 * ap2) + s2 * (c3 * bx2 - s3 * ax2) + c3 * ba2 - s3 * aa2,
-            )
-            return p, S, j2, j3
-
-        return fk, fk_jac
+        return _compile_fk(
+            self.ap,
+            self.ax,
+            self.aa,
+            self.bp,
+            self.bx,
+            self.ba,
+            self.gp,
+            self.gx,
+            self.ga,
+            self.o_t,
+            self.S_t,
+        )
 
     def fk_jac_rows(self, q1, q2, q3):
         """Batched FK in row layout: p (3, N) and Jacobian columns J2, J3 (3, N) for the (N,)
@@ -207,3 +161,77 @@ class _ScalarChain:
         j2 = K[:, :6] @ np.array([-s2c3, -s2s3, -s2, c2c3, c2s3, c2])
         j3 = K[:, :8] @ np.array([-c2s3, c2c3, zero, -s2s3, s2c3, zero, -s3, c3])
         return p, j2, j3
+
+
+class _MovedFK:
+    """The fk and fk_jac of a chain at one base placement (`_ScalarChain.moved_fk`), with its
+    limits: what a track step evaluates."""
+
+    __slots__ = ("fk", "fk_jac", "lower", "upper")
+
+    def __init__(self, fk, fk_jac, lower, upper):
+        self.fk, self.fk_jac, self.lower, self.upper = fk, fk_jac, lower, upper
+
+
+def _compile_fk(ap, ax, aa, bp, bx, ba, gp, gx, ga, o, S):
+    """fk(q1, q2, q3) -> p and fk_jac(q1, q2, q3) -> (p, S, J2, J3), the constants (3-sequences
+    in world axes, S returned as J1) bound as floats."""
+    (ap0, ap1, ap2), (ax0, ax1, ax2), (aa0, aa1, aa2) = ap, ax, aa
+    (bp0, bp1, bp2), (bx0, bx1, bx2), (ba0, ba1, ba2) = bp, bx, ba
+    (gp0, gp1, gp2), (gx0, gx1, gx2), (ga0, ga1, ga2) = gp, gx, ga
+    (o0, o1, o2) = o
+    S0, S1, S2 = S
+    cos, sin = math.cos, math.sin
+
+    def fk(q1, q2, q3):
+        c2, s2, c3, s3 = cos(q2), sin(q2), cos(q3), sin(q3)
+        return (
+            o0
+            + q1 * S0
+            + c2 * (c3 * ap0 + s3 * bp0 + gp0)
+            + s2 * (c3 * ax0 + s3 * bx0 + gx0)
+            + c3 * aa0
+            + s3 * ba0
+            + ga0,
+            o1
+            + q1 * S1
+            + c2 * (c3 * ap1 + s3 * bp1 + gp1)
+            + s2 * (c3 * ax1 + s3 * bx1 + gx1)
+            + c3 * aa1
+            + s3 * ba1
+            + ga1,
+            o2
+            + q1 * S2
+            + c2 * (c3 * ap2 + s3 * bp2 + gp2)
+            + s2 * (c3 * ax2 + s3 * bx2 + gx2)
+            + c3 * aa2
+            + s3 * ba2
+            + ga2,
+        )
+
+    def fk_jac(q1, q2, q3):
+        c2, s2, c3, s3 = cos(q2), sin(q2), cos(q3), sin(q3)
+        pp0, pp1, pp2 = (
+            c3 * ap0 + s3 * bp0 + gp0,
+            c3 * ap1 + s3 * bp1 + gp1,
+            c3 * ap2 + s3 * bp2 + gp2,
+        )
+        px0, px1, px2 = (
+            c3 * ax0 + s3 * bx0 + gx0,
+            c3 * ax1 + s3 * bx1 + gx1,
+            c3 * ax2 + s3 * bx2 + gx2,
+        )
+        p = (
+            o0 + q1 * S0 + c2 * pp0 + s2 * px0 + c3 * aa0 + s3 * ba0 + ga0,
+            o1 + q1 * S1 + c2 * pp1 + s2 * px1 + c3 * aa1 + s3 * ba1 + ga1,
+            o2 + q1 * S2 + c2 * pp2 + s2 * px2 + c3 * aa2 + s3 * ba2 + ga2,
+        )
+        j2 = (c2 * px0 - s2 * pp0, c2 * px1 - s2 * pp1, c2 * px2 - s2 * pp2)
+        j3 = (
+            c2 * (c3 * bp0 - s3 * ap0) + s2 * (c3 * bx0 - s3 * ax0) + c3 * ba0 - s3 * aa0,
+            c2 * (c3 * bp1 - s3 * ap1) + s2 * (c3 * bx1 - s3 * ax1) + c3 * ba1 - s3 * aa1,
+            c2 * (c3 * bp2 - s3 * ap2) + s2 * (c3 * bx2 - s3 * ax2) + c3 * ba2 - s3 * aa2,
+        )
+        return p, S, j2, j3
+
+    return fk, fk_jac

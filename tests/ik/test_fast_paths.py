@@ -7,6 +7,7 @@ import math
 import pickle
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import calfarm_kin as ck
@@ -52,17 +53,21 @@ def test_fast_and_checked_inputs_give_identical_answers(side):
     )
 
 
+def _track_result(robot, target, side, q):
+    return ik.solve_dls(robot, target, side, q, mode="track")
+
+
 def test_fast_path_still_rejects_bad_values(robot, q_stand):
     t = np.array([0.25, 0.12, 0.03])
     ik.solve_analytic(robot, t, "left", q_stand)  # the chain for these legs is now cached
     for bad in ([math.nan, 0.1, 0.1], [0.1, math.inf, 0.1], [-math.inf, math.inf, 0.0]):
-        for fn in (ik.solve_analytic, ik.solve_dls):
+        for fn in (ik.solve_analytic, ik.solve_dls, _track_result, ik.track_step):
             with pytest.raises(ck.CalfarmError, match="three finite numbers"):
                 fn(robot, np.array(bad), "left", q_stand)
     for i in (0, 7, *robot.arm_q_indices("left"), robot.model.nq - 1):  # legs, base and arm
         q = q_stand.copy()
         q[i] = math.nan
-        for fn in (ik.solve_analytic, ik.solve_dls, ik.solve_qp):
+        for fn in (ik.solve_analytic, ik.solve_dls, ik.solve_qp, _track_result, ik.track_step):
             with pytest.raises(ck.CalfarmError, match="finite"):
                 fn(robot, t, "left", q)
     with pytest.raises(ck.CalfarmError, match=r"shape \(27,\)"):
@@ -122,3 +127,79 @@ def test_batch_q_is_built_when_read(robot, q_stand):
         d = res.to_dict()
         assert len(d["q"]) == 50 and json.dumps(d)
         assert all(isinstance(p, str) for p in d["polish"])
+
+
+def _moving_stances(robot, n, seed):
+    """n configurations as a control loop measures them: base pose, legs and arms all differ."""
+    rng = np.random.default_rng(seed)
+    lo, hi = robot.model.lowerPositionLimit, robot.model.upperPositionLimit
+    qs = []
+    for _ in range(n):
+        q = robot.standing_configuration()
+        q[:3] += rng.normal(0.0, 0.02, 3)
+        axis = rng.normal(size=3)
+        quat = pin.Quaternion(pin.AngleAxis(rng.uniform(0.0, 0.3), axis / np.linalg.norm(axis)))
+        q[3:7] = (pin.Quaternion(q[3:7]) * quat).coeffs()  # xyzw
+        joints = slice(7, robot.model.nq)
+        q[joints] = np.clip(q[joints] + rng.normal(0.0, 0.05, q[joints].shape), lo[7:], hi[7:])
+        qs.append(q)
+    return qs
+
+
+def _reference_track(robot, target, side, q):
+    """Track-mode DLS on a chain built from scratch the way a chain-cache miss builds it."""
+    from calfarm_kin.ik.checks import _local_chain
+    from calfarm_kin.ik.dls import _dls_run
+    from calfarm_kin.kinematics import arm_base_placement
+
+    sc = _local_chain(robot, side).moved(arm_base_placement(robot, side, q), None)
+    lo, hi = sc.lower, sc.upper
+    start = tuple(np.clip(q[robot.arm_q_indices(side)], lo, hi).tolist())
+    return _dls_run(sc, start, tuple(target.tolist()), 0.003**2, 0.3, 1e-4, 60, lo, hi)
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_track_with_a_moving_base_matches_a_freshly_built_chain_bit_for_bit(side):
+    """Every tick a new base pose: track_step takes the moved-closures path, solve_dls(track)
+    with the same q caches a chain (second sighting), and both give exactly what a chain built
+    from scratch gives; Pinocchio's own FK of the answer confirms the residual."""
+    robot = ck.load_robot()
+    idx = robot.arm_q_indices(side)
+    pinch = robot.frame_id(robot.pinch_frame_name(side))
+    data = robot.model.createData()
+    rng = np.random.default_rng(11)
+    chain = arm_chain(robot, side)
+    for q in _moving_stances(robot, 150, 5):
+        target = chain.fk(rng.uniform(chain.lower, chain.upper))[0] + rng.normal(0, 0.01, 3)
+        stepped = ik.track_step(robot, target, side, q)
+        res = ik.solve_dls(robot, target, side, q, mode="track")
+        arm, residual, iterations = _reference_track(robot, target, side, q)
+        assert stepped[idx].tolist() == list(arm) == res.arm_q.tolist()
+        assert np.array_equal(res.q, stepped)
+        assert (res.residual_m, res.iterations) == (residual, iterations)
+        assert np.array_equal(np.delete(stepped, idx), np.delete(q, idx))
+        pin.framesForwardKinematics(robot.model, data, stepped)
+        oracle = np.linalg.norm(data.oMf[pinch].translation - target)
+        assert abs(oracle - res.residual_m) < 1e-12
+
+
+def test_track_steps_with_a_moving_base_keep_the_chain_cache_and_held_chains():
+    robot = ck.load_robot()
+    q_stand = robot.standing_configuration()
+    held = ik.checks._chain_for(robot, "left", q_stand)
+    before = held.o_t, held.fk(0.05, -0.2, 0.1)
+    chains = robot.cached(("ik-arm", "left"), None).chains
+    target = held.fk(0.05, -0.2, 0.1)
+    for q in _moving_stances(robot, 80, 6):
+        ik.track_step(robot, np.array(target), "left", q)
+    assert list(chains.values()) == [held]  # no dead entries
+    assert (held.o_t, held.fk(0.05, -0.2, 0.1)) == before
+    q = _moving_stances(robot, 1, 7)[0]
+    for _ in range(2):  # the same stance twice in a row: now worth a chain
+        ik.track_step(robot, np.array(target), "left", q)
+    assert len(chains) == 2
+    other = q.copy()
+    other[robot.arm_q_indices("right")] += 0.05  # the other arm and other legs are not in the key
+    other[robot.idx_q("RR_calf_joint")] += 0.05
+    assert ik.checks._chain_for(robot, "left", other) is ik.checks._chain_for(robot, "left", q)
+    assert len(chains) == 2

@@ -6,6 +6,7 @@ maps every other module needs; it does no solving itself.
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +20,8 @@ from calfarm_kin.model.geometry import geometry_vertices
 from calfarm_kin.model.urdf import example_robot_data_share, shipped_urdf_path
 
 __all__ = ["LEG_PREFIXES", "ARM_JOINT_SUFFIXES", "check_side", "Robot", "load_robot"]
+
+_F64 = np.dtype(np.float64)  # native float64 (a byte-swapped one is another dtype object)
 
 
 LEG_PREFIXES = ("FL", "FR", "RL", "RR")
@@ -145,6 +148,13 @@ class Robot:
 
     def check_q(self, q) -> np.ndarray:
         """q as a float array of size nq; CalfarmError naming the expected size otherwise."""
+        if (
+            q.__class__ is np.ndarray
+            and q.dtype is _F64
+            and q.shape == (self.model.nq,)
+            and math.isfinite(q.dot(q))
+        ):
+            return q  # what np.asarray returns for it, checked with one dot product
         try:
             arr = np.asarray(q, dtype=float)
         except (TypeError, ValueError):

@@ -9,7 +9,8 @@ angular in the base frame, joint rates). Actuators have their own order (`Conven
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -18,6 +19,8 @@ import pinocchio as pin
 from calfarm_kin.errors import CalfarmError
 
 __all__ = ["xyzw_to_wxyz", "wxyz_to_xyzw", "ConventionMap"]
+
+_F64 = np.dtype(np.float64)
 
 
 def xyzw_to_wxyz(quat) -> np.ndarray:
@@ -61,6 +64,16 @@ class ConventionMap:
     mimic_offset: np.ndarray
     act_names: list[str]
     act_q: np.ndarray
+    q_from_qpos: np.ndarray | None = field(default=None, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        """`q_from_qpos`: the qpos index of every q coordinate (None if one has none), so
+        `qpos_to_q` is one gather."""
+        f = self.free_qpos
+        gather = np.full(self.nq, -1)
+        gather[0:7] = (f, f + 1, f + 2, f + 4, f + 5, f + 6, f + 3)  # quaternion wxyz -> xyzw
+        gather[self.pin_q] = self.mj_qpos
+        self.q_from_qpos = gather if gather.min() >= 0 else None
 
     @classmethod
     def build(cls, pin_model: pin.Model, mj_model: mujoco.MjModel) -> ConventionMap:
@@ -158,6 +171,8 @@ class ConventionMap:
     def qpos_to_q(self, qpos) -> np.ndarray:
         """MuJoCo qpos -> Pinocchio q (the mimic coordinates are dropped)."""
         qpos = self._check(qpos, self.mj_nq, "qpos")
+        if self.q_from_qpos is not None:
+            return qpos[self.q_from_qpos]
         q = np.zeros(self.nq)
         f = self.free_qpos
         q[0:3] = qpos[f : f + 3]
@@ -207,11 +222,13 @@ class ConventionMap:
 
     def q_to_ctrl(self, q) -> np.ndarray:
         """Position-actuator targets (nu,) in MuJoCo actuator order from a Pinocchio q."""
-        q = self._check(q, self.nq, "q")
-        return q[self.act_q].copy()
+        return self._check(q, self.nq, "q")[self.act_q]  # a gather: already a copy
 
     @staticmethod
     def _check(x, n: int, what: str) -> np.ndarray:
+        if x.__class__ is np.ndarray and x.dtype is _F64 and x.shape == (n,):
+            if math.isfinite(x.dot(x)):  # the per-tick case, in one dot product
+                return x
         arr = np.asarray(x, dtype=float)
         if arr.shape != (n,):
             raise CalfarmError(f"{what} must have shape ({n},), got {arr.shape}")

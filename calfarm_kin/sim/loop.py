@@ -31,7 +31,7 @@ def sync_viewer(viewer, sim_time_s: float, wall0_s: float) -> None:
 
 def rate_limit(prev, new, max_delta):
     """`new` approached from `prev` by at most `max_delta` per component (one control tick)."""
-    return prev + np.clip(new - prev, -max_delta, max_delta)
+    return prev + np.minimum(np.maximum(new - prev, -max_delta), max_delta)  # np.clip's values
 
 
 class ControlLoop:

@@ -46,13 +46,18 @@ class StanceMonitor:
         s = self.sim
         self.samples += 1
         touching, others = s.contacts()
-        self.other_contacts.update(others)
+        if others:
+            self.other_contacts.update(others)
         self.contact_counts += touching
-        self.base_drift = max(
-            self.base_drift, float(np.linalg.norm(s.base_position() - self.ref_base))
-        )
-        slip = np.linalg.norm((s.foot_positions() - self.ref_feet)[:, :2], axis=1)
-        self.foot_slip = max(self.foot_slip, float(slip.max()))
+        xpos = s.data.xpos
+        d = xpos[s.base_body] - self.ref_base
+        self.base_drift = max(self.base_drift, math.sqrt(d.dot(d)))  # np.linalg.norm's sum
+        slip2 = 0.0  # the largest horizontal slip, squared (sqrt is monotonic)
+        for (x, y, _), (x0, y0, _) in zip(
+            xpos[s.foot_bodies].tolist(), self.ref_feet.tolist(), strict=True
+        ):
+            slip2 = max(slip2, (x - x0) * (x - x0) + (y - y0) * (y - y0))
+        self.foot_slip = max(self.foot_slip, math.sqrt(slip2))
 
     def report(self, duration_s: float) -> HoldReport:
         frac = (self.contact_counts / max(self.samples, 1)).tolist()

@@ -27,6 +27,7 @@ _DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
+_WARNING_INDEX = np.array([int(k) for k in _DIVERGENCE_WARNINGS])
 _WARNING_NAMES = {
     mujoco.mjtWarning.mjWARN_BADQPOS: "qpos",
     mujoco.mjtWarning.mjWARN_BADQVEL: "qvel",
@@ -49,6 +50,9 @@ class Simulator:
         self.foot_bodies = np.array([self._body(f"{leg}_foot") for leg in LEG_PREFIXES])
         self._foot_index = np.full(self.model.nbody, -1)
         self._foot_index[self.foot_bodies] = np.arange(len(self.foot_bodies))
+        # per geom, as lists for the per-contact look-ups: foot index (-1: none), body (0: world)
+        self._geom_foot = self._foot_index[self.model.geom_bodyid].tolist()
+        self._geom_body = self.model.geom_bodyid.tolist()
         self.base_body = self._body("base")
         self.pinch_sites = {
             s: mujoco.mj_name2id(
@@ -83,7 +87,8 @@ class Simulator:
     def q(self) -> np.ndarray:
         """Measured configuration, Pinocchio order (quaternion normalised)."""
         q = self.conv.qpos_to_q(self.data.qpos)
-        q[3:7] /= np.linalg.norm(q[3:7])
+        quat = q[3:7]
+        quat /= math.sqrt(quat.dot(quat))  # what np.linalg.norm computes for a vector
         return q
 
     def v(self) -> np.ndarray:
@@ -139,9 +144,13 @@ class Simulator:
         m, d = self.model, self.data
         t1 = d.time
         when = f"t = {t1:.4f} s"
-        counts = tuple(d.warning[k].number for k in _DIVERGENCE_WARNINGS)
+        counts = tuple(d.warning.number[_WARNING_INDEX].tolist())
         prev, self._warnings_seen = self._warnings_seen, counts
-        grown = [k for k, c0, c1 in zip(_DIVERGENCE_WARNINGS, prev, counts, strict=True) if c1 > c0]
+        grown = (
+            [k for k, c0, c1 in zip(_DIVERGENCE_WARNINGS, prev, counts, strict=True) if c1 > c0]
+            if counts != prev
+            else None
+        )
         if grown:
             k = grown[0]
             if t0 is not None:  # the state was reset: the step that failed started in here
@@ -220,24 +229,19 @@ class Simulator:
 
     def contacts(self) -> tuple[np.ndarray, list[tuple[str, str]]]:
         """(feet touching the floor (4,), body-name pairs of every other contact), one pass."""
-        touching = np.zeros(len(self.foot_bodies), dtype=bool)
         n = self.data.ncon
         if n == 0:
-            return touching, []
-        b1 = self.model.geom_bodyid[self.data.contact.geom1[:n]]
-        b2 = self.model.geom_bodyid[self.data.contact.geom2[:n]]
-        f1, f2 = self._foot_index[b1], self._foot_index[b2]
-        on1 = (b2 == 0) & (f1 >= 0)  # body 0 is the world, which holds the floor
-        on2 = (b1 == 0) & (f2 >= 0)
-        touching[f1[on1]] = True
-        touching[f2[on2]] = True
-        rest = ~(on1 | on2)
-        others = (
-            [
-                (self.model.body(a).name, self.model.body(b).name)
-                for a, b in zip(b1[rest], b2[rest], strict=False)
-            ]
-            if rest.any()
-            else []
-        )
-        return touching, others
+            return np.zeros(len(self.foot_bodies), dtype=bool), []
+        foot, body = self._geom_foot, self._geom_body
+        touching = [False] * len(self.foot_bodies)
+        rest = []
+        c = self.data.contact
+        for g1, g2 in zip(c.geom1[:n].tolist(), c.geom2[:n].tolist(), strict=True):
+            if body[g2] == 0 and foot[g1] >= 0:  # body 0 is the world, which holds the floor
+                touching[foot[g1]] = True
+            elif body[g1] == 0 and foot[g2] >= 0:
+                touching[foot[g2]] = True
+            else:
+                rest.append((body[g1], body[g2]))
+        others = [(self.model.body(a).name, self.model.body(b).name) for a, b in rest]
+        return np.array(touching), others

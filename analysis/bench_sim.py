@@ -3,7 +3,9 @@
     PYTHONPATH=. python analysis/bench_sim.py [--json OUT] [--repeats 3]
 
 Measures side by side in one run: bare physics (mj_step of the stance), the full reach scenario
-(physics + 50 Hz IK + bookkeeping), and a shorter reach with offscreen video (rendering cost).
+(physics + 50 Hz IK + bookkeeping), and a shorter reach with offscreen video (rendering cost);
+`track_step` alone is timed per call on the inputs a reach run gives it (the measured stance
+moves every tick) and with the stance held.
 A task rollout with perception (the lift skill: head RGB-D at 25 Hz, marker detection and
 tracking in the loop, one compiled scene and one renderer reused across rollouts) is timed the
 same way. Wall-clock factors count the whole process; on a shared machine the CPU-time factors
@@ -38,6 +40,33 @@ def bare_physics(robot, seconds: float = 10.0) -> float:
     t0 = time.perf_counter()
     s.step(n)
     return seconds / (time.perf_counter() - t0)
+
+
+def track_step_us(robot, repeats: int) -> dict:
+    """track_step per call [us] on the inputs one reach run hands it (the measured base and legs
+    differ every tick), and on the same targets with the first tick's stance held (a cached chain
+    serves every call): the IK tick without the physics' effect on the CPU caches."""
+    from calfarm_kin.ik import track_step
+
+    calls = []
+
+    def recording(robot, target, side, q):
+        calls.append((target, side, q.copy()))
+        return track_step(robot, target, side, q)
+
+    sim.run_reach(robot, track=recording)
+    held = [(t, side, calls[0][2]) for t, side, _ in calls]
+
+    def per_call(inputs) -> float:
+        best = float("inf")
+        for _ in range(max(repeats, 3)):
+            t0 = time.perf_counter()
+            for t, side, q in inputs:
+                track_step(robot, t, side, q)
+            best = min(best, time.perf_counter() - t0)
+        return 1e6 * best / len(inputs)
+
+    return {"calls": len(calls), "moving_us": per_call(calls), "held_us": per_call(held)}
 
 
 def task_rollouts(robot, task: str, repeats: int) -> dict:
@@ -116,6 +145,7 @@ def main(argv=None, results_dir=None) -> int:
         "goal_rtf": GOAL_RTF,
         "meets_goal": best.realtime_factor >= GOAL_RTF,
     }
+    rows["track_step"] = track = track_step_us(robot, args.repeats)
     task = task_rollouts(robot, args.task, args.repeats)
     rows["task"] = task
     print(f"bare physics (stance, dt {sim.TIMESTEP_S * 1e3:.0f} ms): {physics_rtf:6.1f}x real time")
@@ -136,6 +166,11 @@ def main(argv=None, results_dir=None) -> int:
         f"({rows['share_render_with_video']:.0%} of the wall time)"
     )
     print(f"ratio reach / bare physics: {best.realtime_factor / physics_rtf:.2f}")
+    print(
+        f"track_step per call over the reach run's {track['calls']} inputs: "
+        f"{track['moving_us']:.1f} us (stance moving every tick), "
+        f"{track['held_us']:.1f} us (the same targets, stance held)"
+    )
     print(
         f"{args.task} rollout with perception at 25 Hz: {task['rtf']:.1f}x real time wall, "
         f"{task['rtf_cpu']:.1f}x per CPU-second (best of {args.repeats}; goal >= "
@@ -164,6 +199,7 @@ def main(argv=None, results_dir=None) -> int:
                 rows["reach_rtf_cpu"] >= GOAL_RTF,
             ),
             headline("reach: IK per control tick", rows["ik_ms_per_tick"], "ms"),
+            headline("reach: track_step per call, stance moving", track["moving_us"], "us"),
             headline(
                 f"{args.task} rollout with perception at 25 Hz (wall)",
                 task["rtf"],

@@ -103,7 +103,8 @@ def test_fast_checks_still_name_bad_values(robot, falling):
             robot.check_q(q)
     huge = robot.standing_configuration()
     huge[20] = 1e200  # finite, though its dot product overflows: still valid input
-    assert robot.check_q(huge) is huge and conv.q_to_ctrl(huge).max() == 1e200
+    with np.errstate(over="ignore"):
+        assert robot.check_q(huge) is huge and conv.q_to_ctrl(huge).max() == 1e200
     with pytest.raises(CalfarmError, match=r"shape \(27,\)"):
         robot.check_q(huge[:-1])
     assert math.isfinite(conv.qpos_to_q(falling.data.qpos).sum())

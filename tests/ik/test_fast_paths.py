@@ -44,9 +44,10 @@ def test_fast_and_checked_inputs_give_identical_answers(side):
             ik.solve_analytic(fresh, list(t), side, list(q)),
         ):
             assert _answers(slow) == _answers(fast)
-        for fn in (ik.solve_dls, ik.solve_qp):
+        for fn in (ik.solve_dls, ik.solve_qp, _track_result):
             a, b = fn(robot, t, side, q), fn(fresh, t.tolist(), side, q.tolist())
             assert _answers([a]) == _answers([b])
+        assert np.array_equal(ik.track_step(fresh, list(t), side, swapped), a.q)
     t32 = targets[0].astype(np.float32)
     assert _answers(ik.solve_analytic(robot, t32, side, q)) == _answers(
         ik.solve_analytic(robot, t32.tolist(), side, q)

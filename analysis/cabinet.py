@@ -1,13 +1,15 @@
 """The paper's long-horizon cabinet task (issue 14, item 3) measured with the rule planner.
 
-    PYTHONPATH=. python analysis/cabinet.py [--seeds 20] [--door-seeds 10] [--jobs 2]
+    PYTHONPATH=. python analysis/cabinet.py [--seeds 20] [--door-seeds 10] [--drop-seeds 0]
+        [--jobs 2]
 
 Each run is `calfarm run "place the basket in the cabinet" --planner rule --seed N`: a random
 layout from the seed (basket within the left arm's reach, cabinet 1.5-3 m away), flags from the
 head camera and the joints, skills chosen by the CABINET template's rules. Success is ground
 truth (basket resting inside the cabinet, released, door >= 60 deg) and the planner said done.
 Goals: success >= 80 % over the layouts; the door disturbance (the door swung shut right after
-the first open_door that opened it) recovered in >= 80 %; motion time beside the paper's 18.6 s
+the first open_door that opened it) recovered in >= 80 %; the basket dropped after the first
+grasp that lifted it (`--drop-seeds`, no goal) re-grasped; motion time beside the paper's 18.6 s
 (7.1 s grasp, 9.1 s walk and open the door, 2.4 s place). Writes analysis/results/cabinet.json
 and .md, and the trace figure of the first successful nominal run (cabinet_trace.png).
 """
@@ -66,10 +68,11 @@ def _failures(runs: list[dict]) -> Counter:
     return c
 
 
-def _summary(nominal: list[dict], door: list[dict]) -> dict:
+def _summary(nominal: list[dict], door: list[dict], drop: list[dict] = ()) -> dict:
     ok = [r for r in nominal if r["success"]]
     applied = [r for r in door if r["details"].get("disturbance")]
     recovered = [r for r in applied if r["success"]]
+    dropped = [r for r in drop if r["details"].get("disturbance")]
     mean = {}
     for k in ("grasp_basket", "open_door", "place_basket"):
         vals = [r["skill_times_s"].get(k, 0.0) for r in ok]
@@ -83,7 +86,10 @@ def _summary(nominal: list[dict], door: list[dict]) -> dict:
         "door_disturbance_applied": len(applied),
         "door_recovered": len(recovered),
         "door_recovered_rate": len(recovered) / max(len(door), 1),
-        "falls": sum(r["fell"] for r in nominal + door),
+        "drop_runs": len(drop),
+        "drop_disturbance_applied": len(dropped),
+        "drop_recovered": sum(r["success"] for r in dropped),
+        "falls": sum(r["fell"] for r in [*nominal, *door, *drop]),
         "mean_skill_times_s": mean,
         "mean_motion_time_s": sum(totals) / len(totals) if totals else None,
         "mean_queries": (sum(r["queries"] for r in ok) / len(ok)) if ok else None,
@@ -112,8 +118,11 @@ def _md(res: dict) -> str:
         f"the door was opened, so the disturbance applied, in {s['door_disturbance_applied']}) "
         f"| {s['door_recovered']}/{s['door_runs']} = {100 * s['door_recovered_rate']:.0f} % | "
         f"{'yes' if s['door_recovered_rate'] >= GOAL else 'NO'} |",
-        f"| no fall | {s['falls']} falls in {s['layouts'] + s['door_runs']} runs | "
-        f"{'yes' if s['falls'] == 0 else 'NO'} |",
+        f"| basket dropped after the first grasp that lifted it: re-grasped and placed (no "
+        f"goal; {s['drop_runs']} runs, applied in {s['drop_disturbance_applied']}) | "
+        f"{s['drop_recovered']}/{s['drop_runs']} | - |",
+        f"| no fall | {s['falls']} falls in {s['layouts'] + s['door_runs'] + s['drop_runs']} "
+        f"runs | {'yes' if s['falls'] == 0 else 'NO'} |",
         "",
         "Motion time of the successful nominal runs (mean) beside the paper's one run:",
         "",
@@ -148,6 +157,7 @@ def _write(args, argv, out, figure, runs: list[dict], load, t0: float, n_jobs: i
         figure.write_bytes(Path(drawn[0]).read_bytes())  # the first successful layout's trace
     nominal = [r for r in runs if r["disturb"] is None]
     door = [r for r in runs if r["disturb"] == "door"]
+    drop = [r for r in runs if r["disturb"] == "drop"]
     res = {
         "command": "PYTHONPATH=. python analysis/cabinet.py " + " ".join(argv or sys.argv[1:]),
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
@@ -155,7 +165,7 @@ def _write(args, argv, out, figure, runs: list[dict], load, t0: float, n_jobs: i
         "jobs": args.jobs,
         "load": list(load),
         "paper_s": PAPER,
-        "summary": _summary(nominal, door),
+        "summary": _summary(nominal, door, drop),
         "failures": _failures(runs).most_common(),
         "trace_figure": str(figure.name) if drawn else None,
         "finished_runs": f"{len(runs)}/{n_jobs}",
@@ -170,6 +180,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--door-seeds", type=int, default=10)
+    ap.add_argument("--drop-seeds", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default=str(RESULTS / "cabinet"))
     args = ap.parse_args(argv)
@@ -179,8 +190,9 @@ def main(argv=None) -> int:
     tmp = Path(os.environ.get("TMPDIR", "/tmp"))
     nominal = [(s, None, tmp / f"cabinet_trace_{os.getpid()}_{s}.png") for s in range(args.seeds)]
     door = [(s, "door", None) for s in range(args.door_seeds)]
+    drop = [(s, "drop", None) for s in range(args.drop_seeds)]
     h, hd = len(nominal) // 2, len(door) // 2  # interleaved: both goals measured as it goes
-    jobs = nominal[:h] + door[:hd] + nominal[h:] + door[hd:]
+    jobs = nominal[:h] + door[:hd] + nominal[h:] + door[hd:] + drop
     load = os.getloadavg()
     t0 = time.perf_counter()
     done: dict[int, dict] = {}

@@ -694,10 +694,11 @@ PARAMETERS: tuple[Param, ...] = (
     ),
     Param(
         "basket_place_x_m",
-        0.02,
+        0.025,
         "m",
-        "design: the basket's centre is set down 2 cm behind the carcass's front (3 cm behind "
-        "the door's face; the arm's insertion travel sets it) and ...",
+        "design: the basket's centre is set down 2.5 cm behind the carcass's front (3.5 cm "
+        "behind the door's face, 1.25 cm deeper than `basket_in_cabinet` needs; the arm's "
+        "insertion travel sets it) and ...",
     ),
     Param(
         "basket_place_y_m",
@@ -722,7 +723,7 @@ PARAMETERS: tuple[Param, ...] = (
     ),
     Param(
         "place_insert_m",
-        0.07,
+        0.075,
         "m",
         "design: the planted arm slides the basket this far in, 4 cm above the cabinet's "
         "floor (its reach along x there spans 0.195-0.27 m ahead of the base): from 1.5 cm "

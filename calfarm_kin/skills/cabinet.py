@@ -349,7 +349,8 @@ def _door_reachable(w: CabinetWorld) -> bool:
 
 class Carry(WorldPhase):
     """With the basket held: raise it to the carry height (its bottom clear of the trotting
-    front foot's swing and of the floor as it sways), arm then still."""
+    front foot's swing and of the floor as it sways), arm then still; within 3 cm of it is
+    enough after 1.6 s (a basket already carried may sit just below it)."""
 
     def __init__(self, w: CabinetWorld):
         super().__init__(w, "Carry", 4.0)
@@ -374,27 +375,29 @@ class Carry(WorldPhase):
 
     def success(self, t: float) -> bool:
         w = self.w
+        dz = None if self.a is None else abs(w.pinch("left")[2] - self.b[2])
         done = not w.holding("left") or (
-            self.a is not None and t - self.t0 > 0.8 and abs(w.pinch("left")[2] - self.b[2]) < 0.01
+            dz is not None and (t - self.t0 > 0.8 and dz < 0.01 or t - self.t0 > 1.6 and dz < 0.03)
         )
         if done:
             w.manipulating = False
         return done
 
 
+def _facing_back(yaw_rad: float) -> np.ndarray:
+    """The horizontal world unit vector opposite to heading yaw_rad."""
+    return np.array([-math.cos(yaw_rad), -math.sin(yaw_rad), 0.0])
+
+
 def _door_outward(w: CabinetWorld) -> np.ndarray:
-    """The open door's outer-face normal (world, horizontal unit vector), at the angle the
-    handle the right gripper holds puts it."""
+    """The open door's outer-face normal, at the angle the held handle puts it."""
     pose = w.cabinet_pose
-    a = door_angle_from_handle(pose.to_local(w.pinch("right")))
-    yaw = pose.yaw_rad + a
-    return np.array([-math.cos(yaw), -math.sin(yaw), 0.0])
+    return _facing_back(pose.yaw_rad + door_angle_from_handle(pose.to_local(w.pinch("right"))))
 
 
 def _cabinet_out(w: CabinetWorld) -> np.ndarray:
-    """Out of the cabinet, horizontally (world unit vector): its frame's -x."""
-    yaw = w.cabinet_pose.yaw_rad
-    return np.array([-math.cos(yaw), -math.sin(yaw), 0.0])
+    """Out of the cabinet, horizontally: its frame's -x."""
+    return _facing_back(w.cabinet_pose.yaw_rad)
 
 
 def _door_stance():
@@ -408,7 +411,7 @@ def _step_back_stance():
 
 
 def _side_step_stance():
-    x, y, yaw = _place_stance(param("place_walk_in_m"))()
+    _x, y, yaw = _place_stance(param("place_walk_in_m"))()
     return (_step_back_stance()[0], y, yaw)
 
 
@@ -719,7 +722,8 @@ def grasp_basket_skill(w: CabinetWorld) -> Skill:
 
 def open_door_skill(w: CabinetWorld) -> Skill:
     """Find the cabinet, walk to the door stance (carrying), grasp the handle, pull the door
-    along its arc, let go, step back and fold the right arm."""
+    along its arc, let go, step back, fold the right arm and walk round in front of the
+    opening (where the head camera sees the open door's inner face and into the cabinet)."""
     find = FindHandle(w)
     phases = [
         Prepare(w, "cabinet"),
@@ -738,6 +742,10 @@ def open_door_skill(w: CabinetWorld) -> Skill:
         Release(w, "right", rise_m=0.05, away=lambda: _door_outward(w), away_m=0.03, fold=False),
         BackUp(w, 0.10, name="Step-back", arm_out=True),
         FoldArm(w, "right"),
+        # end in front of the opening: from beside the door the head camera missed the open
+        # door's red dot (behind and beside the camera's view), and the door read as shut
+        WalkToStance(w, "Clear-door", _step_back_stance),
+        WalkToStance(w, "Face-opening", _side_step_stance),
         Done(w),
     ]
     return Skill("open_door", phases, max_recoveries=0)

@@ -56,10 +56,10 @@ def _run(seed, **kw):
 
 
 @pytest.mark.slow
-def test_the_cabinet_task_runs_end_to_end_with_the_issue_json():
-    """What the task does today (analysis/results/cabinet.md: it does not succeed yet): the
-    planner's first skill grasps the basket, the robot walks on to the door with it and tries
-    to open it, nothing falls, and the JSON has every key of the issue with a readable trace."""
+def test_the_cabinet_task_succeeds_end_to_end_in_the_papers_four_queries():
+    """Seed 1 (cabinet 2.2 m away): the order grasp, open the door, place, done emerges from
+    the flags; the basket ends resting inside, released, the door open past 60 deg, nothing
+    fell, and the JSON has every key of the issue with a readable trace."""
     res = _run(1)
     d = res.to_dict()
     for key in (
@@ -76,12 +76,14 @@ def test_the_cabinet_task_runs_end_to_end_with_the_issue_json():
         "planner_errors",
     ):
         assert key in d, key
-    assert not d["fell"]
-    assert d["skills_run"][0] == "grasp_basket" and "open_door" in d["skills_run"]
-    assert d["queries"] == len(d["trace"]) >= 2
-    first = d["trace"][0]
-    assert first["skill"] == "grasp_basket" and first["flags_before"]["basket_detected"]
-    assert d["trace"][1]["flags_before"]["basket_held"]  # the grasp held the basket
+    assert d["success"] and d["basket_in_cabinet"] and not d["fell"]
+    assert d["door_angle_deg"] >= 60.0
+    assert d["skills_run"] == ["grasp_basket", "open_door", "place_basket"]
+    assert [s["skill"] for s in d["trace"]] == [*d["skills_run"], DONE_SKILL]
+    assert d["queries"] == 4 and d["planner_errors"] == 0
+    flags = [s["flags_after"] for s in d["trace"]]
+    assert flags[0]["basket_held"] and flags[1]["door_open"] and flags[2]["basket_placed"]
+    assert set(d["skill_times_s"]) == set(d["skills_run"])
     for step in d["trace"]:
         assert set(step) >= {"t_s", "latency_s", "flags_before", "flags_after", "skill"}
         assert step["reasoning"]

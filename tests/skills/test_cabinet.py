@@ -10,6 +10,7 @@ from calfarm_kin.design import param
 from calfarm_kin.ik.analytic import solve_analytic
 from calfarm_kin.perception.markers import detect_markers
 from calfarm_kin.skills.cabinet_scene import (
+    BASKET_MARKER,
     CABINET_MARKERS,
     HANDLE_MARKER,
     INNER_MARKER,
@@ -18,6 +19,7 @@ from calfarm_kin.skills.cabinet_scene import (
     door_angle_from_handle,
     door_angle_from_inner,
     handle_local,
+    hinge_local,
     inner_marker_local,
     random_layout,
 )
@@ -155,3 +157,37 @@ def test_the_walk_to_a_cabinet_stance_steers_the_walkers_reference_not_the_swayi
     c, s = math.cos(ref_yaw), math.sin(ref_yaw)
     np.testing.assert_allclose(e, [c * d[0] + s * d[1], -s * d[0] + c * d[1]], atol=1e-12)
     assert not far and ey == pytest.approx(-ref_yaw)
+
+
+def test_the_pull_tracks_the_grasped_point_on_its_arc_about_the_hinge():
+    """The pads hold the handle wherever Servo met it (17 mm from its centre, seen): the pull's
+    target is that point turned about the hinge, not the handle's centre."""
+    from types import SimpleNamespace
+
+    from calfarm_kin.skills.cabinet import PullDoor
+
+    pose = CabinetPose(1.2, -0.4, 0.3)
+    grip = handle_local(0.0) + np.array([0.004, 0.012, 0.017])  # off the centre
+    w = SimpleNamespace(cfg=None, cabinet_pose=pose)
+    phase = PullDoor.__new__(PullDoor)
+    phase.w, phase.angle0, phase.grip_local = w, 0.0, grip
+    np.testing.assert_allclose(phase.target(0.0), pose.to_world(grip), atol=1e-12)
+    h = hinge_local()
+    for deg in (30.0, 60.0, 92.0):
+        p = pose.to_local(phase.target(math.radians(deg)))
+        assert np.linalg.norm(p[:2] - h) == pytest.approx(np.linalg.norm(grip[:2] - h), abs=1e-12)
+        assert p[2] == pytest.approx(grip[2])
+        turned = door_angle_from_handle(p) - door_angle_from_handle(grip)
+        assert turned == pytest.approx(math.radians(deg), abs=1e-9)
+
+
+def test_the_basket_hangs_from_a_bail_with_the_design_spring(scene):
+    """The knob's stem pivots on the cross bar (ball joint, 30 deg stop): held rigidly the
+    basket took the 3-joint arm's tilt."""
+    m = scene.sim.model
+    j = m.joint("basket_bail_pivot")
+    assert j.type[0] == mujoco.mjtJoint.mjJNT_BALL
+    assert m.jnt_stiffness[j.id] == pytest.approx(param("basket_bail_stiffness_nm_rad"))
+    assert m.dof_damping[m.jnt_dofadr[j.id]] == pytest.approx(param("basket_bail_damping_nms_rad"))
+    assert m.jnt_range[j.id][1] == pytest.approx(math.radians(30.0))
+    assert m.body(m.geom(BASKET_MARKER).bodyid[0]).name == "basket_bail"

@@ -104,6 +104,8 @@ def test_approach_stops_at_the_standoff_and_prealign_reaches_the_yaw(robot, lift
             seen["approach_err"] = standoff.error(w, param("approach_back_m"))[0]
         if w.legs.mode == "stopping" and "stop_err" not in seen:
             seen["stop_err"] = standoff.error(w)
+        if w.legs.mode == "stopping":  # the reference the stop lands about
+            seen["ref"] = (w.legs.walker.p_des[:2].copy(), float(w.legs.walker.yaw_des))
         if w.legs.mode != HOLD:  # walking only with both arms home
             assert w.legs.arms_home()
 
@@ -112,8 +114,12 @@ def test_approach_stops_at_the_standoff_and_prealign_reaches_the_yaw(robot, lift
     assert np.linalg.norm(seen["approach_err"]) < param("approach_done_m") + 0.01
     e, ey = seen["stop_err"]  # where Pre-align stopped walking
     assert np.linalg.norm(e) < param("prealign_tol_m") and abs(ey) < param("prealign_yaw_tol_rad")
-    # planted (the stance hold sags the base back ~3 cm over the feet): still aligned
-    assert abs(standoff.error(w)[1]) < 0.06
+    # planted: the trunk was brought over the landed feet to the reference the stop aimed at
+    # (frozen where the sway left it, it stood 1-6 cm off)
+    xy, yaw = base_pose(w.sim)
+    assert np.linalg.norm(xy - seen["ref"][0]) < 0.008
+    assert abs(wrap_angle(yaw - seen["ref"][1])) < 0.01
+    assert abs(standoff.error(w)[1]) < param("prealign_yaw_tol_rad") + 0.01
     assert w.legs.planted() and w.sim.feet_in_contact().all()
     assert check.residual_m < check.tol_m
     assert w.legs.walked_m > 0.5
@@ -130,6 +136,11 @@ def test_legs_refuse_to_walk_with_an_arm_extended(robot, lift_scene):
     w.arm_goal["left"] = w.arm_goal["left"] + np.array([0.03, 0.0, 0.0])
     with pytest.raises(CalfarmError, match="hold pose"):
         legs.walk(0.2, 0.0, 0.0)
+    legs.walk(0.0, 0.0, 0.0, arm_out=True)  # a step with an arm out, asked for explicitly
+    assert legs.mode != HOLD
+    legs.stop()
+    for _ in range(60):
+        w.step()
     legs.carrying = True  # carrying an object is the exception
     legs.walk(0.0, 0.0, 0.0)
     assert legs.mode != HOLD

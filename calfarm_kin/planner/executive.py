@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from calfarm_kin.errors import CalfarmError
+from calfarm_kin.errors import CalfarmError, SimulationError
 from calfarm_kin.planner.decision import Planner, PlannerUnavailable
 from calfarm_kin.planner.library import ABORT_SKILL, DONE_SKILL, SkillLibrary
 from calfarm_kin.planner.template import TaskTemplate, match_template
@@ -148,25 +148,36 @@ def _query(pool, clock, planner: Planner, instruction: str, ws: WorldState):
 
 
 def _run_skill(task, library: SkillLibrary, name: str, ws: WorldState, max_s: float):
-    """Run one skill's FSM to Done/Failed (or max_s); (succeeded, duration, note)."""
+    """Run one skill's FSM to Done/Failed (or max_s); (succeeded, duration, note, diverged):
+    a diverged simulation ends the skill with the simulator's message as the note."""
     from calfarm_kin.skills.fsm import SkillRunner
 
     spec = library.get(name)
     unmet = {k: v for k, v in spec.requires.items() if ws.flags.get(k, False) != v}
     if unmet:
-        return False, 0.0, f"not run: needs {unmet}"
+        return False, 0.0, f"not run: needs {unmet}", False
     w = task.world
     runner = SkillRunner(task.build_skill(name))
     t0 = w.t
-    while not runner.finished and w.t - t0 < max_s and not w.viewer_closed():
-        runner.tick(w.t)
-        w.step()
+    try:
+        while not runner.finished and w.t - t0 < max_s and not w.viewer_closed():
+            runner.tick(w.t)
+            w.step()
+    except SimulationError as exc:
+        return False, w.t - t0, f"simulation diverged: {exc}", True
     note = None
     if not runner.succeeded:
         note = (
             f"failed in {runner.failed_phase}" if runner.finished else f"stopped after {max_s:g} s"
         )
-    return runner.succeeded, w.t - t0, note
+    return runner.succeeded, w.t - t0, note, False
+
+
+def _disturb(task, kind: str | None, skill: str, index: int) -> dict | None:
+    """Apply the task's disturbance `kind` (if any) after skill run `index` if it applies."""
+    if kind is None or not task.disturb(kind, skill, index):
+        return None
+    return {"kind": kind, "after_skill": skill, "after_run": index, "t_s": round(task.world.t, 3)}
 
 
 def run_instruction(
@@ -284,23 +295,20 @@ def run_instruction(
                     planner_said_done = decision.skill == DONE_SKILL
                     stop_reason = decision.skill + ": " + decision.reasoning
                     break
-                ok, dur, note = _run_skill(task, library, decision.skill, ws, max_skill_s)
+                ok, dur, note, diverged = _run_skill(task, library, decision.skill, ws, max_skill_s)
                 skills_run.append(decision.skill)
                 skill_times[decision.skill] = skill_times.get(decision.skill, 0.0) + dur
                 ws.record(decision.skill, succeeded=ok, t_s=t_q, duration_s=dur, note=note)
+                if diverged:  # the run ends, says so, and is not a success
+                    entry.update(flags_after=ws.snapshot(), skill_ok=False, skill_note=note)
+                    trace.append(entry)
+                    stop_reason = note
+                    break
                 if after_skill is not None:
                     after_skill(task, decision.skill, len(skills_run) - 1)
-                if (
-                    disturb
-                    and disturbance is None
-                    and task.disturb(disturb, decision.skill, len(skills_run) - 1)
-                ):
-                    disturbance = {
-                        "kind": disturb,
-                        "after_skill": decision.skill,
-                        "after_run": len(skills_run) - 1,
-                        "t_s": round(task.world.t, 3),
-                    }
+                disturbance = disturbance or _disturb(
+                    task, disturb, decision.skill, len(skills_run) - 1
+                )
                 flags, image = task.observe()
                 ws.observe(flags, image, task.world.t)
                 entry.update(flags_after=ws.snapshot(), skill_ok=ok, skill_note=note)

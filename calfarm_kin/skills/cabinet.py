@@ -246,10 +246,19 @@ class WalkToStance(WorldPhase):
     lags it, and a gain on it chased the sway (seed 8: +-3 cm for 45 s, never within 8 mm)."""
 
     def __init__(
-        self, w: CabinetWorld, name: str, stance_local, *, slow=False, check=None, tol_m=0.008
+        self,
+        w: CabinetWorld,
+        name: str,
+        stance_local,
+        *,
+        slow=False,
+        check=None,
+        tol_m=0.008,
+        carrying=False,
     ):
         super().__init__(w, name, 45.0)
         self.stance_local, self.slow, self.check, self.tol_m = stance_local, slow, check, tol_m
+        self.carrying = carrying  # the walk is for the held basket: lost if it drops
         self.close = Held(3)
         self.stopped = False
         self.ok = self.blocked = False
@@ -328,7 +337,7 @@ class WalkToStance(WorldPhase):
         return self.ok
 
     def lost(self, t: float) -> bool:
-        return self.blocked
+        return self.blocked or (self.carrying and not self.w.holding("left"))
 
 
 _DOOR_STANCE_AHEAD_M = 0.009  # planted further forward, the shut handle hides (standoff_door_x)
@@ -671,6 +680,9 @@ class MoveLeft(WorldPhase):
             return True
         return self.onto and t > self.move_s + 0.5 and np.linalg.norm(e[:2]) < 0.012 and e[2] < 0.02
 
+    def lost(self, t: float) -> bool:
+        return not self.w.holding("left")  # the basket slipped out: the skill fails
+
     def on_exit(self, t: float) -> None:
         self.w.manipulating = False
 
@@ -770,18 +782,18 @@ def place_basket_skill(w: CabinetWorld) -> Skill:
         FindCabinet(w),
         # straight back out of the door stance first: the side-step to the opening, taken
         # from there, drags the basket (beside the carcass) along its left wall
-        WalkToStance(w, "Back-out", _step_back_stance),
+        WalkToStance(w, "Back-out", _step_back_stance, carrying=True),
         # across in front of the cabinet, then up to it: a diagonal walk swung the basket
         # into the carcass's front corner
-        WalkToStance(w, "Side-step", _side_step_stance),
-        WalkToStance(w, "Walk-to-cabinet", _place_stance(back)),
+        WalkToStance(w, "Side-step", _side_step_stance, carrying=True),
+        WalkToStance(w, "Walk-to-cabinet", _place_stance(back), carrying=True),
         MoveLeft(
             w,
             "Lower",
             lambda: w.cabinet_pose.to_world(_place_point_local(low) - into - [back, 0, 0]),
         ),
         # to within 4 mm: the insertion ends 5 mm inside the arm's far reach
-        WalkToStance(w, "Walk-in", _place_stance(0.0), slow=True, tol_m=0.004),
+        WalkToStance(w, "Walk-in", _place_stance(0.0), slow=True, tol_m=0.004, carrying=True),
         MoveLeft(w, "Insert", lambda: w.cabinet_pose.to_world(_place_point_local(low)), 1.5),
         MoveLeft(
             w,

@@ -355,7 +355,7 @@ def _add_basket(spec: mujoco.MjSpec, mat: str) -> SceneObject:
         type=mujoco.mjtJoint.mjJNT_BALL,
         stiffness=param("basket_bail_stiffness_nm_rad"),
         damping=param("basket_bail_damping_nms_rad"),
-        armature=1e-5,
+        armature=1e-4,  # the 10 g knob alone: explicit damping stable with 10x margin
         range=[0.0, math.radians(30.0)],
         limited=mujoco.mjtLimited.mjLIMITED_TRUE,
     )

@@ -128,3 +128,33 @@ def test_the_chat_planner_drives_the_cabinet_template_over_http(monkeypatch):
     assert [d.skill for d in picks[:3]] == ["grasp_basket", "open_door", "done"]
     assert picks[1].errors  # the unknown skill was recorded, then retried
     assert picks[3].source.startswith("rule") and picks[3].skill == "grasp_basket"
+
+
+def test_a_diverged_simulation_ends_the_skill_and_says_so():
+    """A skill whose simulation diverges ends there with the simulator's message, flagged so
+    that the run stops (not a success, no crash of a campaign's worker)."""
+    from types import SimpleNamespace
+
+    from calfarm_kin.errors import SimulationError
+    from calfarm_kin.planner.executive import _run_skill
+    from calfarm_kin.skills.fsm import DONE, Phase, Skill
+
+    class World:
+        t, dt = 0.0, 0.02
+
+        def step(self):
+            self.t += self.dt
+            if self.t > 0.1:
+                raise SimulationError("simulation diverged at t = 0.12 s: body 'basket' moves")
+
+        def viewer_closed(self):
+            return False
+
+    w = World()
+    skill = Skill("grasp_basket", [Phase("Search", lambda t: False, 5.0), Phase(DONE, bool, 1.0)])
+    task = SimpleNamespace(world=w, build_skill=lambda name: skill)
+    ws = WorldState(list(CABINET.flags))
+    ws.observe({"basket_detected": True}, None, 0.0)  # what grasp_basket requires
+    ok, dur, note, diverged = _run_skill(task, CABINET.library(), "grasp_basket", ws, 30.0)
+    assert not ok and diverged and dur == pytest.approx(0.12)
+    assert note.startswith("simulation diverged") and "'basket'" in note

@@ -579,10 +579,12 @@ PARAMETERS: tuple[Param, ...] = (
     Param("cabinet_inner_depth_m", 0.14, "m", "design: interior depth (basket 5 cm + margin)"),
     Param(
         "cabinet_inner_height_m",
-        0.20,
+        0.185,
         "m",
-        "design: interior height: the left gripper and wrist above the basket's knob (pinch "
-        "11 cm high while inserting) clear the roof",
+        "design: interior height: the left gripper (its top ~4.5 cm above the pinch, 12.5 cm "
+        "up while inserting) clears the roof by 1.5 cm, and the trunk's underside (0.23 m up "
+        "at its nose) the roof's top by 3 cm at the door stance: at 2 cm a pitching step back "
+        "caught the roof's edge and the robot fell (1 run in 35)",
     ),
     Param("cabinet_wall_m", 0.005, "m", "design: panel thickness of the carcass"),
     Param(

@@ -134,7 +134,7 @@ def _md(res: dict) -> str:
     out.append(f"| total | {_f(s['mean_motion_time_s'])} | {PAPER['total']} |")
     out += ["", "Failures (every failed skill, every unsuccessful run's stop reason):", ""]
     out += ["| skill: reason | count |", "|---|---|"]
-    out += [f"| {k} | {v} |" for k, v in res["failures"]]
+    out += [f"| {k} | {v} |" for k, v in res["failures"]] or ["| none | 0 |"]
     out += [
         "",
         "| seed | disturb | success | door [deg] | basket inside | fell | skills run "

@@ -300,17 +300,4 @@ def solve_analytic_batch(
         best[rest] = start
         p = sc.fk_jac_rows(*best[rest].T)[0]
         best_r[rest] = np.linalg.norm(p.T - t[rest], axis=1)
-    return BatchIKResult._lazy(
-        q.copy(),
-        idx,
-        {
-            "arm_q": best,
-            "success": best_r <= tol_m,
-            "residual_m": best_r,
-            "iterations": iters,
-            "side": side,
-            "polish": how,
-            "tol_m": tol_m,
-            "method": method,
-        },
-    )
+    return BatchIKResult._lazy(q.copy(), idx, best, best_r, iters, side, how, tol_m, method)

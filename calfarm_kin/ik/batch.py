@@ -264,16 +264,4 @@ def solve_dls_batch(
             qi = (float(best[i, 0]), float(best[i, 1]), float(best[i, 2]))
             qi, ri, how[i] = _final_polish(sc, g, qi, qi, float(best_r[i]), sc.lower, sc.upper)
             best[i], best_r[i] = qi, ri
-    return BatchIKResult._lazy(
-        q.copy(),
-        idx,
-        {
-            "arm_q": best,
-            "success": best_r <= tol_m,
-            "residual_m": best_r,
-            "iterations": iters,
-            "side": side,
-            "polish": how,
-            "tol_m": tol_m,
-        },
-    )
+    return BatchIKResult._lazy(q.copy(), idx, best, best_r, iters, side, how, tol_m)

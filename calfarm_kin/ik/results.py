@@ -85,13 +85,25 @@ class BatchIKResult(Result):
     # (solve_analytic_batch); None: the batched DLS
 
     @classmethod
-    def _lazy(cls, q, idx, fields: dict) -> BatchIKResult:
-        """A result whose (N, nq) `q` is built on first access: `q` (nq,) with `idx` set to the
-        rows of `arm_q` (as they are then). Filling N full configurations costs more than the
-        batched solve itself, and most callers read only `arm_q`."""
+    def _lazy(
+        cls, q, idx, arm_q, residual_m, iterations, side, polish, tol_m, method=None
+    ) -> BatchIKResult:
+        """The batched solvers' answers (success is residual_m <= tol_m) as a result whose
+        (N, nq) `q` is built on first access: `q` (nq,) with `idx` set to the rows of `arm_q`
+        (as they are then). Filling N full configurations costs more than the batched solve
+        itself, and most callers read only `arm_q`."""
         r = _new(cls)
-        fields["_lazy_q"] = (q, idx)
-        r.__dict__ = fields
+        r.__dict__ = {
+            "arm_q": arm_q,
+            "success": residual_m <= tol_m,
+            "residual_m": residual_m,
+            "iterations": iterations,
+            "side": side,
+            "polish": polish,
+            "tol_m": tol_m,
+            "method": method,
+            "_lazy_q": (q, idx),
+        }
         return r
 
     def __getattr__(self, name):  # only for attributes not set: the lazy `q`

@@ -219,8 +219,7 @@ class Legs:
         self.hold_from = q_target[self.leg_q].copy()
         q = self.sim.q()
         lk = wk.legs
-        lk.update(q, self.sim.v())
-        feet = lk.foot_positions()
+        feet = lk.foot_positions()  # of this tick's measured state: walker.step just updated it
         c, s = math.cos(wk.yaw_des), math.sin(wk.yaw_des)
         r_des = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         guess = q.copy()

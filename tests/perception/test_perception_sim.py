@@ -85,6 +85,18 @@ def test_head_camera_looks_down_at_the_reach_area(lift_scene, q_stand):
     assert math.degrees(math.acos(-view_dir[2])) < 1.0  # straight down
 
 
+def _same_markers(frame, reference) -> int:
+    """Assert `frame` segments, ranges and detects the red markers exactly as `reference`
+    does; the number of markers found."""
+    mask = segment_red(reference.rgb)
+    assert np.array_equal(segment_red(frame.rgb), mask)
+    np.testing.assert_array_equal(frame.depth_m[mask], reference.depth_m[mask])
+    a = detect_markers(frame.rgb, frame.depth_m, frame.camera)
+    b = detect_markers(reference.rgb, reference.depth_m, reference.camera)
+    assert [d.to_dict() for d in a] == [d.to_dict() for d in b]
+    return len(a)
+
+
 def test_sensor_without_skybox_sees_the_same_markers(lift_scene, q_stand):
     """The sensor skips the skybox pass (half a frame under Mesa): the sky is never red, so the
     marker mask and the depth under it are those of the frame with the sky drawn (and within the
@@ -109,13 +121,7 @@ def test_sensor_without_skybox_sees_the_same_markers(lift_scene, q_stand):
         same = np.array_equal(plain.rgb, sky.rgb)
         assert same or pitch == 0.0
         skied += not same
-        mask = segment_red(sky.rgb)
-        assert np.array_equal(segment_red(plain.rgb), mask)
-        np.testing.assert_array_equal(plain.depth_m[mask], sky.depth_m[mask])
-        a = detect_markers(plain.rgb, plain.depth_m, plain.camera)
-        b = detect_markers(sky.rgb, sky.depth_m, sky.camera)
-        assert [d.to_dict() for d in a] == [d.to_dict() for d in b]
-        found += len(a)
+        found += _same_markers(plain, sky)
     assert found and skied  # the sky was in view in some frame: the comparison meant something
     sc.head.reset(sc.camera_pitch_rad)
     sc.sensor.hidden_geoms = hidden
@@ -151,13 +157,7 @@ def test_task_frames_without_the_floor_see_the_same_markers(robot, q_stand, task
                 sc.head.reset(pitch)
                 mujoco.mj_forward(sc.sim.model, sc.sim.data)
                 lean, full = _frames_with_and_without(sc.sensor, sc.sim.data, [floor])
-                mask = segment_red(full.rgb)
-                assert np.array_equal(segment_red(lean.rgb), mask)
-                np.testing.assert_array_equal(lean.depth_m[mask], full.depth_m[mask])
-                a = detect_markers(lean.rgb, lean.depth_m, lean.camera)
-                b = detect_markers(full.rgb, full.depth_m, full.camera)
-                assert [d.to_dict() for d in a] == [d.to_dict() for d in b]
-                found += len(a)
+                found += _same_markers(lean, full)
                 assert not np.array_equal(lean.rgb, full.rgb)  # the floor was in view
         assert found >= 4
     finally:

@@ -14,6 +14,7 @@ each imports only from its own layer and those below it (`LAYERS`, lowest first;
     skills             the paper's tasks as phase machines on the simulated robot
     locomotion         walking: the policy, gait, footholds, the walk world
     sim                MuJoCo: the model, control loop, stance monitor, RGB-D, stand and reach
+    state              measured state: sensor readings, realism levels, the base estimator
     perception         the camera model, the red markers, the tracker
     wholebody          the whole-body solver (placo) with the feet planted
     ik                 arm IK: closed form, DLS, QP, batches, both arms
@@ -56,6 +57,7 @@ __all__ = [
     "ik",
     "wholebody",
     "perception",
+    "state",
     "sim",
     "locomotion",
     "skills",
@@ -86,6 +88,7 @@ LAYERS = (
     "ik",
     "wholebody",
     "perception",
+    "state",
     "sim",
     "locomotion",
     "skills",

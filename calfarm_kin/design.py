@@ -49,6 +49,8 @@ _COMPONENTS = (
     "calfarm_kin.arm_design",
     "calfarm_kin.wholebody.config",
     "calfarm_kin.sim.config",
+    "calfarm_kin.state.realism",
+    "calfarm_kin.state.config",
     "calfarm_kin.locomotion.params",
     "calfarm_kin.skills.phase_config",
     "calfarm_kin.skills.tasks.grasp",

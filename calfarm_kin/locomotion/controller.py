@@ -1,6 +1,7 @@
 """The default walking controller: trot, Raibert footholds, swing curves, balance-QP stance.
 
-Each 50 Hz step reads the measured state (MuJoCo ground truth through `Simulator.q()/v()`),
+Each 50 Hz step reads the measured state (`Simulator.state`: the base estimator on the
+simulated sensors, or the truth with realism 'ideal'),
 advances the gait clock and the desired base pose (integrated command, kept within a few cm of
 the measured base), then
 - stance feet: ground forces from the balance QP (`balance.balance_qp`) on the centroidal model
@@ -141,13 +142,13 @@ class ModelBasedWalker:
     def reset(self, sim: Simulator, *, q_hold: ArrayLike | None = None) -> None:
         """Start from the simulator's current state; arms hold `q_hold`'s arm joints."""
         self._reset_state()
-        q = sim.q()
+        q = sim.state.q()
         self.q_hold = np.array(q if q_hold is None else q_hold, float)
         rot = pin.Quaternion(q[3:7]).toRotationMatrix()
         self.p_des = q[:3].copy()
         self.p_des[2] = self.height_m
         self.yaw_des = _yaw(rot)
-        self.legs.update(q, sim.v())
+        self.legs.update(q, sim.state.v())
         self.anchor = self.legs.foot_positions()
         self.anchor[:, 2] = self.legs.radius_m
         self.q_legs_target = q[self.legs.q_idx].copy()
@@ -167,7 +168,7 @@ class ModelBasedWalker:
     def step(self, sim: Simulator) -> LegCommand:
         if self.q_legs_target is None:
             raise CalfarmError("ModelBasedWalker.step before reset(sim): no leg targets yet")
-        q, v = sim.q(), sim.v()
+        q, v = sim.state.q(), sim.state.v()
         lk = self.legs
         lk.update(q, v)
         rot = pin.Quaternion(q[3:7]).toRotationMatrix()

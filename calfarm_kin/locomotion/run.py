@@ -38,6 +38,7 @@ from calfarm_kin.locomotion.walk_world import (
     walking_simulator,
 )
 from calfarm_kin.model.robot import Robot
+from calfarm_kin.state.realism import realism_config
 
 if TYPE_CHECKING:
     from calfarm_kin.sim.simulator import Simulator
@@ -47,6 +48,8 @@ __all__ = ["WalkOptions", "WalkResult", "run_walk", "random_commands", "load_com
 
 # the command schedule: {t_s, vx, vy, wz} steps (see `commands.check_schedule`)
 Schedule = tuple[dict[str, float], ...]
+
+_SENSOR_STREAM = 26  # the sensors' noise: a random stream of its own beside the commands'
 
 PAYLOAD_HELD_M = 0.03  # the box counts as held while its centre is within 3 cm of the pinch point
 
@@ -76,6 +79,7 @@ class WalkOptions:
     clearance_m: float | None = None  # swing apex of the model-based walker (default: params)
     gait_period_s: float | None = None  # trot cycle of the model-based walker (default: params)
     grip_effort_n: float | None = None  # squeeze per pad on the payload (default: gripper_effort_n)
+    realism: str = "nominal"  # sensors and actuators: ideal (truth), nominal, harsh (`state`)
 
 
 @dataclass
@@ -166,6 +170,7 @@ def _checked_schedule(opt: WalkOptions) -> Schedule:
         raise CalfarmError(f"duration_s must be within (0, 3600] s, got {opt.duration_s!r}")
     if not math.isfinite(opt.push_n) or abs(opt.push_n) > 500:
         raise CalfarmError(f"push_n must be within [-500, 500] N, got {opt.push_n!r}")
+    realism_config(opt.realism)  # an unknown level names the three
     rated = DEFAULT_DESIGN.gripper_effort_n  # the walk builds the default design's robot
     if opt.grip_effort_n is not None and not (
         math.isfinite(opt.grip_effort_n) and 0.0 <= opt.grip_effort_n <= rated
@@ -201,6 +206,7 @@ def _start(
             **world,
         ),
     )
+    sim.set_realism(opt.realism, np.random.default_rng((opt.seed, _SENSOR_STREAM)))
     if opt.payload_kg > 0:
         q_hold = grasp_payload(sim, opt.payload_side)
     else:
@@ -424,6 +430,7 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
             "seed": opt.seed,
             "sphere_feet": opt.sphere_feet,
             "controller": type(walk.ctrl).__name__,
+            "realism": opt.realism,
             "wall_time_s": wall,
         }
         | (_NO_PAYLOAD if payload is None else payload.details()),

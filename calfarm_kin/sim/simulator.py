@@ -18,9 +18,12 @@ from numpy.typing import ArrayLike, NDArray
 from calfarm_kin.design import SIDES, side_prefix
 from calfarm_kin.errors import CalfarmError, SimulationError
 from calfarm_kin.model.robot import LEG_PREFIXES, Robot
+from calfarm_kin.sim.actuation import Actuation
 from calfarm_kin.sim.config import DEFAULT_SIM, SimConfig
 from calfarm_kin.sim.conventions import ConventionMap
+from calfarm_kin.sim.measured import MeasuredState
 from calfarm_kin.sim.spec import FLOOR, build_model
+from calfarm_kin.state.realism import RealismConfig, realism_config
 
 __all__ = ["Simulator"]
 
@@ -39,10 +42,22 @@ _SQRT3 = math.sqrt(3.0)
 
 
 class Simulator:
-    """MuJoCo model + data of one robot, read and commanded in Pinocchio conventions."""
+    """MuJoCo model + data of one robot, read and commanded in Pinocchio conventions.
+
+    `q()`, `v()` and the body positions are the simulator's truth (analysis, verdicts, tests);
+    the controllers read `state` (a `MeasuredState`): the truth with realism 'ideal' (the
+    default here), else the base estimator on the simulated sensors, with the commands
+    delayed and the motors limited as `set_realism` describes.
+    """
 
     def __init__(
-        self, robot: Robot, model: mujoco.MjModel | None = None, sim: SimConfig = DEFAULT_SIM
+        self,
+        robot: Robot,
+        model: mujoco.MjModel | None = None,
+        sim: SimConfig = DEFAULT_SIM,
+        *,
+        realism: str | RealismConfig = "ideal",
+        seed: int = 0,
     ):
         self.robot = robot
         self.sim_config = sim
@@ -67,6 +82,19 @@ class Simulator:
         self._max_kinetic_j = (
             0.5 * float(self.model.body_mass.sum()) * sim.sim_max_body_speed_m_s**2
         )
+        self.rated_forcerange = self.model.actuator_forcerange.copy()
+        self.set_realism(realism, np.random.default_rng(seed))
+
+    def set_realism(self, realism: str | RealismConfig, rng: np.random.Generator) -> None:
+        """Sensors and actuators for the next runs: 'ideal' (truth, no latency), 'nominal' or
+        'harsh' (`state.RealismConfig`); the sensor noise and biases drawn from `rng`."""
+        self.realism = realism_config(realism)
+        self.model.actuator_forcerange[:] = self.rated_forcerange
+        self.actuation = None if self.realism.ideal else Actuation(self, self.realism)
+        self.state = MeasuredState(self, self.realism, rng)
+        self.state.reset()
+        if self.actuation is not None:
+            self.actuation.reset()
 
     def _body(self, name: str) -> int:
         bid = int(mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, name))
@@ -88,9 +116,17 @@ class Simulator:
             self.data.qvel[:] = self.conv.v_to_qvel(q, v, self.data.qvel)
         self.data.ctrl[:] = self.conv.q_to_ctrl(q)
         mujoco.mj_forward(self.model, self.data)
+        self.restart_state()
+
+    def restart_state(self) -> None:
+        """The estimator restarted at the current pose and the command line refilled: after
+        `reset` or a scene that moved the robot by hand."""
+        self.state.reset()
+        if self.actuation is not None:
+            self.actuation.reset()
 
     def q(self) -> NDArray[np.float64]:
-        """Measured configuration, Pinocchio order (quaternion normalised)."""
+        """True configuration, Pinocchio order (quaternion normalised): the simulator's truth."""
         q = self.conv.qpos_to_q(self.data.qpos)
         quat = q[3:7]
         quat /= math.sqrt(quat.dot(quat))  # what np.linalg.norm computes for a vector
@@ -137,7 +173,18 @@ class Simulator:
     def step(self, n: int = 1) -> None:
         """Advance n physics steps; SimulationError if the state diverged (see `check_state`)."""
         t0 = self.data.time
-        mujoco.mj_step(self.model, self.data, nstep=n)
+        act = self.actuation
+        if act is None and self.state.ideal:
+            mujoco.mj_step(self.model, self.data, nstep=n)
+        else:
+            m, d, dt = self.model, self.data, float(self.model.opt.timestep)
+            for _ in range(n):
+                if act is not None:
+                    act.before_step()
+                mujoco.mj_step(m, d)
+                if act is not None:
+                    act.after_step()
+                self.state.update(dt)
         self.check_state(t0, n)
 
     def check_state(self, t0: float | None = None, n: int = 1) -> None:

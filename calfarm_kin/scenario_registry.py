@@ -49,8 +49,9 @@ WALK_OPTIONS = (
     "--robot",
     "--policy",
     "--mesh-feet",
+    "--realism",
 )
-_TASK_OPTIONS = ("--seed", "--depth-noise", "--near", *VISUAL_OPTIONS)
+_TASK_OPTIONS = ("--seed", "--depth-noise", "--near", "--realism", *VISUAL_OPTIONS)
 
 
 def load_dotted(path: str) -> Callable[..., Any]:

@@ -22,6 +22,7 @@ __all__ = [
     "HelpFormatter",
     "add_count",
     "add_json",
+    "add_realism",
     "emit_json",
     "text_stream",
     "check_output_file",
@@ -101,6 +102,21 @@ class _Count(argparse.Action):
 def add_count(p: argparse.ArgumentParser, *flags: str, minimum: int = 1, **kwargs: Any) -> None:
     """An integer option that also takes float notation (`--samples 1e5`)."""
     p.add_argument(*flags, action=_Count, minimum=minimum, metavar="N", **kwargs)
+
+
+def add_realism(p: argparse.ArgumentParser | argparse._ArgumentGroup, applies: str) -> None:
+    """`--realism ideal|nominal|harsh`: the sensors and actuators the controllers run on."""
+    from calfarm_kin.state.realism import REALISM_LEVELS
+
+    p.add_argument(
+        "--realism",
+        choices=REALISM_LEVELS,
+        default="nominal",
+        help=f"{applies}: the state the controllers read - ideal: the simulator's truth; "
+        "nominal: the base estimator on the Go2's IMU, encoders and foot sensors, 10 ms "
+        "command latency, motor limits, 10 mm depth noise; harsh: doubled noise, 20 ms "
+        "(docs/robot.md)",
+    )
 
 
 def add_json(p: argparse.ArgumentParser, what: str) -> None:

@@ -12,6 +12,7 @@ from calfarm_kin.cli.common import (
     Interruption,
     add_count,
     add_json,
+    add_realism,
     check_output_file,
     emit_json,
     reject_inapplicable,
@@ -82,6 +83,7 @@ def register(sub: SubParsers) -> None:
         "held it (the planner must grasp again); door (cabinet task): the door is swung "
         "shut right after it was first opened (the planner must reopen it)",
     )
+    add_realism(p, "every task")
     add_json(p, "the run (trace, flags, success)")
     p.add_argument("--video", default=None, metavar="OUT.mp4", help="record an mp4 (offscreen)")
     p.add_argument(
@@ -98,13 +100,22 @@ def run(args: argparse.Namespace) -> int:
     from calfarm_kin.model.robot import load_robot
     from calfarm_kin.planner.executive import RunOptions, run_instruction
     from calfarm_kin.planner.trace_figure import draw_trace
+    from calfarm_kin.skills.config import TaskConfig
 
     if args.planner == "rule":
         reject_inapplicable(
             args,
             "--planner rule",
             CHAT_OPTIONS,
-            ("--seed", "--max-queries", "--disturb", "--json", "--video", "--trace-figure"),
+            (
+                "--seed",
+                "--max-queries",
+                "--disturb",
+                "--realism",
+                "--json",
+                "--video",
+                "--trace-figure",
+            ),
         )
     if not args.timeout > 0:
         raise CalfarmError(f"--timeout must be > 0 seconds, got {args.timeout}")
@@ -135,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
                     max_queries=args.max_queries,
                     planner_options=options,
                     disturb=args.disturb,
+                    config=TaskConfig(realism=args.realism),
                 ),
             )
     except KeyboardInterrupt:

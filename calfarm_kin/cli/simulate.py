@@ -13,6 +13,7 @@ from calfarm_kin.cli.common import (
     INTERRUPTED_EXIT,
     Interruption,
     add_json,
+    add_realism,
     check_output_file,
     emit_json,
     reject_inapplicable,
@@ -74,8 +75,10 @@ def register(sub: SubParsers) -> None:
         type=float,
         default=None,
         metavar="M",
-        help="grasp/lift/handover only: std of Gaussian depth noise [m] (default: 0)",
+        help="grasp/lift/handover only: std of Gaussian depth noise [m] (default: the "
+        "--realism level's camera: 0 ideal, 0.01 nominal, 0.02 harsh)",
     )
+    add_realism(p, "grasp/lift/handover/walk")
     p.add_argument(
         "--near",
         action="store_true",
@@ -186,7 +189,7 @@ def _task(args: argparse.Namespace) -> dict[str, Any]:
 
     robot = _robot()
     run_task = registry.scenario(args.scenario).runner()
-    cfg = TaskConfig(depth_noise_m=args.depth_noise or 0.0, near=bool(args.near))
+    cfg = TaskConfig(depth_noise_m=args.depth_noise, near=bool(args.near), realism=args.realism)
     res = run_task(
         robot, args.scenario, seed=args.seed or 0, video=args.video, viewer=args.viewer, config=cfg
     )

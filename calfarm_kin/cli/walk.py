@@ -109,6 +109,7 @@ def walk_result(args: argparse.Namespace) -> dict[str, Any]:
             sphere_feet=not args.mesh_feet,
             video=args.video,
             policy=args.policy,
+            realism=args.realism,
         )
     )
     out: dict[str, Any] = res.to_dict()

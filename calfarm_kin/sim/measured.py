@@ -15,10 +15,10 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from calfarm_kin.sim.sensors import SensorModel
 from calfarm_kin.state.estimator import BaseEstimator
 from calfarm_kin.state.realism import RealismConfig
 from calfarm_kin.state.robot_state import RobotState
-from calfarm_kin.sim.sensors import SensorModel
 
 if TYPE_CHECKING:
     from calfarm_kin.sim.simulator import Simulator
@@ -82,13 +82,15 @@ class MeasuredState:
         if self.estimator is None:
             rot: NDArray[np.float64] = self.sim.data.xmat[self.sim.base_body].reshape(3, 3).copy()
             return rot
-        return self.estimator.rot.copy()
+        est: NDArray[np.float64] = self.estimator.rot.copy()
+        return est
 
     def position(self) -> NDArray[np.float64]:
         """Base position [m, world]."""
         if self.estimator is None:
             return self.sim.base_position()
-        return self.estimator.position()
+        out: NDArray[np.float64] = self.estimator.position()
+        return out
 
     def base_pose(self) -> tuple[NDArray[np.float64], float]:
         """Base (x, y) [m, world] and yaw [rad]."""

@@ -104,7 +104,13 @@ class RGBDSensor:
         self._d = np.float32(-0.5) * (-(np.float32(2) * far * near) / (far - near))
         self.frames = 0
 
-    def capture(self, data: mujoco.MjData) -> RGBDFrame:
+    def capture(
+        self,
+        data: mujoco.MjData,
+        camera_pose: tuple[np.ndarray, np.ndarray] | None = None,
+    ) -> RGBDFrame:
+        """One frame; its `camera` carries `camera_pose` (world position, rotation) when given
+        (the pose the robot believes: `MeasuredState.camera_pose`), else the true one."""
         self._gl.make_current()
         hidden = self.hidden_geoms
         if len(hidden):  # mjv_updateScene skips fully transparent geoms
@@ -127,6 +133,8 @@ class RGBDSensor:
         if self.depth_noise_m > 0:
             depth = add_depth_noise(depth, self.depth_noise_m, self.rng)
         cam = PinholeCamera.from_mujoco(self.model, data, self.cam_id, self.width, self.height)
+        if camera_pose is not None:
+            cam = PinholeCamera(self.width, self.height, cam.fovy_deg, *camera_pose)
         self.frames += 1
         return RGBDFrame(rgb, depth, cam, float(data.time))
 

@@ -39,9 +39,8 @@ def wrap_angle(a: float) -> float:
 
 
 def base_pose(sim: Simulator) -> tuple[np.ndarray, float]:
-    """Measured base (x, y) [m, world] and yaw [rad] (the robot's odometry: simulator truth)."""
-    rot = sim.data.xmat[sim.base_body].reshape(3, 3)
-    return sim.data.xpos[sim.base_body][:2].copy(), float(math.atan2(rot[1, 0], rot[0, 0]))
+    """Measured base (x, y) [m, world] and yaw [rad]: the robot's odometry (`sim.state`)."""
+    return sim.state.base_pose()
 
 
 def to_body(sim: Simulator, p_world: ArrayLike) -> np.ndarray:
@@ -97,16 +96,14 @@ class HeadTilt:
         """Keep the world point vertically centred, within [far, near] pitch."""
         self.gaze_point = None if p_world is None else np.asarray(p_world, float).copy()
 
-    def _gaze_pitch(self) -> float:
-        d = self.sim.data
-        cam = d.cam_xpos[self.cam_id]
-        rot = d.xmat[self.sim.base_body].reshape(3, 3)
-        rel = rot.T @ (self.gaze_point - cam)
+    def _gaze_pitch(self, p_world: np.ndarray) -> float:
+        cam, _ = self.sim.state.camera_pose(self.cam_id)
+        rel = self.sim.state.rotation().T @ (p_world - cam)
         return float(np.clip(math.atan2(-rel[2], rel[0]), self.lo, self.hi))
 
     def step(self) -> None:
         if self.gaze_point is not None:
-            self.target = self._gaze_pitch()
+            self.target = self._gaze_pitch(self.gaze_point)
         self.pitch += float(np.clip(self.target - self.pitch, -self.max_step, self.max_step))
         self._apply()
 
@@ -170,7 +167,7 @@ class Legs:
         self.cmd = np.zeros(3)
         self.walked_m = 0.0
         self.walk_ticks = 0
-        self._last_xy = base_pose(self.sim)[0]
+        self._last_xy = self.sim.base_position()[:2]
 
     # -- requests from the phases ----------------------------------------------------------
 
@@ -264,7 +261,7 @@ class Legs:
         wk = self.walker
         self.mode = HOLD
         self.hold_from = q_target[self.leg_q].copy()
-        q = self.sim.q()
+        q = self.sim.state.q()
         lk = wk.legs
         feet = lk.foot_positions()  # of this tick's measured state: walker.step just updated it
         c, s = math.cos(wk.yaw_des), math.sin(wk.yaw_des)
@@ -296,8 +293,8 @@ class Legs:
         return out
 
     def after_tick(self, walked: bool) -> None:
-        """Add the base's floor travel of a tick the walker drove to `walked_m`."""
-        xy = base_pose(self.sim)[0]
+        """Add the base's floor travel of a tick the walker drove to `walked_m` (truth)."""
+        xy = self.sim.base_position()[:2]
         if walked:
             self.walked_m += float(np.linalg.norm(xy - self._last_xy))
         self._last_xy = xy

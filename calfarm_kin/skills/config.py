@@ -9,6 +9,7 @@ from typing import Any
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.result_base import Result
 from calfarm_kin.skills.phase_config import PhaseConfig
+from calfarm_kin.state.realism import realism_config
 
 __all__ = ["TaskConfig", "TaskResult"]
 
@@ -26,7 +27,9 @@ class TaskConfig:
     height: int = 240
     perceive_every: int = 2  # control ticks per camera frame (50 Hz / 2 = 25 Hz)
     camera_pitch_rad: float = math.pi / 2  # the head tilt's manipulation pitch (straight down)
-    depth_noise_m: float = 0.0  # std of zero-mean Gaussian noise on every depth pixel
+    # std of zero-mean Gaussian noise on every depth pixel; None: the realism level's camera
+    depth_noise_m: float | None = None
+    realism: str = "nominal"  # sensors and actuators: ideal (truth), nominal, harsh (`state`)
     settle_s: float = 0.4
     max_recoveries: int = 2
     max_time_s: float = 60.0
@@ -37,8 +40,16 @@ class TaskConfig:
             raise CalfarmError(
                 f"perceive_every must be >= 1 control tick, got {self.perceive_every}"
             )
-        if self.depth_noise_m < 0:
-            raise CalfarmError(f"depth_noise_m must be >= 0, got {self.depth_noise_m}")
+        if self.depth_noise_m is not None and not self.depth_noise_m >= 0:
+            raise CalfarmError(f"depth_noise_m must be >= 0 (or None), got {self.depth_noise_m}")
+        realism_config(self.realism)  # an unknown level names the three
+
+    @property
+    def depth_noise(self) -> float:
+        """The depth noise std of the run [m]: `depth_noise_m`, else the realism level's."""
+        if self.depth_noise_m is not None:
+            return float(self.depth_noise_m)
+        return realism_config(self.realism).depth_noise_m
 
 
 @dataclass
@@ -68,4 +79,5 @@ class TaskResult(Result):
     wall_time_s: float
     camera_frames: int
     seed: int | None = None
+    realism: str = "nominal"  # the state the skills ran on (`TaskConfig.realism`)
     details: dict[str, Any] = field(default_factory=dict)

@@ -134,7 +134,10 @@ class TaskWorld:
         self.sim = scene.sim
         self.m, self.d = self.sim.model, self.sim.data
         self.sensor = scene.sensor
-        self.sensor.depth_noise_m, self.sensor.rng, self.sensor.frames = cfg.depth_noise_m, rng, 0
+        self.sensor.depth_noise_m, self.sensor.rng, self.sensor.frames = cfg.depth_noise, rng, 0
+        # the robot's sensors: a random stream of their own, so the depth noise of a seed is
+        # the same on every realism level
+        self.sim.set_realism(cfg.realism, rng.spawn(1)[0])
         self.obj_body = scene.obj_body
         self.loop = ControlLoop(self.sim, video, viewer, control=self._command)
         self.dt = self.loop.dt_s
@@ -162,22 +165,7 @@ class TaskWorld:
             for s in SIDES
         }
         self._squeeze_q = {s: cfg.phases.grip_force_n / kp[s] for s in SIDES}
-        self._grip_qpos = {
-            s: self.m.jnt_qposadr[
-                mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_JOINT, robot.gripper_joint_name(s))
-            ]
-            for s in SIDES
-        }
-        self._grip_dof = {
-            s: int(
-                self.m.jnt_dofadr[
-                    mujoco.mj_name2id(
-                        self.m, mujoco.mjtObj.mjOBJ_JOINT, robot.gripper_joint_name(s)
-                    )
-                ]
-            )
-            for s in SIDES
-        }
+        self._grip_v = {s: robot.idx_v(robot.gripper_joint_name(s)) for s in SIDES}
         self.grip_goal = {s: 0.0 for s in SIDES}  # opening [m]
 
         self.head = scene.head
@@ -307,7 +295,7 @@ class TaskWorld:
         """Update the marker estimates from a new camera frame (every `perceive_every` ticks)."""
         if self.ticks % self.cfg.perceive_every:
             return
-        frame = self.sensor.capture(self.d)
+        frame = self.sensor.capture(self.d, self.sim.state.camera_pose(self.head.cam_id))
         truth = marker_world_positions(self.m, self.d, self.obj)
         found = detect_markers(
             frame.rgb,
@@ -399,17 +387,19 @@ class TaskWorld:
     # -- the robot's own state and commands ----------------------------------------------
 
     def pinch(self, side: str) -> np.ndarray:
-        return self.sim.pinch_point(side)
+        """The pinch point where the robot believes it is: FK at the measured q."""
+        return self.sim.state.pinch_point(side)
 
     def q_meas_grip(self, side: str) -> float:
-        return float(self.d.qpos[self._grip_qpos[side]])
+        """The gripper's measured finger travel [m] (its encoder)."""
+        return float(self.sim.state.q()[self.grip_idx[side]])
 
     def opening(self, side: str) -> float:
         return 2.0 * self.q_meas_grip(side)
 
     def gripper_still(self, side: str) -> bool:
         """The fingers have stopped (speed under GRIP_STILL_M_S)."""
-        return abs(float(self.d.qvel[self._grip_dof[side]])) <= GRIP_STILL_M_S
+        return abs(float(self.sim.state.v()[self._grip_v[side]])) <= GRIP_STILL_M_S
 
     def holding(self, side: str, *, still: bool = False) -> bool:
         """Commanded closed, yet the fingers stopped apart: something is between them. With
@@ -421,7 +411,7 @@ class TaskWorld:
 
     def _ik_q(self, side: str) -> np.ndarray:
         """Measured base and legs, the arm joints last commanded (continuity of track mode)."""
-        q = self.sim.q()
+        q = self.sim.state.q()
         q[self.arm_idx[side]] = self.q_cmd[self.arm_idx[side]]
         return q
 

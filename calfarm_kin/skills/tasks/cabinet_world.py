@@ -93,7 +93,8 @@ class CabinetWorld(TaskWorld):
             dofs, f = grip_squeeze(self.sim, s)
             # only once the fingers have stopped on something, ramped in (cabinet_config)
             cc = cabinet_config()
-            if self._squeeze[s] > 0.0 or abs(float(self.d.qvel[dofs[0]])) < cc.grip_still_m_s:
+            still = abs(float(self.sim.state.v()[self._grip_v[s]])) < cc.grip_still_m_s
+            if self._squeeze[s] > 0.0 or still:
                 self._squeeze[s] = min(self._squeeze[s] + self.dt / cc.squeeze_ramp_s, 1.0)
                 self.d.qfrc_applied[dofs] += self._squeeze[s] * f
 
@@ -189,8 +190,7 @@ class CabinetWorld(TaskWorld):
 
 def pitch_towards(w: CabinetWorld, p_world: ArrayLike, lo_rad: float) -> float:
     """The head pitch that centres p_world vertically, within [lo_rad, near]."""
-    d = w.sim.data
-    rot = d.xmat[w.sim.base_body].reshape(3, 3)
-    rel = rot.T @ (np.asarray(p_world, float) - d.cam_xpos[w.head.cam_id])
+    cam, _ = w.sim.state.camera_pose(w.head.cam_id)
+    rel = w.sim.state.rotation().T @ (np.asarray(p_world, float) - cam)
     pitch = math.atan2(-rel[2], max(rel[0], 1e-6))
     return float(np.clip(pitch, lo_rad, w.cfg.phases.head_tilt_near_rad))

@@ -188,7 +188,7 @@ class SetDown(WorldPhase):
         self.observe_carried()
         # the transfer pose is set from the arm bases (the calves of the planted stance), in the
         # base's yaw frame (x forward, y left)
-        q = w.sim.q()
+        q = w.sim.state.q()
         mid = 0.5 * (w.robot.arm_base_point(q, "left") + w.robot.arm_base_point(q, "right"))
         off = to_world(w.sim, (self.hc.handover_transfer_x_m, half[1])) - to_world(w.sim, (0, 0))
         nominal = np.array(

@@ -161,7 +161,7 @@ def run_task(
         return TaskResult(
             task=task,
             placement=placement.as_dict(),
-            depth_noise_m=cfg.depth_noise_m,
+            depth_noise_m=cfg.depth_noise,
             success=bool(success),
             fsm_succeeded=runner.succeeded,
             failed_phase=None if runner.succeeded else runner.failed_phase,
@@ -184,6 +184,7 @@ def run_task(
             wall_time_s=time.perf_counter() - wall0,
             camera_frames=w.sensor.frames,
             seed=seed,
+            realism=cfg.realism,
             details=report,
         )
     finally:

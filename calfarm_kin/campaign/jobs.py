@@ -64,6 +64,7 @@ def task_outcome(res: TaskResult) -> dict[str, Any]:
         "seed": res.seed,
         "placement": res.placement,
         "depth_noise_m": res.depth_noise_m,
+        "realism": res.realism,
         "success": res.success,
         "fsm_succeeded": res.fsm_succeeded,
         "failed_phase": res.failed_phase,
@@ -87,19 +88,25 @@ def task_rollout_job(
     *,
     task: str,
     seed: int,
-    depth_noise_m: float = 0.0,
+    depth_noise_m: float | None = None,
     placement: dict[str, Any] | None = None,
     max_time_s: float | None = None,
     near: bool = False,
+    realism: str = "nominal",
 ) -> dict[str, Any]:
     """One run of `task` (grasp, lift, handover): `placement` ({x_m, y_m, yaw_rad}) or one
-    drawn from `seed` (afar, or within reach with `near`), which also seeds the depth noise."""
+    drawn from `seed` (afar, or within reach with `near`), which also seeds the depth noise
+    (None: the realism level's) and the sensors of `realism` (ideal, nominal, harsh)."""
     from calfarm_kin.skills.config import TaskConfig
     from calfarm_kin.skills.scene import Placement
     from calfarm_kin.skills.tasks import run_task
 
     robot = robot_for_jobs()
-    kw: dict[str, Any] = {"depth_noise_m": float(depth_noise_m), "near": bool(near)}
+    kw: dict[str, Any] = {
+        "depth_noise_m": None if depth_noise_m is None else float(depth_noise_m),
+        "near": bool(near),
+        "realism": str(realism),
+    }
     if max_time_s is not None:
         kw["max_time_s"] = float(max_time_s)
     cfg = TaskConfig(**kw)
@@ -116,6 +123,7 @@ def walk_job(
     push_n: float = 0.0,
     duration_s: float = 20.0,
     robot: str = "calfarm",
+    realism: str = "nominal",
 ) -> dict[str, Any]:
     """One walking run on random body-velocity commands (changing every 2 s, from `seed`),
     on floor friction `friction`, optionally carrying `payload_kg` left and pushed sideways."""
@@ -130,6 +138,7 @@ def walk_job(
         push_n=float(push_n),
         push_at_s=0.5 * float(duration_s),
         seed=int(seed),
+        realism=str(realism),
     )
     return run_walk(options=opt).to_dict()
 

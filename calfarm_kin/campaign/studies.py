@@ -82,9 +82,11 @@ def depth_noise_jobs(
     robot: Robot | None = None,
     max_time_s: float | None = None,
     near: bool = False,
+    realism: str = "nominal",
 ) -> list[Job]:
     """One grasp rollout per (level, fixed placement, noise sample); seed 100000 level + 1000
-    placement + sample, as the serial study always used."""
+    placement + sample, as the serial study always used; the rest of the robot's sensors and
+    actuators as `realism` has them (the depth noise is the study's level)."""
     from calfarm_kin.skills.scene import fixed_placements
 
     _positive("placements", placements)
@@ -103,6 +105,7 @@ def depth_noise_jobs(
                     "seed": 100_000 * li + 1_000 * pi + s,
                     "depth_noise_m": sigma,
                     "placement": place,
+                    "realism": realism,
                 }
                 if max_time_s is not None:
                     params["max_time_s"] = float(max_time_s)
@@ -219,7 +222,12 @@ _TASKS = scenario_registry.names("task")  # the scenarios task-success runs by d
 
 
 def task_success_jobs(
-    *, tasks: Iterable[str] = _TASKS, trials: int = 20, seed0: int = 0, near: bool = False
+    *,
+    tasks: Iterable[str] = _TASKS,
+    trials: int = 20,
+    seed0: int = 0,
+    near: bool = False,
+    realism: str = "nominal",
 ) -> list[Job]:
     """`trials` rollouts per task (the registry's tasks by default) with placements (and noise)
     seeded seed0 .. seed0 + trials - 1, as `tasks.run_random_trials` draws them."""
@@ -231,7 +239,7 @@ def task_success_jobs(
         Job(
             f"{t}-seed{seed0 + i}",
             task_rollout_job,
-            {"task": t, "seed": seed0 + i, "near": bool(near)},
+            {"task": t, "seed": seed0 + i, "near": bool(near), "realism": realism},
         )
         for t in tasks
         for i in range(trials)
@@ -324,6 +332,7 @@ def walk_jobs(
     pushes_n: Iterable[float] = (0.0, 20.0),
     seeds: int = 2,
     duration_s: float = 20.0,
+    realism: str = "nominal",
 ) -> list[Job]:
     """Walking runs on random commands over friction x payload x push x seed."""
     _positive("seeds", seeds)
@@ -339,6 +348,7 @@ def walk_jobs(
                 "payload_kg": m,
                 "push_n": f,
                 "duration_s": float(duration_s),
+                "realism": realism,
             },
         )
         for mu in frictions

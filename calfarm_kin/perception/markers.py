@@ -1,10 +1,14 @@
 """The paper's red-marker grasp-point pipeline on an RGB-D camera (Section IV, "Perception module").
 
 RGB threshold (R > 150, G < 80, B < 80) segments the marker; two opposite points of its outline
-(the extremes of the mask along its principal axis) are back-projected through the depth image
-into world coordinates and the grasp point p_g is their midpoint, which lands on the marker's
-centre rather than on its camera-facing surface. A mask touching the image border is flagged
-partial and replaced by the average of recent full detections (`MarkerTracker`).
+(the extremes of the mask along its principal axis) are back-projected into world coordinates and
+the grasp point p_g is their midpoint, which lands on the marker's centre rather than on its
+camera-facing surface. The depth they are back-projected at is the median over the whole outline
+of the region (every mask pixel with a neighbour outside it), not the two pixels' own readings:
+the outline lies at the silhouette's depth as the two extremes do, and per-pixel depth noise
+averages out over its pixels (error ~ sigma / sqrt(N)) instead of entering p_g whole. A mask
+touching the image border is flagged partial and replaced by the average of recent full
+detections (`MarkerTracker`).
 
 Cameras follow MuJoCo: `fovy` is the vertical field of view, square pixels, the principal point at
 the image centre, and the camera frame has x right, y up, looking along -z. Depth is planar
@@ -13,6 +17,7 @@ the image centre, and the camera frame has x right, y up, looking along -z. Dept
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,6 +38,7 @@ __all__ = [
 
 
 RED_MIN, GREEN_MAX, BLUE_MAX = 150, 80, 80
+_CAP_RHO = 0.8  # the central cap whose pixels read the centre's depth (fraction of the radius)
 
 
 def segment_red(rgb: np.ndarray) -> np.ndarray:
@@ -84,11 +90,46 @@ def _outline_extremes(
     return (int(u[a]), int(v[a])), (int(u[b]), int(v[b]))
 
 
+def _centre_depth_m(
+    region: np.ndarray, origin: tuple[int, int], depth: np.ndarray, camera: PinholeCamera
+) -> float:
+    """Planar depth [m] of the marker's centre from every pixel of its central cap.
+
+    The marker is a sphere: a pixel at normalised distance rho from the silhouette's centre sees
+    its surface r * sqrt(1 - rho^2) nearer than the centre (r from the silhouette's area and the
+    depth), so each pixel's depth plus that relief is one reading of the centre's depth; their
+    median averages the per-pixel noise. The rim (rho > `_CAP_RHO`), where the relief changes
+    fastest with rho and a pixel's grid offset would bias it, is left out.
+    """
+    v, u = np.nonzero(region)
+    v, u = v + origin[0], u + origin[1]  # image pixels: a crop measures as its full mask
+    d = depth[v, u]
+    radius_px = max(math.sqrt(len(u) / math.pi), 0.5)
+    rho = np.hypot(u - u.mean(), v - v.mean()) / radius_px
+    cap = rho <= _CAP_RHO
+    if cap.any():
+        d, rho = d[cap], rho[cap]
+    relief = np.sqrt(np.clip(1.0 - rho**2, 0.0, None))
+    centre = float(np.median(d))
+    for _ in range(2):  # the radius in metres scales with the depth it corrects
+        centre = float(np.median(d + radius_px * centre / camera.f_px * relief))
+    return centre
+
+
+def _grasp_point(
+    region: np.ndarray, origin: tuple[int, int], depth: np.ndarray, camera: PinholeCamera
+) -> tuple[np.ndarray, tuple[int, int], tuple[int, int]]:
+    """p_g [m, world]: the midpoint of the outline extremes, both at the centre's depth."""
+    (ua, va), (ub, vb) = _outline_extremes(region, origin)
+    d = _centre_depth_m(region, origin, depth, camera)
+    pts = camera.back_project([ua, ub], [va, vb], [d, d])
+    return pts.mean(0), (ua, va), (ub, vb)
+
+
 def _measure(mask: np.ndarray, depth: np.ndarray, camera: PinholeCamera) -> MarkerDetection:
-    (ua, va), (ub, vb) = _outline_extremes(mask)
-    pts = camera.back_project([ua, ub], [va, vb], [depth[va, ua], depth[vb, ub]])
+    p, a, b = _grasp_point(mask, (0, 0), depth, camera)
     partial = bool(mask[0].any() or mask[-1].any() or mask[:, 0].any() or mask[:, -1].any())
-    return MarkerDetection(pts.mean(0), (ua, va), (ub, vb), int(mask.sum()), partial)
+    return MarkerDetection(p, a, b, int(mask.sum()), partial)
 
 
 def _measure_region(
@@ -102,12 +143,11 @@ def _measure_region(
     """`_measure` of one labelled region given as its bounding-box crop `region` at `box`:
     the same pixels in the same order, without a full-image mask per region."""
     rows, cols = box
-    (ua, va), (ub, vb) = _outline_extremes(region, (rows.start, cols.start))
-    pts = camera.back_project([ua, ub], [va, vb], [depth[va, ua], depth[vb, ub]])
+    p, a, b = _grasp_point(region, (rows.start, cols.start), depth, camera)
     h, w = shape
     # the bounding box reaches the border exactly when a pixel of the region lies on it
     partial = rows.start == 0 or cols.start == 0 or rows.stop == h or cols.stop == w
-    return MarkerDetection(pts.mean(0), (ua, va), (ub, vb), n_pixels, bool(partial))
+    return MarkerDetection(p, a, b, n_pixels, bool(partial))
 
 
 def _valid_mask(

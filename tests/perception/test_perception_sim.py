@@ -50,7 +50,8 @@ def test_one_pass_sensor_equals_mujoco_renderer(lift_scene, q_stand):
 
 def test_grasp_point_error_statistics(lift_scene, q_stand):
     """Over 10 placements (20 markers) the estimated p_g is within a few mm of the simulator's
-    marker centre; the error grows with depth noise (the paper's noise model on every pixel)."""
+    marker centre; the error grows with depth noise (the paper's noise model on every pixel), far
+    less than two pixels' noise would give."""
     sc = lift_scene
     places = fixed_placements(sc.robot, "lift", 10, seed=7, near=True)
 
@@ -71,9 +72,10 @@ def test_grasp_point_error_statistics(lift_scene, q_stand):
     assert np.median(e0) < 0.004, e0
     assert e0.max() < 0.008, e0
     e10 = errors(0.010, 1)
-    assert np.median(e10) > 1.5 * np.median(e0)
-    # the midpoint of two noisy depths: about sigma / sqrt(2) along the (near-vertical) ray
-    assert np.median(e10) < 0.010 * 1.5
+    assert np.median(e10) > np.median(e0)
+    # the centre's depth is read from every pixel of the marker's cap (tens of pixels), not
+    # from two edge pixels (whose midpoint would be off by about sigma / sqrt(2) = 7 mm)
+    assert np.median(e10) < 0.3 * 0.010
     sc.sensor.depth_noise_m = 0.0
 
 

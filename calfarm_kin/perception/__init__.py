@@ -1,5 +1,6 @@
 """The paper's red-marker grasp-point pipeline on an RGB-D camera."""
 
+from calfarm_kin.perception.assign import assign_detections
 from calfarm_kin.perception.camera import PinholeCamera, add_depth_noise
 from calfarm_kin.perception.markers import (
     BLUE_MAX,
@@ -10,7 +11,7 @@ from calfarm_kin.perception.markers import (
     detect_markers,
     segment_red,
 )
-from calfarm_kin.perception.tracker import MarkerTracker
+from calfarm_kin.perception.tracker import MarkerTracker, TrackerOptions
 
 __all__ = [
     "PinholeCamera",
@@ -23,4 +24,6 @@ __all__ = [
     "detect_marker",
     "detect_markers",
     "MarkerTracker",
+    "TrackerOptions",
+    "assign_detections",
 ]

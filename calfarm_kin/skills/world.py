@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -16,6 +15,7 @@ from calfarm_kin.design import SIDES
 from calfarm_kin.errors import CalfarmError
 from calfarm_kin.ik.dls import solve_dls
 from calfarm_kin.model.robot import Robot
+from calfarm_kin.perception.assign import assign_detections
 from calfarm_kin.perception.markers import MarkerDetection, detect_markers
 from calfarm_kin.perception.tracker import MarkerTracker
 from calfarm_kin.sim.loop import ControlLoop, rate_limit
@@ -187,7 +187,7 @@ class TaskWorld:
         self.manipulating = False
 
         n_markers = len(self.obj.markers)
-        self.trackers = [MarkerTracker(history=5, gate_m=0.05) for _ in range(n_markers)]
+        self.trackers = [MarkerTracker() for _ in range(n_markers)]
         self.est: list[np.ndarray | None] = [None] * n_markers
         self.locked = False
         self.errors: list[float] = []
@@ -344,7 +344,8 @@ class TaskWorld:
             )
             if det is None:
                 continue
-            self.est[k] = det.p_world.copy()
+            est = tr.estimate  # the filtered p_g; this frame's detection is det.p_world
+            self.est[k] = det.p_world.copy() if est is None else est
             if not det.from_history:
                 # the object may face either way: the error to the nearest true marker
                 self.errors.append(float(np.min(np.linalg.norm(truth - det.p_world, axis=1))))
@@ -352,27 +353,17 @@ class TaskWorld:
     def _assign(self, dets: Sequence[MarkerDetection]) -> list[np.ndarray | None]:
         """Each tracker's detection this frame, no detection for two trackers (two markers 6 cm
         apart, seen from a metre with noisy depth, can both lie within one tracker's gate):
-        the pairing with the least total distance to the last estimates, else the estimate."""
+        the pairing with the least total distance to the estimates within each tracker's gate
+        (`assign_detections`), else the estimate."""
         if len(self.trackers) < 2 or len(dets) < 2 or any(e is None for e in self.est):
             return list(self.est)
         priors = [e for e in self.est if e is not None]
-        best, best_cost = None, np.inf
-        for pair in itertools.permutations(range(len(dets)), len(self.trackers)):
-            cost = sum(
-                float(np.linalg.norm(dets[i].p_world - e))
-                for i, e in zip(pair, priors, strict=True)
-            )
-            if cost < best_cost:
-                best, best_cost = pair, cost
-        if best is None:  # every cost NaN: no pairing, the estimates stay
-            return list(priors)
-        gate = self.trackers[0].gate_m
-        if np.linalg.norm(priors[0] - priors[1]) < 0.02:  # still merged: the split is new
-            gate *= 2.0
-        return [
-            dets[i].p_world if np.linalg.norm(dets[i].p_world - e) <= gate else e
-            for i, e in zip(best, priors, strict=True)
-        ]
+        gates = [tr.gate_m for tr in self.trackers]
+        opts = self.trackers[0].options
+        if np.linalg.norm(priors[0] - priors[1]) < opts.merged_m:  # still merged: the split is new
+            gates = [g * opts.split_gate_scale for g in gates]
+        pairs = assign_detections(priors, [d.p_world for d in dets], gates)
+        return [e if i is None else dets[i].p_world for i, e in zip(pairs, priors, strict=True)]
 
     def lock_count(self) -> int:
         return min(len(tr.recent) for tr in self.trackers)

@@ -8,6 +8,7 @@ import pytest
 from calfarm_kin.perception import (
     MarkerTracker,
     PinholeCamera,
+    TrackerOptions,
     add_depth_noise,
     detect_marker,
     detect_markers,
@@ -131,7 +132,7 @@ def test_no_marker_and_bad_input():
 
 def test_partial_detection_uses_recent_full_detections():
     cam = _camera([0.0, 0.0, 0.4], [0.5, 0.0, 0.0])
-    tracker = MarkerTracker(history=3)
+    tracker = MarkerTracker(TrackerOptions(history_frames=3))
     # a marker cut by the left image border, before any full detection: no usable estimate
     ray = cam.ray_directions()[60, 0]
     on_border = cam.pos + ray * (0.02 - cam.pos[2]) / ray[2]
@@ -177,7 +178,7 @@ def test_two_markers_are_told_apart_and_followed():
     assert len(dets) == 2 and dets[0].n_pixels > dets[1].n_pixels  # the larger first
     assert np.linalg.norm(dets[0].p_world - a) < 0.008
     assert np.linalg.norm(dets[1].p_world - b) < 0.008
-    tracker = MarkerTracker(gate_m=0.03)
+    tracker = MarkerTracker(TrackerOptions(gate_min_m=0.03, gate_max_m=0.05))
     assert np.linalg.norm(tracker.update(rgb, depth, cam, near=b + 0.01).p_world - b) < 0.008
     assert tracker.update(rgb, depth, cam, near=[0.3, 0.0, 0.03]) is None  # outside the gate
     assert tracker.frames_since_seen == 1

@@ -247,7 +247,7 @@ class CabinetConfig:
     tracker_gate_m: float = quantity(
         0.05,
         "m",
-        "design: a detection farther than this from a tracker's mean starts it anew",
+        "design: a tracker's gate never narrows below this (it widens with the measured noise)",
     )
     roof_pose_min_detections: int = quantity(
         2,

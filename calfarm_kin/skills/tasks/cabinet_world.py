@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike
 
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.perception.markers import MarkerDetection
-from calfarm_kin.perception.tracker import MarkerTracker
+from calfarm_kin.perception.tracker import MarkerTracker, TrackerOptions
 from calfarm_kin.skills.body import HOLD, base_pose
 from calfarm_kin.skills.cabinet_scene import (
     CABINET_MARKERS,
@@ -112,7 +112,9 @@ class CabinetWorld(TaskWorld):
         self.obj = self._objects[kind]
         cc = cabinet_config()
         self.trackers = [
-            MarkerTracker(history=cc.tracker_history, gate_m=cc.tracker_gate_m)
+            MarkerTracker(
+                TrackerOptions(history_frames=cc.tracker_history, gate_min_m=cc.tracker_gate_m)
+            )
             for _ in self.obj.markers
         ]
         self.reset_perception()

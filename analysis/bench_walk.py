@@ -1,6 +1,6 @@
 """Walking goals of issue 12 and the paper's locomotion trade-off (Sec. III), measured.
 
-    PYTHONPATH=. python analysis/bench_walk.py [--quick] [--out analysis/results/walk]
+    PYTHONPATH=. python analysis/bench_walk.py [--quick] [--realism nominal] [--out ...]
 
 In one run, with the model-based controller (`calfarm_kin.locomotion.ModelBasedWalker`):
 - tracking: vx 0.3 m/s, vy 0.15 m/s, wz 0.5 rad/s, each for 10 s measured after the first
@@ -12,6 +12,10 @@ In one run, with the model-based controller (`calfarm_kin.locomotion.ModelBasedW
 - trade-off: the same commands on the stock Go2 (example-robot-data) and on ours: velocity error,
   cost of transport, deepest knee flex against the arm's 8 deg knee stop, swing clearance; and
   the swing clearance at which the knee stop would start to bind.
+
+Every run reads the state as `--realism` has it (ideal: the simulator's truth; nominal, harsh:
+sensors, latency and the base estimator, docs/robot.md); the estimator's drift against the truth
+is reported per random run. Results go to analysis/results/walk (ideal) or walk_<realism>.
 """
 
 from __future__ import annotations
@@ -33,13 +37,15 @@ from calfarm_kin.locomotion.interface import CommandLimits  # noqa: E402
 from calfarm_kin.locomotion.run import WalkOptions, random_commands, run_walk  # noqa: E402
 from calfarm_kin.locomotion.walk_world import load_walking_robot, walking_simulator  # noqa: E402
 from calfarm_kin.skills.tasks import walk as walk_task  # noqa: E402
+from calfarm_kin.state.realism import REALISM_LEVELS  # noqa: E402
 
 GOAL_RTF = 5.0
 TRACK = {"vx": 0.3, "vy": 0.15, "wz": 0.5}
+REALISM = {"level": "nominal"}  # the state every run reads (main sets it from --realism)
 
 
 def _walk(**kw) -> dict:
-    return run_walk(options=WalkOptions(**kw)).to_dict()
+    return run_walk(options=WalkOptions(realism=REALISM["level"], **kw)).to_dict()
 
 
 def tracking(robot: str, duration: float) -> dict:
@@ -95,6 +101,7 @@ def random_runs(duration: float, seeds) -> list:
                         "min_base_height_m": r["min_base_height_m"],
                         "min_knee_margin_deg": r["min_knee_margin_deg"],
                         "realtime_factor": r["realtime_factor"],
+                        "estimator": r["details"]["estimator"],
                     }
                 )
     return rows
@@ -203,12 +210,39 @@ def _grip_md(res: dict) -> list:
     return lines
 
 
+def _estimator_md(res: dict) -> list:
+    """The base estimate against the truth over each random run (none on ideal state)."""
+    rows = [r for r in res["random"] if r.get("estimator")]
+    if not rows:
+        return []
+    lines = [
+        "",
+        f"Base estimator against the truth ({res['realism']}), each 60 s random run "
+        "(horizontal position; velocity in the world frame, sampled at 50 Hz):",
+        "",
+        "| friction | payload [kg] | seed | walked [m] | final error [mm] | max error [mm] | "
+        "error per metre walked | velocity RMS error [m/s] | yaw error [deg] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        e = r["estimator"]
+        per_m = (
+            "-" if e["position_error_per_m"] is None else f"{100 * e['position_error_per_m']:.2f} %"
+        )
+        lines.append(
+            f"| {r['friction']} | {r['payload_kg']} | {r['seed']} | {e['walked_m']:.1f} | "
+            f"{1e3 * e['position_error_m']:.0f} | {1e3 * e['max_position_error_m']:.0f} | "
+            f"{per_m} | {e['velocity_rms_m_s']:.3f} | {np.degrees(e['yaw_error_rad']):.2f} |"
+        )
+    return lines
+
+
 def _md(res: dict) -> str:
     g = res["goals"]
     lines = [
         "# Walking benchmark (issue 12)",
         "",
-        f"Command: `{res['command']}`, {res['date']}. Model-based trot "
+        f"Command: `{res['command']}`, {res['date']}. State: {res['realism']}. Model-based trot "
         "(balance QP + Raibert footholds), MuJoCo, sphere feet, 4 ms physics, 50 Hz control. "
         f"Machine: {res['cpus']} CPUs, load average {res['load_average_start']:.1f} at the "
         f"start and {res['load_average_end']:.1f} at the end (timings scale with it).",
@@ -258,6 +292,7 @@ def _md(res: dict) -> str:
         f"{res['bare_physics_rtf']:.1f}x) | {'yes' if g['rtf'] else 'NO'} |"
     )
     lines += _grip_md(res)
+    lines += _estimator_md(res)
     lines += [
         "",
         "Pushes at 0.3 m/s (0.1 s, lateral):",
@@ -312,15 +347,22 @@ def _md(res: dict) -> str:
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "walk"))
+    ap.add_argument("--out", default=None, help="default analysis/results/walk[_<realism>]")
     ap.add_argument("--quick", action="store_true", help="short runs (smoke test)")
+    ap.add_argument("--realism", default="nominal", choices=REALISM_LEVELS)
     args = ap.parse_args(argv)
+    REALISM["level"] = args.realism
+    name = "walk" if args.realism == "ideal" else f"walk_{args.realism}"
+    args.out = args.out or str(Path(__file__).parent / "results" / name)
     dur = 2.0 if args.quick else 10.0
     rdur = 6.0 if args.quick else 60.0
     seeds = (0,) if args.quick else (0, 1)
     t0 = time.perf_counter()
     res = {
-        "command": "PYTHONPATH=. python analysis/bench_walk.py" + (" --quick" * args.quick),
+        "command": "PYTHONPATH=. python analysis/bench_walk.py"
+        + (" --quick" * args.quick)
+        + f" --realism {args.realism}",
+        "realism": args.realism,
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "load_average_start": os.getloadavg()[0],
         "cpus": os.cpu_count(),

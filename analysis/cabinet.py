@@ -1,7 +1,7 @@
 """The paper's long-horizon cabinet task (issue 14, item 3) measured with the rule planner.
 
     PYTHONPATH=. python analysis/cabinet.py [--seeds 20] [--door-seeds 10] [--drop-seeds 0]
-        [--jobs 2]
+        [--jobs 2] [--realism nominal]
 
 Each run is `calfarm run "place the basket in the cabinet" --planner rule --seed N`: a random
 layout from the seed (basket within the left arm's reach, cabinet 1.5-3 m away), flags from the
@@ -11,7 +11,8 @@ Goals: success >= 80 % over the layouts; the door disturbance (the door swung sh
 the first open_door that opened it) recovered in >= 80 %; the basket dropped after the first
 grasp that lifted it (`--drop-seeds`, no goal) re-grasped; motion time beside the paper's 18.6 s
 (7.1 s grasp, 9.1 s walk and open the door, 2.4 s place). Writes analysis/results/cabinet.json
-and .md, and the trace figure of the first successful nominal run (cabinet_trace.png).
+and .md, and the trace figure of the first successful nominal run (cabinet_trace.png); on
+`--realism nominal` or `harsh` (the skills on the base estimator, docs/robot.md) cabinet_<realism>.
 """
 
 from __future__ import annotations
@@ -28,6 +29,9 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from calfarm_kin.campaign.studies import drift_stats  # noqa: E402
+from calfarm_kin.state.realism import REALISM_LEVELS  # noqa: E402
+
 GOAL = 0.8
 INSTRUCTION = "place the basket in the cabinet"
 PAPER = {"grasp_basket": 7.1, "open_door": 9.1, "place_basket": 2.4, "total": 18.6}
@@ -35,10 +39,11 @@ RESULTS = Path(__file__).resolve().parent / "results"
 
 
 def _one(job) -> dict:
-    seed, disturb, figure = job
+    seed, disturb, figure, realism = job
     from calfarm_kin.model.robot import load_robot
     from calfarm_kin.planner.executive import run_instruction
     from calfarm_kin.planner.trace_figure import draw_trace
+    from calfarm_kin.skills.config import TaskConfig
 
     res = run_instruction(
         load_robot(visual=False),
@@ -47,6 +52,7 @@ def _one(job) -> dict:
         seed=seed,
         disturb=disturb,
         realtime_queries=False,
+        config=TaskConfig(realism=realism),
     )
     out = res.to_dict()
     out["disturb"] = disturb
@@ -93,6 +99,7 @@ def _summary(nominal: list[dict], door: list[dict], drop: list[dict] = ()) -> di
         "mean_skill_times_s": mean,
         "mean_motion_time_s": sum(totals) / len(totals) if totals else None,
         "mean_queries": (sum(r["queries"] for r in ok) / len(ok)) if ok else None,
+        "estimator": drift_stats(r["details"].get("estimator") for r in [*nominal, *door, *drop]),
     }
 
 
@@ -132,6 +139,17 @@ def _md(res: dict) -> str:
     for k in ("grasp_basket", "open_door", "place_basket"):
         out.append(f"| {k} | {_f(s['mean_skill_times_s'][k])} | {PAPER[k]} |")
     out.append(f"| total | {_f(s['mean_motion_time_s'])} | {PAPER['total']} |")
+    e = s.get("estimator")
+    if e:
+        per_m = e["median_error_per_m"]
+        out += [
+            "",
+            f"Base estimator against the truth over the {e['runs']} runs: {e['mean_walked_m']:.1f}"
+            f" m walked on average, final horizontal error {1e3 * e['median_position_error_m']:.0f}"
+            f" mm (median), at most {1e3 * e['max_position_error_m']:.0f} mm, "
+            f"{'-' if per_m is None else f'{100 * per_m:.1f} %'} per metre walked (median), "
+            f"velocity RMS error {e['median_velocity_rms_m_s']:.3f} m/s (median).",
+        ]
     out += ["", "Failures (every failed skill, every unsuccessful run's stop reason):", ""]
     out += ["| skill: reason | count |", "|---|---|"]
     out += [f"| {k} | {v} |" for k, v in res["failures"]] or ["| none | 0 |"]
@@ -164,6 +182,7 @@ def _write(args, argv, out, figure, runs: list[dict], load, t0: float, n_jobs: i
         "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
         "wall_s": time.perf_counter() - t0,
         "jobs": args.jobs,
+        "realism": args.realism,
         "load": list(load),
         "paper_s": PAPER,
         "summary": _summary(nominal, door, drop),
@@ -183,15 +202,20 @@ def main(argv=None) -> int:
     ap.add_argument("--door-seeds", type=int, default=10)
     ap.add_argument("--drop-seeds", type=int, default=0)
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--out", default=str(RESULTS / "cabinet"))
+    ap.add_argument("--out", default=None, help="default analysis/results/cabinet[_<realism>]")
+    ap.add_argument("--realism", default="nominal", choices=REALISM_LEVELS)
     args = ap.parse_args(argv)
-    out = Path(args.out)
+    name = "cabinet" if args.realism == "ideal" else f"cabinet_{args.realism}"
+    out = Path(args.out or RESULTS / name)
     out.parent.mkdir(parents=True, exist_ok=True)
     figure = out.parent / f"{out.name}_trace.png"
     tmp = Path(os.environ.get("TMPDIR", "/tmp"))
-    nominal = [(s, None, tmp / f"cabinet_trace_{os.getpid()}_{s}.png") for s in range(args.seeds)]
-    door = [(s, "door", None) for s in range(args.door_seeds)]
-    drop = [(s, "drop", None) for s in range(args.drop_seeds)]
+    rl = args.realism
+    nominal = [
+        (s, None, tmp / f"cabinet_trace_{os.getpid()}_{s}.png", rl) for s in range(args.seeds)
+    ]
+    door = [(s, "door", None, rl) for s in range(args.door_seeds)]
+    drop = [(s, "drop", None, rl) for s in range(args.drop_seeds)]
     h, hd = len(nominal) // 2, len(door) // 2  # interleaved: both goals measured as it goes
     jobs = nominal[:h] + door[:hd] + nominal[h:] + door[hd:] + drop
     load = os.getloadavg()

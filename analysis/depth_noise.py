@@ -30,6 +30,7 @@ from calfarm_kin.campaign.studies import DEPTH_NOISE_LEVELS_M as LEVELS_M  # noq
 from calfarm_kin.campaign.studies import PAPER_DEPTH_NOISE as PAPER
 from calfarm_kin.campaign.studies import depth_noise_jobs, summarise_depth_noise, wilson
 from calfarm_kin.campaign.studies import plot_depth_noise as plot
+from calfarm_kin.state.realism import REALISM_LEVELS  # noqa: E402
 
 __all__ = ["LEVELS_M", "PAPER", "wilson", "run_study", "plot", "main"]
 
@@ -46,6 +47,7 @@ def run_study(
     results_path=None,
     resume: bool = False,
     near: bool = False,
+    realism: str = "nominal",
 ) -> dict:
     """Success rate, perception error and failure reasons per noise level (measured), the
     rollouts run as one campaign (serial, local Ray with `workers`, or the cluster at
@@ -53,7 +55,12 @@ def run_study(
     from calfarm_kin.campaign import run_campaign
 
     jobs = depth_noise_jobs(
-        levels_m=levels_m, placements=placements, samples=samples, robot=robot, near=near
+        levels_m=levels_m,
+        placements=placements,
+        samples=samples,
+        robot=robot,
+        near=near,
+        realism=realism,
     )
     res = run_campaign(
         jobs,
@@ -66,6 +73,7 @@ def run_study(
     )
     out = summarise_depth_noise(res)
     out["failed_jobs"] = res.failed
+    out["realism"] = realism
     if progress:
         for row in out["levels"]:
             print(_row_text(row), flush=True)
@@ -100,7 +108,8 @@ def markdown(res: dict, argv=None) -> str:
         "",
         f"Measured by `python analysis/depth_noise.py {' '.join(argv or [])}`: "
         f"{len(pr['placements'])} fixed {'near' if pr['near'] else 'far'} placements x "
-        f"{pr['samples']} noise samples per level, {res['wall_time_s'] / 60:.1f} min wall time.",
+        f"{pr['samples']} noise samples per level, {res['wall_time_s'] / 60:.1f} min wall time; "
+        f"state: {res.get('realism', 'ideal')} (the other sensors as that level has them).",
         "",
         "| depth noise std | success (ours) | 95 % CI | paper | median p_g error [mm] | "
         "walked [m] | failures (phase: reason: count) |",
@@ -135,6 +144,12 @@ def main(argv=None) -> int:
         action="store_true",
         help="continue from --out/depth_noise_runs.jsonl, skipping finished rollouts",
     )
+    ap.add_argument(
+        "--realism",
+        default="nominal",
+        choices=REALISM_LEVELS,
+        help="the state the skills read: ideal (truth) or the estimator on nominal / harsh sensors",
+    )
     args = ap.parse_args(argv)
     levels = [float(v) / 1e3 for v in args.levels_mm.split(",")]
     out = Path(args.out)
@@ -150,6 +165,7 @@ def main(argv=None) -> int:
         results_path=out / "depth_noise_runs.jsonl",
         resume=args.resume,
         near=args.near,
+        realism=args.realism,
     )
     (out / "depth_noise.json").write_text(json.dumps(res, indent=2) + "\n")
     (out / "depth_noise.md").write_text(markdown(res, argv if argv is not None else sys.argv[1:]))

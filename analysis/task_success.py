@@ -8,7 +8,10 @@ walked and the perception error. The rollouts run as one campaign: serially, on 
 instance (`--workers N`) or on a cluster (`--address`).
 
     PYTHONPATH=. python analysis/task_success.py [--trials 20] [--near] [--out out]
-        [--workers N | --address HOST:PORT] [--resume]
+        [--realism nominal] [--workers N | --address HOST:PORT] [--resume]
+
+`--realism` is the state the skills read (ideal: the simulator's truth; nominal, harsh: sensors,
+latency and the base estimator, docs/robot.md); the estimator's drift is reported per task.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ def main(argv=None) -> int:
     from calfarm_kin.campaign import run_campaign
     from calfarm_kin.campaign.studies import summarise_task_success, task_success_jobs
     from calfarm_kin.skills import TASKS
+    from calfarm_kin.state.realism import REALISM_LEVELS
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=20)
@@ -44,10 +48,13 @@ def main(argv=None) -> int:
         action="store_true",
         help="continue from --out/task_success_runs.jsonl, skipping finished runs",
     )
+    ap.add_argument("--realism", default="nominal", choices=REALISM_LEVELS)
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    jobs = task_success_jobs(tasks=args.tasks.split(","), trials=args.trials, near=args.near)
+    jobs = task_success_jobs(
+        tasks=args.tasks.split(","), trials=args.trials, near=args.near, realism=args.realism
+    )
     res = run_campaign(
         jobs,
         workers=args.workers,
@@ -80,11 +87,13 @@ def markdown(rows: list[dict], argv=None) -> str:
     """The report: one row per task, every timeout or loss by seed and phase (recovered or not:
     `failed_trials` are the runs that did not succeed)."""
     cmd = " ".join(["python analysis/task_success.py", *(argv or [])])
+    state = rows[0].get("realism", "ideal") if rows else "ideal"
     lines = [
         "# Task success",
         "",
-        f"Measured by `{cmd}`. Failures lists every phase timeout or marker loss by seed, the",
-        "ones the skill recovered from included; failed runs are those that did not succeed.",
+        f"Measured by `{cmd}`, on {state} state (docs/robot.md). Failures lists every phase",
+        "timeout or marker loss by seed, the ones the skill recovered from included; failed runs",
+        "are those that did not succeed.",
         "",
         "| task | placements | success | 95 % CI | feet planted Extend..Done | walked [m] | "
         "median p_g error [mm] | failed runs | timeouts and losses (per seed) |",
@@ -100,6 +109,24 @@ def markdown(rows: list[dict], argv=None) -> str:
             f"{r['feet_planted_while_manipulating']} | {r['mean_walked_m']:.2f} | "
             f"{r['median_pg_error_m'] * 1e3:.1f} | {failed} | {fails} |"
         )
+    drifts = [(r["task"], r["estimator"]) for r in rows if r.get("estimator")]
+    if drifts:
+        lines += [
+            "",
+            "Base estimator against the truth over each run (horizontal position):",
+            "",
+            "| task | runs | walked [m] | median final error [mm] | max error [mm] | "
+            "median error per metre | median velocity RMS [m/s] |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for task, e in drifts:
+            per_m = e["median_error_per_m"]
+            lines.append(
+                f"| {task} | {e['runs']} | {e['mean_walked_m']:.2f} | "
+                f"{e['median_position_error_m'] * 1e3:.1f} | {e['max_position_error_m'] * 1e3:.1f}"
+                f" | {'-' if per_m is None else f'{per_m * 100:.1f} %'} | "
+                f"{e['median_velocity_rms_m_s']:.3f} |"
+            )
     return "\n".join(lines) + "\n"
 
 

@@ -65,6 +65,7 @@ def task_outcome(res: TaskResult) -> dict[str, Any]:
         "placement": res.placement,
         "depth_noise_m": res.depth_noise_m,
         "realism": res.realism,
+        "estimator": res.details.get("estimator"),
         "success": res.success,
         "fsm_succeeded": res.fsm_succeeded,
         "failed_phase": res.failed_phase,

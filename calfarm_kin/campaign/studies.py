@@ -34,6 +34,7 @@ __all__ = [
     "plot_depth_noise",
     "task_success_jobs",
     "summarise_task_success",
+    "drift_stats",
     "plot_task_success",
     "run_study",
 ]
@@ -154,6 +155,7 @@ def summarise_depth_noise(res: CampaignResult) -> dict[str, Any]:
                 if outs
                 else None,
                 "job_errors": sum(not r.ok for r in recs),
+                "estimator": drift_stats(o.get("estimator") for o in outs),
             }
         )
     places = []
@@ -246,6 +248,24 @@ def task_success_jobs(
     ]
 
 
+def drift_stats(summaries: Iterable[dict[str, Any] | None]) -> dict[str, Any] | None:
+    """The estimator's drift over runs (`sim.EstimatorDrift.summary()` each; None on ideal
+    state): walked, largest and median position error, error per metre, velocity RMS."""
+    runs = [s for s in summaries if s]
+    if not runs:
+        return None
+    per_m = [s["position_error_per_m"] for s in runs if s["position_error_per_m"] is not None]
+    return {
+        "runs": len(runs),
+        "mean_walked_m": float(np.mean([s["walked_m"] for s in runs])),
+        "median_position_error_m": float(np.median([s["position_error_m"] for s in runs])),
+        "max_position_error_m": float(max(s["max_position_error_m"] for s in runs)),
+        "median_error_per_m": float(np.median(per_m)) if per_m else None,
+        "max_error_per_m": float(max(per_m)) if per_m else None,
+        "median_velocity_rms_m_s": float(np.median([s["velocity_rms_m_s"] for s in runs])),
+    }
+
+
 def summarise_task_success(res: CampaignResult) -> list[dict[str, Any]]:
     """One row per task: rate with Wilson CI, recoveries, stance and perception numbers."""
     rows = []
@@ -293,6 +313,8 @@ def summarise_task_success(res: CampaignResult) -> list[dict[str, Any]]:
                 "mean_walked_m": float(np.mean([o.get("walked_m", 0.0) for o in outs]))
                 if outs
                 else None,
+                "realism": outs[0].get("realism", "ideal") if outs else None,
+                "estimator": drift_stats(o.get("estimator") for o in outs),
             }
         )
     return rows

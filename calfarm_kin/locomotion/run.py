@@ -270,6 +270,9 @@ class _Walk:
         self.push = _Push(opt, 1.0 if rng.uniform() < 0.5 else -1.0)
         self.payload = _PayloadWatch(opt.payload_side, self.t0) if opt.payload_kg > 0 else None
         self.ramp = _Ramp(sim)
+        from calfarm_kin.sim.drift import EstimatorDrift
+
+        self.drift = EstimatorDrift(sim)
         self.fell_at: float | None = None
 
     def tick(self) -> bool:
@@ -293,6 +296,7 @@ class _Walk:
             sim.step()
             self.metrics.sample_power(self.dt_phys)
         self.video.capture()
+        self.drift.sample()
         if self.payload is not None:
             self.payload.sample(sim)
         if not self.metrics.sample(cmd.as_array(), ~out.contact_plan):
@@ -431,6 +435,7 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
             "sphere_feet": opt.sphere_feet,
             "controller": type(walk.ctrl).__name__,
             "realism": opt.realism,
+            "estimator": walk.drift.summary(),
             "wall_time_s": wall,
         }
         | (_NO_PAYLOAD if payload is None else payload.details()),

@@ -77,6 +77,10 @@ class SensorModel:
         self.yaw_rate = 0.0
         self.t0_s = 0.0
         self._v_world = np.zeros(3)
+        m = sim.model
+        # a foot's sensor feels whatever it stands on: the floor, a door, a box (not the robot)
+        root = m.body_rootid[sim.base_body]
+        self._outside = (m.body_rootid[m.geom_bodyid] != root).tolist()
 
     def reset(self) -> None:
         """New biases for this run (drawn from the rng), the IMU's clock restarted."""
@@ -127,16 +131,16 @@ class SensorModel:
         return out
 
     def _foot_forces(self) -> NDArray[np.float64]:
-        """(4,) normal force on each foot from the floor [N], true (before the sensor noise)."""
+        """(4,) normal force on each foot from what it stands on [N], true (before the noise)."""
         sim = self.sim
         m, d = sim.model, sim.data
         out = np.zeros(4)
-        foot, body = sim._geom_foot, sim._geom_body
+        foot, outside = sim._geom_foot, self._outside
         wrench = np.zeros(6)
         c = d.contact
         for k in range(d.ncon):
             g1, g2 = int(c.geom1[k]), int(c.geom2[k])
-            i = foot[g1] if body[g2] == 0 else foot[g2] if body[g1] == 0 else -1
+            i = foot[g1] if outside[g2] else foot[g2] if outside[g1] else -1
             if i >= 0:
                 mujoco.mj_contactForce(m, d, k, wrench)
                 out[i] += abs(wrench[0])

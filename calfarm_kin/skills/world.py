@@ -18,6 +18,7 @@ from calfarm_kin.model.robot import Robot
 from calfarm_kin.perception.assign import assign_detections
 from calfarm_kin.perception.markers import MarkerDetection, detect_markers
 from calfarm_kin.perception.tracker import MarkerTracker
+from calfarm_kin.sim.drift import EstimatorDrift
 from calfarm_kin.sim.loop import ControlLoop, rate_limit
 from calfarm_kin.sim.monitor import StanceMonitor
 from calfarm_kin.sim.rgbd import RGBDSensor
@@ -189,6 +190,7 @@ class TaskWorld:
         self.legs.held_since_s = 0.0
         self.legs.walked_m = 0.0
         self.legs.after_tick(False)
+        self.drift = EstimatorDrift(self.sim)  # the estimate against the truth, for the reports
 
     @property
     def t(self) -> float:
@@ -279,6 +281,7 @@ class TaskWorld:
     def step(self) -> None:
         """One control tick: commands, physics, monitoring, video / viewer."""
         self.loop.tick()
+        self.drift.sample()
         self.ticks += 1
         self.legs.after_tick(self._walked)
         if self.manipulating:

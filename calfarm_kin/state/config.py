@@ -41,10 +41,11 @@ class EstimatorConfig:
         lo=0.0,
     )
     foot_velocity_m_s: float = quantity(
-        0.05,
+        0.4,
         "m/s",
-        "design: leg odometry velocity error of a stance foot (joint velocity noise x leg "
-        "length, the foot's roll)",
+        "measured: leg odometry velocity of a stance foot, slip included (a trotting sphere "
+        "foot slides ~40 mm/s); recorded runs replayed, docs/robot.md: at 0.05 m/s the "
+        "velocity rows carried the slip into the position, 8 cm over a cabinet approach",
         lo=0.0,
     )
     foot_height_m: float = quantity(
@@ -54,10 +55,11 @@ class EstimatorConfig:
         lo=0.0,
     )
     touchdown_s: float = quantity(
-        0.02,
+        0.1,
         "s",
-        "design: a foot's rows count once it has borne weight this long (the touchdown impact "
-        "and slip are over; MIT Cheetah's contact trust window)",
+        "measured: a foot's rows count once it has borne weight this long (MIT Cheetah's "
+        "contact trust window): 60 % of the slip is in the first fifth of the 0.25 s stance; "
+        "recorded runs replayed, docs/robot.md: 8.4 cm drift at 0.02 s, 1 cm at 0.1 s",
         lo=0.0,
     )
     swing_inflation: float = quantity(

@@ -156,6 +156,7 @@ def run_task(
                 else "max_time_s reached"
             )
             report["stopped"] = stopped
+        report["estimator"] = w.drift.summary()
         stance = w.monitor.report(float(w.t))
         log = runner.phase_log()
         return TaskResult(

@@ -1,0 +1,63 @@
+"""How far the base estimate strays from the simulator's truth over a run (analysis only)."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from calfarm_kin.sim.simulator import Simulator
+
+__all__ = ["EstimatorDrift"]
+
+
+def _yaw(rot: np.ndarray) -> float:
+    return math.atan2(float(rot[1, 0]), float(rot[0, 0]))
+
+
+class EstimatorDrift:
+    """Estimate against truth, sampled once per control tick: the horizontal position error
+    (last, largest, per metre walked), the world velocity's RMS error and the yaw error."""
+
+    def __init__(self, sim: Simulator) -> None:
+        self.sim = sim
+        self.walked_m = 0.0
+        self.position_error_m = 0.0
+        self.max_position_error_m = 0.0
+        self.yaw_error_rad = 0.0
+        self._sq_velocity = 0.0
+        self._n = 0
+        self._last_xy = sim.base_position()[:2].copy()
+
+    def sample(self) -> None:
+        sim, state = self.sim, self.sim.state
+        if state.ideal:
+            return
+        xy = sim.base_position()[:2]
+        self.walked_m += float(np.linalg.norm(xy - self._last_xy))
+        self._last_xy = xy.copy()
+        self.position_error_m = float(np.linalg.norm(state.position()[:2] - xy))
+        self.max_position_error_m = max(self.max_position_error_m, self.position_error_m)
+        v_true = sim.data.qvel[0:3]
+        v_est = state.rotation() @ state.v()[0:3]
+        self._sq_velocity += float(np.sum((v_est - v_true) ** 2))
+        self._n += 1
+        rot_true = sim.data.xmat[sim.base_body].reshape(3, 3)
+        err = _yaw(state.rotation()) - _yaw(rot_true)
+        self.yaw_error_rad = math.remainder(err, math.tau)
+
+    def summary(self) -> dict[str, Any] | None:
+        """JSON-safe figures; None on ideal state (the estimate is the truth)."""
+        if self.sim.state.ideal or self._n == 0:
+            return None
+        per_m = self.position_error_m / self.walked_m if self.walked_m > 0.05 else None
+        return {
+            "walked_m": self.walked_m,
+            "position_error_m": self.position_error_m,
+            "max_position_error_m": self.max_position_error_m,
+            "position_error_per_m": per_m,
+            "velocity_rms_m_s": math.sqrt(self._sq_velocity / self._n),
+            "yaw_error_rad": self.yaw_error_rad,
+        }

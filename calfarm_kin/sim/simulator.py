@@ -182,9 +182,11 @@ class Simulator:
                 if act is not None:
                     act.before_step()
                 mujoco.mj_step(m, d)
+                # the sensors read the step as it ran (the torques: the delayed, limited
+                # command), before the controllers' latest command is put back
+                self.state.update(dt)
                 if act is not None:
                     act.after_step()
-                self.state.update(dt)
         self.check_state(t0, n)
 
     def check_state(self, t0: float | None = None, n: int = 1) -> None:

@@ -211,3 +211,23 @@ def test_no_fade_without_realism_and_the_ratings_come_back(robot, q_stand):
     sim.set_realism("ideal", np.random.default_rng(0))
     assert np.array_equal(sim.model.actuator_forcerange, rated_range)
     assert sim.actuation is None
+
+
+@pytest.mark.parametrize("level", ["nominal", "harsh"])
+def test_the_torque_reading_is_what_the_motor_applied(robot, q_stand, level):
+    """The motors report the torque they apply (the Go2's tau_est): the delayed feed-forward
+    within its rating, not the controllers' newest command."""
+    sim = _held(robot, q_stand, level)
+    j = "FL_arm_yaw_joint"
+    a, dof = _actuator(sim, "FL_arm_yaw")
+    tau = np.zeros(robot.model.nv)
+    tau[robot.idx_v(j)] = 1.0
+    sim.command(q_stand, tau)
+    delay = sim.actuation.delay_steps
+    assert delay > 0
+    for k in range(delay + 3):
+        sim.step()
+        read = sim.state.reading.joint_tau_nm[robot.idx_v(j) - 6]
+        applied = float(sim.data.qfrc_actuator[dof])  # the PD, as the step computed it
+        applied += 1.0 if k >= delay else 0.0  # the feed-forward once it arrived
+        assert read == pytest.approx(applied, abs=1e-9), (k, read, applied)

@@ -119,6 +119,7 @@ class RunResult:
     sim_time_s: float
     wall_time_s: float
     seed: int | None
+    realism: str = "nominal"  # the state the skills ran on (`TaskConfig.realism`)
     details: dict[str, Any] = field(default_factory=dict)
     images: list[Any] = field(default_factory=list, repr=False)  # head-camera frame per trace step
 
@@ -465,6 +466,7 @@ def _result(run: _Run, wall0: float) -> RunResult:
         sim_time_s=float(w.t),
         wall_time_s=time.perf_counter() - wall0,
         seed=run.options.seed,
+        realism=w.sim.realism.level,
         details={
             **task_details,
             "history": run.ws.history,

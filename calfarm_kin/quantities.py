@@ -24,6 +24,7 @@ __all__ = [
     "register_table",
     "registered_tables",
     "replace_checked",
+    "check_quantities",
     "close_names",
 ]
 
@@ -104,6 +105,28 @@ def register_table(group: str) -> Callable[[type[T]], type[T]]:
 def registered_tables() -> dict[str, type]:
     """Group name -> quantity class, for every class registered so far."""
     return dict(_TABLES)
+
+
+def check_quantities(obj: Any) -> None:
+    """CalfarmError naming the first quantity field of the dataclass instance `obj` that is not a
+    finite number within its allowed range (a config's `__post_init__`: what `replace_checked`
+    checks of a change, for a whole instance built directly)."""
+    for f in dataclasses.fields(obj):
+        meta = f.metadata
+        if "unit" not in meta:
+            continue
+        value = getattr(obj, f.name)
+        name = f"{type(obj).__name__}.{f.name}"
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise CalfarmError(f"{name} needs a number, got {value!r}")
+        if not math.isfinite(value):
+            raise CalfarmError(f"{name} needs a finite number, got {value!r}")
+        lo, hi = meta.get("lo"), meta.get("hi")
+        if (lo is not None and value < lo) or (hi is not None and value > hi):
+            raise CalfarmError(
+                f"{name} = {value!r} {meta['unit']} is outside its allowed range "
+                f"[{lo}, {hi}] {meta['unit']}"
+            )
 
 
 def replace_checked(obj: T, **changes: Any) -> T:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from calfarm_kin.quantities import quantity, register_table
+from calfarm_kin.quantities import check_quantities, quantity, register_table
 
 __all__ = ["EstimatorConfig", "DEFAULT_ESTIMATOR"]
 
@@ -67,6 +67,9 @@ class EstimatorConfig:
         "measurements carry no weight",
         lo=1.0,
     )
+
+    def __post_init__(self) -> None:
+        check_quantities(self)  # the table's ranges: no negative noise, a swing foot inflated
 
 
 DEFAULT_ESTIMATOR = EstimatorConfig()

@@ -13,7 +13,7 @@ import dataclasses
 from dataclasses import dataclass
 
 from calfarm_kin.errors import CalfarmError
-from calfarm_kin.quantities import close_names, quantity, register_table
+from calfarm_kin.quantities import check_quantities, close_names, quantity, register_table
 
 __all__ = ["RealismConfig", "REALISM_LEVELS", "realism_config"]
 
@@ -146,6 +146,7 @@ class RealismConfig:
                 f"realism must be one of {list(REALISM_LEVELS)}, got {self.level!r}"
                 f"{close_names(str(self.level), REALISM_LEVELS)}"
             )
+        check_quantities(self)  # no negative noise or latency: the table's ranges
 
     @property
     def ideal(self) -> bool:

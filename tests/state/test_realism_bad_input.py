@@ -61,7 +61,7 @@ def test_task_config_refuses_a_bad_level():
         ("speed_fade", 1.5, "outside its allowed range"),
     ],
 )
-def test_realism_config_refuses_impossible_numbers(robot, field, value, match):
+def test_realism_config_refuses_impossible_numbers(field, value, match):
     with pytest.raises(CalfarmError, match=match) as err:
         RealismConfig(**{field: value})
     assert f"RealismConfig.{field}" in str(err.value)

@@ -135,48 +135,95 @@ def _cabinet_rows(results_dir: Path) -> list[str]:
     return out
 
 
+# the state the skills read (docs/robot.md): results of other levels carry its name as a suffix
+STATES = ("ideal", "nominal", "harsh")
+
+
+def _by_state(results_dir: Path, name: str) -> dict[str, object]:
+    """{state: parsed results} of `name`.json (ideal) and `name`_<state>.json that exist."""
+    out = {}
+    for state in STATES:
+        f = results_dir / (f"{name}.json" if state == "ideal" else f"{name}_{state}.json")
+        if f.is_file():
+            out[state] = json.loads(f.read_text())
+    return out
+
+
+def _links(name: str, states) -> str:
+    return ", ".join(
+        f"[`{name}{'' if st == 'ideal' else '_' + st}.md`]"
+        f"(analysis/results/{name}{'' if st == 'ideal' else '_' + st}.md)"
+        for st in states
+    )
+
+
+def _task_rows(results_dir: Path) -> list[str]:
+    """Task success per task and state (truth, then the estimator on nominal / harsh sensors)."""
+    runs = _by_state(results_dir, "task_success")
+    if not runs:
+        return []
+    states = list(runs)
+    out = [
+        "Task success from afar (objects 0.6-1.5 m away, bearing within +-60 deg; the robot "
+        "searches, walks, plants its feet and manipulates), measured by "
+        "`python analysis/task_success.py --trials 20 --realism <state>` on the simulator's "
+        "truth (ideal) and on measured state (nominal, harsh: sensors, latency and the base "
+        f"estimator, [docs/robot.md](docs/robot.md)) ({_links('task_success', states)}):",
+        "",
+        "| task | " + " | ".join(f"{st} state" for st in states) + " | walked [m] | paper |",
+        "|---|" + "---|" * len(states) + "---|---|",
+    ]
+    first = runs[states[0]]
+    for k, r in enumerate(first):  # type: ignore[arg-type]
+        cells = []
+        for st in states:
+            row = runs[st][k]  # type: ignore[index]
+            cells.append(f"{_pct(row['successes'], row['trials'])}, CI {_ci(row['ci95'])}")
+        out.append(
+            f"| {r['task']} | " + " | ".join(cells) + f" | {r['mean_walked_m']:.2f} | "
+            f"{PAPER_TASKS.get(r['task'], '-')} |"
+        )
+    out.append("")
+    return out
+
+
+def _depth_noise_rows(results_dir: Path) -> list[str]:
+    """The grasp under depth noise per state, beside the paper's."""
+    runs = _by_state(results_dir, "depth_noise")
+    if not runs:
+        return []
+    states = list(runs)
+    pr = runs[states[0]]["protocol"]  # type: ignore[index]
+    out = [
+        f"Grasp under depth noise, {len(pr['placements'])} fixed far placements x "
+        f"{pr['samples']} noise samples per level (the paper: 8 x 20), measured by "
+        "`python analysis/depth_noise.py --realism <state>` "
+        f"({_links('depth_noise', states)}, which name every failure):",
+        "",
+        "| depth noise std | "
+        + " | ".join(f"{st} state | median grasp-point error" for st in states)
+        + " | paper |",
+        "|---|" + "---|---|" * len(states) + "---|",
+    ]
+    for k, lv in enumerate(runs[states[0]]["levels"]):  # type: ignore[index]
+        cells = []
+        for st in states:
+            row = runs[st]["levels"][k]  # type: ignore[index]
+            cells.append(
+                f"{_pct(row['successes'], row['trials'])}, CI {_ci(row['ci95'])} | "
+                f"{1000 * row['median_pg_error_m']:.1f} mm"
+            )
+        ptxt = paper_range(lv.get("paper"), "not measured")
+        out.append(f"| {1000 * lv['sigma_m']:.0f} mm | " + " | ".join(cells) + f" | {ptxt} |")
+    out.append("")
+    return out
+
+
 def paper_block(results_dir: Path = RESULTS_DIR) -> str:
     """The README's tables of our task figures beside the paper's."""
     out = [PAPER_BEGIN, ""]
-    ts = results_dir / "task_success.json"
-    if ts.is_file():
-        rows = json.loads(ts.read_text())
-        out += [
-            "Task success from afar (objects 0.6-1.5 m away, bearing within +-60 deg; the robot "
-            "searches, walks, plants its feet and manipulates), measured by "
-            "`python analysis/task_success.py --trials 20` "
-            "([`analysis/results/task_success.md`](analysis/results/task_success.md)):",
-            "",
-            "| task | ours | 95 % CI | walked [m] | paper |",
-            "|---|---|---|---|---|",
-        ]
-        for r in rows:
-            out.append(
-                f"| {r['task']} | {_pct(r['successes'], r['trials'])} | {_ci(r['ci95'])} | "
-                f"{r['mean_walked_m']:.2f} | {PAPER_TASKS.get(r['task'], '-')} |"
-            )
-        out.append("")
-    dn = results_dir / "depth_noise.json"
-    if dn.is_file():
-        doc = json.loads(dn.read_text())
-        pr = doc["protocol"]
-        out += [
-            f"Grasp under depth noise, {len(pr['placements'])} fixed far placements x "
-            f"{pr['samples']} noise samples per level (the paper: 8 x 20), measured by "
-            "`python analysis/depth_noise.py` "
-            "([`analysis/results/depth_noise.md`](analysis/results/depth_noise.md), "
-            "which names every failure):",
-            "",
-            "| depth noise std | ours | 95 % CI | median grasp-point error | paper |",
-            "|---|---|---|---|---|",
-        ]
-        for lv in doc["levels"]:
-            ptxt = paper_range(lv.get("paper"), "not measured")
-            out.append(
-                f"| {1000 * lv['sigma_m']:.0f} mm | {_pct(lv['successes'], lv['trials'])} | "
-                f"{_ci(lv['ci95'])} | {1000 * lv['median_pg_error_m']:.1f} mm | {ptxt} |"
-            )
-        out.append("")
+    out += _task_rows(results_dir)
+    out += _depth_noise_rows(results_dir)
     out += _cabinet_rows(results_dir)
     out += [
         "Why our rates differ from the paper's (exact pose and segmentation, a model-based "

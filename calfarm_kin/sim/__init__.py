@@ -1,7 +1,9 @@
 """MuJoCo simulation of the robot, commanded and read in Pinocchio conventions."""
 
+from calfarm_kin.sim.actuation import Actuation
 from calfarm_kin.sim.config import SimConfig
 from calfarm_kin.sim.conventions import ConventionMap, wxyz_to_xyzw, xyzw_to_wxyz
+from calfarm_kin.sim.drift import EstimatorDrift
 from calfarm_kin.sim.hold_load import (
     LOAD_BOX_HALF_M,
     HoldLoadResult,
@@ -9,6 +11,7 @@ from calfarm_kin.sim.hold_load import (
     run_hold_load,
 )
 from calfarm_kin.sim.loop import ControlLoop, rate_limit, sync_viewer
+from calfarm_kin.sim.measured import MeasuredState, foot_height_m
 from calfarm_kin.sim.monitor import HoldReport, StanceMonitor, hold_configuration
 from calfarm_kin.sim.rgbd import RGBDFrame, RGBDSensor
 from calfarm_kin.sim.rgbd_render import render_head_rgbd
@@ -20,6 +23,7 @@ from calfarm_kin.sim.scenarios import (
     run_reach,
     run_stand,
 )
+from calfarm_kin.sim.sensors import SensorModel, joint_resolutions
 from calfarm_kin.sim.simulator import Simulator
 from calfarm_kin.sim.spec import (
     CONTROL_HZ,
@@ -34,6 +38,12 @@ from calfarm_kin.sim.spec import (
 from calfarm_kin.sim.video import VideoRecorder
 
 __all__ = [
+    "MeasuredState",
+    "foot_height_m",
+    "SensorModel",
+    "joint_resolutions",
+    "Actuation",
+    "EstimatorDrift",
     "xyzw_to_wxyz",
     "wxyz_to_xyzw",
     "ConventionMap",

@@ -10,6 +10,7 @@ in MuJoCo's position actuators at every physics step: the motor drivers' loop.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from typing import TYPE_CHECKING
 
@@ -20,7 +21,7 @@ from numpy.typing import NDArray
 from calfarm_kin.state.realism import RealismConfig
 
 if TYPE_CHECKING:
-    from calfarm_kin.sim.simulator import Simulator
+    from calfarm_kin.sim.handle import SimHandle
 
 __all__ = ["Actuation"]
 
@@ -28,10 +29,11 @@ __all__ = ["Actuation"]
 class Actuation:
     """Delay line and motor limits around each physics step (module docstring)."""
 
-    def __init__(self, sim: Simulator, cfg: RealismConfig) -> None:
+    def __init__(self, sim: SimHandle, cfg: RealismConfig) -> None:
         self.sim, self.cfg = sim, cfg
         m = sim.model
-        self.delay_steps = int(round(cfg.latency_s / m.opt.timestep))
+        # whole physics steps, never less than the latency asked for (10 ms on 4 ms: 12 ms)
+        self.delay_steps = int(math.ceil(cfg.latency_s / float(m.opt.timestep) - 1e-9))
         self._line: deque[tuple[NDArray[np.float64], NDArray[np.float64]]] = deque(
             maxlen=self.delay_steps + 1
         )
@@ -48,7 +50,7 @@ class Actuation:
 
     @property
     def latency_s(self) -> float:
-        """The latency applied: `latency_s` rounded to whole physics steps."""
+        """The latency applied: `latency_s` rounded up to whole physics steps."""
         return self.delay_steps * float(self.sim.model.opt.timestep)
 
     def reset(self) -> None:

@@ -21,7 +21,7 @@ from calfarm_kin.state.realism import RealismConfig
 from calfarm_kin.state.robot_state import RobotState
 
 if TYPE_CHECKING:
-    from calfarm_kin.sim.simulator import Simulator
+    from calfarm_kin.sim.handle import SimHandle
 
 __all__ = ["MeasuredState", "foot_height_m"]
 
@@ -41,7 +41,7 @@ def foot_height_m(model: mujoco.MjModel) -> float:
 class MeasuredState:
     """The robot's state as its controllers see it (module docstring)."""
 
-    def __init__(self, sim: Simulator, cfg: RealismConfig, rng: np.random.Generator) -> None:
+    def __init__(self, sim: SimHandle, cfg: RealismConfig, rng: np.random.Generator) -> None:
         self.sim, self.cfg = sim, cfg
         self.ideal = cfg.ideal
         self.sensors: SensorModel | None = None

@@ -21,7 +21,7 @@ from calfarm_kin.state.realism import RealismConfig
 from calfarm_kin.state.robot_state import RobotState
 
 if TYPE_CHECKING:
-    from calfarm_kin.sim.simulator import Simulator
+    from calfarm_kin.sim.handle import SimHandle
 
 __all__ = ["SensorModel", "joint_resolutions"]
 
@@ -56,7 +56,7 @@ def _quantise(x: NDArray[np.float64], step: NDArray[np.float64]) -> NDArray[np.f
 class SensorModel:
     """The IMU, encoders, torque readings and foot force sensors of one simulated robot."""
 
-    def __init__(self, sim: Simulator, cfg: RealismConfig, rng: np.random.Generator) -> None:
+    def __init__(self, sim: SimHandle, cfg: RealismConfig, rng: np.random.Generator) -> None:
         self.sim, self.cfg, self.rng = sim, cfg, rng
         robot = sim.robot
         names = [

@@ -11,6 +11,8 @@ too, where the effect must be absent, so a test that passes for the wrong reason
 
 from __future__ import annotations
 
+import math
+
 import mujoco
 import numpy as np
 import pytest
@@ -63,7 +65,7 @@ def _arrival(sim: Simulator, robot, q_stand, kind: str) -> int:
 def test_a_command_reaches_the_physics_after_the_latency(robot, q_stand, latency_s, kind):
     sim = _held(robot, q_stand, RealismConfig(latency_s=latency_s))
     dt = float(sim.model.opt.timestep)
-    steps = round(latency_s / dt)
+    steps = math.ceil(latency_s / dt - 1e-9)
     assert sim.actuation.delay_steps == steps
     assert sim.actuation.latency_s == pytest.approx(steps * dt)
     assert _arrival(sim, robot, q_stand, kind) == steps
@@ -76,8 +78,8 @@ def test_each_level_delays_by_its_own_latency(robot, q_stand, level):
     latency = sim.realism.latency_s
     assert latency == {"ideal": 0.0, "nominal": 0.010, "harsh": 0.020}[level]
     got = _arrival(sim, robot, q_stand, "ctrl")
-    assert got == round(latency / dt)
-    assert abs(got * dt - latency) <= dt / 2 + 1e-12  # whole physics steps, the nearest
+    assert got == math.ceil(latency / dt - 1e-9)
+    assert 0.0 <= got * dt - latency < dt  # whole physics steps, never less than asked
     if level == "harsh":
         assert got == 5  # 20 ms at the 4 ms step
 

@@ -142,7 +142,7 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--resume",
         action="store_true",
-        help="continue from --out/depth_noise_runs.jsonl, skipping finished rollouts",
+        help="continue from --out/depth_noise[_<realism>]_runs.jsonl, skipping finished rollouts",
     )
     ap.add_argument(
         "--realism",
@@ -152,6 +152,7 @@ def main(argv=None) -> int:
     )
     args = ap.parse_args(argv)
     levels = [float(v) / 1e3 for v in args.levels_mm.split(",")]
+    stem = "depth_noise" if args.realism == "ideal" else f"depth_noise_{args.realism}"
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     print(f"depth-noise study: {args.placements} placements x {args.samples} samples per level")
@@ -162,16 +163,16 @@ def main(argv=None) -> int:
         args.samples,
         workers=args.workers,
         address=args.address,
-        results_path=out / "depth_noise_runs.jsonl",
+        results_path=out / f"{stem}_runs.jsonl",
         resume=args.resume,
         near=args.near,
         realism=args.realism,
     )
-    (out / "depth_noise.json").write_text(json.dumps(res, indent=2) + "\n")
-    (out / "depth_noise.md").write_text(markdown(res, argv if argv is not None else sys.argv[1:]))
-    plot(res, out / "depth_noise.png")
+    (out / f"{stem}.json").write_text(json.dumps(res, indent=2) + "\n")
+    (out / f"{stem}.md").write_text(markdown(res, argv if argv is not None else sys.argv[1:]))
+    plot(res, out / f"{stem}.png")
     print(
-        f"wrote {out / 'depth_noise.json'} and {out / 'depth_noise.png'} "
+        f"wrote {out / f'{stem}.json'} and {out / f'{stem}.png'} "
         f"({res['wall_time_s'] / 60:.1f} min)"
     )
     return 0

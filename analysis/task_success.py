@@ -46,12 +46,13 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--resume",
         action="store_true",
-        help="continue from --out/task_success_runs.jsonl, skipping finished runs",
+        help="continue from --out/task_success[_<realism>]_runs.jsonl, skipping finished runs",
     )
     ap.add_argument("--realism", default="nominal", choices=REALISM_LEVELS)
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    stem = "task_success" if args.realism == "ideal" else f"task_success_{args.realism}"
     jobs = task_success_jobs(
         tasks=args.tasks.split(","), trials=args.trials, near=args.near, realism=args.realism
     )
@@ -59,7 +60,7 @@ def main(argv=None) -> int:
         jobs,
         workers=args.workers,
         address=args.address,
-        results_path=out / "task_success_runs.jsonl",
+        results_path=out / f"{stem}_runs.jsonl",
         resume=args.resume,
         desc="task success",
     )
@@ -78,8 +79,8 @@ def main(argv=None) -> int:
         f"{res.jobs} rollouts, {res.failed} raised, {res.wall_time_s:.0f} s on "
         f"{res.workers} worker(s)"
     )
-    (out / "task_success.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (out / "task_success.md").write_text(markdown(rows, argv if argv is not None else sys.argv[1:]))
+    (out / f"{stem}.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (out / f"{stem}.md").write_text(markdown(rows, argv if argv is not None else sys.argv[1:]))
     return 0
 
 

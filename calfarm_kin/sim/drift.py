@@ -17,6 +17,11 @@ def _yaw(rot: np.ndarray) -> float:
     return math.atan2(float(rot[1, 0]), float(rot[0, 0]))
 
 
+def _yaw_wxyz(q: np.ndarray) -> float:
+    w, x, y, z = (float(c) for c in q)
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
 class EstimatorDrift:
     """Estimate against truth, sampled once per control tick: the horizontal position error
     (last, largest, per metre walked), the world velocity's RMS error and the yaw error."""
@@ -29,13 +34,14 @@ class EstimatorDrift:
         self.yaw_error_rad = 0.0
         self._sq_velocity = 0.0
         self._n = 0
-        self._last_xy = sim.base_position()[:2].copy()
+        self._last_xy = sim.data.qpos[0:2].copy()
 
     def sample(self) -> None:
         sim, state = self.sim, self.sim.state
         if state.ideal:
             return
-        xy = sim.base_position()[:2]
+        # the free joint's state after the step (MuJoCo's xpos / xmat are one step behind it)
+        xy = sim.data.qpos[0:2]
         self.walked_m += float(np.linalg.norm(xy - self._last_xy))
         self._last_xy = xy.copy()
         self.position_error_m = float(np.linalg.norm(state.position()[:2] - xy))
@@ -44,8 +50,7 @@ class EstimatorDrift:
         v_est = state.rotation() @ state.v()[0:3]
         self._sq_velocity += float(np.sum((v_est - v_true) ** 2))
         self._n += 1
-        rot_true = sim.data.xmat[sim.base_body].reshape(3, 3)
-        err = _yaw(state.rotation()) - _yaw(rot_true)
+        err = _yaw(state.rotation()) - _yaw_wxyz(sim.data.qpos[3:7])
         self.yaw_error_rad = math.remainder(err, math.tau)
 
     def summary(self) -> dict[str, Any] | None:

@@ -195,3 +195,41 @@ def test_task_success_campaign_writes_its_folder(tmp_path):
         )
         == 2
     )
+
+
+def test_drift_stats_aggregates_the_runs_estimator_reports():
+    from calfarm_kin.campaign.studies import drift_stats
+
+    runs = [
+        {
+            "walked_m": 1.0,
+            "position_error_m": 0.01,
+            "max_position_error_m": 0.02,
+            "position_error_per_m": 0.01,
+            "velocity_rms_m_s": 0.01,
+            "yaw_error_rad": 0.0,
+        },
+        {
+            "walked_m": 3.0,
+            "position_error_m": 0.03,
+            "max_position_error_m": 0.05,
+            "position_error_per_m": 0.01,
+            "velocity_rms_m_s": 0.03,
+            "yaw_error_rad": 0.0,
+        },
+        {
+            "walked_m": 0.0,
+            "position_error_m": 0.002,
+            "max_position_error_m": 0.002,
+            "position_error_per_m": None,
+            "velocity_rms_m_s": 0.002,
+            "yaw_error_rad": 0.0,
+        },
+    ]
+    s = drift_stats([*runs, None])
+    assert s["runs"] == 3
+    assert s["max_position_error_m"] == 0.05
+    assert s["median_position_error_m"] == 0.01
+    assert s["median_error_per_m"] == 0.01 and s["max_error_per_m"] == 0.01
+    assert s["mean_walked_m"] == pytest.approx(4.0 / 3.0)
+    assert drift_stats([None, None]) is None  # ideal state: nothing estimated

@@ -96,14 +96,23 @@ def test_estimate_follows_the_truth_on_a_walk(monkeypatch, name):
     assert e["yaw_rad"] < YAW_ERR_RAD, e
     # not vacuous: the controllers read an estimate, not the truth
     assert e["pos_m"] > 1e-4 and e["vel_rms_m_s"] > 1e-4, e
+    # the run's own drift report (sim.EstimatorDrift, once per tick) agrees with the recorder
+    d = res.details["estimator"]
+    q, q_est = rec.array("q"), rec.array("q_est")
+    assert d["position_error_m"] == pytest.approx(np.linalg.norm(q[-1, :2] - q_est[-1, :2]))
+    assert d["max_position_error_m"] <= e["pos_m"] + 1e-12
+    assert d["walked_m"] == pytest.approx(e["path_m"], rel=0.05)
+    assert d["position_error_per_m"] == pytest.approx(d["position_error_m"] / d["walked_m"])
+    assert 0 < d["velocity_rms_m_s"] < VEL_RMS_M_S
 
 
 def test_ideal_reads_the_truth_on_the_same_walk(monkeypatch):
     rec = Recorder(monkeypatch)
-    run_walk(options=WalkOptions(vx=0.4, duration_s=2.0, realism="ideal"))
+    res = run_walk(options=WalkOptions(vx=0.4, duration_s=2.0, realism="ideal"))
     assert {r["level"] for r in rec.rows} == {"ideal"}
     assert np.array_equal(rec.array("q"), rec.array("q_est"))
     assert np.array_equal(rec.array("v"), rec.array("v_est"))
+    assert res.details["estimator"] is None  # nothing was estimated
 
 
 def test_estimated_joints_are_the_encoders(monkeypatch):

@@ -124,7 +124,7 @@ def _md(res: dict) -> str:
         f"| door shut again after it was opened: recovered >= 80 % ({s['door_runs']} runs; "
         f"the door was opened, so the disturbance applied, in {s['door_disturbance_applied']}) "
         f"| {s['door_recovered']}/{s['door_runs']} = {100 * s['door_recovered_rate']:.0f} % | "
-        f"{'yes' if s['door_recovered_rate'] >= GOAL else 'NO'} |",
+        f"{'-' if not s['door_runs'] else 'yes' if s['door_recovered_rate'] >= GOAL else 'NO'} |",
         f"| basket dropped after the first grasp that lifted it: re-grasped and placed (no "
         f"goal; {s['drop_runs']} runs, applied in {s['drop_disturbance_applied']}) | "
         f"{s['drop_recovered']}/{s['drop_runs']} | - |",

@@ -90,3 +90,14 @@ def test_study_reports_are_written_by_their_scripts():
     for r in rows:
         for seed in r["failures"]:
             assert f"{seed}:" in text
+
+
+def test_robot_page_measured_block_is_generated_from_the_files():
+    """docs/robot.md's figures on measured state beside the truth's come from the results."""
+    tables = load_analysis("readme_tables")
+    text = (ROOT / "docs" / "robot.md").read_text()
+    start = text.index(tables.ROBOT_BEGIN)
+    stop = text.index(tables.ROBOT_END) + len(tables.ROBOT_END)
+    block = tables.robot_block()
+    assert text[start:stop] == block, "stale: run python analysis/readme_tables.py"
+    assert "nominal state" in block and "| nominal |" in block, "no measured-state figures"

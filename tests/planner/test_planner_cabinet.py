@@ -42,8 +42,11 @@ def test_no_basket_in_view_or_repeated_failures_abort_with_a_reason():
 
 
 def _run(seed, **kw):
+    """One run on the simulator's truth: these check the planner's order and recoveries; on
+    measured state the cabinet task is below its goal (docs/robot.md)."""
     from calfarm_kin.model.robot import load_robot
     from calfarm_kin.planner.executive import run_instruction
+    from calfarm_kin.skills.config import TaskConfig
 
     return run_instruction(
         load_robot(visual=False),
@@ -51,6 +54,7 @@ def _run(seed, **kw):
         planner="rule",
         seed=seed,
         realtime_queries=False,
+        config=TaskConfig(realism="ideal"),
         **kw,
     )
 

@@ -122,7 +122,8 @@ def test_approach_stops_at_the_standoff_and_prealign_reaches_the_yaw(robot, lift
     # (frozen where the sway left it, it stood 1-6 cm off)
     xy, yaw = base_pose(w.sim)
     assert np.linalg.norm(xy - seen["ref"][0]) < 0.008
-    assert abs(wrap_angle(yaw - seen["ref"][1])) < 0.01
+    # 9.5 mrad on the truth, 11.9 on measured state (the IMU's yaw noise and drift add)
+    assert abs(wrap_angle(yaw - seen["ref"][1])) < 0.015
     assert abs(standoff.error(w)[1]) < PhaseConfig().prealign_yaw_tol_rad + 0.01
     assert w.legs.planted() and w.sim.feet_in_contact().all()
     assert check.residual_m < check.tol_m

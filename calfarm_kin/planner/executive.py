@@ -472,7 +472,6 @@ def _result(run: _Run, wall0: float) -> RunResult:
             "history": run.ws.history,
             "disturbance": run.disturbance,
             "ground_truth_goal_met": bool(out["success"]),
-            "realism": w.cfg.realism,
             "estimator": w.drift.summary(),
         },
         images=run.images,

@@ -196,14 +196,12 @@ class Legs:
         self.cmd = np.array([vx, vy, wz], float)
         self.walker.command(*self.cmd)
 
-    def stop(self, sway_feedback: float = 0.0) -> None:
-        """Zero command, then plant at the end of the next swing (see `planted`). The last
-        steps land on the nominal spots (`sway_feedback` 0) or follow that share of the
-        trunk's sway (the capture-point feedback of the footholds) to catch a swaying trunk."""
+    def stop(self) -> None:
+        """Zero command, then plant at the end of the next swing (see `planted`)."""
         if self.mode == WALK:
             self.mode = STOPPING
             self.stop_swings = 0
-            self.walker.foothold_feedback = float(sway_feedback)
+            self.walker.foothold_feedback = 0.0  # the last steps land on the nominal spots
             self.walker.land_on_reference = True  # ... about the reference: no sway offset
             self.cmd = np.zeros(3)
             self.walker.command(0.0, 0.0, 0.0)

@@ -237,9 +237,9 @@ class TaskWorld:
             return
         legs.walk(vx, vy, wz, arm_out=arm_out)
 
-    def plant(self, sway_feedback: float = 0.0) -> None:
-        """Stop walking and plant the feet (`Legs.stop`, `sway_feedback` its last steps')."""
-        self.legs.stop(sway_feedback)
+    def plant(self) -> None:
+        """Stop walking and plant the feet (`Legs.stop`)."""
+        self.legs.stop()
 
     def carry_mode(self) -> None:
         """Pick the walker for what the arms hold (here always the stance trot; the cabinet's

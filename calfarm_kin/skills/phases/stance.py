@@ -46,14 +46,12 @@ def plant_or_walk(
     yaw_tol_rad: float,
     v_max: float,
     wz_max: float,
-    sway_feedback: float = 0.0,
 ) -> bool:
     """One tick of the walk to a stance: plant once the body-frame error has stayed within
     `tol_m` and `yaw_tol_rad` for `close`'s ticks running (True), else walk on toward it at
-    up to `v_max` (both axes) and `wz_max` (False). WalkToPose and Pre-align both step so;
-    `sway_feedback` is the stop's (`Legs.stop`)."""
+    up to `v_max` (both axes) and `wz_max` (False). WalkToPose and Pre-align both step so."""
     if close(float(np.linalg.norm(err_xy)) < tol_m and abs(err_yaw) < yaw_tol_rad):
-        w.plant(sway_feedback)
+        w.plant()
         return True
     w.walk(*body_velocity(err_xy, err_yaw, v_max, v_max, wz_max, w.cfg.phases.approach_gain_1_s))
     return False
@@ -78,11 +76,6 @@ class WalkToPose(WorldPhase):
     slow_speed_m_s = 0.04  # [m/s] the last slow_within_m (and the whole of a `slow` walk)
     slow_within_m = 0.05  # [m]
     wz_max_rad_s = 0.5  # [rad/s]
-    # the stop's footholds follow half the trunk's sway on the carry trot (not on a `slow`
-    # walk, whose stance must be exact): it rocks +-8-12 deg in roll with the basket, and
-    # landing on the nominal spots tipped it over under 10 ms of latency (10 falls in 20
-    # cabinet runs on measured state before this; analysis/results/cabinet_nominal.md after)
-    carry_stop_feedback = 0.5
     carry_side = "left"
 
     def __init__(
@@ -179,9 +172,8 @@ class WalkToPose(WorldPhase):
             return
         e, ey, far = self.error()
         vmax = self._speed_limit(far, float(np.linalg.norm(e)), ey)
-        fb = self.carry_stop_feedback if w.legs.carrying and not self.slow else 0.0
         self.stopped = plant_or_walk(
-            w, self.close, e, ey, self.tol_m, self.yaw_tol_rad, vmax, self.wz_max_rad_s, fb
+            w, self.close, e, ey, self.tol_m, self.yaw_tol_rad, vmax, self.wz_max_rad_s
         )
 
     def success(self, t: float) -> bool:

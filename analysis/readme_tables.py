@@ -208,7 +208,9 @@ def _depth_noise_rows(results_dir: Path, root: str = "") -> list[str]:
         f"Grasp under depth noise, {len(pr['placements'])} fixed far placements x "
         f"{pr['samples']} noise samples per level (the paper: 8 x 20), measured by "
         "`python analysis/depth_noise.py --realism <state>` "
-        f"({_links('depth_noise', states, root)}, which name every failure):",
+        f"({_links('depth_noise', states, root)}, which name every failure). The grasp-point "
+        "error is against the true marker in the world: on measured state it carries the base "
+        "estimate's drift, which the arms share (they reach in the same estimated frame):",
         "",
         "| depth noise std | "
         + " | ".join(f"{st} state | median grasp-point error" for st in states)
@@ -285,7 +287,7 @@ def _walk_rows(results_dir: Path) -> list[str]:
         ("random", "60 s random commands (friction 0.4 and 1.0, with and without 0.5 kg): no fall"),
         ("payload", "the 0.5 kg box stays in the gripper"),
         ("push", "20 N lateral push at 0.3 m/s: no fall"),
-        ("rtf", "real-time factor (goal >= 5x; the estimator and sensors cost their share)"),
+        ("rtf", "real-time factor (goal >= 5x; each report gives the load it ran under)"),
     ):
         out.append(f"| {label} | " + " | ".join(cell(runs[st], what) for st in states) + " |")
     out.append("")

@@ -440,7 +440,7 @@ def run_study(
 ) -> dict[str, Any]:
     """Run campaign `kind` into out_dir (results.jsonl, summary.json, study JSON, figure) and
     return the summary. options: depth-noise (levels_m, placements, samples, max_time_s),
-    task-success (tasks, trials, seed0)."""
+    task-success (tasks, trials, seed0), walk (seeds, duration_s), and every kind's realism."""
     if kind not in KINDS:
         raise CalfarmError(f"campaign kind must be one of {list(KINDS)}, got {kind!r}")
     out = Path(out_dir)

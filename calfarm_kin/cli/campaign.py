@@ -11,6 +11,7 @@ from calfarm_kin.cli.common import (
     INTERRUPTED_EXIT,
     Interruption,
     add_count,
+    add_realism,
     check_output_dir,
     reject_inapplicable,
 )
@@ -26,7 +27,7 @@ _STUDY_OPTIONS = {
     "task-success": ("--trials", "--tasks"),
     "walk": ("--seeds", "--duration"),
 }
-_COMMON = ("--workers", "--address", "--resume", "--out")
+_COMMON = ("--workers", "--address", "--resume", "--out", "--realism")
 
 
 def register(sub: SubParsers) -> None:
@@ -41,6 +42,7 @@ def register(sub: SubParsers) -> None:
     )
     p.add_argument("kind", choices=list(_STUDY_OPTIONS))
     _campaign_options(p)
+    add_realism(p, "every rollout")
     add_count(p, "--placements", default=8, help="depth-noise: fixed placements")
     add_count(p, "--samples", default=20, help="depth-noise: noise samples per placement and level")
     p.add_argument(
@@ -129,6 +131,7 @@ def run_campaign_command(args: argparse.Namespace) -> int:
         options = {"tasks": [t for t in args.tasks.split(",") if t], "trials": args.trials}
     else:
         options = {"seeds": args.seeds, "duration_s": args.duration}
+    options["realism"] = args.realism
     check_output_dir(args.out, "--out")
     try:
         with Interruption(cooperative=False):

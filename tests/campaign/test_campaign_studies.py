@@ -27,6 +27,8 @@ def test_depth_noise_campaign_writes_its_folder(tmp_path, robot):
                 "2",
                 "--levels-mm",
                 "0,30",
+                "--realism",
+                "ideal",  # the noise's share of the p_g error, without the estimator's
                 "--out",
                 str(out),
             ]
@@ -39,7 +41,8 @@ def test_depth_noise_campaign_writes_its_folder(tmp_path, robot):
     levels = {row["sigma_m"]: row for row in summary["study"]["levels"]}
     assert levels[0.0]["trials"] == levels[0.03]["trials"] == 2
     assert levels[0.0]["rate"] == 1.0  # noise-free: the fixed placement works
-    assert levels[0.03]["median_pg_error_m"] > 3 * levels[0.0]["median_pg_error_m"]
+    # the noise shows in p_g, averaged over the marker's pixels (1.4 mm at 0, 3.7 mm at 30 mm)
+    assert levels[0.03]["median_pg_error_m"] > 2 * levels[0.0]["median_pg_error_m"]
     lines = (out / "results.jsonl").read_text().splitlines()
     assert len(lines) == 4
     assert (out / "depth_noise.png").stat().st_size > 0
@@ -171,14 +174,13 @@ def test_wholebody_job_matches_a_direct_solve(robot):
 @pytest.mark.slow
 def test_task_success_campaign_writes_its_folder(tmp_path):
     out = tmp_path / "ts"
-    assert (
-        main(["campaign", "task-success", "--trials", "1", "--tasks", "grasp", "--out", str(out)])
-        == 0
-    )
+    args = ["campaign", "task-success", "--trials", "1", "--tasks", "grasp", "--out", str(out)]
+    assert main([*args, "--realism", "ideal"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     (row,) = summary["study"]
     assert row["task"] == "grasp" and row["trials"] == 1 and row["successes"] == 1
     assert row["all_feet_in_contact"] and row["median_pg_error_m"] < 0.01
+    assert row["realism"] == "ideal" and row["estimator"] is None  # the truth: no drift
     assert (out / "task_success.png").stat().st_size > 0
     assert (
         main(

@@ -328,54 +328,37 @@ def _cabinet_state_rows(results_dir: Path) -> list[str]:
 
 
 def _drift_rows(results_dir: Path) -> list[str]:
-    """The base estimator against the truth, per measured state and campaign."""
-    rows = []
+    """The base estimator against the truth, per measured state and campaign (each campaign's
+    `campaign.studies.drift_stats` over its runs)."""
+    from calfarm_kin.campaign.studies import drift_stats
+
+    found: list[tuple[str, str, dict]] = []
     for st in STATES[1:]:
         walk = _by_state(results_dir, "walk").get(st)
-        if walk:
-            ests = [r["estimator"] for r in walk["random"] if r.get("estimator")]  # type: ignore[index]
-            if ests:
-                per_m = [e["position_error_per_m"] for e in ests if e["position_error_per_m"]]
-                rows.append(
-                    (
-                        st,
-                        f"walking benchmark, {len(ests)} x 60 s random",
-                        sum(e["walked_m"] for e in ests) / len(ests),
-                        max(e["max_position_error_m"] for e in ests),
-                        sorted(per_m)[len(per_m) // 2] if per_m else None,
-                        max(per_m) if per_m else None,
-                        sorted(e["velocity_rms_m_s"] for e in ests)[len(ests) // 2],
-                    )
-                )
-        tasks = _by_state(results_dir, "task_success").get(st)
-        for r in tasks or []:  # type: ignore[union-attr]
-            e = r.get("estimator")
-            if e:
-                rows.append(
-                    (
-                        st,
-                        f"{r['task']} from afar, {e['runs']} runs",
-                        e["mean_walked_m"],
-                        e["max_position_error_m"],
-                        e["median_error_per_m"],
-                        e["max_error_per_m"],
-                        e["median_velocity_rms_m_s"],
-                    )
+        e = walk and drift_stats(r.get("estimator") for r in walk["random"])  # type: ignore[index]
+        if e:
+            found.append((st, f"walking benchmark, {e['runs']} x 60 s random", e))
+        for r in _by_state(results_dir, "task_success").get(st) or []:  # type: ignore[union-attr]
+            if r.get("estimator"):
+                found.append(
+                    (st, f"{r['task']} from afar, {r['estimator']['runs']} runs", r["estimator"])
                 )
         cab = _by_state(results_dir, "cabinet").get(st)
         e = cab and cab["summary"].get("estimator")  # type: ignore[index]
         if e:
-            rows.append(
-                (
-                    st,
-                    f"cabinet task, {e['runs']} runs",
-                    e["mean_walked_m"],
-                    e["max_position_error_m"],
-                    e["median_error_per_m"],
-                    e["max_error_per_m"],
-                    e["median_velocity_rms_m_s"],
-                )
-            )
+            found.append((st, f"cabinet task, {e['runs']} runs", e))
+    rows = [
+        (
+            st,
+            what,
+            e["mean_walked_m"],
+            e["max_position_error_m"],
+            e["median_error_per_m"],
+            e["max_error_per_m"],
+            e["median_velocity_rms_m_s"],
+        )
+        for st, what, e in found
+    ]
     if not rows:
         return []
 

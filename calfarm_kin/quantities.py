@@ -112,21 +112,22 @@ def check_quantities(obj: Any) -> None:
     finite number within its allowed range (a config's `__post_init__`: what `replace_checked`
     checks of a change, for a whole instance built directly)."""
     for f in dataclasses.fields(obj):
-        meta = f.metadata
-        if "unit" not in meta:
-            continue
-        value = getattr(obj, f.name)
-        name = f"{type(obj).__name__}.{f.name}"
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise CalfarmError(f"{name} needs a number, got {value!r}")
-        if not math.isfinite(value):
-            raise CalfarmError(f"{name} needs a finite number, got {value!r}")
-        lo, hi = meta.get("lo"), meta.get("hi")
-        if (lo is not None and value < lo) or (hi is not None and value > hi):
-            raise CalfarmError(
-                f"{name} = {value!r} {meta['unit']} is outside its allowed range "
-                f"[{lo}, {hi}] {meta['unit']}"
-            )
+        if "unit" in f.metadata:
+            _check_value(f"{type(obj).__name__}.{f.name}", getattr(obj, f.name), f.metadata)
+
+
+def _check_value(name: str, value: Any, meta: Any) -> None:
+    """CalfarmError unless `value` is a finite number within the quantity's range."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise CalfarmError(f"{name} needs a number, got {value!r}")
+    if not math.isfinite(value):
+        raise CalfarmError(f"{name} needs a finite number, got {value!r}")
+    lo, hi = meta.get("lo"), meta.get("hi")
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
+        raise CalfarmError(
+            f"{name} = {value!r} {meta['unit']} is outside its allowed range "
+            f"[{lo}, {hi}] {meta['unit']}"
+        )
 
 
 def replace_checked(obj: T, **changes: Any) -> T:
@@ -140,14 +141,5 @@ def replace_checked(obj: T, **changes: Any) -> T:
             )
         meta = _field(type(obj), name).metadata
         if "unit" in meta:
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise CalfarmError(f"{name} needs a number, got {value!r}")
-            if not math.isfinite(value):
-                raise CalfarmError(f"{name} needs a finite number, got {value!r}")
-            lo, hi = meta.get("lo"), meta.get("hi")
-            if (lo is not None and value < lo) or (hi is not None and value > hi):
-                raise CalfarmError(
-                    f"{name} = {value!r} {meta['unit']} is outside its allowed range "
-                    f"[{lo}, {hi}] {meta['unit']}"
-                )
+            _check_value(name, value, meta)
     return dataclasses.replace(obj, **changes)  # type: ignore[type-var]

@@ -13,10 +13,6 @@ if TYPE_CHECKING:
 __all__ = ["EstimatorDrift"]
 
 
-def _yaw(rot: np.ndarray) -> float:
-    return math.atan2(float(rot[1, 0]), float(rot[0, 0]))
-
-
 def _yaw_wxyz(q: np.ndarray) -> float:
     w, x, y, z = (float(c) for c in q)
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
@@ -50,7 +46,7 @@ class EstimatorDrift:
         v_est = state.rotation() @ state.v()[0:3]
         self._sq_velocity += float(np.sum((v_est - v_true) ** 2))
         self._n += 1
-        err = _yaw(state.rotation()) - _yaw_wxyz(sim.data.qpos[3:7])
+        err = state.base_pose()[1] - _yaw_wxyz(sim.data.qpos[3:7])
         self.yaw_error_rad = math.remainder(err, math.tau)
 
     def summary(self) -> dict[str, Any] | None:

@@ -25,6 +25,7 @@ from calfarm_kin.errors import CalfarmError
 from calfarm_kin.locomotion.balance import balance_qp
 from calfarm_kin.locomotion.footholds import raibert_foothold
 from calfarm_kin.locomotion.gait import GaitSchedule, trot
+from calfarm_kin.locomotion.ground import GroundPlane, Touchdowns
 from calfarm_kin.locomotion.interface import (
     CommandLimits,
     LegCommand,
@@ -54,6 +55,16 @@ class WalkerOptions:
     payload_side: str = "left"
     # how far the desired base may lead the measured one (None: `max_pos_error_m`)
     max_pos_error_m: float | None = None
+    # sense the ground with the feet (`ground.py`: touchdowns, the ground plane, lean, a swing
+    # that lifts before it moves and lands by touch); False: the flat floor at z = 0, as the
+    # skills' planted manipulation was tuned on
+    sense_ground: bool = True
+
+    @classmethod
+    def flat_floor(cls, **kw: object) -> WalkerOptions:
+        """The flat-floor walker of the skills: floor at z = 0, the flat swing (`flat_*`)."""
+        kw.setdefault("clearance_m", loco_param("flat_clearance_m"))
+        return cls(sense_ground=False, **kw)  # type: ignore[arg-type]
 
 
 def _yaw(rot: NDArray[np.float64]) -> float:
@@ -129,6 +140,10 @@ class ModelBasedWalker:
         self.stance_prev = np.ones(4, bool)
         self.steady_prev = np.zeros(4, bool)
         self.last_forces = np.zeros((4, 3))
+        self.touch = Touchdowns(ground=np.zeros((4, 3)))
+        self.ground = GroundPlane(np.zeros(2), 0.0, np.zeros(2))
+        self.ground_height_m = 0.0  # the filtered ground plane: height under the base, slope
+        self.ground_slope = np.zeros(2)
         # scale of the capture-point feedback of the footholds; a caller stopping in place sets
         # it to 0 so the last steps land on the nominal spots instead of following the sway
         self.foothold_feedback = 1.0
@@ -150,7 +165,11 @@ class ModelBasedWalker:
         self.yaw_des = _yaw(rot)
         self.legs.update(q, sim.state.v())
         self.anchor = self.legs.foot_positions()
-        self.anchor[:, 2] = self.legs.radius_m
+        self.touch = Touchdowns(ground=self.anchor.copy())
+        self.ground = self.touch.plane(self.legs.radius_m)
+        self.ground_height_m = self.ground.at(q[:2])
+        self.ground_slope = self.ground.slope.copy()
+        self.p_des[2] = self.ground_height_m + self.height_m
         self.q_legs_target = q[self.legs.q_idx].copy()
 
     def hold(self, q: ArrayLike) -> None:
@@ -182,16 +201,20 @@ class ModelBasedWalker:
         for i in range(4):
             if self.was_stance[i] and not stance[i]:
                 self.liftoff[i] = feet[i]
-            if stance[i] and not self.was_stance[i]:
+        if not self.options.sense_ground:
+            for i in np.flatnonzero(stance & ~self.was_stance):
                 self.anchor[i] = feet[i]
                 self.anchor[i, 2] = lk.radius_m
+        else:
+            self._sense_ground(sim, q, stance, feet)
         self.was_stance = stance
+        loaded = stance & ~self.touch.probing
 
-        forces = self._stance_forces(q, rot, v_world, w_world, feet, stance)
+        forces = self._stance_forces(q, rot, v_world, w_world, feet, loaded)
         targets_world = self._foot_targets(q, rot, v_world, stance, t_next)
 
         # joint targets: stance feet under the desired base, swing feet under the predicted base
-        r_des = _rz(self.yaw_des)
+        r_des = self._r_des()
         base_next = q[:3] + v_world * self.dt
         tb = np.empty((4, 3))
         for i in range(4):
@@ -232,6 +255,41 @@ class ModelBasedWalker:
         self.last_forces = forces
         return LegCommand(q_target=q_target, tau_ff=tau, contact_plan=stance)
 
+    def _sense_ground(
+        self,
+        sim: Simulator,
+        q: NDArray[np.float64],
+        stance: NDArray[np.bool_],
+        feet: NDArray[np.float64],
+    ) -> None:
+        """Touchdowns from the foot sensors (above `touchdown_force_n`, or 3 sigma of the
+        sensors' stated noise), then the ground plane of the latest ones, low-passed into the
+        height and slope the base follows (a touchdown on a step moves them by steps)."""
+        self.touch.update(
+            stance,
+            self.was_stance,
+            self.gait.swing_progress(self.t_s),
+            sim.state.foot_force_n(),
+            feet,
+            self.anchor,
+            self.dt,
+            max(loco_param("touchdown_force_n"), 3.0 * sim.state.cfg.foot_force_noise_n),
+        )
+        self.ground = self.touch.plane(self.legs.radius_m)
+        a = min(1.0, self.dt / loco_param("ground_filter_s"))
+        self.ground_height_m += a * (self.ground.at(q[:2]) - self.ground_height_m)
+        self.ground_slope += a * (self.ground.slope - self.ground_slope)
+
+    def _r_des(self) -> NDArray[np.float64]:
+        """Desired base rotation: the reference yaw, leaning into the ground's slope."""
+        c, s = np.cos(self.yaw_des), np.sin(self.yaw_des)
+        gx, gy = self.ground_slope
+        ahead, left = c * gx + s * gy, -s * gx + c * gy  # slope along the heading, to the left
+        lean = loco_param("terrain_lean")
+        pitch, roll = -lean * np.arctan(ahead), lean * np.arctan(left)
+        rot: NDArray[np.float64] = _rz(self.yaw_des) @ pin.rpy.rpyToMatrix(roll, pitch, 0.0)
+        return rot
+
     def v_ref_world(self) -> NDArray[np.float64]:
         r = _rz(self.yaw_des)
         return np.array([*(r[:2, :2] @ self.v_ref[:2]), 0.0])
@@ -252,7 +310,7 @@ class ModelBasedWalker:
         ey = np.angle(np.exp(1j * (self.yaw_des - _yaw(rot))))
         cap_y = loco_param("max_yaw_error_rad")
         self.yaw_des = _yaw(rot) + float(np.clip(ey, -cap_y, cap_y))
-        self.p_des[2] = self.height_m
+        self.p_des[2] = self.ground_height_m + self.height_m
 
     def _stance_forces(
         self,
@@ -272,10 +330,10 @@ class ModelBasedWalker:
             v_des[:2] - vcom[:2]
         )
         acc[2] = (
-            loco_param("kp_height_1_s2") * (self.height_m - q[2])
+            loco_param("kp_height_1_s2") * (self.p_des[2] - q[2])
             - loco_param("kd_height_1_s") * vcom[2]
         )
-        r_des = _rz(self.yaw_des)
+        r_des = self._r_des()
         e_rot = pin.log3(r_des @ rot.T)
         w_des = np.array([0.0, 0.0, self.v_ref[2]])
         alpha = loco_param("kp_att_1_s2") * e_rot + loco_param("kd_att_1_s") * (w_des - w_world)
@@ -305,8 +363,11 @@ class ModelBasedWalker:
         origin = q[:3]
         if self.land_on_reference:
             origin, yaw_r = self.p_des, _rz(self.yaw_des)
+        sensed = self.options.sense_ground
+        reach_down = loco_param("reach_down_m") if sensed else 0.0
+        lift = loco_param("swing_lift_fraction") if sensed else 0.0
         for i in range(4):
-            if stance[i]:
+            if stance[i] or (sensed and self.touch.planted[i]):
                 continue
             hip = origin + yaw_r @ np.array([*self.feet_base0[i, :2], 0.0])
             land = raibert_foothold(
@@ -319,8 +380,13 @@ class ModelBasedWalker:
                 base_xy_world=q[:2],
                 gain_s=loco_param("raibert_gain_s") * self.foothold_feedback,
             )
-            end = np.array([land[0], land[1], self.legs.radius_m])
+            z_end = self.ground.at(land) + self.legs.radius_m - reach_down
+            end = np.array([land[0], land[1], z_end])
             out[i] = swing_position(
-                self.liftoff[i], end, min(s_next[i], 1.0), clearance_m=self.options.clearance_m
+                self.liftoff[i],
+                end,
+                min(s_next[i], 1.0),
+                clearance_m=self.options.clearance_m,
+                lift_fraction=lift,
             )
         return out

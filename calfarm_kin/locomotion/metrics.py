@@ -65,7 +65,8 @@ class WalkMetrics:
         """Record one tick; returns False once the robot has fallen."""
         sim = self.sim
         q, v = sim.q(), sim.v()
-        z = float(q[2])
+        ground = sim.terrain.height_m
+        z = float(q[2]) - ground(q[0], q[1])  # above the ground under the base
         up = _body_up(q)
         why = walk_fall_test().reason(z, up[2])
         if why is not None:
@@ -80,7 +81,8 @@ class WalkMetrics:
         if self.last_xy is not None:
             self.distance_m += float(np.linalg.norm(q[:2] - self.last_xy))
         self.last_xy = q[:2].copy()
-        feet_z = sim.foot_positions()[:, 2] - self.radius
+        feet = sim.foot_positions()
+        feet_z = feet[:, 2] - self.radius - [ground(x, y) for x, y in feet[:, :2]]
         for i in range(4):
             if swing_plan[i]:
                 self.swing_peak[i] = max(self.swing_peak[i], feet_z[i])

@@ -39,9 +39,23 @@ class LocoConfig:
         "trot: each diagonal pair in stance half the cycle",
     )
     swing_clearance_m: float = quantity(
+        0.09,
+        "m",
+        "measured: swing apex 9 cm above the line between lift-off and touchdown (Go2 default "
+        "trot foot raise 0.08 m); blind over a 6 cm step 20/20 seeds (7 cm: 19/20)",
+    )
+    flat_clearance_m: float = quantity(
         0.07,
         "m",
-        "choice: swing apex 7 cm above the floor (Go2 default trot foot raise 0.08 m)",
+        "choice: swing apex of the skills' flat-floor walker (`WalkerOptions.flat_floor`), the "
+        "one their planted stances were tuned on",
+    )
+    swing_lift_fraction: float = quantity(
+        0.15,
+        "1",
+        "measured: a swing foot lifts for the first 15 % of the swing before it moves forward, "
+        "and lowers for the last 15 %: blind over a 6 cm step 10/10 (moving all the way "
+        "tripped 5/10, 10 % 1/5)",
     )
     carry_gait_period_s: float = quantity(
         0.7,
@@ -64,6 +78,41 @@ class LocoConfig:
         0.12,
         "m",
         "choice: footholds kept within 12 cm of the hip's nominal spot (leg workspace)",
+    )
+    # --- blind ground sensing (`ground.py`)
+    touchdown_force_n: float = quantity(
+        15.0,
+        "N",
+        "measured: a foot sensor above 15 N, or 3 sigma of its stated noise if more, has touched "
+        "down (a trotting stance foot bears ~75 N); a second reading to confirm it cost 3/10 "
+        "falls over a 6 cm step",
+    )
+    reach_down_m: float = quantity(
+        0.01,
+        "m",
+        "measured: a swing aims 1 cm below the ground it expects, so it lands by touch (2 cm "
+        "landed harder: the estimate's velocity error on a harsh-state turn 0.058 m/s, not 0.05)",
+    )
+    probe_speed_m_s: float = quantity(
+        0.4,
+        "m/s",
+        "choice: a foot that found no ground at its planned touchdown reaches down this fast",
+    )
+    probe_depth_m: float = quantity(
+        0.12,
+        "m",
+        "choice: and at most this far below where it expected the ground (a 6-10 cm step down)",
+    )
+    terrain_lean: float = quantity(
+        0.7,
+        "1",
+        "choice: the body pitches / rolls by 0.7 of the ground plane's slope (legs keep their "
+        "range on a 15 deg slope)",
+    )
+    ground_filter_s: float = quantity(
+        0.15,
+        "s",
+        "choice: time constant of the ground plane the base height and lean follow",
     )
     # --- body feedback of the balance QP (accelerations per unit error)
     kp_height_1_s2: float = quantity(

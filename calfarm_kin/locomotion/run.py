@@ -38,6 +38,7 @@ from calfarm_kin.locomotion.walk_world import (
     walking_simulator,
 )
 from calfarm_kin.model.robot import Robot
+from calfarm_kin.sim.terrain import parse_terrain
 from calfarm_kin.state.realism import realism_config
 
 if TYPE_CHECKING:
@@ -80,6 +81,7 @@ class WalkOptions:
     gait_period_s: float | None = None  # trot cycle of the model-based walker (default: params)
     grip_effort_n: float | None = None  # squeeze per pad on the payload (default: gripper_effort_n)
     realism: str = "nominal"  # sensors and actuators: ideal (truth), nominal, harsh (`state`)
+    terrain: str = "flat"  # flat | slope:DEG | step:M | stairs:M | rough:M | patches:M
 
 
 @dataclass
@@ -171,6 +173,7 @@ def _checked_schedule(opt: WalkOptions) -> Schedule:
     if not math.isfinite(opt.push_n) or abs(opt.push_n) > 500:
         raise CalfarmError(f"push_n must be within [-500, 500] N, got {opt.push_n!r}")
     realism_config(opt.realism)  # an unknown level names the three
+    parse_terrain(opt.terrain)  # a malformed spec names the forms
     rated = DEFAULT_DESIGN.gripper_effort_n  # the walk builds the default design's robot
     if opt.grip_effort_n is not None and not (
         math.isfinite(opt.grip_effort_n) and 0.0 <= opt.grip_effort_n <= rated
@@ -203,6 +206,8 @@ def _start(
             friction=opt.friction,
             payload_kg=opt.payload_kg,
             payload_side=opt.payload_side,
+            terrain=opt.terrain,
+            terrain_seed=opt.seed,
             **world,
         ),
     )
@@ -211,6 +216,7 @@ def _start(
         q_hold = grasp_payload(sim, opt.payload_side)
     else:
         q_hold = nominal_stance(robot)
+        q_hold[2] += sim.terrain.start_height_m
         q0 = q_hold.copy()
         legs = [robot.idx_q(n) for n in robot.leg_joint_names()]
         q0[legs] += rng.uniform(-0.02, 0.02, len(legs))  # the seed perturbs the start
@@ -435,6 +441,7 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
             "sphere_feet": opt.sphere_feet,
             "controller": type(walk.ctrl).__name__,
             "realism": opt.realism,
+            "terrain": opt.terrain,
             "estimator": walk.drift.summary(),
             "wall_time_s": wall,
         }

@@ -24,6 +24,7 @@ from calfarm_kin.model.robot import Robot, load_robot
 from calfarm_kin.sim.config import DEFAULT_SIM
 from calfarm_kin.sim.simulator import Simulator
 from calfarm_kin.sim.spec import TIMESTEP_S, build_spec
+from calfarm_kin.sim.terrain import parse_terrain
 
 __all__ = [
     "ROBOT_KINDS",
@@ -57,6 +58,8 @@ class WorldOptions:
     payload_side: str = "left"
     restitution: float = 0.0
     timestep_s: float = TIMESTEP_S
+    terrain: str = "flat"  # `sim.terrain.parse_terrain`'s forms
+    terrain_seed: int = 0  # the rough ground's random heights
 
     def check(self) -> None:
         if not (np.isfinite(self.friction) and 0.05 <= self.friction <= 3.0):
@@ -122,11 +125,15 @@ def walking_simulator(robot: Robot, *, options: WorldOptions | None = None) -> S
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
     set_feet(spec, robot, opt)
+    terrain = parse_terrain(opt.terrain, seed=opt.terrain_seed)
+    terrain.add_to(spec, friction=DEFAULT_SIM.floor_friction)
     if opt.payload_kg > 0:
         if not robot.model.existJointName(f"{side_prefix(opt.payload_side)}_gripper_joint"):
             raise CalfarmError("a payload needs a gripper: use robot 'calfarm'")
         _add_payload(spec, opt)
-    return Simulator(robot, spec.compile())
+    sim = Simulator(robot, spec.compile())
+    sim.terrain = terrain
+    return sim
 
 
 def _add_payload(spec: mujoco.MjSpec, opt: WorldOptions) -> None:
@@ -192,6 +199,8 @@ def grasp_payload(sim: Simulator, side: str, *, settle_s: float = 0.3) -> np.nda
     robot = sim.robot
     q_open = carry_configuration(robot, side, opening_m=robot.design.gripper_opening_max_m)
     q_closed = carry_configuration(robot, side)
+    q_open[2] += sim.terrain.start_height_m
+    q_closed[2] += sim.terrain.start_height_m
     sim.reset(q_open)
     sim.command(q_open, sim.leg_feedforward(q_open))
     m.body_gravcomp[body] = 1.0

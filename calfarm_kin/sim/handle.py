@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.sim.conventions import ConventionMap
+from calfarm_kin.sim.terrain import Terrain
 
 __all__ = ["SimHandle"]
 
@@ -25,6 +26,7 @@ class SimHandle(Protocol):
     base_body: int
     rated_forcerange: NDArray[np.float64]
     _geom_foot: list[int]
+    terrain: Terrain
 
     @property
     def time_s(self) -> float: ...

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from calfarm_kin.sim.sensors import SensorModel
+from calfarm_kin.sim.sensors import SensorModel, outside_geoms, true_foot_forces
 from calfarm_kin.state.estimator import BaseEstimator
 from calfarm_kin.state.realism import RealismConfig
 from calfarm_kin.state.robot_state import RobotState
@@ -47,9 +47,12 @@ class MeasuredState:
         self.sensors: SensorModel | None = None
         self.estimator: BaseEstimator | None = None
         self.reading: RobotState | None = None
+        self._outside: list[bool] | None = None
         if not self.ideal:
             self.sensors = SensorModel(sim, cfg, rng)
-            self.estimator = BaseEstimator(sim.robot, foot_height_m(sim.model))
+            # the operator's word that the floor is flat (no terrain scene): its height is known
+            flat = sim.terrain.kind == "flat"
+            self.estimator = BaseEstimator(sim.robot, foot_height_m(sim.model), flat_floor=flat)
 
     def reset(self) -> None:
         """Start the estimate at the simulator's current pose (the odometry's origin)."""
@@ -76,6 +79,15 @@ class MeasuredState:
     def v(self) -> NDArray[np.float64]:
         """Velocity, Pinocchio conventions (ideal: truth)."""
         return self.sim.v() if self.estimator is None else self.estimator.v()
+
+    def foot_force_n(self) -> NDArray[np.float64]:
+        """(4,) foot sensors' normal force [N], FL, FR, RL, RR (ideal: the true contact force)."""
+        if self.reading is not None:
+            out: NDArray[np.float64] = self.reading.foot_force_n.copy()
+            return out
+        if self._outside is None:
+            self._outside = outside_geoms(self.sim)
+        return true_foot_forces(self.sim, self._outside)
 
     def rotation(self) -> NDArray[np.float64]:
         """World from base rotation (3, 3)."""

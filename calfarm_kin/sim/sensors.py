@@ -23,7 +23,7 @@ from calfarm_kin.state.robot_state import RobotState
 if TYPE_CHECKING:
     from calfarm_kin.sim.handle import SimHandle
 
-__all__ = ["SensorModel", "joint_resolutions"]
+__all__ = ["SensorModel", "joint_resolutions", "outside_geoms", "true_foot_forces"]
 
 
 def joint_resolutions(
@@ -77,10 +77,8 @@ class SensorModel:
         self.yaw_rate = 0.0
         self.t0_s = 0.0
         self._v_world = np.zeros(3)
-        m = sim.model
         # a foot's sensor feels whatever it stands on: the floor, a door, a box (not the robot)
-        root = m.body_rootid[sim.base_body]
-        self._outside = (m.body_rootid[m.geom_bodyid] != root).tolist()
+        self._outside = outside_geoms(sim)
 
     def reset(self) -> None:
         """New biases for this run (drawn from the rng), the IMU's clock restarted."""
@@ -132,16 +130,28 @@ class SensorModel:
 
     def _foot_forces(self) -> NDArray[np.float64]:
         """(4,) normal force on each foot from what it stands on [N], true (before the noise)."""
-        sim = self.sim
-        m, d = sim.model, sim.data
-        out = np.zeros(4)
-        foot, outside = sim._geom_foot, self._outside
-        wrench = np.zeros(6)
-        c = d.contact
-        for k in range(d.ncon):
-            g1, g2 = int(c.geom1[k]), int(c.geom2[k])
-            i = foot[g1] if outside[g2] else foot[g2] if outside[g1] else -1
-            if i >= 0:
-                mujoco.mj_contactForce(m, d, k, wrench)
-                out[i] += abs(wrench[0])
-        return out
+        return true_foot_forces(self.sim, self._outside)
+
+
+def outside_geoms(sim: SimHandle) -> list[bool]:
+    """Per geom: not part of the robot (what a foot's sensor feels: floor, terrain, a box)."""
+    m = sim.model
+    root = m.body_rootid[sim.base_body]
+    out: list[bool] = (m.body_rootid[m.geom_bodyid] != root).tolist()
+    return out
+
+
+def true_foot_forces(sim: SimHandle, outside: list[bool]) -> NDArray[np.float64]:
+    """(4,) normal force on each foot from the geoms `outside` flags [N], FL, FR, RL, RR."""
+    m, d = sim.model, sim.data
+    out = np.zeros(4)
+    foot = sim._geom_foot
+    wrench = np.zeros(6)
+    c = d.contact
+    for k in range(d.ncon):
+        g1, g2 = int(c.geom1[k]), int(c.geom2[k])
+        i = foot[g1] if outside[g2] else foot[g2] if outside[g1] else -1
+        if i >= 0:
+            mujoco.mj_contactForce(m, d, k, wrench)
+            out[i] += abs(wrench[0])
+    return out

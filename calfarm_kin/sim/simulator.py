@@ -23,6 +23,7 @@ from calfarm_kin.sim.config import DEFAULT_SIM, SimConfig
 from calfarm_kin.sim.conventions import ConventionMap
 from calfarm_kin.sim.measured import MeasuredState
 from calfarm_kin.sim.spec import FLOOR, build_model
+from calfarm_kin.sim.terrain import Terrain
 from calfarm_kin.state.realism import RealismConfig, realism_config
 
 __all__ = ["Simulator"]
@@ -65,6 +66,9 @@ class Simulator:
         self.data = mujoco.MjData(self.model)
         self.conv = ConventionMap.build(robot.model, self.model)
         self.floor_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR)
+        # the ground the model was built on (`walk_world.walking_simulator` sets it): its heights
+        # are for judges and start poses; the controllers walk blind
+        self.terrain = Terrain("flat", 0.0)
         self.foot_bodies = np.array([self._body(f"{leg}_foot") for leg in LEG_PREFIXES])
         self._foot_index = np.full(self.model.nbody, -1)
         self._foot_index[self.foot_bodies] = np.arange(len(self.foot_bodies))

@@ -444,10 +444,10 @@ class CabinetScene:
         self.sim = Simulator(robot, spec.compile())
         self.sensor = RGBDSensor(self.sim.model, HEAD_CAMERA, cfg.width, cfg.height)
         self.head = HeadTilt(self.sim, HEAD_CAMERA, cfg.camera_pitch_rad, cfg.phases)
-        self.walker = ModelBasedWalker(robot)
+        self.walker = ModelBasedWalker(robot, options=WalkerOptions.flat_floor())
         self.carry_walker = ModelBasedWalker(
             robot,
-            options=WalkerOptions(
+            options=WalkerOptions.flat_floor(
                 gait=carry_trot(),
                 clearance_m=loco_param("carry_clearance_m"),
                 limits=CommandLimits.carry(),

@@ -45,7 +45,7 @@ class TaskScene:
     about a second, a trial a few."""
 
     def __init__(self, robot: Robot, task: str, config: TaskConfig | None = None) -> None:
-        from calfarm_kin.locomotion.controller import ModelBasedWalker
+        from calfarm_kin.locomotion.controller import ModelBasedWalker, WalkerOptions
         from calfarm_kin.locomotion.walk_world import WorldOptions, set_feet
         from calfarm_kin.sim.simulator import Simulator
         from calfarm_kin.sim.spec import FLOOR, HEAD_CAMERA, build_spec
@@ -69,7 +69,7 @@ class TaskScene:
             self.sim.model, HEAD_CAMERA, cfg.width, cfg.height, hidden_geoms=[floor]
         )
         self.head = HeadTilt(self.sim, HEAD_CAMERA, cfg.camera_pitch_rad, cfg.phases)
-        self.walker = ModelBasedWalker(robot)
+        self.walker = ModelBasedWalker(robot, options=WalkerOptions.flat_floor())
         m = self.sim.model
         self.obj_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, self.obj.body)
         self.obj_qpos = int(

@@ -54,6 +54,13 @@ class EstimatorConfig:
         "design: a stance foot on the flat floor (the sphere's height within 5 mm)",
         lo=0.0,
     )
+    uneven_foot_height_m: float = quantity(
+        1.0,
+        "m",
+        "design: told the ground is not flat (a terrain scene), the stance feet's height rows "
+        "carry no weight: the height is leg odometry alone (drifts ~3 cm/m)",
+        lo=0.0,
+    )
     touchdown_s: float = quantity(
         0.1,
         "s",

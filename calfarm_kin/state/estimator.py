@@ -76,11 +76,18 @@ class BaseEstimator:
     """
 
     def __init__(
-        self, robot: Robot, foot_height_m: float, config: EstimatorConfig = DEFAULT_ESTIMATOR
+        self,
+        robot: Robot,
+        foot_height_m: float,
+        config: EstimatorConfig = DEFAULT_ESTIMATOR,
+        *,
+        flat_floor: bool = True,
     ) -> None:
         self.robot = robot
         self.cfg = config
         self.foot_height_m = float(foot_height_m)
+        # on a flat floor every stance foot is at foot_height_m; elsewhere that row is loose
+        self.height_noise_m = config.foot_height_m if flat_floor else config.uneven_foot_height_m
         self.legs = LegOdometry(robot)
         self._h = _measurement_matrix()
         self.x = np.zeros(_N)
@@ -155,7 +162,7 @@ class BaseEstimator:
             [
                 np.repeat(cfg.foot_position_m**2 * swing, 3),
                 np.repeat(cfg.foot_velocity_m_s**2 * swing, 3),
-                cfg.foot_height_m**2 * swing,
+                self.height_noise_m**2 * swing,
             ]
         )
         h = self._h

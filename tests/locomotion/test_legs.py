@@ -32,7 +32,7 @@ def test_a_stop_plans_the_last_steps_about_the_reference(robot, monkeypatch):
     from calfarm_kin.locomotion.controller import ModelBasedWalker
     from calfarm_kin.locomotion.legs import nominal_stance
 
-    monkeypatch.setattr(controller, "swing_position", lambda a, end, s, clearance_m: end)
+    monkeypatch.setattr(controller, "swing_position", lambda a, end, s, **kw: end)
     wk = ModelBasedWalker(robot)
     q = nominal_stance(robot)
     yaw = 0.3
@@ -43,6 +43,7 @@ def test_a_stop_plans_the_last_steps_about_the_reference(robot, monkeypatch):
     wk.v_ref = np.zeros(3)
     wk.foothold_feedback = 0.0
     swing = np.array([False, True, True, False])
+    wk.touch.planted = ~swing  # the swing feet have not touched down yet
     c, s = np.cos(wk.yaw_des), np.sin(wk.yaw_des)
     about_ref = wk.p_des[:2] + wk.feet_base0[:, :2] @ np.array([[c, -s], [s, c]]).T
     c, s = np.cos(yaw), np.sin(yaw)

@@ -274,11 +274,19 @@ class ModelBasedWalker:
             self.anchor,
             self.dt,
             max(loco_param("touchdown_force_n"), 3.0 * sim.state.cfg.foot_force_noise_n),
+            0.95 - self._lift_fraction(),
         )
         self.ground = self.touch.plane(self.legs.radius_m)
         a = min(1.0, self.dt / loco_param("ground_filter_s"))
         self.ground_height_m += a * (self.ground.at(q[:2]) - self.ground_height_m)
         self.ground_slope += a * (self.ground.slope - self.ground_slope)
+
+    def _lift_fraction(self) -> float:
+        """The lift-first swing is for stepping over edges at walking pace; it fades out above
+        `lift_fade_m_s` (its horizontal motion, squeezed into less of the swing, is faster)."""
+        speed = float(np.linalg.norm(self.v_ref[:2]))
+        fade = float(np.clip(2.0 - speed / loco_param("lift_fade_m_s"), 0.0, 1.0))
+        return loco_param("swing_lift_fraction") * fade
 
     def _r_des(self) -> NDArray[np.float64]:
         """Desired base rotation: the reference yaw, leaning into the ground's slope."""
@@ -365,7 +373,7 @@ class ModelBasedWalker:
             origin, yaw_r = self.p_des, _rz(self.yaw_des)
         sensed = self.options.sense_ground
         reach_down = loco_param("reach_down_m") if sensed else 0.0
-        lift = loco_param("swing_lift_fraction") if sensed else 0.0
+        lift = self._lift_fraction() if sensed else 0.0
         for i in range(4):
             if stance[i] or (sensed and self.touch.planted[i]):
                 continue

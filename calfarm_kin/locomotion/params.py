@@ -57,6 +57,11 @@ class LocoConfig:
         "and lowers for the last 15 %: blind over a 6 cm step 10/10 (moving all the way "
         "tripped 5/10, 10 % 1/5)",
     )
+    lift_fade_m_s: float = quantity(
+        0.6,
+        "m/s",
+        "choice: the lift-first swing is whole up to 0.6 m/s and fades out by 1.2 m/s",
+    )
     carry_gait_period_s: float = quantity(
         0.7,
         "s",

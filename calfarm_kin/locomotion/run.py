@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -19,22 +19,27 @@ from calfarm_kin.locomotion.controller import ModelBasedWalker, WalkerOptions
 from calfarm_kin.locomotion.gait import carry_trot, trot
 from calfarm_kin.locomotion.interface import (
     CommandLimits,
-    LegCommand,
     Locomotion,
     check_command,
 )
 from calfarm_kin.locomotion.legs import nominal_stance
 from calfarm_kin.locomotion.metrics import WalkMetrics
 from calfarm_kin.locomotion.params import loco_param
+from calfarm_kin.locomotion.walk_loop import (
+    NO_PAYLOAD,
+    PayloadWatch,
+    Push,
+    Ramp,
+    Video,
+    apply_push,
+    note_clipped,
+)
 from calfarm_kin.locomotion.walk_world import (
     ROBOT_KINDS,
     WorldOptions,
-    drop_payload,
     grasp_payload,
     grip_squeeze,
     load_walking_robot,
-    pad_forces,
-    payload_offset,
     walking_simulator,
 )
 from calfarm_kin.model.robot import Robot
@@ -42,7 +47,6 @@ from calfarm_kin.state.realism import realism_config
 
 if TYPE_CHECKING:
     from calfarm_kin.sim.simulator import Simulator
-    from calfarm_kin.sim.video import VideoRecorder
 
 __all__ = ["WalkOptions", "WalkResult", "run_walk", "random_commands", "load_commands"]
 
@@ -50,8 +54,6 @@ __all__ = ["WalkOptions", "WalkResult", "run_walk", "random_commands", "load_com
 Schedule = tuple[dict[str, float], ...]
 
 _SENSOR_STREAM = 26  # the sensors' noise: a random stream of its own beside the commands'
-
-PAYLOAD_HELD_M = 0.03  # the box counts as held while its centre is within 3 cm of the pinch point
 
 
 @dataclass(frozen=True)
@@ -234,7 +236,7 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
         if not walk.tick():
             break
     wall = time.perf_counter() - wall0 - walk.video.seconds
-    _apply_push(sim, 0.0)
+    apply_push(sim, 0.0)
     walk.video.close()
     return _result(walk, wall)
 
@@ -265,11 +267,12 @@ class _Walk:
             period_ticks=period_ticks,
             start_s=self.t0 + opt.measure_after_s,
         )
-        self.video = _Video(sim, opt.video)
+        self.video = Video(sim, opt.video)
         self.clipped: list[str] = []
-        self.push = _Push(opt, 1.0 if rng.uniform() < 0.5 else -1.0)
-        self.payload = _PayloadWatch(opt.payload_side, self.t0) if opt.payload_kg > 0 else None
-        self.ramp = _Ramp(sim)
+        sign = 1.0 if rng.uniform() < 0.5 else -1.0
+        self.push = Push(opt.push_n, opt.push_at_s, opt.push_duration_s, sign)
+        self.payload = PayloadWatch(opt.payload_side, self.t0) if opt.payload_kg > 0 else None
+        self.ramp = Ramp(sim)
         from calfarm_kin.sim.drift import EstimatorDrift
 
         self.drift = EstimatorDrift(sim)
@@ -281,7 +284,7 @@ class _Walk:
         t_rel = sim.time_s - self.t0
         step = _command_at(self.schedule, t_rel)
         cmd = ctrl.command(step["vx"], step["vy"], step["wz"])
-        _note_clipped(self.clipped, step, cmd.clipped)
+        note_clipped(self.clipped, step, cmd.clipped)
         out = ctrl.step(sim)
         squeeze = (
             grip_squeeze(sim, opt.payload_side, effort_n=opt.grip_effort_n)
@@ -292,7 +295,7 @@ class _Walk:
         force_n = self.push.force_n(t_rel)
         for j in range(self.n_sub):
             self.ramp.apply((j + 1) / self.n_sub)
-            _apply_push(sim, force_n)
+            apply_push(sim, force_n)
             sim.step()
             self.metrics.sample_power(self.dt_phys)
         self.video.capture()
@@ -305,88 +308,6 @@ class _Walk:
         return True
 
 
-def _note_clipped(clipped: list[str], step: dict[str, float], notes: Iterable[str]) -> None:
-    """Each clipped command once, with the schedule time of the step that asked for it."""
-    for c in notes:
-        msg = f"t={step['t_s']:g} s {c}"
-        if msg not in clipped:
-            clipped.append(msg)
-
-
-@dataclass(frozen=True)
-class _Push:
-    """The lateral push on the trunk: `push_n` from `push_at_s` for `push_duration_s`, to the
-    side the seed chose (`sign`)."""
-
-    opt: WalkOptions
-    sign: float
-
-    def force_n(self, t_rel_s: float) -> float:
-        o = self.opt
-        pushing = o.push_n and o.push_at_s <= t_rel_s < o.push_at_s + o.push_duration_s
-        return self.sign * o.push_n if pushing else 0.0
-
-
-class _Video:
-    """The optional mp4, with the wall time its captures take (left out of the realtime factor)."""
-
-    def __init__(self, sim: Simulator, path: str | None) -> None:
-        self.seconds = 0.0
-        self.recorder: VideoRecorder | None = None
-        if path:
-            from calfarm_kin.sim.video import VideoRecorder
-
-            self.recorder = VideoRecorder(sim, path)
-
-    def capture(self) -> None:
-        if self.recorder is not None:
-            tv = time.perf_counter()
-            self.recorder.maybe_capture()
-            self.seconds += time.perf_counter() - tv
-
-    def close(self) -> None:
-        if self.recorder is not None:
-            self.recorder.close()
-
-
-@dataclass
-class _PayloadWatch:
-    """The carried box: the furthest its centre got from the pinch point, the pad forces while
-    held, and when it was lost (then it is dropped: the walk goes on without it)."""
-
-    side: str
-    t0_s: float
-    max_offset_m: float = 0.0
-    lost_at_s: float | None = None
-    squeeze_n: list[float] = field(default_factory=list)  # pad forces on the box, sampled per tick
-    peak_friction_n: float = 0.0
-
-    def sample(self, sim: Simulator) -> None:
-        offset = payload_offset(sim, self.side)
-        self.max_offset_m = max(self.max_offset_m, offset)
-        if self.lost_at_s is None:
-            normal, friction = pad_forces(sim, self.side)
-            self.squeeze_n.append(normal)
-            self.peak_friction_n = max(self.peak_friction_n, friction)
-        if self.lost_at_s is None and offset > PAYLOAD_HELD_M:
-            self.lost_at_s = sim.time_s - self.t0_s
-            drop_payload(sim)
-
-    def details(self) -> dict[str, float | None]:
-        return {
-            "payload_lost_at_s": self.lost_at_s,
-            "payload_max_offset_m": self.max_offset_m,
-            "payload_mean_squeeze_n": float(np.mean(self.squeeze_n)) if self.squeeze_n else None,
-            "payload_peak_friction_n": self.peak_friction_n,
-        }
-
-
-_NO_PAYLOAD: dict[str, float | None] = {
-    "payload_lost_at_s": None,
-    "payload_max_offset_m": None,
-    "payload_mean_squeeze_n": None,
-    "payload_peak_friction_n": None,
-}
 _SUMMARY_DETAILS = (
     "deepest_front_calf_rad",
     "knee_stop_rad",
@@ -438,7 +359,7 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
             "estimator": walk.drift.summary(),
             "wall_time_s": wall,
         }
-        | (_NO_PAYLOAD if payload is None else payload.details()),
+        | (NO_PAYLOAD if payload is None else payload.details()),
     )
 
 
@@ -458,42 +379,3 @@ def _radius(ctrl: Locomotion, robot: Robot) -> float:
     from calfarm_kin.locomotion.legs import foot_radius_m
 
     return foot_radius_m(robot)
-
-
-class _Ramp:
-    """The low-level loop: ramps each 50 Hz command over the physics steps of its tick.
-
-    Stepping targets and torques every 20 ms jerks the light legs (up to 6 g at the gripper);
-    the controller's targets are for the end of the tick, so a linear ramp from the previous
-    command is what a faster joint loop (Go2's runs at 500 Hz+) would track.
-    """
-
-    def __init__(self, sim: Simulator) -> None:
-        self.sim = sim
-        # actuator targets and applied forces before / after the command (set by `set`)
-        self.c0 = self.c1 = self.f0 = self.f1 = np.zeros(0)
-        self.ramped = self.started = False
-
-    def set(
-        self, out: LegCommand, extra: tuple[NDArray[Any], NDArray[np.float64]] | None = None
-    ) -> None:
-        """Next command; `extra` = (MuJoCo dofs, forces) added as is (the gripper's squeeze)."""
-        d = self.sim.data
-        self.c0, self.f0 = d.ctrl.copy(), d.qfrc_applied.copy()
-        self.sim.command(out.q_target, out.tau_ff)  # MuJoCo-side arrays, converted once
-        if extra is not None:
-            d.qfrc_applied[extra[0]] += extra[1]
-        self.c1, self.f1 = d.ctrl.copy(), d.qfrc_applied.copy()
-        self.ramped = out.interpolate and self.started  # the first command is applied as is
-        self.started = True
-
-    def apply(self, alpha: float) -> None:
-        if not self.ramped:
-            return
-        d = self.sim.data
-        d.ctrl[:] = self.c0 + alpha * (self.c1 - self.c0)
-        d.qfrc_applied[:] = self.f0 + alpha * (self.f1 - self.f0)
-
-
-def _apply_push(sim: Simulator, force_n: float) -> None:
-    sim.data.xfrc_applied[sim.base_body, :3] = (0.0, force_n, 0.0)

@@ -1,0 +1,157 @@
+"""The parts of one walking tick (`run._Walk.tick`): the command ramp over the physics steps,
+the lateral push, the payload watch, the video clock and the clipped-command notes."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from calfarm_kin.locomotion.interface import LegCommand
+from calfarm_kin.locomotion.walk_world import drop_payload, pad_forces, payload_offset
+
+if TYPE_CHECKING:
+    from calfarm_kin.sim.simulator import Simulator
+    from calfarm_kin.sim.video import VideoRecorder
+
+__all__ = [
+    "PAYLOAD_HELD_M",
+    "NO_PAYLOAD",
+    "Push",
+    "Video",
+    "PayloadWatch",
+    "Ramp",
+    "apply_push",
+    "note_clipped",
+]
+
+PAYLOAD_HELD_M = 0.03  # the box counts as held while its centre is within 3 cm of the pinch point
+
+
+def note_clipped(clipped: list[str], step: dict[str, float], notes: Iterable[str]) -> None:
+    """Each clipped command once, with the schedule time of the step that asked for it."""
+    for c in notes:
+        msg = f"t={step['t_s']:g} s {c}"
+        if msg not in clipped:
+            clipped.append(msg)
+
+
+@dataclass(frozen=True)
+class Push:
+    """The lateral push on the trunk: `push_n` from `push_at_s` for `push_duration_s`, to the
+    side the seed chose (`sign`)."""
+
+    push_n: float
+    push_at_s: float
+    push_duration_s: float
+    sign: float
+
+    def force_n(self, t_rel_s: float) -> float:
+        at = self.push_at_s
+        pushing = self.push_n and at <= t_rel_s < at + self.push_duration_s
+        return self.sign * self.push_n if pushing else 0.0
+
+
+class Video:
+    """The optional mp4, with the wall time its captures take (left out of the realtime factor)."""
+
+    def __init__(self, sim: Simulator, path: str | None) -> None:
+        self.seconds = 0.0
+        self.recorder: VideoRecorder | None = None
+        if path:
+            from calfarm_kin.sim.video import VideoRecorder
+
+            self.recorder = VideoRecorder(sim, path)
+
+    def capture(self) -> None:
+        if self.recorder is not None:
+            tv = time.perf_counter()
+            self.recorder.maybe_capture()
+            self.seconds += time.perf_counter() - tv
+
+    def close(self) -> None:
+        if self.recorder is not None:
+            self.recorder.close()
+
+
+@dataclass
+class PayloadWatch:
+    """The carried box: the furthest its centre got from the pinch point, the pad forces while
+    held, and when it was lost (then it is dropped: the walk goes on without it)."""
+
+    side: str
+    t0_s: float
+    max_offset_m: float = 0.0
+    lost_at_s: float | None = None
+    squeeze_n: list[float] = field(default_factory=list)  # pad forces on the box, sampled per tick
+    peak_friction_n: float = 0.0
+
+    def sample(self, sim: Simulator) -> None:
+        offset = payload_offset(sim, self.side)
+        self.max_offset_m = max(self.max_offset_m, offset)
+        if self.lost_at_s is None:
+            normal, friction = pad_forces(sim, self.side)
+            self.squeeze_n.append(normal)
+            self.peak_friction_n = max(self.peak_friction_n, friction)
+        if self.lost_at_s is None and offset > PAYLOAD_HELD_M:
+            self.lost_at_s = sim.time_s - self.t0_s
+            drop_payload(sim)
+
+    def details(self) -> dict[str, float | None]:
+        return {
+            "payload_lost_at_s": self.lost_at_s,
+            "payload_max_offset_m": self.max_offset_m,
+            "payload_mean_squeeze_n": float(np.mean(self.squeeze_n)) if self.squeeze_n else None,
+            "payload_peak_friction_n": self.peak_friction_n,
+        }
+
+
+NO_PAYLOAD: dict[str, float | None] = {
+    "payload_lost_at_s": None,
+    "payload_max_offset_m": None,
+    "payload_mean_squeeze_n": None,
+    "payload_peak_friction_n": None,
+}
+
+
+class Ramp:
+    """The low-level loop: ramps each 50 Hz command over the physics steps of its tick.
+
+    Stepping targets and torques every 20 ms jerks the light legs (up to 6 g at the gripper);
+    the controller's targets are for the end of the tick, so a linear ramp from the previous
+    command is what a faster joint loop (Go2's runs at 500 Hz+) would track.
+    """
+
+    def __init__(self, sim: Simulator) -> None:
+        self.sim = sim
+        # actuator targets and applied forces before / after the command (set by `set`)
+        self.c0 = self.c1 = self.f0 = self.f1 = np.zeros(0)
+        self.ramped = self.started = False
+
+    def set(
+        self, out: LegCommand, extra: tuple[NDArray[Any], NDArray[np.float64]] | None = None
+    ) -> None:
+        """Next command; `extra` = (MuJoCo dofs, forces) added as is (the gripper's squeeze)."""
+        d = self.sim.data
+        self.c0, self.f0 = d.ctrl.copy(), d.qfrc_applied.copy()
+        self.sim.command(out.q_target, out.tau_ff)  # MuJoCo-side arrays, converted once
+        if extra is not None:
+            d.qfrc_applied[extra[0]] += extra[1]
+        self.c1, self.f1 = d.ctrl.copy(), d.qfrc_applied.copy()
+        self.ramped = out.interpolate and self.started  # the first command is applied as is
+        self.started = True
+
+    def apply(self, alpha: float) -> None:
+        if not self.ramped:
+            return
+        d = self.sim.data
+        d.ctrl[:] = self.c0 + alpha * (self.c1 - self.c0)
+        d.qfrc_applied[:] = self.f0 + alpha * (self.f1 - self.f0)
+
+
+def apply_push(sim: Simulator, force_n: float) -> None:
+    sim.data.xfrc_applied[sim.base_body, :3] = (0.0, force_n, 0.0)

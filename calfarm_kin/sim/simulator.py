@@ -170,8 +170,15 @@ class Simulator:
         tau[legs] = stance_statics(self.robot, q).tau[legs]
         return tau
 
-    def step(self, n: int = 1) -> None:
-        """Advance n physics steps; SimulationError if the state diverged (see `check_state`)."""
+    def step(self, n: int = 1, *, check: bool = True) -> None:
+        """Advance n physics steps; SimulationError if the state diverged (see `check_state`).
+
+        `check=False` leaves the check to the caller, who then calls `check_state(t0, k)` once
+        after its k steps from time t0 (a loop that writes commands between steps): MuJoCo's
+        warning counters and the clock add up over the steps, so that one check still sees a
+        divergence in any of them; the distance, speed and energy bounds are then checked on
+        the last step's state only.
+        """
         t0 = self.data.time
         act = self.actuation
         if act is None and self.state.ideal:
@@ -187,13 +194,15 @@ class Simulator:
                 self.state.update(dt)
                 if act is not None:
                     act.after_step()
-        self.check_state(t0, n)
+        if check:
+            self.check_state(t0, n)
 
     def check_state(self, t0: float | None = None, n: int = 1) -> None:
         """SimulationError naming the time and the body when the last steps diverged.
 
         Diverged: MuJoCo found a NaN, inf or huge value (it then silently resets the state, so
-        its warning counters are what is left to see), a non-finite state, a body farther than
+        its warning counters are what is left to see, and the clock, which the reset set back
+        when `t0` says where the n steps started), a non-finite state, a body farther than
         `sim_max_distance_m` from the origin or faster than `sim_max_body_speed_m_s`, or a
         kinetic energy above that speed for the whole robot's mass (design.py).
         """
@@ -207,11 +216,20 @@ class Simulator:
             if counts != prev
             else None
         )
+        if t0 is not None:  # the state was reset: the step that failed started in here
+            last = t0 + (n - 1) * m.opt.timestep
+            reset_when = f"t = {t0:.4f} s" if n <= 1 else f"t in [{t0:.4f}, {last:.4f}] s"
+            if not grown and t1 < t0 + (n - 0.5) * m.opt.timestep:
+                # a reset whose warning was counted before (the reset clears the counters
+                # and counts its own warning once): the clock went back all the same
+                raise SimulationError(
+                    f"simulation diverged at {reset_when}: MuJoCo reset the state (its clock "
+                    f"went back to {t1:.4f} s){self._bad_inputs()}"
+                )
         if grown:
             k = grown[0]
-            if t0 is not None:  # the state was reset: the step that failed started in here
-                last = t0 + (n - 1) * m.opt.timestep
-                when = f"t = {t0:.4f} s" if n <= 1 else f"t in [{t0:.4f}, {last:.4f}] s"
+            if t0 is not None:
+                when = reset_when
             dof = int(d.warning[k].lastinfo)
             body = m.body(int(m.dof_bodyid[dof])).name if 0 <= dof < m.nv else "?"
             raise SimulationError(

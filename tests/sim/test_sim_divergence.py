@@ -68,3 +68,29 @@ def test_bad_commands_are_refused_before_they_reach_mujoco(simulator, q_stand):
         simulator.command(q_stand[:-1])
     with pytest.raises(CalfarmError, match="tau_ff"):
         simulator.command(q_stand, np.full(simulator.robot.model.nv, np.nan))
+
+
+def test_steps_checked_once_after_them_still_see_a_divergence_in_the_middle(simulator):
+    t0, dt = simulator.time_s, simulator.model.opt.timestep
+    simulator.step(check=False)
+    simulator.data.qfrc_applied[8] = np.nan  # the second of five steps diverges
+    simulator.step(check=False)
+    simulator.data.qfrc_applied[8] = 0.0  # and the three after it run on the reset state
+    for _ in range(3):
+        simulator.step(check=False)
+    with pytest.raises(SimulationError, match=r"t in \[(\d|\.)+, (\d|\.)+\] s.*qacc") as err:
+        simulator.check_state(t0, 5)
+    assert f"{t0:.4f}" in str(err.value) and f"{t0 + 4 * dt:.4f}" in str(err.value)
+
+
+def test_a_second_divergence_is_seen_by_the_clock_when_the_counter_cannot_grow(simulator):
+    # MuJoCo's reset clears its warning counters and counts the new warning once: after a
+    # first divergence the counter stays at 1, and only the clock says it happened again
+    simulator.data.qfrc_applied[8] = np.nan
+    with pytest.raises(SimulationError, match="qacc"):
+        simulator.step()
+    simulator.data.qfrc_applied[8] = 0.0
+    simulator.step(50)  # the robot dropped from the reset pose, no complaint
+    simulator.data.qfrc_applied[8] = np.nan
+    with pytest.raises(SimulationError, match="clock went back"):
+        simulator.step(2)

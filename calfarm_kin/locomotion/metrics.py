@@ -1,4 +1,9 @@
-"""Walking metrics gathered while a controller walks: tracking, knee margin, clearance, CoT."""
+"""Walking metrics gathered while a controller walks: tracking, knee margin, clearance, CoT.
+
+Constant memory whatever the run's length: running sums for the run, and per gait cycle the
+cycle's mean body velocity and command, folded into the run's sums as each cycle closes (a
+30-minute soak holds the same few arrays as a 3 s walk).
+"""
 
 from __future__ import annotations
 
@@ -15,7 +20,11 @@ from calfarm_kin.model.robot import LEG_PREFIXES, Robot
 if TYPE_CHECKING:
     from calfarm_kin.sim.simulator import Simulator
 
-__all__ = ["WalkMetrics", "knee_stop_rad"]
+__all__ = ["WalkMetrics", "CycleStats", "STEADY_SETTLE_S", "knee_stop_rad"]
+
+# a gait cycle counts as steady this long after the walker's command ramp reached the command
+STEADY_SETTLE_S = 1.0
+_AXES = ("vx", "vy", "wz")
 
 
 def knee_stop_rad(robot: Robot) -> float:
@@ -24,17 +33,104 @@ def knee_stop_rad(robot: Robot) -> float:
     return float(lo + math.radians(robot.design.knee_stop_deg))
 
 
+def _axes(x: NDArray[np.float64]) -> dict[str, float]:
+    return dict(zip(_AXES, map(float, x), strict=True))
+
+
+class CycleStats:
+    """Per gait cycle (`period_ticks` measured ticks in a row): the cycle-mean body velocity
+    against the cycle-mean command, summed over the cycles as each closes.
+
+    Every cycle feeds the mean absolute error; the steady ones also the RMS error and the RMS
+    command. Steady: the cycle starts `settle_s` after the walker's command ramp (`accel` per
+    second on each axis, from where the ramp was) reached the command of the last change, so
+    the command was constant over the cycle and for the settle time before it. `top_speed_m_s`
+    is the largest cycle-mean horizontal speed of the cycles closed before a fall.
+    """
+
+    def __init__(self, period_ticks: int, *, settle_s: float, accel: float) -> None:
+        self.period = max(1, period_ticks)
+        self.settle_s, self.accel = settle_s, accel
+        self._sum_b, self._sum_c = np.zeros(3), np.zeros(3)
+        self._n, self._t_start = 0, 0.0
+        self.cycles = 0
+        self.abs_err = np.zeros(3)
+        self.steady = 0
+        self.sq_err, self.sq_cmd = np.zeros(3), np.zeros(3)
+        self.top_speed = -math.inf
+        # the walker's ramp: from `_ref0` at `_t_change` towards `_target`
+        self._target = (0.0, 0.0, 0.0)
+        self._ref0, self._t_change = np.zeros(3), 0.0
+        self.steady_from = -math.inf
+
+    def command(self, t_s: float, cmd: tuple[float, float, float]) -> None:
+        """The command of the tick sampled at `t_s` (every tick, measured or not)."""
+        if cmd == self._target:
+            return
+        target = np.array(self._target)
+        gap = self._ref0 - target
+        left = np.maximum(np.abs(gap) - self.accel * (t_s - self._t_change), 0.0)
+        ref = target + np.sign(gap) * left  # where the ramp had got to
+        self._target, self._ref0, self._t_change = cmd, ref, t_s
+        ramp_s = float(np.max(np.abs(np.array(cmd) - ref))) / self.accel
+        self.steady_from = t_s + ramp_s + self.settle_s
+
+    def add(
+        self, t_s: float, body: NDArray[np.float64], cmd: NDArray[np.float64], fell: bool
+    ) -> None:
+        """One measured tick: body velocity and command (vx, vy, wz), sampled at `t_s`."""
+        if self._n == 0:
+            self._t_start = t_s
+        self._sum_b += body
+        self._sum_c += cmd
+        self._n += 1
+        if self._n < self.period:
+            return
+        wb, wc = self._sum_b / self.period, self._sum_c / self.period
+        self._sum_b, self._sum_c, self._n = np.zeros(3), np.zeros(3), 0
+        err = wb - wc
+        self.cycles += 1
+        self.abs_err += np.abs(err)
+        if self._t_start >= self.steady_from - 1e-9:
+            self.steady += 1
+            self.sq_err += err * err
+            self.sq_cmd += wc * wc
+        if not fell:
+            self.top_speed = max(self.top_speed, math.hypot(wb[0], wb[1]))
+
+    def summary(self) -> dict[str, Any]:
+        nan = np.full(3, math.nan)
+        steady = self.steady
+        return {
+            "velocity_error": _axes(self.abs_err / self.cycles if self.cycles else nan),
+            "rms_velocity_error": _axes(np.sqrt(self.sq_err / steady) if steady else nan),
+            "rms_command": _axes(np.sqrt(self.sq_cmd / steady) if steady else nan),
+            "steady_cycles": steady,
+            "gait_cycles": self.cycles,
+            "top_speed_m_s": self.top_speed if self.cycles else math.nan,
+        }
+
+
 class WalkMetrics:
-    """Sampled once per control tick (`sample`) and per physics step (`sample_power`)."""
+    """Sampled once per control tick (`sample`) and per physics step (`sample_power_step`,
+    folded in once per tick by `add_power`)."""
 
     def __init__(
-        self, sim: Simulator, *, foot_radius_m: float, period_ticks: int, start_s: float
+        self,
+        sim: Simulator,
+        *,
+        foot_radius_m: float,
+        period_ticks: int,
+        start_s: float,
+        cmd_accel: float,
+        settle_s: float = STEADY_SETTLE_S,
+        steps_per_tick: int = 1,
     ) -> None:
         self.sim = sim
         m = sim.model
         self.start_s = start_s
         self.radius = foot_radius_m
-        self.period_ticks = max(1, period_ticks)
+        self.fall_test = walk_fall_test()
         robot = sim.robot
         self.front_calf_q = [robot.idx_q(f"{leg}_calf_joint") for leg in ("FL", "FR")]
         self.knee_stop = knee_stop_rad(robot)
@@ -42,82 +138,91 @@ class WalkMetrics:
         self.leg_dofs = np.array(
             [m.jnt_dofadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in legs]
         )
+        # per physics step of a tick: actuator and applied forces, joint velocities (all dofs)
+        self._step_rows = np.zeros((3, max(1, steps_per_tick), m.nv))
         self.mass_kg = float(np.sum(m.body_mass))
         self.energy_j = 0.0
         self.distance_m = 0.0
         self.min_height = math.inf
         self.deepest_calf = math.inf
-        self.body_v: list[NDArray[np.float64]] = []
-        self.cmd_v: list[NDArray[np.float64]] = []
-        self.swing_peak = np.full(4, -math.inf)
-        self.clearances: list[float] = []
-        self.was_swing = np.zeros(4, bool)
+        self.ticks = 0  # measured ticks
+        self._sum_body = np.zeros(3)
+        self.cycles = CycleStats(period_ticks, settle_s=settle_s, accel=cmd_accel)
+        self.swing_peak = [-math.inf] * 4
+        self.clearance_sum, self.swings = 0.0, 0
+        self.was_swing = [False] * 4
         self.last_xy: NDArray[np.float64] | None = None
         self.fell = False
         self.fall_reason = ""
 
-    def sample_power(self, dt: float) -> None:
-        d = self.sim.data
-        tau = d.qfrc_actuator[self.leg_dofs] + d.qfrc_applied[self.leg_dofs]
-        self.energy_j += float(np.sum(np.abs(tau * d.qvel[self.leg_dofs]))) * dt
+    def sample_power_step(self, j: int) -> None:
+        """After physics step j of the tick: the leg forces and velocities of that step."""
+        d, rows = self.sim.data, self._step_rows
+        rows[0, j] = d.qfrc_actuator
+        rows[1, j] = d.qfrc_applied
+        rows[2, j] = d.qvel
+
+    def add_power(self, n: int, dt: float) -> None:
+        """The n physics steps of the tick (`sample_power_step`) into the energy, step by step."""
+        act, applied, qvel = (r[:n, self.leg_dofs] for r in self._step_rows)
+        for p in np.sum(np.abs((act + applied) * qvel), axis=1).tolist():
+            self.energy_j += p * dt
 
     def sample(self, cmd: ArrayLike, swing_plan: NDArray[np.bool_]) -> bool:
         """Record one tick; returns False once the robot has fallen."""
         sim = self.sim
         q, v = sim.q(), sim.v()
         z = float(q[2])
-        up = _body_up(q)
-        why = walk_fall_test().reason(z, up[2])
+        x, y = q[3], q[4]
+        why = self.fall_test.reason(z, 1 - 2 * (x * x + y * y))  # the world z of the body's up
         if why is not None:
             self.fell, self.fall_reason = True, why
-        if sim.time_s < self.start_s:
+        c = np.asarray(cmd, float)
+        t = sim.time_s
+        self.cycles.command(t, (float(c[0]), float(c[1]), float(c[2])))
+        if t < self.start_s:
             self.last_xy = q[:2].copy()
             return not self.fell
         self.min_height = min(self.min_height, z)
         self.deepest_calf = min(self.deepest_calf, float(min(q[self.front_calf_q])))
-        self.body_v.append(np.array([v[0], v[1], v[5]]))
-        self.cmd_v.append(np.asarray(cmd, float))
+        body = np.array([v[0], v[1], v[5]])
+        self.ticks += 1
+        self._sum_body += body
+        self.cycles.add(t, body, c, self.fell)
         if self.last_xy is not None:
             self.distance_m += float(np.linalg.norm(q[:2] - self.last_xy))
         self.last_xy = q[:2].copy()
-        feet_z = sim.foot_positions()[:, 2] - self.radius
-        for i in range(4):
-            if swing_plan[i]:
-                self.swing_peak[i] = max(self.swing_peak[i], feet_z[i])
-            elif self.was_swing[i] and np.isfinite(self.swing_peak[i]):
-                self.clearances.append(float(self.swing_peak[i]))
-                self.swing_peak[i] = -math.inf
-        self.was_swing = np.asarray(swing_plan, bool).copy()
+        self._clearances(swing_plan)
         return not self.fell
 
+    def _clearances(self, swing_plan: NDArray[np.bool_]) -> None:
+        """Each swing's apex above the floor, counted when the foot is planned down again."""
+        feet_z = (self.sim.foot_positions()[:, 2] - self.radius).tolist()
+        swing = np.asarray(swing_plan, bool).tolist()
+        for i in range(4):
+            if swing[i]:
+                self.swing_peak[i] = max(self.swing_peak[i], feet_z[i])
+            elif self.was_swing[i] and math.isfinite(self.swing_peak[i]):
+                self.clearance_sum += self.swing_peak[i]
+                self.swings += 1
+                self.swing_peak[i] = -math.inf
+        self.was_swing = swing
+
     def summary(self) -> dict[str, Any]:
-        bv = np.array(self.body_v) if self.body_v else np.zeros((0, 3))
-        cv = np.array(self.cmd_v) if self.cmd_v else np.zeros((0, 3))
-        n = len(bv) // self.period_ticks * self.period_ticks
-        if n:  # one value per gait cycle: the trot's in-cycle sway is not a tracking error
-            wb = bv[:n].reshape(-1, self.period_ticks, 3).mean(axis=1)
-            wc = cv[:n].reshape(-1, self.period_ticks, 3).mean(axis=1)
-            err = np.abs(wb - wc).mean(axis=0)
-        else:
-            err = np.full(3, math.nan)
-        ach = bv.mean(axis=0) if len(bv) else np.full(3, math.nan)
+        measured = self.ticks > 0
+        ach = self._sum_body / self.ticks if measured else np.full(3, math.nan)
         work = self.mass_kg * 9.81 * self.distance_m
-        margin = math.degrees(self.deepest_calf - self.knee_stop) if self.body_v else math.nan
+        margin = math.degrees(self.deepest_calf - self.knee_stop) if measured else math.nan
         return {
-            "achieved": dict(zip(("vx", "vy", "wz"), map(float, ach), strict=True)),
-            "velocity_error": dict(zip(("vx", "vy", "wz"), map(float, err), strict=True)),
-            "min_base_height_m": float(self.min_height) if self.body_v else math.nan,
+            "achieved": _axes(ach),
+            **self.cycles.summary(),
+            "min_base_height_m": float(self.min_height) if measured else math.nan,
             "min_knee_margin_deg": float(margin),
-            "deepest_front_calf_rad": float(self.deepest_calf) if self.body_v else math.nan,
+            "deepest_front_calf_rad": float(self.deepest_calf) if measured else math.nan,
             "knee_stop_rad": self.knee_stop,
-            "foot_clearance_m": float(np.mean(self.clearances)) if self.clearances else math.nan,
-            "swings_measured": len(self.clearances),
+            "foot_clearance_m": self.clearance_sum / self.swings if self.swings else math.nan,
+            "swings_measured": self.swings,
             "cost_of_transport": float(self.energy_j / work) if work > 1e-3 else math.nan,
             "distance_m": self.distance_m,
             "energy_j": self.energy_j,
         }
-
-
-def _body_up(q: NDArray[np.float64]) -> NDArray[np.float64]:
-    x, y, z, w = q[3:7]
-    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])

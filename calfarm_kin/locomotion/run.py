@@ -96,6 +96,10 @@ class WalkResult:
     commanded: dict[str, Any]
     achieved: dict[str, float]
     velocity_error: dict[str, float]
+    # over the steady gait cycles: (cycle-mean body velocity - cycle-mean command), the command
+    rms_velocity_error: dict[str, float]
+    rms_command: dict[str, float]
+    top_speed_m_s: float  # largest cycle-mean horizontal body speed before any fall
     min_base_height_m: float
     min_knee_margin_deg: float
     foot_clearance_m: float
@@ -266,6 +270,8 @@ class _Walk:
             foot_radius_m=_radius(ctrl, robot),
             period_ticks=period_ticks,
             start_s=self.t0 + opt.measure_after_s,
+            cmd_accel=loco_param("cmd_accel_m_s2"),
+            steps_per_tick=self.n_sub,
         )
         self.video = Video(sim, opt.video)
         self.clipped: list[str] = []
@@ -297,7 +303,8 @@ class _Walk:
             self.ramp.apply((j + 1) / self.n_sub)
             apply_push(sim, force_n)
             sim.step()
-            self.metrics.sample_power(self.dt_phys)
+            self.metrics.sample_power_step(j)
+        self.metrics.add_power(self.n_sub, self.dt_phys)
         self.video.capture()
         self.drift.sample()
         if self.payload is not None:
@@ -312,6 +319,8 @@ _SUMMARY_DETAILS = (
     "deepest_front_calf_rad",
     "knee_stop_rad",
     "swings_measured",
+    "steady_cycles",
+    "gait_cycles",
     "distance_m",
     "energy_j",
 )
@@ -339,6 +348,9 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
         commanded=_commanded(walk.schedule),
         achieved=s["achieved"],
         velocity_error=s["velocity_error"],
+        rms_velocity_error=s["rms_velocity_error"],
+        rms_command=s["rms_command"],
+        top_speed_m_s=s["top_speed_m_s"],
         min_base_height_m=s["min_base_height_m"],
         min_knee_margin_deg=s["min_knee_margin_deg"],
         foot_clearance_m=s["foot_clearance_m"],

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -87,7 +87,8 @@ class PayloadWatch:
     t0_s: float
     max_offset_m: float = 0.0
     lost_at_s: float | None = None
-    squeeze_n: list[float] = field(default_factory=list)  # pad forces on the box, sampled per tick
+    squeeze_sum_n: float = 0.0  # pad forces on the box summed over the ticks it was held
+    squeeze_ticks: int = 0
     peak_friction_n: float = 0.0
 
     def sample(self, sim: Simulator) -> None:
@@ -95,7 +96,8 @@ class PayloadWatch:
         self.max_offset_m = max(self.max_offset_m, offset)
         if self.lost_at_s is None:
             normal, friction = pad_forces(sim, self.side)
-            self.squeeze_n.append(normal)
+            self.squeeze_sum_n += normal
+            self.squeeze_ticks += 1
             self.peak_friction_n = max(self.peak_friction_n, friction)
         if self.lost_at_s is None and offset > PAYLOAD_HELD_M:
             self.lost_at_s = sim.time_s - self.t0_s
@@ -105,7 +107,9 @@ class PayloadWatch:
         return {
             "payload_lost_at_s": self.lost_at_s,
             "payload_max_offset_m": self.max_offset_m,
-            "payload_mean_squeeze_n": float(np.mean(self.squeeze_n)) if self.squeeze_n else None,
+            "payload_mean_squeeze_n": (
+                self.squeeze_sum_n / self.squeeze_ticks if self.squeeze_ticks else None
+            ),
             "payload_peak_friction_n": self.peak_friction_n,
         }
 

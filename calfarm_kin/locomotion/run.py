@@ -34,6 +34,7 @@ from calfarm_kin.locomotion.walk_loop import (
     apply_push,
     note_clipped,
 )
+from calfarm_kin.locomotion.walk_stats import LogHistogram, MemoryWatch
 from calfarm_kin.locomotion.walk_world import (
     ROBOT_KINDS,
     WorldOptions,
@@ -100,6 +101,8 @@ class WalkResult:
     rms_velocity_error: dict[str, float]
     rms_command: dict[str, float]
     top_speed_m_s: float  # largest cycle-mean horizontal body speed before any fall
+    controller_ms_p50: float  # wall time of the controller's step per tick, percentiles [ms]
+    controller_ms_p99: float
     min_base_height_m: float
     min_knee_margin_deg: float
     foot_clearance_m: float
@@ -283,6 +286,8 @@ class _Walk:
 
         self.drift = EstimatorDrift(sim)
         self.fell_at: float | None = None
+        self.controller_time = LogHistogram()  # wall time of ctrl.step per tick
+        self.memory = MemoryWatch()
 
     def tick(self) -> bool:
         """One control tick; False when the robot fell (the run ends)."""
@@ -291,7 +296,9 @@ class _Walk:
         step = _command_at(self.schedule, t_rel)
         cmd = ctrl.command(step["vx"], step["vy"], step["wz"])
         note_clipped(self.clipped, step, cmd.clipped)
+        tc = time.perf_counter()
         out = ctrl.step(sim)
+        self.controller_time.add(time.perf_counter() - tc)
         squeeze = (
             grip_squeeze(sim, opt.payload_side, effort_n=opt.grip_effort_n)
             if opt.payload_kg > 0
@@ -309,6 +316,7 @@ class _Walk:
         self.drift.sample()
         if self.payload is not None:
             self.payload.sample(sim)
+        self.memory.sample(sim.time_s - self.t0)
         if not self.metrics.sample(cmd.as_array(), ~out.contact_plan):
             self.fell_at = sim.time_s - self.t0
             return False
@@ -339,6 +347,7 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
     s = metrics.summary()
     walked = sim.time_s - walk.t0
     payload = walk.payload
+    ctrl_ms = walk.controller_time.summary_ms()
     return WalkResult(
         robot=opt.robot,
         fell=metrics.fell,
@@ -351,6 +360,8 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
         rms_velocity_error=s["rms_velocity_error"],
         rms_command=s["rms_command"],
         top_speed_m_s=s["top_speed_m_s"],
+        controller_ms_p50=ctrl_ms["p50"],
+        controller_ms_p99=ctrl_ms["p99"],
         min_base_height_m=s["min_base_height_m"],
         min_knee_margin_deg=s["min_knee_margin_deg"],
         foot_clearance_m=s["foot_clearance_m"],
@@ -370,6 +381,8 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
             "realism": opt.realism,
             "estimator": walk.drift.summary(),
             "wall_time_s": wall,
+            "controller_ms": ctrl_ms,
+            "memory": walk.memory.summary(walked),
         }
         | (NO_PAYLOAD if payload is None else payload.details()),
     )

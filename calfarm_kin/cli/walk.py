@@ -60,6 +60,30 @@ def add_walk_arguments(p: argparse.ArgumentParser) -> None:
         help="walk: when the push starts [s after walking starts]",
     )
     g.add_argument(
+        "--kick",
+        type=float,
+        nargs=2,
+        default=None,
+        metavar=("VX", "VY"),
+        help="walk: a velocity kick on the trunk, forward and lateral [m/s] added at once "
+        "(|dv| <= 5 m/s; with --kick-every, the largest of random kicks)",
+    )
+    g.add_argument(
+        "--kick-at",
+        type=float,
+        default=5.0,
+        metavar="S",
+        help="walk: when the (first) kick comes [s after walking starts]",
+    )
+    g.add_argument(
+        "--kick-every",
+        type=float,
+        default=None,
+        metavar="S",
+        help="walk: a random kick within +-VX, +-VY every S seconds from --kick-at on "
+        "(from --seed)",
+    )
+    g.add_argument(
         "--robot",
         choices=("calfarm", "stock"),
         default="calfarm",
@@ -105,6 +129,9 @@ def walk_result(args: argparse.Namespace) -> dict[str, Any]:
             friction=args.friction,
             push_n=args.push_n,
             push_at_s=args.push_at,
+            kick_m_s=(args.kick[0], args.kick[1]) if args.kick else (0.0, 0.0),
+            kick_at_s=args.kick_at,
+            kick_every_s=args.kick_every,
             seed=seed,
             sphere_feet=not args.mesh_feet,
             video=args.video,
@@ -131,7 +158,9 @@ def print_walk_summary(result: dict[str, Any], file: TextIO | None = None) -> No
         ),
         file=out,
     )
-    for k in ("achieved", "velocity_error"):
+    for k in ("achieved", "velocity_error", "rms_velocity_error"):
+        if k not in result:
+            continue
         print(
             f"{k}: "
             + "  ".join(
@@ -144,12 +173,18 @@ def print_walk_summary(result: dict[str, Any], file: TextIO | None = None) -> No
         "min_knee_margin_deg",
         "foot_clearance_m",
         "cost_of_transport",
+        "top_speed_m_s",
         "payload_held",
+        "controller_ms_p50",
+        "controller_ms_p99",
         "realtime_factor",
     ):
         if result.get(k) is not None:
             v = result[k]
             print(f"{k}: {v:.3f}" if isinstance(v, float) else f"{k}: {v}", file=out)
+    kicks = result.get("details", {}).get("kicks") or {}
+    if kicks.get("count"):
+        print(f"kicks: {kicks['count']} (largest {kicks['largest_m_s']:.2f} m/s)", file=out)
 
 
 def simulate_walk(args: argparse.Namespace) -> int:

@@ -27,6 +27,7 @@ from calfarm_kin.locomotion.metrics import WalkMetrics
 from calfarm_kin.locomotion.params import loco_param
 from calfarm_kin.locomotion.walk_loop import (
     NO_PAYLOAD,
+    Kicks,
     PayloadWatch,
     Push,
     Ramp,
@@ -55,6 +56,8 @@ __all__ = ["WalkOptions", "WalkResult", "run_walk", "random_commands", "load_com
 Schedule = tuple[dict[str, float], ...]
 
 _SENSOR_STREAM = 26  # the sensors' noise: a random stream of its own beside the commands'
+_KICK_STREAM = 27  # the random kicks' (kick_every_s): another one
+MAX_KICK_M_S = 5.0  # |dv| of a kick: a hard shove (legged_gym pushes with up to 1 m/s)
 
 
 @dataclass(frozen=True)
@@ -73,6 +76,11 @@ class WalkOptions:
     push_n: float = 0.0
     push_at_s: float = 5.0
     push_duration_s: float = 0.1
+    # a velocity kick on the trunk [m/s]: (forward, lateral) added at once at kick_at_s; with
+    # kick_every_s, a random kick within +-kick_m_s every kick_every_s from kick_at_s on
+    kick_m_s: tuple[float, float] = (0.0, 0.0)
+    kick_at_s: float = 5.0
+    kick_every_s: float | None = None
     seed: int = 0
     sphere_feet: bool = True
     settle_s: float = 0.5
@@ -180,6 +188,7 @@ def _checked_schedule(opt: WalkOptions) -> Schedule:
     if not math.isfinite(opt.push_n) or abs(opt.push_n) > 500:
         raise CalfarmError(f"push_n must be within [-500, 500] N, got {opt.push_n!r}")
     realism_config(opt.realism)  # an unknown level names the three
+    _check_kicks(opt)
     rated = DEFAULT_DESIGN.gripper_effort_n  # the walk builds the default design's robot
     if opt.grip_effort_n is not None and not (
         math.isfinite(opt.grip_effort_n) and 0.0 <= opt.grip_effort_n <= rated
@@ -196,6 +205,35 @@ def _checked_schedule(opt: WalkOptions) -> Schedule:
     for step in schedule:
         check_command(step["vx"], step["vy"], step["wz"])
     return schedule
+
+
+def _number(x: object, name: str, unit: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise CalfarmError(f"{name} must be a number [{unit}], got {x!r}")
+    return float(x)
+
+
+def _check_kicks(opt: WalkOptions) -> None:
+    """CalfarmError naming the kick field that is out of range, and the range."""
+    k = opt.kick_m_s
+    if not isinstance(k, (tuple, list)) or len(k) != 2:
+        raise CalfarmError(f"kick_m_s must be (forward, lateral) [m/s], got {k!r}")
+    fwd, lat = (_number(v, "kick_m_s", "m/s") for v in k)
+    if not (math.isfinite(fwd) and math.isfinite(lat) and math.hypot(fwd, lat) <= MAX_KICK_M_S):
+        raise CalfarmError(
+            f"kick_m_s must be finite with |dv| <= {MAX_KICK_M_S:g} m/s, got {tuple(k)!r}"
+        )
+    at = _number(opt.kick_at_s, "kick_at_s", "s")
+    if not (math.isfinite(at) and 0.0 <= at <= 3600.0):
+        raise CalfarmError(f"kick_at_s must be within [0, 3600] s, got {opt.kick_at_s!r}")
+    if opt.kick_every_s is not None:
+        every = _number(opt.kick_every_s, "kick_every_s", "s")
+        if not (math.isfinite(every) and 0.1 <= every <= 3600.0):
+            raise CalfarmError(
+                f"kick_every_s must be None or within [0.1, 3600] s, got {opt.kick_every_s!r}"
+            )
+        if fwd == 0.0 and lat == 0.0:
+            raise CalfarmError("kick_every_s needs a kick_m_s other than (0, 0): the kicks' size")
 
 
 def _start(
@@ -282,6 +320,12 @@ class _Walk:
         self.push = Push(opt.push_n, opt.push_at_s, opt.push_duration_s, sign)
         self.payload = PayloadWatch(opt.payload_side, self.t0) if opt.payload_kg > 0 else None
         self.ramp = Ramp(sim)
+        self.kicks = Kicks(
+            opt.kick_m_s,
+            opt.kick_at_s,
+            opt.kick_every_s,
+            np.random.default_rng((opt.seed, _KICK_STREAM)),
+        )
         from calfarm_kin.sim.drift import EstimatorDrift
 
         self.drift = EstimatorDrift(sim)
@@ -306,9 +350,13 @@ class _Walk:
         )
         self.ramp.set(out, squeeze)
         force_n = self.push.force_n(t_rel)
+        kick = self.kicks.step_of(t_rel, self.dt_phys, self.n_sub)
         for j in range(self.n_sub):
             self.ramp.apply((j + 1) / self.n_sub)
             apply_push(sim, force_n)
+            if j == kick:
+                self.kicks.apply(sim)
+                kick = self.kicks.step_of(t_rel, self.dt_phys, self.n_sub)
             sim.step()
             self.metrics.sample_power_step(j)
         self.metrics.add_power(self.n_sub, self.dt_phys)
@@ -375,6 +423,7 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
             "payload_kg": opt.payload_kg,
             "push_n": opt.push_n,
             "push_at_s": opt.push_at_s,
+            "kicks": walk.kicks.details(),
             "seed": opt.seed,
             "sphere_feet": opt.sphere_feet,
             "controller": type(walk.ctrl).__name__,

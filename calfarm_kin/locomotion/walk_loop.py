@@ -1,8 +1,10 @@
 """The parts of one walking tick (`run._Walk.tick`): the command ramp over the physics steps,
-the lateral push, the payload watch, the video clock and the clipped-command notes."""
+the lateral push, the velocity kicks, the payload watch, the video clock and the
+clipped-command notes."""
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -20,6 +22,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "PAYLOAD_HELD_M",
+    "Kicks",
     "NO_PAYLOAD",
     "Push",
     "Video",
@@ -159,3 +162,63 @@ class Ramp:
 
 def apply_push(sim: Simulator, force_n: float) -> None:
     sim.data.xfrc_applied[sim.base_body, :3] = (0.0, force_n, 0.0)
+
+
+class Kicks:
+    """Velocity kicks on the trunk, as legged_gym and MuJoCo Playground push their robots: the
+    free joint's linear velocity changed at once by a horizontal dv, (forward, lateral) in the
+    trunk's heading frame, at the physics step the kick falls on.
+
+    One kick of exactly `kick_m_s` at `at_s`; with `every_s`, a kick every `every_s` from
+    `at_s` on, each of forward and lateral drawn uniformly within +-`kick_m_s` (random size,
+    direction and sign) from `rng`.
+    """
+
+    def __init__(
+        self,
+        kick_m_s: tuple[float, float],
+        at_s: float,
+        every_s: float | None,
+        rng: np.random.Generator,
+    ) -> None:
+        self.kick = (float(kick_m_s[0]), float(kick_m_s[1]))
+        self.at_s, self.every_s, self.rng = float(at_s), every_s, rng
+        self.next_s = self.at_s if any(self.kick) else math.inf
+        self.count = 0
+        self.largest_m_s = 0.0
+        self.first_at_s: float | None = None
+
+    def step_of(self, t_rel_s: float, dt: float, n: int) -> int | None:
+        """Which of the n physics steps from t_rel_s the next kick falls on (None: none)."""
+        j = math.floor((self.next_s - t_rel_s) / dt + 1e-6) if self.next_s < math.inf else n
+        return max(j, 0) if j < n else None
+
+    def apply(self, sim: Simulator) -> None:
+        """The next kick, now (`step_of` said it falls on the coming step)."""
+        kx, ky = self.kick
+        if self.every_s is None:
+            fwd, lat = kx, ky
+        else:
+            fwd, lat = float(self.rng.uniform(-kx, kx)), float(self.rng.uniform(-ky, ky))
+        d, conv = sim.data, sim.conv
+        w, x, y, z = (float(c) for c in d.qpos[conv.free_qpos + 3 : conv.free_qpos + 7])
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        c, s = math.cos(yaw), math.sin(yaw)
+        f = conv.free_dof  # a free joint's linear velocity is in the world frame
+        d.qvel[f] += c * fwd - s * lat
+        d.qvel[f + 1] += s * fwd + c * lat
+        self.count += 1
+        self.largest_m_s = max(self.largest_m_s, math.hypot(fwd, lat))
+        if self.first_at_s is None:
+            self.first_at_s = self.next_s
+        self.next_s = self.next_s + self.every_s if self.every_s is not None else math.inf
+
+    def details(self) -> dict[str, Any]:
+        return {
+            "kick_m_s": list(self.kick),
+            "kick_at_s": self.at_s,
+            "kick_every_s": self.every_s,
+            "count": self.count,
+            "first_at_s": self.first_at_s,
+            "largest_m_s": self.largest_m_s,
+        }

@@ -132,7 +132,7 @@ class WalkMetrics:
         self.radius = foot_radius_m
         self.fall_test = walk_fall_test()
         robot = sim.robot
-        self.front_calf_q = [robot.idx_q(f"{leg}_calf_joint") for leg in ("FL", "FR")]
+        self.fl_calf, self.fr_calf = (robot.idx_q(f"{leg}_calf_joint") for leg in ("FL", "FR"))
         self.knee_stop = knee_stop_rad(robot)
         legs = [f"{leg}_{j}_joint" for leg in LEG_PREFIXES for j in ("hip", "thigh", "calf")]
         self.leg_dofs = np.array(
@@ -140,6 +140,8 @@ class WalkMetrics:
         )
         # per physics step of a tick: actuator and applied forces, joint velocities (all dofs)
         self._step_rows = np.zeros((3, max(1, steps_per_tick), m.nv))
+        d = sim.data  # its arrays, as views that live as long as it does
+        self._sources = (d.qfrc_actuator, d.qfrc_applied, d.qvel)
         self.mass_kg = float(np.sum(m.body_mass))
         self.energy_j = 0.0
         self.distance_m = 0.0
@@ -157,15 +159,18 @@ class WalkMetrics:
 
     def sample_power_step(self, j: int) -> None:
         """After physics step j of the tick: the leg forces and velocities of that step."""
-        d, rows = self.sim.data, self._step_rows
-        rows[0, j] = d.qfrc_actuator
-        rows[1, j] = d.qfrc_applied
-        rows[2, j] = d.qvel
+        rows, (act, applied, qvel) = self._step_rows, self._sources
+        rows[0, j] = act
+        rows[1, j] = applied
+        rows[2, j] = qvel
 
     def add_power(self, n: int, dt: float) -> None:
         """The n physics steps of the tick (`sample_power_step`) into the energy, step by step."""
-        act, applied, qvel = (r[:n, self.leg_dofs] for r in self._step_rows)
-        for p in np.sum(np.abs((act + applied) * qvel), axis=1).tolist():
+        act, applied, qvel = self._step_rows[:, :n][:, :, self.leg_dofs]
+        power = np.add(act, applied, out=act)
+        power *= qvel
+        # np.sum's reduction, row by row: each step's sum as the per-step np.sum computed it
+        for p in np.add.reduce(np.abs(power, out=power), axis=1).tolist():
             self.energy_j += p * dt
 
     def sample(self, cmd: ArrayLike, swing_plan: NDArray[np.bool_]) -> bool:
@@ -184,14 +189,16 @@ class WalkMetrics:
             self.last_xy = q[:2].copy()
             return not self.fell
         self.min_height = min(self.min_height, z)
-        self.deepest_calf = min(self.deepest_calf, float(min(q[self.front_calf_q])))
+        self.deepest_calf = min(self.deepest_calf, float(min(q[self.fl_calf], q[self.fr_calf])))
         body = np.array([v[0], v[1], v[5]])
         self.ticks += 1
         self._sum_body += body
         self.cycles.add(t, body, c, self.fell)
+        xy = q[:2].copy()
         if self.last_xy is not None:
-            self.distance_m += float(np.linalg.norm(q[:2] - self.last_xy))
-        self.last_xy = q[:2].copy()
+            step = xy - self.last_xy
+            self.distance_m += math.sqrt(step.dot(step))  # np.linalg.norm's sum, without its checks
+        self.last_xy = xy
         self._clearances(swing_plan)
         return not self.fell
 

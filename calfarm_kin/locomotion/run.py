@@ -27,6 +27,7 @@ from calfarm_kin.locomotion.metrics import WalkMetrics
 from calfarm_kin.locomotion.params import loco_param
 from calfarm_kin.locomotion.walk_loop import (
     NO_PAYLOAD,
+    CommandCursor,
     Kicks,
     PayloadWatch,
     Push,
@@ -149,14 +150,6 @@ def random_commands(
         {"t_s": k * every_s, "vx": float(a), "vy": float(b), "wz": float(c)}
         for k, (a, b, c) in enumerate(vals)
     )
-
-
-def _command_at(schedule: Schedule, t_s: float) -> dict[str, float]:
-    cur = schedule[0]
-    for step in schedule:
-        if step["t_s"] <= t_s + 1e-9:
-            cur = step
-    return cur
 
 
 def _controller(robot: Robot, opt: WalkOptions) -> Locomotion:
@@ -319,7 +312,11 @@ class _Walk:
         sign = 1.0 if rng.uniform() < 0.5 else -1.0
         self.push = Push(opt.push_n, opt.push_at_s, opt.push_duration_s, sign)
         self.payload = PayloadWatch(opt.payload_side, self.t0) if opt.payload_kg > 0 else None
-        self.ramp = Ramp(sim)
+        self.ramp = Ramp(sim, self.n_sub)
+        self.commands = CommandCursor(schedule)
+        self.step: dict[str, float] | None = None  # the schedule's step sent to the controller
+        self.cmd = np.zeros(3)  # and the command it made of it (clipped)
+        self.force_n: float | None = None  # the push force written to the trunk
         self.kicks = Kicks(
             opt.kick_m_s,
             opt.kick_at_s,
@@ -337,9 +334,11 @@ class _Walk:
         """One control tick; False when the robot fell (the run ends)."""
         opt, sim, ctrl = self.opt, self.sim, self.ctrl
         t_rel = sim.time_s - self.t0
-        step = _command_at(self.schedule, t_rel)
-        cmd = ctrl.command(step["vx"], step["vy"], step["wz"])
-        note_clipped(self.clipped, step, cmd.clipped)
+        step = self.commands.at(t_rel)
+        if step is not self.step:  # a command is a setting: sent when the schedule's step changes
+            cmd = ctrl.command(step["vx"], step["vy"], step["wz"])
+            note_clipped(self.clipped, step, cmd.clipped)
+            self.step, self.cmd = step, cmd.as_array()
         tc = time.perf_counter()
         out = ctrl.step(sim)
         self.controller_time.add(time.perf_counter() - tc)
@@ -350,25 +349,36 @@ class _Walk:
         )
         self.ramp.set(out, squeeze)
         force_n = self.push.force_n(t_rel)
-        kick = self.kicks.step_of(t_rel, self.dt_phys, self.n_sub)
-        for j in range(self.n_sub):
-            self.ramp.apply((j + 1) / self.n_sub)
+        if force_n != self.force_n:  # it holds over the tick's physics steps
             apply_push(sim, force_n)
-            if j == kick:
-                self.kicks.apply(sim)
-                kick = self.kicks.step_of(t_rel, self.dt_phys, self.n_sub)
-            sim.step()
-            self.metrics.sample_power_step(j)
-        self.metrics.add_power(self.n_sub, self.dt_phys)
+            self.force_n = force_n
+        self._physics(t_rel)
         self.video.capture()
         self.drift.sample()
         if self.payload is not None:
             self.payload.sample(sim)
         self.memory.sample(sim.time_s - self.t0)
-        if not self.metrics.sample(cmd.as_array(), ~out.contact_plan):
+        if not self.metrics.sample(self.cmd, ~out.contact_plan):
             self.fell_at = sim.time_s - self.t0
             return False
         return True
+
+    def _physics(self, t_rel: float) -> None:
+        """The tick's physics steps: the ramp, a kick if one falls on them, the power; one
+        divergence check after them (MuJoCo's warning counters and clock add up over the
+        steps, so it sees a divergence in any of them)."""
+        sim, ramp, metrics, kicks, n = self.sim, self.ramp, self.metrics, self.kicks, self.n_sub
+        kick = kicks.step_of(t_rel, self.dt_phys, n)
+        t_start = sim.data.time
+        for j in range(n):
+            ramp.apply(j)
+            if j == kick:
+                kicks.apply(sim)
+                kick = kicks.step_of(t_rel, self.dt_phys, n)
+            sim.step(check=False)
+            metrics.sample_power_step(j)
+        sim.check_state(t_start, n)
+        metrics.add_power(n, self.dt_phys)
 
 
 _SUMMARY_DETAILS = (

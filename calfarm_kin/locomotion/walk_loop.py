@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "PAYLOAD_HELD_M",
+    "CommandCursor",
     "Kicks",
     "NO_PAYLOAD",
     "Push",
@@ -130,13 +131,18 @@ class Ramp:
 
     Stepping targets and torques every 20 ms jerks the light legs (up to 6 g at the gripper);
     the controller's targets are for the end of the tick, so a linear ramp from the previous
-    command is what a faster joint loop (Go2's runs at 500 Hz+) would track.
+    command is what a faster joint loop (Go2's runs at 500 Hz+) would track. `set` works out
+    the whole tick's ramp at once (step j of n: c0 + (j + 1) / n (c1 - c0)); `apply(j)` copies
+    step j's row in.
     """
 
-    def __init__(self, sim: Simulator) -> None:
+    def __init__(self, sim: Simulator, steps: int) -> None:
         self.sim = sim
-        # actuator targets and applied forces before / after the command (set by `set`)
-        self.c0 = self.c1 = self.f0 = self.f1 = np.zeros(0)
+        self._alpha = (np.arange(1, steps + 1) / steps)[:, None]  # (j + 1) / steps
+        # per physics step of the tick: actuator targets and applied forces (set by `set`)
+        self.ctrl = np.zeros((steps, sim.model.nu))
+        self.qfrc = np.zeros((steps, sim.model.nv))
+        self._ctrl, self._qfrc = sim.data.ctrl, sim.data.qfrc_applied  # views on MjData
         self.ramped = self.started = False
 
     def set(
@@ -144,20 +150,37 @@ class Ramp:
     ) -> None:
         """Next command; `extra` = (MuJoCo dofs, forces) added as is (the gripper's squeeze)."""
         d = self.sim.data
-        self.c0, self.f0 = d.ctrl.copy(), d.qfrc_applied.copy()
+        c0, f0 = d.ctrl.copy(), d.qfrc_applied.copy()
         self.sim.command(out.q_target, out.tau_ff)  # MuJoCo-side arrays, converted once
         if extra is not None:
             d.qfrc_applied[extra[0]] += extra[1]
-        self.c1, self.f1 = d.ctrl.copy(), d.qfrc_applied.copy()
         self.ramped = out.interpolate and self.started  # the first command is applied as is
         self.started = True
+        if self.ramped:
+            np.add(c0, self._alpha * (d.ctrl - c0), out=self.ctrl)
+            np.add(f0, self._alpha * (d.qfrc_applied - f0), out=self.qfrc)
 
-    def apply(self, alpha: float) -> None:
-        if not self.ramped:
-            return
-        d = self.sim.data
-        d.ctrl[:] = self.c0 + alpha * (self.c1 - self.c0)
-        d.qfrc_applied[:] = self.f0 + alpha * (self.f1 - self.f0)
+    def apply(self, j: int) -> None:
+        """Physics step j of the tick is next."""
+        if self.ramped:
+            self._ctrl[:] = self.ctrl[j]
+            self._qfrc[:] = self.qfrc[j]
+
+
+class CommandCursor:
+    """The schedule's step in force at time t (the last whose t_s <= t; the first before it),
+    for a clock that only goes forward: each look-up starts where the last one ended (a
+    30-minute random schedule has 900 steps)."""
+
+    def __init__(self, schedule: tuple[dict[str, float], ...]) -> None:
+        self.schedule, self.i = schedule, 0
+
+    def at(self, t_s: float) -> dict[str, float]:
+        s, i = self.schedule, self.i
+        while i + 1 < len(s) and s[i + 1]["t_s"] <= t_s + 1e-9:
+            i += 1
+        self.i = i
+        return s[i]
 
 
 def apply_push(sim: Simulator, force_n: float) -> None:

@@ -208,35 +208,8 @@ class Simulator:
         """
         m, d = self.model, self.data
         t1 = d.time
+        self._check_warnings(t0, n, t1)
         when = f"t = {t1:.4f} s"
-        counts = tuple(d.warning.number[_WARNING_INDEX].tolist())
-        prev, self._warnings_seen = self._warnings_seen, counts
-        grown = (
-            [k for k, c0, c1 in zip(_DIVERGENCE_WARNINGS, prev, counts, strict=True) if c1 > c0]
-            if counts != prev
-            else None
-        )
-        if t0 is not None:  # the state was reset: the step that failed started in here
-            last = t0 + (n - 1) * m.opt.timestep
-            reset_when = f"t = {t0:.4f} s" if n <= 1 else f"t in [{t0:.4f}, {last:.4f}] s"
-            if not grown and t1 < t0 + (n - 0.5) * m.opt.timestep:
-                # a reset whose warning was counted before (the reset clears the counters
-                # and counts its own warning once): the clock went back all the same
-                raise SimulationError(
-                    f"simulation diverged at {reset_when}: MuJoCo reset the state (its clock "
-                    f"went back to {t1:.4f} s){self._bad_inputs()}"
-                )
-        if grown:
-            k = grown[0]
-            if t0 is not None:
-                when = reset_when
-            dof = int(d.warning[k].lastinfo)
-            body = m.body(int(m.dof_bodyid[dof])).name if 0 <= dof < m.nv else "?"
-            raise SimulationError(
-                f"simulation diverged at {when}: MuJoCo found a NaN, inf or huge value in "
-                f"{_WARNING_NAMES[k]} at DOF {dof} (body {body!r}) and reset the state"
-                f"{self._bad_inputs()}"
-            )
         if not math.isfinite(d.qpos.dot(d.qpos) + d.qvel.dot(d.qvel)):
             bad = np.flatnonzero(~np.isfinite(d.qvel))
             body = m.body(int(m.dof_bodyid[bad[0]])).name if len(bad) else "base"
@@ -271,6 +244,39 @@ class Simulator:
                 f"{d.energy[1]:.3g} J (limit {self._max_kinetic_j:.3g} J), "
                 f"largest in body {m.body(int(np.argmax(spin))).name!r}"
             )
+
+    def _check_warnings(self, t0: float | None, n: int, t1: float) -> None:
+        """SimulationError when MuJoCo counted a divergence warning, or reset its clock, in the
+        n steps from t0 (None: since the last check) to t1."""
+        m, d = self.model, self.data
+        counts = tuple(d.warning.number[_WARNING_INDEX].tolist())
+        prev, self._warnings_seen = self._warnings_seen, counts
+        reset = t0 is not None and t1 < t0 + (n - 0.5) * m.opt.timestep
+        if counts == prev and not reset:
+            return
+        grown = [k for k, c0, c1 in zip(_DIVERGENCE_WARNINGS, prev, counts, strict=True) if c1 > c0]
+        if not grown and not reset:  # fewer warnings: the data was reset by hand
+            return
+        if t0 is None:
+            when = f"t = {t1:.4f} s"
+        else:  # the state was reset: the step that failed started in here
+            last = t0 + (n - 1) * m.opt.timestep
+            when = f"t = {t0:.4f} s" if n <= 1 else f"t in [{t0:.4f}, {last:.4f}] s"
+        if not grown:
+            # a reset whose warning was counted before (the reset clears the counters and
+            # counts its own warning once): the clock went back all the same
+            raise SimulationError(
+                f"simulation diverged at {when}: MuJoCo reset the state (its clock went back "
+                f"to {t1:.4f} s){self._bad_inputs()}"
+            )
+        k = grown[0]
+        dof = int(d.warning[k].lastinfo)
+        body = m.body(int(m.dof_bodyid[dof])).name if 0 <= dof < m.nv else "?"
+        raise SimulationError(
+            f"simulation diverged at {when}: MuJoCo found a NaN, inf or huge value in "
+            f"{_WARNING_NAMES[k]} at DOF {dof} (body {body!r}) and reset the state"
+            f"{self._bad_inputs()}"
+        )
 
     def _bad_inputs(self) -> str:
         """'; ctrl of actuator X is nan' when a command or applied force is what went wrong."""

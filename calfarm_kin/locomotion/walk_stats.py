@@ -17,7 +17,8 @@ class LogHistogram:
     """Durations [s] in fixed log-spaced bins from `lo_s` to `hi_s`, `per_decade` bins a decade
     (100: each bin 2.3 % wide), plus one bin below and one above: constant memory however many
     are added. Percentiles are a bin's geometric centre, so within 1.2 % of the exact order
-    statistic (never above the largest duration seen); the maximum and the mean are exact."""
+    statistic (never above the largest duration seen, which p100 is); the maximum and the mean
+    are exact."""
 
     def __init__(self, lo_s: float = 1e-6, hi_s: float = 1.0, per_decade: int = 100) -> None:
         self.lo_s, self.per_decade = lo_s, per_decade
@@ -44,6 +45,8 @@ class LogHistogram:
         if self.n == 0:
             return math.nan
         rank = max(1, math.ceil(p / 100.0 * self.n))  # the rank-th smallest duration
+        if rank >= self.n:
+            return self.max_s
         i = bisect.bisect_left(list(itertools.accumulate(self.counts)), rank)  # its bin
         if i == 0:
             return min(self.lo_s, self.max_s)

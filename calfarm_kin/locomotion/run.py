@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
@@ -19,22 +19,30 @@ from calfarm_kin.locomotion.controller import ModelBasedWalker, WalkerOptions
 from calfarm_kin.locomotion.gait import carry_trot, trot
 from calfarm_kin.locomotion.interface import (
     CommandLimits,
-    LegCommand,
     Locomotion,
     check_command,
 )
 from calfarm_kin.locomotion.legs import nominal_stance
 from calfarm_kin.locomotion.metrics import WalkMetrics
 from calfarm_kin.locomotion.params import loco_param
+from calfarm_kin.locomotion.walk_loop import (
+    NO_PAYLOAD,
+    CommandCursor,
+    Kicks,
+    PayloadWatch,
+    Push,
+    Ramp,
+    Video,
+    apply_push,
+    note_clipped,
+)
+from calfarm_kin.locomotion.walk_stats import LogHistogram, MemoryWatch
 from calfarm_kin.locomotion.walk_world import (
     ROBOT_KINDS,
     WorldOptions,
-    drop_payload,
     grasp_payload,
     grip_squeeze,
     load_walking_robot,
-    pad_forces,
-    payload_offset,
     walking_simulator,
 )
 from calfarm_kin.model.robot import Robot
@@ -43,7 +51,6 @@ from calfarm_kin.state.realism import realism_config
 
 if TYPE_CHECKING:
     from calfarm_kin.sim.simulator import Simulator
-    from calfarm_kin.sim.video import VideoRecorder
 
 __all__ = ["WalkOptions", "WalkResult", "run_walk", "random_commands", "load_commands"]
 
@@ -51,8 +58,8 @@ __all__ = ["WalkOptions", "WalkResult", "run_walk", "random_commands", "load_com
 Schedule = tuple[dict[str, float], ...]
 
 _SENSOR_STREAM = 26  # the sensors' noise: a random stream of its own beside the commands'
-
-PAYLOAD_HELD_M = 0.03  # the box counts as held while its centre is within 3 cm of the pinch point
+_KICK_STREAM = 27  # the random kicks' (kick_every_s): another one
+MAX_KICK_M_S = 5.0  # |dv| of a kick: a hard shove (legged_gym pushes with up to 1 m/s)
 
 
 @dataclass(frozen=True)
@@ -71,6 +78,11 @@ class WalkOptions:
     push_n: float = 0.0
     push_at_s: float = 5.0
     push_duration_s: float = 0.1
+    # a velocity kick on the trunk [m/s]: (forward, lateral) added at once at kick_at_s; with
+    # kick_every_s, a random kick within +-kick_m_s every kick_every_s from kick_at_s on
+    kick_m_s: tuple[float, float] = (0.0, 0.0)
+    kick_at_s: float = 5.0
+    kick_every_s: float | None = None
     seed: int = 0
     sphere_feet: bool = True
     settle_s: float = 0.5
@@ -89,6 +101,7 @@ class WalkResult:
     """What `calfarm simulate --scenario walk --json` writes."""
 
     robot: str
+    terrain: str  # the scene walked (`sim.terrain` forms)
     fell: bool
     fall_reason: str
     fall_time_s: float | None
@@ -96,6 +109,12 @@ class WalkResult:
     commanded: dict[str, Any]
     achieved: dict[str, float]
     velocity_error: dict[str, float]
+    # over the steady gait cycles: (cycle-mean body velocity - cycle-mean command), the command
+    rms_velocity_error: dict[str, float]
+    rms_command: dict[str, float]
+    top_speed_m_s: float  # largest cycle-mean horizontal body speed before any fall
+    controller_ms_p50: float  # wall time of the controller's step per tick, percentiles [ms]
+    controller_ms_p99: float
     min_base_height_m: float
     min_knee_margin_deg: float
     foot_clearance_m: float
@@ -136,14 +155,6 @@ def random_commands(
     )
 
 
-def _command_at(schedule: Schedule, t_s: float) -> dict[str, float]:
-    cur = schedule[0]
-    for step in schedule:
-        if step["t_s"] <= t_s + 1e-9:
-            cur = step
-    return cur
-
-
 def _controller(robot: Robot, opt: WalkOptions) -> Locomotion:
     if opt.policy:
         from calfarm_kin.locomotion.onnx_policy import OnnxPolicy
@@ -174,6 +185,7 @@ def _checked_schedule(opt: WalkOptions) -> Schedule:
         raise CalfarmError(f"push_n must be within [-500, 500] N, got {opt.push_n!r}")
     realism_config(opt.realism)  # an unknown level names the three
     parse_terrain(opt.terrain)  # a malformed spec names the forms
+    _check_kicks(opt)
     rated = DEFAULT_DESIGN.gripper_effort_n  # the walk builds the default design's robot
     if opt.grip_effort_n is not None and not (
         math.isfinite(opt.grip_effort_n) and 0.0 <= opt.grip_effort_n <= rated
@@ -190,6 +202,35 @@ def _checked_schedule(opt: WalkOptions) -> Schedule:
     for step in schedule:
         check_command(step["vx"], step["vy"], step["wz"])
     return schedule
+
+
+def _number(x: object, name: str, unit: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise CalfarmError(f"{name} must be a number [{unit}], got {x!r}")
+    return float(x)
+
+
+def _check_kicks(opt: WalkOptions) -> None:
+    """CalfarmError naming the kick field that is out of range, and the range."""
+    k = opt.kick_m_s
+    if not isinstance(k, (tuple, list)) or len(k) != 2:
+        raise CalfarmError(f"kick_m_s must be (forward, lateral) [m/s], got {k!r}")
+    fwd, lat = (_number(v, "kick_m_s", "m/s") for v in k)
+    if not (math.isfinite(fwd) and math.isfinite(lat) and math.hypot(fwd, lat) <= MAX_KICK_M_S):
+        raise CalfarmError(
+            f"kick_m_s must be finite with |dv| <= {MAX_KICK_M_S:g} m/s, got {tuple(k)!r}"
+        )
+    at = _number(opt.kick_at_s, "kick_at_s", "s")
+    if not (math.isfinite(at) and 0.0 <= at <= 3600.0):
+        raise CalfarmError(f"kick_at_s must be within [0, 3600] s, got {opt.kick_at_s!r}")
+    if opt.kick_every_s is not None:
+        every = _number(opt.kick_every_s, "kick_every_s", "s")
+        if not (math.isfinite(every) and 0.1 <= every <= 3600.0):
+            raise CalfarmError(
+                f"kick_every_s must be None or within [0.1, 3600] s, got {opt.kick_every_s!r}"
+            )
+        if fwd == 0.0 and lat == 0.0:
+            raise CalfarmError("kick_every_s needs a kick_m_s other than (0, 0): the kicks' size")
 
 
 def _start(
@@ -240,7 +281,7 @@ def run_walk(*, options: WalkOptions | None = None) -> WalkResult:
         if not walk.tick():
             break
     wall = time.perf_counter() - wall0 - walk.video.seconds
-    _apply_push(sim, 0.0)
+    apply_push(sim, 0.0)
     walk.video.close()
     return _result(walk, wall)
 
@@ -270,25 +311,44 @@ class _Walk:
             foot_radius_m=_radius(ctrl, robot),
             period_ticks=period_ticks,
             start_s=self.t0 + opt.measure_after_s,
+            cmd_accel=loco_param("cmd_accel_m_s2"),
+            steps_per_tick=self.n_sub,
         )
-        self.video = _Video(sim, opt.video)
+        self.video = Video(sim, opt.video)
         self.clipped: list[str] = []
-        self.push = _Push(opt, 1.0 if rng.uniform() < 0.5 else -1.0)
-        self.payload = _PayloadWatch(opt.payload_side, self.t0) if opt.payload_kg > 0 else None
-        self.ramp = _Ramp(sim)
+        sign = 1.0 if rng.uniform() < 0.5 else -1.0
+        self.push = Push(opt.push_n, opt.push_at_s, opt.push_duration_s, sign)
+        self.payload = PayloadWatch(opt.payload_side, self.t0) if opt.payload_kg > 0 else None
+        self.ramp = Ramp(sim, self.n_sub)
+        self.commands = CommandCursor(schedule)
+        self.step: dict[str, float] | None = None  # the schedule's step sent to the controller
+        self.cmd = np.zeros(3)  # and the command it made of it (clipped)
+        self.force_n: float | None = None  # the push force written to the trunk
+        self.kicks = Kicks(
+            opt.kick_m_s,
+            opt.kick_at_s,
+            opt.kick_every_s,
+            np.random.default_rng((opt.seed, _KICK_STREAM)),
+        )
         from calfarm_kin.sim.drift import EstimatorDrift
 
         self.drift = EstimatorDrift(sim)
         self.fell_at: float | None = None
+        self.controller_time = LogHistogram()  # wall time of ctrl.step per tick
+        self.memory = MemoryWatch()
 
     def tick(self) -> bool:
         """One control tick; False when the robot fell (the run ends)."""
         opt, sim, ctrl = self.opt, self.sim, self.ctrl
         t_rel = sim.time_s - self.t0
-        step = _command_at(self.schedule, t_rel)
-        cmd = ctrl.command(step["vx"], step["vy"], step["wz"])
-        _note_clipped(self.clipped, step, cmd.clipped)
+        step = self.commands.at(t_rel)
+        if step is not self.step:  # a command is a setting: sent when the schedule's step changes
+            cmd = ctrl.command(step["vx"], step["vy"], step["wz"])
+            note_clipped(self.clipped, step, cmd.clipped)
+            self.step, self.cmd = step, cmd.as_array()
+        tc = time.perf_counter()
         out = ctrl.step(sim)
+        self.controller_time.add(time.perf_counter() - tc)
         squeeze = (
             grip_squeeze(sim, opt.payload_side, effort_n=opt.grip_effort_n)
             if opt.payload_kg > 0
@@ -296,107 +356,44 @@ class _Walk:
         )
         self.ramp.set(out, squeeze)
         force_n = self.push.force_n(t_rel)
-        for j in range(self.n_sub):
-            self.ramp.apply((j + 1) / self.n_sub)
-            _apply_push(sim, force_n)
-            sim.step()
-            self.metrics.sample_power(self.dt_phys)
+        if force_n != self.force_n:  # it holds over the tick's physics steps
+            apply_push(sim, force_n)
+            self.force_n = force_n
+        self._physics(t_rel)
         self.video.capture()
         self.drift.sample()
         if self.payload is not None:
             self.payload.sample(sim)
-        if not self.metrics.sample(cmd.as_array(), ~out.contact_plan):
+        self.memory.sample(sim.time_s - self.t0)
+        if not self.metrics.sample(self.cmd, ~out.contact_plan):
             self.fell_at = sim.time_s - self.t0
             return False
         return True
 
-
-def _note_clipped(clipped: list[str], step: dict[str, float], notes: Iterable[str]) -> None:
-    """Each clipped command once, with the schedule time of the step that asked for it."""
-    for c in notes:
-        msg = f"t={step['t_s']:g} s {c}"
-        if msg not in clipped:
-            clipped.append(msg)
-
-
-@dataclass(frozen=True)
-class _Push:
-    """The lateral push on the trunk: `push_n` from `push_at_s` for `push_duration_s`, to the
-    side the seed chose (`sign`)."""
-
-    opt: WalkOptions
-    sign: float
-
-    def force_n(self, t_rel_s: float) -> float:
-        o = self.opt
-        pushing = o.push_n and o.push_at_s <= t_rel_s < o.push_at_s + o.push_duration_s
-        return self.sign * o.push_n if pushing else 0.0
+    def _physics(self, t_rel: float) -> None:
+        """The tick's physics steps: the ramp, a kick if one falls on them, the power; one
+        divergence check after them (MuJoCo's warning counters and clock add up over the
+        steps, so it sees a divergence in any of them)."""
+        sim, ramp, metrics, kicks, n = self.sim, self.ramp, self.metrics, self.kicks, self.n_sub
+        kick = kicks.step_of(t_rel, self.dt_phys, n)
+        t_start = sim.data.time
+        for j in range(n):
+            ramp.apply(j)
+            if j == kick:
+                kicks.apply(sim)
+                kick = kicks.step_of(t_rel, self.dt_phys, n)
+            sim.step(check=False)
+            metrics.sample_power_step(j)
+        sim.check_state(t_start, n)
+        metrics.add_power(n, self.dt_phys)
 
 
-class _Video:
-    """The optional mp4, with the wall time its captures take (left out of the realtime factor)."""
-
-    def __init__(self, sim: Simulator, path: str | None) -> None:
-        self.seconds = 0.0
-        self.recorder: VideoRecorder | None = None
-        if path:
-            from calfarm_kin.sim.video import VideoRecorder
-
-            self.recorder = VideoRecorder(sim, path)
-
-    def capture(self) -> None:
-        if self.recorder is not None:
-            tv = time.perf_counter()
-            self.recorder.maybe_capture()
-            self.seconds += time.perf_counter() - tv
-
-    def close(self) -> None:
-        if self.recorder is not None:
-            self.recorder.close()
-
-
-@dataclass
-class _PayloadWatch:
-    """The carried box: the furthest its centre got from the pinch point, the pad forces while
-    held, and when it was lost (then it is dropped: the walk goes on without it)."""
-
-    side: str
-    t0_s: float
-    max_offset_m: float = 0.0
-    lost_at_s: float | None = None
-    squeeze_n: list[float] = field(default_factory=list)  # pad forces on the box, sampled per tick
-    peak_friction_n: float = 0.0
-
-    def sample(self, sim: Simulator) -> None:
-        offset = payload_offset(sim, self.side)
-        self.max_offset_m = max(self.max_offset_m, offset)
-        if self.lost_at_s is None:
-            normal, friction = pad_forces(sim, self.side)
-            self.squeeze_n.append(normal)
-            self.peak_friction_n = max(self.peak_friction_n, friction)
-        if self.lost_at_s is None and offset > PAYLOAD_HELD_M:
-            self.lost_at_s = sim.time_s - self.t0_s
-            drop_payload(sim)
-
-    def details(self) -> dict[str, float | None]:
-        return {
-            "payload_lost_at_s": self.lost_at_s,
-            "payload_max_offset_m": self.max_offset_m,
-            "payload_mean_squeeze_n": float(np.mean(self.squeeze_n)) if self.squeeze_n else None,
-            "payload_peak_friction_n": self.peak_friction_n,
-        }
-
-
-_NO_PAYLOAD: dict[str, float | None] = {
-    "payload_lost_at_s": None,
-    "payload_max_offset_m": None,
-    "payload_mean_squeeze_n": None,
-    "payload_peak_friction_n": None,
-}
 _SUMMARY_DETAILS = (
     "deepest_front_calf_rad",
     "knee_stop_rad",
     "swings_measured",
+    "steady_cycles",
+    "gait_cycles",
     "distance_m",
     "energy_j",
 )
@@ -415,8 +412,10 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
     s = metrics.summary()
     walked = sim.time_s - walk.t0
     payload = walk.payload
+    ctrl_ms = walk.controller_time.summary_ms()
     return WalkResult(
         robot=opt.robot,
+        terrain=opt.terrain,
         fell=metrics.fell,
         fall_reason=metrics.fall_reason,
         fall_time_s=walk.fell_at,
@@ -424,6 +423,11 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
         commanded=_commanded(walk.schedule),
         achieved=s["achieved"],
         velocity_error=s["velocity_error"],
+        rms_velocity_error=s["rms_velocity_error"],
+        rms_command=s["rms_command"],
+        top_speed_m_s=s["top_speed_m_s"],
+        controller_ms_p50=ctrl_ms["p50"],
+        controller_ms_p99=ctrl_ms["p99"],
         min_base_height_m=s["min_base_height_m"],
         min_knee_margin_deg=s["min_knee_margin_deg"],
         foot_clearance_m=s["foot_clearance_m"],
@@ -437,15 +441,17 @@ def _result(walk: _Walk, wall: float) -> WalkResult:
             "payload_kg": opt.payload_kg,
             "push_n": opt.push_n,
             "push_at_s": opt.push_at_s,
+            "kicks": walk.kicks.details(),
             "seed": opt.seed,
             "sphere_feet": opt.sphere_feet,
             "controller": type(walk.ctrl).__name__,
             "realism": opt.realism,
-            "terrain": opt.terrain,
             "estimator": walk.drift.summary(),
             "wall_time_s": wall,
+            "controller_ms": ctrl_ms,
+            "memory": walk.memory.summary(walked),
         }
-        | (_NO_PAYLOAD if payload is None else payload.details()),
+        | (NO_PAYLOAD if payload is None else payload.details()),
     )
 
 
@@ -465,42 +471,3 @@ def _radius(ctrl: Locomotion, robot: Robot) -> float:
     from calfarm_kin.locomotion.legs import foot_radius_m
 
     return foot_radius_m(robot)
-
-
-class _Ramp:
-    """The low-level loop: ramps each 50 Hz command over the physics steps of its tick.
-
-    Stepping targets and torques every 20 ms jerks the light legs (up to 6 g at the gripper);
-    the controller's targets are for the end of the tick, so a linear ramp from the previous
-    command is what a faster joint loop (Go2's runs at 500 Hz+) would track.
-    """
-
-    def __init__(self, sim: Simulator) -> None:
-        self.sim = sim
-        # actuator targets and applied forces before / after the command (set by `set`)
-        self.c0 = self.c1 = self.f0 = self.f1 = np.zeros(0)
-        self.ramped = self.started = False
-
-    def set(
-        self, out: LegCommand, extra: tuple[NDArray[Any], NDArray[np.float64]] | None = None
-    ) -> None:
-        """Next command; `extra` = (MuJoCo dofs, forces) added as is (the gripper's squeeze)."""
-        d = self.sim.data
-        self.c0, self.f0 = d.ctrl.copy(), d.qfrc_applied.copy()
-        self.sim.command(out.q_target, out.tau_ff)  # MuJoCo-side arrays, converted once
-        if extra is not None:
-            d.qfrc_applied[extra[0]] += extra[1]
-        self.c1, self.f1 = d.ctrl.copy(), d.qfrc_applied.copy()
-        self.ramped = out.interpolate and self.started  # the first command is applied as is
-        self.started = True
-
-    def apply(self, alpha: float) -> None:
-        if not self.ramped:
-            return
-        d = self.sim.data
-        d.ctrl[:] = self.c0 + alpha * (self.c1 - self.c0)
-        d.qfrc_applied[:] = self.f0 + alpha * (self.f1 - self.f0)
-
-
-def _apply_push(sim: Simulator, force_n: float) -> None:
-    sim.data.xfrc_applied[sim.base_body, :3] = (0.0, force_n, 0.0)

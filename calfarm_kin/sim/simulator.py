@@ -174,8 +174,15 @@ class Simulator:
         tau[legs] = stance_statics(self.robot, q).tau[legs]
         return tau
 
-    def step(self, n: int = 1) -> None:
-        """Advance n physics steps; SimulationError if the state diverged (see `check_state`)."""
+    def step(self, n: int = 1, *, check: bool = True) -> None:
+        """Advance n physics steps; SimulationError if the state diverged (see `check_state`).
+
+        `check=False` leaves the check to the caller, who then calls `check_state(t0, k)` once
+        after its k steps from time t0 (a loop that writes commands between steps): MuJoCo's
+        warning counters and the clock add up over the steps, so that one check still sees a
+        divergence in any of them; the distance, speed and energy bounds are then checked on
+        the last step's state only.
+        """
         t0 = self.data.time
         act = self.actuation
         if act is None and self.state.ideal:
@@ -191,38 +198,22 @@ class Simulator:
                 self.state.update(dt)
                 if act is not None:
                     act.after_step()
-        self.check_state(t0, n)
+        if check:
+            self.check_state(t0, n)
 
     def check_state(self, t0: float | None = None, n: int = 1) -> None:
         """SimulationError naming the time and the body when the last steps diverged.
 
         Diverged: MuJoCo found a NaN, inf or huge value (it then silently resets the state, so
-        its warning counters are what is left to see), a non-finite state, a body farther than
+        its warning counters are what is left to see, and the clock, which the reset set back
+        when `t0` says where the n steps started), a non-finite state, a body farther than
         `sim_max_distance_m` from the origin or faster than `sim_max_body_speed_m_s`, or a
         kinetic energy above that speed for the whole robot's mass (design.py).
         """
         m, d = self.model, self.data
         t1 = d.time
+        self._check_warnings(t0, n, t1)
         when = f"t = {t1:.4f} s"
-        counts = tuple(d.warning.number[_WARNING_INDEX].tolist())
-        prev, self._warnings_seen = self._warnings_seen, counts
-        grown = (
-            [k for k, c0, c1 in zip(_DIVERGENCE_WARNINGS, prev, counts, strict=True) if c1 > c0]
-            if counts != prev
-            else None
-        )
-        if grown:
-            k = grown[0]
-            if t0 is not None:  # the state was reset: the step that failed started in here
-                last = t0 + (n - 1) * m.opt.timestep
-                when = f"t = {t0:.4f} s" if n <= 1 else f"t in [{t0:.4f}, {last:.4f}] s"
-            dof = int(d.warning[k].lastinfo)
-            body = m.body(int(m.dof_bodyid[dof])).name if 0 <= dof < m.nv else "?"
-            raise SimulationError(
-                f"simulation diverged at {when}: MuJoCo found a NaN, inf or huge value in "
-                f"{_WARNING_NAMES[k]} at DOF {dof} (body {body!r}) and reset the state"
-                f"{self._bad_inputs()}"
-            )
         if not math.isfinite(d.qpos.dot(d.qpos) + d.qvel.dot(d.qvel)):
             bad = np.flatnonzero(~np.isfinite(d.qvel))
             body = m.body(int(m.dof_bodyid[bad[0]])).name if len(bad) else "base"
@@ -257,6 +248,39 @@ class Simulator:
                 f"{d.energy[1]:.3g} J (limit {self._max_kinetic_j:.3g} J), "
                 f"largest in body {m.body(int(np.argmax(spin))).name!r}"
             )
+
+    def _check_warnings(self, t0: float | None, n: int, t1: float) -> None:
+        """SimulationError when MuJoCo counted a divergence warning, or reset its clock, in the
+        n steps from t0 (None: since the last check) to t1."""
+        m, d = self.model, self.data
+        counts = tuple(d.warning.number[_WARNING_INDEX].tolist())
+        prev, self._warnings_seen = self._warnings_seen, counts
+        reset = t0 is not None and t1 < t0 + (n - 0.5) * m.opt.timestep
+        if counts == prev and not reset:
+            return
+        grown = [k for k, c0, c1 in zip(_DIVERGENCE_WARNINGS, prev, counts, strict=True) if c1 > c0]
+        if not grown and not reset:  # fewer warnings: the data was reset by hand
+            return
+        if t0 is None:
+            when = f"t = {t1:.4f} s"
+        else:  # the state was reset: the step that failed started in here
+            last = t0 + (n - 1) * m.opt.timestep
+            when = f"t = {t0:.4f} s" if n <= 1 else f"t in [{t0:.4f}, {last:.4f}] s"
+        if not grown:
+            # a reset whose warning was counted before (the reset clears the counters and
+            # counts its own warning once): the clock went back all the same
+            raise SimulationError(
+                f"simulation diverged at {when}: MuJoCo reset the state (its clock went back "
+                f"to {t1:.4f} s){self._bad_inputs()}"
+            )
+        k = grown[0]
+        dof = int(d.warning[k].lastinfo)
+        body = m.body(int(m.dof_bodyid[dof])).name if 0 <= dof < m.nv else "?"
+        raise SimulationError(
+            f"simulation diverged at {when}: MuJoCo found a NaN, inf or huge value in "
+            f"{_WARNING_NAMES[k]} at DOF {dof} (body {body!r}) and reset the state"
+            f"{self._bad_inputs()}"
+        )
 
     def _bad_inputs(self) -> str:
         """'; ctrl of actuator X is nan' when a command or applied force is what went wrong."""

@@ -20,7 +20,7 @@ def test_the_walker_crosses_the_feature_blind(terrain):
     # it walked past the feature (the rear feet too), at walking height above the ground
     assert res.details["distance_m"] > spec.feature_end_x_m + 0.3
     assert res.min_base_height_m > 0.25  # measured above the ground under the base
-    assert res.details["terrain"] == terrain
+    assert res.terrain == terrain
 
 
 def test_a_bad_terrain_is_refused_before_the_run():

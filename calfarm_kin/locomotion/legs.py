@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from calfarm_kin.locomotion.leg_ik import ClosedFormLegIK
 from calfarm_kin.model.robot import LEG_PREFIXES, Robot
 
 __all__ = ["LegKinematics", "nominal_stance", "foot_radius_m"]
@@ -78,6 +79,8 @@ class LegKinematics:
         self.lower = self.model.lowerPositionLimit[self.q_idx]
         self.upper = self.model.upperPositionLimit[self.q_idx]
         self.radius_m = foot_radius_m(robot)
+        joints = np.array([[robot.joint_id(n) for n in row] for row in names])
+        self.closed_form = ClosedFormLegIK.from_model(self.model, joints, self.foot_frames)
 
     def update(self, q: ArrayLike, v: ArrayLike) -> None:
         """Kinematics, Jacobians, mass matrix terms and CoM of the measured state."""
@@ -120,12 +123,22 @@ class LegKinematics:
     def ik_base_frame(
         self, q_guess: ArrayLike, targets_base: ArrayLike, *, iters: int = 3, tol_m: float = 1e-4
     ) -> NDArray[np.float64]:
-        """Leg joints (4, 3) putting each foot frame at targets_base (4, 3) in the base frame.
+        """Leg joints (4, 3) putting each foot frame at targets_base (4, 3) in the base frame,
+        within the joint limits; unreachable targets end at the closest reachable point.
 
-        Damped Newton from `q_guess` (full q; its leg joints are the warm start), the four legs
-        solved together, joint limits projected each iteration. Unreachable targets end at the
-        closest reachable point.
+        On a model with the Go2 leg layout the closed form (`leg_ik`: exact, no iterations).
+        Otherwise damped Newton from `q_guess` (full q; its leg joints are the warm start) for
+        at most `iters` steps or until within `tol_m`, the four legs solved together, joint
+        limits projected each step.
         """
+        if self.closed_form is not None:
+            return self.closed_form.solve(targets_base)[0]
+        return self._newton(q_guess, targets_base, iters, tol_m)
+
+    def _newton(
+        self, q_guess: ArrayLike, targets_base: ArrayLike, iters: int, tol_m: float
+    ) -> NDArray[np.float64]:
+        """Damped Newton leg IK from q_guess's leg joints, limits projected each iteration."""
         m, d = self.model, self.ik_data
         q = np.array(q_guess, float)
         q[:7] = (0, 0, 0, 0, 0, 0, 1)

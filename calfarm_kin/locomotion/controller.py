@@ -22,7 +22,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from calfarm_kin.errors import CalfarmError
-from calfarm_kin.locomotion.balance import balance_qp
+from calfarm_kin.locomotion.balance import BalanceQP
 from calfarm_kin.locomotion.footholds import raibert_foothold
 from calfarm_kin.locomotion.gait import GaitSchedule, trot
 from calfarm_kin.locomotion.interface import (
@@ -93,6 +93,7 @@ class ModelBasedWalker:
         self.robot = robot
         self.model_robot = _with_payload(robot, self.options.payload_kg, self.options.payload_side)
         self.legs = LegKinematics(self.model_robot)
+        self.balance = BalanceQP(solver=self.options.qp_solver)
         self.gait = self.options.gait or trot()
         self.control_hz = self.options.control_hz
         self.dt = 1.0 / self.control_hz
@@ -285,7 +286,7 @@ class ModelBasedWalker:
         )
         contact = feet.copy()
         contact[:, 2] -= lk.radius_m
-        res = balance_qp(contact - com, stance, wrench, solver=self.options.qp_solver)
+        res = self.balance.solve(contact - com, stance, wrench)
         return res.forces_n
 
     def _foot_targets(

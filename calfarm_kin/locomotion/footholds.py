@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -31,17 +33,24 @@ def raibert_foothold(
     """
     gain = loco_param("raibert_gain_s") if gain_s is None else gain_s
     cap = loco_param("foothold_max_offset_m") if max_offset_m is None else max_offset_m
-    hip = np.asarray(hip_xy_world, float)
-    v = np.asarray(v_world_xy, float)
-    vc = np.asarray(v_cmd_world_xy, float)
-    hip_td = hip + vc * swing_left_s
+    hx, hy = _xy(hip_xy_world)
+    vx, vy = _xy(v_world_xy)
+    cx, cy = _xy(v_cmd_world_xy)
+    tx, ty = hx + cx * swing_left_s, hy + cy * swing_left_s
     if base_xy_world is not None and wz_cmd != 0.0:
-        r = hip - np.asarray(base_xy_world, float)
-        hip_td = hip_td + wz_cmd * swing_left_s * np.array([-r[1], r[0]])
-        vc = vc + wz_cmd * np.array([-r[1], r[0]])
-    offset = vc * stance_s / 2.0 + gain * (v - vc)
-    n = float(np.linalg.norm(offset))
+        bx, by = _xy(base_xy_world)
+        rx, ry = hx - bx, hy - by
+        tx, ty = tx - wz_cmd * swing_left_s * ry, ty + wz_cmd * swing_left_s * rx
+        cx, cy = cx - wz_cmd * ry, cy + wz_cmd * rx
+    ox = cx * stance_s / 2.0 + gain * (vx - cx)
+    oy = cy * stance_s / 2.0 + gain * (vy - cy)
+    n = math.sqrt(ox * ox + oy * oy)
     if n > cap:
-        offset *= cap / n
-    foothold: NDArray[np.float64] = hip_td + offset
-    return foothold
+        ox, oy = ox * (cap / n), oy * (cap / n)
+    return np.array([tx + ox, ty + oy])
+
+
+def _xy(v: ArrayLike) -> tuple[float, float]:
+    """The first two entries of v as floats (scalar arithmetic: this runs every control tick)."""
+    x, y = np.asarray(v, float)[:2].tolist()
+    return x, y

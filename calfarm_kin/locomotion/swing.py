@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -20,9 +22,8 @@ def swing_position(
     vertical speed at lift-off and touchdown and peaks at `clearance_m` above the line at s = 0.5.
     """
     h = loco_param("swing_clearance_m") if clearance_m is None else clearance_m
-    s = float(np.clip(s, 0.0, 1.0))
-    a, b = np.asarray(start, float), np.asarray(end, float)
+    s = min(max(float(s), 0.0), 1.0)
+    (ax, ay, az), (bx, by, bz) = np.asarray(start, float).tolist(), np.asarray(end, float).tolist()
     blend = s * s * (3.0 - 2.0 * s)
-    p: NDArray[np.float64] = a + (b - a) * blend
-    p[2] = a[2] + (b[2] - a[2]) * s + h * 0.5 * (1.0 - np.cos(2.0 * np.pi * s))
-    return p
+    z = az + (bz - az) * s + h * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
+    return np.array([ax + (bx - ax) * blend, ay + (by - ay) * blend, z])

@@ -79,17 +79,19 @@ class LegKinematics:
         self.lower = self.model.lowerPositionLimit[self.q_idx]
         self.upper = self.model.upperPositionLimit[self.q_idx]
         self.radius_m = foot_radius_m(robot)
+        self._contact_skew = pin.skew(np.array([0.0, 0.0, -self.radius_m]))
         joints = np.array([[robot.joint_id(n) for n in row] for row in names])
         self.closed_form = ClosedFormLegIK.from_model(self.model, joints, self.foot_frames)
 
     def update(self, q: ArrayLike, v: ArrayLike) -> None:
-        """Kinematics, Jacobians, mass matrix terms and CoM of the measured state."""
+        """Kinematics, Jacobians, mass matrix terms and CoM of the measured state (one forward
+        pass; the Jacobians and the CoM reuse its placements and velocities)."""
         m, d = self.model, self.data
         pin.forwardKinematics(m, d, q, v)
-        pin.computeJointJacobians(m, d, q)
+        pin.computeJointJacobians(m, d)
         pin.updateFramePlacements(m, d)
+        pin.centerOfMass(m, d, pin.KinematicLevel.VELOCITY)
         self.nle: NDArray[np.float64] = pin.nonLinearEffects(m, d, q, v).copy()
-        pin.centerOfMass(m, d, q, v)
         pin.ccrba(m, d, q, v)
 
     def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> NDArray[np.float64]:
@@ -103,13 +105,11 @@ class LegKinematics:
 
     def contact_jacobians(self) -> NDArray[np.float64]:
         """(4, 3, nv) world Jacobians of the floor contact points under the foot spheres."""
-        out = []
-        r = np.array([0.0, 0.0, -self.radius_m])
-        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
-        for f in self.foot_frames:
+        out = np.empty((4, 3, self.model.nv))
+        for leg, f in enumerate(self.foot_frames):
             j6 = pin.getFrameJacobian(self.model, self.data, f, pin.LOCAL_WORLD_ALIGNED)
-            out.append(j6[:3] - skew @ j6[3:])
-        return np.array(out)
+            out[leg] = j6[:3] - self._contact_skew @ j6[3:]
+        return out
 
     def foot_velocities(self) -> NDArray[np.float64]:
         """(4, 3) world foot-frame velocities (after `update`)."""

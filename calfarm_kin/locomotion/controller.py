@@ -14,6 +14,7 @@ Arm joints keep the targets given at `reset` (the hold pose by default).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -61,7 +62,7 @@ def _yaw(rot: NDArray[np.float64]) -> float:
 
 
 def _rz(yaw: float) -> NDArray[np.float64]:
-    c, s = np.cos(yaw), np.sin(yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
@@ -234,8 +235,9 @@ class ModelBasedWalker:
         return LegCommand(q_target=q_target, tau_ff=tau, contact_plan=stance)
 
     def v_ref_world(self) -> NDArray[np.float64]:
-        r = _rz(self.yaw_des)
-        return np.array([*(r[:2, :2] @ self.v_ref[:2]), 0.0])
+        c, s = math.cos(self.yaw_des), math.sin(self.yaw_des)
+        vx, vy = self.v_ref[:2].tolist()
+        return np.array([c * vx - s * vy, s * vx + c * vy, 0.0])
 
     def _advance_reference(self, q: NDArray[np.float64], rot: NDArray[np.float64]) -> None:
         step = loco_param("cmd_accel_m_s2") * self.dt

@@ -43,6 +43,8 @@ if TYPE_CHECKING:
 
 __all__ = ["WalkerOptions", "ModelBasedWalker"]
 
+_LEGS = np.arange(4)[:, None]
+
 
 @dataclass(frozen=True)
 class WalkerOptions:
@@ -211,12 +213,10 @@ class ModelBasedWalker:
         dq_des = (q_new - self.q_legs_target) / self.dt
         self.q_legs_target = q_new
 
-        jac = lk.contact_jacobians()
+        jac_t = lk.contact_jacobians()[_LEGS, :, lk.v_idx]  # (leg, joint, xyz): each on its own
         tau = np.zeros(self.robot.model.nv)
-        nle = lk.nle
-        for i in range(4):
-            cols = lk.v_idx[i]
-            tau[cols] = nle[cols] - jac[i][:, cols].T @ forces[i] + self._joint_damping * dq_des[i]
+        tau_contact = (jac_t @ forces[:, :, None])[..., 0]
+        tau[lk.v_idx] = lk.nle[lk.v_idx] - tau_contact + self._joint_damping * dq_des
         # the arms hold their targets; their servos get the torque the model says holding them
         # takes: gravity / Coriolis of the arm links and any payload, plus the reaction to the
         # planned leg accelerations (a swinging calf would otherwise swing the arm on it)

@@ -213,7 +213,7 @@ class ModelBasedWalker:
         dq_des = (q_new - self.q_legs_target) / self.dt
         self.q_legs_target = q_new
 
-        jac_t = lk.contact_jacobians()[_LEGS, :, lk.v_idx]  # (leg, joint, xyz): each on its own
+        jac_t = lk.contact_jacobians()[_LEGS, :, lk.v_idx]  # (leg, joint, xyz): J^T, own joints
         tau = np.zeros(self.robot.model.nv)
         tau_contact = (jac_t @ forces[:, :, None])[..., 0]
         tau[lk.v_idx] = lk.nle[lk.v_idx] - tau_contact + self._joint_damping * dq_des

@@ -5,7 +5,9 @@ from the Pinocchio model, so it serves ours and the stock Go2 alike. A foot targ
 frame satisfies p = Rx(q1) (a + Ry(q2) (b + Ry(q3) c)): the y part of a + b + c is a lateral
 offset d no pitch changes, so |p_yz|^2 = d^2 + v_z^2 fixes the leg plane's depth v_z (the
 leg-down root, v_z < 0) and q1; in that plane the thigh-calf pair is a planar two-link arm.
-Exact to rounding (no iterations); the walker's leg IK runs it every 50 Hz tick.
+Exact to rounding, no iterations: the walker's leg IK runs it every 50 Hz tick. A target out of
+reach or past a joint limit ends at the closest point the leg reaches (a search over the hip
+angle, the in-plane closest point at each).
 """
 
 from __future__ import annotations

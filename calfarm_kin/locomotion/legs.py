@@ -124,7 +124,8 @@ class LegKinematics:
         self, q_guess: ArrayLike, targets_base: ArrayLike, *, iters: int = 3, tol_m: float = 1e-4
     ) -> NDArray[np.float64]:
         """Leg joints (4, 3) putting each foot frame at targets_base (4, 3) in the base frame,
-        within the joint limits; unreachable targets end at the closest reachable point.
+        within the joint limits; unreachable targets end at the closest reachable point (the
+        Newton's near it).
 
         On a model with the Go2 leg layout the closed form (`leg_ik`: exact, no iterations).
         Otherwise damped Newton from `q_guess` (full q; its leg joints are the warm start) for

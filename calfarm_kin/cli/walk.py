@@ -39,6 +39,13 @@ def add_walk_arguments(p: argparse.ArgumentParser) -> None:
         help="walk: the gripper that holds the --payload-kg box",
     )
     g.add_argument(
+        "--terrain",
+        default="flat",
+        metavar="SPEC",
+        help="walk: the ground ahead, walked blind: flat | slope:DEG | step:M | stairs:M | "
+        "rough:M | patches:M (a negative slope, step or stairs goes down; default: flat)",
+    )
+    g.add_argument(
         "--friction",
         type=float,
         default=0.8,
@@ -127,6 +134,7 @@ def walk_result(args: argparse.Namespace) -> dict[str, Any]:
             payload_kg=args.payload_kg,
             payload_side=args.payload_side,
             friction=args.friction,
+            terrain=args.terrain,
             push_n=args.push_n,
             push_at_s=args.push_at,
             kick_m_s=(args.kick[0], args.kick[1]) if args.kick else (0.0, 0.0),

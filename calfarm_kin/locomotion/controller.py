@@ -14,6 +14,7 @@ Arm joints keep the targets given at `reset` (the hold pose by default).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -22,7 +23,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from calfarm_kin.errors import CalfarmError
-from calfarm_kin.locomotion.balance import balance_qp
+from calfarm_kin.locomotion.balance import BalanceQP
 from calfarm_kin.locomotion.footholds import raibert_foothold
 from calfarm_kin.locomotion.gait import GaitSchedule, trot
 from calfarm_kin.locomotion.ground import GroundPlane, Touchdowns
@@ -42,6 +43,8 @@ if TYPE_CHECKING:
     from calfarm_kin.sim.simulator import Simulator
 
 __all__ = ["WalkerOptions", "ModelBasedWalker"]
+
+_LEGS = np.arange(4)[:, None]
 
 
 @dataclass(frozen=True)
@@ -72,7 +75,7 @@ def _yaw(rot: NDArray[np.float64]) -> float:
 
 
 def _rz(yaw: float) -> NDArray[np.float64]:
-    c, s = np.cos(yaw), np.sin(yaw)
+    c, s = math.cos(yaw), math.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
@@ -104,6 +107,7 @@ class ModelBasedWalker:
         self.robot = robot
         self.model_robot = _with_payload(robot, self.options.payload_kg, self.options.payload_side)
         self.legs = LegKinematics(self.model_robot)
+        self.balance = BalanceQP(solver=self.options.qp_solver)
         self.gait = self.options.gait or trot()
         self.control_hz = self.options.control_hz
         self.dt = 1.0 / self.control_hz
@@ -232,12 +236,10 @@ class ModelBasedWalker:
         dq_des = (q_new - self.q_legs_target) / self.dt
         self.q_legs_target = q_new
 
-        jac = lk.contact_jacobians()
+        jac_t = lk.contact_jacobians()[_LEGS, :, lk.v_idx]  # (leg, joint, xyz): J^T, own joints
         tau = np.zeros(self.robot.model.nv)
-        nle = lk.nle
-        for i in range(4):
-            cols = lk.v_idx[i]
-            tau[cols] = nle[cols] - jac[i][:, cols].T @ forces[i] + self._joint_damping * dq_des[i]
+        tau_contact = (jac_t @ forces[:, :, None])[..., 0]
+        tau[lk.v_idx] = lk.nle[lk.v_idx] - tau_contact + self._joint_damping * dq_des
         # the arms hold their targets; their servos get the torque the model says holding them
         # takes: gravity / Coriolis of the arm links and any payload, plus the reaction to the
         # planned leg accelerations (a swinging calf would otherwise swing the arm on it)
@@ -299,8 +301,9 @@ class ModelBasedWalker:
         return rot
 
     def v_ref_world(self) -> NDArray[np.float64]:
-        r = _rz(self.yaw_des)
-        return np.array([*(r[:2, :2] @ self.v_ref[:2]), 0.0])
+        c, s = math.cos(self.yaw_des), math.sin(self.yaw_des)
+        vx, vy = self.v_ref[:2].tolist()
+        return np.array([c * vx - s * vy, s * vx + c * vy, 0.0])
 
     def _advance_reference(self, q: NDArray[np.float64], rot: NDArray[np.float64]) -> None:
         step = loco_param("cmd_accel_m_s2") * self.dt
@@ -351,7 +354,7 @@ class ModelBasedWalker:
         )
         contact = feet.copy()
         contact[:, 2] -= lk.radius_m
-        res = balance_qp(contact - com, stance, wrench, solver=self.options.qp_solver)
+        res = self.balance.solve(contact - com, stance, wrench)
         return res.forces_n
 
     def _foot_targets(

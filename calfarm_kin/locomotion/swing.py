@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -27,11 +29,10 @@ def swing_position(
     touchdown and peaks at `clearance_m` above the line at s = 0.5.
     """
     h = loco_param("swing_clearance_m") if clearance_m is None else clearance_m
-    s = float(np.clip(s, 0.0, 1.0))
-    a, b = np.asarray(start, float), np.asarray(end, float)
+    s = min(max(float(s), 0.0), 1.0)
+    (ax, ay, az), (bx, by, bz) = np.asarray(start, float).tolist(), np.asarray(end, float).tolist()
     lift = loco_param("swing_lift_fraction") if lift_fraction is None else lift_fraction
-    u = float(np.clip((s - lift) / (1.0 - 2.0 * lift), 0.0, 1.0))
+    u = min(max((s - lift) / (1.0 - 2.0 * lift), 0.0), 1.0)
     blend = u * u * (3.0 - 2.0 * u)
-    p: NDArray[np.float64] = a + (b - a) * blend
-    p[2] = a[2] + (b[2] - a[2]) * s + h * 0.5 * (1.0 - np.cos(2.0 * np.pi * s))
-    return p
+    z = az + (bz - az) * s + h * 0.5 * (1.0 - math.cos(2.0 * math.pi * s))
+    return np.array([ax + (bx - ax) * blend, ay + (by - ay) * blend, z])

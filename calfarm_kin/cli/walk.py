@@ -52,6 +52,11 @@ def add_walk_arguments(p: argparse.ArgumentParser) -> None:
         metavar="MU",
         help="walk: foot-floor friction coefficient",
     )
+    _disturbance_arguments(g)
+
+
+def _disturbance_arguments(g: argparse._ArgumentGroup) -> None:
+    """The push and velocity kicks of the walk, then its controller and feet."""
     g.add_argument(
         "--push-n",
         type=float,

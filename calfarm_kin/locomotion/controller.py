@@ -62,12 +62,15 @@ class WalkerOptions:
     # that lifts before it moves and lands by touch); False: the flat floor at z = 0, as the
     # skills' planted manipulation was tuned on
     sense_ground: bool = True
+    # the balance QP's wrench from the whole robot's momentum rate, the swing legs' planned
+    # accelerations included (False: the trunk's alone, as the flat-floor walker was tuned)
+    swing_dynamics: bool = True
 
     @classmethod
     def flat_floor(cls, **kw: object) -> WalkerOptions:
         """The flat-floor walker of the skills: floor at z = 0, the flat swing (`flat_*`)."""
         kw.setdefault("clearance_m", loco_param("flat_clearance_m"))
-        return cls(sense_ground=False, **kw)  # type: ignore[arg-type]
+        return cls(sense_ground=False, swing_dynamics=False, **kw)  # type: ignore[arg-type]
 
 
 def _yaw(rot: NDArray[np.float64]) -> float:
@@ -107,6 +110,7 @@ class ModelBasedWalker:
         self.robot = robot
         self.model_robot = _with_payload(robot, self.options.payload_kg, self.options.payload_side)
         self.legs = LegKinematics(self.model_robot)
+        self._cm_data = self.model_robot.model.createData()
         self.balance = BalanceQP(solver=self.options.qp_solver)
         self.gait = self.options.gait or trot()
         self.control_hz = self.options.control_hz
@@ -144,6 +148,7 @@ class ModelBasedWalker:
         self.stance_prev = np.ones(4, bool)
         self.steady_prev = np.zeros(4, bool)
         self.last_forces = np.zeros((4, 3))
+        self.speed_m_s = 0.0  # measured horizontal base speed
         self.touch = Touchdowns(ground=np.zeros((4, 3)))
         self.ground = GroundPlane(np.zeros(2), 0.0, np.zeros(2))
         self.ground_height_m = 0.0  # the filtered ground plane: height under the base, slope
@@ -198,6 +203,7 @@ class ModelBasedWalker:
         v_world = rot @ v[:3]
         w_world = rot @ v[3:6]
         self._advance_reference(q, rot)
+        self.speed_m_s = float(np.hypot(v_world[0], v_world[1]))
 
         t_next = self.t_s + self.dt
         stance = self.gait.in_stance(self.t_s)
@@ -214,7 +220,6 @@ class ModelBasedWalker:
         self.was_stance = stance
         loaded = stance & ~self.touch.probing
 
-        forces = self._stance_forces(q, rot, v_world, w_world, feet, loaded)
         targets_world = self._foot_targets(q, rot, v_world, stance, t_next)
 
         # joint targets: stance feet under the desired base, swing feet under the predicted base
@@ -235,6 +240,12 @@ class ModelBasedWalker:
         # damping (without it a 0.25 s swing reaches only half its height)
         dq_des = (q_new - self.q_legs_target) / self.dt
         self.q_legs_target = q_new
+        # the legs' planned accelerations (legs that switched contact this tick or the last have
+        # none that means anything)
+        qdd = np.zeros(self.robot.model.nv)
+        steady = (stance == self.stance_prev)[:, None] & self.steady_prev[:, None]
+        qdd[lk.v_idx] = np.where(steady, (dq_des - self.dq_des_prev) / self.dt, 0.0)
+        forces = self._stance_forces(q, v, rot, v_world, w_world, feet, loaded, qdd, stance)
 
         jac_t = lk.contact_jacobians()[_LEGS, :, lk.v_idx]  # (leg, joint, xyz): J^T, own joints
         tau = np.zeros(self.robot.model.nv)
@@ -243,14 +254,14 @@ class ModelBasedWalker:
         # the arms hold their targets; their servos get the torque the model says holding them
         # takes: gravity / Coriolis of the arm links and any payload, plus the reaction to the
         # planned leg accelerations (a swinging calf would otherwise swing the arm on it)
-        # (legs that switched contact this tick or the last have no meaningful acceleration)
-        qdd = np.zeros(self.robot.model.nv)
-        steady = (stance == self.stance_prev)[:, None] & self.steady_prev[:, None]
-        qdd[lk.v_idx] = np.where(steady, (dq_des - self.dq_des_prev) / self.dt, 0.0)
         self.steady_prev = stance == self.stance_prev
         self.stance_prev = stance.copy()
         self.dq_des_prev = dq_des
-        tau[self.arm_v] = lk.inverse_dynamics(q, v, qdd)[self.arm_v]
+        inverse = lk.inverse_dynamics(q, v, qdd)
+        tau[self.arm_v] = inverse[self.arm_v]
+        if self.options.swing_dynamics:  # swing legs: their planned accelerations' torques too
+            cols = lk.v_idx[~stance].ravel()
+            tau[cols] = inverse[cols] + self._joint_damping * dq_des[~stance].ravel()
         q_target = self.q_hold.copy()
         q_target[lk.q_idx] = self.q_legs_target
         self.t_s = t_next
@@ -283,10 +294,37 @@ class ModelBasedWalker:
         self.ground_height_m += a * (self.ground.at(q[:2]) - self.ground_height_m)
         self.ground_slope += a * (self.ground.slope - self.ground_slope)
 
+    def _momentum_rate(
+        self,
+        q: NDArray[np.float64],
+        v: NDArray[np.float64],
+        rot: NDArray[np.float64],
+        acc: NDArray[np.float64],
+        alpha: NDArray[np.float64],
+        qdd: NDArray[np.float64],
+        planned: NDArray[np.bool_],
+    ) -> NDArray[np.float64]:
+        """(6,) rate of the whole robot's centroidal momentum (force; moment about the CoM) for
+        the desired base accelerations and the swing legs' planned joint accelerations: a fast
+        swing's reaction on the trunk is then in the wrench the stance feet must make."""
+        a = np.zeros(self.robot.model.nv)
+        w_b = v[3:6]
+        a[0:3] = rot.T @ acc - np.cross(w_b, v[0:3])  # Pinocchio's spatial base acceleration
+        a[3:6] = rot.T @ alpha
+        # a swing foot planted early stopped where it touched: its targets' jump is no motion
+        flying = ~planned & ~(self.touch.planted if self.options.sense_ground else False)
+        swing = self.legs.v_idx[flying].ravel()
+        a[swing] = qdd[swing]
+        dh = pin.computeCentroidalMomentumTimeVariation(
+            self.model_robot.model, self._cm_data, q, v, a
+        )
+        return np.concatenate([dh.linear, dh.angular])
+
     def _lift_fraction(self) -> float:
         """The lift-first swing is for stepping over edges at walking pace; it fades out above
-        `lift_fade_m_s` (its horizontal motion, squeezed into less of the swing, is faster)."""
-        speed = float(np.linalg.norm(self.v_ref[:2]))
+        `lift_fade_m_s` of commanded or measured speed (its horizontal motion, squeezed into
+        less of the swing, is faster: pushed, the feet must step out at once)."""
+        speed = max(float(np.linalg.norm(self.v_ref[:2])), self.speed_m_s)
         fade = float(np.clip(2.0 - speed / loco_param("lift_fade_m_s"), 0.0, 1.0))
         return loco_param("swing_lift_fraction") * fade
 
@@ -326,11 +364,14 @@ class ModelBasedWalker:
     def _stance_forces(
         self,
         q: NDArray[np.float64],
+        v: NDArray[np.float64],
         rot: NDArray[np.float64],
         v_world: NDArray[np.float64],
         w_world: NDArray[np.float64],
         feet: NDArray[np.float64],
         stance: NDArray[np.bool_],
+        qdd: NDArray[np.float64],
+        planned: NDArray[np.bool_],
     ) -> NDArray[np.float64]:
         lk = self.legs
         com = lk.data.com[0]
@@ -348,10 +389,12 @@ class ModelBasedWalker:
         e_rot = pin.log3(r_des @ rot.T)
         w_des = np.array([0.0, 0.0, self.v_ref[2]])
         alpha = loco_param("kp_att_1_s2") * e_rot + loco_param("kd_att_1_s") * (w_des - w_world)
-        inertia = lk.data.Ig.inertia
-        wrench = np.concatenate(
-            [self.mass_kg * (acc + np.array([0.0, 0.0, 9.81])), inertia @ alpha]
-        )
+        if self.options.swing_dynamics:
+            wrench = self._momentum_rate(q, v, rot, acc, alpha, qdd, planned)
+        else:
+            inertia = lk.data.Ig.inertia
+            wrench = np.concatenate([self.mass_kg * acc, inertia @ alpha])
+        wrench[2] += self.mass_kg * 9.81
         contact = feet.copy()
         contact[:, 2] -= lk.radius_m
         res = self.balance.solve(contact - com, stance, wrench)

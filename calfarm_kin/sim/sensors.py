@@ -126,7 +126,9 @@ class SensorModel:
         tilt = pin.exp3(np.array([roll, pitch, 0.0]))
         cy, sy = math.cos(yaw), math.sin(yaw)
         rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-        quat = pin.Quaternion(rz @ rot @ tilt)
+        # column-major: eigenpy leaks the copy it makes of a C-order matrix here (80 bytes a
+        # reading, 35 MB over a 30-minute walk; pinocchio 3.8.0, eigenpy 3.12.0)
+        quat = pin.Quaternion(np.asfortranarray(rz @ rot @ tilt))
         out: NDArray[np.float64] = quat.coeffs().copy()  # xyzw
         return out
 

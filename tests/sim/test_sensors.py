@@ -280,3 +280,25 @@ def test_encoders_quantise_to_their_resolution(robot, standing):
     err = np.abs(got - truth[legs])
     assert np.all(err <= 0.005 + 1e-12) and err.max() > 1e-3
     assert not np.array_equal(got, truth[legs])
+
+
+def _rss_mb() -> float:
+    import os
+
+    with open("/proc/self/statm", "rb") as fh:
+        return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / 1e6
+
+
+@pytest.mark.skipif(not __import__("os").path.exists("/proc/self/statm"), reason="Linux /proc")
+def test_the_attitude_reading_does_not_leak(standing):
+    # eigenpy leaked the copy of a C-order matrix in pin.Quaternion(R): 80 bytes a reading,
+    # 2.4 MB over these 30 000 (a 30-minute walk reads 450 000 times)
+    sensors = SensorModel(standing, realism_config("nominal"), np.random.default_rng(0))
+    sensors.reset()
+    rot = standing.data.xmat[standing.base_body].reshape(3, 3)
+    for _ in range(2000):
+        sensors._attitude(rot)
+    before = _rss_mb()
+    for _ in range(30000):
+        sensors._attitude(rot)
+    assert _rss_mb() - before < 0.8

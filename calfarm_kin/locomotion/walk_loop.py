@@ -1,6 +1,6 @@
-"""The parts of one walking tick (`run._Walk.tick`): the command ramp over the physics steps,
-the lateral push, the velocity kicks, the payload watch, the video clock and the
-clipped-command notes."""
+"""The parts of one walking tick (`run._Walk.tick`): the cursor into the command schedule, the
+command ramp over the physics steps, the lateral push, the velocity kicks, the payload watch,
+the video clock and the clipped-command notes."""
 
 from __future__ import annotations
 

@@ -36,8 +36,8 @@ class Recorder:
         step = Simulator.step
         rec = self
 
-        def recording_step(sim: Simulator, n: int = 1) -> None:
-            step(sim, n)
+        def recording_step(sim: Simulator, n: int = 1, *, check: bool = True) -> None:
+            step(sim, n, check=check)
             rot = sim.data.xmat[sim.base_body].reshape(3, 3)
             est = sim.state.rotation()
             rec.rows.append(

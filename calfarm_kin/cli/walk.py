@@ -45,6 +45,28 @@ def add_walk_arguments(p: argparse.ArgumentParser) -> None:
         metavar="MU",
         help="walk: foot-floor friction coefficient",
     )
+    _add_disturbances(g)
+    g.add_argument(
+        "--robot",
+        choices=("calfarm", "stock"),
+        default="calfarm",
+        help="walk: our modified Go2 or the stock Go2 (example-robot-data)",
+    )
+    g.add_argument(
+        "--policy",
+        default=None,
+        metavar="POLICY.onnx",
+        help="walk: a trained ONNX policy instead of the model-based controller",
+    )
+    g.add_argument(
+        "--mesh-feet",
+        action="store_true",
+        help="walk: collide the feet as their meshes (default: spheres)",
+    )
+
+
+def _add_disturbances(g: argparse._ArgumentGroup) -> None:
+    """The push and the kicks."""
     g.add_argument(
         "--push-n",
         type=float,
@@ -82,23 +104,6 @@ def add_walk_arguments(p: argparse.ArgumentParser) -> None:
         metavar="S",
         help="walk: a random kick within +-VX, +-VY every S seconds from --kick-at on "
         "(from --seed)",
-    )
-    g.add_argument(
-        "--robot",
-        choices=("calfarm", "stock"),
-        default="calfarm",
-        help="walk: our modified Go2 or the stock Go2 (example-robot-data)",
-    )
-    g.add_argument(
-        "--policy",
-        default=None,
-        metavar="POLICY.onnx",
-        help="walk: a trained ONNX policy instead of the model-based controller",
-    )
-    g.add_argument(
-        "--mesh-feet",
-        action="store_true",
-        help="walk: collide the feet as their meshes (default: spheres)",
     )
 
 

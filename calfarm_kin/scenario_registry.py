@@ -44,6 +44,7 @@ WALK_OPTIONS = (
     "--payload-kg",
     "--payload-side",
     "--friction",
+    "--terrain",
     "--push-n",
     "--push-at",
     "--kick",

@@ -149,6 +149,8 @@ class ModelBasedWalker:
         self.steady_prev = np.zeros(4, bool)
         self.last_forces = np.zeros((4, 3))
         self.speed_m_s = 0.0  # measured horizontal base speed
+        self.clock_rate = 1.0  # the gait clock's rate this tick (`_clock_rate`)
+        self.lift = np.zeros(4)  # each swing's lift-first fraction (`_lift_fraction`)
         self.touch = Touchdowns(ground=np.zeros((4, 3)))
         self.ground = GroundPlane(np.zeros(2), 0.0, np.zeros(2))
         self.ground_height_m = 0.0  # the filtered ground plane: height under the base, slope
@@ -205,12 +207,18 @@ class ModelBasedWalker:
         self._advance_reference(q, rot)
         self.speed_m_s = float(np.hypot(v_world[0], v_world[1]))
 
-        t_next = self.t_s + self.dt
+        self.clock_rate = self._clock_rate(v_world)
+        t_next = self.t_s + self.dt * self.clock_rate
         stance = self.gait.in_stance(self.t_s)
         feet = lk.foot_positions()
+        lift_now = self._lift_fraction()
         for i in range(4):
             if self.was_stance[i] and not stance[i]:
                 self.liftoff[i] = feet[i]
+                self.lift[i] = lift_now
+        # a swing's lift may shrink (pushed, step out now) but never grow: its profile would
+        # pull the foot back mid-swing
+        self.lift = np.minimum(self.lift, lift_now)
         if not self.options.sense_ground:
             for i in np.flatnonzero(stance & ~self.was_stance):
                 self.anchor[i] = feet[i]
@@ -287,7 +295,7 @@ class ModelBasedWalker:
             self.anchor,
             self.dt,
             max(loco_param("touchdown_force_n"), 3.0 * sim.state.cfg.foot_force_noise_n),
-            0.95 - self._lift_fraction(),
+            0.95 - self.lift,
         )
         self.ground = self.touch.plane(self.legs.radius_m)
         a = min(1.0, self.dt / loco_param("ground_filter_s"))
@@ -319,6 +327,17 @@ class ModelBasedWalker:
             self.model_robot.model, self._cm_data, q, v, a
         )
         return np.concatenate([dh.linear, dh.angular])
+
+    def _clock_rate(self, v_world: NDArray[np.float64]) -> float:
+        """How fast the gait clock runs: pushed off the commanded velocity by more than
+        `step_up_error_m_s`, the trot steps faster (up to `step_up_rate` x at twice that error),
+        so a stance stretched sideways by a kick is relieved sooner."""
+        if not self.options.sense_ground:
+            return 1.0
+        vc = self.v_ref_world()
+        err = float(np.hypot(v_world[0] - vc[0], v_world[1] - vc[1]))
+        e0 = loco_param("step_up_error_m_s")
+        return 1.0 + (loco_param("step_up_rate") - 1.0) * float(np.clip(err / e0 - 1.0, 0.0, 1.0))
 
     def _lift_fraction(self) -> float:
         """The lift-first swing is for stepping over edges at walking pace; it fades out above
@@ -413,13 +432,14 @@ class ModelBasedWalker:
         yaw_r = _rz(_yaw(rot))
         v_cmd_w = self.v_ref_world()[:2]
         swing_left = self.gait.swing_remaining_s(self.t_s)
-        s_next = self.gait.swing_progress(self.t_s) + self.dt / max(self.gait.swing_s, 1e-9)
+        s_next = self.gait.swing_progress(self.t_s) + self.dt * self.clock_rate / max(
+            self.gait.swing_s, 1e-9
+        )
         origin = q[:3]
         if self.land_on_reference:
             origin, yaw_r = self.p_des, _rz(self.yaw_des)
         sensed = self.options.sense_ground
         reach_down = loco_param("reach_down_m") if sensed else 0.0
-        lift = self._lift_fraction() if sensed else 0.0
         for i in range(4):
             if stance[i] or (sensed and self.touch.planted[i]):
                 continue
@@ -441,6 +461,6 @@ class ModelBasedWalker:
                 end,
                 min(s_next[i], 1.0),
                 clearance_m=self.options.clearance_m,
-                lift_fraction=lift,
+                lift_fraction=float(self.lift[i]) if sensed else 0.0,
             )
         return out

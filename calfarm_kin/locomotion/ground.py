@@ -64,10 +64,10 @@ class Touchdowns:
         anchor: NDArray[np.float64],
         dt_s: float,
         threshold_n: float,
-        plant_after: float,
+        plant_after: NDArray[np.float64],
     ) -> None:
         """One tick: touchdowns (a sensor above `threshold_n`; a swing foot only once its swing
-        is past `plant_after`, lowering onto its foothold) and probes; `anchor` (4, 3) is the
+        is past `plant_after` (4,), lowering onto its foothold) and probes; `anchor` (4, 3) is the
         walker's stance spots, updated in place where a foot touched down (it then holds
         where it touched)."""
         felt = force_n > threshold_n
@@ -76,7 +76,7 @@ class Touchdowns:
                 if was_stance[i]:
                     self.planted[i] = False
                     self.probing[i] = False
-                elif not self.planted[i] and swing_s[i] > plant_after and felt[i]:
+                elif not self.planted[i] and swing_s[i] > plant_after[i] and felt[i]:
                     self._touch(i, feet[i], anchor)
                 continue
             if not was_stance[i] and not self.planted[i]:

@@ -39,10 +39,11 @@ class LocoConfig:
         "trot: each diagonal pair in stance half the cycle",
     )
     swing_clearance_m: float = quantity(
-        0.09,
+        0.11,
         "m",
-        "measured: swing apex 9 cm above the line between lift-off and touchdown (Go2 default "
-        "trot foot raise 0.08 m); blind over a 6 cm step 20/20 seeds (7 cm: 19/20)",
+        "measured: swing apex 11 cm above the line between lift-off and touchdown (Go2 default "
+        "trot foot raise 0.08 m); blind over a 6 cm step met at seeded distances 10/10 (9 cm: "
+        "9/10, 7 cm: 19/20 at one distance)",
     )
     flat_clearance_m: float = quantity(
         0.07,
@@ -61,6 +62,17 @@ class LocoConfig:
         0.6,
         "m/s",
         "choice: the lift-first swing is whole up to 0.6 m/s and fades out by 1.2 m/s",
+    )
+    step_up_error_m_s: float = quantity(
+        0.4,
+        "m/s",
+        "choice: pushed off the commanded velocity by more than this, the trot steps faster",
+    )
+    step_up_rate: float = quantity(
+        2.0,
+        "1",
+        "measured: the gait clock runs up to 2x faster (at twice step_up_error_m_s); a 1.5 m/s "
+        "lateral kick at 0.5 m/s, 10 phases: 2 falls (1.5x: 5, a fixed clock: 7)",
     )
     carry_gait_period_s: float = quantity(
         0.7,

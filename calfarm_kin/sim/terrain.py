@@ -3,7 +3,8 @@
 `parse_terrain("slope:15")` checks a spec (`flat`, `slope:DEG`, `step:M`, `stairs:M`, `rough:M`,
 `patches:M`; a negative slope, step or stairs goes down) and `Terrain.add_to(spec)` adds its
 geoms to a MuJoCo spec: boxes for slopes, steps and stairs, a heightfield for rough ground. The
-robot starts at the origin facing +x; the feature begins `START_CLEAR_M` ahead of it and runs on
+robot starts at the origin facing +x; a slope, step or stairs begins `START_CLEAR_M` plus a
+seeded 0-30 cm ahead of it (so that seeds meet its edge at every phase of the gait) and runs on
 along +x. `height_m(x, y)` is the ground's height there (the judges and the start pose read it;
 the walker does not: it walks blind).
 """
@@ -29,7 +30,8 @@ TERRAIN_FORMS = (
     "rough:M",
     "patches:M",
 )
-START_CLEAR_M = 1.0  # flat ground between the start and the feature
+START_CLEAR_M = 1.0  # flat ground between the start and the feature (at least)
+START_JITTER_M = 0.3  # ... plus up to this, drawn from the seed (slope, step, stairs)
 SLOPE_RUN_M = 3.0  # horizontal length of a slope
 FEATURE_LEN_M = 12.0  # the plateau after a slope, step or stairs; the rough strip's length
 HALF_WIDTH_M = 2.0
@@ -84,10 +86,18 @@ class Terrain:
     seed: int = 0
     _hfield: NDArray[np.float64] | None = field(default=None, repr=False)
     _hfield_origin: tuple[float, float] = (0.0, 0.0)
+    start_m: float = field(init=False, default=START_CLEAR_M)
 
     @property
     def spec(self) -> str:
         return "flat" if self.kind == "flat" else f"{self.kind}:{self.value:g}"
+
+    def __post_init__(self) -> None:
+        # where the feature begins (x, m): a slope, step or stairs at a seeded distance
+        self.start_m = START_CLEAR_M
+        if self.kind in ("slope", "step", "stairs"):
+            jitter = np.random.default_rng((self.seed, 28)).uniform(0.0, START_JITTER_M)
+            self.start_m += float(jitter)
 
     @property
     def start_height_m(self) -> float:
@@ -109,16 +119,16 @@ class Terrain:
     def feature_end_x_m(self) -> float:
         """Where the slope, step, stairs or rough strip ends (x, m): past it, it was crossed."""
         if self.kind == "slope":
-            return START_CLEAR_M + SLOPE_RUN_M
+            return self.start_m + SLOPE_RUN_M
         if self.kind == "stairs":
-            return START_CLEAR_M + STAIR_COUNT * STAIR_TREAD_M
+            return self.start_m + STAIR_COUNT * STAIR_TREAD_M
         if self.kind == "rough":
-            return START_CLEAR_M + FEATURE_LEN_M - ROUGH_TAPER_M
-        return START_CLEAR_M
+            return self.start_m + FEATURE_LEN_M - ROUGH_TAPER_M
+        return self.start_m
 
     def _profile(self, x: float) -> float:
         """Height along x of the slope / step / stairs going up (0 before, rise after)."""
-        s = x - START_CLEAR_M
+        s = x - self.start_m
         if s <= 0.0:
             return 0.0
         if self.kind == "slope":
@@ -136,12 +146,12 @@ class Terrain:
             return self._hfield_height(x, y)
         if abs(y) > HALF_WIDTH_M:
             return 0.0
-        end = START_CLEAR_M + FEATURE_LEN_M + (SLOPE_RUN_M if self.kind == "slope" else 0.0)
+        end = self.start_m + FEATURE_LEN_M + (SLOPE_RUN_M if self.kind == "slope" else 0.0)
         if self.value > 0:
             return self._profile(x) if x <= end else 0.0
         # going down: the mirror image about the feature's start, the plateau behind the robot
-        mirrored = 2.0 * START_CLEAR_M - x + (self.feature_end_x_m - START_CLEAR_M)
-        return self._profile(mirrored) if x >= START_CLEAR_M - FEATURE_LEN_M else 0.0
+        mirrored = 2.0 * self.start_m - x + (self.feature_end_x_m - self.start_m)
+        return self._profile(mirrored) if x >= self.start_m - FEATURE_LEN_M else 0.0
 
     # -- heightfields ------------------------------------------------------------------------
 
@@ -238,7 +248,7 @@ class Terrain:
         """(centre, half sizes, pitch about y) of each box, built going up then mirrored."""
         boxes: list[tuple[float, float, float, float, float]] = []  # x0, x1, top, pitch, run
         rise = self.rise_m
-        a = START_CLEAR_M
+        a = self.start_m
         if self.kind == "slope":
             theta = math.radians(abs(self.value))
             boxes.append((a, a + SLOPE_RUN_M, rise, theta, SLOPE_RUN_M))
@@ -251,7 +261,7 @@ class Terrain:
                 x1 = x0 + STAIR_TREAD_M if n < STAIR_COUNT - 1 else a + FEATURE_LEN_M
                 boxes.append((x0, x1, (n + 1) * abs(self.value), 0.0, 0.0))
         out = []
-        span = self.feature_end_x_m - START_CLEAR_M
+        span = self.feature_end_x_m - a
         for x0, x1, top, theta, run in boxes:
             if self.value < 0:  # mirror about the feature: x -> 2a + span - x
                 x0, x1, theta = 2 * a + span - x1, 2 * a + span - x0, -theta

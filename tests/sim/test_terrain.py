@@ -23,18 +23,20 @@ def test_a_bad_spec_names_the_forms(spec):
 
 def test_profiles_go_up_and_down():
     up, down = parse_terrain("slope:15"), parse_terrain("slope:-15")
+    assert START_CLEAR_M <= up.start_m <= START_CLEAR_M + 0.3
+    assert parse_terrain("slope:15", seed=1).start_m != up.start_m  # seeds meet it elsewhere
     rise = 3.0 * math.tan(math.radians(15))
     assert up.height_m(0.0, 0.0) == 0.0 and up.start_height_m == 0.0
-    assert up.height_m(START_CLEAR_M + 1.5, 0.3) == pytest.approx(rise / 2)
-    assert up.height_m(START_CLEAR_M + 6.0, 0.0) == pytest.approx(rise)
+    assert up.height_m(up.start_m + 1.5, 0.3) == pytest.approx(rise / 2)
+    assert up.height_m(up.start_m + 6.0, 0.0) == pytest.approx(rise)
     assert down.start_height_m == pytest.approx(rise)
-    assert down.height_m(START_CLEAR_M + 1.5, 0.0) == pytest.approx(rise / 2)
-    assert down.height_m(START_CLEAR_M + 6.0, 0.0) == 0.0
+    assert down.height_m(down.start_m + 1.5, 0.0) == pytest.approx(rise / 2)
+    assert down.height_m(down.start_m + 6.0, 0.0) == 0.0
     step = parse_terrain("step:-0.06")
     assert step.start_height_m == pytest.approx(0.06)
-    assert step.height_m(START_CLEAR_M + 0.01, 0.0) == 0.0
+    assert step.height_m(step.start_m + 0.01, 0.0) == 0.0
     stairs = parse_terrain("stairs:0.1")
-    assert stairs.height_m(START_CLEAR_M + 0.45, 0.0) == pytest.approx(0.2)
+    assert stairs.height_m(stairs.start_m + 0.45, 0.0) == pytest.approx(0.2)
     rough = parse_terrain("rough:0.02", seed=3)
     h = [rough.height_m(x, y) for x in np.linspace(2, 10, 40) for y in np.linspace(-1, 1, 9)]
     assert 0.0 <= min(h) < 0.01 and 0.03 < max(h) <= 0.04

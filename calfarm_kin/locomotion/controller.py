@@ -65,12 +65,15 @@ class WalkerOptions:
     # the balance QP's wrench from the whole robot's momentum rate, the swing legs' planned
     # accelerations included (False: the trunk's alone, as the flat-floor walker was tuned)
     swing_dynamics: bool = True
+    # on a zero command the feet plant at the next touchdown and the trot waits (False: it
+    # trots on the spot, as the skills expect: they plant the stance themselves)
+    stand_when_idle: bool = True
 
     @classmethod
     def flat_floor(cls, **kw: object) -> WalkerOptions:
         """The flat-floor walker of the skills: floor at z = 0, the flat swing (`flat_*`)."""
         kw.setdefault("clearance_m", loco_param("flat_clearance_m"))
-        return cls(sense_ground=False, swing_dynamics=False, **kw)  # type: ignore[arg-type]
+        return cls(sense_ground=False, swing_dynamics=False, stand_when_idle=False, **kw)  # type: ignore[arg-type]
 
 
 def _yaw(rot: NDArray[np.float64]) -> float:
@@ -150,6 +153,7 @@ class ModelBasedWalker:
         self.last_forces = np.zeros((4, 3))
         self.speed_m_s = 0.0  # measured horizontal base speed
         self.clock_rate = 1.0  # the gait clock's rate this tick (`_clock_rate`)
+        self.standing = False  # feet planted on a zero command (`_idle_stand`)
         self.lift = np.zeros(4)  # each swing's lift-first fraction (`_lift_fraction`)
         self.touch = Touchdowns(ground=np.zeros((4, 3)))
         self.ground = GroundPlane(np.zeros(2), 0.0, np.zeros(2))
@@ -210,6 +214,9 @@ class ModelBasedWalker:
         self.clock_rate = self._clock_rate(v_world)
         t_next = self.t_s + self.dt * self.clock_rate
         stance = self.gait.in_stance(self.t_s)
+        if self._idle_stand(stance):
+            stance = np.ones(4, bool)
+            t_next = self.t_s  # the clock waits at the touchdown it stopped on
         feet = lk.foot_positions()
         lift_now = self._lift_fraction()
         for i in range(4):
@@ -327,6 +334,20 @@ class ModelBasedWalker:
             self.model_robot.model, self._cm_data, q, v, a
         )
         return np.concatenate([dh.linear, dh.angular])
+
+    def _idle_stand(self, stance: NDArray[np.bool_]) -> bool:
+        """Whether the feet stay planted this tick: with `stand_when_idle`, a zero command
+        plants the feet at the next touchdown (all four down; the base then settles onto the
+        reference over them), and any command lifts the next pair at once."""
+        if not self.options.stand_when_idle:
+            return False
+        idle = not np.any(self.cmd.as_array())
+        if self.standing:
+            self.standing = idle
+        else:
+            touchdown = bool(np.any(stance & ~self.was_stance))
+            self.standing = idle and touchdown and self.speed_m_s < loco_param("stand_speed_m_s")
+        return self.standing
 
     def _clock_rate(self, v_world: NDArray[np.float64]) -> float:
         """How fast the gait clock runs: pushed off the commanded velocity by more than

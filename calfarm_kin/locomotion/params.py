@@ -63,6 +63,12 @@ class LocoConfig:
         "m/s",
         "choice: the lift-first swing is whole up to 0.6 m/s and fades out by 1.2 m/s",
     )
+    stand_speed_m_s: float = quantity(
+        0.5,
+        "m/s",
+        "choice: on a zero command the feet plant at the first touchdown with the base slower "
+        "than this (the planted stance brings it to rest)",
+    )
     step_up_error_m_s: float = quantity(
         0.4,
         "m/s",

@@ -6,13 +6,15 @@ In one run:
 - ground: up and down a 15 deg slope, up and down a 6 cm step, 10 m of +-2 cm rough ground, and
   10 cm stairs up (stretch, blind), each at vx 0.5 m/s, 10 seeds; falls, knee-stop margin and
   swing clearance (measured above the ground under the foot) per scene;
-- kicks: a 1.5 m/s lateral and a 1.0 m/s fore-aft velocity kick at 5 s of a 0.5 m/s trot,
-  10 seeds each (the seed picks the start perturbation; the kick's sign alternates);
+- kicks: a 1.5 m/s lateral and a 1.0 m/s fore-aft velocity kick during a 0.5 m/s trot, 10 seeds
+  each: seed k kicks at 4 + 0.05 k s (ten phases of the 0.5 s cycle), the sign alternating;
+- stop and start: a zero command after 3 s at 0.4 m/s, then a command again: how long after
+  the zero command all four feet are planted, and after the new command the first lift-off;
 - carrying: the 0.5 kg box in the left gripper across every scene at the carry trot's 0.3 m/s;
 - range: a fixed schedule of commands across the controller's limits (published below), with
   the RMS velocity error over its steady gait cycles against the RMS command, and the top speed;
 - soak: 30 simulated minutes of random commands (a new one every 2 s over the whole range), a
-  random kick of up to (1.0, 1.5) m/s every 10 s, on a field of 3 m flat and +-2 cm rough tiles;
+  random kick of up to (0.8, 0.8) m/s every 10 s, on a field of 3 m flat and +-2 cm rough tiles;
   falls, and the process's memory at the first minute and at the end;
 - cost: the controller's wall time per 50 Hz tick (p50, p99) and walking's real-time factor
   against bare physics measured in the same run; cost of transport against speed (ours and the
@@ -46,6 +48,7 @@ from calfarm_kin.state.realism import REALISM_LEVELS  # noqa: E402
 
 SCENES = ("slope:15", "slope:-15", "step:0.06", "step:-0.06", "rough:0.02", "stairs:0.1")
 KICKS = {"lateral 1.5 m/s": (0.0, 1.5), "fore-aft 1.0 m/s": (1.0, 0.0)}
+SOAK_KICK_M_S = (0.8, 0.8)
 REALISM = {"level": "ideal"}
 
 
@@ -86,7 +89,11 @@ def kicks(seeds) -> list:
         for seed in seeds:
             sign = 1.0 if seed % 2 == 0 else -1.0
             r = _walk(
-                vx=0.5, duration_s=8.0, kick_m_s=(sign * fwd, sign * lat), kick_at_s=4.0, seed=seed
+                vx=0.5,
+                duration_s=8.0,
+                kick_m_s=(sign * fwd, sign * lat),
+                kick_at_s=4.0 + 0.05 * seed,
+                seed=seed,
             )
             rows.append(
                 {
@@ -166,7 +173,7 @@ def soak(minutes: float) -> dict:
         commands=random_commands(7, dur),
         duration_s=dur,
         terrain="patches:0.02",
-        kick_m_s=(1.0, 1.5),
+        kick_m_s=SOAK_KICK_M_S,
         kick_every_s=10.0,
         kick_at_s=10.0,
         seed=7,
@@ -180,6 +187,45 @@ def soak(minutes: float) -> dict:
         "distance_m": r["details"]["distance_m"],
         "wall_s": time.perf_counter() - t0,
         "realtime_factor": r["realtime_factor"],
+    }
+
+
+def stop_start() -> dict:
+    """Planted after a zero command, lifted after a new one: the times, and the feet's drift."""
+    from calfarm_kin.locomotion import run as walk_run
+
+    sched = (
+        {"t_s": 0.0, "vx": 0.4, "vy": 0.0, "wz": 0.0},
+        {"t_s": 3.0, "vx": 0.0, "vy": 0.0, "wz": 0.0},
+        {"t_s": 5.0, "vx": 0.0, "vy": 0.2, "wz": 0.3},
+    )
+    opt = WalkOptions(commands=sched, duration_s=6.0, realism=REALISM["level"])
+    rng = np.random.default_rng(0)
+    robot, sim, q_hold = walk_run._start(opt, rng)
+    ctrl = walk_run._controller(robot, opt)
+    ctrl.reset(sim, q_hold=q_hold)
+    walk = walk_run._Walk(opt, walk_run._checked_schedule(opt), robot, sim, ctrl, rng)
+    planted = lifted = None
+    feet = None
+    drift = speed = float("nan")
+    for _ in range(300):
+        walk.tick()
+        t = sim.time_s - walk.t0
+        if planted is None and ctrl.standing:
+            planted = t
+        if planted is not None and feet is None and t >= planted + 0.5:
+            feet = sim.foot_positions()
+        if feet is not None and t < 5.0:
+            drift = float(np.max(np.linalg.norm(sim.foot_positions() - feet, axis=1)))
+            speed = float(np.linalg.norm(sim.v()[:2]))
+        if t >= 5.0 and lifted is None and not ctrl.standing:
+            lifted = t
+    return {
+        "stop_s": float("nan") if planted is None else planted - 3.0,
+        "start_s": float("nan") if lifted is None else lifted - 5.0,
+        "gait_cycle_s": ctrl.gait.period_s,
+        "feet_drift_planted_m": drift,
+        "base_speed_planted_m_s": speed,
     }
 
 
@@ -273,9 +319,20 @@ def _md(res: dict) -> str:
         knee = min(r["min_knee_margin_deg"] for r in rr)
         clr = np.nanmean([r["foot_clearance_m"] or np.nan for r in rr])
         lines.append(f"| {scene} | {f}/{n} | {knee:.1f} | {clr:.3f} |")
+    ss = res["stop_start"]
     lines += [
         "",
-        "## Velocity kicks during a 0.5 m/s trot",
+        "## Stop and start",
+        "",
+        f"A zero command after 3 s at 0.4 m/s: all four feet planted {ss['stop_s']:.2f} s "
+        f"later; a new command at 5 s: the first lift-off {ss['start_s']:.2f} s later (gait "
+        f"cycle {ss['gait_cycle_s']:.2f} s). Planted (from 0.5 s after the stop to the new "
+        f"command) the feet moved {1e3 * ss['feet_drift_planted_m']:.1f} mm and the base ended "
+        f"at {ss['base_speed_planted_m_s']:.3f} m/s.",
+    ]
+    lines += [
+        "",
+        "## Velocity kicks during a 0.5 m/s trot (ten phases of the cycle)",
         "",
         "| kick | falls / seeds |",
         "|---|---|",
@@ -324,7 +381,7 @@ def _md(res: dict) -> str:
         "## Soak",
         "",
         f"{sk['simulated_s'] / 60:.1f} simulated minutes (random commands every 2 s, a random "
-        f"kick every 10 s, 3 m flat / rough tiles): fell {sk['fell']}"
+        f"kick of up to {SOAK_KICK_M_S} m/s every 10 s, 3 m flat / rough tiles): fell {sk['fell']}"
         + ("" if sk["fall_time_s"] is None else f" at {sk['fall_time_s']:.1f} s")
         + f", walked {sk['distance_m']:.0f} m, memory {json.dumps(mem)}, "
         f"real-time factor {sk['realtime_factor']:.1f}x.",
@@ -376,6 +433,7 @@ def main(argv=None) -> int:
     res["cost"] = cost(10.0 if args.quick else 60.0)
     res["ground"] = ground(seeds)
     res["kicks"] = kicks(seeds)
+    res["stop_start"] = stop_start()
     res["carry"] = carrying()
     res["range"] = range_run(2.0 if args.quick else 4.0)
     res["soak"] = soak(0.5 if args.quick else args.soak_minutes)

@@ -32,12 +32,37 @@ class GroundPlane:
 
 
 def fit_ground_plane(points: NDArray[np.float64], *, max_slope: float = 0.6) -> GroundPlane:
-    """The least-squares plane through (4, 3) ground points, slopes clipped to +-max_slope."""
+    """The least-squares plane through (4, 3) ground points, slopes clipped to +-max_slope.
+
+    The gradient solves the 2x2 normal equations in closed form (the walker fits a plane every
+    tick; `np.linalg.lstsq`'s SVD cost ~50 us of it), the same solution to rounding; points
+    that span no plane (all on a line) go to `lstsq`'s minimum-norm solution."""
     p = np.asarray(points, float)
     c = p.mean(axis=0)
     a = p[:, :2] - c[:2]
-    grad, *_ = np.linalg.lstsq(a, p[:, 2] - c[2], rcond=None)
-    return GroundPlane(c[:2], float(c[2]), np.clip(grad, -max_slope, max_slope))
+    dz = p[:, 2] - c[2]
+    grad = _normal_solve(a, dz)
+    if grad is None:
+        grad, *_ = np.linalg.lstsq(a, dz, rcond=None)
+    lo, hi = -max_slope, max_slope
+    gx, gy = min(max(grad[0], lo), hi), min(max(grad[1], lo), hi)  # np.clip's value, scalar
+    return GroundPlane(c[:2], float(c[2]), np.array([gx, gy], float))
+
+
+def _normal_solve(a: NDArray[np.float64], dz: NDArray[np.float64]) -> tuple[float, float] | None:
+    """(gx, gy) minimising |a g - dz| from the normal equations (a (k, 2) centred, dz (k,));
+    None when a^T a is singular to rounding (the points on a line)."""
+    sxx = sxy = syy = sxz = syz = 0.0
+    for (x, y), z in zip(a.tolist(), dz.tolist(), strict=True):
+        sxx += x * x
+        sxy += x * y
+        syy += y * y
+        sxz += x * z
+        syz += y * z
+    det = sxx * syy - sxy * sxy
+    if not det > 1e-12 * max(sxx * syy, 1e-300):
+        return None
+    return (syy * sxz - sxy * syz) / det, (sxx * syz - sxy * sxz) / det
 
 
 @dataclass

@@ -304,11 +304,12 @@ LOCO_PARAMETERS: tuple[LocoParam, ...] = tuple(
 )
 
 _NAMES = tuple(p.name for p in LOCO_PARAMETERS)
+_NAME_SET = frozenset(_NAMES)  # a hashed look-up: the walker reads ~25 parameters per tick
 
 
 def loco_param(name: str) -> float:
     """Value (SI units) of a locomotion parameter; KeyError names close ones."""
-    if name not in _NAMES:
+    if name not in _NAME_SET:
         raise KeyError(f"unknown locomotion parameter {name!r}{close_names(name, _NAMES)}")
     value: float = getattr(DEFAULT_LOCO, name)
     return value

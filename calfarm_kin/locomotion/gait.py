@@ -39,32 +39,45 @@ class GaitSchedule:
     def swing_s(self) -> float:
         return (1.0 - self.duty) * self.period_s
 
+    def _phases(self, t_s: float) -> list[float]:
+        """The legs' phases as floats (Python's float % is np.mod's floor modulo: the same
+        values; scalar arithmetic since the walker asks several times every tick)."""
+        cycles = t_s / self.period_s
+        return [(cycles + o) % 1.0 for o in self.offsets]
+
     def leg_phase(self, t_s: float) -> NDArray[np.float64]:
         """(4,) phase of each leg's own cycle in [0, 1)."""
-        phase: NDArray[np.float64] = np.mod(t_s / self.period_s + np.asarray(self.offsets), 1.0)
-        return phase
+        return np.array(self._phases(t_s))
 
     def in_stance(self, t_s: float) -> NDArray[np.bool_]:
         """(4,) bools: stance now."""
-        return self.leg_phase(t_s) < self.duty - 1e-9
+        end = self.duty - 1e-9
+        return np.array([ph < end for ph in self._phases(t_s)])
 
     def swing_progress(self, t_s: float) -> NDArray[np.float64]:
         """(4,) progress through the swing in [0, 1] (0 for stance legs)."""
         if self.duty >= 1.0:
             return np.zeros(4)
-        s = (self.leg_phase(t_s) - self.duty) / (1.0 - self.duty)
-        progress: NDArray[np.float64] = np.clip(s, 0.0, 1.0) * ~self.in_stance(t_s)
-        return progress
+        duty, end = self.duty, self.duty - 1e-9
+        out = []
+        for ph in self._phases(t_s):
+            s = (ph - duty) / (1.0 - duty)
+            out.append(0.0 if ph < end else min(max(s, 0.0), 1.0))
+        return np.array(out)
 
     def stance_remaining_s(self, t_s: float) -> NDArray[np.float64]:
         """(4,) time left in the current stance (0 for swing legs)."""
-        left = (self.duty - self.leg_phase(t_s)) * self.period_s
-        return np.where(self.in_stance(t_s), left, 0.0)
+        end = self.duty - 1e-9
+        return np.array(
+            [(self.duty - ph) * self.period_s if ph < end else 0.0 for ph in self._phases(t_s)]
+        )
 
     def swing_remaining_s(self, t_s: float) -> NDArray[np.float64]:
         """(4,) time left in the current swing (0 for stance legs)."""
-        left = (1.0 - self.leg_phase(t_s)) * self.period_s
-        return np.where(self.in_stance(t_s), 0.0, left)
+        end = self.duty - 1e-9
+        return np.array(
+            [0.0 if ph < end else (1.0 - ph) * self.period_s for ph in self._phases(t_s)]
+        )
 
 
 def trot(*, period_s: float | None = None) -> GaitSchedule:

@@ -36,6 +36,7 @@ from calfarm_kin.locomotion.interface import (
 from calfarm_kin.locomotion.legs import LegKinematics, nominal_stance
 from calfarm_kin.locomotion.params import loco_param
 from calfarm_kin.locomotion.swing import swing_position
+from calfarm_kin.locomotion.tick_math import cross3
 from calfarm_kin.model.robot import Robot
 from calfarm_kin.sim.config import DEFAULT_SIM
 
@@ -160,6 +161,7 @@ class ModelBasedWalker:
         # (p_des, yaw_des), not about the swaying base, so the planted base settles where the
         # caller steered the reference
         self.land_on_reference = False
+        self._r_des_memo: tuple[tuple[float, ...], NDArray[np.float64]] | None = None
 
     # -- interface ---------------------------------------------------------------------------
 
@@ -309,7 +311,7 @@ class ModelBasedWalker:
         swing's reaction on the trunk is then in the wrench the stance feet must make."""
         a = np.zeros(self.robot.model.nv)
         w_b = v[3:6]
-        a[0:3] = rot.T @ acc - np.cross(w_b, v[0:3])  # Pinocchio's spatial base acceleration
+        a[0:3] = rot.T @ acc - cross3(w_b, v[0:3])  # Pinocchio's spatial base acceleration
         a[3:6] = rot.T @ alpha
         # a swing foot planted early stopped where it touched: its targets' jump is no motion
         flying = ~planned & ~(self.touch.planted if self.options.sense_ground else False)
@@ -318,24 +320,31 @@ class ModelBasedWalker:
         dh = pin.computeCentroidalMomentumTimeVariation(
             self.model_robot.model, self._cm_data, q, v, a
         )
-        return np.concatenate([dh.linear, dh.angular])
+        rate: NDArray[np.float64] = dh.vector  # [linear; angular], a copy
+        return rate
 
     def _lift_fraction(self) -> float:
         """The lift-first swing is for stepping over edges at walking pace; it fades out above
         `lift_fade_m_s` of commanded or measured speed (its horizontal motion, squeezed into
         less of the swing, is faster: pushed, the feet must step out at once)."""
-        speed = max(float(np.linalg.norm(self.v_ref[:2])), self.speed_m_s)
-        fade = float(np.clip(2.0 - speed / loco_param("lift_fade_m_s"), 0.0, 1.0))
+        vx, vy = self.v_ref[:2].tolist()  # scalars: np.linalg.norm's and np.clip's values
+        speed = max(math.sqrt(vx * vx + vy * vy), self.speed_m_s)
+        fade = min(max(2.0 - speed / loco_param("lift_fade_m_s"), 0.0), 1.0)
         return loco_param("swing_lift_fraction") * fade
 
     def _r_des(self) -> NDArray[np.float64]:
         """Desired base rotation: the reference yaw, leaning into the ground's slope."""
+        key = (self.yaw_des, *self.ground_slope.tolist())
+        if self._r_des_memo is not None and self._r_des_memo[0] == key:
+            return self._r_des_memo[1]  # asked twice a tick of the same reference
         c, s = np.cos(self.yaw_des), np.sin(self.yaw_des)
         gx, gy = self.ground_slope
         ahead, left = c * gx + s * gy, -s * gx + c * gy  # slope along the heading, to the left
         lean = loco_param("terrain_lean")
         pitch, roll = -lean * np.arctan(ahead), lean * np.arctan(left)
         rot: NDArray[np.float64] = _rz(self.yaw_des) @ pin.rpy.rpyToMatrix(roll, pitch, 0.0)
+        rot.flags.writeable = False  # shared by the memo's callers
+        self._r_des_memo = (key, rot)
         return rot
 
     def v_ref_world(self) -> NDArray[np.float64]:
@@ -353,12 +362,13 @@ class ModelBasedWalker:
         # ahead of its reference, and the cap then dragged the spot the stop was aimed at
         err = self.p_des[:2] - q[:2]
         cap = self.options.max_pos_error_m or loco_param("max_pos_error_m")
-        n = np.linalg.norm(err)
+        n = math.sqrt(err.dot(err))  # np.linalg.norm's value
         if n > cap and not self.land_on_reference:
             self.p_des[:2] = q[:2] + err * cap / n
-        ey = np.angle(np.exp(1j * (self.yaw_des - _yaw(rot))))
+        yaw = _yaw(rot)
+        ey = float(np.angle(np.exp(1j * (self.yaw_des - yaw))))
         cap_y = loco_param("max_yaw_error_rad")
-        self.yaw_des = _yaw(rot) + float(np.clip(ey, -cap_y, cap_y))
+        self.yaw_des = yaw + min(max(ey, -cap_y), cap_y)  # np.clip's value
         self.p_des[2] = self.ground_height_m + self.height_m
 
     def _stance_forces(

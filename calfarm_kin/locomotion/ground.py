@@ -18,6 +18,8 @@ from calfarm_kin.locomotion.params import loco_param
 
 __all__ = ["GroundPlane", "Touchdowns", "fit_ground_plane"]
 
+_MAX_SLOPE = 0.6  # the steepest ground slope the fit reports (dz/dx, dz/dy)
+
 
 @dataclass(frozen=True)
 class GroundPlane:
@@ -28,32 +30,52 @@ class GroundPlane:
     slope: NDArray[np.float64]  # (dz/dx, dz/dy)
 
     def at(self, xy: NDArray[np.float64]) -> float:
-        return float(self.height_m + self.slope @ (np.asarray(xy, float)[:2] - self.origin_xy))
+        # scalar floats: the dot product's value, without four small numpy calls (per tick)
+        x, y = np.asarray(xy, float)[:2].tolist()
+        (ox, oy), (gx, gy) = self.origin_xy.tolist(), self.slope.tolist()
+        return float(self.height_m + (gx * (x - ox) + gy * (y - oy)))
 
 
-def fit_ground_plane(points: NDArray[np.float64], *, max_slope: float = 0.6) -> GroundPlane:
+def fit_ground_plane(points: NDArray[np.float64], *, max_slope: float = _MAX_SLOPE) -> GroundPlane:
     """The least-squares plane through (4, 3) ground points, slopes clipped to +-max_slope.
 
     The gradient solves the 2x2 normal equations in closed form (the walker fits a plane every
-    tick; `np.linalg.lstsq`'s SVD cost ~50 us of it), the same solution to rounding; points
+    tick; `np.linalg.lstsq`'s SVD cost ~45 us of it), the same solution to rounding; points
     that span no plane (all on a line) go to `lstsq`'s minimum-norm solution."""
-    p = np.asarray(points, float)
-    c = p.mean(axis=0)
-    a = p[:, :2] - c[:2]
-    dz = p[:, 2] - c[2]
+    return _fit_rows(np.asarray(points, float).tolist(), 0.0, max_slope)
+
+
+def _fit_rows(rows: list[list[float]], lower_m: float, max_slope: float) -> GroundPlane:
+    """`fit_ground_plane` of the points `rows` [[x, y, z], ...] lowered by `lower_m`, in scalar
+    floats (the mean as numpy sums the rows, in order, then divides)."""
+    xs = [r[0] for r in rows]
+    ys = [r[1] for r in rows]
+    zs = [r[2] - lower_m for r in rows]
+    n = float(len(rows))
+    cx, cy, cz = _row_sum(xs) / n, _row_sum(ys) / n, _row_sum(zs) / n
+    a = [[x - cx, y - cy] for x, y in zip(xs, ys, strict=True)]
+    dz = [z - cz for z in zs]
     grad = _normal_solve(a, dz)
     if grad is None:
-        grad, *_ = np.linalg.lstsq(a, dz, rcond=None)
+        lst, *_ = np.linalg.lstsq(np.array(a), np.array(dz), rcond=None)
+        grad = (float(lst[0]), float(lst[1]))
     lo, hi = -max_slope, max_slope
     gx, gy = min(max(grad[0], lo), hi), min(max(grad[1], lo), hi)  # np.clip's value, scalar
-    return GroundPlane(c[:2], float(c[2]), np.array([gx, gy], float))
+    return GroundPlane(np.array([cx, cy]), cz, np.array([gx, gy]))
 
 
-def _normal_solve(a: NDArray[np.float64], dz: NDArray[np.float64]) -> tuple[float, float] | None:
+def _row_sum(values: list[float]) -> float:
+    total = values[0]
+    for v in values[1:]:
+        total += v
+    return total
+
+
+def _normal_solve(a: list[list[float]], dz: list[float]) -> tuple[float, float] | None:
     """(gx, gy) minimising |a g - dz| from the normal equations (a (k, 2) centred, dz (k,));
     None when a^T a is singular to rounding (the points on a line)."""
     sxx = sxy = syy = sxz = syz = 0.0
-    for (x, y), z in zip(a.tolist(), dz.tolist(), strict=True):
+    for (x, y), z in zip(a, dz, strict=True):
         sxx += x * x
         sxy += x * y
         syy += y * y
@@ -127,6 +149,4 @@ class Touchdowns:
 
     def plane(self, radius_m: float) -> GroundPlane:
         """The ground plane through the feet's last touchdowns (sphere centres lowered by r)."""
-        pts = self.ground.copy()
-        pts[:, 2] -= radius_m
-        return fit_ground_plane(pts)
+        return _fit_rows(self.ground.tolist(), radius_m, _MAX_SLOPE)

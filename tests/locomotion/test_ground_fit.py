@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from calfarm_kin.locomotion.ground import fit_ground_plane
+from calfarm_kin.locomotion.ground import Touchdowns, fit_ground_plane
 
 
 def _lstsq_plane(points, max_slope=0.6):
@@ -34,3 +34,18 @@ def test_points_on_a_line_take_the_minimum_norm_slope():
     np.testing.assert_allclose(plane.slope, [0.25, 0.25], atol=1e-12)
     same = fit_ground_plane(np.zeros((4, 3)))  # all four at one spot: level
     np.testing.assert_array_equal(same.slope, [0.0, 0.0])
+
+
+def test_touchdown_plane_and_height_match_the_array_forms():
+    rng = np.random.default_rng(3)
+    for _ in range(500):
+        ground = rng.normal(0.0, 0.2, (4, 3)) + [0.0, 0.0, 0.02]
+        plane = Touchdowns(ground=ground.copy()).plane(0.0225)
+        pts = ground.copy()
+        pts[:, 2] -= 0.0225  # the sphere centres lowered, as the plane was fit before
+        origin, height, grad = _lstsq_plane(pts)
+        assert np.array_equal(plane.origin_xy, origin) and plane.height_m == height
+        np.testing.assert_allclose(plane.slope, grad, rtol=0.0, atol=1e-12)
+        xy = rng.normal(0.0, 1.0, 2)
+        want = float(plane.height_m + plane.slope @ (xy - plane.origin_xy))
+        assert abs(plane.at(xy) - want) <= 1e-15 * max(1.0, abs(want))

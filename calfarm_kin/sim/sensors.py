@@ -150,8 +150,8 @@ def true_foot_forces(sim: SimHandle, outside: list[bool]) -> NDArray[np.float64]
     foot = sim._geom_foot
     wrench = np.zeros(6)
     c = d.contact
-    for k in range(d.ncon):
-        g1, g2 = int(c.geom1[k]), int(c.geom2[k])
+    # the contacts' geoms read once as lists (each `c.geom1` builds a new array view)
+    for k, (g1, g2) in enumerate(zip(c.geom1.tolist(), c.geom2.tolist(), strict=True)):
         i = foot[g1] if outside[g2] else foot[g2] if outside[g1] else -1
         if i >= 0:
             mujoco.mj_contactForce(m, d, k, wrench)

@@ -184,7 +184,8 @@ class WalkMetrics:
             self.fell, self.fall_reason = True, why
         c = np.asarray(cmd, float)
         t = sim.time_s
-        self.cycles.command(t, (float(c[0]), float(c[1]), float(c[2])))
+        cx, cy, cz = c[:3].tolist()
+        self.cycles.command(t, (cx, cy, cz))
         if t < self.start_s:
             self.last_xy = q[:2].copy()
             return not self.fell
@@ -205,9 +206,9 @@ class WalkMetrics:
     def _clearances(self, swing_plan: NDArray[np.bool_]) -> None:
         """Each swing's apex above the ground under the foot, counted when the foot is planned
         down again."""
-        feet = self.sim.foot_positions()
+        feet = self.sim.foot_positions().tolist()  # floats: no numpy scalar per coordinate
         ground = self.sim.terrain.height_m
-        feet_z = [float(f[2]) - self.radius - ground(f[0], f[1]) for f in feet]
+        feet_z = [z - self.radius - ground(x, y) for x, y, z in feet]
         swing = np.asarray(swing_plan, bool).tolist()
         for i in range(4):
             if swing[i]:

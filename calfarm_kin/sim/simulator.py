@@ -149,12 +149,15 @@ class Simulator:
         self.data.ctrl[:] = self.conv.q_to_ctrl(self.robot.check_q(q_target))
         if tau_ff is not None:
             ff = np.asarray(tau_ff, dtype=float)
-            if ff.shape != (self.robot.model.nv,) or not np.all(np.isfinite(ff)):
+            # finite: one dot product for the per-tick case, the element test if it overflows
+            finite = ff.ndim == 1 and (math.isfinite(ff.dot(ff)) or bool(np.all(np.isfinite(ff))))
+            if ff.shape != (self.robot.model.nv,) or not finite:
                 raise CalfarmError(
                     f"tau_ff must be {self.robot.model.nv} finite joint torques "
                     f"(Pinocchio v order), got shape {ff.shape}"
                 )
-            tau = np.clip(ff, -self.robot.model.effortLimit, self.robot.model.effortLimit)
+            limit = self.robot.model.effortLimit  # a copy per read: read once
+            tau = np.minimum(np.maximum(ff, -limit), limit)  # np.clip's values
             self.data.qfrc_applied[:] = self.conv.joint_torque_to_qfrc(tau)
 
     def place(

@@ -228,9 +228,9 @@ class ModelBasedWalker:
         r_des = self._r_des()
         base_next = q[:3] + v_world * self.dt
         tb = np.empty((4, 3))
+        p_b = self.p_des + np.array([*(self.v_ref_world()[:2] * self.dt), 0.0])
         for i in range(4):
             if stance[i]:
-                p_b = self.p_des + np.array([*(self.v_ref_world()[:2] * self.dt), 0.0])
                 tb[i] = r_des.T @ (targets_world[i] - p_b)
             else:
                 tb[i] = rot.T @ (targets_world[i] - base_next)

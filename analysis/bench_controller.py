@@ -10,12 +10,18 @@ seconds at a time; the medians of all repeats are written beside). Prints and wr
 p50/p90/p99/max per walk and over all ticks (wall time; the thread's CPU time beside), the walks'
 tracking and falls, and the machine's load average (on a shared machine the wall time's tail
 grows with it).
-Goals: p50 <= 0.35 ms, p99 <= 1 ms per step.
+
+The whole walk's real-time factor (simulated over wall time of its ticks: controller, physics and
+the walk loop) beside bare physics measured in the same run, right before and after each walk of
+the first two (`Simulator.step(n)` alone on the same walking world, the robot standing, as
+`bench_walk_range.bare_physics_rtf`): their ratio is what the walking costs over the physics.
+Goals: p50 <= 0.35 ms, p99 <= 1 ms per step; the walk at >= 0.4 of bare physics' real-time factor.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import time
@@ -32,9 +38,16 @@ from _results import headline, write_results  # noqa: E402
 
 from calfarm_kin.locomotion.controller import ModelBasedWalker  # noqa: E402
 from calfarm_kin.locomotion.run import WalkOptions, random_commands, run_walk  # noqa: E402
+from calfarm_kin.locomotion.walk_world import (  # noqa: E402
+    WorldOptions,
+    load_walking_robot,
+    walking_simulator,
+)
 
 GOAL_P50_MS = 0.35
 GOAL_P99_MS = 1.0
+GOAL_RTF_RATIO = 0.4  # the walk's real-time factor over bare physics'
+RTF_WALKS = ("vx 0.3 m/s", "random commands")  # the walks timed against bare physics
 QUANTILES = {"p50": 50, "p90": 90, "p99": 99}
 
 
@@ -83,10 +96,35 @@ def stats_ms(times_s: list[float]) -> dict[str, float]:
     return out
 
 
-def measure(options: WalkOptions) -> dict:
+def bare_physics_rtf(seconds: float) -> float:
+    """Real-time factor of `Simulator.step(n)` alone on the walking world, the robot standing."""
+    robot = load_walking_robot("calfarm")
+    sim = walking_simulator(robot, options=WorldOptions())
+    sim.place(robot.standing_configuration())
+    n = int(seconds / sim.model.opt.timestep)
+    t0 = time.perf_counter()
+    sim.step(n)
+    return seconds / (time.perf_counter() - t0)
+
+
+def measure(options: WalkOptions, bare_s: float = 0.0) -> dict:
+    """One timed walk; with `bare_s`, bare physics' real-time factor over `bare_s` simulated
+    seconds right before and after it (their mean beside the walk's own)."""
+    bare = [bare_physics_rtf(bare_s)] if bare_s else []
     with timed_steps() as (wall, cpu):
         r = run_walk(options=options).to_dict()
+    if bare_s:
+        bare.append(bare_physics_rtf(bare_s))
+    rtf = {}
+    if bare:
+        mean_bare = float(np.mean(bare))
+        rtf = {
+            "bare_physics_rtf": mean_bare,
+            "bare_physics_rtf_each": bare,
+            "ratio": r["realtime_factor"] / mean_bare,
+        }
     return {
+        "rtf": rtf,
         "step_ms": stats_ms(wall),
         "step_cpu_ms": stats_ms(cpu),
         "fell": r["fell"],
@@ -128,16 +166,48 @@ def markdown(rows: dict[str, dict], pooled: dict[str, float], pooled_cpu: dict[s
     return "\n".join(lines)
 
 
-def quietest(options: WalkOptions, repeats: int) -> dict:
+def quietest(options: WalkOptions, repeats: int, bare_s: float = 0.0) -> dict:
     """The walk `repeats` times; the repeat with the lowest median step, with every repeat's
-    median beside (this machine's host slows whole seconds of a run by up to ~1.7x)."""
-    tries = [measure(options) for _ in range(repeats)]
+    median beside (this machine's host slows whole seconds of a run by up to ~1.7x), and with
+    `bare_s` every repeat's walk / bare-physics ratio and their median."""
+    tries = [measure(options, bare_s) for _ in range(repeats)]
     best = min(tries, key=lambda r: r["step_ms"]["p50"])
     best["p50_of_repeats_ms"] = [r["step_ms"]["p50"] for r in tries]
+    if bare_s:
+        ratios = [r["rtf"]["ratio"] for r in tries]
+        best["rtf"]["ratio_of_repeats"] = ratios
+        best["rtf"]["ratio_median"] = float(np.median(ratios))
     return best
 
 
-def _headlines(pooled: dict[str, float], pooled_cpu: dict[str, float]) -> list[dict]:
+def rtf_markdown(rows: dict[str, dict]) -> str:
+    """The walks' real-time factors against bare physics of the same run, as a table."""
+    lines = [
+        "",
+        "The whole walk (controller, physics, walk loop) against bare physics "
+        "(`Simulator.step(n)` alone, the robot standing on the same world), measured right "
+        f"before and after each walk of the same run (goal: ratio >= {GOAL_RTF_RATIO}):",
+        "",
+        "| walk | walk RTF | bare physics RTF | ratio (kept run) | ratio per repeat | median |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, row in rows.items():
+        rtf = row.get("rtf")
+        if not rtf:
+            continue
+        each = ", ".join(f"{x:.3f}" for x in rtf["ratio_of_repeats"])
+        lines.append(
+            f"| {name} | {row['realtime_factor']:.1f} | {rtf['bare_physics_rtf']:.1f} | "
+            f"{rtf['ratio']:.3f} | {each} | {rtf['ratio_median']:.3f} |"
+        )
+    return "\n".join(lines)
+
+
+def _headlines(
+    pooled: dict[str, float], pooled_cpu: dict[str, float], rows: dict[str, dict]
+) -> list[dict]:
+    ratios = [rows[name]["rtf"]["ratio_median"] for name in RTF_WALKS if rows[name].get("rtf")]
+    ratio = float(min(ratios)) if ratios else math.nan
     return [
         headline(
             "walker step p50 (all walks)",
@@ -155,6 +225,13 @@ def _headlines(pooled: dict[str, float], pooled_cpu: dict[str, float]) -> list[d
         ),
         headline("walker step max (all walks)", pooled["max"], "ms"),
         headline("walker step p99 in CPU time (all walks)", pooled_cpu["p99"], "ms"),
+        headline(
+            "walk / bare physics real-time factor (the lower walk's median)",
+            ratio,
+            "x",
+            f">= {GOAL_RTF_RATIO}",
+            ratio >= GOAL_RTF_RATIO,
+        ),
     ]
 
 
@@ -165,8 +242,10 @@ def main(argv: list[str] | None = None, results_dir: Path | None = None) -> dict
     ap.add_argument("--out", type=Path, default=results_dir, help="results directory")
     args = ap.parse_args(argv)
     rows = {}
+    bare_s = 1.0 if args.quick else 5.0
     for name, opt in runs(args.quick).items():
-        rows[name] = quietest(opt, 1 if args.quick else max(args.repeats, 1))
+        repeats = 1 if args.quick else max(args.repeats, 1)
+        rows[name] = quietest(opt, repeats, bare_s if name in RTF_WALKS else 0.0)
         s = rows[name]["step_ms"]
         medians = ", ".join(f"{m:.3f}" for m in rows[name]["p50_of_repeats_ms"])
         print(
@@ -174,6 +253,13 @@ def main(argv: list[str] | None = None, results_dir: Path | None = None) -> dict
             f"max {s['max']:.3f} ms  ({s['ticks']} ticks, fell {rows[name]['fell']}; "
             f"p50 of the repeats {medians})"
         )
+        if rows[name]["rtf"]:
+            rtf = rows[name]["rtf"]
+            print(
+                f"{'':28s} walk RTF {rows[name]['realtime_factor']:.1f}, bare physics "
+                f"{rtf['bare_physics_rtf']:.1f}: ratio {rtf['ratio']:.3f} "
+                f"(median of the repeats {rtf['ratio_median']:.3f})"
+            )
     pooled = stats_ms([t for row in rows.values() for t in row.pop("times_s")])
     pooled_cpu = stats_ms([t for row in rows.values() for t in row.pop("cpu_times_s")])
     print(f"{'all':28s} p50 {pooled['p50']:.3f}  p99 {pooled['p99']:.3f} ms")
@@ -184,12 +270,13 @@ def main(argv: list[str] | None = None, results_dir: Path | None = None) -> dict
         "all": pooled,
         "all_cpu": pooled_cpu,
         "goals_ms": {"p50": GOAL_P50_MS, "p99": GOAL_P99_MS},
+        "goal_rtf_ratio": GOAL_RTF_RATIO,
     }
     write_results(
         "controller_cost",
         data,
-        _headlines(pooled, pooled_cpu),
-        markdown(rows, pooled, pooled_cpu),
+        _headlines(pooled, pooled_cpu, rows),
+        markdown(rows, pooled, pooled_cpu) + "\n" + rtf_markdown(rows),
         argv=argv if argv is not None else sys.argv[1:],
         out_dir=args.out,
         title="Walking controller step cost",

@@ -237,6 +237,31 @@ def _estimator_md(res: dict) -> list:
     return lines
 
 
+PEERS = (
+    "| MuJoCo Playground Go1 joystick (50 Hz / 4 ms) | vx 1.5, vy 0.8, wz 1.2 | flat + rough "
+    "variants | kicks up to ~3 m/s for 0.05-0.2 s |",
+    "| legged_gym / Isaac Lab Go2 rough | +-1 m/s, +-1 rad/s | slopes to 0.4, stairs 5-23 cm | "
+    "1 m/s push every 15 s |",
+    "| MIT Cheetah 3 convex MPC | 3 m/s forward, 1 m/s lateral, 180 deg/s | blind stairs | - |",
+)
+
+
+def _peers_md(res: dict) -> list:
+    """The peers' envelope (issue 27's table) with ours from bench_walk_range's run."""
+    suite = res.get("range_suite")
+    if not suite:
+        return []
+    return [
+        "",
+        f"## Against the peers (issue 27; details in `{suite['file']}`)",
+        "",
+        "| system | commands (vx / vy / wz) | ground | pushes |",
+        "|---|---|---|---|",
+        *PEERS,
+        suite["peer_row"],
+    ]
+
+
 def _md(res: dict) -> str:
     g = res["goals"]
     lines = [
@@ -291,6 +316,7 @@ def _md(res: dict) -> str:
         f"| real-time factor >= 5x | {g['realtime_factor']:.1f}x (bare physics "
         f"{res['bare_physics_rtf']:.1f}x) | {'yes' if g['rtf'] else 'NO'} |"
     )
+    lines += _peers_md(res)
     lines += _grip_md(res)
     lines += _estimator_md(res)
     lines += [
@@ -350,6 +376,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=None, help="default analysis/results/walk[_<realism>]")
     ap.add_argument("--quick", action="store_true", help="short runs (smoke test)")
     ap.add_argument("--realism", default="nominal", choices=REALISM_LEVELS)
+    ap.add_argument(
+        "--no-range", action="store_true", help="leave out bench_walk_range.py's suite (issue 27)"
+    )
     args = ap.parse_args(argv)
     REALISM["level"] = args.realism
     name = "walk" if args.realism == "ideal" else f"walk_{args.realism}"
@@ -410,6 +439,14 @@ def main(argv=None) -> int:
         "the three commands). The paper's claim that the stop leaves walking unaffected holds "
         f"if the margin stays > 0: {'CONFIRMED' if margin_c > 0 else 'REFUTED'} for this gait."
     )
+    if not args.no_range:  # issue 27's ground, kicks, carry, range, soak and cost
+        import bench_walk_range
+
+        suite = bench_walk_range.run_suite(args.realism, args.quick, 1.0 if args.quick else 30.0)
+        res["range_suite"] = {
+            "file": f"walk_range{'' if args.realism == 'ideal' else '_' + args.realism}.md",
+            "peer_row": bench_walk_range.peer_row(suite),
+        }
     res["wall_time_s"] = time.perf_counter() - t0
     res["load_average_end"] = os.getloadavg()[0]
     out = Path(args.out)

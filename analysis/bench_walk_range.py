@@ -409,6 +409,56 @@ def _md(res: dict) -> str:
     return "\n".join(lines)
 
 
+def run_suite(realism: str, quick: bool, soak_minutes: float, out: Path | None = None) -> dict:
+    """Every section above on one realism level; writes the json, md and figure; returns res."""
+    REALISM["level"] = realism
+    name = "walk_range" if realism == "ideal" else f"walk_range_{realism}"
+    out = out or Path(__file__).parent / "results" / name
+    seeds = range(2) if quick else range(10)
+    res = {
+        "command": "PYTHONPATH=. python analysis/bench_walk_range.py"
+        + (" --quick" * quick)
+        + f" --realism {realism}",
+        "realism": realism,
+        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+        "load_average_start": os.getloadavg()[0],
+        "cpus": os.cpu_count(),
+        "limits": CommandLimits().as_array().tolist(),
+    }
+    res["cost"] = cost(10.0 if quick else 60.0)
+    res["ground"] = ground(seeds)
+    res["kicks"] = kicks(seeds)
+    res["stop_start"] = stop_start()
+    res["carry"] = carrying()
+    res["range"] = range_run(2.0 if quick else 4.0)
+    res["soak"] = soak(0.5 if quick else soak_minutes)
+    res["cot"] = cot_curve(
+        (0.2, 0.4, 0.6) if quick else (0.1, 0.2, 0.3, 0.4, 0.5, 0.6),
+        4.0 if quick else 8.0,
+    )
+    res["load_average_end"] = os.getloadavg()[0]
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.with_suffix(".json").write_text(json.dumps(res, indent=1, default=float))
+    out.with_suffix(".md").write_text(_md(res))
+    _figure(res["cot"], out.parent / f"{out.name}_cot.png")
+    return res
+
+
+def peer_row(res: dict) -> str:
+    """Ours as a row of the peers' table (commands, ground, pushes), from this suite's run."""
+    lim = res["limits"]
+    passed = [scene for scene in SCENES if _falls(res["ground"], "terrain", scene)[0] == 0]
+    kicks = ", ".join(
+        f"{name} {n - f}/{n}" for name in KICKS for f, n in [_falls(res["kicks"], "kick", name)]
+    )
+    return (
+        f"| ours ({res['realism']} state, {res['date'][:10]}) | {lim[0]:g} / {lim[1]:g} / "
+        f"{lim[2]:g} | blind, no fall in {len(res['ground']) // len(SCENES)} seeds each: "
+        f"{', '.join(passed) or 'none'} | kicks survived: "
+        f"{kicks} |"
+    )
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None, help="default analysis/results/walk_range[_<realism>]")
@@ -416,37 +466,9 @@ def main(argv=None) -> int:
     ap.add_argument("--realism", default="ideal", choices=REALISM_LEVELS)
     ap.add_argument("--soak-minutes", type=float, default=30.0)
     args = ap.parse_args(argv)
-    REALISM["level"] = args.realism
-    name = "walk_range" if args.realism == "ideal" else f"walk_range_{args.realism}"
-    out = Path(args.out or Path(__file__).parent / "results" / name)
-    seeds = range(2) if args.quick else range(10)
-    res = {
-        "command": "PYTHONPATH=. python analysis/bench_walk_range.py"
-        + (" --quick" * args.quick)
-        + f" --realism {args.realism}",
-        "realism": args.realism,
-        "date": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
-        "load_average_start": os.getloadavg()[0],
-        "cpus": os.cpu_count(),
-        "limits": CommandLimits().as_array().tolist(),
-    }
-    res["cost"] = cost(10.0 if args.quick else 60.0)
-    res["ground"] = ground(seeds)
-    res["kicks"] = kicks(seeds)
-    res["stop_start"] = stop_start()
-    res["carry"] = carrying()
-    res["range"] = range_run(2.0 if args.quick else 4.0)
-    res["soak"] = soak(0.5 if args.quick else args.soak_minutes)
-    res["cot"] = cot_curve(
-        (0.2, 0.4, 0.6) if args.quick else (0.1, 0.2, 0.3, 0.4, 0.5, 0.6),
-        4.0 if args.quick else 8.0,
-    )
-    res["load_average_end"] = os.getloadavg()[0]
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.with_suffix(".json").write_text(json.dumps(res, indent=1, default=float))
-    out.with_suffix(".md").write_text(_md(res))
-    _figure(res["cot"], out.parent / f"{out.name}_cot.png")
-    print(out.with_suffix(".md").read_text())
+    out = Path(args.out) if args.out else None
+    res = run_suite(args.realism, args.quick, args.soak_minutes, out)
+    print(_md(res))
     return 0
 
 

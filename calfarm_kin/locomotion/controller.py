@@ -35,6 +35,7 @@ from calfarm_kin.locomotion.interface import (
 )
 from calfarm_kin.locomotion.legs import LegKinematics, nominal_stance
 from calfarm_kin.locomotion.params import loco_param
+from calfarm_kin.locomotion.payload_model import with_payload
 from calfarm_kin.locomotion.swing import swing_position
 from calfarm_kin.locomotion.tick_math import cross3
 from calfarm_kin.model.robot import Robot
@@ -86,33 +87,13 @@ def _rz(yaw: float) -> NDArray[np.float64]:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def _with_payload(robot: Robot, kg: float, side: str) -> Robot:
-    """A copy of the robot whose pinch body carries `kg` at the pinch point."""
-    if kg <= 0:
-        return robot
-    model = robot.model.copy()
-    fid = robot.frame_id(robot.pinch_frame_name(side))
-    frame = model.frames[fid]
-    extra = pin.Inertia.FromSphere(kg, 0.01)
-    model.appendBodyToJoint(frame.parentJoint, extra, frame.placement)
-    return Robot(
-        model=model,
-        data=model.createData(),
-        collision_model=robot.collision_model,
-        visual_model=None,
-        urdf_path=robot.urdf_path,
-        package_dir=robot.package_dir,
-        design=robot.design,
-    )
-
-
 class ModelBasedWalker:
     """Trot controller behind the `Locomotion` interface (see module docstring)."""
 
     def __init__(self, robot: Robot, *, options: WalkerOptions | None = None) -> None:
         self.options = options or WalkerOptions()
         self.robot = robot
-        self.model_robot = _with_payload(robot, self.options.payload_kg, self.options.payload_side)
+        self.model_robot = with_payload(robot, self.options.payload_kg, self.options.payload_side)
         self.legs = LegKinematics(self.model_robot)
         self._cm_data = self.model_robot.model.createData()
         self.balance = BalanceQP(solver=self.options.qp_solver)
@@ -220,21 +201,7 @@ class ModelBasedWalker:
             stance = np.ones(4, bool)
             t_next = self.t_s  # the clock waits at the touchdown it stopped on
         feet = lk.foot_positions()
-        lift_now = self._lift_fraction()
-        for i in range(4):
-            if self.was_stance[i] and not stance[i]:
-                self.liftoff[i] = feet[i]
-                self.lift[i] = lift_now
-        # a swing's lift may shrink (pushed, step out now) but never grow: its profile would
-        # pull the foot back mid-swing
-        self.lift = np.minimum(self.lift, lift_now)
-        if not self.options.sense_ground:
-            for i in np.flatnonzero(stance & ~self.was_stance):
-                self.anchor[i] = feet[i]
-                self.anchor[i, 2] = lk.radius_m
-        else:
-            self._sense_ground(sim, q, stance, feet)
-        self.was_stance = stance
+        self._contacts(sim, q, stance, feet)
         loaded = stance & ~self.touch.probing
 
         targets_world = self._foot_targets(q, rot, v_world, stance, t_next)
@@ -284,6 +251,31 @@ class ModelBasedWalker:
         self.t_s = t_next
         self.last_forces = forces
         return LegCommand(q_target=q_target, tau_ff=tau, contact_plan=stance)
+
+    def _contacts(
+        self,
+        sim: Simulator,
+        q: NDArray[np.float64],
+        stance: NDArray[np.bool_],
+        feet: NDArray[np.float64],
+    ) -> None:
+        """Lift-offs and touchdowns of this tick: where each swing starts and its lift, the
+        stance spots (sensed, or on the flat floor), then the plan becomes the last one."""
+        lift_now = self._lift_fraction()
+        for i in range(4):
+            if self.was_stance[i] and not stance[i]:
+                self.liftoff[i] = feet[i]
+                self.lift[i] = lift_now
+        # a swing's lift may shrink (pushed, step out now) but never grow: its profile would
+        # pull the foot back mid-swing
+        self.lift = np.minimum(self.lift, lift_now)
+        if not self.options.sense_ground:
+            for i in np.flatnonzero(stance & ~self.was_stance):
+                self.anchor[i] = feet[i]
+                self.anchor[i, 2] = self.legs.radius_m
+        else:
+            self._sense_ground(sim, q, stance, feet)
+        self.was_stance = stance
 
     def _sense_ground(
         self,

@@ -35,9 +35,12 @@ from calfarm_kin.sim.spec import (
     build_model,
     build_spec,
 )
+from calfarm_kin.sim.terrain import Terrain, parse_terrain
 from calfarm_kin.sim.video import VideoRecorder
 
 __all__ = [
+    "Terrain",
+    "parse_terrain",
     "MeasuredState",
     "foot_height_m",
     "SensorModel",

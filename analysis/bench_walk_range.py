@@ -395,7 +395,7 @@ def _md(res: dict) -> str:
         f"physics {c['bare_physics_rtf']:.1f}x in the same run: "
         f"{c['walk_rtf'] / c['bare_physics_rtf']:.2f} of it.",
         "",
-        "Cost of transport against speed: `walk_range_cot.png`.",
+        f"Cost of transport against speed: `{res.get('figure', 'walk_range_cot.png')}`.",
         "",
         "| robot | vx cmd | achieved | cost of transport |",
         "|---|---|---|---|",
@@ -437,6 +437,7 @@ def run_suite(realism: str, quick: bool, soak_minutes: float, out: Path | None =
         4.0 if quick else 8.0,
     )
     res["load_average_end"] = os.getloadavg()[0]
+    res["figure"] = f"{out.name}_cot.png"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.with_suffix(".json").write_text(json.dumps(res, indent=1, default=float))
     out.with_suffix(".md").write_text(_md(res))

@@ -35,14 +35,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 from _results import headline, write_results  # noqa: E402
+from bench_walk_range import bare_physics_rtf  # noqa: E402
 
 from calfarm_kin.locomotion.controller import ModelBasedWalker  # noqa: E402
 from calfarm_kin.locomotion.run import WalkOptions, random_commands, run_walk  # noqa: E402
-from calfarm_kin.locomotion.walk_world import (  # noqa: E402
-    WorldOptions,
-    load_walking_robot,
-    walking_simulator,
-)
 
 GOAL_P50_MS = 0.35
 GOAL_P99_MS = 1.0
@@ -94,17 +90,6 @@ def stats_ms(times_s: list[float]) -> dict[str, float]:
     out["mean"] = float(ms.mean())
     out["ticks"] = len(ms)
     return out
-
-
-def bare_physics_rtf(seconds: float) -> float:
-    """Real-time factor of `Simulator.step(n)` alone on the walking world, the robot standing."""
-    robot = load_walking_robot("calfarm")
-    sim = walking_simulator(robot, options=WorldOptions())
-    sim.place(robot.standing_configuration())
-    n = int(seconds / sim.model.opt.timestep)
-    t0 = time.perf_counter()
-    sim.step(n)
-    return seconds / (time.perf_counter() - t0)
 
 
 def measure(options: WalkOptions, bare_s: float = 0.0) -> dict:

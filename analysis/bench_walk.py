@@ -29,13 +29,14 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
+from bench_walk_range import bare_physics_rtf, peer_row, run_suite  # noqa: E402
 
 from calfarm_kin.design import param  # noqa: E402
 from calfarm_kin.locomotion.interface import CommandLimits  # noqa: E402
 from calfarm_kin.locomotion.run import WalkOptions, random_commands, run_walk  # noqa: E402
-from calfarm_kin.locomotion.walk_world import load_walking_robot, walking_simulator  # noqa: E402
 from calfarm_kin.skills.tasks import walk as walk_task  # noqa: E402
 from calfarm_kin.state.realism import REALISM_LEVELS  # noqa: E402
 
@@ -149,16 +150,6 @@ def grip_margin(efforts, duration: float, seed: int = 0) -> list:
             }
         )
     return rows
-
-
-def bare_physics_rtf(seconds: float = 5.0) -> float:
-    robot = load_walking_robot("calfarm")
-    sim = walking_simulator(robot)
-    sim.place(robot.standing_configuration())
-    n = int(seconds / sim.model.opt.timestep)
-    t0 = time.perf_counter()
-    sim.step(n)
-    return seconds / (time.perf_counter() - t0)
 
 
 def clearance_sweep(clearances, duration: float) -> list:
@@ -440,12 +431,10 @@ def main(argv=None) -> int:
         f"if the margin stays > 0: {'CONFIRMED' if margin_c > 0 else 'REFUTED'} for this gait."
     )
     if not args.no_range:  # issue 27's ground, kicks, carry, range, soak and cost
-        import bench_walk_range
-
-        suite = bench_walk_range.run_suite(args.realism, args.quick, 1.0 if args.quick else 30.0)
+        suite = run_suite(args.realism, args.quick, 1.0 if args.quick else 30.0)
         res["range_suite"] = {
             "file": f"walk_range{'' if args.realism == 'ideal' else '_' + args.realism}.md",
-            "peer_row": bench_walk_range.peer_row(suite),
+            "peer_row": peer_row(suite),
         }
     res["wall_time_s"] = time.perf_counter() - t0
     res["load_average_end"] = os.getloadavg()[0]

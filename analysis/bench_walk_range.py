@@ -230,6 +230,7 @@ def stop_start() -> dict:
 
 
 def bare_physics_rtf(seconds: float = 5.0) -> float:
+    """Real-time factor of `Simulator.step(n)` alone on the walking world, the robot standing."""
     robot = load_walking_robot("calfarm")
     sim = walking_simulator(robot, options=WorldOptions())
     sim.place(robot.standing_configuration())
